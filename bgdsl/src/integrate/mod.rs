@@ -1,0 +1,1 @@
+//! Integrators on slices with caller-provided workspace (being written).

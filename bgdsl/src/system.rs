@@ -1,0 +1,91 @@
+//! The interface between a simulator (generated or run-time) and the integrators.
+//!
+//! Everything is on slices so that the same integrator code runs on the fixed-size arrays of a
+//! generated scene and on the run-time-sized vectors of the run-time twin. Slice lengths are a
+//! contract: `x` and `dx` have [`System::n_states`] entries, `u` has [`System::n_inputs`],
+//! `y` has [`System::n_outputs`], Jacobian values have [`System::jacobian_nnz`]. Passing
+//! other lengths is a programmer error and panics with a message.
+
+/// What a state variable is physically; integrators such as velocity Verlet need to know
+/// which states are generalized displacements and which are momenta.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StateKind {
+    /// The integrated flow of a C element or C-field port (a displacement or charge).
+    Displacement,
+    /// The integrated effort of an I element or I-field port (a momentum or flux linkage).
+    Momentum,
+}
+
+/// A first-order model `dx/dt = f(t, x, u)` with outputs, stored energy and a sparse Jacobian.
+///
+/// # Example
+///
+/// ```
+/// use bgdsl::{StateKind, System};
+///
+/// /// dx/dt = -x, written by hand.
+/// struct Decay;
+/// impl System for Decay {
+///     fn n_states(&self) -> usize { 1 }
+///     fn n_inputs(&self) -> usize { 0 }
+///     fn n_outputs(&self) -> usize { 1 }
+///     fn state_name(&self, _i: usize) -> &str { "x" }
+///     fn state_kind(&self, _i: usize) -> StateKind { StateKind::Displacement }
+///     fn output_name(&self, _i: usize) -> &str { "x" }
+///     fn initial_state(&self, x0: &mut [f64]) { x0[0] = 1.0; }
+///     fn derivative(&self, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) { dx[0] = -x[0]; }
+///     fn outputs(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64]) { y[0] = x[0]; }
+///     fn energy(&self, _t: f64, x: &[f64], _u: &[f64]) -> f64 { 0.5 * x[0] * x[0] }
+///     fn jacobian_rows(&self) -> &[usize] { &[0] }
+///     fn jacobian_cols(&self) -> &[usize] { &[0] }
+///     fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], values: &mut [f64]) { values[0] = -1.0; }
+/// }
+/// let mut dx = [0.0];
+/// Decay.derivative(0.0, &[2.0], &[], &mut dx);
+/// assert_eq!(dx, [-2.0]);
+/// ```
+pub trait System {
+    /// Number of states `N`.
+    fn n_states(&self) -> usize;
+    /// Number of inputs `NU`.
+    fn n_inputs(&self) -> usize;
+    /// Number of outputs.
+    fn n_outputs(&self) -> usize;
+    /// Name of state `i`, e.g. `"spring.q"`.
+    fn state_name(&self, i: usize) -> &str;
+    /// Whether state `i` is a displacement (C) or a momentum (I).
+    fn state_kind(&self, i: usize) -> StateKind;
+    /// Name of output `i`, as declared (`"r4.ux"`, `"energy"`).
+    fn output_name(&self, i: usize) -> &str;
+    /// Writes the scene's initial state.
+    fn initial_state(&self, x0: &mut [f64]);
+    /// Writes `dx = f(t, x, u)`.
+    fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
+    /// Writes the declared outputs.
+    fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]);
+    /// Stored energy (kinetic and potential) in joules.
+    fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64;
+    /// Row indices of the structurally nonzero Jacobian entries `df_i/dx_j`, row-major.
+    fn jacobian_rows(&self) -> &[usize];
+    /// Column indices matching [`System::jacobian_rows`].
+    fn jacobian_cols(&self) -> &[usize];
+    /// Number of structurally nonzero Jacobian entries.
+    fn jacobian_nnz(&self) -> usize {
+        self.jacobian_rows().len()
+    }
+    /// Writes the Jacobian values in the order of the pattern.
+    fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]);
+    /// True when `f` is affine in `x` and `u` with constant coefficients (`dx = A x + B u + c(t)`).
+    fn is_linear(&self) -> bool {
+        false
+    }
+    /// True when `f` does not depend on `t` explicitly (no ramp or sine loads; steps at
+    /// `t = 0` count as constant).
+    fn is_autonomous(&self) -> bool {
+        false
+    }
+    /// A bound on the spectral radius of the Jacobian, when the compiler could derive one.
+    fn spectral_radius_bound(&self) -> Option<f64> {
+        None
+    }
+}

@@ -1,0 +1,1 @@
+//! Finite elements: materials, meshes, constant-strain triangles, assembly (being written).
