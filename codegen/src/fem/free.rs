@@ -1,0 +1,188 @@
+//! The free-DOF system: reduced stiffness Kf, lumped masses and damping of the free DOFs.
+//!
+//! This is what the bond graph's multibond fields are built from: the C-field is Kf, the
+//! I-field the lumped masses, the R-field nodal dashpots and/or Rayleigh damping
+//! `C = alpha M + beta Kf`. Building a [`FreeSystem`] checks that Kf is nonsingular, because a
+//! remaining rigid-body mode makes the static solution undefined and the dynamics drift.
+
+use nalgebra::DMatrix;
+
+use super::assembly::Body;
+use super::error::FemError;
+use super::ldl::EnvelopeLdl;
+use super::supports::Supports;
+
+/// Kf and its factorisation for one body under one support set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeSystem {
+    free: Vec<usize>,
+    /// `index[dof]` = position of a free global DOF in `free`.
+    index: Vec<Option<usize>>,
+    kf: DMatrix<f64>,
+    ldl: EnvelopeLdl,
+    nodes: usize,
+}
+
+impl FreeSystem {
+    /// Reduces the body's stiffness to the DOFs that `supports` leaves free and checks that
+    /// the result is nonsingular (see [`crate::fem::EnvelopeLdl`] for the rank test).
+    ///
+    /// Panics if `supports` was made for a mesh of a different size (programmer error).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use bgdsl_codegen::fem::{Body, FemError, Fix, FreeSystem, Material, Mesh, Plane, Split, Supports};
+    ///
+    /// let mesh = Mesh::grid((0.0, 0.03), (0.0, 0.01), (6, 2), Split::Diagonal).unwrap();
+    /// let silicone = Material::new(1000.0, 0.5, 0.005, Plane::Stress, None).unwrap();
+    /// let pad = Body::new(mesh, silicone);
+    ///
+    /// let unsupported = Supports::new(pad.mesh());
+    /// let err = FreeSystem::new(&pad, &unsupported).unwrap_err();
+    /// assert!(matches!(err, FemError::SingularStiffness { zero_modes: 3, .. }));
+    ///
+    /// let mut s = Supports::new(pad.mesh());
+    /// s.fix(&pad.mesh().bottom(), Fix::Both).unwrap();
+    /// let free = FreeSystem::new(&pad, &s).unwrap();
+    /// assert!((free.stiffness().trace() - 300.0).abs() < 1e-9);
+    /// ```
+    pub fn new(body: &Body, supports: &Supports) -> Result<FreeSystem, FemError> {
+        let n = body.dof_count();
+        assert_eq!(
+            supports.dof_count(),
+            n,
+            "supports belong to a mesh with another number of DOFs"
+        );
+        let free = supports.free_dofs();
+        if free.is_empty() {
+            return Err(FemError::NoFreeDofs);
+        }
+        let mut index = vec![None; n];
+        for (k, &d) in free.iter().enumerate() {
+            index[d] = Some(k);
+        }
+        let mut kf = DMatrix::zeros(free.len(), free.len());
+        for (r, c, v) in body.assemble_triplets() {
+            if let (Some(r), Some(c)) = (index[r], index[c]) {
+                kf[(r, c)] = v;
+            }
+        }
+        let ldl = EnvelopeLdl::new(&kf);
+        if ldl.zero_modes() > 0 {
+            return Err(FemError::SingularStiffness {
+                zero_modes: ldl.zero_modes(),
+                free_dofs: free.len(),
+            });
+        }
+        Ok(FreeSystem {
+            free,
+            index,
+            kf,
+            ldl,
+            nodes: body.mesh().node_count(),
+        })
+    }
+
+    /// The free global DOFs, increasing; free index `k` is global DOF `free_dofs()[k]`.
+    pub fn free_dofs(&self) -> &[usize] {
+        &self.free
+    }
+
+    /// Number of free DOFs (the C-field's size).
+    pub fn len(&self) -> usize {
+        self.free.len()
+    }
+
+    /// Always false: a `FreeSystem` has at least one free DOF.
+    pub fn is_empty(&self) -> bool {
+        self.free.is_empty()
+    }
+
+    /// The free index of global DOF `dof`, `None` when it is fixed or out of range.
+    pub fn free_index(&self, dof: usize) -> Option<usize> {
+        self.index.get(dof).copied().flatten()
+    }
+
+    /// The reduced stiffness Kf (free DOFs only), symmetric positive definite.
+    pub fn stiffness(&self) -> &DMatrix<f64> {
+        &self.kf
+    }
+
+    /// Kf as sorted triplets over free indices, zeros left out: the structural nonzeros the
+    /// compiler emits.
+    pub fn stiffness_triplets(&self) -> Vec<(usize, usize, f64)> {
+        let n = self.free.len();
+        let mut t = Vec::new();
+        for r in 0..n {
+            for c in 0..n {
+                let v = self.kf[(r, c)];
+                if v != 0.0 {
+                    t.push((r, c, v));
+                }
+            }
+        }
+        t
+    }
+
+    /// The static displacement `u = Kf^-1 f` of the free DOFs under the free-DOF load `f`.
+    pub fn solve(&self, f: &[f64]) -> Result<Vec<f64>, FemError> {
+        self.check_len(f.len())?;
+        let mut u = f.to_vec();
+        self.ldl.solve_mut(&mut u);
+        Ok(u)
+    }
+
+    /// The lumped mass diagonal with a point mass `m` at every node, in each free direction.
+    pub fn point_masses(&self, m: f64) -> Result<Vec<f64>, FemError> {
+        if !(m.is_finite() && m > 0.0) {
+            return Err(FemError::NonPositiveMass { mass: m });
+        }
+        Ok(vec![m; self.free.len()])
+    }
+
+    /// The lumped mass diagonal from the body's density (`rho t A / 3` per element corner).
+    pub fn density_masses(&self, body: &Body) -> Result<Vec<f64>, FemError> {
+        assert_eq!(body.mesh().node_count(), self.nodes, "another body's system");
+        let per_node = body.nodal_masses_from_density()?;
+        Ok(self.free.iter().map(|&d| per_node[d / 2]).collect())
+    }
+
+    /// The damping diagonal of a dashpot `r` (N s/m) to ground on every free DOF; `r = 0` is
+    /// allowed and means no damping.
+    pub fn dashpots(&self, r: f64) -> Result<Vec<f64>, FemError> {
+        check_damping("dashpot", r)?;
+        Ok(vec![r; self.free.len()])
+    }
+
+    /// Rayleigh damping `C = alpha M + beta Kf` for the lumped mass diagonal `mass`.
+    pub fn rayleigh(&self, mass: &[f64], alpha: f64, beta: f64) -> Result<DMatrix<f64>, FemError> {
+        self.check_len(mass.len())?;
+        check_damping("alpha", alpha)?;
+        check_damping("beta", beta)?;
+        let mut c = &self.kf * beta;
+        for (k, m) in mass.iter().enumerate() {
+            c[(k, k)] += alpha * m;
+        }
+        Ok(c)
+    }
+
+    fn check_len(&self, found: usize) -> Result<(), FemError> {
+        if found == self.free.len() {
+            Ok(())
+        } else {
+            Err(FemError::LengthMismatch {
+                expected: self.free.len(),
+                found,
+            })
+        }
+    }
+}
+
+fn check_damping(what: &'static str, value: f64) -> Result<(), FemError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(FemError::NegativeDamping { what, value })
+    }
+}
