@@ -6,3 +6,7 @@
 //! Errors are collected, never panicked; emission assumes valid input.
 
 pub mod fem;
+pub mod diagnostic;
+pub mod syntax;
+pub mod equations;
+pub mod sema;

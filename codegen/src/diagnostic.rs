@@ -1,0 +1,152 @@
+//! Spans, diagnostics and their rendering.
+//!
+//! A model comes either as tokens inside `bgdsl::model! { ... }` (spans are compiler spans, so
+//! `compile_error!` lands on the offending token) or as text from a file (spans are byte
+//! ranges, rendered as `FILE:LINE:COL: message`). Every phase collects all of its errors in a
+//! [`Diagnostics`] before the pipeline stops, so a user sees every problem at once.
+
+use std::fmt;
+
+/// Where a token came from.
+#[derive(Clone, Copy, Debug)]
+pub enum Span {
+    /// A token of a macro invocation.
+    Tokens(proc_macro2::Span),
+    /// A byte range `lo..hi` of a source text.
+    Text { lo: usize, hi: usize },
+}
+
+impl Span {
+    /// A span covering both `self` and `other` where possible (text spans), else `self`.
+    pub fn to(self, other: Span) -> Span {
+        match (self, other) {
+            (Span::Text { lo, .. }, Span::Text { hi, .. }) if hi >= lo => Span::Text { lo, hi },
+            (Span::Tokens(a), Span::Tokens(b)) => Span::Tokens(a.join(b).unwrap_or(a)),
+            _ => self,
+        }
+    }
+
+    /// The compiler span to attach an error to (the call site for text spans).
+    pub fn proc_span(self) -> proc_macro2::Span {
+        match self {
+            Span::Tokens(s) => s,
+            Span::Text { .. } => proc_macro2::Span::call_site(),
+        }
+    }
+}
+
+/// One error, with an optional second location (the other party of a conflict).
+#[derive(Clone, Debug)]
+pub struct Diagnostic {
+    pub span: Span,
+    pub message: String,
+    pub related: Vec<(Span, String)>,
+}
+
+impl Diagnostic {
+    pub fn new(span: Span, message: impl Into<String>) -> Self {
+        Diagnostic { span, message: message.into(), related: Vec::new() }
+    }
+
+    /// Adds a second location, e.g. the other element of a causal conflict.
+    pub fn with_related(mut self, span: Span, message: impl Into<String>) -> Self {
+        self.related.push((span, message.into()));
+        self
+    }
+}
+
+/// Errors collected by a phase.
+#[derive(Clone, Debug, Default)]
+pub struct Diagnostics {
+    pub errors: Vec<Diagnostic>,
+}
+
+impl Diagnostics {
+    pub fn push(&mut self, d: Diagnostic) {
+        self.errors.push(d);
+    }
+
+    pub fn error(&mut self, span: Span, message: impl Into<String>) {
+        self.errors.push(Diagnostic::new(span, message));
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.errors.is_empty()
+    }
+
+    pub fn extend(&mut self, other: Diagnostics) {
+        self.errors.extend(other.errors);
+    }
+
+    /// `Ok(value)` when nothing was reported, else every collected error.
+    pub fn finish<T>(self, value: T) -> Result<T, Diagnostics> {
+        if self.errors.is_empty() { Ok(value) } else { Err(self) }
+    }
+}
+
+impl From<Diagnostic> for Diagnostics {
+    fn from(d: Diagnostic) -> Self {
+        Diagnostics { errors: vec![d] }
+    }
+}
+
+/// A source text with the name the user gave it, for rendering text spans.
+#[derive(Clone, Debug)]
+pub struct SourceFile {
+    pub name: String,
+    pub text: String,
+    line_starts: Vec<usize>,
+}
+
+impl SourceFile {
+    pub fn new(name: impl Into<String>, text: impl Into<String>) -> Self {
+        let text = text.into();
+        let mut line_starts = vec![0];
+        line_starts.extend(text.char_indices().filter(|&(_, c)| c == '\n').map(|(i, _)| i + 1));
+        SourceFile { name: name.into(), text, line_starts }
+    }
+
+    /// 1-based line and column (in characters) of a byte offset.
+    pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.text.len());
+        let line = match self.line_starts.binary_search(&offset) {
+            Ok(i) => i,
+            Err(i) => i - 1,
+        };
+        let start = self.line_starts[line];
+        let col = self.text.get(start..offset).map_or(offset - start, |s| s.chars().count());
+        (line + 1, col + 1)
+    }
+
+    /// `FILE:LINE:COL` of a span (spans from tokens have no position in this file).
+    pub fn location(&self, span: Span) -> String {
+        match span {
+            Span::Text { lo, .. } => {
+                let (l, c) = self.line_col(lo);
+                format!("{}:{}:{}", self.name, l, c)
+            }
+            Span::Tokens(s) => {
+                let lc = s.start();
+                format!("{}:{}:{}", self.name, lc.line, lc.column + 1)
+            }
+        }
+    }
+
+    /// Every error as `FILE:LINE:COL: message`, related locations on their own lines.
+    pub fn render(&self, diags: &Diagnostics) -> String {
+        let mut out = String::new();
+        for d in &diags.errors {
+            out.push_str(&format!("{}: error: {}\n", self.location(d.span), d.message));
+            for (span, msg) in &d.related {
+                out.push_str(&format!("{}: note: {}\n", self.location(*span), msg));
+            }
+        }
+        out
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}

@@ -1,0 +1,717 @@
+//! The expression DAG that every scene's equations live in.
+//!
+//! Nodes are hash-consed, so equal subexpressions are one node (common-subexpression
+//! elimination comes for free), and every constructor simplifies: constants fold, `x + 0`,
+//! `x * 1`, `x * 0` and double negations disappear, and negations are pulled outward so that
+//! `a + (-b)` becomes `a - b`. Children always have smaller ids than their parents, so id order
+//! is a topological order. Emission and the run-time interpreter both walk this one structure.
+
+use std::collections::HashMap;
+
+pub type Id = u32;
+
+/// Elementary functions available in expressions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Func {
+    Sqrt,
+    Sin,
+    Cos,
+    Tan,
+    Exp,
+    Ln,
+    Tanh,
+    Sinh,
+    Cosh,
+    Atan,
+    Abs,
+    /// -1, 0 or 1.
+    Sign,
+    /// Heaviside: 1 for x >= 0, else 0.
+    Step,
+}
+
+impl Func {
+    pub const ALL: [Func; 13] = [
+        Func::Sqrt,
+        Func::Sin,
+        Func::Cos,
+        Func::Tan,
+        Func::Exp,
+        Func::Ln,
+        Func::Tanh,
+        Func::Sinh,
+        Func::Cosh,
+        Func::Atan,
+        Func::Abs,
+        Func::Sign,
+        Func::Step,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Sqrt => "sqrt",
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Tan => "tan",
+            Func::Exp => "exp",
+            Func::Ln => "ln",
+            Func::Tanh => "tanh",
+            Func::Sinh => "sinh",
+            Func::Cosh => "cosh",
+            Func::Atan => "atan",
+            Func::Abs => "abs",
+            Func::Sign => "sign",
+            Func::Step => "heaviside",
+        }
+    }
+
+    /// The function's value, as the generated code and the run-time twin compute it.
+    pub fn apply(self, x: f64) -> f64 {
+        match self {
+            Func::Sqrt => x.sqrt(),
+            Func::Sin => x.sin(),
+            Func::Cos => x.cos(),
+            Func::Tan => x.tan(),
+            Func::Exp => x.exp(),
+            Func::Ln => x.ln(),
+            Func::Tanh => x.tanh(),
+            Func::Sinh => x.sinh(),
+            Func::Cosh => x.cosh(),
+            Func::Atan => x.atan(),
+            Func::Abs => x.abs(),
+            Func::Sign => sign(x),
+            Func::Step => heaviside(x),
+        }
+    }
+}
+
+/// Sign with `sign(0) = 0` (and NaN kept).
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x
+    }
+}
+
+/// Heaviside step with `H(0) = 1`: a step load at `t0` is on from `t0` itself.
+pub fn heaviside(x: f64) -> f64 {
+    if x >= 0.0 { 1.0 } else { 0.0 }
+}
+
+/// A leaf or an operation. Constants are stored as bits so nodes hash.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Node {
+    Const(u64),
+    Time,
+    State(u32),
+    Input(u32),
+    /// An unknown of the equation solver (bond efforts and flows, time derivatives); none
+    /// survives into a finished scene.
+    Var(u32),
+    Neg(Id),
+    Add(Id, Id),
+    Sub(Id, Id),
+    Mul(Id, Id),
+    Div(Id, Id),
+    Powi(Id, i32),
+    Pow(Id, Id),
+    Func(Func, Id),
+    Max(Id, Id),
+    Min(Id, Id),
+}
+
+impl Node {
+    /// The children of a node, in order.
+    pub fn children(&self) -> impl Iterator<Item = Id> {
+        let (a, b) = match *self {
+            Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => (None, None),
+            Node::Neg(a) | Node::Powi(a, _) | Node::Func(_, a) => (Some(a), None),
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) | Node::Max(a, b) | Node::Min(a, b) => (Some(a), Some(b)),
+        };
+        a.into_iter().chain(b)
+    }
+
+    pub fn is_leaf(&self) -> bool {
+        matches!(self, Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_))
+    }
+}
+
+/// Evaluates one operation on already computed child values. The one definition of each
+/// operation's arithmetic, shared by constant folding and the run-time interpreter.
+pub fn apply(node: &Node, val: impl Fn(Id) -> f64) -> f64 {
+    match *node {
+        Node::Const(bits) => f64::from_bits(bits),
+        Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => f64::NAN,
+        Node::Neg(a) => -val(a),
+        Node::Add(a, b) => val(a) + val(b),
+        Node::Sub(a, b) => val(a) - val(b),
+        Node::Mul(a, b) => val(a) * val(b),
+        Node::Div(a, b) => val(a) / val(b),
+        Node::Powi(a, n) => powi(val(a), n),
+        Node::Pow(a, b) => val(a).powf(val(b)),
+        Node::Func(f, a) => f.apply(val(a)),
+        Node::Max(a, b) => val(a).max(val(b)),
+        Node::Min(a, b) => val(a).min(val(b)),
+    }
+}
+
+/// Integer power by repeated multiplication, the same sequence the emitter writes out.
+pub fn powi(x: f64, n: i32) -> f64 {
+    let mut acc = 1.0;
+    for _ in 0..n.unsigned_abs() {
+        acc *= x;
+    }
+    if n < 0 { 1.0 / acc } else { acc }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Dag {
+    nodes: Vec<Node>,
+    index: HashMap<Node, Id>,
+}
+
+impl Dag {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    pub fn node(&self, id: Id) -> Node {
+        self.nodes[id as usize]
+    }
+
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    fn intern(&mut self, n: Node) -> Id {
+        if let Some(&id) = self.index.get(&n) {
+            return id;
+        }
+        let id = self.nodes.len() as Id;
+        self.nodes.push(n);
+        self.index.insert(n, id);
+        id
+    }
+
+    pub fn constant(&mut self, v: f64) -> Id {
+        // One zero: -0.0 and 0.0 are the same constant.
+        let v = if v == 0.0 { 0.0 } else { v };
+        self.intern(Node::Const(v.to_bits()))
+    }
+
+    pub fn time(&mut self) -> Id {
+        self.intern(Node::Time)
+    }
+
+    pub fn state(&mut self, i: usize) -> Id {
+        self.intern(Node::State(i as u32))
+    }
+
+    pub fn input(&mut self, i: usize) -> Id {
+        self.intern(Node::Input(i as u32))
+    }
+
+    pub fn var(&mut self, i: usize) -> Id {
+        self.intern(Node::Var(i as u32))
+    }
+
+    pub fn as_const(&self, id: Id) -> Option<f64> {
+        match self.nodes[id as usize] {
+            Node::Const(b) => Some(f64::from_bits(b)),
+            _ => None,
+        }
+    }
+
+    fn is_const(&self, id: Id, v: f64) -> bool {
+        self.as_const(id) == Some(v)
+    }
+
+    fn fold(&mut self, n: Node) -> Id {
+        let v = apply(&n, |c| self.as_const(c).unwrap_or(f64::NAN));
+        self.constant(v)
+    }
+
+    fn all_const(&self, n: &Node) -> bool {
+        n.children().all(|c| self.as_const(c).is_some())
+    }
+
+    pub fn neg(&mut self, a: Id) -> Id {
+        match self.node(a) {
+            Node::Const(_) => self.fold(Node::Neg(a)),
+            Node::Neg(x) => x,
+            Node::Sub(x, y) => self.sub(y, x),
+            _ => self.intern(Node::Neg(a)),
+        }
+    }
+
+    pub fn add(&mut self, a: Id, b: Id) -> Id {
+        let n = Node::Add(a.min(b), a.max(b));
+        if self.all_const(&n) {
+            return self.fold(n);
+        }
+        if self.is_const(a, 0.0) {
+            return b;
+        }
+        if self.is_const(b, 0.0) {
+            return a;
+        }
+        if let Node::Neg(y) = self.node(b) {
+            return self.sub(a, y);
+        }
+        if let Node::Neg(x) = self.node(a) {
+            return self.sub(b, x);
+        }
+        self.intern(n)
+    }
+
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        let n = Node::Sub(a, b);
+        if self.all_const(&n) {
+            return self.fold(n);
+        }
+        if a == b {
+            return self.constant(0.0);
+        }
+        if self.is_const(b, 0.0) {
+            return a;
+        }
+        if self.is_const(a, 0.0) {
+            return self.neg(b);
+        }
+        if let Node::Neg(y) = self.node(b) {
+            return self.add(a, y);
+        }
+        if let Node::Neg(x) = self.node(a) {
+            // -x - b = -(x + b)
+            let s = self.add(x, b);
+            return self.neg(s);
+        }
+        self.intern(n)
+    }
+
+    pub fn mul(&mut self, a: Id, b: Id) -> Id {
+        // Constants go left, so `c * x` and `x * c` are one node.
+        let (a, b) = match (self.as_const(a), self.as_const(b)) {
+            (None, Some(_)) => (b, a),
+            (Some(_), Some(_)) | (None, None) => (a.min(b), a.max(b)),
+            _ => (a, b),
+        };
+        let n = Node::Mul(a, b);
+        if self.all_const(&n) {
+            return self.fold(n);
+        }
+        if let Some(c) = self.as_const(a) {
+            if c == 0.0 {
+                return a;
+            }
+            if c == 1.0 {
+                return b;
+            }
+            if c == -1.0 {
+                return self.neg(b);
+            }
+            match self.node(b) {
+                // c1 * (c2 * x) = (c1 c2) * x
+                Node::Mul(c2, x) if self.as_const(c2).is_some() => {
+                    let k = self.mul(a, c2);
+                    return self.mul(k, x);
+                }
+                Node::Neg(x) => {
+                    let k = self.neg(a);
+                    return self.mul(k, x);
+                }
+                _ => {}
+            }
+        }
+        match (self.node(a), self.node(b)) {
+            (Node::Neg(x), Node::Neg(y)) => return self.mul(x, y),
+            (Node::Neg(x), _) => {
+                let m = self.mul(x, b);
+                return self.neg(m);
+            }
+            (_, Node::Neg(y)) => {
+                let m = self.mul(a, y);
+                return self.neg(m);
+            }
+            _ => {}
+        }
+        self.intern(n)
+    }
+
+    pub fn div(&mut self, a: Id, b: Id) -> Id {
+        let n = Node::Div(a, b);
+        if self.all_const(&n) {
+            return self.fold(n);
+        }
+        if self.is_const(a, 0.0) {
+            return a;
+        }
+        if self.is_const(b, 1.0) {
+            return a;
+        }
+        if self.is_const(b, -1.0) {
+            return self.neg(a);
+        }
+        if let Node::Neg(x) = self.node(a) {
+            let d = self.div(x, b);
+            return self.neg(d);
+        }
+        self.intern(n)
+    }
+
+    pub fn powi(&mut self, a: Id, n: i32) -> Id {
+        match n {
+            0 => self.constant(1.0),
+            1 => a,
+            _ => {
+                let node = Node::Powi(a, n);
+                if self.all_const(&node) { self.fold(node) } else { self.intern(node) }
+            }
+        }
+    }
+
+    pub fn pow(&mut self, a: Id, b: Id) -> Id {
+        if let Some(e) = self.as_const(b)
+            && e.fract() == 0.0
+            && e.abs() <= 16.0
+        {
+            return self.powi(a, e as i32);
+        }
+        let n = Node::Pow(a, b);
+        if self.all_const(&n) { self.fold(n) } else { self.intern(n) }
+    }
+
+    pub fn func(&mut self, f: Func, a: Id) -> Id {
+        let n = Node::Func(f, a);
+        if self.all_const(&n) { self.fold(n) } else { self.intern(n) }
+    }
+
+    pub fn max(&mut self, a: Id, b: Id) -> Id {
+        let n = Node::Max(a.min(b), a.max(b));
+        if a == b {
+            return a;
+        }
+        if self.all_const(&n) { self.fold(n) } else { self.intern(n) }
+    }
+
+    pub fn min(&mut self, a: Id, b: Id) -> Id {
+        let n = Node::Min(a.min(b), a.max(b));
+        if a == b {
+            return a;
+        }
+        if self.all_const(&n) { self.fold(n) } else { self.intern(n) }
+    }
+
+    /// Sum of terms, skipping zeros (an empty sum is 0).
+    pub fn sum(&mut self, terms: impl IntoIterator<Item = Id>) -> Id {
+        let mut acc: Option<Id> = None;
+        for t in terms {
+            acc = Some(match acc {
+                None => t,
+                Some(a) => self.add(a, t),
+            });
+        }
+        acc.unwrap_or_else(|| self.constant(0.0))
+    }
+
+    /// Rebuilds `id` with the leaves in `map` replaced, simplifying on the way.
+    pub fn substitute(&mut self, id: Id, map: &HashMap<Id, Id>) -> Id {
+        let mut memo: HashMap<Id, Id> = HashMap::new();
+        self.subst_rec(id, map, &mut memo)
+    }
+
+    /// Substitutes into several roots sharing one memo table.
+    pub fn substitute_all(&mut self, ids: &[Id], map: &HashMap<Id, Id>) -> Vec<Id> {
+        let mut memo: HashMap<Id, Id> = HashMap::new();
+        ids.iter().map(|&id| self.subst_rec(id, map, &mut memo)).collect()
+    }
+
+    fn subst_rec(&mut self, id: Id, map: &HashMap<Id, Id>, memo: &mut HashMap<Id, Id>) -> Id {
+        if let Some(&r) = map.get(&id) {
+            return r;
+        }
+        if let Some(&r) = memo.get(&id) {
+            return r;
+        }
+        let n = self.node(id);
+        let r = if n.is_leaf() {
+            id
+        } else {
+            let mut kids = [0; 2];
+            for (k, c) in n.children().enumerate() {
+                kids[k] = self.subst_rec(c, map, memo);
+            }
+            self.rebuild(n, kids)
+        };
+        memo.insert(id, r);
+        r
+    }
+
+    /// The same operation as `n` on new children, through the simplifying constructors.
+    fn rebuild(&mut self, n: Node, k: [Id; 2]) -> Id {
+        match n {
+            Node::Neg(_) => self.neg(k[0]),
+            Node::Add(..) => self.add(k[0], k[1]),
+            Node::Sub(..) => self.sub(k[0], k[1]),
+            Node::Mul(..) => self.mul(k[0], k[1]),
+            Node::Div(..) => self.div(k[0], k[1]),
+            Node::Powi(_, e) => self.powi(k[0], e),
+            Node::Pow(..) => self.pow(k[0], k[1]),
+            Node::Func(f, _) => self.func(f, k[0]),
+            Node::Max(..) => self.max(k[0], k[1]),
+            Node::Min(..) => self.min(k[0], k[1]),
+            leaf => self.intern(leaf),
+        }
+    }
+
+    /// The partial derivative of `id` with respect to the leaf `wrt`.
+    pub fn diff(&mut self, id: Id, wrt: Id) -> Id {
+        let mut memo = HashMap::new();
+        self.diff_rec(id, wrt, &mut memo)
+    }
+
+    /// Partial derivatives of several roots with respect to one leaf, sharing work.
+    pub fn diff_all(&mut self, ids: &[Id], wrt: Id) -> Vec<Id> {
+        let mut memo = HashMap::new();
+        ids.iter().map(|&id| self.diff_rec(id, wrt, &mut memo)).collect()
+    }
+
+    fn diff_rec(&mut self, id: Id, wrt: Id, memo: &mut HashMap<Id, Id>) -> Id {
+        if id == wrt {
+            return self.constant(1.0);
+        }
+        if let Some(&r) = memo.get(&id) {
+            return r;
+        }
+        let n = self.node(id);
+        let r = match n {
+            Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => self.constant(0.0),
+            Node::Neg(a) => {
+                let da = self.diff_rec(a, wrt, memo);
+                self.neg(da)
+            }
+            Node::Add(a, b) => {
+                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                self.add(da, db)
+            }
+            Node::Sub(a, b) => {
+                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                self.sub(da, db)
+            }
+            Node::Mul(a, b) => {
+                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let l = self.mul(da, b);
+                let r = self.mul(a, db);
+                self.add(l, r)
+            }
+            Node::Div(a, b) => {
+                // (a/b)' = a'/b - a b' / b^2
+                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let l = self.div(da, b);
+                let ab = self.mul(a, db);
+                let bb = self.powi(b, 2);
+                let r = self.div(ab, bb);
+                self.sub(l, r)
+            }
+            Node::Powi(a, e) => {
+                let da = self.diff_rec(a, wrt, memo);
+                let p = self.powi(a, e - 1);
+                let c = self.constant(e as f64);
+                let cp = self.mul(c, p);
+                self.mul(cp, da)
+            }
+            Node::Pow(a, b) => {
+                // (a^b)' = a^b (b' ln a + b a'/a)
+                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let ln_a = self.func(Func::Ln, a);
+                let t1 = self.mul(db, ln_a);
+                let ba = self.mul(b, da);
+                let t2 = self.div(ba, a);
+                let s = self.add(t1, t2);
+                self.mul(id, s)
+            }
+            Node::Func(f, a) => {
+                let da = self.diff_rec(a, wrt, memo);
+                if self.is_const(da, 0.0) {
+                    da
+                } else {
+                    let d = self.func_derivative(f, a, id);
+                    self.mul(d, da)
+                }
+            }
+            Node::Max(a, b) | Node::Min(a, b) => {
+                // Which branch is active: H(a - b) for max, H(b - a) for min.
+                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let diff = if matches!(n, Node::Max(..)) { self.sub(a, b) } else { self.sub(b, a) };
+                let h = self.func(Func::Step, diff);
+                let one = self.constant(1.0);
+                let hc = self.sub(one, h);
+                let l = self.mul(h, da);
+                let r = self.mul(hc, db);
+                self.add(l, r)
+            }
+        };
+        memo.insert(id, r);
+        r
+    }
+
+    /// f'(a) for `id = f(a)`.
+    fn func_derivative(&mut self, f: Func, a: Id, id: Id) -> Id {
+        let one = self.constant(1.0);
+        match f {
+            Func::Sqrt => {
+                let two = self.constant(2.0);
+                let d = self.mul(two, id);
+                self.div(one, d)
+            }
+            Func::Sin => self.func(Func::Cos, a),
+            Func::Cos => {
+                let s = self.func(Func::Sin, a);
+                self.neg(s)
+            }
+            Func::Tan => {
+                let t2 = self.powi(id, 2);
+                self.add(one, t2)
+            }
+            Func::Exp => id,
+            Func::Ln => self.div(one, a),
+            Func::Tanh => {
+                let t2 = self.powi(id, 2);
+                self.sub(one, t2)
+            }
+            Func::Sinh => self.func(Func::Cosh, a),
+            Func::Cosh => self.func(Func::Sinh, a),
+            Func::Atan => {
+                let a2 = self.powi(a, 2);
+                let d = self.add(one, a2);
+                self.div(one, d)
+            }
+            Func::Abs => self.func(Func::Sign, a),
+            Func::Sign | Func::Step => self.constant(0.0),
+        }
+    }
+
+    /// Whether `leaf` occurs in the expression `id`.
+    pub fn depends_on(&self, id: Id, pred: impl Fn(&Node) -> bool) -> bool {
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack = vec![id];
+        while let Some(n) = stack.pop() {
+            if std::mem::replace(&mut seen[n as usize], true) {
+                continue;
+            }
+            let node = self.node(n);
+            if pred(&node) {
+                return true;
+            }
+            stack.extend(node.children());
+        }
+        false
+    }
+
+    /// The `Var` leaves an expression refers to, sorted.
+    pub fn vars_of(&self, id: Id) -> Vec<u32> {
+        let mut seen = std::collections::HashSet::new();
+        let mut out = Vec::new();
+        let mut stack = vec![id];
+        while let Some(n) = stack.pop() {
+            if !seen.insert(n) {
+                continue;
+            }
+            let node = self.node(n);
+            if let Node::Var(v) = node {
+                out.push(v);
+            }
+            stack.extend(node.children());
+        }
+        out.sort_unstable();
+        out
+    }
+
+    /// Evaluates roots at a point; leaves are looked up in `leaf`. For tests and folding.
+    pub fn eval(&self, roots: &[Id], leaf: impl Fn(&Node) -> f64) -> Vec<f64> {
+        let max = roots.iter().copied().max().map_or(0, |m| m as usize + 1);
+        let mut vals = vec![0.0; max];
+        for i in 0..max {
+            let n = &self.nodes[i];
+            vals[i] = if n.is_leaf() && !matches!(n, Node::Const(_)) { leaf(n) } else { apply(n, |c| vals[c as usize]) };
+        }
+        roots.iter().map(|&r| vals[r as usize]).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folds_and_simplifies() {
+        let mut d = Dag::new();
+        let x = d.state(0);
+        let zero = d.constant(0.0);
+        let one = d.constant(1.0);
+        let two = d.constant(2.0);
+        assert_eq!(d.add(x, zero), x);
+        assert_eq!(d.mul(one, x), x);
+        assert_eq!(d.mul(x, zero), zero);
+        let s = d.sub(x, x);
+        assert_eq!(d.as_const(s), Some(0.0));
+        let a = d.mul(two, x);
+        let b = d.mul(x, two);
+        assert_eq!(a, b, "commutative products share one node");
+        let three = d.constant(3.0);
+        let c = d.mul(three, a);
+        let six = d.constant(6.0);
+        assert_eq!(c, d.mul(six, x), "constant factors fold");
+        let nx = d.neg(x);
+        assert_eq!(d.neg(nx), x);
+        let y = d.state(1);
+        let ny = d.neg(y);
+        assert_eq!(d.add(x, ny), d.sub(x, y));
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let mut d = Dag::new();
+        let x = d.state(0);
+        let y = d.state(1);
+        // f = tanh(x y) + sqrt(x) / y + x^3 + exp(-y) * sin(x) + max(x, y)^2 + x^y
+        let xy = d.mul(x, y);
+        let t = d.func(Func::Tanh, xy);
+        let sx = d.func(Func::Sqrt, x);
+        let q = d.div(sx, y);
+        let x3 = d.powi(x, 3);
+        let ny = d.neg(y);
+        let e = d.func(Func::Exp, ny);
+        let s = d.func(Func::Sin, x);
+        let es = d.mul(e, s);
+        let m = d.max(x, y);
+        let m2 = d.powi(m, 2);
+        let p = d.pow(x, y);
+        let f = d.sum([t, q, x3, es, m2, p]);
+        let dfx = d.diff(f, x);
+        let dfy = d.diff(f, y);
+        let at = |d: &Dag, r: Id, xv: f64, yv: f64| {
+            d.eval(&[r], |n| match n {
+                Node::State(0) => xv,
+                Node::State(1) => yv,
+                _ => 0.0,
+            })[0]
+        };
+        let (x0, y0, h) = (0.7, 1.3, 1e-6);
+        let fdx = (at(&d, f, x0 + h, y0) - at(&d, f, x0 - h, y0)) / (2.0 * h);
+        let fdy = (at(&d, f, x0, y0 + h) - at(&d, f, x0, y0 - h)) / (2.0 * h);
+        assert!((at(&d, dfx, x0, y0) - fdx).abs() < 1e-7 * fdx.abs().max(1.0));
+        assert!((at(&d, dfy, x0, y0) - fdy).abs() < 1e-7 * fdy.abs().max(1.0));
+    }
+}

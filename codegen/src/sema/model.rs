@@ -1,0 +1,136 @@
+//! The analysed model: resolved names, one bond graph, and per scene the numeric values of
+//! every element law. Everything here has passed the checks of `sema`.
+
+use crate::diagnostic::Span;
+use crate::syntax::ast::{ElementKind, Expr};
+use std::collections::HashMap;
+
+pub type ElemId = usize;
+pub type BondId = usize;
+
+#[derive(Clone, Debug)]
+pub struct Element {
+    pub name: String,
+    pub span: Span,
+    pub kind: ElementKind,
+    /// The bonds at this element, in declaration order.
+    pub bonds: Vec<BondId>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Bond {
+    /// Power flows from `from` to `to` when `e * f > 0`.
+    pub from: ElemId,
+    pub to: ElemId,
+    pub span: Span,
+}
+
+impl Bond {
+    /// +1 when the bond points into `elem`, -1 when it leaves it.
+    pub fn sign_at(&self, elem: ElemId) -> f64 {
+        if self.to == elem { 1.0 } else { -1.0 }
+    }
+
+    pub fn other(&self, elem: ElemId) -> ElemId {
+        if self.to == elem { self.from } else { self.to }
+    }
+}
+
+/// What an output reports.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OutputKind {
+    /// Total stored energy (kinetic and potential).
+    Energy,
+    /// Total power delivered by the sources.
+    Power,
+    /// Total power dissipated in resistors.
+    Dissipation,
+    /// The effort on an element's bond (a 0-junction's common effort).
+    Effort(ElemId),
+    /// The flow on an element's bond (a 1-junction's common flow).
+    Flow(ElemId),
+    /// The energy variable of a storage element: `q` of a C, `p` of an I.
+    State(ElemId),
+    /// The power flowing into an element (out of it, for a source).
+    ElementPower(ElemId),
+}
+
+#[derive(Clone, Debug)]
+pub struct Output {
+    pub name: String,
+    pub kind: OutputKind,
+    pub span: Span,
+}
+
+/// A source's value in one scene.
+#[derive(Clone, Debug)]
+pub enum Source {
+    /// A constant or a function of time `t` (parameters folded in).
+    Expr(Expr),
+    /// An input of the generated simulator.
+    Input,
+}
+
+/// The constitutive law of a C or I in one scene.
+#[derive(Clone, Debug)]
+pub enum Storage {
+    /// `e = modulus * q` (C: the stiffness 1/C) or `f = modulus * p` (I: 1/m).
+    Linear { modulus: f64 },
+    /// Stored energy as an expression of the state (`q` or `p`); the port variable is its
+    /// derivative.
+    Energy(Expr),
+}
+
+/// The law of an R in one scene.
+#[derive(Clone, Debug)]
+pub enum Resistor {
+    /// `e = r * f`.
+    Linear(f64),
+    /// `e = phi(f)`: needs the flow as input (resistance causality).
+    Effort(Expr),
+    /// `f = phi(e)`: needs the effort as input (conductance causality).
+    Flow(Expr),
+}
+
+#[derive(Clone, Debug)]
+pub enum Law {
+    Junction,
+    Effort(Source),
+    Flow(Source),
+    Storage(Storage),
+    R(Resistor),
+    /// `e1 = n e2`, `f2 = n f1` (port 1 is the bond into the TF).
+    Tf(f64),
+    /// `e1 = r f2`, `e2 = r f1`.
+    Gy(f64),
+}
+
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub span: Span,
+    /// The parameters' values in this scene.
+    pub params: HashMap<String, f64>,
+    /// One law per element.
+    pub laws: Vec<Law>,
+    /// Initial value of each storage element's state, where given.
+    pub init: Vec<Option<f64>>,
+    pub horizon: Option<f64>,
+    pub sample: Option<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub name: String,
+    pub span: Span,
+    pub elements: Vec<Element>,
+    pub bonds: Vec<Bond>,
+    pub outputs: Vec<Output>,
+    pub scenes: Vec<Scene>,
+}
+
+impl Model {
+    pub fn element(&self, name: &str) -> Option<ElemId> {
+        self.elements.iter().position(|e| e.name == name)
+    }
+}

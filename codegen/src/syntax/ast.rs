@@ -1,0 +1,249 @@
+//! The spanned syntax tree of one model. Nothing here is checked yet: names are unresolved and
+//! element kinds are as written; `sema` turns this into an analysed model.
+
+use crate::diagnostic::Span;
+
+#[derive(Clone, Debug)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub name: Ident,
+    pub items: Vec<Item>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ElementKind {
+    Se,
+    Sf,
+    I,
+    C,
+    R,
+    Tf,
+    Gy,
+    Zero,
+    One,
+}
+
+impl ElementKind {
+    pub fn keyword(self) -> &'static str {
+        match self {
+            ElementKind::Se => "Se",
+            ElementKind::Sf => "Sf",
+            ElementKind::I => "I",
+            ElementKind::C => "C",
+            ElementKind::R => "R",
+            ElementKind::Tf => "TF",
+            ElementKind::Gy => "GY",
+            ElementKind::Zero => "0",
+            ElementKind::One => "1",
+        }
+    }
+
+    pub fn from_keyword(s: &str) -> Option<Self> {
+        Some(match s {
+            "Se" => ElementKind::Se,
+            "Sf" => ElementKind::Sf,
+            "I" => ElementKind::I,
+            "C" => ElementKind::C,
+            "R" => ElementKind::R,
+            "TF" => ElementKind::Tf,
+            "GY" => ElementKind::Gy,
+            "0" => ElementKind::Zero,
+            "1" => ElementKind::One,
+            _ => return None,
+        })
+    }
+
+    pub const ALL: [ElementKind; 9] = [
+        ElementKind::Se,
+        ElementKind::Sf,
+        ElementKind::I,
+        ElementKind::C,
+        ElementKind::R,
+        ElementKind::Tf,
+        ElementKind::Gy,
+        ElementKind::Zero,
+        ElementKind::One,
+    ];
+}
+
+/// A name with member accesses and indices: `r4`, `pad.top[3]`, `load.r4`, `mass.p`.
+#[derive(Clone, Debug)]
+pub struct Path {
+    pub segments: Vec<Segment>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum Segment {
+    Name(Ident),
+    Index(Box<Expr>, Span),
+}
+
+impl Path {
+    pub fn single(&self) -> Option<&Ident> {
+        match self.segments.as_slice() {
+            [Segment::Name(id)] => Some(id),
+            _ => None,
+        }
+    }
+
+    pub fn head(&self) -> &Ident {
+        match &self.segments[0] {
+            Segment::Name(id) => id,
+            Segment::Index(..) => unreachable!("the parser starts every path with a name"),
+        }
+    }
+
+    /// `a.b` as a pair of names, when the path is exactly that.
+    pub fn pair(&self) -> Option<(&Ident, &Ident)> {
+        match self.segments.as_slice() {
+            [Segment::Name(a), Segment::Name(b)] => Some((a, b)),
+            _ => None,
+        }
+    }
+
+    pub fn text(&self) -> String {
+        let mut s = String::new();
+        for (i, seg) in self.segments.iter().enumerate() {
+            match seg {
+                Segment::Name(id) => {
+                    if i > 0 {
+                        s.push('.');
+                    }
+                    s.push_str(&id.name);
+                }
+                Segment::Index(e, _) => match &e.kind {
+                    ExprKind::Number(v) => s.push_str(&format!("[{v}]")),
+                    _ => s.push_str("[..]"),
+                },
+            }
+        }
+        s
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+}
+
+#[derive(Clone, Debug)]
+pub enum ExprKind {
+    Number(f64),
+    Path(Path),
+    Neg(Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    Call(Path, Vec<Expr>),
+    Vector(Vec<Expr>),
+    /// `a .. b`, used for mesh extents.
+    Range(Box<Expr>, Box<Expr>),
+    /// `6 x 2`, used for mesh cells.
+    Cells(Box<Expr>, Box<Expr>),
+}
+
+/// The value of an element or a scene override.
+#[derive(Clone, Debug)]
+pub enum Value {
+    Expr(Expr),
+    /// `= input`: the value is an input of the generated simulator.
+    Input(Span),
+}
+
+impl Value {
+    pub fn span(&self) -> Span {
+        match self {
+            Value::Expr(e) => e.span,
+            Value::Input(s) => *s,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Field {
+    pub name: Ident,
+    pub value: Expr,
+}
+
+#[derive(Clone, Debug)]
+pub struct ElementDecl {
+    pub kind: ElementKind,
+    pub kind_span: Span,
+    pub name: Ident,
+    pub value: Option<Value>,
+    pub fields: Vec<Field>,
+}
+
+#[derive(Clone, Debug)]
+pub struct BondDecl {
+    pub from: Path,
+    pub to: Path,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum OutputItem {
+    Path(Path),
+}
+
+#[derive(Clone, Debug)]
+pub struct Assign {
+    pub target: Path,
+    pub value: Value,
+}
+
+#[derive(Clone, Debug)]
+pub enum SceneItem {
+    Set(Assign),
+    Init(Assign),
+    Horizon(Expr),
+    Sample(Expr),
+}
+
+#[derive(Clone, Debug)]
+pub struct SceneDecl {
+    pub name: Ident,
+    pub items: Vec<SceneItem>,
+}
+
+/// `material`, `mesh` and `node` declarations: a name bound to a constructor with fields,
+/// `material silicone = elastic { E: 1000.0, nu: 0.5 };`.
+#[derive(Clone, Debug)]
+pub struct Construct {
+    pub keyword: Ident,
+    pub name: Ident,
+    pub constructor: Ident,
+    pub fields: Vec<Field>,
+}
+
+#[derive(Clone, Debug)]
+pub enum Item {
+    Param(Ident, Expr),
+    Element(ElementDecl),
+    Bond(BondDecl),
+    Init(Assign),
+    Output(Vec<OutputItem>),
+    Scene(SceneDecl),
+    Horizon(Expr),
+    Sample(Expr),
+    Material(Construct),
+    Mesh(Construct),
+    /// `node r4 = pad.top[3];`
+    Node(Ident, Path),
+    /// `fix pad.bottom;` or `fix pad.left.x;`
+    Fix(Path),
+}

@@ -1,0 +1,20 @@
+//! Syntax: tokens (from text or from a macro's tokens) to a spanned AST. One grammar, two
+//! entry points; see `docs/LANGUAGE.md` for the language.
+
+pub mod ast;
+mod parser;
+pub mod token;
+
+use crate::diagnostic::Diagnostics;
+
+/// Parses a model from source text (a `.bg` file or a string at run time).
+pub fn parse_text(text: &str) -> Result<ast::Model, Diagnostics> {
+    let toks = token::lex_text(text)?;
+    parser::Parser::new(toks).parse_model()
+}
+
+/// Parses a model from the tokens of a `bgdsl::model! { ... }` invocation.
+pub fn parse_tokens(stream: proc_macro2::TokenStream) -> Result<ast::Model, Diagnostics> {
+    let toks = token::lex_tokens(stream)?;
+    parser::Parser::new(toks).parse_model()
+}
