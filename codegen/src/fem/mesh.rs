@@ -84,8 +84,10 @@ impl Mesh {
         }
         let too_many = FemError::TooManyCells { nx, ny };
         // Two DOFs per node and two triangles per cell must still be indexable.
-        let node_count = (nx + 1)
-            .checked_mul(ny + 1)
+        let node_count = nx
+            .checked_add(1)
+            .zip(ny.checked_add(1))
+            .and_then(|(a, b)| a.checked_mul(b))
             .filter(|n| n.checked_mul(2 * std::mem::size_of::<[f64; 2]>()).is_some())
             .ok_or_else(|| too_many.clone())?;
         let tri_count = nx
