@@ -1,0 +1,362 @@
+//! The output-grid drivers shared by all methods.
+//!
+//! A method only knows how to take one step; the drivers here own the loop over the output
+//! grid, so the grid convention (samples at `t0 + k dt` computed by multiplication, the first
+//! sample the initial state, the last exactly at the end) lives in one place.
+//!
+//! * [`run_fixed`] takes `m` steps per output interval: `m - 1` of the requested size `h` and
+//!   one shorter (or equal) final step, so every output time is hit exactly and the final step
+//!   has the same length in every interval (implicit methods reuse its factorization too).
+//! * [`run_adaptive`] lets the method choose its steps with the standard PI controller and
+//!   fills the output times it passes with the method's dense output.
+
+use super::{Error, Grid, Options, Stats};
+use crate::System;
+
+/// What every step needs besides its own workspace: the system, its inputs, the tolerances and
+/// the counters. Evaluations go through here so that [`Stats`] counts them all.
+pub(crate) struct Ctx<'a, S: System + ?Sized> {
+    pub sys: &'a S,
+    pub u: &'a [f64],
+    pub rtol: f64,
+    pub atol: f64,
+    pub atol_per_state: Option<&'a [f64]>,
+    pub stats: Stats,
+}
+
+impl<'a, S: System + ?Sized> Ctx<'a, S> {
+    pub fn new(sys: &'a S, u: &'a [f64], opts: &Options<'a>) -> Self {
+        Ctx {
+            sys,
+            u,
+            rtol: opts.rtol,
+            atol: opts.atol,
+            atol_per_state: opts.atol_per_state,
+            stats: Stats::default(),
+        }
+    }
+
+    /// `dx = f(t, x, u)`.
+    pub fn f(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.stats.f_evals += 1;
+        self.sys.derivative(t, x, self.u, dx);
+    }
+
+    /// Evaluates the sparse Jacobian into `vals` and scatters it into the dense `jac`.
+    pub fn jacobian(&mut self, t: f64, x: &[f64], vals: &mut [f64], jac: &mut [f64]) {
+        self.stats.jac_evals += 1;
+        self.sys.jacobian(t, x, self.u, vals);
+        let n = x.len();
+        super::linalg::scatter(
+            n,
+            self.sys.jacobian_rows(),
+            self.sys.jacobian_cols(),
+            vals,
+            jac,
+        );
+    }
+
+    /// Absolute tolerance of state `i`.
+    fn atol_of(&self, i: usize) -> f64 {
+        match self.atol_per_state {
+            Some(a) => a[i],
+            None => self.atol,
+        }
+    }
+
+    /// The weighted RMS norm of an error estimate `e` for a step from `x0` to `x1`:
+    /// `sqrt(mean((e_i / (atol_i + rtol max(|x0_i|, |x1_i|)))^2))`; a step is accepted when it
+    /// is at most 1. NaN propagates, so a non-finite trial step is rejected.
+    pub fn err_norm(&self, e: &[f64], x0: &[f64], x1: &[f64]) -> f64 {
+        let n = e.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let mut s = 0.0;
+        for i in 0..n {
+            let sc = self.atol_of(i) + self.rtol * x0[i].abs().max(x1[i].abs());
+            let r = e[i] / sc;
+            s += r * r;
+        }
+        libm::sqrt(s / n as f64)
+    }
+}
+
+/// Hands out consecutive pieces of a workspace. The total is checked against
+/// `Method::workspace_len` before any carving, so `take` cannot run past the end.
+pub(crate) struct Carve<'a, T> {
+    rest: &'a mut [T],
+}
+
+impl<'a, T> Carve<'a, T> {
+    pub fn new(buf: &'a mut [T]) -> Self {
+        Carve { rest: buf }
+    }
+
+    pub fn take(&mut self, len: usize) -> &'a mut [T] {
+        let rest = core::mem::take(&mut self.rest);
+        let (head, tail) = rest.split_at_mut(len);
+        self.rest = tail;
+        head
+    }
+}
+
+/// A method that advances by a step of a given size.
+pub(crate) trait FixedStep<S: System + ?Sized> {
+    /// Advances `x` from `t` to `t + h` in place.
+    fn step(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &mut [f64]) -> Result<(), Error>;
+}
+
+/// Number of steps per output interval of length `dt` for a requested step `h`, and the length
+/// of the last one. A tolerance of a few ulps keeps `dt / h` that is an integer up to rounding
+/// from adding a step of length ~1e-16.
+pub(crate) fn split_interval(dt: f64, h: f64) -> (usize, f64) {
+    let ratio = dt / h;
+    let m = libm::ceil(ratio * (1.0 - 4.0 * f64::EPSILON)).max(1.0);
+    // Beyond this many steps per sample the user asked for something unreasonable; the cast
+    // below saturates, and max_steps style limits belong to the caller.
+    let m = m as usize;
+    let last = dt - (m - 1) as f64 * h;
+    (m, last)
+}
+
+/// Runs a fixed-step method over the grid, calling `on_sample` at every output time.
+pub(crate) fn run_fixed<S, M, F>(
+    cx: &mut Ctx<'_, S>,
+    stepper: &mut M,
+    grid: &Grid,
+    h: f64,
+    x: &mut [f64],
+    on_sample: &mut F,
+) -> Result<(), Error>
+where
+    S: System + ?Sized,
+    M: FixedStep<S>,
+    F: FnMut(f64, &[f64]),
+{
+    on_sample(grid.time(0), x);
+    let (m, h_last) = split_interval(grid.dt, h);
+    for k in 0..grid.n {
+        let tk = grid.time(k);
+        for j in 0..m {
+            let t = tk + j as f64 * h;
+            let hj = if j + 1 == m { h_last } else { h };
+            stepper.step(cx, t, hj, x)?;
+            cx.stats.accepted += 1;
+            if !super::linalg::all_finite(x) {
+                return Err(Error::NonFinite { t });
+            }
+        }
+        on_sample(grid.time(k + 1), x);
+    }
+    Ok(())
+}
+
+/// An embedded-error method whose step size the driver controls.
+pub(crate) trait Adaptive<S: System + ?Sized> {
+    /// Order `q` of the local error estimate (`err ~ h^q`), for the step size controller.
+    const ERR_ORDER: f64;
+
+    /// Prepares the integration from `(t, x)`, in particular `f(t, x)`.
+    fn start(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) -> Result<(), Error>;
+
+    /// `f(t, x)` at the current accepted point.
+    fn f0(&self) -> &[f64];
+
+    /// Tries a step of size `h` from `(t, x)`; returns the weighted error norm (accept when
+    /// `<= 1`; NaN or infinity when the trial went non-finite).
+    fn attempt(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &[f64]) -> Result<f64, Error>;
+
+    /// The solution at `t + h` of the last attempt.
+    fn x_new(&self) -> &[f64];
+
+    /// Called once an attempt is accepted, before dense output: `t_new` is the new time.
+    fn accept(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &[f64], t_new: f64);
+
+    /// The solution at `t + theta h`, `0 <= theta <= 1`, of the accepted step from `(t, x)`.
+    fn dense(&mut self, theta: f64, h: f64, x: &[f64]) -> &[f64];
+
+    /// Called after the state has moved to the new point.
+    fn commit(&mut self);
+
+    /// Whether the method prefers to keep its step size when the controller proposes a small
+    /// increase (because it can then reuse a factorization).
+    fn keeps_steady_h(&self) -> bool {
+        false
+    }
+}
+
+/// The step size controller's constants (Hairer, Norsett and Wanner, "Solving ODEs I",
+/// section II.4, as in DOPRI5): safety factor and bounds of the step ratio.
+const SAFETY: f64 = 0.9;
+const RATIO_MIN: f64 = 0.2;
+const RATIO_MAX: f64 = 10.0;
+
+/// Consecutive non-finite trial steps after which the driver gives up with
+/// [`Error::NonFinite`] rather than shrinking the step further.
+const MAX_NONFINITE_TRIALS: usize = 40;
+
+/// Runs an adaptive method over the grid. `scratch` holds two state vectors for the initial
+/// step size estimate.
+pub(crate) fn run_adaptive<S, M, F>(
+    cx: &mut Ctx<'_, S>,
+    stepper: &mut M,
+    grid: &Grid,
+    opts: &Options<'_>,
+    x: &mut [f64],
+    scratch: &mut [f64],
+    on_sample: &mut F,
+) -> Result<(), Error>
+where
+    S: System + ?Sized,
+    M: Adaptive<S>,
+    F: FnMut(f64, &[f64]),
+{
+    let mut t = grid.time(0);
+    on_sample(t, x);
+    if grid.n == 0 {
+        return Ok(());
+    }
+    let t_end = grid.time(grid.n);
+    let h_max = opts.h_max.unwrap_or(f64::INFINITY).min(t_end - t);
+    stepper.start(cx, t, x)?;
+    let mut h = match opts.h0 {
+        Some(h0) => h0,
+        None => initial_step(cx, stepper.f0(), t, x, scratch, M::ERR_ORDER),
+    }
+    .min(h_max);
+
+    // PI controller exponents: with q = 5 these are DOPRI5's alpha = 0.17, beta = 0.04.
+    let beta = 0.2 / M::ERR_ORDER;
+    let alpha = 1.0 / M::ERR_ORDER - 0.75 * beta;
+    let mut err_old = 1e-4_f64;
+    let mut last_rejected = false;
+    let mut nonfinite_trials = 0;
+    let mut steps = 0;
+    let mut k = 1;
+    while k <= grid.n {
+        if steps >= opts.max_steps {
+            return Err(Error::MaxSteps { t, steps });
+        }
+        // Stretch the step to the end rather than leave a sliver of a last step.
+        let remaining = t_end - t;
+        let last = h >= remaining * (1.0 - 1e-3);
+        if last {
+            h = remaining;
+        }
+        if !(h > 16.0 * f64::EPSILON * t.abs().max(t_end.abs()) && h > f64::MIN_POSITIVE) {
+            return Err(Error::StepSizeTooSmall { t, h });
+        }
+        steps += 1;
+        let err = stepper.attempt(cx, t, h, x)?;
+        if err <= 1.0 {
+            let t_new = if last { t_end } else { t + h };
+            stepper.accept(cx, t, h, x, t_new);
+            while k <= grid.n {
+                let tk = grid.time(k);
+                if tk >= t_new {
+                    // The last step ends exactly on t_end, so the final sample is never
+                    // interpolated.
+                    if tk == t_new {
+                        on_sample(tk, stepper.x_new());
+                        k += 1;
+                    }
+                    break;
+                }
+                let theta = (tk - t) / h;
+                on_sample(tk, stepper.dense(theta, h, x));
+                k += 1;
+            }
+            x.copy_from_slice(stepper.x_new());
+            stepper.commit();
+            t = t_new;
+            cx.stats.accepted += 1;
+            nonfinite_trials = 0;
+
+            let mut ratio = SAFETY * libm::pow(err, -alpha) * libm::pow(err_old, beta);
+            ratio = ratio.clamp(RATIO_MIN, RATIO_MAX);
+            if last_rejected {
+                ratio = ratio.min(1.0);
+            }
+            if stepper.keeps_steady_h() && (1.0..=1.2).contains(&ratio) {
+                ratio = 1.0;
+            }
+            err_old = err.max(1e-4);
+            last_rejected = false;
+            h = (h * ratio).min(h_max);
+        } else {
+            cx.stats.rejected += 1;
+            last_rejected = true;
+            if err.is_finite() {
+                let ratio = (SAFETY * libm::pow(err, -alpha)).max(RATIO_MIN);
+                h *= ratio;
+            } else {
+                nonfinite_trials += 1;
+                if nonfinite_trials > MAX_NONFINITE_TRIALS {
+                    return Err(Error::NonFinite { t });
+                }
+                h *= 0.25;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Initial step size, after Hairer's `HINIT`: a step for which an explicit Euler step would be
+/// about 1 % accurate, refined with an estimate of the second derivative. Costs one `f`.
+fn initial_step<S: System + ?Sized>(
+    cx: &mut Ctx<'_, S>,
+    f0: &[f64],
+    t: f64,
+    x: &[f64],
+    scratch: &mut [f64],
+    order: f64,
+) -> f64 {
+    let n = x.len();
+    let (x1, f1) = scratch.split_at_mut(n);
+    let dnf = cx.err_norm(f0, x, x);
+    let dny = cx.err_norm(x, x, x);
+    let mut h = if dnf <= 1e-5 || dny <= 1e-5 {
+        1e-6
+    } else {
+        0.01 * dny / dnf
+    };
+    if !h.is_finite() {
+        h = 1e-6;
+    }
+    for i in 0..n {
+        x1[i] = x[i] + h * f0[i];
+    }
+    cx.f(t + h, x1, f1);
+    for i in 0..n {
+        f1[i] -= f0[i];
+    }
+    let der2 = cx.err_norm(f1, x, x) / h;
+    let der12 = der2.max(dnf);
+    let h1 = if der12 <= 1e-15 || !der12.is_finite() {
+        (h * 1e-3).max(1e-6)
+    } else {
+        libm::pow(0.01 / der12, 1.0 / order)
+    };
+    (100.0 * h).min(h1)
+}
+
+/// Cubic Hermite interpolation between `(x0, f0)` and `(x1, f1)` over a step of size `h`:
+/// third-order dense output for methods without a continuous extension of their own.
+pub(crate) fn hermite(
+    theta: f64,
+    h: f64,
+    x0: &[f64],
+    f0: &[f64],
+    x1: &[f64],
+    f1: &[f64],
+    out: &mut [f64],
+) {
+    let s = theta;
+    for i in 0..out.len() {
+        let d = x1[i] - x0[i];
+        out[i] = (1.0 - s) * x0[i]
+            + s * x1[i]
+            + s * (s - 1.0) * ((1.0 - 2.0 * s) * d + (s - 1.0) * h * f0[i] + s * h * f1[i]);
+    }
+}

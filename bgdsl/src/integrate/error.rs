@@ -1,0 +1,120 @@
+//! Why an integration stopped early.
+//!
+//! Every failure a valid input can provoke is a value of [`Error`]; the integrators never panic
+//! on it. Each variant carries the data a caller needs to report it or to retry (the time
+//! reached, the step size, what was needed).
+
+use core::fmt;
+
+use super::Method;
+
+/// An integration that could not be completed.
+///
+/// # Example
+///
+/// ```
+/// use bgdsl::integrate::{Error, Method};
+///
+/// let e = Error::NotApplicable { method: Method::Verlet, reason: "damped" };
+/// assert_eq!(e.to_string(), "method `verlet` does not apply: damped");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Error {
+    /// The state or its derivative became NaN or infinite at (or just after) time `t`.
+    NonFinite {
+        /// Last time at which the state was finite.
+        t: f64,
+    },
+    /// An adaptive method needed a step below the resolution of `t` (a singularity, a
+    /// blow-up, or a problem too stiff for an explicit method).
+    StepSizeTooSmall {
+        /// Time reached.
+        t: f64,
+        /// The step size that was too small.
+        h: f64,
+    },
+    /// The iteration matrix `I - h gamma J` (or the Padé denominator of `exact`) was singular.
+    SingularMatrix {
+        /// Time at which the factorization failed.
+        t: f64,
+    },
+    /// The Newton iteration of an implicit fixed-step method did not converge.
+    NewtonFailed {
+        /// Start of the step that failed.
+        t: f64,
+    },
+    /// An adaptive method used up [`Options::max_steps`](super::Options::max_steps).
+    MaxSteps {
+        /// Time reached.
+        t: f64,
+        /// Steps attempted (accepted and rejected).
+        steps: usize,
+    },
+    /// The method cannot integrate this system (e.g. `verlet` on a damped scene, `exact` on a
+    /// nonlinear one).
+    NotApplicable {
+        /// The method asked for.
+        method: Method,
+        /// What the system lacks.
+        reason: &'static str,
+    },
+    /// The `f64` workspace is shorter than [`Method::workspace_len`].
+    WorkspaceTooSmall {
+        /// Entries needed.
+        needed: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// The index workspace is shorter than [`Method::index_workspace_len`].
+    IndexWorkspaceTooSmall {
+        /// Entries needed.
+        needed: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// An option or the output grid is out of range (a non-positive step, a NaN tolerance).
+    InvalidArgument {
+        /// Which argument and why.
+        reason: &'static str,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Error::NonFinite { t } => write!(f, "state became non-finite after t = {t}"),
+            Error::StepSizeTooSmall { t, h } => {
+                write!(f, "step size {h} too small at t = {t}")
+            }
+            Error::SingularMatrix { t } => write!(f, "singular iteration matrix at t = {t}"),
+            Error::NewtonFailed { t } => {
+                write!(
+                    f,
+                    "Newton iteration did not converge in the step from t = {t}"
+                )
+            }
+            Error::MaxSteps { t, steps } => {
+                write!(f, "maximum number of steps ({steps}) reached at t = {t}")
+            }
+            Error::NotApplicable { method, reason } => {
+                write!(f, "method `{}` does not apply: {reason}", method.name())
+            }
+            Error::WorkspaceTooSmall { needed, got } => {
+                write!(
+                    f,
+                    "workspace too small: {needed} f64 entries needed, {got} given"
+                )
+            }
+            Error::IndexWorkspaceTooSmall { needed, got } => {
+                write!(
+                    f,
+                    "index workspace too small: {needed} entries needed, {got} given"
+                )
+            }
+            Error::InvalidArgument { reason } => write!(f, "invalid argument: {reason}"),
+        }
+    }
+}
+
+impl core::error::Error for Error {}
