@@ -78,7 +78,7 @@ impl Mesh {
             }
         }
         for (axis, (min, max)) in [(Axis::X, x), (Axis::Y, y)] {
-            if !(min.is_finite() && max.is_finite() && max > min) {
+            if !(min.is_finite() && max.is_finite() && max > min && (max - min).is_finite()) {
                 return Err(FemError::EmptyExtent { axis, min, max });
             }
         }
