@@ -11,7 +11,9 @@
 //! exact 2D stress field differ from the beam's assumptions by O(h/L), so the ratio tends to a
 //! value near (not exactly) 1; CST is stiff in bending (shear locking), so it starts low.
 
-use bgdsl_codegen::fem::{Axis, Body, Fix, FreeSystem, Material, Mesh, Plane, Split, Supports, dof};
+use bgdsl_codegen::fem::{
+    Axis, Body, Fix, FreeSystem, Material, Mesh, Plane, Split, Supports, dof,
+};
 
 const L: f64 = 5.0;
 const H: f64 = 1.0;
@@ -27,7 +29,10 @@ fn beam_deflection() -> f64 {
 
 fn fem_deflection(nx: usize, ny: usize) -> f64 {
     let mesh = Mesh::grid((0.0, L), (0.0, H), (nx, ny), Split::Diagonal).unwrap();
-    let body = Body::new(mesh, Material::new(E, NU, 1.0, Plane::Stress, None).unwrap());
+    let body = Body::new(
+        mesh,
+        Material::new(E, NU, 1.0, Plane::Stress, None).unwrap(),
+    );
     let mut s = Supports::new(body.mesh());
     s.fix(&body.mesh().left(), Fix::Both).unwrap();
     let free = FreeSystem::new(&body, &s).unwrap();
@@ -59,7 +64,10 @@ fn cantilever_tip_deflection_converges_to_the_beam() {
         ratios.push(r);
     }
     for w in ratios.windows(2) {
-        assert!(w[1] > w[0], "the ratio must rise with refinement: {ratios:?}");
+        assert!(
+            w[1] > w[0],
+            "the ratio must rise with refinement: {ratios:?}"
+        );
     }
     assert!(ratios[0] < 0.9, "CST locks on the coarse mesh: {ratios:?}");
     let finest = *ratios.last().unwrap();

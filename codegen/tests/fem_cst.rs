@@ -13,7 +13,7 @@ use bgdsl_codegen::fem::{Cst, Material, Plane};
 ///   columns are u1: (-1, 0, -1), v1: (0, -1, -1), u2: (1, 0, 0), v2: (0, 0, 1),
 ///   u3: (0, 0, 1), v3: (0, 1, 0).
 /// - D = E/(1 - nu^2) [[1, nu, 0], [nu, 1, 0], [0, 0, (1 - nu)/2]]
-///     = (16/15) [[1, 1/4, 0], [1/4, 1, 0], [0, 0, 3/8]],
+///   = (16/15) [[1, 1/4, 0], [1/4, 1, 0], [0, 0, 3/8]],
 ///   so t A D = (1/15) D' with D' = [[8, 2, 0], [2, 8, 0], [0, 0, 3]].
 /// - D' times the strain columns: u1: (-8, -2, -3), v1: (-2, -8, -3), u2: (8, 2, 0),
 ///   v2: (0, 0, 3), u3: (0, 0, 3), v3: (2, 8, 0).
@@ -58,8 +58,12 @@ fn stiffness_scales_with_thickness_and_modulus_not_size() {
     // k_e = t A B^T D B with B ~ 1/length and A ~ length^2: in 2D the element stiffness does
     // not depend on the element size, only on its shape.
     let m = Material::new(3.0, 0.25, 2.0, Plane::Stress, None).unwrap();
-    let small = Cst::new([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]).unwrap().stiffness(&m);
-    let big = Cst::new([[5.0, 5.0], [12.0, 5.0], [5.0, 12.0]]).unwrap().stiffness(&m);
+    let small = Cst::new([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+        .unwrap()
+        .stiffness(&m);
+    let big = Cst::new([[5.0, 5.0], [12.0, 5.0], [5.0, 12.0]])
+        .unwrap()
+        .stiffness(&m);
     for r in 0..6 {
         for c in 0..6 {
             let want = 6.0 * HAND[r][c] / 15.0;

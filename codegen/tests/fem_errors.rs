@@ -70,7 +70,11 @@ fn grid_errors() {
     );
     assert_eq!(
         Mesh::grid((1.0, 1.0), (0.0, 1.0), (2, 2), d).unwrap_err(),
-        FemError::EmptyExtent { axis: Axis::X, min: 1.0, max: 1.0 }
+        FemError::EmptyExtent {
+            axis: Axis::X,
+            min: 1.0,
+            max: 1.0
+        }
     );
     assert!(matches!(
         Mesh::grid((0.0, 1.0), (0.0, -1.0), (2, 2), d).unwrap_err(),
@@ -88,7 +92,9 @@ fn grid_errors() {
 fn clockwise_triangle_names_it_and_suggests_reordering() {
     let nodes = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
     let e = Mesh::explicit(nodes, vec![[0, 1, 2], [0, 3, 2]]).unwrap_err();
-    assert!(matches!(e, FemError::ClockwiseTriangle { triangle: 1, nodes: [0, 3, 2], area } if area < 0.0));
+    assert!(
+        matches!(e, FemError::ClockwiseTriangle { triangle: 1, nodes: [0, 3, 2], area } if area < 0.0)
+    );
     let msg = err_text(&e);
     assert!(msg.contains("triangle 1"), "{msg}");
     assert!(msg.contains("counter-clockwise"), "{msg}");
@@ -99,12 +105,18 @@ fn clockwise_triangle_names_it_and_suggests_reordering() {
 fn zero_area_triangle() {
     let nodes = vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [0.0, 1.0]];
     let e = Mesh::explicit(nodes, vec![[0, 1, 3], [0, 1, 2]]).unwrap_err();
-    assert!(matches!(e, FemError::DegenerateTriangle { triangle: 1, .. }));
+    assert!(matches!(
+        e,
+        FemError::DegenerateTriangle { triangle: 1, .. }
+    ));
     assert!(err_text(&e).contains("zero area"));
     // A repeated node is degenerate too.
     let nodes = vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
     let e = Mesh::explicit(nodes, vec![[0, 1, 2], [0, 0, 1]]).unwrap_err();
-    assert!(matches!(e, FemError::DegenerateTriangle { triangle: 1, .. }));
+    assert!(matches!(
+        e,
+        FemError::DegenerateTriangle { triangle: 1, .. }
+    ));
 }
 
 #[test]
@@ -113,14 +125,21 @@ fn node_index_out_of_range() {
     let e = Mesh::explicit(nodes, vec![[0, 1, 7]]).unwrap_err();
     assert_eq!(
         e,
-        FemError::TriangleNodeOutOfRange { triangle: 0, node: 7, nodes: 3 }
+        FemError::TriangleNodeOutOfRange {
+            triangle: 0,
+            node: 7,
+            nodes: 3
+        }
     );
     assert!(err_text(&e).contains("node 7"));
 }
 
 #[test]
 fn other_explicit_mesh_errors() {
-    assert_eq!(Mesh::explicit(vec![], vec![]).unwrap_err(), FemError::EmptyMesh);
+    assert_eq!(
+        Mesh::explicit(vec![], vec![]).unwrap_err(),
+        FemError::EmptyMesh
+    );
     let nodes = vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [5.0, 5.0]];
     assert_eq!(
         Mesh::explicit(nodes, vec![[0, 1, 2]]).unwrap_err(),
@@ -136,18 +155,35 @@ fn other_explicit_mesh_errors() {
 #[test]
 fn unknown_nodes() {
     let m = Mesh::grid((0.0, 0.03), (0.0, 0.01), (6, 2), Split::Diagonal).unwrap();
-    assert_eq!(m.top_index(7).unwrap_err(), FemError::TopIndexOutOfRange { k: 7, count: 7 });
+    assert_eq!(
+        m.top_index(7).unwrap_err(),
+        FemError::TopIndexOutOfRange { k: 7, count: 7 }
+    );
     assert!(err_text(&m.top_index(7).unwrap_err()).contains("top[6]"));
     assert_eq!(m.grid_node(7, 0), None);
     assert_eq!(
         m.try_grid_node(7, 0).unwrap_err(),
-        FemError::GridNodeOutOfRange { i: 7, j: 0, nx: 6, ny: 2 }
+        FemError::GridNodeOutOfRange {
+            i: 7,
+            j: 0,
+            nx: 6,
+            ny: 2
+        }
     );
-    assert_eq!(m.check_node(21).unwrap_err(), FemError::NodeOutOfRange { node: 21, nodes: 21 });
+    assert_eq!(
+        m.check_node(21).unwrap_err(),
+        FemError::NodeOutOfRange {
+            node: 21,
+            nodes: 21
+        }
+    );
     let mut s = Supports::new(&m);
     assert_eq!(
         s.fix(&[0, 99], Fix::Both).unwrap_err(),
-        FemError::NodeOutOfRange { node: 99, nodes: 21 }
+        FemError::NodeOutOfRange {
+            node: 99,
+            nodes: 21
+        }
     );
     // A failed fix changes nothing.
     assert_eq!(s.free_dofs().len(), 42);
@@ -156,14 +192,26 @@ fn unknown_nodes() {
 #[test]
 fn singular_reduced_stiffness_asks_for_a_support() {
     let m = Mesh::grid((0.0, 0.03), (0.0, 0.01), (6, 2), Split::Diagonal).unwrap();
-    let body = Body::new(m, Material::new(1000.0, 0.5, 0.005, Plane::Stress, None).unwrap());
+    let body = Body::new(
+        m,
+        Material::new(1000.0, 0.5, 0.005, Plane::Stress, None).unwrap(),
+    );
     // Only vertical rollers on the bottom: the body can still slide in x (one zero mode).
     let mut s = Supports::new(body.mesh());
     s.fix(&body.mesh().bottom(), Fix::Y).unwrap();
     let e = FreeSystem::new(&body, &s).unwrap_err();
-    assert_eq!(e, FemError::SingularStiffness { zero_modes: 1, free_dofs: 35 });
+    assert_eq!(
+        e,
+        FemError::SingularStiffness {
+            zero_modes: 1,
+            free_dofs: 35
+        }
+    );
     let msg = err_text(&e);
-    assert!(msg.contains("singular") && msg.contains("1 zero-energy") && msg.contains("fix"), "{msg}");
+    assert!(
+        msg.contains("singular") && msg.contains("1 zero-energy") && msg.contains("fix"),
+        "{msg}"
+    );
     // One pinned node leaves the rotation about it.
     let mut s = Supports::new(body.mesh());
     s.fix(&[0], Fix::Both).unwrap();
@@ -174,25 +222,41 @@ fn singular_reduced_stiffness_asks_for_a_support() {
     // Everything fixed.
     let mut s = Supports::new(body.mesh());
     s.fix(&(0..21).collect::<Vec<_>>(), Fix::Both).unwrap();
-    assert_eq!(FreeSystem::new(&body, &s).unwrap_err(), FemError::NoFreeDofs);
+    assert_eq!(
+        FreeSystem::new(&body, &s).unwrap_err(),
+        FemError::NoFreeDofs
+    );
 }
 
 #[test]
 fn mass_and_damping_values() {
     let m = Mesh::grid((0.0, 1.0), (0.0, 1.0), (2, 2), Split::Diagonal).unwrap();
-    let body = Body::new(m, Material::new(1.0, 0.3, 1.0, Plane::Stress, None).unwrap());
+    let body = Body::new(
+        m,
+        Material::new(1.0, 0.3, 1.0, Plane::Stress, None).unwrap(),
+    );
     let mut s = Supports::new(body.mesh());
     s.fix(&body.mesh().left(), Fix::Both).unwrap();
     let free = FreeSystem::new(&body, &s).unwrap();
-    assert_eq!(free.point_masses(0.0).unwrap_err(), FemError::NonPositiveMass { mass: 0.0 });
-    assert_eq!(free.density_masses(&body).unwrap_err(), FemError::MissingDensity);
+    assert_eq!(
+        free.point_masses(0.0).unwrap_err(),
+        FemError::NonPositiveMass { mass: 0.0 }
+    );
+    assert_eq!(
+        free.density_masses(&body).unwrap_err(),
+        FemError::MissingDensity
+    );
     assert!(matches!(
-        free.rayleigh(&vec![1.0; free.len()], -1.0, 0.0).unwrap_err(),
+        free.rayleigh(&vec![1.0; free.len()], -1.0, 0.0)
+            .unwrap_err(),
         FemError::NegativeDamping { what: "alpha", .. }
     ));
     assert_eq!(
         free.solve(&[1.0]).unwrap_err(),
-        FemError::LengthMismatch { expected: free.len(), found: 1 }
+        FemError::LengthMismatch {
+            expected: free.len(),
+            found: 1
+        }
     );
 }
 

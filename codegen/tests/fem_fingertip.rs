@@ -23,7 +23,11 @@ fn free_pad() -> (Body, FreeSystem) {
 }
 
 fn sorted_eigenvalues(k: &DMatrix<f64>) -> Vec<f64> {
-    let mut ev: Vec<f64> = SymmetricEigen::new(k.clone()).eigenvalues.iter().copied().collect();
+    let mut ev: Vec<f64> = SymmetricEigen::new(k.clone())
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
     ev.sort_by(f64::total_cmp);
     ev
 }

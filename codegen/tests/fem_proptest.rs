@@ -6,14 +6,22 @@ use nalgebra::SymmetricEigen;
 use proptest::prelude::*;
 
 fn split() -> impl Strategy<Value = Split> {
-    prop_oneof![Just(Split::Diagonal), Just(Split::AntiDiagonal), Just(Split::Alternating)]
+    prop_oneof![
+        Just(Split::Diagonal),
+        Just(Split::AntiDiagonal),
+        Just(Split::Alternating)
+    ]
 }
 
 /// Valid materials away from the near-singular ends (nu -> -1, plane strain nu -> 0.5), where
 /// the condition of K grows without bound and "zero" stops being well defined.
 fn material() -> impl Strategy<Value = Material> {
     (0.0f64..9.0, -0.9f64..=0.5, 0.001f64..1.0, any::<bool>()).prop_map(|(log_e, nu, t, strain)| {
-        let (plane, nu) = if strain { (Plane::Strain, nu.min(0.45)) } else { (Plane::Stress, nu) };
+        let (plane, nu) = if strain {
+            (Plane::Strain, nu.min(0.45))
+        } else {
+            (Plane::Stress, nu)
+        };
         Material::new(10f64.powf(log_e), nu, t, plane, None).unwrap()
     })
 }

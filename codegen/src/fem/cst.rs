@@ -44,7 +44,7 @@ impl Cst {
     /// ```
     pub fn new(p: [[f64; 2]; 3]) -> Option<Cst> {
         let two_a = twice_signed_area(&p);
-        if !(two_a > 0.0) {
+        if two_a.is_nan() || two_a <= 0.0 {
             return None;
         }
         let [[x1, y1], [x2, y2], [x3, y3]] = p;

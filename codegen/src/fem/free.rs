@@ -143,7 +143,11 @@ impl FreeSystem {
 
     /// The lumped mass diagonal from the body's density (`rho t A / 3` per element corner).
     pub fn density_masses(&self, body: &Body) -> Result<Vec<f64>, FemError> {
-        assert_eq!(body.mesh().node_count(), self.nodes, "another body's system");
+        assert_eq!(
+            body.mesh().node_count(),
+            self.nodes,
+            "another body's system"
+        );
         let per_node = body.nodal_masses_from_density()?;
         Ok(self.free.iter().map(|&d| per_node[d / 2]).collect())
     }

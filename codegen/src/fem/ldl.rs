@@ -102,16 +102,16 @@ impl EnvelopeLdl {
         // L z = b (unit lower triangular).
         for i in 0..n {
             let fi = self.first[i];
-            let s: f64 = self.rows[i]
-                .iter()
-                .zip(&b[fi..i])
-                .map(|(l, z)| l * z)
-                .sum();
+            let s: f64 = self.rows[i].iter().zip(&b[fi..i]).map(|(l, z)| l * z).sum();
             b[i] -= s;
         }
         // D y = z.
         for i in 0..n {
-            b[i] = if self.d[i] == 0.0 { 0.0 } else { b[i] / self.d[i] };
+            b[i] = if self.d[i] == 0.0 {
+                0.0
+            } else {
+                b[i] / self.d[i]
+            };
         }
         // L^T x = y, column by column from the end.
         for i in (0..n).rev() {

@@ -83,10 +83,10 @@ impl Material {
         if !(thickness.is_finite() && thickness > 0.0) {
             return Err(FemError::NonPositiveThickness { thickness });
         }
-        if let Some(density) = density {
-            if !(density.is_finite() && density > 0.0) {
-                return Err(FemError::NonPositiveDensity { density });
-            }
+        if let Some(density) = density
+            && !(density.is_finite() && density > 0.0)
+        {
+            return Err(FemError::NonPositiveDensity { density });
         }
         Ok(Material {
             e,

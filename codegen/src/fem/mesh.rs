@@ -304,9 +304,12 @@ impl Mesh {
     /// Nodes of an explicit mesh whose coordinate `axis` is at the bounding box's minimum
     /// (`max == false`) or maximum, sorted along the other coordinate `along`.
     fn on_edge(&self, axis: usize, max: bool, along: usize) -> Vec<usize> {
-        let (lo, hi) = self.nodes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, p| {
-            (b.0.min(p[axis]), b.1.max(p[axis]))
-        });
+        let (lo, hi) = self
+            .nodes
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |b, p| {
+                (b.0.min(p[axis]), b.1.max(p[axis]))
+            });
         let size = self.bounding_size();
         let target = if max { hi } else { lo };
         let tol = EDGE_TOL * size;
@@ -321,9 +324,12 @@ impl Mesh {
     fn bounding_size(&self) -> f64 {
         let mut size: f64 = 0.0;
         for axis in 0..2 {
-            let (lo, hi) = self.nodes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, p| {
-                (b.0.min(p[axis]), b.1.max(p[axis]))
-            });
+            let (lo, hi) = self
+                .nodes
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |b, p| {
+                    (b.0.min(p[axis]), b.1.max(p[axis]))
+                });
             size = size.max(hi - lo);
         }
         size
@@ -348,7 +354,7 @@ fn check_triangles(nodes: &[[f64; 2]], triangles: &[[usize; 3]]) -> Result<(), F
             })
             .fold(0.0, f64::max);
         // Relative test: scale-free, and it rejects repeated nodes (longest2 may be 0 too).
-        if !(area.abs() > AREA_TOL * longest2) {
+        if area.is_nan() || area.abs() <= AREA_TOL * longest2 {
             return Err(FemError::DegenerateTriangle {
                 triangle: t,
                 nodes: *tri,
