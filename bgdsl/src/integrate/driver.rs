@@ -245,6 +245,11 @@ where
             h = remaining;
         }
         if !(h > 16.0 * f64::EPSILON * t.abs().max(t_end.abs()) && h > f64::MIN_POSITIVE) {
+            // Shrinking because every trial went non-finite means the solution leaves the
+            // domain where f is finite: report that, not the symptom.
+            if nonfinite_trials > 0 {
+                return Err(Error::NonFinite { t });
+            }
             return Err(Error::StepSizeTooSmall { t, h });
         }
         steps += 1;

@@ -1,0 +1,119 @@
+//! Orders of convergence of the fixed-step methods and tolerance proportionality of the
+//! adaptive ones, against closed-form solutions of a mass-spring-damper.
+
+mod common;
+
+use bgdsl::integrate::{Grid, Method, Options};
+use common::{oscillator, oscillator_exact, relative_error, run, slope};
+
+/// Error of a fixed-step run at step `h` on the oscillator `(m, k, c, f)` over [0, 2].
+fn fixed_step_error(method: Method, (m, k, c, f): (f64, f64, f64, f64), h: f64) -> f64 {
+    let sys = oscillator(m, k, c, f);
+    let opts = Options {
+        h: Some(h),
+        ..Options::default()
+    };
+    let (samples, _) = run(&sys, method, Grid::new(0.0, 0.1, 20), &opts).unwrap();
+    relative_error(&samples, |t| oscillator_exact(m, k, c, f, t).to_vec())
+}
+
+/// Fits the order over h = 0.1 / 2^j and checks it against `order` within 0.3.
+fn check_order(method: Method, params: (f64, f64, f64, f64), order: f64) -> f64 {
+    let hs: Vec<f64> = (0..5).map(|j| 0.1 / f64::powi(2.0, j)).collect();
+    let errs: Vec<f64> = hs.iter().map(|&h| fixed_step_error(method, params, h)).collect();
+    for e in &errs {
+        assert!(*e > 1e-12, "{method}: error {e} too close to rounding for a slope");
+    }
+    let p = slope(&hs, &errs);
+    println!("{method}: errors {errs:?}, slope {p:.3}");
+    assert!((p - order).abs() <= 0.3, "{method}: slope {p} instead of {order}");
+    p
+}
+
+const DAMPED: (f64, f64, f64, f64) = (1.0, 4.0, 0.5, 1.0);
+const UNDAMPED: (f64, f64, f64, f64) = (1.0, 4.0, 0.0, 1.0);
+
+#[test]
+fn rk4_converges_at_order_4() {
+    check_order(Method::Rk4, DAMPED, 4.0);
+}
+
+#[test]
+fn trapezoid_converges_at_order_2() {
+    check_order(Method::Trapezoid, DAMPED, 2.0);
+}
+
+#[test]
+fn midpoint_converges_at_order_2() {
+    check_order(Method::Midpoint, DAMPED, 2.0);
+}
+
+#[test]
+fn verlet_converges_at_order_2() {
+    check_order(Method::Verlet, UNDAMPED, 2.0);
+}
+
+#[test]
+fn fixed_steps_land_on_every_output_time() {
+    // h = 0.03 does not divide dt = 0.1: each interval takes 0.03, 0.03, 0.03, 0.01.
+    let (m, k, c, f) = DAMPED;
+    let sys = oscillator(m, k, c, f);
+    let opts = Options {
+        h: Some(0.03),
+        ..Options::default()
+    };
+    let grid = Grid::new(0.0, 0.1, 20);
+    let (samples, stats) = run(&sys, Method::Rk4, grid, &opts).unwrap();
+    assert_eq!(stats.accepted, 4 * 20);
+    for (k, (t, _)) in samples.iter().enumerate() {
+        assert_eq!(*t, k as f64 * 0.1, "sample times are k dt, not accumulated");
+    }
+    let err = relative_error(&samples, |t| oscillator_exact(m, k, c, f, t).to_vec());
+    assert!(err < 1e-6, "rk4 at h = 0.03: error {err}");
+}
+
+/// A stiff-ish overdamped oscillator: eigenvalues -1 and -1000.
+const STIFF: (f64, f64, f64, f64) = (1.0, 1000.0, 1001.0, 0.0);
+
+fn adaptive_errors(method: Method, params: (f64, f64, f64, f64)) -> Vec<f64> {
+    let (m, k, c, f) = params;
+    let sys = oscillator(m, k, c, f);
+    let mut errs = Vec::new();
+    for j in 3..=9 {
+        let rtol = f64::powi(10.0, -j);
+        let opts = Options {
+            rtol,
+            atol: rtol * 1e-3,
+            ..Options::default()
+        };
+        let (samples, stats) = run(&sys, method, Grid::new(0.0, 0.05, 100), &opts).unwrap();
+        let err = relative_error(&samples, |t| oscillator_exact(m, k, c, f, t).to_vec());
+        println!("{method} rtol {rtol:e}: error {err:.3e}, {stats:?}");
+        errs.push(err);
+    }
+    errs
+}
+
+fn assert_decreasing(method: Method, errs: &[f64]) {
+    for w in errs.windows(2) {
+        assert!(w[1] < w[0], "{method}: error did not fall with rtol: {errs:?}");
+    }
+}
+
+#[test]
+fn dopri5_error_falls_with_rtol() {
+    for params in [STIFF, DAMPED] {
+        let errs = adaptive_errors(Method::Dopri5, params);
+        assert_decreasing(Method::Dopri5, &errs);
+        assert!(errs[errs.len() - 1] < 1e-7);
+    }
+}
+
+#[test]
+fn rodas4_error_falls_with_rtol() {
+    for params in [STIFF, DAMPED] {
+        let errs = adaptive_errors(Method::Rodas4, params);
+        assert_decreasing(Method::Rodas4, &errs);
+        assert!(errs[errs.len() - 1] < 1e-7);
+    }
+}
