@@ -1,0 +1,104 @@
+//! Stiff benchmarks of the Hairer-Wanner test set with published reference values.
+//!
+//! Measured at rtol = 1e-6 (printed with `--nocapture`):
+//!
+//! * Van der Pol, scaled form, eps = 1e-6 (mu = 1000), y(0) = (2, 0), t in [0, 2], atol 1e-6:
+//!   rodas4 1077 accepted, 14 rejected, 6534 f-evals, 1077 Jacobians, 1091 LUs, error 2e-7;
+//!   dopri5 runs out of its 100 000 steps at t = 0.116.
+//! * Robertson to t = 40, atol 1e-10: rodas4 86 accepted, 2 rejected, 528 f-evals, error 1e-7.
+//!
+//! Each reference is also checked against rodas4 at rtol = 1e-12, so a wrong transcription
+//! of a reference value would fail here rather than hide a wrong method.
+
+mod common;
+
+use bgdsl::integrate::{Error, Grid, Method, Options, Stats};
+use common::{robertson, run, van_der_pol};
+
+/// IVP test set (Mazzia et al.), problem VDPOL: eps = 1e-6, y(0) = (2, 0), y(2).
+const VDP_REF: [f64; 2] = [1.706_167_732_170_483, -0.892_809_701_024_797_5];
+/// Robertson at t = 40 (Hairer-Wanner).
+const ROBER_REF: [f64; 3] = [0.715_827_068_719_394_1, 9.185_534_764_557_338e-6, 0.284_163_745_745_841_3];
+
+/// Max-norm relative distance (DESIGN §6: relative to the reference's max-norm would let y2 of
+/// Robertson, 1e-5, go unchecked, so each component is compared on its own scale).
+fn componentwise(x: &[f64], reference: &[f64]) -> f64 {
+    x.iter()
+        .zip(reference)
+        .map(|(a, b)| ((a - b) / b).abs())
+        .fold(0.0, f64::max)
+}
+
+fn final_state(
+    sys: &common::TestSystem,
+    method: Method,
+    t_end: f64,
+    opts: &Options<'_>,
+) -> Result<(Vec<f64>, Stats), Error> {
+    let (samples, stats) = run(sys, method, Grid::new(0.0, t_end / 10.0, 10), opts)?;
+    Ok((samples[10].1.clone(), stats))
+}
+
+fn tol(rtol: f64, atol: f64) -> Options<'static> {
+    Options {
+        rtol,
+        atol,
+        max_steps: 1_000_000,
+        ..Options::default()
+    }
+}
+
+#[test]
+fn rodas4_van_der_pol_mu_1000() {
+    let sys = van_der_pol(1e-6);
+    let (tight, s_tight) = final_state(&sys, Method::Rodas4, 2.0, &tol(1e-12, 1e-12)).unwrap();
+    let d = componentwise(&tight, &VDP_REF);
+    println!("van der pol rodas4 rtol 1e-12: {tight:?}, rel. distance {d:.2e}, {s_tight:?}");
+    assert!(d < 1e-8, "reference value and tight rodas4 disagree: {d}");
+
+    let (x, stats) = final_state(&sys, Method::Rodas4, 2.0, &tol(1e-6, 1e-6)).unwrap();
+    let err = componentwise(&x, &VDP_REF);
+    println!("van der pol rodas4 rtol 1e-6: error {err:.2e}, {stats:?}");
+    assert!(err < 1e-3, "rodas4 at rtol 1e-6: error {err}");
+    assert!(stats.accepted < 2000, "{stats:?}");
+}
+
+#[test]
+fn rodas4_robertson_to_40() {
+    let sys = robertson();
+    let (tight, s_tight) = final_state(&sys, Method::Rodas4, 40.0, &tol(1e-12, 1e-16)).unwrap();
+    let d = componentwise(&tight, &ROBER_REF);
+    println!("robertson rodas4 rtol 1e-12: {tight:?}, rel. distance {d:.2e}, {s_tight:?}");
+    assert!(d < 1e-8, "reference value and tight rodas4 disagree: {d}");
+
+    let (x, stats) = final_state(&sys, Method::Rodas4, 40.0, &tol(1e-6, 1e-10)).unwrap();
+    let err = componentwise(&x, &ROBER_REF);
+    println!("robertson rodas4 rtol 1e-6: error {err:.2e}, {stats:?}");
+    assert!(err < 1e-4, "rodas4 at rtol 1e-6: error {err}");
+    // Mass is conserved by every linear method: y1 + y2 + y3 = 1.
+    assert!((x.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn dopri5_on_van_der_pol_finishes_or_fails_cleanly() {
+    let sys = van_der_pol(1e-6);
+    let opts = Options {
+        rtol: 1e-6,
+        atol: 1e-6,
+        ..Options::default()
+    };
+    match final_state(&sys, Method::Dopri5, 2.0, &opts) {
+        Ok((x, stats)) => {
+            println!("dopri5 on van der pol finished: {stats:?}");
+            assert!(componentwise(&x, &VDP_REF) < 1e-3);
+            assert!(stats.accepted > 10_000, "explicit method on a stiff problem: {stats:?}");
+        }
+        Err(e) => {
+            println!("dopri5 on van der pol: {e}");
+            assert!(
+                matches!(e, Error::MaxSteps { .. } | Error::StepSizeTooSmall { .. }),
+                "{e}"
+            );
+        }
+    }
+}
