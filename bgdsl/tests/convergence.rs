@@ -20,13 +20,22 @@ fn fixed_step_error(method: Method, (m, k, c, f): (f64, f64, f64, f64), h: f64) 
 /// Fits the order over h = 0.1 / 2^j and checks it against `order` within 0.3.
 fn check_order(method: Method, params: (f64, f64, f64, f64), order: f64) -> f64 {
     let hs: Vec<f64> = (0..5).map(|j| 0.1 / f64::powi(2.0, j)).collect();
-    let errs: Vec<f64> = hs.iter().map(|&h| fixed_step_error(method, params, h)).collect();
+    let errs: Vec<f64> = hs
+        .iter()
+        .map(|&h| fixed_step_error(method, params, h))
+        .collect();
     for e in &errs {
-        assert!(*e > 1e-12, "{method}: error {e} too close to rounding for a slope");
+        assert!(
+            *e > 1e-12,
+            "{method}: error {e} too close to rounding for a slope"
+        );
     }
     let p = slope(&hs, &errs);
     println!("{method}: errors {errs:?}, slope {p:.3}");
-    assert!((p - order).abs() <= 0.3, "{method}: slope {p} instead of {order}");
+    assert!(
+        (p - order).abs() <= 0.3,
+        "{method}: slope {p} instead of {order}"
+    );
     p
 }
 
@@ -96,7 +105,10 @@ fn adaptive_errors(method: Method, params: (f64, f64, f64, f64)) -> Vec<f64> {
 
 fn assert_decreasing(method: Method, errs: &[f64]) {
     for w in errs.windows(2) {
-        assert!(w[1] < w[0], "{method}: error did not fall with rtol: {errs:?}");
+        assert!(
+            w[1] < w[0],
+            "{method}: error did not fall with rtol: {errs:?}"
+        );
     }
 }
 

@@ -15,10 +15,18 @@ fn exact_matches_closed_form_to_1e_12() {
         (0.01, 10.0, 0.0, -0.01),
     ] {
         let sys = oscillator(m, k, c, f);
-        let (samples, stats) = run(&sys, Method::Exact, Grid::new(0.0, 0.05, 200), &Options::default())
-            .unwrap();
+        let (samples, stats) = run(
+            &sys,
+            Method::Exact,
+            Grid::new(0.0, 0.05, 200),
+            &Options::default(),
+        )
+        .unwrap();
         let err = relative_error(&samples, |t| oscillator_exact(m, k, c, f, t).to_vec());
-        println!("exact (m, k, c, f) = {:?}: error {err:.2e}, {stats:?}", (m, k, c, f));
+        println!(
+            "exact (m, k, c, f) = {:?}: error {err:.2e}, {stats:?}",
+            (m, k, c, f)
+        );
         assert!(err < 1e-12, "exact: error {err}");
         assert_eq!((stats.jac_evals, stats.f_evals), (1, 1));
     }
@@ -88,12 +96,18 @@ fn verlet_energy_is_bounded_and_does_not_drift() {
     let (samples, stats) = run(&sys, Method::Verlet, Grid::new(0.0, 0.05, 40_000), &opts).unwrap();
     assert_eq!(stats.accepted, 400_000);
     let h0 = hamiltonian(&samples[0].1);
-    let dev: Vec<f64> = samples.iter().map(|(_, x)| (hamiltonian(x) - h0).abs()).collect();
+    let dev: Vec<f64> = samples
+        .iter()
+        .map(|(_, x)| (hamiltonian(x) - h0).abs())
+        .collect();
     // The energy scale: the static potential F^2 / (2 k_eff) with k_eff = K1 K2 / (K1 + K2).
     let scale = F2 * F2 * (K1 + K2) / (2.0 * K1 * K2);
     let window = dev.len() / 10;
     let first = dev[..window].iter().copied().fold(0.0, f64::max);
-    let last = dev[dev.len() - window..].iter().copied().fold(0.0, f64::max);
+    let last = dev[dev.len() - window..]
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
     println!("verlet energy deviation: first window {first:.3e}, last {last:.3e}, scale {scale}");
     assert!(first < 1e-3 * scale, "energy error {first} not small");
     assert!(last <= 1.5 * first, "energy drifts: {first} -> {last}");

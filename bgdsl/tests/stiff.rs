@@ -18,7 +18,11 @@ use common::{robertson, run, van_der_pol};
 /// IVP test set (Mazzia et al.), problem VDPOL: eps = 1e-6, y(0) = (2, 0), y(2).
 const VDP_REF: [f64; 2] = [1.706_167_732_170_483, -0.892_809_701_024_797_5];
 /// Robertson at t = 40 (Hairer-Wanner).
-const ROBER_REF: [f64; 3] = [0.715_827_068_719_394_1, 9.185_534_764_557_338e-6, 0.284_163_745_745_841_3];
+const ROBER_REF: [f64; 3] = [
+    0.715_827_068_719_394, // 0.7158270687193941 rounded to f64
+    9.185_534_764_557_338e-6,
+    0.284_163_745_745_841_3,
+];
 
 /// Max-norm relative distance (DESIGN §6: relative to the reference's max-norm would let y2 of
 /// Robertson, 1e-5, go unchecked, so each component is compared on its own scale).
@@ -91,7 +95,10 @@ fn dopri5_on_van_der_pol_finishes_or_fails_cleanly() {
         Ok((x, stats)) => {
             println!("dopri5 on van der pol finished: {stats:?}");
             assert!(componentwise(&x, &VDP_REF) < 1e-3);
-            assert!(stats.accepted > 10_000, "explicit method on a stiff problem: {stats:?}");
+            assert!(
+                stats.accepted > 10_000,
+                "explicit method on a stiff problem: {stats:?}"
+            );
         }
         Err(e) => {
             println!("dopri5 on van der pol: {e}");

@@ -195,11 +195,23 @@ pub fn run<S: System>(
     let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
     let mut iwork = vec![0; method.index_workspace_len(n)];
     let mut samples = Vec::new();
-    let stats = integrate(sys, method, &mut x, &[], &grid, opts, &mut work, &mut iwork, |t, x| {
-        samples.push((t, x.to_vec()))
-    })?;
+    let stats = integrate(
+        sys,
+        method,
+        &mut x,
+        &[],
+        &grid,
+        opts,
+        &mut work,
+        &mut iwork,
+        |t, x| samples.push((t, x.to_vec())),
+    )?;
     assert_eq!(samples.len(), grid.n + 1, "one sample per output time");
-    assert_eq!(samples.last().map(|s| &s.1[..]), Some(&x[..]), "final state is the last sample");
+    assert_eq!(
+        samples.last().map(|s| &s.1[..]),
+        Some(&x[..]),
+        "final state is the last sample"
+    );
     Ok((samples, stats))
 }
 
