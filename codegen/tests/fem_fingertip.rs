@@ -133,3 +133,35 @@ fn damping_fields() {
     assert!((c - expected).amax() < 1e-12);
     assert!(free.rayleigh(&m[..3], 2.0, 0.5).is_err());
 }
+
+#[test]
+fn load_vectors_of_the_scenes() {
+    let (body, free) = free_pad();
+    let m = body.mesh();
+    let r = |k: usize| m.top_index(k - 1).unwrap();
+    // case1 through load_vector equals the hand-placed vector above.
+    let f = free.load_vector(&[(r(4), [0.0, -0.01])]).unwrap();
+    assert_eq!(f.iter().filter(|v| **v != 0.0).count(), 1);
+    assert_eq!(f[free.free_index(dof(r(4), Axis::Y)).unwrap()], -0.01);
+    // case5: three nodes; the deflection is symmetric about r4 only up to the mesh's skew.
+    let f = free
+        .load_vector(&[
+            (r(3), [0.0, -0.001]),
+            (r(4), [0.0, -0.001]),
+            (r(5), [0.0, -0.001]),
+        ])
+        .unwrap();
+    assert!((f.iter().sum::<f64>() + 0.003).abs() < 1e-15);
+    let u = free.solve(&f).unwrap();
+    assert!(u[free.free_index(dof(r(4), Axis::Y)).unwrap()] < 0.0);
+    // A load on the fixed bottom row is refused; a zero one is harmless.
+    assert_eq!(
+        free.load_vector(&[(0, [0.0, -1.0])]).unwrap_err(),
+        bgdsl_codegen::fem::FemError::LoadOnFixedDof {
+            node: 0,
+            axis: Axis::Y
+        }
+    );
+    assert!(free.load_vector(&[(0, [0.0, 0.0])]).is_ok());
+    assert!(free.load_vector(&[(21, [0.0, 1.0])]).is_err());
+}

@@ -167,6 +167,13 @@ pub enum FemError {
         /// The number of free degrees of freedom.
         free_dofs: usize,
     },
+    /// A nonzero load on a fixed DOF: the support would absorb it silently.
+    LoadOnFixedDof {
+        /// The loaded node.
+        node: usize,
+        /// The fixed direction.
+        axis: Axis,
+    },
     /// A vector passed to a solve or product has the wrong length.
     LengthMismatch {
         /// The expected length.
@@ -310,6 +317,11 @@ impl fmt::Display for FemError {
                  {zero_modes} zero-energy (rigid-body) mode{} remain; add a support, e.g. \
                  `fix pad.bottom;`",
                 if *zero_modes == 1 { "" } else { "s" }
+            ),
+            LoadOnFixedDof { node, axis } => write!(
+                f,
+                "node {node} is loaded in {axis}, but that direction is fixed, so the load would \
+                 go straight into the support; load a free node or remove the support"
             ),
             LengthMismatch { expected, found } => write!(
                 f,

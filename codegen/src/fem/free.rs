@@ -7,8 +7,8 @@
 
 use nalgebra::DMatrix;
 
-use super::assembly::Body;
-use super::error::FemError;
+use super::assembly::{Body, dof};
+use super::error::{Axis, FemError};
 use super::ldl::EnvelopeLdl;
 use super::supports::Supports;
 
@@ -131,6 +131,31 @@ impl FreeSystem {
         let mut u = f.to_vec();
         self.ldl.solve_mut(&mut u);
         Ok(u)
+    }
+
+    /// The free-DOF load vector of nodal forces `(node, [fx, fy])`; forces on one node add up.
+    ///
+    /// A nonzero component on a fixed DOF is an error ([`FemError::LoadOnFixedDof`]) rather
+    /// than silently dropped; a zero component there is fine (e.g. a vertical load on a node
+    /// held only in x).
+    pub fn load_vector(&self, loads: &[(usize, [f64; 2])]) -> Result<Vec<f64>, FemError> {
+        let mut f = vec![0.0; self.free.len()];
+        for &(node, force) in loads {
+            if node >= self.nodes {
+                return Err(FemError::NodeOutOfRange {
+                    node,
+                    nodes: self.nodes,
+                });
+            }
+            for (axis, value) in [(Axis::X, force[0]), (Axis::Y, force[1])] {
+                match self.free_index(dof(node, axis)) {
+                    Some(k) => f[k] += value,
+                    None if value != 0.0 => return Err(FemError::LoadOnFixedDof { node, axis }),
+                    None => {}
+                }
+            }
+        }
+        Ok(f)
     }
 
     /// The lumped mass diagonal with a point mass `m` at every node, in each free direction.
