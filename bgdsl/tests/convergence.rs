@@ -129,3 +129,75 @@ fn rodas4_error_falls_with_rtol() {
         assert!(errs[errs.len() - 1] < 1e-7);
     }
 }
+
+/// `x' = -x + sin t`, `x(0) = 1`: non-autonomous, with the closed form
+/// `x = (sin t - cos t) / 2 + (3/2) e^{-t}`.
+fn forced_decay() -> common::TestSystem {
+    common::TestSystem {
+        kinds: vec![bgdsl::StateKind::Displacement],
+        rows: vec![0],
+        cols: vec![0],
+        f: Box::new(|t, x, dx| dx[0] = -x[0] + t.sin()),
+        jac: Box::new(|_, _, v| v[0] = -1.0),
+        linear: true,
+        autonomous: false,
+        x0: vec![1.0],
+    }
+}
+
+#[test]
+fn methods_follow_a_time_dependent_load() {
+    let sys = forced_decay();
+    let exact = |t: f64| vec![0.5 * (t.sin() - t.cos()) + 1.5 * (-t).exp()];
+    let opts = Options {
+        rtol: 1e-8,
+        atol: 1e-10,
+        h: Some(0.01),
+        ..Options::default()
+    };
+    for (method, tol) in [
+        (Method::Rk4, 1e-9),
+        (Method::Dopri5, 1e-7),
+        (Method::Rodas4, 1e-7),
+        (Method::Trapezoid, 1e-4),
+        (Method::Midpoint, 1e-4),
+    ] {
+        let (samples, stats) = run(&sys, method, Grid::new(0.0, 0.1, 50), &opts).unwrap();
+        let err = relative_error(&samples, exact);
+        println!("{method} on x' = -x + sin t: error {err:.2e}, {stats:?}");
+        assert!(err < tol, "{method}: error {err}");
+    }
+}
+
+/// Van der Pol with eps = 1 (mildly nonlinear): the Newton path of the implicit methods.
+#[test]
+fn implicit_methods_converge_at_order_2_on_a_nonlinear_problem() {
+    let sys = common::van_der_pol(1.0);
+    let tight = Options {
+        rtol: 1e-12,
+        atol: 1e-12,
+        ..Options::default()
+    };
+    let grid = Grid::new(0.0, 0.1, 10);
+    let (reference, _) = run(&sys, Method::Rodas4, grid, &tight).unwrap();
+    for method in [Method::Trapezoid, Method::Midpoint] {
+        let hs: Vec<f64> = (0..4).map(|j| 0.02 / f64::powi(2.0, j)).collect();
+        let errs: Vec<f64> = hs
+            .iter()
+            .map(|&h| {
+                let opts = Options {
+                    h: Some(h),
+                    rtol: 1e-10,
+                    atol: 1e-12,
+                    ..Options::default()
+                };
+                let (samples, _) = run(&sys, method, grid, &opts).unwrap();
+                let k = |t: f64| reference[(t / 0.1).round() as usize].1.clone();
+                relative_error(&samples, k)
+            })
+            .collect();
+        let p = slope(&hs, &errs);
+        println!("{method} on van der pol (eps = 1): errors {errs:?}, slope {p:.3}");
+        assert!((p - 2.0).abs() <= 0.3, "{method}: slope {p}");
+    }
+}

@@ -117,7 +117,12 @@ pub(crate) fn split_interval(dt: f64, h: f64) -> (usize, f64) {
     // below saturates, and max_steps style limits belong to the caller.
     let m = m as usize;
     let last = dt - (m - 1) as f64 * h;
-    (m, last)
+    // When h divides dt up to rounding, use h itself, so that one factorization serves all.
+    if (last - h).abs() <= 8.0 * f64::EPSILON * dt {
+        (m, h)
+    } else {
+        (m, last)
+    }
 }
 
 /// Runs a fixed-step method over the grid, calling `on_sample` at every output time.
@@ -363,5 +368,21 @@ pub(crate) fn hermite(
         out[i] = (1.0 - s) * x0[i]
             + s * x1[i]
             + s * (s - 1.0) * ((1.0 - 2.0 * s) * d + (s - 1.0) * h * f0[i] + s * h * f1[i]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_interval;
+
+    #[test]
+    fn intervals_split_into_regular_steps_and_one_short_step() {
+        assert_eq!(split_interval(0.1, 0.1), (1, 0.1));
+        assert_eq!(split_interval(0.1, 0.5), (1, 0.1));
+        // 0.1 / 0.01 is 10 up to rounding: ten equal steps, not eleven.
+        assert_eq!(split_interval(0.1, 0.01), (10, 0.01));
+        let (m, last) = split_interval(0.1, 0.03);
+        assert_eq!(m, 4);
+        assert!((last - 0.01).abs() < 1e-15);
     }
 }
