@@ -109,3 +109,18 @@ fn dopri5_on_van_der_pol_finishes_or_fails_cleanly() {
         }
     }
 }
+
+#[test]
+fn rodas4_robertson_with_per_state_atol() {
+    // y2 stays below 4e-5: it gets its own, smaller absolute tolerance.
+    let atol = [1e-8, 1e-12, 1e-8];
+    let opts = Options {
+        rtol: 1e-6,
+        atol_per_state: Some(&atol),
+        ..Options::default()
+    };
+    let (x, stats) = final_state(&robertson(), Method::Rodas4, 40.0, &opts).unwrap();
+    let err = componentwise(&x, &ROBER_REF);
+    println!("robertson rodas4 rtol 1e-6, per-state atol: error {err:.2e}, {stats:?}");
+    assert!(err < 1e-4, "error {err}");
+}
