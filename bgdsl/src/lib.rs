@@ -13,6 +13,7 @@
 pub use bgdsl_macro::model;
 
 pub mod integrate;
+pub mod math;
 pub mod system;
 
 pub use system::{StateKind, System};

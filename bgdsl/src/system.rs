@@ -89,3 +89,32 @@ pub trait System {
         None
     }
 }
+
+/// Views a slice as a fixed-size array: the bridge from [`System`]'s slices to a generated
+/// scene's arrays.
+///
+/// # Panics
+/// When the length is not `N` (a programmer error: the caller passed a wrong-sized buffer).
+#[inline]
+#[track_caller]
+pub fn array<const N: usize>(s: &[f64]) -> &[f64; N] {
+    match s.try_into() {
+        Ok(a) => a,
+        Err(_) => panic!(
+            "bgdsl: slice of length {} where the scene needs {}",
+            s.len(),
+            N
+        ),
+    }
+}
+
+/// Views a mutable slice as a fixed-size array; see [`array`].
+#[inline]
+#[track_caller]
+pub fn array_mut<const N: usize>(s: &mut [f64]) -> &mut [f64; N] {
+    let len = s.len();
+    match s.try_into() {
+        Ok(a) => a,
+        Err(_) => panic!("bgdsl: slice of length {} where the scene needs {}", len, N),
+    }
+}

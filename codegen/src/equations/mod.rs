@@ -1,3 +1,7 @@
 //! Equations: from the causal bond graph to explicit state equations in an expression DAG.
 
+mod build;
 pub mod dag;
+pub mod solve;
+
+pub use build::{InputInfo, SceneEquations, StateInfo, StateKind, build};

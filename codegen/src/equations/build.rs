@@ -1,0 +1,555 @@
+//! Derivation of one scene's state equations from the causal bond graph.
+//!
+//! Every bond has an effort and a flow unknown; the element at the effort-setting end of a
+//! bond defines its effort, the other end its flow. Definitions are resolved in dependency
+//! order; a cycle is an algebraic loop, solved exactly when linear. Storage in derivative
+//! causality contributes the time derivative of its input, which makes the state derivatives
+//! implicit; that linear system is solved the same way. States whose derivative is
+//! identically zero (storage behind a zero-flow support) are replaced by their constant
+//! value. The result is explicit: `dx = f(t, x, u)` with outputs, energy, powers and the
+//! sparse Jacobian, all nodes of one DAG.
+
+use super::dag::{Dag, Id, Node};
+use super::solve::{SolveError, components, solve_affine};
+use crate::causality::Causality;
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::sema::expr::{Scope, lower};
+use crate::sema::model::*;
+use crate::syntax::ast::{ElementKind, Expr};
+use std::collections::HashMap;
+
+/// Displacement (C) or momentum (I).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateKind {
+    Displacement,
+    Momentum,
+}
+
+#[derive(Clone, Debug)]
+pub struct StateInfo {
+    pub name: String,
+    pub kind: StateKind,
+    pub element: ElemId,
+    pub initial: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct InputInfo {
+    pub name: String,
+    pub element: ElemId,
+}
+
+/// One scene's explicit equations.
+#[derive(Clone, Debug)]
+pub struct SceneEquations {
+    pub model: String,
+    pub scene: String,
+    pub dag: Dag,
+    pub states: Vec<StateInfo>,
+    pub inputs: Vec<InputInfo>,
+    /// `dx_i/dt`, one root per state.
+    pub derivative: Vec<Id>,
+    /// Declared outputs, in order.
+    pub outputs: Vec<(String, Id)>,
+    /// Stored energy.
+    pub energy: Id,
+    /// Power delivered by all sources.
+    pub source_power: Id,
+    /// Power dissipated by all resistors.
+    pub dissipation: Id,
+    /// Structural nonzeros of `df_i/dx_j`, sorted by row then column.
+    pub jacobian: Vec<(usize, usize, Id)>,
+    /// Structural nonzeros of `df_i/du_k`.
+    pub input_jacobian: Vec<(usize, usize, Id)>,
+    /// `f` is affine in `x` and `u` with constant coefficients.
+    pub linear: bool,
+    /// `f` does not depend on `t`.
+    pub autonomous: bool,
+    pub horizon: Option<f64>,
+    pub sample: Option<f64>,
+}
+
+struct Builder<'m> {
+    model: &'m Model,
+    causality: &'m Causality,
+    scene: &'m Scene,
+    dag: Dag,
+    nb: usize,
+    defs: Vec<Option<Id>>,
+    states: Vec<StateInfo>,
+    inputs: Vec<InputInfo>,
+    dx: Vec<Id>,
+    /// Per storage element, its energy variable (`q` or `p`) as an expression.
+    state_expr: HashMap<ElemId, Id>,
+    energy_terms: Vec<Id>,
+    /// Storage in derivative causality: the expression to differentiate in time.
+    ddt_targets: Vec<(ElemId, Id)>,
+}
+
+impl Builder<'_> {
+    fn e(&mut self, b: BondId) -> Id {
+        self.dag.var(2 * b)
+    }
+
+    fn f(&mut self, b: BondId) -> Id {
+        self.dag.var(2 * b + 1)
+    }
+
+    fn define(&mut self, var: usize, value: Id) -> Result<(), Diagnostic> {
+        if self.defs[var].replace(value).is_some() {
+            let b = &self.model.bonds[var / 2];
+            return Err(Diagnostic::new(b.span, "internal error: a bond variable was defined twice; please report this model"));
+        }
+        Ok(())
+    }
+
+    fn lower_local(&mut self, expr: &Expr, local: &str, value: Id, what: &str) -> Result<Id, Diagnostic> {
+        let locals = [(local, value)];
+        let scope = Scope { params: &self.scene.params, locals: &locals, time: false, context: what };
+        lower(&mut self.dag, expr, &scope)
+    }
+
+    fn source(&mut self, elem: ElemId, s: &Source) -> Result<Id, Diagnostic> {
+        Ok(match s {
+            Source::Input => {
+                let k = self.inputs.len();
+                self.inputs.push(InputInfo { name: self.model.elements[elem].name.clone(), element: elem });
+                self.dag.input(k)
+            }
+            Source::Expr(e) => {
+                let scope = Scope { params: &self.scene.params, locals: &[], time: true, context: "a source" };
+                lower(&mut self.dag, e, &scope)?
+            }
+        })
+    }
+
+    fn element(&mut self, i: ElemId) -> Result<(), Diagnostic> {
+        let model = self.model;
+        let el = &model.elements[i];
+        let law = &self.scene.laws[i];
+        let c = self.causality;
+        match el.kind {
+            ElementKind::Se | ElementKind::Sf => {
+                let b = el.bonds[0];
+                let src = match law {
+                    Law::Effort(s) | Law::Flow(s) => s.clone(),
+                    _ => return Ok(()),
+                };
+                let v = self.source(i, &src)?;
+                if el.kind == ElementKind::Se { self.define(2 * b, v) } else { self.define(2 * b + 1, v) }
+            }
+            ElementKind::C | ElementKind::I => self.storage(i),
+            ElementKind::R => {
+                let b = el.bonds[0];
+                let s = model.bonds[b].sign_at(i);
+                let sgn = self.dag.constant(s);
+                let (e, f) = (self.e(b), self.f(b));
+                let f_in = self.dag.mul(sgn, f);
+                if c.sets_effort(model, b, i) {
+                    let v = match law {
+                        Law::R(Resistor::Linear(r)) => {
+                            let r = self.dag.constant(*r);
+                            self.dag.mul(r, f_in)
+                        }
+                        Law::R(Resistor::Effort(x)) => self.lower_local(x, "f", f_in, "a resistor law")?,
+                        _ => return Ok(()),
+                    };
+                    self.define(2 * b, v)
+                } else {
+                    let g = match law {
+                        Law::R(Resistor::Linear(r)) => {
+                            let r = self.dag.constant(*r);
+                            self.dag.div(e, r)
+                        }
+                        Law::R(Resistor::Flow(x)) => self.lower_local(x, "e", e, "a resistor law")?,
+                        _ => return Ok(()),
+                    };
+                    let v = self.dag.mul(sgn, g);
+                    self.define(2 * b + 1, v)
+                }
+            }
+            ElementKind::Zero | ElementKind::One => {
+                let zero = el.kind == ElementKind::Zero;
+                // The strong bond: at a 0 it does not get its effort from the junction, at a
+                // 1 it does.
+                let strong = el.bonds.iter().copied().find(|&b| c.sets_effort(model, b, i) != zero);
+                let Some(k) = strong else { return Ok(()) };
+                let sk = model.bonds[k].sign_at(i);
+                let mut terms = Vec::new();
+                for &b in &el.bonds {
+                    if b == k {
+                        continue;
+                    }
+                    let sb = self.dag.constant(-sk * model.bonds[b].sign_at(i));
+                    if zero {
+                        let ek = self.e(k);
+                        self.define(2 * b, ek)?;
+                        let fb = self.f(b);
+                        terms.push(self.dag.mul(sb, fb));
+                    } else {
+                        let fk = self.f(k);
+                        self.define(2 * b + 1, fk)?;
+                        let eb = self.e(b);
+                        terms.push(self.dag.mul(sb, eb));
+                    }
+                }
+                let sum = self.dag.sum(terms);
+                if zero { self.define(2 * k + 1, sum) } else { self.define(2 * k, sum) }
+            }
+            ElementKind::Tf | ElementKind::Gy => {
+                let (b1, b2) = match el.bonds[..] {
+                    [a, b] if model.bonds[a].to == i => (a, b),
+                    [a, b] => (b, a),
+                    _ => return Ok(()),
+                };
+                let n = match law {
+                    Law::Tf(n) | Law::Gy(n) => *n,
+                    _ => return Ok(()),
+                };
+                let nn = self.dag.constant(n);
+                let (e1, f1, e2, f2) = (self.e(b1), self.f(b1), self.e(b2), self.f(b2));
+                let sets1 = c.sets_effort(model, b1, i);
+                if el.kind == ElementKind::Tf {
+                    // e1 = n e2, f2 = n f1
+                    if sets1 {
+                        let v = self.dag.mul(nn, e2);
+                        self.define(2 * b1, v)?;
+                        let w = self.dag.mul(nn, f1);
+                        self.define(2 * b2 + 1, w)
+                    } else {
+                        let v = self.dag.div(e1, nn);
+                        self.define(2 * b2, v)?;
+                        let w = self.dag.div(f2, nn);
+                        self.define(2 * b1 + 1, w)
+                    }
+                } else if sets1 {
+                    // e1 = r f2, e2 = r f1
+                    let v = self.dag.mul(nn, f2);
+                    self.define(2 * b1, v)?;
+                    let w = self.dag.mul(nn, f1);
+                    self.define(2 * b2, w)
+                } else {
+                    let v = self.dag.div(e1, nn);
+                    self.define(2 * b2 + 1, v)?;
+                    let w = self.dag.div(e2, nn);
+                    self.define(2 * b1 + 1, w)
+                }
+            }
+        }
+    }
+
+    fn storage(&mut self, i: ElemId) -> Result<(), Diagnostic> {
+        let model = self.model;
+        let el = &model.elements[i];
+        let b = el.bonds[0];
+        let is_c = el.kind == ElementKind::C;
+        let s = model.bonds[b].sign_at(i);
+        let sgn = self.dag.constant(s);
+        let (e, f) = (self.e(b), self.f(b));
+        let Law::Storage(law) = &self.scene.laws[i] else { return Ok(()) };
+        if self.causality.is_integral(i) {
+            let k = self.states.len();
+            let x = self.dag.state(k);
+            let initial = self.scene.init[i].unwrap_or(0.0);
+            let suffix = if is_c { "q" } else { "p" };
+            self.states.push(StateInfo { name: format!("{}.{suffix}", el.name), kind: if is_c { StateKind::Displacement } else { StateKind::Momentum }, element: i, initial });
+            self.state_expr.insert(i, x);
+            // The port variable is dH/dx; for a linear law, modulus * x.
+            let (port, energy) = match law {
+                Storage::Linear { modulus } => {
+                    let m = self.dag.constant(*modulus);
+                    let half = self.dag.constant(0.5 * modulus);
+                    let x2 = self.dag.powi(x, 2);
+                    (self.dag.mul(m, x), self.dag.mul(half, x2))
+                }
+                Storage::Energy(h) => {
+                    let what = format!("the stored energy of {} `{}`", el.kind.keyword(), el.name);
+                    let hx = self.lower_local(h, suffix, x, &what)?;
+                    (self.dag.diff(hx, x), hx)
+                }
+            };
+            self.energy_terms.push(energy);
+            if is_c {
+                self.define(2 * b, port)?;
+                let dq = self.dag.mul(sgn, f);
+                self.dx.push(dq);
+            } else {
+                let fv = self.dag.mul(sgn, port);
+                self.define(2 * b + 1, fv)?;
+                self.dx.push(e);
+            }
+        } else {
+            // Derivative causality: the energy variable follows its input (q = e / k for a C,
+            // p = f_in / k for an I), so the port variable is that input's time derivative,
+            // left as an unknown until every state derivative is known.
+            let Storage::Linear { modulus } = law else { return Ok(()) };
+            let inv = self.dag.constant(1.0 / modulus);
+            let d = self.ddt_targets.len();
+            let ddt = self.dag.var(2 * self.nb + d);
+            let input = if is_c { e } else { self.dag.mul(sgn, f) };
+            self.ddt_targets.push((i, input));
+            let x = self.dag.mul(inv, input);
+            self.state_expr.insert(i, x);
+            let half = self.dag.constant(0.5 / modulus);
+            let in2 = self.dag.powi(input, 2);
+            let energy = self.dag.mul(half, in2);
+            self.energy_terms.push(energy);
+            let rate = self.dag.mul(inv, ddt);
+            if is_c {
+                let v = self.dag.mul(sgn, rate);
+                self.define(2 * b + 1, v)?;
+            } else {
+                self.define(2 * b, rate)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The elements a set of bond unknowns touches, for loop messages.
+    fn loop_message(&self, vars: &[usize]) -> Diagnostic {
+        let m = self.model;
+        let mut els: Vec<ElemId> = Vec::new();
+        for &v in vars {
+            let b = &m.bonds[v / 2];
+            for e in [b.from, b.to] {
+                if !matches!(m.elements[e].kind, ElementKind::Zero | ElementKind::One) && !els.contains(&e) {
+                    els.push(e);
+                }
+            }
+        }
+        let first = els.iter().copied().find(|&e| m.elements[e].kind == ElementKind::R).or(els.first().copied()).unwrap_or(0);
+        let names: Vec<String> = els.iter().map(|&e| format!("{} `{}`", m.elements[e].kind.keyword(), m.elements[e].name)).collect();
+        Diagnostic::new(m.elements[first].span, format!("nonlinear algebraic loop through {}: it cannot be solved at compile time; make the resistors in the loop linear, or add a storage element (C or I) that breaks the loop", names.join(", ")))
+    }
+
+    /// Resolves every bond unknown into an expression of states, inputs, time and the
+    /// derivative unknowns.
+    fn resolve(&mut self) -> Result<HashMap<Id, Id>, Diagnostic> {
+        let n = 2 * self.nb;
+        let mut defs = Vec::with_capacity(n);
+        for v in 0..n {
+            match self.defs[v] {
+                Some(d) => defs.push(d),
+                None => {
+                    let b = &self.model.bonds[v / 2];
+                    return Err(Diagnostic::new(b.span, "internal error: a bond variable has no definition; please report this model"));
+                }
+            }
+        }
+        let deps: Vec<Vec<usize>> = defs.iter().map(|&d| self.dag.vars_of(d).into_iter().map(|v| v as usize).filter(|&v| v < n).collect()).collect();
+        let mut resolved: HashMap<Id, Id> = HashMap::new();
+        for comp in components(&deps) {
+            let cyclic = comp.len() > 1 || deps[comp[0]].contains(&comp[0]);
+            let subst = self.dag.substitute_all(&comp.iter().map(|&v| defs[v]).collect::<Vec<_>>(), &resolved);
+            if !cyclic {
+                let leaf = self.dag.var(comp[0]);
+                resolved.insert(leaf, subst[0]);
+                continue;
+            }
+            let unknowns: Vec<Id> = comp.iter().map(|&v| self.dag.var(v)).collect();
+            match solve_affine(&mut self.dag, &unknowns, &subst) {
+                Ok(sol) => {
+                    for (u, s) in unknowns.into_iter().zip(sol) {
+                        resolved.insert(u, s);
+                    }
+                }
+                Err(SolveError::Nonlinear(_)) => return Err(self.loop_message(&comp)),
+                Err(SolveError::Singular) => {
+                    let mut d = self.loop_message(&comp);
+                    d.message = format!("singular algebraic loop: {}", d.message.split(": ").nth(0).unwrap_or("").replace("nonlinear algebraic loop through ", "the loop through ") + " has no unique solution; check the resistor values and bond directions");
+                    return Err(d);
+                }
+            }
+        }
+        Ok(resolved)
+    }
+}
+
+/// Builds the explicit equations of one scene.
+pub fn build(model: &Model, causality: &Causality, scene: &Scene) -> Result<SceneEquations, Diagnostics> {
+    build_inner(model, causality, scene).map_err(Diagnostics::from)
+}
+
+fn build_inner(model: &Model, causality: &Causality, scene: &Scene) -> Result<SceneEquations, Diagnostic> {
+    let nb = model.bonds.len();
+    let mut b = Builder { model, causality, scene, dag: Dag::new(), nb, defs: vec![None; 2 * nb], states: Vec::new(), inputs: Vec::new(), dx: Vec::new(), state_expr: HashMap::new(), energy_terms: Vec::new(), ddt_targets: Vec::new() };
+    for i in 0..model.elements.len() {
+        b.element(i)?;
+    }
+    let resolved = b.resolve()?;
+
+    // Powers, outputs and energy in terms of the bond unknowns, resolved with them.
+    let mut source_terms = Vec::new();
+    let mut diss_terms = Vec::new();
+    for (i, el) in model.elements.iter().enumerate() {
+        let Some(&bond) = el.bonds.first() else { continue };
+        let s = model.bonds[bond].sign_at(i);
+        let (e, f) = (b.e(bond), b.f(bond));
+        let ef = b.dag.mul(e, f);
+        let sc = b.dag.constant(s);
+        let p_in = b.dag.mul(sc, ef);
+        match el.kind {
+            ElementKind::Se | ElementKind::Sf => source_terms.push(b.dag.neg(p_in)),
+            ElementKind::R => diss_terms.push(p_in),
+            _ => {}
+        }
+    }
+    let source_power = b.dag.sum(source_terms);
+    let dissipation = b.dag.sum(diss_terms);
+    let energy = {
+        let t = std::mem::take(&mut b.energy_terms);
+        b.dag.sum(t)
+    };
+    let mut out_roots = Vec::new();
+    for o in &model.outputs {
+        let id = match o.kind {
+            OutputKind::Energy => energy,
+            OutputKind::Power => source_power,
+            OutputKind::Dissipation => dissipation,
+            OutputKind::Effort(el) | OutputKind::Flow(el) | OutputKind::ElementPower(el) => {
+                let e = &model.elements[el];
+                let bond = e.bonds[0];
+                let s = model.bonds[bond].sign_at(el);
+                let is_source = matches!(e.kind, ElementKind::Se | ElementKind::Sf);
+                // Flows and powers are reported into the element, out of a source; a
+                // junction's own variable is the same on all its bonds.
+                let dir = if is_source { -s } else if matches!(e.kind, ElementKind::Zero | ElementKind::One) { 1.0 } else { s };
+                let d = b.dag.constant(dir);
+                let (ev, fv) = (b.e(bond), b.f(bond));
+                let dir_f = if matches!(e.kind, ElementKind::One) { b.dag.mul(d, fv) } else { b.dag.mul(d, fv) };
+                match o.kind {
+                    OutputKind::Effort(_) => ev,
+                    OutputKind::Flow(_) => dir_f,
+                    _ => b.dag.mul(ev, dir_f),
+                }
+            }
+            OutputKind::State(el) => b.state_expr[&el],
+        };
+        out_roots.push(id);
+    }
+
+    let mut roots: Vec<Id> = b.dx.clone();
+    let nx = roots.len();
+    roots.extend(b.ddt_targets.iter().map(|t| t.1));
+    let nd = b.ddt_targets.len();
+    roots.extend([energy, source_power, dissipation]);
+    roots.extend(out_roots.iter().copied());
+    let mut roots = b.dag.substitute_all(&roots, &resolved);
+
+    // Derivative causality: replace each d/dt(target) by its chain rule in the unknown state
+    // derivatives, then solve dx = f(x, dx) for dx.
+    if nd > 0 {
+        let dx_leaf: Vec<Id> = (0..nx).map(|i| b.dag.var(2 * nb + nd + i)).collect();
+        let mut ddt_map = HashMap::new();
+        for d in 0..nd {
+            let target = roots[nx + d];
+            let (elem, _) = b.ddt_targets[d];
+            let el = &model.elements[elem];
+            if b.dag.depends_on(target, |n| matches!(n, Node::Input(_))) {
+                return Err(Diagnostic::new(el.span, format!("{} `{}` is in derivative causality and follows an input, whose time derivative is unknown: drive it through a resistor, or make the input a time function", el.kind.keyword(), el.name)));
+            }
+            if b.dag.depends_on(target, |n| matches!(n, Node::Var(_))) {
+                return Err(Diagnostic::new(el.span, format!("{} `{}` is in derivative causality and depends on another dependent storage element: merge the storage elements by hand", el.kind.keyword(), el.name)));
+            }
+            let t = b.dag.time();
+            let mut terms = vec![b.dag.diff(target, t)];
+            for i in 0..nx {
+                let xi = b.dag.state(i);
+                let g = b.dag.diff(target, xi);
+                terms.push(b.dag.mul(g, dx_leaf[i]));
+            }
+            let rate = b.dag.sum(terms);
+            let leaf = b.dag.var(2 * nb + d);
+            ddt_map.insert(leaf, rate);
+        }
+        roots = b.dag.substitute_all(&roots, &ddt_map);
+        let defs: Vec<Id> = roots[..nx].to_vec();
+        let sol = solve_affine(&mut b.dag, &dx_leaf, &defs).map_err(|_| {
+            let el = &model.elements[b.ddt_targets[0].0];
+            Diagnostic::new(el.span, format!("{} `{}` is in derivative causality, and the state equations it makes cannot be solved (a nonlinear or singular dependency): give the dependent storage a resistive path", el.kind.keyword(), el.name))
+        })?;
+        let map: HashMap<Id, Id> = dx_leaf.iter().copied().zip(sol).collect();
+        roots = b.dag.substitute_all(&roots, &map);
+    }
+
+    // States held constant (zero derivative) become constants.
+    let mut states = std::mem::take(&mut b.states);
+    loop {
+        let dead: Vec<usize> = (0..states.len()).filter(|&i| b.dag.as_const(roots[i]) == Some(0.0)).collect();
+        if dead.is_empty() {
+            break;
+        }
+        let mut map = HashMap::new();
+        let mut keep = Vec::new();
+        for i in 0..states.len() {
+            let leaf = b.dag.state(i);
+            if dead.contains(&i) {
+                map.insert(leaf, b.dag.constant(states[i].initial));
+            } else {
+                let j = keep.len();
+                keep.push(i);
+                map.insert(leaf, b.dag.state(j));
+            }
+        }
+        // Substitution is simultaneous (the map applies to the original leaves only), so
+        // renumbering states downwards cannot capture a renamed leaf.
+        let r2 = b.dag.substitute_all(&roots, &map);
+        let new_states: Vec<StateInfo> = keep.iter().map(|&i| states[i].clone()).collect();
+        let mut new_roots: Vec<Id> = keep.iter().map(|&i| r2[i]).collect();
+        new_roots.extend_from_slice(&r2[states.len()..]);
+        roots = new_roots;
+        states = new_states;
+    }
+    let nx = states.len();
+    let derivative = roots[..nx].to_vec();
+    let rest = &roots[nx + nd..];
+    let (energy, source_power, dissipation) = (rest[0], rest[1], rest[2]);
+    let outputs: Vec<(String, Id)> = model.outputs.iter().map(|o| o.name.clone()).zip(rest[3..].iter().copied()).collect();
+    if roots.iter().any(|&r| b.dag.depends_on(r, |n| matches!(n, Node::Var(_)))) {
+        return Err(Diagnostic::new(model.span, "internal error: an unknown survived equation solving; please report this model"));
+    }
+
+    let mut dag = b.dag;
+    let mut jacobian = Vec::new();
+    for j in 0..nx {
+        let xj = dag.state(j);
+        let col = dag.diff_all(&derivative, xj);
+        for (i, &d) in col.iter().enumerate() {
+            if dag.as_const(d) != Some(0.0) {
+                jacobian.push((i, j, d));
+            }
+        }
+    }
+    jacobian.sort_by_key(|&(i, j, _)| (i, j));
+    let mut input_jacobian = Vec::new();
+    for k in 0..b.inputs.len() {
+        let uk = dag.input(k);
+        let col = dag.diff_all(&derivative, uk);
+        for (i, &d) in col.iter().enumerate() {
+            if dag.as_const(d) != Some(0.0) {
+                input_jacobian.push((i, k, d));
+            }
+        }
+    }
+    input_jacobian.sort_by_key(|&(i, j, _)| (i, j));
+    let linear = jacobian.iter().chain(&input_jacobian).all(|&(_, _, d)| dag.as_const(d).is_some());
+    let autonomous = !derivative.iter().any(|&d| dag.depends_on(d, |n| matches!(n, Node::Time)));
+    Ok(SceneEquations {
+        model: model.name.clone(),
+        scene: scene.name.clone(),
+        dag,
+        states,
+        inputs: b.inputs,
+        derivative,
+        outputs,
+        energy,
+        source_power,
+        dissipation,
+        jacobian,
+        input_jacobian,
+        linear,
+        autonomous,
+        horizon: scene.horizon,
+        sample: scene.sample,
+    })
+}
