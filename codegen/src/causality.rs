@@ -48,7 +48,11 @@ impl Causality {
 }
 
 fn end_of(bond: &Bond, elem: ElemId) -> End {
-    if bond.from == elem { End::From } else { End::To }
+    if bond.from == elem {
+        End::From
+    } else {
+        End::To
+    }
 }
 
 struct Scap<'m> {
@@ -72,7 +76,13 @@ impl Scap<'_> {
     }
 
     /// Sets whether `elem` sets the effort on `b`.
-    fn set_at(&mut self, b: BondId, elem: ElemId, elem_sets_effort: bool, origin: ElemId) -> Result<bool, Diagnostic> {
+    fn set_at(
+        &mut self,
+        b: BondId,
+        elem: ElemId,
+        elem_sets_effort: bool,
+        origin: ElemId,
+    ) -> Result<bool, Diagnostic> {
         let end = end_of(&self.model.bonds[b], elem);
         self.set(b, if elem_sets_effort { end } else { end.flip() }, origin)
     }
@@ -111,11 +121,30 @@ impl Scap<'_> {
         let m = self.model;
         let jn = &m.elements[j];
         let var = if effort { "effort" } else { "flow" };
-        let names: Vec<String> = jn.bonds.iter().map(|&b| format!("`{}`", m.elements[self.origin[b]].name)).collect();
-        let mut d = Diagnostic::new(jn.span, format!("causal conflict at {}-junction `{}`: nothing determines its common {var}; every neighbour ({}) imposes the other variable", jn.kind.keyword(), jn.name, names.join(", ")));
+        let names: Vec<String> = jn
+            .bonds
+            .iter()
+            .map(|&b| format!("`{}`", m.elements[self.origin[b]].name))
+            .collect();
+        let mut d = Diagnostic::new(
+            jn.span,
+            format!(
+                "causal conflict at {}-junction `{}`: nothing determines its common {var}; every neighbour ({}) imposes the other variable",
+                jn.kind.keyword(),
+                jn.name,
+                names.join(", ")
+            ),
+        );
         if let Some(&b) = jn.bonds.first() {
             let o = &m.elements[self.origin[b]];
-            d = d.with_related(o.span, format!("{} `{}` is one of the elements in conflict", o.kind.keyword(), o.name));
+            d = d.with_related(
+                o.span,
+                format!(
+                    "{} `{}` is one of the elements in conflict",
+                    o.kind.keyword(),
+                    o.name
+                ),
+            );
         }
         d
     }
@@ -142,8 +171,16 @@ impl Scap<'_> {
                 // does not set it); at a 1-junction it brings the flow in (the junction sets
                 // its effort).
                 let strong_js = el.kind == ElementKind::One;
-                let strong: Vec<BondId> = bonds.iter().copied().filter(|&b| self.js(b, j) == Some(strong_js)).collect();
-                let open: Vec<BondId> = bonds.iter().copied().filter(|&b| self.js(b, j).is_none()).collect();
+                let strong: Vec<BondId> = bonds
+                    .iter()
+                    .copied()
+                    .filter(|&b| self.js(b, j) == Some(strong_js))
+                    .collect();
+                let open: Vec<BondId> = bonds
+                    .iter()
+                    .copied()
+                    .filter(|&b| self.js(b, j).is_none())
+                    .collect();
                 let effort = el.kind == ElementKind::Zero;
                 if strong.len() > 1 {
                     return Err(self.junction_conflict(j, strong[0], strong[1], effort));
@@ -154,7 +191,10 @@ impl Scap<'_> {
                         changed |= self.set_at(b, j, !strong_js, self.origin[s])?;
                     }
                 } else if let [b] = open[..] {
-                    let origin = bonds.iter().find(|&&x| x != b).map_or(j, |&x| self.origin[x]);
+                    let origin = bonds
+                        .iter()
+                        .find(|&&x| x != b)
+                        .map_or(j, |&x| self.origin[x]);
                     changed |= self.set_at(b, j, strong_js, origin)?;
                 } else if open.is_empty() {
                     return Err(self.undetermined(j, effort));
@@ -169,7 +209,9 @@ impl Scap<'_> {
                 match (self.js(a, j), self.js(b, j)) {
                     (Some(x), None) => self.set_at(b, j, if same { x } else { !x }, self.origin[a]),
                     (None, Some(y)) => self.set_at(a, j, if same { y } else { !y }, self.origin[b]),
-                    (Some(x), Some(y)) if (x == y) != same => Err(self.conflict(self.origin[a], self.origin[b], b)),
+                    (Some(x), Some(y)) if (x == y) != same => {
+                        Err(self.conflict(self.origin[a], self.origin[b], b))
+                    }
                     _ => Ok(false),
                 }
             }
@@ -181,7 +223,11 @@ impl Scap<'_> {
 /// Assigns causality to every bond of a checked model.
 pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
     let nb = model.bonds.len();
-    let mut s = Scap { model, effort_by: vec![None; nb], origin: vec![0; nb] };
+    let mut s = Scap {
+        model,
+        effort_by: vec![None; nb],
+        origin: vec![0; nb],
+    };
     let run = |s: &mut Scap| -> Result<(), Diagnostic> {
         let els = &model.elements;
         // 1. Sources.
@@ -227,7 +273,10 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
     };
     run(&mut s).map_err(Diagnostics::from)?;
     let effort_by: Vec<End> = s.effort_by.iter().map(|e| e.unwrap_or(End::From)).collect();
-    let mut c = Causality { effort_by, derivative: Vec::new() };
+    let mut c = Causality {
+        effort_by,
+        derivative: Vec::new(),
+    };
     let mut diags = Diagnostics::default();
     for (i, el) in model.elements.iter().enumerate() {
         let Some(&b) = el.bonds.first() else { continue };
@@ -239,7 +288,11 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
                     continue;
                 }
                 c.derivative.push(i);
-                if model.scenes.iter().any(|sc| matches!(sc.laws[i], Law::Storage(Storage::Energy(_)))) {
+                if model
+                    .scenes
+                    .iter()
+                    .any(|sc| matches!(sc.laws[i], Law::Storage(Storage::Energy(_))))
+                {
                     let driver = &model.elements[s.origin[b]];
                     diags.push(
                         Diagnostic::new(el.span, format!("{} `{}` is in derivative causality ({} `{}` fixes its {}), and its law is nonlinear, so it cannot be eliminated: give it a linear law, or put a resistor between it and `{}`", el.kind.keyword(), el.name, driver.kind.keyword(), driver.name, if el.kind == ElementKind::C { "effort" } else { "flow" }, driver.name))
@@ -250,13 +303,22 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
             ElementKind::R => {
                 for sc in &model.scenes {
                     let problem = match (&sc.laws[i], sets_effort) {
-                        (Law::R(Resistor::Effort(_)), false) => Some("its law `e: ...` needs the flow as input, but the graph gives it the effort (conductance causality); write the law as `f: ...` in terms of `e`"),
-                        (Law::R(Resistor::Flow(_)), true) => Some("its law `f: ...` needs the effort as input, but the graph gives it the flow (resistance causality); write the law as `e: ...` in terms of `f`"),
-                        (Law::R(Resistor::Linear(r)), false) if *r == 0.0 => Some("its resistance is 0 in conductance causality (f = e / 0); give it a positive resistance or remove it"),
+                        (Law::R(Resistor::Effort(_)), false) => Some(
+                            "its law `e: ...` needs the flow as input, but the graph gives it the effort (conductance causality); write the law as `f: ...` in terms of `e`",
+                        ),
+                        (Law::R(Resistor::Flow(_)), true) => Some(
+                            "its law `f: ...` needs the effort as input, but the graph gives it the flow (resistance causality); write the law as `e: ...` in terms of `f`",
+                        ),
+                        (Law::R(Resistor::Linear(r)), false) if *r == 0.0 => Some(
+                            "its resistance is 0 in conductance causality (f = e / 0); give it a positive resistance or remove it",
+                        ),
                         _ => None,
                     };
                     if let Some(p) = problem {
-                        diags.error(el.span, format!("R `{}` in scene `{}`: {p}", el.name, sc.name));
+                        diags.error(
+                            el.span,
+                            format!("R `{}` in scene `{}`: {p}", el.name, sc.name),
+                        );
                         break;
                     }
                 }
@@ -281,7 +343,15 @@ pub fn dump(model: &Model, c: &Causality) -> String {
             End::From => f,
             End::To => t,
         };
-        out.push_str(&format!("bond {:>2}: {} {} {arrow} {} {}   (effort set by {})\n", i + 1, f.kind.keyword(), f.name, t.kind.keyword(), t.name, setter.name));
+        out.push_str(&format!(
+            "bond {:>2}: {} {} {arrow} {} {}   (effort set by {})\n",
+            i + 1,
+            f.kind.keyword(),
+            f.name,
+            t.kind.keyword(),
+            t.name,
+            setter.name
+        ));
     }
     for (i, el) in model.elements.iter().enumerate() {
         let note = match el.kind {

@@ -45,7 +45,11 @@ pub struct Diagnostic {
 
 impl Diagnostic {
     pub fn new(span: Span, message: impl Into<String>) -> Self {
-        Diagnostic { span, message: message.into(), related: Vec::new() }
+        Diagnostic {
+            span,
+            message: message.into(),
+            related: Vec::new(),
+        }
     }
 
     /// Adds a second location, e.g. the other element of a causal conflict.
@@ -80,7 +84,11 @@ impl Diagnostics {
 
     /// `Ok(value)` when nothing was reported, else every collected error.
     pub fn finish<T>(self, value: T) -> Result<T, Diagnostics> {
-        if self.errors.is_empty() { Ok(value) } else { Err(self) }
+        if self.errors.is_empty() {
+            Ok(value)
+        } else {
+            Err(self)
+        }
     }
 }
 
@@ -102,8 +110,16 @@ impl SourceFile {
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> Self {
         let text = text.into();
         let mut line_starts = vec![0];
-        line_starts.extend(text.char_indices().filter(|&(_, c)| c == '\n').map(|(i, _)| i + 1));
-        SourceFile { name: name.into(), text, line_starts }
+        line_starts.extend(
+            text.char_indices()
+                .filter(|&(_, c)| c == '\n')
+                .map(|(i, _)| i + 1),
+        );
+        SourceFile {
+            name: name.into(),
+            text,
+            line_starts,
+        }
     }
 
     /// 1-based line and column (in characters) of a byte offset.
@@ -114,7 +130,10 @@ impl SourceFile {
             Err(i) => i - 1,
         };
         let start = self.line_starts[line];
-        let col = self.text.get(start..offset).map_or(offset - start, |s| s.chars().count());
+        let col = self
+            .text
+            .get(start..offset)
+            .map_or(offset - start, |s| s.chars().count());
         (line + 1, col + 1)
     }
 
@@ -136,7 +155,11 @@ impl SourceFile {
     pub fn render(&self, diags: &Diagnostics) -> String {
         let mut out = String::new();
         for d in &diags.errors {
-            out.push_str(&format!("{}: error: {}\n", self.location(d.span), d.message));
+            out.push_str(&format!(
+                "{}: error: {}\n",
+                self.location(d.span),
+                d.message
+            ));
             for (span, msg) in &d.related {
                 out.push_str(&format!("{}: note: {}\n", self.location(*span), msg));
             }

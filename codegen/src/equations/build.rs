@@ -98,14 +98,28 @@ impl Builder<'_> {
     fn define(&mut self, var: usize, value: Id) -> Result<(), Diagnostic> {
         if self.defs[var].replace(value).is_some() {
             let b = &self.model.bonds[var / 2];
-            return Err(Diagnostic::new(b.span, "internal error: a bond variable was defined twice; please report this model"));
+            return Err(Diagnostic::new(
+                b.span,
+                "internal error: a bond variable was defined twice; please report this model",
+            ));
         }
         Ok(())
     }
 
-    fn lower_local(&mut self, expr: &Expr, local: &str, value: Id, what: &str) -> Result<Id, Diagnostic> {
+    fn lower_local(
+        &mut self,
+        expr: &Expr,
+        local: &str,
+        value: Id,
+        what: &str,
+    ) -> Result<Id, Diagnostic> {
         let locals = [(local, value)];
-        let scope = Scope { params: &self.scene.params, locals: &locals, time: false, context: what };
+        let scope = Scope {
+            params: &self.scene.params,
+            locals: &locals,
+            time: false,
+            context: what,
+        };
         lower(&mut self.dag, expr, &scope)
     }
 
@@ -113,11 +127,19 @@ impl Builder<'_> {
         Ok(match s {
             Source::Input => {
                 let k = self.inputs.len();
-                self.inputs.push(InputInfo { name: self.model.elements[elem].name.clone(), element: elem });
+                self.inputs.push(InputInfo {
+                    name: self.model.elements[elem].name.clone(),
+                    element: elem,
+                });
                 self.dag.input(k)
             }
             Source::Expr(e) => {
-                let scope = Scope { params: &self.scene.params, locals: &[], time: true, context: "a source" };
+                let scope = Scope {
+                    params: &self.scene.params,
+                    locals: &[],
+                    time: true,
+                    context: "a source",
+                };
                 lower(&mut self.dag, e, &scope)?
             }
         })
@@ -136,7 +158,11 @@ impl Builder<'_> {
                     _ => return Ok(()),
                 };
                 let v = self.source(i, &src)?;
-                if el.kind == ElementKind::Se { self.define(2 * b, v) } else { self.define(2 * b + 1, v) }
+                if el.kind == ElementKind::Se {
+                    self.define(2 * b, v)
+                } else {
+                    self.define(2 * b + 1, v)
+                }
             }
             ElementKind::C | ElementKind::I => self.storage(i),
             ElementKind::R => {
@@ -151,7 +177,9 @@ impl Builder<'_> {
                             let r = self.dag.constant(*r);
                             self.dag.mul(r, f_in)
                         }
-                        Law::R(Resistor::Effort(x)) => self.lower_local(x, "f", f_in, "a resistor law")?,
+                        Law::R(Resistor::Effort(x)) => {
+                            self.lower_local(x, "f", f_in, "a resistor law")?
+                        }
                         _ => return Ok(()),
                     };
                     self.define(2 * b, v)
@@ -161,7 +189,9 @@ impl Builder<'_> {
                             let r = self.dag.constant(*r);
                             self.dag.div(e, r)
                         }
-                        Law::R(Resistor::Flow(x)) => self.lower_local(x, "e", e, "a resistor law")?,
+                        Law::R(Resistor::Flow(x)) => {
+                            self.lower_local(x, "e", e, "a resistor law")?
+                        }
                         _ => return Ok(()),
                     };
                     let v = self.dag.mul(sgn, g);
@@ -172,7 +202,11 @@ impl Builder<'_> {
                 let zero = el.kind == ElementKind::Zero;
                 // The strong bond: at a 0 it does not get its effort from the junction, at a
                 // 1 it does.
-                let strong = el.bonds.iter().copied().find(|&b| c.sets_effort(model, b, i) != zero);
+                let strong = el
+                    .bonds
+                    .iter()
+                    .copied()
+                    .find(|&b| c.sets_effort(model, b, i) != zero);
                 let Some(k) = strong else { return Ok(()) };
                 let sk = model.bonds[k].sign_at(i);
                 let mut terms = Vec::new();
@@ -194,7 +228,11 @@ impl Builder<'_> {
                     }
                 }
                 let sum = self.dag.sum(terms);
-                if zero { self.define(2 * k + 1, sum) } else { self.define(2 * k, sum) }
+                if zero {
+                    self.define(2 * k + 1, sum)
+                } else {
+                    self.define(2 * k, sum)
+                }
             }
             ElementKind::Tf | ElementKind::Gy => {
                 let (b1, b2) = match el.bonds[..] {
@@ -246,13 +284,24 @@ impl Builder<'_> {
         let s = model.bonds[b].sign_at(i);
         let sgn = self.dag.constant(s);
         let (e, f) = (self.e(b), self.f(b));
-        let Law::Storage(law) = &self.scene.laws[i] else { return Ok(()) };
+        let Law::Storage(law) = &self.scene.laws[i] else {
+            return Ok(());
+        };
         if self.causality.is_integral(i) {
             let k = self.states.len();
             let x = self.dag.state(k);
             let initial = self.scene.init[i].unwrap_or(0.0);
             let suffix = if is_c { "q" } else { "p" };
-            self.states.push(StateInfo { name: format!("{}.{suffix}", el.name), kind: if is_c { StateKind::Displacement } else { StateKind::Momentum }, element: i, initial });
+            self.states.push(StateInfo {
+                name: format!("{}.{suffix}", el.name),
+                kind: if is_c {
+                    StateKind::Displacement
+                } else {
+                    StateKind::Momentum
+                },
+                element: i,
+                initial,
+            });
             self.state_expr.insert(i, x);
             // The port variable is dH/dx; for a linear law, modulus * x.
             let (port, energy) = match law {
@@ -282,7 +331,9 @@ impl Builder<'_> {
             // Derivative causality: the energy variable follows its input (q = e / k for a C,
             // p = f_in / k for an I), so the port variable is that input's time derivative,
             // left as an unknown until every state derivative is known.
-            let Storage::Linear { modulus } = law else { return Ok(()) };
+            let Storage::Linear { modulus } = law else {
+                return Ok(());
+            };
             let inv = self.dag.constant(1.0 / modulus);
             let d = self.ddt_targets.len();
             let ddt = self.dag.var(2 * self.nb + d);
@@ -312,14 +363,30 @@ impl Builder<'_> {
         for &v in vars {
             let b = &m.bonds[v / 2];
             for e in [b.from, b.to] {
-                if !matches!(m.elements[e].kind, ElementKind::Zero | ElementKind::One) && !els.contains(&e) {
+                if !matches!(m.elements[e].kind, ElementKind::Zero | ElementKind::One)
+                    && !els.contains(&e)
+                {
                     els.push(e);
                 }
             }
         }
-        let first = els.iter().copied().find(|&e| m.elements[e].kind == ElementKind::R).or(els.first().copied()).unwrap_or(0);
-        let names: Vec<String> = els.iter().map(|&e| format!("{} `{}`", m.elements[e].kind.keyword(), m.elements[e].name)).collect();
-        Diagnostic::new(m.elements[first].span, format!("nonlinear algebraic loop through {}: it cannot be solved at compile time; make the resistors in the loop linear, or add a storage element (C or I) that breaks the loop", names.join(", ")))
+        let first = els
+            .iter()
+            .copied()
+            .find(|&e| m.elements[e].kind == ElementKind::R)
+            .or(els.first().copied())
+            .unwrap_or(0);
+        let names: Vec<String> = els
+            .iter()
+            .map(|&e| format!("{} `{}`", m.elements[e].kind.keyword(), m.elements[e].name))
+            .collect();
+        Diagnostic::new(
+            m.elements[first].span,
+            format!(
+                "nonlinear algebraic loop through {}: it cannot be solved at compile time; make the resistors in the loop linear, or add a storage element (C or I) that breaks the loop",
+                names.join(", ")
+            ),
+        )
     }
 
     /// Resolves every bond unknown into an expression of states, inputs, time and the
@@ -332,15 +399,31 @@ impl Builder<'_> {
                 Some(d) => defs.push(d),
                 None => {
                     let b = &self.model.bonds[v / 2];
-                    return Err(Diagnostic::new(b.span, "internal error: a bond variable has no definition; please report this model"));
+                    return Err(Diagnostic::new(
+                        b.span,
+                        "internal error: a bond variable has no definition; please report this model",
+                    ));
                 }
             }
         }
-        let deps: Vec<Vec<usize>> = defs.iter().map(|&d| self.dag.vars_of(d).into_iter().map(|v| v as usize).filter(|&v| v < n).collect()).collect();
+        let deps: Vec<Vec<usize>> = defs
+            .iter()
+            .map(|&d| {
+                self.dag
+                    .vars_of(d)
+                    .into_iter()
+                    .map(|v| v as usize)
+                    .filter(|&v| v < n)
+                    .collect()
+            })
+            .collect();
         let mut resolved: HashMap<Id, Id> = HashMap::new();
         for comp in components(&deps) {
             let cyclic = comp.len() > 1 || deps[comp[0]].contains(&comp[0]);
-            let subst = self.dag.substitute_all(&comp.iter().map(|&v| defs[v]).collect::<Vec<_>>(), &resolved);
+            let subst = self.dag.substitute_all(
+                &comp.iter().map(|&v| defs[v]).collect::<Vec<_>>(),
+                &resolved,
+            );
             if !cyclic {
                 let leaf = self.dag.var(comp[0]);
                 resolved.insert(leaf, subst[0]);
@@ -356,7 +439,15 @@ impl Builder<'_> {
                 Err(SolveError::Nonlinear(_)) => return Err(self.loop_message(&comp)),
                 Err(SolveError::Singular) => {
                     let mut d = self.loop_message(&comp);
-                    d.message = format!("singular algebraic loop: {}", d.message.split(": ").nth(0).unwrap_or("").replace("nonlinear algebraic loop through ", "the loop through ") + " has no unique solution; check the resistor values and bond directions");
+                    d.message = format!(
+                        "singular algebraic loop: {}",
+                        d.message
+                            .split(": ")
+                            .nth(0)
+                            .unwrap_or("")
+                            .replace("nonlinear algebraic loop through ", "the loop through ")
+                            + " has no unique solution; check the resistor values and bond directions"
+                    );
                     return Err(d);
                 }
             }
@@ -366,13 +457,34 @@ impl Builder<'_> {
 }
 
 /// Builds the explicit equations of one scene.
-pub fn build(model: &Model, causality: &Causality, scene: &Scene) -> Result<SceneEquations, Diagnostics> {
+pub fn build(
+    model: &Model,
+    causality: &Causality,
+    scene: &Scene,
+) -> Result<SceneEquations, Diagnostics> {
     build_inner(model, causality, scene).map_err(Diagnostics::from)
 }
 
-fn build_inner(model: &Model, causality: &Causality, scene: &Scene) -> Result<SceneEquations, Diagnostic> {
+fn build_inner(
+    model: &Model,
+    causality: &Causality,
+    scene: &Scene,
+) -> Result<SceneEquations, Diagnostic> {
     let nb = model.bonds.len();
-    let mut b = Builder { model, causality, scene, dag: Dag::new(), nb, defs: vec![None; 2 * nb], states: Vec::new(), inputs: Vec::new(), dx: Vec::new(), state_expr: HashMap::new(), energy_terms: Vec::new(), ddt_targets: Vec::new() };
+    let mut b = Builder {
+        model,
+        causality,
+        scene,
+        dag: Dag::new(),
+        nb,
+        defs: vec![None; 2 * nb],
+        states: Vec::new(),
+        inputs: Vec::new(),
+        dx: Vec::new(),
+        state_expr: HashMap::new(),
+        energy_terms: Vec::new(),
+        ddt_targets: Vec::new(),
+    };
     for i in 0..model.elements.len() {
         b.element(i)?;
     }
@@ -382,7 +494,9 @@ fn build_inner(model: &Model, causality: &Causality, scene: &Scene) -> Result<Sc
     let mut source_terms = Vec::new();
     let mut diss_terms = Vec::new();
     for (i, el) in model.elements.iter().enumerate() {
-        let Some(&bond) = el.bonds.first() else { continue };
+        let Some(&bond) = el.bonds.first() else {
+            continue;
+        };
         let s = model.bonds[bond].sign_at(i);
         let (e, f) = (b.e(bond), b.f(bond));
         let ef = b.dag.mul(e, f);
@@ -413,10 +527,16 @@ fn build_inner(model: &Model, causality: &Causality, scene: &Scene) -> Result<Sc
                 let is_source = matches!(e.kind, ElementKind::Se | ElementKind::Sf);
                 // Flows and powers are reported into the element, out of a source; a
                 // junction's own variable is the same on all its bonds.
-                let dir = if is_source { -s } else if matches!(e.kind, ElementKind::Zero | ElementKind::One) { 1.0 } else { s };
+                let dir = if is_source {
+                    -s
+                } else if matches!(e.kind, ElementKind::Zero | ElementKind::One) {
+                    1.0
+                } else {
+                    s
+                };
                 let d = b.dag.constant(dir);
                 let (ev, fv) = (b.e(bond), b.f(bond));
-                let dir_f = if matches!(e.kind, ElementKind::One) { b.dag.mul(d, fv) } else { b.dag.mul(d, fv) };
+                let dir_f = b.dag.mul(d, fv);
                 match o.kind {
                     OutputKind::Effort(_) => ev,
                     OutputKind::Flow(_) => dir_f,
@@ -446,10 +566,24 @@ fn build_inner(model: &Model, causality: &Causality, scene: &Scene) -> Result<Sc
             let (elem, _) = b.ddt_targets[d];
             let el = &model.elements[elem];
             if b.dag.depends_on(target, |n| matches!(n, Node::Input(_))) {
-                return Err(Diagnostic::new(el.span, format!("{} `{}` is in derivative causality and follows an input, whose time derivative is unknown: drive it through a resistor, or make the input a time function", el.kind.keyword(), el.name)));
+                return Err(Diagnostic::new(
+                    el.span,
+                    format!(
+                        "{} `{}` is in derivative causality and follows an input, whose time derivative is unknown: drive it through a resistor, or make the input a time function",
+                        el.kind.keyword(),
+                        el.name
+                    ),
+                ));
             }
             if b.dag.depends_on(target, |n| matches!(n, Node::Var(_))) {
-                return Err(Diagnostic::new(el.span, format!("{} `{}` is in derivative causality and depends on another dependent storage element: merge the storage elements by hand", el.kind.keyword(), el.name)));
+                return Err(Diagnostic::new(
+                    el.span,
+                    format!(
+                        "{} `{}` is in derivative causality and depends on another dependent storage element: merge the storage elements by hand",
+                        el.kind.keyword(),
+                        el.name
+                    ),
+                ));
             }
             let t = b.dag.time();
             let mut terms = vec![b.dag.diff(target, t)];
@@ -475,7 +609,9 @@ fn build_inner(model: &Model, causality: &Causality, scene: &Scene) -> Result<Sc
     // States held constant (zero derivative) become constants.
     let mut states = std::mem::take(&mut b.states);
     loop {
-        let dead: Vec<usize> = (0..states.len()).filter(|&i| b.dag.as_const(roots[i]) == Some(0.0)).collect();
+        let dead: Vec<usize> = (0..states.len())
+            .filter(|&i| b.dag.as_const(roots[i]) == Some(0.0))
+            .collect();
         if dead.is_empty() {
             break;
         }
@@ -504,9 +640,20 @@ fn build_inner(model: &Model, causality: &Causality, scene: &Scene) -> Result<Sc
     let derivative = roots[..nx].to_vec();
     let rest = &roots[nx + nd..];
     let (energy, source_power, dissipation) = (rest[0], rest[1], rest[2]);
-    let outputs: Vec<(String, Id)> = model.outputs.iter().map(|o| o.name.clone()).zip(rest[3..].iter().copied()).collect();
-    if roots.iter().any(|&r| b.dag.depends_on(r, |n| matches!(n, Node::Var(_)))) {
-        return Err(Diagnostic::new(model.span, "internal error: an unknown survived equation solving; please report this model"));
+    let outputs: Vec<(String, Id)> = model
+        .outputs
+        .iter()
+        .map(|o| o.name.clone())
+        .zip(rest[3..].iter().copied())
+        .collect();
+    if roots
+        .iter()
+        .any(|&r| b.dag.depends_on(r, |n| matches!(n, Node::Var(_))))
+    {
+        return Err(Diagnostic::new(
+            model.span,
+            "internal error: an unknown survived equation solving; please report this model",
+        ));
     }
 
     let mut dag = b.dag;
@@ -532,8 +679,13 @@ fn build_inner(model: &Model, causality: &Causality, scene: &Scene) -> Result<Sc
         }
     }
     input_jacobian.sort_by_key(|&(i, j, _)| (i, j));
-    let linear = jacobian.iter().chain(&input_jacobian).all(|&(_, _, d)| dag.as_const(d).is_some());
-    let autonomous = !derivative.iter().any(|&d| dag.depends_on(d, |n| matches!(n, Node::Time)));
+    let linear = jacobian
+        .iter()
+        .chain(&input_jacobian)
+        .all(|&(_, _, d)| dag.as_const(d).is_some());
+    let autonomous = !derivative
+        .iter()
+        .any(|&d| dag.depends_on(d, |n| matches!(n, Node::Time)));
     Ok(SceneEquations {
         model: model.name.clone(),
         scene: scene.name.clone(),

@@ -127,15 +127,26 @@ impl Node {
     /// The children of a node, in order.
     pub fn children(&self) -> impl Iterator<Item = Id> {
         let (a, b) = match *self {
-            Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => (None, None),
+            Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => {
+                (None, None)
+            }
             Node::Neg(a) | Node::Powi(a, _) | Node::Func(_, a) => (Some(a), None),
-            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) | Node::Max(a, b) | Node::Min(a, b) => (Some(a), Some(b)),
+            Node::Add(a, b)
+            | Node::Sub(a, b)
+            | Node::Mul(a, b)
+            | Node::Div(a, b)
+            | Node::Pow(a, b)
+            | Node::Max(a, b)
+            | Node::Min(a, b) => (Some(a), Some(b)),
         };
         a.into_iter().chain(b)
     }
 
     pub fn is_leaf(&self) -> bool {
-        matches!(self, Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_))
+        matches!(
+            self,
+            Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_)
+        )
     }
 }
 
@@ -376,7 +387,11 @@ impl Dag {
             1 => a,
             _ => {
                 let node = Node::Powi(a, n);
-                if self.all_const(&node) { self.fold(node) } else { self.intern(node) }
+                if self.all_const(&node) {
+                    self.fold(node)
+                } else {
+                    self.intern(node)
+                }
             }
         }
     }
@@ -389,12 +404,20 @@ impl Dag {
             return self.powi(a, e as i32);
         }
         let n = Node::Pow(a, b);
-        if self.all_const(&n) { self.fold(n) } else { self.intern(n) }
+        if self.all_const(&n) {
+            self.fold(n)
+        } else {
+            self.intern(n)
+        }
     }
 
     pub fn func(&mut self, f: Func, a: Id) -> Id {
         let n = Node::Func(f, a);
-        if self.all_const(&n) { self.fold(n) } else { self.intern(n) }
+        if self.all_const(&n) {
+            self.fold(n)
+        } else {
+            self.intern(n)
+        }
     }
 
     pub fn max(&mut self, a: Id, b: Id) -> Id {
@@ -402,7 +425,11 @@ impl Dag {
         if a == b {
             return a;
         }
-        if self.all_const(&n) { self.fold(n) } else { self.intern(n) }
+        if self.all_const(&n) {
+            self.fold(n)
+        } else {
+            self.intern(n)
+        }
     }
 
     pub fn min(&mut self, a: Id, b: Id) -> Id {
@@ -410,7 +437,11 @@ impl Dag {
         if a == b {
             return a;
         }
-        if self.all_const(&n) { self.fold(n) } else { self.intern(n) }
+        if self.all_const(&n) {
+            self.fold(n)
+        } else {
+            self.intern(n)
+        }
     }
 
     /// Sum of terms, skipping zeros (an empty sum is 0).
@@ -434,7 +465,9 @@ impl Dag {
     /// Substitutes into several roots sharing one memo table.
     pub fn substitute_all(&mut self, ids: &[Id], map: &HashMap<Id, Id>) -> Vec<Id> {
         let mut memo: HashMap<Id, Id> = HashMap::new();
-        ids.iter().map(|&id| self.subst_rec(id, map, &mut memo)).collect()
+        ids.iter()
+            .map(|&id| self.subst_rec(id, map, &mut memo))
+            .collect()
     }
 
     fn subst_rec(&mut self, id: Id, map: &HashMap<Id, Id>, memo: &mut HashMap<Id, Id>) -> Id {
@@ -484,7 +517,9 @@ impl Dag {
     /// Partial derivatives of several roots with respect to one leaf, sharing work.
     pub fn diff_all(&mut self, ids: &[Id], wrt: Id) -> Vec<Id> {
         let mut memo = HashMap::new();
-        ids.iter().map(|&id| self.diff_rec(id, wrt, &mut memo)).collect()
+        ids.iter()
+            .map(|&id| self.diff_rec(id, wrt, &mut memo))
+            .collect()
     }
 
     fn diff_rec(&mut self, id: Id, wrt: Id, memo: &mut HashMap<Id, Id>) -> Id {
@@ -496,7 +531,9 @@ impl Dag {
         }
         let n = self.node(id);
         let r = match n {
-            Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => self.constant(0.0),
+            Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => {
+                self.constant(0.0)
+            }
             Node::Neg(a) => {
                 let da = self.diff_rec(a, wrt, memo);
                 self.neg(da)
@@ -553,7 +590,11 @@ impl Dag {
             Node::Max(a, b) | Node::Min(a, b) => {
                 // Which branch is active: H(a - b) for max, H(b - a) for min.
                 let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
-                let diff = if matches!(n, Node::Max(..)) { self.sub(a, b) } else { self.sub(b, a) };
+                let diff = if matches!(n, Node::Max(..)) {
+                    self.sub(a, b)
+                } else {
+                    self.sub(b, a)
+                };
                 let h = self.func(Func::Step, diff);
                 let one = self.constant(1.0);
                 let hc = self.sub(one, h);
@@ -644,7 +685,11 @@ impl Dag {
         let mut vals = vec![0.0; max];
         for i in 0..max {
             let n = &self.nodes[i];
-            vals[i] = if n.is_leaf() && !matches!(n, Node::Const(_)) { leaf(n) } else { apply(n, |c| vals[c as usize]) };
+            vals[i] = if n.is_leaf() && !matches!(n, Node::Const(_)) {
+                leaf(n)
+            } else {
+                apply(n, |c| vals[c as usize])
+            };
         }
         roots.iter().map(|&r| vals[r as usize]).collect()
     }

@@ -24,7 +24,9 @@ pub fn solve_affine(dag: &mut Dag, unknowns: &[Id], defs: &[Id]) -> Result<Vec<I
     for (k, &g) in defs.iter().enumerate() {
         for (j, &u) in unknowns.iter().enumerate() {
             let c = dag.diff(g, u);
-            let Some(c) = dag.as_const(c) else { return Err(SolveError::Nonlinear(k)) };
+            let Some(c) = dag.as_const(c) else {
+                return Err(SolveError::Nonlinear(k));
+            };
             a[k][j] = f64::from(u8::from(k == j)) - c;
         }
     }
@@ -49,8 +51,14 @@ pub fn solve_affine(dag: &mut Dag, unknowns: &[Id], defs: &[Id]) -> Result<Vec<I
 /// Inverse by Gauss-Jordan elimination with partial pivoting; `None` when singular.
 fn invert(mut a: Vec<Vec<f64>>) -> Option<Vec<Vec<f64>>> {
     let n = a.len();
-    let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
-    let mut inv: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect()).collect();
+    let scale = a
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    let mut inv: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
+        .collect();
     for col in 0..n {
         let piv = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
         if a[piv][col].abs() <= 1e-13 * scale {
@@ -143,7 +151,15 @@ pub fn components(deps: &[Vec<usize>]) -> Vec<Vec<usize>> {
         }
     }
     let n = deps.len();
-    let mut t = T { deps, index: vec![None; n], low: vec![0; n], on: vec![false; n], stack: Vec::new(), next: 0, out: Vec::new() };
+    let mut t = T {
+        deps,
+        index: vec![None; n],
+        low: vec![0; n],
+        on: vec![false; n],
+        stack: Vec::new(),
+        next: 0,
+        out: Vec::new(),
+    };
     for v in 0..n {
         if t.index[v].is_none() {
             t.visit(v);

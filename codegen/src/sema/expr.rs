@@ -39,7 +39,10 @@ pub const FUNCTIONS: &[(&str, &str)] = &[
     ("pow", "pow(a, b)"),
     ("step", "step(t0) or step(a, t0): a * H(t - t0)"),
     ("ramp", "ramp(t0) or ramp(k, t0): k * max(0, t - t0)"),
-    ("pulse", "pulse(t0, t1) or pulse(a, t0, t1): a between t0 and t1"),
+    (
+        "pulse",
+        "pulse(t0, t1) or pulse(a, t0, t1): a between t0 and t1",
+    ),
 ];
 
 fn unary_func(name: &str) -> Option<Func> {
@@ -65,7 +68,15 @@ pub fn lower(dag: &mut Dag, e: &Expr, scope: &Scope) -> Result<Id, Diagnostic> {
         ExprKind::Number(v) => dag.constant(*v),
         ExprKind::Path(p) => {
             let Some(id) = p.single() else {
-                return Err(Diagnostic::new(p.span, format!("`{}` cannot be used in {}: only parameters{} are allowed", p.text(), scope.context, local_hint(scope))));
+                return Err(Diagnostic::new(
+                    p.span,
+                    format!(
+                        "`{}` cannot be used in {}: only parameters{} are allowed",
+                        p.text(),
+                        scope.context,
+                        local_hint(scope)
+                    ),
+                ));
             };
             let name = id.name.as_str();
             if let Some((_, node)) = scope.locals.iter().find(|(n, _)| *n == name) {
@@ -74,13 +85,23 @@ pub fn lower(dag: &mut Dag, e: &Expr, scope: &Scope) -> Result<Id, Diagnostic> {
                 dag.constant(*v)
             } else if name == "t" {
                 if !scope.time {
-                    return Err(Diagnostic::new(id.span, format!("time `t` cannot be used in {}", scope.context)));
+                    return Err(Diagnostic::new(
+                        id.span,
+                        format!("time `t` cannot be used in {}", scope.context),
+                    ));
                 }
                 dag.time()
             } else if name == "pi" {
                 dag.constant(std::f64::consts::PI)
             } else {
-                return Err(Diagnostic::new(id.span, format!("unknown name `{name}` in {}: declare it with `param {name} = ...;`{}", scope.context, local_hint(scope))));
+                return Err(Diagnostic::new(
+                    id.span,
+                    format!(
+                        "unknown name `{name}` in {}: declare it with `param {name} = ...;`{}",
+                        scope.context,
+                        local_hint(scope)
+                    ),
+                ));
             }
         }
         ExprKind::Neg(a) => {
@@ -99,7 +120,10 @@ pub fn lower(dag: &mut Dag, e: &Expr, scope: &Scope) -> Result<Id, Diagnostic> {
         }
         ExprKind::Call(path, args) => return lower_call(dag, e, path, args, scope),
         ExprKind::Vector(_) | ExprKind::Range(..) | ExprKind::Cells(..) => {
-            return Err(Diagnostic::new(e.span, format!("expected a scalar expression in {}", scope.context)));
+            return Err(Diagnostic::new(
+                e.span,
+                format!("expected a scalar expression in {}", scope.context),
+            ));
         }
     })
 }
@@ -109,30 +133,69 @@ fn local_hint(scope: &Scope) -> String {
     if scope.time {
         names.push("t");
     }
-    if names.is_empty() { String::new() } else { format!(" (here also {})", names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")) }
+    if names.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (here also {})",
+            names
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
 }
 
-fn lower_call(dag: &mut Dag, e: &Expr, path: &crate::syntax::ast::Path, args: &[Expr], scope: &Scope) -> Result<Id, Diagnostic> {
+fn lower_call(
+    dag: &mut Dag,
+    e: &Expr,
+    path: &crate::syntax::ast::Path,
+    args: &[Expr],
+    scope: &Scope,
+) -> Result<Id, Diagnostic> {
     let Some(fid) = path.single() else {
-        return Err(Diagnostic::new(path.span, format!("`{}(...)` is not a function of expressions", path.text())));
+        return Err(Diagnostic::new(
+            path.span,
+            format!("`{}(...)` is not a function of expressions", path.text()),
+        ));
     };
     let name = fid.name.as_str();
     let Some((_, signature)) = FUNCTIONS.iter().find(|(n, _)| *n == name) else {
         let known: Vec<&str> = FUNCTIONS.iter().map(|(n, _)| *n).collect();
-        return Err(Diagnostic::new(fid.span, format!("unknown function `{name}`: known functions are {}", known.join(", "))));
+        return Err(Diagnostic::new(
+            fid.span,
+            format!(
+                "unknown function `{name}`: known functions are {}",
+                known.join(", ")
+            ),
+        ));
     };
-    let arity_error = || Diagnostic::new(e.span, format!("wrong number of arguments to `{name}`: expected {signature}"));
+    let arity_error = || {
+        Diagnostic::new(
+            e.span,
+            format!("wrong number of arguments to `{name}`: expected {signature}"),
+        )
+    };
     let mut vals = Vec::with_capacity(args.len());
     for a in args {
         vals.push(lower(dag, a, scope)?);
     }
     if let Some(f) = unary_func(name) {
-        let [x] = vals[..] else { return Err(arity_error()) };
+        let [x] = vals[..] else {
+            return Err(arity_error());
+        };
         return Ok(dag.func(f, x));
     }
     let time_fn = matches!(name, "step" | "ramp" | "pulse");
     if time_fn && !scope.time {
-        return Err(Diagnostic::new(fid.span, format!("the time function `{name}` cannot be used in {}", scope.context)));
+        return Err(Diagnostic::new(
+            fid.span,
+            format!(
+                "the time function `{name}` cannot be used in {}",
+                scope.context
+            ),
+        ));
     }
     Ok(match (name, &vals[..]) {
         ("min", &[a, b]) => dag.min(a, b),

@@ -29,9 +29,22 @@ struct Decls<'a> {
 pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
     let mut diags = Diagnostics::default();
     let mut names: HashMap<&str, Span> = HashMap::new();
-    fn declare<'a>(names: &mut HashMap<&'a str, Span>, id: &'a ast::Ident, diags: &mut Diagnostics) -> bool {
+    fn declare<'a>(
+        names: &mut HashMap<&'a str, Span>,
+        id: &'a ast::Ident,
+        diags: &mut Diagnostics,
+    ) -> bool {
         if let Some(prev) = names.get(id.name.as_str()) {
-            diags.push(Diagnostic::new(id.span, format!("duplicate name `{}`: every parameter and element needs its own name", id.name)).with_related(*prev, format!("`{}` is first declared here", id.name)));
+            diags.push(
+                Diagnostic::new(
+                    id.span,
+                    format!(
+                        "duplicate name `{}`: every parameter and element needs its own name",
+                        id.name
+                    ),
+                )
+                .with_related(*prev, format!("`{}` is first declared here", id.name)),
+            );
             false
         } else {
             names.insert(&id.name, id.span);
@@ -39,7 +52,11 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         }
     }
 
-    let mut decls = Decls { params: Vec::new(), elements: Vec::new(), specs: Vec::new() };
+    let mut decls = Decls {
+        params: Vec::new(),
+        elements: Vec::new(),
+        specs: Vec::new(),
+    };
     let mut bonds_ast = Vec::new();
     let mut outputs_ast = Vec::new();
     let mut scenes_ast = Vec::new();
@@ -70,9 +87,27 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         }
     }
 
-    let mut elements: Vec<Element> = decls.elements.iter().map(|d| Element { name: d.name.name.clone(), span: d.name.span, kind: d.kind, bonds: Vec::new() }).collect();
-    let index: HashMap<&str, ElemId> = decls.elements.iter().enumerate().map(|(i, e)| (e.name.name.as_str(), i)).collect();
-    let param_names: Vec<&str> = decls.params.iter().map(|(id, _)| id.name.as_str()).collect();
+    let mut elements: Vec<Element> = decls
+        .elements
+        .iter()
+        .map(|d| Element {
+            name: d.name.name.clone(),
+            span: d.name.span,
+            kind: d.kind,
+            bonds: Vec::new(),
+        })
+        .collect();
+    let index: HashMap<&str, ElemId> = decls
+        .elements
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (e.name.name.as_str(), i))
+        .collect();
+    let param_names: Vec<&str> = decls
+        .params
+        .iter()
+        .map(|(id, _)| id.name.as_str())
+        .collect();
 
     let mut bonds = Vec::new();
     for b in &bonds_ast {
@@ -80,36 +115,69 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         let to = resolve_element(&b.to, &index, &param_names, &mut diags);
         if let (Some(from), Some(to)) = (from, to) {
             if from == to {
-                diags.error(b.span, format!("bond from `{}` to itself: a bond joins two different elements", elements[from].name));
+                diags.error(
+                    b.span,
+                    format!(
+                        "bond from `{}` to itself: a bond joins two different elements",
+                        elements[from].name
+                    ),
+                );
                 continue;
             }
             let id = bonds.len();
             elements[from].bonds.push(id);
             elements[to].bonds.push(id);
-            bonds.push(Bond { from, to, span: b.span });
+            bonds.push(Bond {
+                from,
+                to,
+                span: b.span,
+            });
         }
     }
     check_ports(&elements, &bonds, &mut diags);
 
-    let outputs = outputs_ast.iter().filter_map(|o| resolve_output(o, &elements, &index, &mut diags)).collect();
+    let outputs = outputs_ast
+        .iter()
+        .filter_map(|o| resolve_output(o, &elements, &index, &mut diags))
+        .collect();
 
     let base_params = eval_params(&decls.params, &HashMap::new(), &mut diags);
-    let base_horizon = horizon.and_then(|e| positive_const(e, &base_params, "the horizon", &mut diags));
-    let base_sample = sample.and_then(|e| positive_const(e, &base_params, "the output step", &mut diags));
+    let base_horizon =
+        horizon.and_then(|e| positive_const(e, &base_params, "the horizon", &mut diags));
+    let base_sample =
+        sample.and_then(|e| positive_const(e, &base_params, "the output step", &mut diags));
     let mut base_init = vec![None; elements.len()];
     for a in &inits {
-        set_init(a, &elements, &index, &base_params, &mut base_init, &mut diags);
+        set_init(
+            a,
+            &elements,
+            &index,
+            &base_params,
+            &mut base_init,
+            &mut diags,
+        );
     }
 
     let mut scenes = Vec::new();
     if scenes_ast.is_empty() {
         let laws = build_laws(&elements, &decls.specs, &base_params, &mut diags);
-        scenes.push(Scene { name: "nominal".into(), span: m.name.span, params: base_params.clone(), laws, init: base_init.clone(), horizon: base_horizon, sample: base_sample });
+        scenes.push(Scene {
+            name: "nominal".into(),
+            span: m.name.span,
+            params: base_params.clone(),
+            laws,
+            init: base_init.clone(),
+            horizon: base_horizon,
+            sample: base_sample,
+        });
     }
     let mut scene_names: HashMap<&str, Span> = HashMap::new();
     for s in &scenes_ast {
         if let Some(prev) = scene_names.insert(&s.name.name, s.name.span) {
-            diags.push(Diagnostic::new(s.name.span, format!("duplicate scene `{}`", s.name.name)).with_related(prev, "first declared here"));
+            diags.push(
+                Diagnostic::new(s.name.span, format!("duplicate scene `{}`", s.name.name))
+                    .with_related(prev, "first declared here"),
+            );
             continue;
         }
         let mut scene_diags = Diagnostics::default();
@@ -119,10 +187,25 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         let mut scene_inits = Vec::new();
         for item in &s.items {
             match item {
-                ast::SceneItem::Set(a) => apply_override(a, &decls, &index, &mut overrides, &mut specs, &mut scene_diags),
+                ast::SceneItem::Set(a) => apply_override(
+                    a,
+                    &decls,
+                    &index,
+                    &mut overrides,
+                    &mut specs,
+                    &mut scene_diags,
+                ),
                 ast::SceneItem::Init(a) => scene_inits.push(a),
-                ast::SceneItem::Horizon(e) => horizon = Some(e.clone()).and_then(|e| positive_const(&e, &base_params, "the horizon", &mut scene_diags)),
-                ast::SceneItem::Sample(e) => sample = Some(e.clone()).and_then(|e| positive_const(&e, &base_params, "the output step", &mut scene_diags)),
+                ast::SceneItem::Horizon(e) => {
+                    horizon = Some(e.clone()).and_then(|e| {
+                        positive_const(&e, &base_params, "the horizon", &mut scene_diags)
+                    })
+                }
+                ast::SceneItem::Sample(e) => {
+                    sample = Some(e.clone()).and_then(|e| {
+                        positive_const(&e, &base_params, "the output step", &mut scene_diags)
+                    })
+                }
             }
         }
         let params = eval_params(&decls.params, &overrides, &mut scene_diags);
@@ -135,46 +218,100 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         }
         let laws = build_laws(&elements, &specs, &params, &mut scene_diags);
         diags.extend(scene_diags);
-        scenes.push(Scene { name: s.name.name.clone(), span: s.name.span, params, laws, init, horizon, sample });
+        scenes.push(Scene {
+            name: s.name.name.clone(),
+            span: s.name.span,
+            params,
+            laws,
+            init,
+            horizon,
+            sample,
+        });
     }
     dedup(&mut diags);
-    diags.finish(Model { name: m.name.name.clone(), span: m.name.span, elements, bonds, outputs, scenes })
+    diags.finish(Model {
+        name: m.name.name.clone(),
+        span: m.name.span,
+        elements,
+        bonds,
+        outputs,
+        scenes,
+    })
 }
 
 /// The same error found once per scene is reported once.
 fn dedup(diags: &mut Diagnostics) {
     let mut seen = std::collections::HashSet::new();
-    diags.errors.retain(|d| seen.insert((format!("{:?}", d.span), d.message.clone())));
+    diags
+        .errors
+        .retain(|d| seen.insert((format!("{:?}", d.span), d.message.clone())));
 }
 
 fn element_spec(el: &ast::ElementDecl, diags: &mut Diagnostics) -> Option<Spec> {
     let allowed = allowed_fields(el.kind);
     let mut specs: Vec<Spec> = Vec::new();
     if let Some(v) = &el.value {
-        specs.push(Spec { key: None, value: v.clone() });
+        specs.push(Spec {
+            key: None,
+            value: v.clone(),
+        });
     }
     for f in &el.fields {
         if !allowed.contains(&f.name.name.as_str()) {
-            diags.error(f.name.span, unknown_field_message(el.kind, &el.name.name, &f.name.name));
+            diags.error(
+                f.name.span,
+                unknown_field_message(el.kind, &el.name.name, &f.name.name),
+            );
             continue;
         }
-        specs.push(Spec { key: Some(f.name.clone()), value: Value::Expr(f.value.clone()) });
+        specs.push(Spec {
+            key: Some(f.name.clone()),
+            value: Value::Expr(f.value.clone()),
+        });
     }
     let is_junction = matches!(el.kind, ElementKind::Zero | ElementKind::One);
     if is_junction {
         if let Some(s) = specs.first() {
-            diags.error(s.value.span(), format!("a {}-junction takes no value: write `{} {};`", el.kind.keyword(), el.kind.keyword(), el.name.name));
+            diags.error(
+                s.value.span(),
+                format!(
+                    "a {}-junction takes no value: write `{} {};`",
+                    el.kind.keyword(),
+                    el.kind.keyword(),
+                    el.name.name
+                ),
+            );
         }
         return None;
     }
     match specs.len() {
         0 => {
-            diags.error(el.name.span, format!("{} `{}` needs a value: {}", el.kind.keyword(), el.name.name, value_hint(el.kind, &el.name.name)));
+            diags.error(
+                el.name.span,
+                format!(
+                    "{} `{}` needs a value: {}",
+                    el.kind.keyword(),
+                    el.name.name,
+                    value_hint(el.kind, &el.name.name)
+                ),
+            );
             None
         }
         1 => specs.pop(),
         _ => {
-            diags.error(specs[1].value.span(), format!("{} `{}` is given more than one law: keep exactly one of `= value`, {}", el.kind.keyword(), el.name.name, allowed.iter().map(|f| format!("`{f}:`")).collect::<Vec<_>>().join(", ")));
+            diags.error(
+                specs[1].value.span(),
+                format!(
+                    "{} `{}` is given more than one law: keep exactly one of `= value`, {}",
+                    el.kind.keyword(),
+                    el.name.name,
+                    allowed
+                        .iter()
+                        .map(|f| format!("`{f}:`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            );
             None
         }
     }
@@ -197,35 +334,66 @@ fn unknown_field_message(kind: ElementKind, name: &str, field: &str) -> String {
     if allowed.is_empty() {
         format!("unknown field `{field}`: a junction has no fields")
     } else {
-        format!("unknown field `{field}` of {} `{name}`: expected one of {}", kind.keyword(), allowed.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", "))
+        format!(
+            "unknown field `{field}` of {} `{name}`: expected one of {}",
+            kind.keyword(),
+            allowed
+                .iter()
+                .map(|f| format!("`{f}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
     }
 }
 
 fn value_hint(kind: ElementKind, name: &str) -> String {
     match kind {
-        ElementKind::C => format!("`C {name} = compliance;`, `C {name} {{ stiffness: k }};` or `C {name} {{ H: 0.5 * k * q^2 }};`"),
+        ElementKind::C => format!(
+            "`C {name} = compliance;`, `C {name} {{ stiffness: k }};` or `C {name} {{ H: 0.5 * k * q^2 }};`"
+        ),
         ElementKind::I => format!("`I {name} = mass;` or `I {name} {{ H: p^2 / (2 * m) }};`"),
-        ElementKind::R => format!("`R {name} = resistance;`, `R {name} {{ e: b * tanh(f) }};` or `R {name} {{ f: e / r }};`"),
+        ElementKind::R => format!(
+            "`R {name} = resistance;`, `R {name} {{ e: b * tanh(f) }};` or `R {name} {{ f: e / r }};`"
+        ),
         ElementKind::Tf => format!("`TF {name} = ratio;`"),
         ElementKind::Gy => format!("`GY {name} = ratio;`"),
-        ElementKind::Se => format!("`Se {name} = effort;`, a time function such as `step(1.0, 0.5)`, or `input`"),
+        ElementKind::Se => {
+            format!("`Se {name} = effort;`, a time function such as `step(1.0, 0.5)`, or `input`")
+        }
         ElementKind::Sf => format!("`Sf {name} = flow;`, a time function, or `input`"),
         ElementKind::Zero | ElementKind::One => String::new(),
     }
 }
 
-fn resolve_element(p: &ast::Path, index: &HashMap<&str, ElemId>, params: &[&str], diags: &mut Diagnostics) -> Option<ElemId> {
+fn resolve_element(
+    p: &ast::Path,
+    index: &HashMap<&str, ElemId>,
+    params: &[&str],
+    diags: &mut Diagnostics,
+) -> Option<ElemId> {
     let Some(id) = p.single() else {
-        diags.error(p.span, format!("`{}` is not an element name: a bond joins two elements by name", p.text()));
+        diags.error(
+            p.span,
+            format!(
+                "`{}` is not an element name: a bond joins two elements by name",
+                p.text()
+            ),
+        );
         return None;
     };
     if let Some(&e) = index.get(id.name.as_str()) {
         return Some(e);
     }
     let msg = if params.contains(&id.name.as_str()) {
-        format!("`{}` is a parameter, not an element: a bond joins two elements", id.name)
+        format!(
+            "`{}` is a parameter, not an element: a bond joins two elements",
+            id.name
+        )
     } else {
-        let mut m = format!("bond to an undefined name `{}`: declare the element first (e.g. `C {} = 1.0;`)", id.name, id.name);
+        let mut m = format!(
+            "bond to an undefined name `{}`: declare the element first (e.g. `C {} = 1.0;`)",
+            id.name, id.name
+        );
         if let Some(s) = suggest(&id.name, index.keys().copied()) {
             m.push_str(&format!(", or did you mean `{s}`?"));
         }
@@ -237,7 +405,11 @@ fn resolve_element(p: &ast::Path, index: &HashMap<&str, ElemId>, params: &[&str]
 
 /// The closest name within a small edit distance, for "did you mean" hints.
 pub fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    candidates.map(|c| (edit_distance(name, c), c)).filter(|(d, c)| *d <= 2.min(c.len().max(1))).min().map(|(_, c)| c)
+    candidates
+        .map(|c| (edit_distance(name, c), c))
+        .filter(|(d, c)| *d <= 2.min(c.len().max(1)))
+        .min()
+        .map(|(_, c)| c)
 }
 
 fn edit_distance(a: &str, b: &str) -> usize {
@@ -248,7 +420,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
         row[0] = i + 1;
         for j in 0..b.len() {
             let cur = row[j + 1];
-            row[j + 1] = (prev + usize::from(ca != b[j])).min(row[j] + 1).min(cur + 1);
+            row[j + 1] = (prev + usize::from(ca != b[j]))
+                .min(row[j] + 1)
+                .min(cur + 1);
             prev = cur;
         }
     }
@@ -259,7 +433,11 @@ fn check_ports(elements: &[Element], bonds: &[Bond], diags: &mut Diagnostics) {
     for (i, el) in elements.iter().enumerate() {
         let n = el.bonds.len();
         match el.kind {
-            ElementKind::Se | ElementKind::Sf | ElementKind::C | ElementKind::I | ElementKind::R => {
+            ElementKind::Se
+            | ElementKind::Sf
+            | ElementKind::C
+            | ElementKind::I
+            | ElementKind::R => {
                 if n != 1 {
                     diags.error(el.span, format!("{} `{}` has {n} bonds: a one-port element has exactly one; join several bonds through a 0- or 1-junction", el.kind.keyword(), el.name));
                 }
@@ -272,14 +450,27 @@ fn check_ports(elements: &[Element], bonds: &[Bond], diags: &mut Diagnostics) {
             }
             ElementKind::Zero | ElementKind::One => {
                 if n < 2 {
-                    diags.error(el.span, format!("{}-junction `{}` has {n} bond{}: a junction joins at least two bonds", el.kind.keyword(), el.name, if n == 1 { "" } else { "s" }));
+                    diags.error(
+                        el.span,
+                        format!(
+                            "{}-junction `{}` has {n} bond{}: a junction joins at least two bonds",
+                            el.kind.keyword(),
+                            el.name,
+                            if n == 1 { "" } else { "s" }
+                        ),
+                    );
                 }
             }
         }
     }
 }
 
-fn resolve_output(o: &ast::OutputItem, elements: &[Element], index: &HashMap<&str, ElemId>, diags: &mut Diagnostics) -> Option<Output> {
+fn resolve_output(
+    o: &ast::OutputItem,
+    elements: &[Element],
+    index: &HashMap<&str, ElemId>,
+    diags: &mut Diagnostics,
+) -> Option<Output> {
     let ast::OutputItem::Path(p) = o;
     let name = p.text();
     let kind = if let Some(id) = p.single() {
@@ -289,8 +480,12 @@ fn resolve_output(o: &ast::OutputItem, elements: &[Element], index: &HashMap<&st
             "dissipation" => OutputKind::Dissipation,
             other => {
                 let msg = match index.get(other) {
-                    Some(_) => format!("output `{other}` needs a variable: `{other}.e`, `{other}.f`, `{other}.q`, `{other}.p` or `{other}.power`"),
-                    None => format!("unknown output `{other}`: expected `energy`, `power`, `dissipation` or ELEMENT.VARIABLE"),
+                    Some(_) => format!(
+                        "output `{other}` needs a variable: `{other}.e`, `{other}.f`, `{other}.q`, `{other}.p` or `{other}.power`"
+                    ),
+                    None => format!(
+                        "unknown output `{other}`: expected `energy`, `power`, `dissipation` or ELEMENT.VARIABLE"
+                    ),
                 };
                 diags.error(id.span, msg);
                 return None;
@@ -317,7 +512,14 @@ fn resolve_output(o: &ast::OutputItem, elements: &[Element], index: &HashMap<&st
                     ElementKind::I => ", `p`",
                     _ => "",
                 };
-                diags.error(var.span, format!("{} `{}` has no variable `{v}`: expected `e`, `f`{state} or `power`", k.keyword(), el.name));
+                diags.error(
+                    var.span,
+                    format!(
+                        "{} `{}` has no variable `{v}`: expected `e`, `f`{state} or `power`",
+                        k.keyword(),
+                        el.name
+                    ),
+                );
                 return None;
             }
         }
@@ -325,14 +527,25 @@ fn resolve_output(o: &ast::OutputItem, elements: &[Element], index: &HashMap<&st
         diags.error(p.span, format!("cannot output `{name}`: expected `energy`, `power`, `dissipation` or ELEMENT.VARIABLE"));
         return None;
     };
-    Some(Output { name, kind, span: p.span })
+    Some(Output {
+        name,
+        kind,
+        span: p.span,
+    })
 }
 
-fn eval_params(params: &[(&ast::Ident, &ast::Expr)], overrides: &HashMap<String, &ast::Expr>, diags: &mut Diagnostics) -> HashMap<String, f64> {
+fn eval_params(
+    params: &[(&ast::Ident, &ast::Expr)],
+    overrides: &HashMap<String, &ast::Expr>,
+    diags: &mut Diagnostics,
+) -> HashMap<String, f64> {
     let mut env = HashMap::new();
     for (id, e) in params {
         let e = overrides.get(&id.name).copied().unwrap_or(*e);
-        let ctx = format!("parameter `{}` (parameters are constants of earlier parameters)", id.name);
+        let ctx = format!(
+            "parameter `{}` (parameters are constants of earlier parameters)",
+            id.name
+        );
         match const_value(e, &env, &ctx) {
             Ok(v) => {
                 env.insert(id.name.clone(), v);
@@ -347,18 +560,38 @@ fn eval_params(params: &[(&ast::Ident, &ast::Expr)], overrides: &HashMap<String,
 }
 
 /// Evaluates a constant expression (numbers and parameters).
-pub fn const_value(e: &ast::Expr, params: &HashMap<String, f64>, context: &str) -> Result<f64, Diagnostic> {
+pub fn const_value(
+    e: &ast::Expr,
+    params: &HashMap<String, f64>,
+    context: &str,
+) -> Result<f64, Diagnostic> {
     let mut dag = Dag::new();
-    let scope = Scope { params, locals: &[], time: false, context };
+    let scope = Scope {
+        params,
+        locals: &[],
+        time: false,
+        context,
+    };
     let id = lower(&mut dag, e, &scope)?;
     match dag.as_const(id) {
         Some(v) if v.is_finite() => Ok(v),
-        Some(v) => Err(Diagnostic::new(e.span, format!("{context} evaluates to {v}: it must be a finite number"))),
-        None => Err(Diagnostic::new(e.span, format!("{context} must be a constant"))),
+        Some(v) => Err(Diagnostic::new(
+            e.span,
+            format!("{context} evaluates to {v}: it must be a finite number"),
+        )),
+        None => Err(Diagnostic::new(
+            e.span,
+            format!("{context} must be a constant"),
+        )),
     }
 }
 
-fn positive_const(e: &ast::Expr, params: &HashMap<String, f64>, what: &str, diags: &mut Diagnostics) -> Option<f64> {
+fn positive_const(
+    e: &ast::Expr,
+    params: &HashMap<String, f64>,
+    what: &str,
+    diags: &mut Diagnostics,
+) -> Option<f64> {
     match const_value(e, params, what) {
         Ok(v) if v > 0.0 => Some(v),
         Ok(v) => {
@@ -372,18 +605,40 @@ fn positive_const(e: &ast::Expr, params: &HashMap<String, f64>, what: &str, diag
     }
 }
 
-fn set_init(a: &ast::Assign, elements: &[Element], index: &HashMap<&str, ElemId>, params: &HashMap<String, f64>, init: &mut [Option<f64>], diags: &mut Diagnostics) {
+fn set_init(
+    a: &ast::Assign,
+    elements: &[Element],
+    index: &HashMap<&str, ElemId>,
+    params: &HashMap<String, f64>,
+    init: &mut [Option<f64>],
+    diags: &mut Diagnostics,
+) {
     let Some((el, var)) = a.target.pair() else {
-        diags.error(a.target.span, "an initial condition is written `init C.q = value;` or `init I.p = value;`");
+        diags.error(
+            a.target.span,
+            "an initial condition is written `init C.q = value;` or `init I.p = value;`",
+        );
         return;
     };
     let Some(&e) = index.get(el.name.as_str()) else {
-        diags.error(el.span, format!("unknown element `{}` in initial condition", el.name));
+        diags.error(
+            el.span,
+            format!("unknown element `{}` in initial condition", el.name),
+        );
         return;
     };
-    let ok = matches!((elements[e].kind, var.name.as_str()), (ElementKind::C, "q") | (ElementKind::I, "p"));
+    let ok = matches!(
+        (elements[e].kind, var.name.as_str()),
+        (ElementKind::C, "q") | (ElementKind::I, "p")
+    );
     if !ok {
-        diags.error(var.span, format!("`{}.{}` is not a state: initial conditions set `q` of a C or `p` of an I", el.name, var.name));
+        diags.error(
+            var.span,
+            format!(
+                "`{}.{}` is not a state: initial conditions set `q` of a C or `p` of an I",
+                el.name, var.name
+            ),
+        );
         return;
     }
     match &a.value {
@@ -395,20 +650,40 @@ fn set_init(a: &ast::Assign, elements: &[Element], index: &HashMap<&str, ElemId>
     }
 }
 
-fn apply_override<'a>(a: &'a ast::Assign, decls: &Decls, index: &HashMap<&str, ElemId>, overrides: &mut HashMap<String, &'a ast::Expr>, specs: &mut [Option<Spec>], diags: &mut Diagnostics) {
+fn apply_override<'a>(
+    a: &'a ast::Assign,
+    decls: &Decls,
+    index: &HashMap<&str, ElemId>,
+    overrides: &mut HashMap<String, &'a ast::Expr>,
+    specs: &mut [Option<Spec>],
+    diags: &mut Diagnostics,
+) {
     let head = a.target.head();
     if a.target.segments.len() == 1 && decls.params.iter().any(|(id, _)| id.name == head.name) {
         match &a.value {
             Value::Expr(e) => {
                 overrides.insert(head.name.clone(), e);
             }
-            Value::Input(s) => diags.error(*s, format!("parameter `{}` cannot be an input: only sources (Se, Sf) take `input`", head.name)),
+            Value::Input(s) => diags.error(
+                *s,
+                format!(
+                    "parameter `{}` cannot be an input: only sources (Se, Sf) take `input`",
+                    head.name
+                ),
+            ),
         }
         return;
     }
     let Some(&e) = index.get(head.name.as_str()) else {
-        let mut m = format!("unknown scene override `{}`: no parameter or element of that name", a.target.text());
-        let all = decls.params.iter().map(|(id, _)| id.name.as_str()).chain(index.keys().copied());
+        let mut m = format!(
+            "unknown scene override `{}`: no parameter or element of that name",
+            a.target.text()
+        );
+        let all = decls
+            .params
+            .iter()
+            .map(|(id, _)| id.name.as_str())
+            .chain(index.keys().copied());
         if let Some(s) = suggest(&head.name, all) {
             m.push_str(&format!("; did you mean `{s}`?"));
         }
@@ -417,35 +692,74 @@ fn apply_override<'a>(a: &'a ast::Assign, decls: &Decls, index: &HashMap<&str, E
     };
     let el = decls.elements[e];
     if matches!(el.kind, ElementKind::Zero | ElementKind::One) {
-        diags.error(head.span, format!("junction `{}` has no value to override", head.name));
+        diags.error(
+            head.span,
+            format!("junction `{}` has no value to override", head.name),
+        );
         return;
     }
     if matches!(a.value, Value::Input(_)) && !matches!(el.kind, ElementKind::Se | ElementKind::Sf) {
-        diags.error(a.value.span(), format!("{} `{}` cannot be an input: only sources (Se, Sf) take `input`", el.kind.keyword(), head.name));
+        diags.error(
+            a.value.span(),
+            format!(
+                "{} `{}` cannot be an input: only sources (Se, Sf) take `input`",
+                el.kind.keyword(),
+                head.name
+            ),
+        );
         return;
     }
     match a.target.segments.as_slice() {
         [_] => {
             // The element's one law entry keeps its meaning (`D = 0` sets `D`'s resistance).
             let key = specs[e].as_ref().and_then(|s| s.key.clone());
-            specs[e] = Some(Spec { key, value: a.value.clone() });
+            specs[e] = Some(Spec {
+                key,
+                value: a.value.clone(),
+            });
         }
         [_, Segment::Name(field)] => {
             if !allowed_fields(el.kind).contains(&field.name.as_str()) {
-                diags.error(field.span, unknown_field_message(el.kind, &head.name, &field.name));
+                diags.error(
+                    field.span,
+                    unknown_field_message(el.kind, &head.name, &field.name),
+                );
                 return;
             }
-            specs[e] = Some(Spec { key: Some(field.clone()), value: a.value.clone() });
+            specs[e] = Some(Spec {
+                key: Some(field.clone()),
+                value: a.value.clone(),
+            });
         }
-        _ => diags.error(a.target.span, format!("cannot override `{}`: write `NAME = value;` or `NAME.field = value;`", a.target.text())),
+        _ => diags.error(
+            a.target.span,
+            format!(
+                "cannot override `{}`: write `NAME = value;` or `NAME.field = value;`",
+                a.target.text()
+            ),
+        ),
     }
 }
 
-fn build_laws(elements: &[Element], specs: &[Option<Spec>], params: &HashMap<String, f64>, diags: &mut Diagnostics) -> Vec<Law> {
-    elements.iter().zip(specs).map(|(el, spec)| build_law(el, spec.as_ref(), params, diags).unwrap_or(Law::Junction)).collect()
+fn build_laws(
+    elements: &[Element],
+    specs: &[Option<Spec>],
+    params: &HashMap<String, f64>,
+    diags: &mut Diagnostics,
+) -> Vec<Law> {
+    elements
+        .iter()
+        .zip(specs)
+        .map(|(el, spec)| build_law(el, spec.as_ref(), params, diags).unwrap_or(Law::Junction))
+        .collect()
 }
 
-fn build_law(el: &Element, spec: Option<&Spec>, params: &HashMap<String, f64>, diags: &mut Diagnostics) -> Option<Law> {
+fn build_law(
+    el: &Element,
+    spec: Option<&Spec>,
+    params: &HashMap<String, f64>,
+    diags: &mut Diagnostics,
+) -> Option<Law> {
     if matches!(el.kind, ElementKind::Zero | ElementKind::One) {
         return Some(Law::Junction);
     }
@@ -465,7 +779,13 @@ fn build_law(el: &Element, spec: Option<&Spec>, params: &HashMap<String, f64>, d
                 ElementKind::Se => Some(Law::Effort(Source::Input)),
                 ElementKind::Sf => Some(Law::Flow(Source::Input)),
                 _ => {
-                    diags.error(*s, format!("{} `{name}` cannot be an input: only sources (Se, Sf) take `input`", el.kind.keyword()));
+                    diags.error(
+                        *s,
+                        format!(
+                            "{} `{name}` cannot be an input: only sources (Se, Sf) take `input`",
+                            el.kind.keyword()
+                        ),
+                    );
                     None
                 }
             };
@@ -479,25 +799,63 @@ fn build_law(el: &Element, spec: Option<&Spec>, params: &HashMap<String, f64>, d
             Ok(v)
         } else {
             let bound = if allow_zero { ">= 0" } else { "> 0" };
-            Err(Diagnostic::new(expr.span, format!("physically invalid {what} {v} for {} `{name}`: it must be {bound}", el.kind.keyword())))
+            Err(Diagnostic::new(
+                expr.span,
+                format!(
+                    "physically invalid {what} {v} for {} `{name}`: it must be {bound}",
+                    el.kind.keyword()
+                ),
+            ))
         }
     };
     let validate = |local: &str, what: &str| -> Result<(), Diagnostic> {
         let mut dag = Dag::new();
         let v = dag.var(0);
         let ctx = format!("the {what} of {} `{name}`", el.kind.keyword());
-        lower(&mut dag, expr, &Scope { params, locals: &[(local, v)], time: false, context: &ctx }).map(|_| ())
+        lower(
+            &mut dag,
+            expr,
+            &Scope {
+                params,
+                locals: &[(local, v)],
+                time: false,
+                context: &ctx,
+            },
+        )
+        .map(|_| ())
     };
     match (el.kind, key) {
-        (ElementKind::C, None | Some("compliance")) => check(positive("compliance", false).map(|c| Law::Storage(Storage::Linear { modulus: 1.0 / c }))),
-        (ElementKind::C, Some("stiffness")) => check(positive("stiffness", false).map(|k| Law::Storage(Storage::Linear { modulus: k }))),
-        (ElementKind::I, None | Some("inertia") | Some("mass")) => check(positive(key.unwrap_or("mass"), false).map(|m| Law::Storage(Storage::Linear { modulus: 1.0 / m }))),
-        (ElementKind::C, Some("H")) => check(validate("q", "stored energy H(q)").map(|_| Law::Storage(Storage::Energy(expr.clone())))),
-        (ElementKind::I, Some("H")) => check(validate("p", "stored energy H(p)").map(|_| Law::Storage(Storage::Energy(expr.clone())))),
-        (ElementKind::R, None | Some("resistance") | Some("r")) => check(positive("resistance", true).map(|r| Law::R(Resistor::Linear(r)))),
-        (ElementKind::R, Some("conductance")) => check(positive("conductance", false).map(|g| Law::R(Resistor::Linear(1.0 / g)))),
-        (ElementKind::R, Some("e")) => check(validate("f", "effort law e(f)").map(|_| Law::R(Resistor::Effort(expr.clone())))),
-        (ElementKind::R, Some("f")) => check(validate("e", "flow law f(e)").map(|_| Law::R(Resistor::Flow(expr.clone())))),
+        (ElementKind::C, None | Some("compliance")) => check(
+            positive("compliance", false)
+                .map(|c| Law::Storage(Storage::Linear { modulus: 1.0 / c })),
+        ),
+        (ElementKind::C, Some("stiffness")) => check(
+            positive("stiffness", false).map(|k| Law::Storage(Storage::Linear { modulus: k })),
+        ),
+        (ElementKind::I, None | Some("inertia") | Some("mass")) => check(
+            positive(key.unwrap_or("mass"), false)
+                .map(|m| Law::Storage(Storage::Linear { modulus: 1.0 / m })),
+        ),
+        (ElementKind::C, Some("H")) => check(
+            validate("q", "stored energy H(q)")
+                .map(|_| Law::Storage(Storage::Energy(expr.clone()))),
+        ),
+        (ElementKind::I, Some("H")) => check(
+            validate("p", "stored energy H(p)")
+                .map(|_| Law::Storage(Storage::Energy(expr.clone()))),
+        ),
+        (ElementKind::R, None | Some("resistance") | Some("r")) => {
+            check(positive("resistance", true).map(|r| Law::R(Resistor::Linear(r))))
+        }
+        (ElementKind::R, Some("conductance")) => {
+            check(positive("conductance", false).map(|g| Law::R(Resistor::Linear(1.0 / g))))
+        }
+        (ElementKind::R, Some("e")) => {
+            check(validate("f", "effort law e(f)").map(|_| Law::R(Resistor::Effort(expr.clone()))))
+        }
+        (ElementKind::R, Some("f")) => {
+            check(validate("e", "flow law f(e)").map(|_| Law::R(Resistor::Flow(expr.clone()))))
+        }
         (ElementKind::Tf | ElementKind::Gy, _) => {
             let ctx = format!("the ratio of {} `{name}`", el.kind.keyword());
             check(const_value(expr, params, &ctx).and_then(|n| {
@@ -513,10 +871,26 @@ fn build_law(el: &Element, spec: Option<&Spec>, params: &HashMap<String, f64>, d
         (ElementKind::Se | ElementKind::Sf, _) => {
             let ctx = format!("the value of {} `{name}`", el.kind.keyword());
             let mut dag = Dag::new();
-            check(lower(&mut dag, expr, &Scope { params, locals: &[], time: true, context: &ctx }).map(|_| {
-                let s = Source::Expr(expr.clone());
-                if el.kind == ElementKind::Se { Law::Effort(s) } else { Law::Flow(s) }
-            }))
+            check(
+                lower(
+                    &mut dag,
+                    expr,
+                    &Scope {
+                        params,
+                        locals: &[],
+                        time: true,
+                        context: &ctx,
+                    },
+                )
+                .map(|_| {
+                    let s = Source::Expr(expr.clone());
+                    if el.kind == ElementKind::Se {
+                        Law::Effort(s)
+                    } else {
+                        Law::Flow(s)
+                    }
+                }),
+            )
         }
         _ => None,
     }

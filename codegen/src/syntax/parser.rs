@@ -17,7 +17,11 @@ type PResult<T> = Result<T, Diagnostic>;
 
 impl Parser {
     pub fn new(toks: Vec<Tok>) -> Self {
-        Parser { toks, pos: 0, diags: Diagnostics::default() }
+        Parser {
+            toks,
+            pos: 0,
+            diags: Diagnostics::default(),
+        }
     }
 
     fn peek(&self) -> &Tok {
@@ -114,7 +118,13 @@ impl Parser {
                     self.diags.push(d);
                 } else if self.peek().kind != TokKind::Eof {
                     let t = self.peek().clone();
-                    self.diags.error(t.span, format!("unexpected {} after the model: a file holds one model", t.describe()));
+                    self.diags.error(
+                        t.span,
+                        format!(
+                            "unexpected {} after the model: a file holds one model",
+                            t.describe()
+                        ),
+                    );
                 }
                 Some(Model { name, items })
             }
@@ -166,7 +176,12 @@ impl Parser {
                 } else if *v == 1.0 {
                     ElementKind::One
                 } else {
-                    return Err(Diagnostic::new(t.span, format!("unknown junction kind `{v}`: a junction is `0` (common effort) or `1` (common flow)")));
+                    return Err(Diagnostic::new(
+                        t.span,
+                        format!(
+                            "unknown junction kind `{v}`: a junction is `0` (common effort) or `1` (common flow)"
+                        ),
+                    ));
                 };
                 self.bump();
                 self.element(kind, t.span)
@@ -211,7 +226,11 @@ impl Parser {
                         self.bump();
                         let e = self.expr()?;
                         self.expect(Punct::Semi)?;
-                        Ok(if word == "horizon" { Item::Horizon(e) } else { Item::Sample(e) })
+                        Ok(if word == "horizon" {
+                            Item::Horizon(e)
+                        } else {
+                            Item::Sample(e)
+                        })
                     }
                     "scene" => {
                         self.bump();
@@ -220,7 +239,11 @@ impl Parser {
                     "material" | "mesh" => {
                         let keyword = self.ident("a keyword")?;
                         let c = self.construct(keyword)?;
-                        Ok(if word == "material" { Item::Material(c) } else { Item::Mesh(c) })
+                        Ok(if word == "material" {
+                            Item::Material(c)
+                        } else {
+                            Item::Mesh(c)
+                        })
                     }
                     "node" => {
                         self.bump();
@@ -239,10 +262,20 @@ impl Parser {
                     _ => {
                         let next = self.peek_at(1).kind.clone();
                         if matches!(next, TokKind::Ident(_)) {
-                            let kinds: Vec<&str> = ElementKind::ALL.iter().map(|k| k.keyword()).collect();
-                            Err(Diagnostic::new(t.span, format!("unknown element kind `{word}`: expected one of {}", kinds.join(", "))))
+                            let kinds: Vec<&str> =
+                                ElementKind::ALL.iter().map(|k| k.keyword()).collect();
+                            Err(Diagnostic::new(
+                                t.span,
+                                format!(
+                                    "unknown element kind `{word}`: expected one of {}",
+                                    kinds.join(", ")
+                                ),
+                            ))
                         } else {
-                            Err(Diagnostic::new(t.span, format!("expected an item ({KEYWORDS}), found `{word}`")))
+                            Err(Diagnostic::new(
+                                t.span,
+                                format!("expected an item ({KEYWORDS}), found `{word}`"),
+                            ))
                         }
                     }
                 }
@@ -253,19 +286,46 @@ impl Parser {
 
     fn element(&mut self, kind: ElementKind, kind_span: Span) -> PResult<Item> {
         let name = self.ident(&format!("a name for the {} element", kind.keyword()))?;
-        let value = if self.eat(Punct::Eq) { Some(self.value()?) } else { None };
-        let fields = if self.is_punct(Punct::LBrace) { self.fields()? } else { Vec::new() };
+        let value = if self.eat(Punct::Eq) {
+            Some(self.value()?)
+        } else {
+            None
+        };
+        let fields = if self.is_punct(Punct::LBrace) {
+            self.fields()?
+        } else {
+            Vec::new()
+        };
         self.expect(Punct::Semi)?;
-        Ok(Item::Element(ElementDecl { kind, kind_span, name, value, fields }))
+        Ok(Item::Element(ElementDecl {
+            kind,
+            kind_span,
+            name,
+            value,
+            fields,
+        }))
     }
 
     fn construct(&mut self, keyword: Ident) -> PResult<Construct> {
         let name = self.ident(&format!("a name for the {}", keyword.name))?;
         self.expect(Punct::Eq)?;
-        let constructor = self.ident(&format!("the kind of {} (e.g. `{}`)", keyword.name, if keyword.name == "mesh" { "grid" } else { "elastic" }))?;
+        let constructor = self.ident(&format!(
+            "the kind of {} (e.g. `{}`)",
+            keyword.name,
+            if keyword.name == "mesh" {
+                "grid"
+            } else {
+                "elastic"
+            }
+        ))?;
         let fields = self.fields()?;
         self.expect(Punct::Semi)?;
-        Ok(Construct { keyword, name, constructor, fields })
+        Ok(Construct {
+            keyword,
+            name,
+            constructor,
+            fields,
+        })
     }
 
     /// `{ name: expr, ... }`
@@ -286,7 +346,12 @@ impl Parser {
     }
 
     fn value(&mut self) -> PResult<Value> {
-        if self.is_word("input") && matches!(self.peek_at(1).kind, TokKind::Punct(Punct::Semi | Punct::LBrace)) {
+        if self.is_word("input")
+            && matches!(
+                self.peek_at(1).kind,
+                TokKind::Punct(Punct::Semi | Punct::LBrace)
+            )
+        {
             return Ok(Value::Input(self.bump().span));
         }
         Ok(Value::Expr(self.expr()?))
@@ -314,7 +379,11 @@ impl Parser {
                 self.bump();
                 self.expr().and_then(|e| {
                     self.expect(Punct::Semi)?;
-                    Ok(if horizon { SceneItem::Horizon(e) } else { SceneItem::Sample(e) })
+                    Ok(if horizon {
+                        SceneItem::Horizon(e)
+                    } else {
+                        SceneItem::Sample(e)
+                    })
                 })
             } else {
                 self.assign().map(SceneItem::Set)
@@ -368,13 +437,22 @@ impl Parser {
             self.bump();
             let rhs = self.additive()?;
             let span = lhs.span.to(rhs.span);
-            return Ok(Expr { kind: ExprKind::Range(Box::new(lhs), Box::new(rhs)), span });
+            return Ok(Expr {
+                kind: ExprKind::Range(Box::new(lhs), Box::new(rhs)),
+                span,
+            });
         }
-        if self.is_word("x") && matches!(lhs.kind, ExprKind::Number(_)) && matches!(self.peek_at(1).kind, TokKind::Number(_)) {
+        if self.is_word("x")
+            && matches!(lhs.kind, ExprKind::Number(_))
+            && matches!(self.peek_at(1).kind, TokKind::Number(_))
+        {
             self.bump();
             let rhs = self.additive()?;
             let span = lhs.span.to(rhs.span);
-            return Ok(Expr { kind: ExprKind::Cells(Box::new(lhs), Box::new(rhs)), span });
+            return Ok(Expr {
+                kind: ExprKind::Cells(Box::new(lhs), Box::new(rhs)),
+                span,
+            });
         }
         Ok(lhs)
     }
@@ -392,7 +470,10 @@ impl Parser {
             self.bump();
             let rhs = self.multiplicative()?;
             let span = lhs.span.to(rhs.span);
-            lhs = Expr { kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span };
+            lhs = Expr {
+                kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
+                span,
+            };
         }
     }
 
@@ -409,7 +490,10 @@ impl Parser {
             self.bump();
             let rhs = self.unary()?;
             let span = lhs.span.to(rhs.span);
-            lhs = Expr { kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span };
+            lhs = Expr {
+                kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
+                span,
+            };
         }
     }
 
@@ -418,7 +502,10 @@ impl Parser {
             let start = self.bump().span;
             let inner = self.unary()?;
             let span = start.to(inner.span);
-            return Ok(Expr { kind: ExprKind::Neg(Box::new(inner)), span });
+            return Ok(Expr {
+                kind: ExprKind::Neg(Box::new(inner)),
+                span,
+            });
         }
         if self.is_punct(Punct::Plus) {
             self.bump();
@@ -435,7 +522,10 @@ impl Parser {
             self.bump();
             let exp = self.unary()?;
             let span = base.span.to(exp.span);
-            return Ok(Expr { kind: ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(exp)), span });
+            return Ok(Expr {
+                kind: ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(exp)),
+                span,
+            });
         }
         Ok(base)
     }
@@ -445,7 +535,10 @@ impl Parser {
         match t.kind {
             TokKind::Number(v) => {
                 self.bump();
-                Ok(Expr { kind: ExprKind::Number(v), span: t.span })
+                Ok(Expr {
+                    kind: ExprKind::Number(v),
+                    span: t.span,
+                })
             }
             TokKind::Ident(_) => {
                 let path = self.path()?;
@@ -460,10 +553,16 @@ impl Parser {
                     }
                     let close = self.expect(Punct::RParen)?;
                     let span = path.span.to(close);
-                    return Ok(Expr { kind: ExprKind::Call(path, args), span });
+                    return Ok(Expr {
+                        kind: ExprKind::Call(path, args),
+                        span,
+                    });
                 }
                 let span = path.span;
-                Ok(Expr { kind: ExprKind::Path(path), span })
+                Ok(Expr {
+                    kind: ExprKind::Path(path),
+                    span,
+                })
             }
             TokKind::Punct(Punct::LParen) => {
                 self.bump();
@@ -481,7 +580,10 @@ impl Parser {
                     }
                 }
                 let close = self.expect(Punct::RBracket)?;
-                Ok(Expr { kind: ExprKind::Vector(elems), span: t.span.to(close) })
+                Ok(Expr {
+                    kind: ExprKind::Vector(elems),
+                    span: t.span.to(close),
+                })
             }
             _ => Err(self.expected("an expression")),
         }

@@ -104,7 +104,13 @@ pub fn lex_text(text: &str) -> Result<Vec<Tok>, Diagnostics> {
                 i += 1;
             }
             if i >= bytes.len() {
-                diags.error(Span::Text { lo: start, hi: start + 2 }, "unterminated block comment: close it with `*/`");
+                diags.error(
+                    Span::Text {
+                        lo: start,
+                        hi: start + 2,
+                    },
+                    "unterminated block comment: close it with `*/`",
+                );
             }
             i += 2;
             continue;
@@ -113,7 +119,10 @@ pub fn lex_text(text: &str) -> Result<Vec<Tok>, Diagnostics> {
             while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
                 i += 1;
             }
-            toks.push(Tok { kind: TokKind::Ident(text[start..i].to_string()), span: Span::Text { lo: start, hi: i } });
+            toks.push(Tok {
+                kind: TokKind::Ident(text[start..i].to_string()),
+                span: Span::Text { lo: start, hi: i },
+            });
             continue;
         }
         if c.is_ascii_digit() {
@@ -127,13 +136,19 @@ pub fn lex_text(text: &str) -> Result<Vec<Tok>, Diagnostics> {
                 }
                 diags.error(
                     Span::Text { lo: start, hi: j },
-                    format!("invalid number `{}`: separate a number from a name with a space", &text[start..j]),
+                    format!(
+                        "invalid number `{}`: separate a number from a name with a space",
+                        &text[start..j]
+                    ),
                 );
                 i = j;
                 continue;
             }
             match parse_number(&text[start..i]) {
-                Some(v) => toks.push(Tok { kind: TokKind::Number(v), span }),
+                Some(v) => toks.push(Tok {
+                    kind: TokKind::Number(v),
+                    span,
+                }),
                 None => diags.error(span, format!("invalid number `{}`", &text[start..i])),
             }
             continue;
@@ -144,11 +159,17 @@ pub fn lex_text(text: &str) -> Result<Vec<Tok>, Diagnostics> {
                 i += 1;
             }
             if i >= bytes.len() || bytes[i] != b'"' {
-                diags.error(Span::Text { lo: start, hi: i }, "unterminated string: close it with `\"`");
+                diags.error(
+                    Span::Text { lo: start, hi: i },
+                    "unterminated string: close it with `\"`",
+                );
                 continue;
             }
             i += 1;
-            toks.push(Tok { kind: TokKind::Str(text[start + 1..i - 1].to_string()), span: Span::Text { lo: start, hi: i } });
+            toks.push(Tok {
+                kind: TokKind::Str(text[start + 1..i - 1].to_string()),
+                span: Span::Text { lo: start, hi: i },
+            });
             continue;
         }
         let two = |a: u8, b: u8| c == a && bytes.get(i + 1) == Some(&b);
@@ -162,17 +183,32 @@ pub fn lex_text(text: &str) -> Result<Vec<Tok>, Diagnostics> {
         let ch_len = text[i..].chars().next().map_or(1, char::len_utf8);
         match p {
             Some(p) => {
-                toks.push(Tok { kind: TokKind::Punct(p), span: Span::Text { lo: i, hi: i + len } });
+                toks.push(Tok {
+                    kind: TokKind::Punct(p),
+                    span: Span::Text { lo: i, hi: i + len },
+                });
                 i += len;
             }
             None => {
                 let ch = &text[i..i + ch_len];
-                diags.error(Span::Text { lo: i, hi: i + ch_len }, format!("unexpected character `{ch}`"));
+                diags.error(
+                    Span::Text {
+                        lo: i,
+                        hi: i + ch_len,
+                    },
+                    format!("unexpected character `{ch}`"),
+                );
                 i += ch_len;
             }
         }
     }
-    toks.push(Tok { kind: TokKind::Eof, span: Span::Text { lo: text.len(), hi: text.len() } });
+    toks.push(Tok {
+        kind: TokKind::Eof,
+        span: Span::Text {
+            lo: text.len(),
+            hi: text.len(),
+        },
+    });
     diags.finish(toks)
 }
 
@@ -204,7 +240,13 @@ fn scan_number(b: &[u8], mut i: usize) -> usize {
     while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'_') {
         i += 1;
     }
-    if i < b.len() && b[i] == b'.' && b.get(i + 1) != Some(&b'.') && !b.get(i + 1).is_some_and(|c| c.is_ascii_alphabetic() || *c == b'_') {
+    if i < b.len()
+        && b[i] == b'.'
+        && b.get(i + 1) != Some(&b'.')
+        && !b
+            .get(i + 1)
+            .is_some_and(|c| c.is_ascii_alphabetic() || *c == b'_')
+    {
         i += 1;
         while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'_') {
             i += 1;
@@ -235,8 +277,13 @@ pub fn lex_tokens(stream: TokenStream) -> Result<Vec<Tok>, Diagnostics> {
     let mut toks = Vec::new();
     let mut diags = Diagnostics::default();
     flatten(stream, &mut toks, &mut diags);
-    let end = toks.last().map_or_else(proc_macro2::Span::call_site, |t: &Tok| t.span.proc_span());
-    toks.push(Tok { kind: TokKind::Eof, span: Span::Tokens(end) });
+    let end = toks
+        .last()
+        .map_or_else(proc_macro2::Span::call_site, |t: &Tok| t.span.proc_span());
+    toks.push(Tok {
+        kind: TokKind::Eof,
+        span: Span::Tokens(end),
+    });
     diags.finish(toks)
 }
 
@@ -255,14 +302,23 @@ fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
                         continue;
                     }
                 };
-                toks.push(Tok { kind: TokKind::Punct(open), span: Span::Tokens(g.span_open()) });
+                toks.push(Tok {
+                    kind: TokKind::Punct(open),
+                    span: Span::Tokens(g.span_open()),
+                });
                 flatten(g.stream(), toks, diags);
-                toks.push(Tok { kind: TokKind::Punct(close), span: Span::Tokens(g.span_close()) });
+                toks.push(Tok {
+                    kind: TokKind::Punct(close),
+                    span: Span::Tokens(g.span_close()),
+                });
             }
             TokenTree::Ident(id) => {
                 let s = id.to_string();
                 let s = s.strip_prefix("r#").map(str::to_string).unwrap_or(s);
-                toks.push(Tok { kind: TokKind::Ident(s), span: Span::Tokens(id.span()) });
+                toks.push(Tok {
+                    kind: TokKind::Ident(s),
+                    span: Span::Tokens(id.span()),
+                });
             }
             TokenTree::Punct(p) => {
                 let c = p.as_char();
@@ -276,12 +332,18 @@ fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
                     };
                     if let Some(m) = merged {
                         toks.pop();
-                        toks.push(Tok { kind: TokKind::Punct(m), span: Span::Tokens(prev_span.join(span).unwrap_or(prev_span)) });
+                        toks.push(Tok {
+                            kind: TokKind::Punct(m),
+                            span: Span::Tokens(prev_span.join(span).unwrap_or(prev_span)),
+                        });
                         continue;
                     }
                 }
                 match single_punct(c) {
-                    Some(pk) => toks.push(Tok { kind: TokKind::Punct(pk), span: Span::Tokens(span) }),
+                    Some(pk) => toks.push(Tok {
+                        kind: TokKind::Punct(pk),
+                        span: Span::Tokens(span),
+                    }),
                     None => diags.error(Span::Tokens(span), format!("unexpected character `{c}`")),
                 }
                 if p.spacing() == Spacing::Joint {
@@ -292,7 +354,10 @@ fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
                 let span = Span::Tokens(lit.span());
                 let s = lit.to_string();
                 if let Some(inner) = s.strip_prefix('"').and_then(|r| r.strip_suffix('"')) {
-                    toks.push(Tok { kind: TokKind::Str(inner.replace("\\\\", "\\").replace("\\\"", "\"")), span });
+                    toks.push(Tok {
+                        kind: TokKind::Str(inner.replace("\\\\", "\\").replace("\\\"", "\"")),
+                        span,
+                    });
                 } else if s.starts_with(|c: char| c.is_ascii_digit()) {
                     // Rust lexes `0..3` as `0` `..` `3` and `1.0` as one literal; suffixes such
                     // as `1.0f64` or `6x2` are not numbers of this language.
