@@ -240,28 +240,33 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
             };
             s.propagate()?;
         }
-        // 2. Storage in integral causality where still free.
+        // 2. Storage in integral causality where still free (every port of a field).
         for (i, el) in els.iter().enumerate() {
-            let Some(&b) = el.bonds.first() else { continue };
-            if s.effort_by[b].is_some() {
-                continue;
+            for &b in &el.bonds {
+                if s.effort_by[b].is_some() {
+                    continue;
+                }
+                match el.kind {
+                    ElementKind::C => s.set_at(b, i, true, i)?,
+                    ElementKind::I => s.set_at(b, i, false, i)?,
+                    _ => break,
+                };
+                s.propagate()?;
             }
-            match el.kind {
-                ElementKind::C => s.set_at(b, i, true, i)?,
-                ElementKind::I => s.set_at(b, i, false, i)?,
-                _ => continue,
-            };
-            s.propagate()?;
         }
         // 3. Resistors, in the causality their law needs (resistance causality when free).
         for (i, el) in els.iter().enumerate() {
-            let Some(&b) = el.bonds.first() else { continue };
-            if el.kind != ElementKind::R || s.effort_by[b].is_some() {
+            if el.kind != ElementKind::R {
                 continue;
             }
-            let wants_effort = !matches!(model.scenes[0].laws[i], Law::R(Resistor::Flow(_)));
-            s.set_at(b, i, wants_effort, i)?;
-            s.propagate()?;
+            for &b in &el.bonds {
+                if s.effort_by[b].is_some() {
+                    continue;
+                }
+                let wants_effort = !matches!(model.scenes[0].laws[i], Law::R(Resistor::Flow(_)));
+                s.set_at(b, i, wants_effort, i)?;
+                s.propagate()?;
+            }
         }
         // 4. Arbitrary choices for what is left (bonds between junctions and two-ports).
         while let Some(b) = s.effort_by.iter().position(Option::is_none) {
@@ -279,6 +284,15 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
     };
     let mut diags = Diagnostics::default();
     for (i, el) in model.elements.iter().enumerate() {
+        if el.is_field() {
+            // A field's ports are coupled: each must be in its preferred causality.
+            let want = el.kind == ElementKind::C || el.kind == ElementKind::R;
+            if let Some(p) = el.bonds.iter().position(|&b| c.sets_effort(model, b, i) != want) {
+                let what = if el.kind == ElementKind::C { "derivative causality" } else { "conductance causality" };
+                diags.error(el.span, format!("port {} of field {} `{}` is in {what}: a coupled field needs every port in {} causality; remove the source or constraint that fixes the {} there", el.port_name(p), el.kind.keyword(), el.name, if el.kind == ElementKind::C { "integral" } else { "resistance" }, if el.kind == ElementKind::C { "effort" } else { "flow" }));
+            }
+            continue;
+        }
         let Some(&b) = el.bonds.first() else { continue };
         let sets_effort = c.sets_effort(model, b, i);
         match el.kind {
@@ -333,37 +347,51 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
 /// at the end that receives the effort.
 pub fn dump(model: &Model, c: &Causality) -> String {
     let mut out = format!("model {}\n", model.name);
+    let label = |e: ElemId, b: BondId| {
+        let el = &model.elements[e];
+        let port = el.bonds.iter().position(|&x| x == b).unwrap_or(0);
+        format!("{} {}", el.kind.keyword(), if el.is_field() { el.port_name(port) } else { el.name.clone() })
+    };
     for (i, b) in model.bonds.iter().enumerate() {
-        let (f, t) = (&model.elements[b.from], &model.elements[b.to]);
-        let arrow = match c.effort_by[i] {
-            End::From => "->|",
-            End::To => "|->",
+        let (arrow, setter) = match c.effort_by[i] {
+            End::From => ("->|", b.from),
+            End::To => ("|->", b.to),
         };
-        let setter = match c.effort_by[i] {
-            End::From => f,
-            End::To => t,
-        };
-        out.push_str(&format!(
-            "bond {:>2}: {} {} {arrow} {} {}   (effort set by {})\n",
-            i + 1,
-            f.kind.keyword(),
-            f.name,
-            t.kind.keyword(),
-            t.name,
-            setter.name
-        ));
+        out.push_str(&format!("bond {:>2}: {} {arrow} {}   (effort set by {})\n", i + 1, label(b.from, i), label(b.to, i), model.elements[setter].name));
     }
     for (i, el) in model.elements.iter().enumerate() {
         let note = match el.kind {
-            ElementKind::C | ElementKind::I if c.is_integral(i) => "integral causality (state)",
-            ElementKind::C | ElementKind::I => "derivative causality (eliminated)",
+            ElementKind::C if el.is_field() => {
+                let held: Vec<String> = el.bonds.iter().enumerate().filter(|&(_, &b)| held_by_zero_flow(model, c, b, i)).map(|(p, _)| el.ports[p].clone()).collect();
+                let mut n = format!("C-field over {} ports, integral causality on every port (states)", el.bonds.len());
+                if !held.is_empty() {
+                    n.push_str(&format!("; {} ports held by zero-flow sources (Sf = 0), their states eliminated: {}", held.len(), held.join(" ")));
+                }
+                n
+            }
+            ElementKind::R if el.is_field() => format!("R-field over {} ports, resistance causality on every port", el.bonds.len()),
+            ElementKind::C | ElementKind::I if !c.is_integral(i) => "derivative causality (eliminated)".to_string(),
+            ElementKind::C | ElementKind::I if el.bonds.first().is_some_and(|&b| held_by_zero_flow(model, c, b, i)) => "integral causality, held by a zero-flow source (Sf = 0): state eliminated".to_string(),
+            ElementKind::C | ElementKind::I => "integral causality (state)".to_string(),
             ElementKind::R => match el.bonds.first() {
-                Some(&b) if c.sets_effort(model, b, i) => "resistance causality (e = R f)",
-                _ => "conductance causality (f = e / R)",
+                Some(&b) if c.sets_effort(model, b, i) => "resistance causality (e = R f)".to_string(),
+                _ => "conductance causality (f = e / R)".to_string(),
             },
             _ => continue,
         };
         out.push_str(&format!("{} {}: {note}\n", el.kind.keyword(), el.name));
     }
     out
+}
+
+/// Whether the flow into `elem` on bond `b` comes from a flow source through a 1-junction
+/// (a support): the storage behind it never moves.
+fn held_by_zero_flow(model: &Model, c: &Causality, b: BondId, elem: ElemId) -> bool {
+    let j = model.bonds[b].other(elem);
+    let jn = &model.elements[j];
+    if jn.kind != ElementKind::One {
+        return model.elements[j].kind == ElementKind::Sf;
+    }
+    // The junction's strong bond brings its flow in.
+    jn.bonds.iter().any(|&x| c.sets_effort(model, x, j) && x != b && model.elements[model.bonds[x].other(j)].kind == ElementKind::Sf)
 }

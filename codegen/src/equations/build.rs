@@ -84,6 +84,8 @@ struct Builder<'m> {
     energy_terms: Vec<Id>,
     /// Storage in derivative causality: the expression to differentiate in time.
     ddt_targets: Vec<(ElemId, Id)>,
+    /// Per field port, its displacement.
+    port_state: HashMap<(ElemId, usize), Id>,
 }
 
 impl Builder<'_> {
@@ -164,6 +166,8 @@ impl Builder<'_> {
                     self.define(2 * b + 1, v)
                 }
             }
+            ElementKind::C if el.is_field() => self.c_field(i),
+            ElementKind::R if el.is_field() => self.r_field(i),
             ElementKind::C | ElementKind::I => self.storage(i),
             ElementKind::R => {
                 let b = el.bonds[0];
@@ -274,6 +278,63 @@ impl Builder<'_> {
                 }
             }
         }
+    }
+
+    /// A multiport C with energy `1/2 q^T K q`: one state per port, `e_p = sum_j K_pj q_j`.
+    fn c_field(&mut self, i: ElemId) -> Result<(), Diagnostic> {
+        let model = self.model;
+        let el = &model.elements[i];
+        let Law::CField(k) = &self.scene.laws[i] else { return Ok(()) };
+        let mut q = Vec::with_capacity(el.bonds.len());
+        for (p, &b) in el.bonds.iter().enumerate() {
+            let idx = self.states.len();
+            q.push(self.dag.state(idx));
+            self.states.push(StateInfo { name: el.port_name(p), kind: StateKind::Displacement, element: i, initial: 0.0 });
+            self.port_state.insert((i, p), q[p]);
+            let s = self.dag.constant(model.bonds[b].sign_at(i));
+            let f = self.f(b);
+            let dq = self.dag.mul(s, f);
+            self.dx.push(dq);
+        }
+        let mut rows: Vec<Vec<Id>> = vec![Vec::new(); el.bonds.len()];
+        for &(r, c, v) in k {
+            let kv = self.dag.constant(v);
+            rows[r].push(self.dag.mul(kv, q[c]));
+        }
+        let mut energy = Vec::new();
+        for (p, terms) in rows.into_iter().enumerate() {
+            let e = self.dag.sum(terms);
+            self.define(2 * el.bonds[p], e)?;
+            energy.push(self.dag.mul(q[p], e));
+        }
+        let total = self.dag.sum(energy);
+        let half = self.dag.constant(0.5);
+        let h = self.dag.mul(half, total);
+        self.energy_terms.push(h);
+        Ok(())
+    }
+
+    /// A multiport linear R: `e_p = sum_j R_pj f_j` on the flows into its ports.
+    fn r_field(&mut self, i: ElemId) -> Result<(), Diagnostic> {
+        let model = self.model;
+        let el = &model.elements[i];
+        let Law::RField(r) = &self.scene.laws[i] else { return Ok(()) };
+        let mut f_in = Vec::with_capacity(el.bonds.len());
+        for &b in &el.bonds {
+            let s = self.dag.constant(model.bonds[b].sign_at(i));
+            let f = self.f(b);
+            f_in.push(self.dag.mul(s, f));
+        }
+        let mut rows: Vec<Vec<Id>> = vec![Vec::new(); el.bonds.len()];
+        for &(p, c, v) in r {
+            let rv = self.dag.constant(v);
+            rows[p].push(self.dag.mul(rv, f_in[c]));
+        }
+        for (p, terms) in rows.into_iter().enumerate() {
+            let e = self.dag.sum(terms);
+            self.define(2 * el.bonds[p], e)?;
+        }
+        Ok(())
     }
 
     fn storage(&mut self, i: ElemId) -> Result<(), Diagnostic> {
@@ -484,6 +545,7 @@ fn build_inner(
         state_expr: HashMap::new(),
         energy_terms: Vec::new(),
         ddt_targets: Vec::new(),
+        port_state: HashMap::new(),
     };
     for i in 0..model.elements.len() {
         b.element(i)?;
@@ -494,18 +556,19 @@ fn build_inner(
     let mut source_terms = Vec::new();
     let mut diss_terms = Vec::new();
     for (i, el) in model.elements.iter().enumerate() {
-        let Some(&bond) = el.bonds.first() else {
+        if !matches!(el.kind, ElementKind::Se | ElementKind::Sf | ElementKind::R) {
             continue;
-        };
-        let s = model.bonds[bond].sign_at(i);
-        let (e, f) = (b.e(bond), b.f(bond));
-        let ef = b.dag.mul(e, f);
-        let sc = b.dag.constant(s);
-        let p_in = b.dag.mul(sc, ef);
-        match el.kind {
-            ElementKind::Se | ElementKind::Sf => source_terms.push(b.dag.neg(p_in)),
-            ElementKind::R => diss_terms.push(p_in),
-            _ => {}
+        }
+        for &bond in &el.bonds {
+            let s = model.bonds[bond].sign_at(i);
+            let (e, f) = (b.e(bond), b.f(bond));
+            let ef = b.dag.mul(e, f);
+            let sc = b.dag.constant(s);
+            let p_in = b.dag.mul(sc, ef);
+            match el.kind {
+                ElementKind::R => diss_terms.push(p_in),
+                _ => source_terms.push(b.dag.neg(p_in)),
+            }
         }
     }
     let source_power = b.dag.sum(source_terms);
@@ -544,6 +607,13 @@ fn build_inner(
                 }
             }
             OutputKind::State(el) => b.state_expr[&el],
+            OutputKind::PortState(el, p) => b.port_state[&(el, p)],
+            OutputKind::PortFlow(el, p) => {
+                let bond = model.elements[el].bonds[p];
+                let s = b.dag.constant(model.bonds[bond].sign_at(el));
+                let f = b.f(bond);
+                b.dag.mul(s, f)
+            }
         };
         out_roots.push(id);
     }

@@ -267,7 +267,9 @@ impl Dag {
     }
 
     pub fn add(&mut self, a: Id, b: Id) -> Id {
-        let n = Node::Add(a.min(b), a.max(b));
+        // Operands keep their order, so a sum built left to right is emitted as the plain
+        // chain `a + b + c` (floating-point addition is not associative).
+        let n = Node::Add(a, b);
         if self.all_const(&n) {
             return self.fold(n);
         }

@@ -3,6 +3,7 @@
 //! collected; nothing here panics on bad input.
 
 pub mod expr;
+mod fields;
 pub mod model;
 
 use crate::diagnostic::{Diagnostic, Diagnostics, Span};
@@ -57,6 +58,8 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         elements: Vec::new(),
         specs: Vec::new(),
     };
+    let mut fem = fields::Fem::default();
+    let mesh_names: Vec<&str> = m.items.iter().filter_map(|i| if let Item::Mesh(c) = i { Some(c.name.name.as_str()) } else { None }).collect();
     let mut bonds_ast = Vec::new();
     let mut outputs_ast = Vec::new();
     let mut scenes_ast = Vec::new();
@@ -67,6 +70,11 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
             Item::Param(id, e) => {
                 if declare(&mut names, id, &mut diags) {
                     decls.params.push((id, e));
+                }
+            }
+            Item::Element(el) if fields::Fem::is_field_decl(el, &mesh_names) => {
+                if declare(&mut names, &el.name, &mut diags) {
+                    fem.add_field(el);
                 }
             }
             Item::Element(el) => {
@@ -81,9 +89,22 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
             Item::Init(a) => inits.push(a),
             Item::Horizon(e) => horizon = Some(e),
             Item::Sample(e) => sample = Some(e),
-            Item::Material(c) | Item::Mesh(c) => diags.error(c.keyword.span, format!("`{}` declarations need the FEM front end, which this version does not have yet", c.keyword.name)),
-            Item::Node(id, _) => diags.error(id.span, "`node` declarations need the FEM front end, which this version does not have yet"),
-            Item::Fix(p) => diags.error(p.span, "`fix` needs the FEM front end, which this version does not have yet"),
+            Item::Material(c) => {
+                if declare(&mut names, &c.name, &mut diags) {
+                    fem.add_material(c);
+                }
+            }
+            Item::Mesh(c) => {
+                if declare(&mut names, &c.name, &mut diags) {
+                    fem.add_mesh(c);
+                }
+            }
+            Item::Node(id, p) => {
+                if declare(&mut names, id, &mut diags) {
+                    fem.add_node(id, p);
+                }
+            }
+            Item::Fix(p) => fem.add_fix(p),
         }
     }
 
@@ -95,6 +116,7 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
             span: d.name.span,
             kind: d.kind,
             bonds: Vec::new(),
+            ports: Vec::new(),
         })
         .collect();
     let index: HashMap<&str, ElemId> = decls
@@ -109,8 +131,16 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         .map(|(id, _)| id.name.as_str())
         .collect();
 
+    let base_params = eval_params(&decls.params, &HashMap::new(), &mut diags);
+    fem.build(&base_params, &mut diags);
     let mut bonds = Vec::new();
+    fem.expand(&mut elements, &mut bonds, &base_params, &mut diags);
     for b in &bonds_ast {
+        let is_group = |p: &ast::Path| p.single().is_some_and(|id| fem.is_group(&id.name));
+        if is_group(&b.from) || is_group(&b.to) {
+            fem.multibond(b, &mut elements, &mut bonds, &mut diags);
+            continue;
+        }
         let from = resolve_element(&b.from, &index, &param_names, &mut diags);
         let to = resolve_element(&b.to, &index, &param_names, &mut diags);
         if let (Some(from), Some(to)) = (from, to) {
@@ -136,12 +166,16 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
     }
     check_ports(&elements, &bonds, &mut diags);
 
-    let outputs = outputs_ast
-        .iter()
-        .filter_map(|o| resolve_output(o, &elements, &index, &mut diags))
-        .collect();
+    let mut outputs = Vec::new();
+    for o in &outputs_ast {
+        let ast::OutputItem::Path(p) = o;
+        match fem.output(p, &elements) {
+            Some(Ok(outs)) => outputs.extend(outs),
+            Some(Err(d)) => diags.push(d),
+            None => outputs.extend(resolve_output(o, &elements, &index, &mut diags)),
+        }
+    }
 
-    let base_params = eval_params(&decls.params, &HashMap::new(), &mut diags);
     let base_horizon =
         horizon.and_then(|e| positive_const(e, &base_params, "the horizon", &mut diags));
     let base_sample =
@@ -160,7 +194,8 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
 
     let mut scenes = Vec::new();
     if scenes_ast.is_empty() {
-        let laws = build_laws(&elements, &decls.specs, &base_params, &mut diags);
+        let mut laws = build_laws(&elements, &decls.specs, &base_params, &mut diags);
+        fem.scene_laws(&elements, &base_params, &fields::FieldOverrides::default(), &mut laws, &mut diags);
         scenes.push(Scene {
             name: "nominal".into(),
             span: m.name.span,
@@ -185,16 +220,14 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         let mut specs = decls.specs.clone();
         let (mut horizon, mut sample) = (base_horizon, base_sample);
         let mut scene_inits = Vec::new();
+        let mut field_ov = fields::FieldOverrides::default();
         for item in &s.items {
             match item {
-                ast::SceneItem::Set(a) => apply_override(
-                    a,
-                    &decls,
-                    &index,
-                    &mut overrides,
-                    &mut specs,
-                    &mut scene_diags,
-                ),
+                ast::SceneItem::Set(a) => {
+                    if !fem.apply_override(a, &base_params, &mut field_ov, &mut scene_diags) {
+                        apply_override(a, &decls, &index, &mut overrides, &mut specs, &mut scene_diags);
+                    }
+                }
                 ast::SceneItem::Init(a) => scene_inits.push(a),
                 ast::SceneItem::Horizon(e) => {
                     horizon = Some(e.clone()).and_then(|e| {
@@ -216,7 +249,8 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         for a in scene_inits {
             set_init(a, &elements, &index, &params, &mut init, &mut scene_diags);
         }
-        let laws = build_laws(&elements, &specs, &params, &mut scene_diags);
+        let mut laws = build_laws(&elements, &specs, &params, &mut scene_diags);
+        fem.scene_laws(&elements, &params, &field_ov, &mut laws, &mut scene_diags);
         diags.extend(scene_diags);
         scenes.push(Scene {
             name: s.name.name.clone(),
@@ -433,6 +467,7 @@ fn check_ports(elements: &[Element], bonds: &[Bond], diags: &mut Diagnostics) {
     for (i, el) in elements.iter().enumerate() {
         let n = el.bonds.len();
         match el.kind {
+            ElementKind::C | ElementKind::R if el.is_field() => {}
             ElementKind::Se
             | ElementKind::Sf
             | ElementKind::C
@@ -749,8 +784,8 @@ fn build_laws(
 ) -> Vec<Law> {
     elements
         .iter()
-        .zip(specs)
-        .map(|(el, spec)| build_law(el, spec.as_ref(), params, diags).unwrap_or(Law::Junction))
+        .enumerate()
+        .map(|(i, el)| specs.get(i).and_then(|spec| build_law(el, spec.as_ref(), params, diags)).unwrap_or(Law::Junction))
         .collect()
 }
 

@@ -13,8 +13,25 @@ pub struct Element {
     pub name: String,
     pub span: Span,
     pub kind: ElementKind,
-    /// The bonds at this element, in declaration order.
+    /// The bonds at this element, in declaration order (a field's ports).
     pub bonds: Vec<BondId>,
+    /// A field's port labels (`r4.y`), one per bond; empty for scalar elements.
+    pub ports: Vec<String>,
+}
+
+impl Element {
+    /// `K[r4.y]` for a field port, the element's name otherwise.
+    pub fn port_name(&self, port: usize) -> String {
+        match self.ports.get(port) {
+            Some(p) => format!("{}[{p}]", self.name),
+            None => self.name.clone(),
+        }
+    }
+
+    /// Whether this is a multiport field (C-field, R-field).
+    pub fn is_field(&self) -> bool {
+        !self.ports.is_empty()
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -53,6 +70,10 @@ pub enum OutputKind {
     State(ElemId),
     /// The power flowing into an element (out of it, for a source).
     ElementPower(ElemId),
+    /// The displacement of one port of a C-field.
+    PortState(ElemId, usize),
+    /// The flow into one port of a field.
+    PortFlow(ElemId, usize),
 }
 
 #[derive(Clone, Debug)]
@@ -103,6 +124,10 @@ pub enum Law {
     Tf(f64),
     /// `e1 = r f2`, `e2 = r f1`.
     Gy(f64),
+    /// A multiport C with stored energy `1/2 q^T K q`; `K` as (port, port, value) triplets.
+    CField(Vec<(usize, usize, f64)>),
+    /// A multiport linear R, `e = R f_in`, in resistance causality on every port.
+    RField(Vec<(usize, usize, f64)>),
 }
 
 #[derive(Clone, Debug)]
