@@ -1,0 +1,231 @@
+//! `bgsim`: the command-line front end of bgdsl (DESIGN.md §5).
+//!
+//! Each subcommand lives in its own module; this file holds only the argument definitions
+//! (clap derive) and the dispatch. Every failure is a [`Failure`]: a message that already
+//! names its place (`FILE:LINE:COL: error: ...` for model errors, `FILE: error: ...` for
+//! file-level ones) and is printed to stderr with exit status 1. Nothing panics on bad input.
+
+mod dot;
+mod engines;
+mod generate;
+mod paper;
+mod report;
+mod simulate;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use bgdsl::integrate::Method;
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// A failed command: the message to print (without a trailing newline).
+#[derive(Debug)]
+pub struct Failure(pub String);
+
+impl Failure {
+    pub fn new(msg: impl Into<String>) -> Self {
+        Failure(msg.into())
+    }
+}
+
+pub type CliResult = Result<(), Failure>;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "bgsim",
+    version,
+    about = "Simulate, check and compile bgdsl bond-graph models",
+    long_about = "Simulate, check and compile bgdsl bond-graph models.\n\n\
+        Model errors are printed as FILE:LINE:COL: error: message (1-based, FILE as typed); \
+        every failure exits with status 1."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Simulate one scene of a model and write its outputs as CSV.
+    Simulate(SimulateArgs),
+    /// List the integration methods, one a line.
+    Methods,
+    /// Check a model file: each error as FILE:LINE:COL: message, exit status 1 on error.
+    Check {
+        /// The model file (.bg).
+        file: String,
+    },
+    /// Write the generated Rust simulator of a model file (or check that it is up to date).
+    Generate(GenerateArgs),
+    /// Print the bond graph as Graphviz DOT, with bond numbers and causal strokes.
+    Dot {
+        /// The model file (.bg).
+        file: String,
+        /// Scene whose name labels the graph; optional when the model has at most one scene.
+        #[arg(long)]
+        scene: Option<String>,
+    },
+    /// Simulate the paper's five fingertip cases into CSV files.
+    Paper {
+        /// Directory for the CSV files (created when missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Work-precision, benchmark and stability report (not implemented yet).
+    Report {
+        /// Directory for the report.
+        #[arg(long)]
+        out: PathBuf,
+        /// Check that the report in DIR is up to date instead of writing it.
+        #[arg(long)]
+        check: bool,
+    },
+}
+
+/// Which simulator evaluates the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Engine {
+    /// The straight-line simulator compiled into bgsim (FILE's content hash must match).
+    Generated,
+    /// The run-time twin: FILE is loaded, assembled and interpreted.
+    Runtime,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    /// The model file (.bg).
+    pub file: String,
+    /// Scene to simulate; optional when the model has at most one scene.
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// Engine [default: generated when compiled into bgsim with a matching content hash,
+    /// else runtime].
+    #[arg(long, value_enum)]
+    pub engine: Option<Engine>,
+    /// Integration method.
+    #[arg(long, default_value = "rodas4", value_parser = method_parser())]
+    pub method: Method,
+    /// End time in seconds [default: the scene's horizon, else 10].
+    #[arg(long, value_name = "T", value_parser = positive)]
+    pub t_end: Option<f64>,
+    /// Output interval H in seconds: rows at t = k H for k = 0..=round(T/H)
+    /// [default: the scene's sample, else T/100].
+    #[arg(long, value_name = "H", value_parser = positive)]
+    pub dt_out: Option<f64>,
+    /// Step of fixed-step methods in seconds [default: the output interval].
+    #[arg(long, value_name = "STEP", value_parser = positive)]
+    pub dt: Option<f64>,
+    /// Relative tolerance of adaptive methods.
+    #[arg(long, value_name = "R", default_value_t = 1e-6, value_parser = non_negative)]
+    pub rtol: f64,
+    /// Absolute tolerance of adaptive methods, the same for every state [default: per state,
+    /// rtol * max(m_i, 1e-3 * M_kind, 1e-12), where m_i is the largest |x_i| seen at the
+    /// output times of a coarse pilot run (rodas4, rtol 1e-3) or at t = 0, and M_kind the
+    /// largest m_j among states of the same kind (displacements or momenta)].
+    #[arg(long, value_name = "A", value_parser = non_negative)]
+    pub atol: Option<f64>,
+    /// Output CSV file: a header `t,OUTPUT,...` then one row per output time.
+    #[arg(long, value_name = "OUT")]
+    pub csv: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct GenerateArgs {
+    /// The model file (.bg).
+    pub file: String,
+    /// The Rust file to write (written only when its bytes change).
+    #[arg(short = 'o', long = "out", value_name = "OUT.rs")]
+    pub out: String,
+    /// Do not write: exit with status 1 when OUT differs from what would be generated.
+    #[arg(long)]
+    pub check: bool,
+    /// Print per scene: states, inputs, Jacobian nonzeros and the derivative's operations.
+    #[arg(long)]
+    pub stats: bool,
+}
+
+fn method_parser() -> impl TypedValueParser<Value = Method> {
+    PossibleValuesParser::new(Method::ALL.map(Method::name))
+        .try_map(|s| s.parse::<Method>().map_err(|e| e.to_string()))
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        Ok(_) => Err("must be positive and finite".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v >= 0.0 && v.is_finite() => Ok(v),
+        Ok(_) => Err("must be non-negative and finite".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Methods => {
+            for m in Method::ALL {
+                println!("{}", m.name());
+            }
+            Ok(())
+        }
+        Command::Check { file } => generate::check(&file),
+        Command::Generate(args) => generate::run(&args),
+        Command::Dot { file, scene } => dot::run(&file, scene.as_deref()),
+        Command::Paper { out } => paper::run(&out),
+        Command::Report { out, check } => report::run(&out, check),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure(msg)) => {
+            eprintln!("{}", msg.trim_end());
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Reads a model file; the error names the file as typed.
+pub fn read_model(file: &str) -> Result<String, Failure> {
+    std::fs::read_to_string(file)
+        .map_err(|e| Failure(format!("{file}: error: cannot read the model file: {e}")))
+}
+
+/// Compiles a model text; errors rendered as `FILE:LINE:COL: error: message`.
+pub fn compile(file: &str, text: &str) -> Result<bgdsl_codegen::Compiled, Failure> {
+    bgdsl_codegen::compile_text(text)
+        .map_err(|d| Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text).render(&d)))
+}
+
+/// Picks a scene name: `wanted` if given and present, else the only one.
+pub fn choose_scene<'a>(
+    file: &str,
+    model: &str,
+    names: &[&'a str],
+    wanted: Option<&str>,
+) -> Result<&'a str, Failure> {
+    let list = names.join(", ");
+    match wanted {
+        Some(w) => names.iter().copied().find(|n| *n == w).ok_or_else(|| {
+            Failure(format!(
+                "{file}: error: model `{model}` has no scene `{w}`; its scenes: {list}"
+            ))
+        }),
+        None => match names {
+            [one] => Ok(one),
+            [] => Err(Failure(format!(
+                "{file}: error: model `{model}` has no scenes"
+            ))),
+            _ => Err(Failure(format!(
+                "{file}: error: model `{model}` has {} scenes; choose one with --scene: {list}",
+                names.len()
+            ))),
+        },
+    }
+}

@@ -1,0 +1,303 @@
+//! `bgsim simulate`: one scene, one method, one CSV.
+//!
+//! Both engines end in the same code: a `&dyn System` driven by `bgdsl::integrate` with a
+//! heap workspace, each sample's outputs written as a CSV row. Rows are at `t = k H` for
+//! `k = 0 ..= round(T / H)`, `t` computed as the product `k * H` and printed with `{}`
+//! (shortest round-trip). Inputs of a scene declared with `input` are held at 0.
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::Path;
+
+use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
+use bgdsl::{StateKind, System};
+
+use crate::engines::{self, CompiledModel};
+use crate::{Engine, Failure, SimulateArgs, choose_scene};
+
+/// A scene ready to run, from either engine.
+pub struct Prepared<'a> {
+    pub system: &'a dyn System,
+    pub horizon: Option<f64>,
+    pub sample: Option<f64>,
+}
+
+/// What to integrate and how.
+pub struct Plan {
+    pub method: Method,
+    pub t_end: Option<f64>,
+    pub dt_out: Option<f64>,
+    pub dt: Option<f64>,
+    pub rtol: f64,
+    pub atol: Option<f64>,
+}
+
+pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
+    let file = args.file.as_str();
+    let text = crate::read_model(file)?;
+    let hash = bgdsl_codegen::content_hash(&text);
+    let plan = Plan {
+        method: args.method,
+        t_end: args.t_end,
+        dt_out: args.dt_out,
+        dt: args.dt,
+        rtol: args.rtol,
+        atol: args.atol,
+    };
+    let compiled = engines::by_hash(hash);
+    let engine = match (args.engine, compiled) {
+        (Some(e), _) => e,
+        (None, Some(_)) => Engine::Generated,
+        (None, None) => Engine::Runtime,
+    };
+    match engine {
+        Engine::Generated => {
+            let model = match compiled {
+                Some(m) => m,
+                None => return Err(not_compiled_in(file, &text, hash)),
+            };
+            let scene = choose_scene(file, model.name, model.scene_names, args.scene.as_deref())?;
+            let prepared = prepare_generated(model, scene, file)?;
+            simulate_to_csv(&prepared, &plan, &args.csv, file)
+        }
+        Engine::Runtime => {
+            let rt = bgdsl_runtime::RuntimeModel::from_text(&text).map_err(|d| {
+                Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render(&d))
+            })?;
+            let names = rt.scene_names();
+            let scene = choose_scene(file, rt.name(), &names, args.scene.as_deref())?;
+            let sc = rt
+                .scene(scene)
+                .ok_or_else(|| Failure(format!("{file}: error: no scene `{scene}`")))?;
+            let prepared = Prepared {
+                system: &sc,
+                horizon: sc.horizon(),
+                sample: sc.sample(),
+            };
+            simulate_to_csv(&prepared, &plan, &args.csv, file)
+        }
+    }
+}
+
+/// The error for `--engine generated` on a file bgsim was not built from.
+fn not_compiled_in(file: &str, text: &str, hash: u64) -> Failure {
+    let name = bgdsl_codegen::syntax::parse_text(text)
+        .ok()
+        .map(|m| m.name.name);
+    match name.as_deref().and_then(engines::by_name) {
+        Some(m) => Failure(format!(
+            "{file}: error: stale generated simulator: model `{}` was compiled into bgsim from \
+             {} with content hash {:#018x}, but {file} has content hash {hash:#018x}; rebuild \
+             bgsim (`cargo build --release -p bgsim`) or use `--engine runtime`",
+            m.name, m.source, m.content_hash
+        )),
+        None => {
+            let known: Vec<&str> = engines::MODELS.iter().map(|m| m.name).collect();
+            Failure(format!(
+                "{file}: error: model `{}` is not compiled into bgsim (compiled in: {}); use \
+                 `--engine runtime`",
+                name.as_deref().unwrap_or("?"),
+                known.join(", ")
+            ))
+        }
+    }
+}
+
+pub fn prepare_generated(
+    model: &'static CompiledModel,
+    scene: &str,
+    file: &str,
+) -> Result<Prepared<'static>, Failure> {
+    let s = model.scene(scene).ok_or_else(|| {
+        Failure(format!(
+            "{file}: error: scene `{scene}` of model `{}` is not registered in bgsim's engines",
+            model.name
+        ))
+    })?;
+    Ok(Prepared {
+        system: s.system,
+        horizon: s.horizon,
+        sample: s.sample,
+    })
+}
+
+/// Integrates a prepared scene and writes the CSV.
+pub fn simulate_to_csv(
+    p: &Prepared<'_>,
+    plan: &Plan,
+    csv: &Path,
+    file: &str,
+) -> Result<(), Failure> {
+    let sys = p.system;
+    let t_end = plan.t_end.or(p.horizon).unwrap_or(10.0);
+    let dt_out = plan.dt_out.or(p.sample).unwrap_or(t_end / 100.0);
+    if !(dt_out > 0.0 && dt_out.is_finite()) {
+        return Err(Failure(format!(
+            "{file}: error: the output interval {dt_out} (from t-end {t_end}) must be positive"
+        )));
+    }
+    let grid = Grid::up_to(0.0, t_end, dt_out);
+    let n = sys.n_states();
+    let u = vec![0.0; sys.n_inputs()];
+    let mut x0 = vec![0.0; n];
+    sys.initial_state(&mut x0);
+    let atol_per_state = match plan.atol {
+        None if plan.method.is_adaptive() => Some(default_atol(sys, &x0, &u, &grid, plan.rtol)),
+        _ => None,
+    };
+    let opts = Options {
+        rtol: plan.rtol,
+        atol: plan.atol.unwrap_or(Options::DEFAULT.atol),
+        atol_per_state: atol_per_state.as_deref(),
+        h: plan.dt,
+        ..Options::DEFAULT
+    };
+
+    let out = File::create(csv)
+        .map_err(|e| Failure(format!("{}: error: cannot create: {e}", csv.display())))?;
+    let mut w = BufWriter::new(out);
+    let mut header = String::from("t");
+    for i in 0..sys.n_outputs() {
+        header.push(',');
+        header.push_str(sys.output_name(i));
+    }
+    let io_err =
+        |e: std::io::Error| Failure(format!("{}: error: cannot write: {e}", csv.display()));
+    writeln!(w, "{header}").map_err(io_err)?;
+
+    let progress = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(grid.n as u64 + 1);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} samples {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+
+    let mut y = vec![0.0; sys.n_outputs()];
+    let mut line = String::new();
+    let mut write_error = None;
+    let mut k = 0usize;
+    let mut x = x0;
+    let (mut work, mut iwork) = workspace(sys, plan.method);
+    let result = integrate(
+        sys,
+        plan.method,
+        &mut x,
+        &u,
+        &grid,
+        &opts,
+        &mut work,
+        &mut iwork,
+        |_, xs| {
+            // t as k * H exactly, as DESIGN §5 prescribes (the integrator's t is the same).
+            let t = grid.time(k);
+            k += 1;
+            if write_error.is_some() {
+                return;
+            }
+            sys.outputs(t, xs, &u, &mut y);
+            line.clear();
+            line.push_str(&format!("{t}"));
+            for v in &y {
+                line.push(',');
+                line.push_str(&format!("{v}"));
+            }
+            if let Err(e) = writeln!(w, "{line}") {
+                write_error = Some(e);
+            }
+            if let Some(b) = &progress {
+                b.inc(1);
+            }
+        },
+    );
+    if let Some(b) = &progress {
+        b.finish_and_clear();
+    }
+    if let Some(e) = write_error {
+        return Err(io_err(e));
+    }
+    w.flush().map_err(io_err)?;
+    match result {
+        Ok(_) => Ok(()),
+        Err(e) => Err(integration_failure(file, plan.method, &e, csv, k)),
+    }
+}
+
+fn integration_failure(file: &str, method: Method, e: &Error, csv: &Path, rows: usize) -> Failure {
+    Failure(format!(
+        "{file}: error: integration with `{method}` failed: {e}\n{}: note: holds the {rows} \
+         samples computed before the failure",
+        csv.display()
+    ))
+}
+
+/// Heap workspaces of the sizes the method needs.
+pub fn workspace(sys: &dyn System, method: Method) -> (Vec<f64>, Vec<usize>) {
+    let n = sys.n_states();
+    (
+        vec![0.0; method.workspace_len(n, sys.jacobian_nnz())],
+        vec![0; method.index_workspace_len(n)],
+    )
+}
+
+/// Per-state absolute tolerances: `atol_i = rtol * max(m_i, 1e-3 * M_kind, 1e-12)`
+/// (`rtol` taken as at least 1e-12).
+///
+/// `m_i` is the largest `|x_i|` at t = 0 and at the output times of a coarse pilot run
+/// (rodas4, rtol 1e-3): a scene that starts at rest (the paper's) has no scale in `x0`, and
+/// displacements and momenta differ by orders of magnitude, so one scalar atol would be
+/// either too loose for one kind or needlessly tight for the other. `M_kind` is the largest
+/// `m_j` over states of the same [`StateKind`], so a state that stays near zero is not held to
+/// an absolute accuracy far below its siblings'. When the pilot fails, `m_i = |x0_i|` alone.
+pub fn default_atol(sys: &dyn System, x0: &[f64], u: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
+    let n = x0.len();
+    let mut m: Vec<f64> = x0.iter().map(|v| v.abs()).collect();
+    let x0_scale = m.iter().fold(0.0f64, |a, &b| a.max(b));
+    let pilot = Options {
+        rtol: 1e-3,
+        atol: 1e-3 * x0_scale.max(1e-6),
+        ..Options::DEFAULT
+    };
+    let (mut work, mut iwork) = workspace(sys, Method::Rodas4);
+    let mut x = x0.to_vec();
+    let mut seen = m.clone();
+    let ok = integrate(
+        sys,
+        Method::Rodas4,
+        &mut x,
+        u,
+        grid,
+        &pilot,
+        &mut work,
+        &mut iwork,
+        |_, xs| {
+            for (s, v) in seen.iter_mut().zip(xs) {
+                *s = s.max(v.abs());
+            }
+        },
+    )
+    .is_ok();
+    if ok && seen.iter().all(|v| v.is_finite()) {
+        m = seen;
+    }
+    let kind_max = |kind: StateKind| {
+        (0..n)
+            .filter(|&j| sys.state_kind(j) == kind)
+            .fold(0.0f64, |a, j| a.max(m[j]))
+    };
+    let (md, mp) = (
+        kind_max(StateKind::Displacement),
+        kind_max(StateKind::Momentum),
+    );
+    (0..n)
+        .map(|i| {
+            let k = match sys.state_kind(i) {
+                StateKind::Displacement => md,
+                StateKind::Momentum => mp,
+            };
+            // With rtol = 0 only atol controls the error; keep it positive.
+            rtol.max(1e-12) * m[i].max(1e-3 * k).max(1e-12)
+        })
+        .collect()
+}
