@@ -16,7 +16,10 @@
 //! assert!((dx[0] + 1.0).abs() < 1e-15);
 //! ```
 
+pub mod linear;
 mod tape;
+
+pub use linear::LinearScene;
 
 use bgdsl::{StateKind, System};
 use bgdsl_codegen::diagnostic::{Diagnostics, SourceFile};

@@ -56,7 +56,7 @@ struct MeshInfo {
 pub struct Fem<'a> {
     materials: Vec<&'a ast::Construct>,
     mesh_decls: Vec<&'a ast::Construct>,
-    node_decls: Vec<(&'a ast::Ident, &'a ast::Path)>,
+    node_decls: Vec<(&'a ast::Ident, &'a Expr)>,
     fix_decls: Vec<&'a ast::Path>,
     field_decls: Vec<&'a ast::ElementDecl>,
     meshes: Vec<MeshInfo>,
@@ -93,7 +93,7 @@ impl<'a> Fem<'a> {
     pub fn add_mesh(&mut self, c: &'a ast::Construct) {
         self.mesh_decls.push(c);
     }
-    pub fn add_node(&mut self, id: &'a ast::Ident, p: &'a ast::Path) {
+    pub fn add_node(&mut self, id: &'a ast::Ident, p: &'a Expr) {
         self.node_decls.push((id, p));
     }
     pub fn add_fix(&mut self, p: &'a ast::Path) {
@@ -423,12 +423,15 @@ impl<'a> Fem<'a> {
         Ok((m, nodes, path.span))
     }
 
-    fn node_ref(&self, p: &ast::Path, params: &HashMap<String, f64>) -> Result<(usize, usize), Diagnostic> {
-        let e = Expr { kind: ExprKind::Path(p.clone()), span: p.span };
-        let (m, nodes, span) = self.node_set(&e, params)?;
+    fn node_ref(&self, e: &Expr, params: &HashMap<String, f64>) -> Result<(usize, usize), Diagnostic> {
+        let (m, nodes, span) = self.node_set(e, params)?;
+        let text = match &e.kind {
+            ExprKind::Path(p) | ExprKind::Call(p, _) => p.text(),
+            _ => String::new(),
+        };
         match nodes[..] {
             [n] => Ok((m, n)),
-            _ => Err(Diagnostic::new(span, format!("`{}` is a set of {} nodes: a named node needs one, e.g. `{}[3]`", p.text(), nodes.len(), p.text()))),
+            _ => Err(Diagnostic::new(span, format!("`{text}` is a set of {} nodes: a named node needs one, e.g. `{text}[3]`", nodes.len()))),
         }
     }
 
@@ -599,7 +602,8 @@ impl<'a> Fem<'a> {
             _ => None,
         };
         node_path.span = a.target.span;
-        let (m, node) = match self.node_ref(&node_path, params) {
+        let node_expr = Expr { kind: ExprKind::Path(node_path.clone()), span: node_path.span };
+        let (m, node) = match self.node_ref(&node_expr, params) {
             Ok(x) => x,
             Err(d) => {
                 diags.push(d);

@@ -242,8 +242,8 @@ pub enum Item {
     Sample(Expr),
     Material(Construct),
     Mesh(Construct),
-    /// `node r4 = pad.top[3];`
-    Node(Ident, Path),
+    /// `node r4 = pad.top[3];`, `node tip = pad.node(3, 1);`
+    Node(Ident, Expr),
     /// `fix pad.bottom;` or `fix pad.left.x;`
     Fix(Path),
 }

@@ -249,7 +249,7 @@ impl Parser {
                         self.bump();
                         let name = self.ident("the node's name")?;
                         self.expect(Punct::Eq)?;
-                        let path = self.path()?;
+                        let path = self.expr()?;
                         self.expect(Punct::Semi)?;
                         Ok(Item::Node(name, path))
                     }
