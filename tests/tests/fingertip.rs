@@ -6,7 +6,7 @@ use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, integrate};
 use bgdsl_runtime::{LinearScene, RuntimeModel, Scene};
 use bgdsl_tests::{random_vec, rel_err, rng};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 use std::path::Path;
 
 bgdsl::model!(file = "../models/fingertip.bg");
@@ -185,13 +185,11 @@ fn causal_dump_shows_supports_as_zero_flow_sources() {
 
 /// The same pipeline on other meshes: the static deflection through the bond graph equals the
 /// one from the FEM library directly.
-fn static_check(model_text: &str, node: usize, load: [f64; 2], expect: impl Fn(&DMatrix<f64>) -> (f64, f64)) {
+fn static_check(model_text: &str, (ex, ey): (f64, f64)) {
     let rt = RuntimeModel::from_text(model_text).unwrap();
     let lin = LinearScene::dense(rt.scene("loaded").unwrap()).unwrap();
     let x = static_state(&lin);
     let (ux, uy) = (output(&lin, x.as_slice(), "tip.ux"), output(&lin, x.as_slice(), "tip.uy"));
-    let _ = (node, load);
-    let (ex, ey) = expect(&DMatrix::zeros(0, 0));
     let scale = ex.abs().max(ey.abs());
     assert!((ux - ex).abs() <= 1e-10 * scale && (uy - ey).abs() <= 1e-10 * scale, "({ux}, {uy}) vs ({ex}, {ey})");
 }
@@ -221,12 +219,12 @@ fn alternating_3x1_mesh_and_explicit_mesh_go_through_the_same_pipeline() {
     let mesh = Mesh::grid((0.0, 0.03), (0.0, 0.01), (3, 1), Split::Alternating).unwrap();
     let tip = mesh.grid_node(3, 1).unwrap();
     let want = reference(mesh, tip, [0.001, -0.002]);
-    static_check(&grid, tip, [0.001, -0.002], |_| want);
+    static_check(&grid, want);
 
     let explicit = format!(
         "model wedge {{ mesh pad = triangles {{ nodes: [[0.0, 0.0], [0.02, 0.0], [0.0, 0.01], [0.02, 0.012], [0.035, 0.006]], triangles: [[0, 1, 3], [0, 3, 2], [1, 4, 3]], material: rubber }}; node tip = pad.at(0.035, 0.006); {common} }}"
     );
     let mesh = Mesh::explicit(vec![[0.0, 0.0], [0.02, 0.0], [0.0, 0.01], [0.02, 0.012], [0.035, 0.006]], vec![[0, 1, 3], [0, 3, 2], [1, 4, 3]]).unwrap();
     let want = reference(mesh, 4, [0.001, -0.002]);
-    static_check(&explicit, 4, [0.001, -0.002], |_| want);
+    static_check(&explicit, want);
 }
