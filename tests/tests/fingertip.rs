@@ -228,3 +228,20 @@ fn alternating_3x1_mesh_and_explicit_mesh_go_through_the_same_pipeline() {
     let want = reference(mesh, 4, [0.001, -0.002]);
     static_check(&explicit, want);
 }
+
+#[test]
+fn checked_in_simulators_equal_the_macro_output() {
+    use bgdsl_generated::fingertip as checked_in;
+    assert_eq!(checked_in::CONTENT_HASH, fingertip::CONTENT_HASH, "generated/ is stale: regenerate it");
+    let mut r = rng(11);
+    for _ in 0..100 {
+        let x: [f64; 56] = random_vec(&mut r, 56, 1e-3).try_into().unwrap();
+        let (mut a, mut b) = ([0.0; 56], [0.0; 56]);
+        checked_in::case1::derivative(0.0, &x, &[], &mut a);
+        fingertip::case1::derivative(0.0, &x, &[], &mut b);
+        assert_eq!(a, b, "the same code gives the same bits");
+        checked_in::case3_undamped::derivative(0.0, &x, &[], &mut a);
+        fingertip::case3_undamped::derivative(0.0, &x, &[], &mut b);
+        assert_eq!(a, b);
+    }
+}
