@@ -59,6 +59,7 @@ macro_rules! compiled_models {
 
 compiled_models! {
     mass_spring_damper = "../models/mass_spring_damper.bg" [nominal, undamped, driven];
+    fingertip = "../models/fingertip.bg" [case1, case3_undamped, case3_damped, case4, case5];
 }
 
 /// The compiled-in model of that name.
