@@ -1,0 +1,23 @@
+/* Links the probe's derivatives into a program; run by .ci/no_std_probe.sh. */
+#include <stdio.h>
+void probe_case1_derivative(double t, const double *x, double *dx);
+void probe_case3_undamped_derivative(double t, const double *x, double *dx);
+void probe_case3_damped_derivative(double t, const double *x, double *dx);
+void probe_case4_derivative(double t, const double *x, double *dx);
+void probe_case5_derivative(double t, const double *x, double *dx);
+
+
+int main(void) {
+    double x[56] = {0}, dx[56];
+    probe_case1_derivative(0.0, x, dx);
+    probe_case3_undamped_derivative(0.0, x, dx);
+    probe_case3_damped_derivative(0.0, x, dx);
+    probe_case4_derivative(0.0, x, dx);
+    probe_case5_derivative(0.0, x, dx);
+    /* At rest, case 1's only nonzero rate is r4's vertical momentum: the load, -0.01 N. */
+    probe_case1_derivative(0.0, x, dx);
+    double sum = 0.0;
+    for (int i = 0; i < 56; i++) sum += dx[i];
+    printf("no_std probe: sum of case1 dx at rest = %g\n", sum);
+    return (sum > -0.0100001 && sum < -0.0099999) ? 0 : 1;
+}

@@ -1,0 +1,33 @@
+//! The no_std probe: exports each generated fingertip derivative with C linkage.
+#![no_std]
+
+use bgdsl_generated::fingertip;
+
+unsafe extern "C" {
+    /// Deliberately undefined: if any exported function can reach a panic, the final link
+    /// needs this symbol and fails.
+    fn bgdsl_probe_panic_path_reached() -> !;
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    unsafe { bgdsl_probe_panic_path_reached() }
+}
+
+macro_rules! export {
+    ($name:ident, $scene:ident) => {
+        /// # Safety
+        /// `x` and `dx` point to `N` doubles.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(t: f64, x: *const [f64; fingertip::$scene::N], dx: *mut [f64; fingertip::$scene::N]) {
+            let (x, dx) = unsafe { (&*x, &mut *dx) };
+            fingertip::$scene::derivative(t, x, &[], dx);
+        }
+    };
+}
+
+export!(probe_case1_derivative, case1);
+export!(probe_case3_undamped_derivative, case3_undamped);
+export!(probe_case3_damped_derivative, case3_damped);
+export!(probe_case4_derivative, case4);
+export!(probe_case5_derivative, case5);
