@@ -334,6 +334,12 @@ impl Dag {
             if c == -1.0 {
                 return self.neg(b);
             }
+            // Negative factors become negations, which sums absorb (`a + -2 x` is `a - 2 x`).
+            if c < 0.0 {
+                let k = self.constant(-c);
+                let m = self.mul(k, b);
+                return self.neg(m);
+            }
             match self.node(b) {
                 // c1 * (c2 * x) = (c1 c2) * x
                 Node::Mul(c2, x) if self.as_const(c2).is_some() => {
