@@ -287,8 +287,16 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
         if el.is_field() {
             // A field's ports are coupled: each must be in its preferred causality.
             let want = el.kind == ElementKind::C || el.kind == ElementKind::R;
-            if let Some(p) = el.bonds.iter().position(|&b| c.sets_effort(model, b, i) != want) {
-                let what = if el.kind == ElementKind::C { "derivative causality" } else { "conductance causality" };
+            if let Some(p) = el
+                .bonds
+                .iter()
+                .position(|&b| c.sets_effort(model, b, i) != want)
+            {
+                let what = if el.kind == ElementKind::C {
+                    "derivative causality"
+                } else {
+                    "conductance causality"
+                };
                 diags.error(el.span, format!("port {} of field {} `{}` is in {what}: a coupled field needs every port in {} causality; remove the source or constraint that fixes the {} there", el.port_name(p), el.kind.keyword(), el.name, if el.kind == ElementKind::C { "integral" } else { "resistance" }, if el.kind == ElementKind::C { "effort" } else { "flow" }));
             }
             continue;
@@ -350,31 +358,69 @@ pub fn dump(model: &Model, c: &Causality) -> String {
     let label = |e: ElemId, b: BondId| {
         let el = &model.elements[e];
         let port = el.bonds.iter().position(|&x| x == b).unwrap_or(0);
-        format!("{} {}", el.kind.keyword(), if el.is_field() { el.port_name(port) } else { el.name.clone() })
+        format!(
+            "{} {}",
+            el.kind.keyword(),
+            if el.is_field() {
+                el.port_name(port)
+            } else {
+                el.name.clone()
+            }
+        )
     };
     for (i, b) in model.bonds.iter().enumerate() {
         let (arrow, setter) = match c.effort_by[i] {
             End::From => ("->|", b.from),
             End::To => ("|->", b.to),
         };
-        out.push_str(&format!("bond {:>2}: {} {arrow} {}   (effort set by {})\n", i + 1, label(b.from, i), label(b.to, i), model.elements[setter].name));
+        out.push_str(&format!(
+            "bond {:>2}: {} {arrow} {}   (effort set by {})\n",
+            i + 1,
+            label(b.from, i),
+            label(b.to, i),
+            model.elements[setter].name
+        ));
     }
     for (i, el) in model.elements.iter().enumerate() {
         let note = match el.kind {
             ElementKind::C if el.is_field() => {
-                let held: Vec<String> = el.bonds.iter().enumerate().filter(|&(_, &b)| held_by_zero_flow(model, c, b, i)).map(|(p, _)| el.ports[p].clone()).collect();
-                let mut n = format!("C-field over {} ports, integral causality on every port (states)", el.bonds.len());
+                let held: Vec<String> = el
+                    .bonds
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &b)| held_by_zero_flow(model, c, b, i))
+                    .map(|(p, _)| el.ports[p].clone())
+                    .collect();
+                let mut n = format!(
+                    "C-field over {} ports, integral causality on every port (states)",
+                    el.bonds.len()
+                );
                 if !held.is_empty() {
                     n.push_str(&format!("; {} ports held by zero-flow sources (Sf = 0), their states eliminated: {}", held.len(), held.join(" ")));
                 }
                 n
             }
-            ElementKind::R if el.is_field() => format!("R-field over {} ports, resistance causality on every port", el.bonds.len()),
-            ElementKind::C | ElementKind::I if !c.is_integral(i) => "derivative causality (eliminated)".to_string(),
-            ElementKind::C | ElementKind::I if el.bonds.first().is_some_and(|&b| held_by_zero_flow(model, c, b, i)) => "integral causality, held by a zero-flow source (Sf = 0): state eliminated".to_string(),
+            ElementKind::R if el.is_field() => format!(
+                "R-field over {} ports, resistance causality on every port",
+                el.bonds.len()
+            ),
+            ElementKind::C | ElementKind::I if !c.is_integral(i) => {
+                "derivative causality (eliminated)".to_string()
+            }
+            ElementKind::C | ElementKind::I
+                if el
+                    .bonds
+                    .first()
+                    .is_some_and(|&b| held_by_zero_flow(model, c, b, i)) =>
+            {
+                "integral causality, held by a zero-flow source (Sf = 0): state eliminated"
+                    .to_string()
+            }
             ElementKind::C | ElementKind::I => "integral causality (state)".to_string(),
             ElementKind::R => match el.bonds.first() {
-                Some(&b) if c.sets_effort(model, b, i) => "resistance causality (e = R f)".to_string(),
+                Some(&b) if c.sets_effort(model, b, i) => {
+                    "resistance causality (e = R f)".to_string()
+                }
                 _ => "conductance causality (f = e / R)".to_string(),
             },
             _ => continue,
@@ -393,5 +439,9 @@ fn held_by_zero_flow(model: &Model, c: &Causality, b: BondId, elem: ElemId) -> b
         return model.elements[j].kind == ElementKind::Sf;
     }
     // The junction's strong bond brings its flow in.
-    jn.bonds.iter().any(|&x| c.sets_effort(model, x, j) && x != b && model.elements[model.bonds[x].other(j)].kind == ElementKind::Sf)
+    jn.bonds.iter().any(|&x| {
+        c.sets_effort(model, x, j)
+            && x != b
+            && model.elements[model.bonds[x].other(j)].kind == ElementKind::Sf
+    })
 }

@@ -14,7 +14,9 @@ fn derivative_bodies(src: &str) -> Vec<(String, String)> {
         if t.starts_with("pub fn derivative(") {
             let mut body = String::new();
             for l in lines.by_ref() {
-                if l.trim() == "}" && l.len() - l.trim_start().len() == line.len() - line.trim_start().len() {
+                if l.trim() == "}"
+                    && l.len() - l.trim_start().len() == line.len() - line.trim_start().len()
+                {
                     break;
                 }
                 body.push_str(l.trim());
@@ -33,19 +35,37 @@ fn fingertip_derivatives_are_straight_line() {
     assert_eq!(bodies.len(), 5, "one derivative per scene");
     for (scene, body) in &bodies {
         for banned in ["for ", "while ", "loop ", "const ", "= ["] {
-            assert!(!body.contains(banned), "{scene}: derivative contains `{banned}`");
+            assert!(
+                !body.contains(banned),
+                "{scene}: derivative contains `{banned}`"
+            );
         }
         // Multiplication by 0, 1 or -1, checked token by token.
-        let toks: Vec<&str> = body.split_whitespace().map(|t| t.trim_matches(|c| matches!(c, '(' | ')' | ';' | ',' | '-'))).collect();
+        let toks: Vec<&str> = body
+            .split_whitespace()
+            .map(|t| t.trim_matches(|c| matches!(c, '(' | ')' | ';' | ',' | '-')))
+            .collect();
         for w in toks.windows(2) {
             let trivial = |t: &str| matches!(t, "0f64" | "1f64" | "0.0" | "1.0");
-            assert!(!(w[1] == "*" && trivial(w[0])) && !(w[0] == "*" && trivial(w[1])), "{scene}: multiplication by a trivial constant: {w:?}");
+            assert!(
+                !(w[1] == "*" && trivial(w[0])) && !(w[0] == "*" && trivial(w[1])),
+                "{scene}: multiplication by a trivial constant: {w:?}"
+            );
         }
-        assert!(body.contains("dx[55] ="), "{scene}: all 56 rates are written");
+        assert!(
+            body.contains("dx[55] ="),
+            "{scene}: all 56 rates are written"
+        );
     }
     // The undamped scene's momentum rates have no velocity terms: its derivative reads each
     // momentum exactly once (dq/dt = p/m), the damped one twice.
-    let count = |scene: &str, pat: &str| bodies.iter().find(|(s, _)| s == scene).map(|(_, b)| b.matches(pat).count()).unwrap();
+    let count = |scene: &str, pat: &str| {
+        bodies
+            .iter()
+            .find(|(s, _)| s == scene)
+            .map(|(_, b)| b.matches(pat).count())
+            .unwrap()
+    };
     assert_eq!(count("case3_undamped", "* x[55]"), 1);
     assert_eq!(count("case3_damped", "* x[55]"), 2);
 }

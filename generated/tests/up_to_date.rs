@@ -4,7 +4,13 @@
 use std::path::Path;
 
 /// Model file and generated file, relative to the repository root.
-pub const GENERATED: &[(&str, &str)] = &[("models/fingertip.bg", "generated/src/fingertip.rs"), ("models/mass_spring_damper.bg", "generated/src/mass_spring_damper.rs")];
+pub const GENERATED: &[(&str, &str)] = &[
+    ("models/fingertip.bg", "generated/src/fingertip.rs"),
+    (
+        "models/mass_spring_damper.bg",
+        "generated/src/mass_spring_damper.rs",
+    ),
+];
 
 #[test]
 fn generated_sources_are_up_to_date() {
@@ -14,7 +20,8 @@ fn generated_sources_are_up_to_date() {
     for (model, out) in GENERATED {
         let text = std::fs::read_to_string(root.join(model)).unwrap();
         let command = format!("bgsim generate {model} -o {out}");
-        let want = bgdsl_codegen::generate_source(model, &text, &command).unwrap_or_else(|d| panic!("{model} does not compile: {d:?}"));
+        let want = bgdsl_codegen::generate_source(model, &text, &command)
+            .unwrap_or_else(|d| panic!("{model} does not compile: {d:?}"));
         let path = root.join(out);
         let have = std::fs::read_to_string(&path).unwrap_or_default();
         if have != want {
@@ -25,5 +32,8 @@ fn generated_sources_are_up_to_date() {
             }
         }
     }
-    assert!(stale.is_empty(), "stale generated files {stale:?}: run `BGDSL_BLESS=1 cargo test -p bgdsl-generated` or `bgsim generate`");
+    assert!(
+        stale.is_empty(),
+        "stale generated files {stale:?}: run `BGDSL_BLESS=1 cargo test -p bgdsl-generated` or `bgsim generate`"
+    );
 }

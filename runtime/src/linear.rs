@@ -59,18 +59,33 @@ impl LinearScene {
         }
         let a = if sparse {
             let mut coo = CooMatrix::new(n, n);
-            for ((&r, &col), &v) in scene.jacobian_rows().iter().zip(scene.jacobian_cols()).zip(&vals) {
+            for ((&r, &col), &v) in scene
+                .jacobian_rows()
+                .iter()
+                .zip(scene.jacobian_cols())
+                .zip(&vals)
+            {
                 coo.push(r, col, v);
             }
             Storage::Csr(CsrMatrix::from(&coo))
         } else {
             let mut a = DMatrix::zeros(n, n);
-            for ((&r, &col), &v) in scene.jacobian_rows().iter().zip(scene.jacobian_cols()).zip(&vals) {
+            for ((&r, &col), &v) in scene
+                .jacobian_rows()
+                .iter()
+                .zip(scene.jacobian_cols())
+                .zip(&vals)
+            {
                 a[(r, col)] = v;
             }
             Storage::Dense(a)
         };
-        Some(LinearScene { scene, a, b, c: DVector::from_vec(c) })
+        Some(LinearScene {
+            scene,
+            a,
+            b,
+            c: DVector::from_vec(c),
+        })
     }
 
     pub fn a(&self) -> &Storage {

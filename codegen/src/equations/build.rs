@@ -284,12 +284,19 @@ impl Builder<'_> {
     fn c_field(&mut self, i: ElemId) -> Result<(), Diagnostic> {
         let model = self.model;
         let el = &model.elements[i];
-        let Law::CField(k) = &self.scene.laws[i] else { return Ok(()) };
+        let Law::CField(k) = &self.scene.laws[i] else {
+            return Ok(());
+        };
         let mut q = Vec::with_capacity(el.bonds.len());
         for (p, &b) in el.bonds.iter().enumerate() {
             let idx = self.states.len();
             q.push(self.dag.state(idx));
-            self.states.push(StateInfo { name: el.port_name(p), kind: StateKind::Displacement, element: i, initial: 0.0 });
+            self.states.push(StateInfo {
+                name: el.port_name(p),
+                kind: StateKind::Displacement,
+                element: i,
+                initial: 0.0,
+            });
             self.port_state.insert((i, p), q[p]);
             let s = self.dag.constant(model.bonds[b].sign_at(i));
             let f = self.f(b);
@@ -318,7 +325,9 @@ impl Builder<'_> {
     fn r_field(&mut self, i: ElemId) -> Result<(), Diagnostic> {
         let model = self.model;
         let el = &model.elements[i];
-        let Law::RField(r) = &self.scene.laws[i] else { return Ok(()) };
+        let Law::RField(r) = &self.scene.laws[i] else {
+            return Ok(());
+        };
         let mut f_in = Vec::with_capacity(el.bonds.len());
         for &b in &el.bonds {
             let s = self.dag.constant(model.bonds[b].sign_at(i));

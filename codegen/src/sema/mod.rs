@@ -59,7 +59,17 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         specs: Vec::new(),
     };
     let mut fem = fields::Fem::default();
-    let mesh_names: Vec<&str> = m.items.iter().filter_map(|i| if let Item::Mesh(c) = i { Some(c.name.name.as_str()) } else { None }).collect();
+    let mesh_names: Vec<&str> = m
+        .items
+        .iter()
+        .filter_map(|i| {
+            if let Item::Mesh(c) = i {
+                Some(c.name.name.as_str())
+            } else {
+                None
+            }
+        })
+        .collect();
     let mut bonds_ast = Vec::new();
     let mut outputs_ast = Vec::new();
     let mut scenes_ast = Vec::new();
@@ -137,6 +147,10 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
     fem.expand(&mut elements, &mut bonds, &base_params, &mut diags);
     for b in &bonds_ast {
         let is_group = |p: &ast::Path| p.single().is_some_and(|id| fem.is_group(&id.name));
+        let is_failed = |p: &ast::Path| p.single().is_some_and(|id| fem.is_failed(&id.name));
+        if is_failed(&b.from) || is_failed(&b.to) {
+            continue;
+        }
         if is_group(&b.from) || is_group(&b.to) {
             fem.multibond(b, &mut elements, &mut bonds, &mut diags);
             continue;
@@ -195,7 +209,13 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
     let mut scenes = Vec::new();
     if scenes_ast.is_empty() {
         let mut laws = build_laws(&elements, &decls.specs, &base_params, &mut diags);
-        fem.scene_laws(&elements, &base_params, &fields::FieldOverrides::default(), &mut laws, &mut diags);
+        fem.scene_laws(
+            &elements,
+            &base_params,
+            &fields::FieldOverrides::default(),
+            &mut laws,
+            &mut diags,
+        );
         scenes.push(Scene {
             name: "nominal".into(),
             span: m.name.span,
@@ -225,7 +245,14 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
             match item {
                 ast::SceneItem::Set(a) => {
                     if !fem.apply_override(a, &base_params, &mut field_ov, &mut scene_diags) {
-                        apply_override(a, &decls, &index, &mut overrides, &mut specs, &mut scene_diags);
+                        apply_override(
+                            a,
+                            &decls,
+                            &index,
+                            &mut overrides,
+                            &mut specs,
+                            &mut scene_diags,
+                        );
                     }
                 }
                 ast::SceneItem::Init(a) => scene_inits.push(a),
@@ -276,9 +303,9 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
 /// The same error found once per scene is reported once.
 fn dedup(diags: &mut Diagnostics) {
     let mut seen = std::collections::HashSet::new();
-    diags
-        .errors
-        .retain(|d| seen.insert((format!("{:?}", d.span), d.message.clone())));
+    diags.errors.retain(|d| {
+        !d.message.is_empty() && seen.insert((format!("{:?}", d.span), d.message.clone()))
+    });
 }
 
 fn element_spec(el: &ast::ElementDecl, diags: &mut Diagnostics) -> Option<Spec> {
@@ -785,7 +812,12 @@ fn build_laws(
     elements
         .iter()
         .enumerate()
-        .map(|(i, el)| specs.get(i).and_then(|spec| build_law(el, spec.as_ref(), params, diags)).unwrap_or(Law::Junction))
+        .map(|(i, el)| {
+            specs
+                .get(i)
+                .and_then(|spec| build_law(el, spec.as_ref(), params, diags))
+                .unwrap_or(Law::Junction)
+        })
         .collect()
 }
 
