@@ -29,6 +29,12 @@ struct Decls<'a> {
 /// Checks a parsed model and resolves it.
 pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
     let mut diags = Diagnostics::default();
+    check_module_name(&m.name, "model", &mut diags);
+    for item in &m.items {
+        if let Item::Scene(s) = item {
+            check_module_name(&s.name, "scene", &mut diags);
+        }
+    }
     let mut names: HashMap<&str, Span> = HashMap::new();
     fn declare<'a>(
         names: &mut HashMap<&'a str, Span>,
@@ -145,6 +151,7 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
     fem.build(&base_params, &mut diags);
     let mut bonds = Vec::new();
     fem.expand(&mut elements, &mut bonds, &base_params, &mut diags);
+    let errors_before_bonds = diags.errors.len();
     for b in &bonds_ast {
         let is_group = |p: &ast::Path| p.single().is_some_and(|id| fem.is_group(&id.name));
         let is_failed = |p: &ast::Path| p.single().is_some_and(|id| fem.is_failed(&id.name));
@@ -178,7 +185,11 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
             });
         }
     }
-    check_ports(&elements, &bonds, &mut diags);
+    // A bond that could not be resolved is missing from the counts; checking them would only
+    // echo that error as "has 0 bonds" on both of its elements.
+    if diags.errors.len() == errors_before_bonds {
+        check_ports(&elements, &bonds, &mut diags);
+    }
 
     let mut outputs = Vec::new();
     for o in &outputs_ast {
@@ -298,6 +309,16 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         outputs,
         scenes,
     })
+}
+
+/// Models and scenes become Rust modules, so their names must not be Rust keywords.
+fn check_module_name(id: &ast::Ident, what: &str, diags: &mut Diagnostics) {
+    const KEYWORDS: &[&str] = &[
+        "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern", "false", "fn", "for", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "gen", "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
+    ];
+    if KEYWORDS.contains(&id.name.as_str()) {
+        diags.error(id.span, format!("`{}` is a Rust keyword and cannot name a {what} (it becomes a module of the generated code): rename it, e.g. `{}_{what}`", id.name, id.name));
+    }
 }
 
 /// The same error found once per scene is reported once.
