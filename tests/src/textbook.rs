@@ -10,6 +10,8 @@ use nalgebra::DMatrix;
 
 /// `f(t, x, u)`.
 pub type Rhs = Box<dyn Fn(f64, &[f64], &[f64]) -> Vec<f64>>;
+/// `E(x)`.
+pub type Energy = Box<dyn Fn(&[f64]) -> f64>;
 /// `(source power, dissipation)` at `(t, x, u)`.
 pub type Powers = Box<dyn Fn(f64, &[f64], &[f64]) -> (f64, f64)>;
 
@@ -33,7 +35,7 @@ pub struct Case {
     /// The state equations.
     pub rhs: Rhs,
     /// The stored energy.
-    pub energy: Box<dyn Fn(&[f64]) -> f64>,
+    pub energy: Energy,
     /// Power delivered by all sources and power dissipated in all resistors.
     pub powers: Powers,
     /// `Some` for linear scenes.
