@@ -285,6 +285,10 @@ impl Dag {
         if let Node::Neg(x) = self.node(a) {
             return self.sub(b, x);
         }
+        if let Some((k, x)) = self.like_terms(a, b) {
+            let k = self.constant(k.0 + k.1);
+            return self.mul(k, x);
+        }
         self.intern(n)
     }
 
@@ -309,6 +313,10 @@ impl Dag {
             // -x - b = -(x + b)
             let s = self.add(x, b);
             return self.neg(s);
+        }
+        if let Some((k, x)) = self.like_terms(a, b) {
+            let k = self.constant(k.0 - k.1);
+            return self.mul(k, x);
         }
         self.intern(n)
     }
@@ -386,7 +394,24 @@ impl Dag {
             let d = self.div(x, b);
             return self.neg(d);
         }
+        // Dividing by a constant is multiplying by its reciprocal: cheaper, and the factor
+        // folds with others.
+        if let Some(c) = self.as_const(b) {
+            let r = self.constant(1.0 / c);
+            return self.mul(r, a);
+        }
         self.intern(n)
+    }
+
+    /// `(c1, c2, x)` when `a = c1 x` and `b = c2 x` (a bare `x` has factor 1), so sums of
+    /// like terms fold: `v - 0.75 v = 0.25 v`.
+    fn like_terms(&self, a: Id, b: Id) -> Option<((f64, f64), Id)> {
+        let split = |id: Id| match self.node(id) {
+            Node::Mul(c, x) if self.as_const(c).is_some() => (self.as_const(c).unwrap_or(1.0), x),
+            _ => (1.0, id),
+        };
+        let ((ca, xa), (cb, xb)) = (split(a), split(b));
+        (xa == xb && self.as_const(xa).is_none()).then_some(((ca, cb), xa))
     }
 
     pub fn powi(&mut self, a: Id, n: i32) -> Id {

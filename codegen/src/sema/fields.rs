@@ -83,7 +83,7 @@ pub struct FieldOverrides<'a> {
 
 fn dof_label(labels: &[Option<String>], d: usize) -> String {
     let node = d / 2;
-    let axis = if d % 2 == 0 { "x" } else { "y" };
+    let axis = if d.is_multiple_of(2) { "x" } else { "y" };
     match labels.get(node).and_then(|l| l.as_ref()) {
         Some(name) => format!("{name}.{axis}"),
         None => format!("n{node}.{axis}"),
@@ -513,10 +513,11 @@ impl<'a> Fem<'a> {
         if self.is_failed(&head.name) {
             return Err(poison(head.span));
         }
-        if path.segments.len() == 1 && args.is_none() {
-            if let Some(&(m, n, _)) = self.nodes.get(&head.name) {
-                return Ok((m, vec![n], path.span));
-            }
+        if path.segments.len() == 1
+            && args.is_none()
+            && let Some(&(m, n, _)) = self.nodes.get(&head.name)
+        {
+            return Ok((m, vec![n], path.span));
         }
         let Some(m) = self.mesh_index(&head.name) else {
             let all = self

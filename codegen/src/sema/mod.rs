@@ -401,8 +401,8 @@ fn element_spec(el: &ast::ElementDecl, diags: &mut Diagnostics) -> Option<Spec> 
 
 fn allowed_fields(kind: ElementKind) -> &'static [&'static str] {
     match kind {
-        ElementKind::C => &["compliance", "stiffness", "H"],
-        ElementKind::I => &["inertia", "mass", "H"],
+        ElementKind::C => &["compliance", "capacitance", "stiffness", "H"],
+        ElementKind::I => &["inertia", "mass", "inductance", "H"],
         ElementKind::R => &["resistance", "r", "conductance", "e", "f"],
         ElementKind::Tf | ElementKind::Gy => &["ratio"],
         ElementKind::Se => &["effort"],
@@ -913,14 +913,14 @@ fn build_law(
         .map(|_| ())
     };
     match (el.kind, key) {
-        (ElementKind::C, None | Some("compliance")) => check(
-            positive("compliance", false)
+        (ElementKind::C, None | Some("compliance") | Some("capacitance")) => check(
+            positive(key.unwrap_or("compliance"), false)
                 .map(|c| Law::Storage(Storage::Linear { modulus: 1.0 / c })),
         ),
         (ElementKind::C, Some("stiffness")) => check(
             positive("stiffness", false).map(|k| Law::Storage(Storage::Linear { modulus: k })),
         ),
-        (ElementKind::I, None | Some("inertia") | Some("mass")) => check(
+        (ElementKind::I, None | Some("inertia") | Some("mass") | Some("inductance")) => check(
             positive(key.unwrap_or("mass"), false)
                 .map(|m| Law::Storage(Storage::Linear { modulus: 1.0 / m })),
         ),
