@@ -1,0 +1,451 @@
+//! Acceptance of the integrators on the paper's scenes (issue "Integrators"): every method on
+//! the generated fingertip simulators against the exact modal reference of
+//! [`bgdsl_tests::modal`], which is built from the FEM library directly and shares nothing
+//! with the compiler or the integrators.
+//!
+//! Errors follow DESIGN.md §6: per output column (r4.ux, r4.uy) the largest |error| over the
+//! output samples divided by the largest |reference|, the worst column reported; "final" is the
+//! same with the error at the last sample only. Every test prints its figures (run with
+//! `--nocapture`); `docs/INTEGRATORS.md` quotes them.
+//!
+//! These are long integrations: run them with
+//! `cargo test -p bgdsl-tests --release --test integrators_paper -- --nocapture`.
+
+use bgdsl::System;
+use bgdsl::integrate::{Error, Grid, Method, Options, Stats, integrate};
+use bgdsl_tests::linalg::expm;
+use bgdsl_tests::modal::{self, Fingertip, MASS, step_response};
+use bgdsl_tests::{ColumnErr, rel_err};
+use nalgebra::{DMatrix, DVector};
+
+bgdsl::model!(file = "../models/fingertip.bg");
+
+fn generated(name: &str) -> &'static dyn System {
+    match name {
+        "case1" => &fingertip::case1::Model,
+        "case3_undamped" => &fingertip::case3_undamped::Model,
+        "case3_damped" => &fingertip::case3_damped::Model,
+        "case4" => &fingertip::case4::Model,
+        "case5" => &fingertip::case5::Model,
+        _ => unreachable!("unknown scene {name}"),
+    }
+}
+
+/// The paper's output grid: 101 samples, t = k 0.1 s, k = 0..=100.
+const PAPER_GRID: Grid = Grid::new(0.0, 0.1, 100);
+
+/// What one integration delivered at the output samples.
+struct Run {
+    t: Vec<f64>,
+    r4: Vec<[f64; 2]>,
+    energy: Vec<f64>,
+    stats: Stats,
+}
+
+/// Integrates scene `sys` from rest with `method` over `grid`, recording r4 and the energy.
+fn simulate(
+    sys: &dyn System,
+    method: Method,
+    grid: &Grid,
+    opts: &Options<'_>,
+) -> Result<Run, Error> {
+    assert_eq!(sys.output_name(0), "r4.ux");
+    assert_eq!(sys.output_name(1), "r4.uy");
+    assert_eq!(sys.output_name(2), "energy");
+    let n = sys.n_states();
+    let mut x = vec![0.0; n];
+    sys.initial_state(&mut x);
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0; method.index_workspace_len(n)];
+    let mut y = vec![0.0; sys.n_outputs()];
+    let (mut t, mut r4, mut energy) = (Vec::new(), Vec::new(), Vec::new());
+    let stats = integrate(
+        sys,
+        method,
+        &mut x,
+        &[],
+        grid,
+        opts,
+        &mut work,
+        &mut iwork,
+        |tk, xk| {
+            sys.outputs(tk, xk, &[], &mut y);
+            t.push(tk);
+            r4.push([y[0], y[1]]);
+            energy.push(y[2]);
+        },
+    )?;
+    Ok(Run {
+        t,
+        r4,
+        energy,
+        stats,
+    })
+}
+
+/// DESIGN §6 errors against the reference at the same samples: (worst column over all
+/// samples, worst column at the final sample).
+fn errors(run: &Run, reference: &[[f64; 2]]) -> (f64, f64) {
+    assert_eq!(run.r4.len(), reference.len(), "one reference per sample");
+    let mut all = ColumnErr::new(2);
+    for (a, b) in run.r4.iter().zip(reference) {
+        all.push(a, b);
+    }
+    let scale = [0, 1].map(|j| reference.iter().fold(0.0f64, |m, r| m.max(r[j].abs())));
+    let (a, b) = (run.r4.last().unwrap(), reference.last().unwrap());
+    let last = (0..2)
+        .map(|j| (a[j] - b[j]).abs() / scale[j])
+        .fold(0.0, f64::max);
+    (all.worst(), last)
+}
+
+fn stats_line(s: &Stats) -> String {
+    format!(
+        "accepted {}, rejected {}, f-evals {}, Jacobians {}, LU {}",
+        s.accepted, s.rejected, s.f_evals, s.jac_evals, s.lu_decomps
+    )
+}
+
+/// Least-squares slope of `log(err)` against `log(h)`.
+fn slope(h: &[f64], err: &[f64]) -> f64 {
+    let xs: Vec<f64> = h.iter().map(|v| v.ln()).collect();
+    let ys: Vec<f64> = err.iter().map(|v| v.ln()).collect();
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
+    sxy / sxx
+}
+
+// ---------------------------------------------------------------------------------------------
+// The reference itself.
+
+/// The scalar step response against the matrix exponential of the augmented first-order system
+/// `[z, z', 1]' = [[0, 1, 0], [-w0^2, -2 alpha, w0^2], [0, 0, 0]] [z, z', 1]`, over undamped,
+/// underdamped, critical, nearly critical and strongly overdamped oscillators (the fingertip's
+/// slowest and fastest damped modes among them).
+#[test]
+fn step_response_matches_the_matrix_exponential() {
+    let cases = [
+        (1.0, 0.0, 4.0),
+        (1.0, 0.5, 4.0),
+        (1.0, 3.9999, 4.0),
+        (1.0, 4.0, 4.0),
+        (1.0, 4.0001, 4.0),
+        (1.0, 4.5, 4.0),
+        (MASS, 10.0, 0.43261),
+        (MASS, 10.0, 37.9821),
+    ];
+    let times = [1e-3, 0.01, 0.1, 0.3, 0.5, 1.0, 3.0, 10.0, 30.0, 100.0];
+    let mut worst = 0.0f64;
+    for (m, r, k) in cases {
+        let (alpha, w2) = (r / (2.0 * m), k / m);
+        for t in times {
+            let a = DMatrix::from_row_slice(
+                3,
+                3,
+                &[0.0, 1.0, 0.0, -w2, -2.0 * alpha, w2, 0.0, 0.0, 0.0],
+            ) * t;
+            let want = (expm(&a) * DVector::from_column_slice(&[0.0, 0.0, 1.0]))[0];
+            let got = step_response(m, r, k, t);
+            let err = (got - want).abs();
+            worst = worst.max(err);
+            assert!(err <= 1e-11, "m {m}, r {r}, k {k}, t {t}: {got} vs {want}");
+        }
+        // Small times keep their relative precision: s = w0^2 t^2 / 2 (1 - 2 alpha t / 3 + ...).
+        let t = 1e-7;
+        let taylor = 0.5 * w2 * t * t * (1.0 - 2.0 * alpha * t / 3.0);
+        let s = step_response(m, r, k, t);
+        assert!(
+            (s / taylor - 1.0).abs() <= 1e-9,
+            "m {m}, r {r}, k {k}: s({t}) = {s}, Taylor {taylor}"
+        );
+        // The branches join continuously across critical damping (checked above at
+        // r = 4 +- 1e-4) and settle at 1 when damped.
+        if r > 0.0 {
+            assert!((step_response(m, r, k, 1e4) - 1.0).abs() <= 1e-14);
+        }
+    }
+    println!("step response vs expm of the 3 x 3 system: largest |difference| {worst:.3e}");
+}
+
+/// At t = 1000 s every damped mode has settled (the slowest decays like e^{-0.0433 t}), so the
+/// modal sum must equal the static deflection from the FEM library's own LDL^T solve; and the
+/// figures of DESIGN.md §1.
+#[test]
+fn modal_reference_settles_to_the_static_deflection() {
+    for name in ["case1", "case3_damped", "case4", "case5"] {
+        let pad = Fingertip::scene(name).unwrap();
+        let u = pad.displacement(1000.0);
+        let err = rel_err(&u, &pad.static_displacement());
+        println!("{name}: modal u(1000 s) vs Kf^-1 F: relative {err:.3e}");
+        assert!(err <= 1e-12, "{name}: {err}");
+    }
+    let pad = Fingertip::scene("case1").unwrap();
+    let [ux, uy] = pad.r4(1000.0);
+    assert!((ux / -3.25201e-4 - 1.0).abs() < 1e-5, "ux = {ux}");
+    assert!((uy / -2.19573e-3 - 1.0).abs() < 1e-5, "uy = {uy}");
+    let ev = pad.eigenvalues();
+    assert_eq!(ev.len(), 28);
+    assert!((ev[0] / 0.43261 - 1.0).abs() < 1e-5, "lowest {}", ev[0]);
+    assert!((ev[27] / 37.9821 - 1.0).abs() < 1e-5, "highest {}", ev[27]);
+}
+
+/// From rest under a step load, `M u'' + R u' + K u = F` gives
+/// `u = F t^2 / (2 m) - r F t^3 / (6 m^2) + (r^2 F / m^3 - K F / m^2) t^4 / 24 + O(t^5)`.
+#[test]
+fn modal_reference_matches_the_taylor_expansion_at_small_t() {
+    for name in modal::SCENES {
+        let pad = Fingertip::scene(name).unwrap();
+        let f = DVector::from_column_slice(pad.load());
+        let kf = pad.stiffness().clone() * &f;
+        let r = pad.damping();
+        let taylor = |t: f64, terms: usize| -> Vec<f64> {
+            let mut u = &f * (t * t / (2.0 * MASS));
+            if terms > 1 {
+                u -= &f * (r * t.powi(3) / (6.0 * MASS * MASS));
+                u += (&f * (r * r / MASS.powi(3)) - &kf / (MASS * MASS)) * (t.powi(4) / 24.0);
+            }
+            u.iter().copied().collect()
+        };
+        // Leading term only: its relative remainder is r t / (3 m) = 3.3e-6 when damped.
+        let t = 1e-8;
+        let e1 = rel_err(&pad.displacement(t), &taylor(t, 1));
+        // Three terms at a time where the leading term alone is 3e-3 off.
+        let t = 1e-5;
+        let e3 = rel_err(&pad.displacement(t), &taylor(t, 3));
+        println!("{name}: u(1e-8) vs F t^2/2m: {e1:.2e}; u(1e-5) vs 3-term Taylor: {e3:.2e}");
+        assert!(e1 <= 1e-5, "{name}: {e1}");
+        assert!(e3 <= 1e-7, "{name}: {e3}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The methods.
+
+#[test]
+fn exact_meets_the_modal_reference_on_case1() {
+    let run = simulate(
+        generated("case1"),
+        Method::Exact,
+        &PAPER_GRID,
+        &Options::default(),
+    )
+    .unwrap();
+    let reference = modal::reference("case1", &run.t);
+    let (err, last) = errors(&run, &reference);
+    println!(
+        "exact on case1, 101 samples: error {err:.3e}, final {last:.3e}; {}",
+        stats_line(&run.stats)
+    );
+    assert!(err <= 1e-12, "exact vs modal reference: {err}");
+}
+
+/// A method's error on case3_undamped at the paper's samples, stepping at `h`.
+fn fixed_error(method: Method, h: f64) -> f64 {
+    let opts = Options {
+        h: Some(h),
+        ..Options::default()
+    };
+    let run = simulate(generated("case3_undamped"), method, &PAPER_GRID, &opts).unwrap();
+    errors(&run, &modal::reference("case3_undamped", &run.t)).0
+}
+
+/// Fixed-step methods converge at their order on the undamped pad over 10 s. Steps are
+/// `0.1 / m` (an output interval divided evenly, so no shortened steps): rk4 from below its
+/// stability limit 2.83 / 61.63 s down to where its error nears rounding; the second-order
+/// methods from where the fastest mode is resolved (h w_max <= 0.5).
+#[test]
+fn fixed_step_methods_converge_at_their_order() {
+    let plans: [(Method, f64, &[usize]); 4] = [
+        (Method::Rk4, 4.0, &[8, 16, 32, 64, 128]),
+        (Method::Trapezoid, 2.0, &[16, 32, 64, 128, 256, 512]),
+        (Method::Midpoint, 2.0, &[16, 32, 64, 128, 256, 512]),
+        (Method::Verlet, 2.0, &[16, 32, 64, 128, 256, 512]),
+    ];
+    let mut failures = Vec::new();
+    for (method, order, divisions) in plans {
+        let h: Vec<f64> = divisions.iter().map(|&m| 0.1 / m as f64).collect();
+        let err: Vec<f64> = h.iter().map(|&h| fixed_error(method, h)).collect();
+        let p = slope(&h, &err);
+        let pairs: Vec<String> = (1..h.len())
+            .map(|i| format!("{:.2}", (err[i] / err[i - 1]).ln() / (h[i] / h[i - 1]).ln()))
+            .collect();
+        println!("{method} on case3_undamped: slope {p:.3} (order {order})");
+        for (h, e) in h.iter().zip(&err) {
+            println!("    h {h:.4e}  error {e:.3e}");
+        }
+        println!("    successive slopes {}", pairs.join(" "));
+        if err.iter().any(|&e| e <= 1e-12) {
+            failures.push(format!("{method}: an error reached 1e-12: {err:?}"));
+        }
+        if (p - order).abs() > 0.3 {
+            failures.push(format!("{method}: slope {p} vs order {order}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The per-state absolute tolerances used for the tolerance sweep: `rtol * max(m_i, 1e-3 M, 1e-12)`
+/// with `m_i` the largest |x_i| over the output samples of a tight rodas4 run and `M` the
+/// largest `m_j` of the same kind (displacement or momentum), the rule of the CLI's default.
+fn atol_scale(sys: &dyn System) -> Vec<f64> {
+    let n = sys.n_states();
+    let mut x = vec![0.0; n];
+    sys.initial_state(&mut x);
+    let method = Method::Rodas4;
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0; method.index_workspace_len(n)];
+    let mut seen = vec![0.0f64; n];
+    let opts = Options {
+        rtol: 1e-8,
+        atol: 1e-14,
+        ..Options::default()
+    };
+    integrate(
+        sys,
+        method,
+        &mut x,
+        &[],
+        &PAPER_GRID,
+        &opts,
+        &mut work,
+        &mut iwork,
+        |_, xs| {
+            for (s, v) in seen.iter_mut().zip(xs) {
+                *s = s.max(v.abs());
+            }
+        },
+    )
+    .unwrap();
+    let kind_max = |kind| {
+        (0..n)
+            .filter(|&i| sys.state_kind(i) == kind)
+            .fold(0.0f64, |m, i| m.max(seen[i]))
+    };
+    (0..n)
+        .map(|i| seen[i].max(1e-3 * kind_max(sys.state_kind(i))).max(1e-12))
+        .collect()
+}
+
+/// Every adaptive method's error falls monotonically as rtol goes 1e-3 ... 1e-9 on the damped
+/// pad over 10 s, with per-state absolute tolerances `rtol * scale_i` ([`atol_scale`]).
+#[test]
+fn adaptive_methods_error_falls_with_the_tolerance() {
+    let sys = generated("case3_damped");
+    let scale = atol_scale(sys);
+    let mut failures = Vec::new();
+    for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
+        println!("{method} on case3_damped, atol_i = rtol * scale_i:");
+        let mut errs = Vec::new();
+        for k in 3..=9 {
+            let rtol = 10f64.powi(-k);
+            let atol: Vec<f64> = scale.iter().map(|s| rtol * s).collect();
+            let opts = Options {
+                rtol,
+                atol_per_state: Some(&atol),
+                ..Options::default()
+            };
+            let run = simulate(sys, method, &PAPER_GRID, &opts).unwrap();
+            let (err, last) = errors(&run, &modal::reference("case3_damped", &run.t));
+            println!(
+                "    rtol 1e-{k}: error {err:.3e}, final {last:.3e}; {}",
+                stats_line(&run.stats)
+            );
+            errs.push(err);
+        }
+        if errs.windows(2).any(|w| w[1] >= w[0]) {
+            failures.push(format!("{method}: not monotone: {errs:?}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// At the default options (rtol 1e-6, atol 1e-9) every adaptive method meets the reference
+/// within 1e-4 on the damped pad over 10 s, and the stiff one does it in under 200 steps.
+#[test]
+fn adaptive_methods_at_the_default_options() {
+    let sys = generated("case3_damped");
+    let scale = atol_scale(sys);
+    let mut failures = Vec::new();
+    let mut best_stiff = usize::MAX;
+    for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
+        let run = simulate(sys, method, &PAPER_GRID, &Options::default()).unwrap();
+        let (err, last) = errors(&run, &modal::reference("case3_damped", &run.t));
+        println!(
+            "{method} on case3_damped at the default options: error {err:.3e}, final {last:.3e}; {}",
+            stats_line(&run.stats)
+        );
+        if err > 1e-4 {
+            failures.push(format!("{method}: error {err}"));
+        }
+        // For comparison: the same rtol with the per-state atol of the tolerance sweep.
+        let atol: Vec<f64> = scale.iter().map(|s| 1e-6 * s).collect();
+        let opts = Options {
+            atol_per_state: Some(&atol),
+            ..Options::default()
+        };
+        let scaled = simulate(sys, method, &PAPER_GRID, &opts).unwrap();
+        let (e2, _) = errors(&scaled, &modal::reference("case3_damped", &scaled.t));
+        println!(
+            "    (with atol_i = 1e-6 scale_i instead: error {e2:.3e}; {})",
+            stats_line(&scaled.stats)
+        );
+        if method.uses_jacobian() {
+            best_stiff = best_stiff.min(run.stats.accepted + run.stats.rejected);
+        }
+    }
+    println!("best stiff method: {best_stiff} steps (accepted + rejected)");
+    if best_stiff >= 200 {
+        failures.push(format!("best stiff method took {best_stiff} steps"));
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Velocity Verlet over 1000 s at h = 1e-3 (10^6 steps) on the undamped pad: the total energy
+/// `H = 1/2 p^T M^-1 p + 1/2 q^T K q - F^T q` (the generated `energy` output minus the load's
+/// work, the load being -0.001 N on r4.uy) stays within 1e-4 of the largest stored energy of
+/// H(0) = 0, and does not drift: its largest deviation in the last 100 s is at most 1.5 times
+/// that in the first 100 s.
+#[test]
+fn verlet_conserves_energy_over_a_million_steps() {
+    let sys = generated("case3_undamped");
+    let pad = Fingertip::scene("case3_undamped").unwrap();
+    let [rx, ry] = pad.r4_dofs();
+    let f = pad.load();
+    assert!(
+        f.iter().enumerate().all(|(k, &v)| v == 0.0 || k == ry),
+        "the load acts on r4.uy only"
+    );
+    assert_eq!(f[rx], 0.0);
+    let grid = Grid::new(0.0, 0.1, 10_000);
+    let opts = Options {
+        h: Some(1e-3),
+        ..Options::default()
+    };
+    let run = simulate(sys, Method::Verlet, &grid, &opts).unwrap();
+    let h: Vec<f64> = run
+        .energy
+        .iter()
+        .zip(&run.r4)
+        .map(|(e, r4)| e - f[ry] * r4[1])
+        .collect();
+    let e_max = run.energy.iter().fold(0.0f64, |m, &e| m.max(e));
+    let dev = |range: std::ops::Range<usize>| {
+        h[range]
+            .iter()
+            .fold(0.0f64, |m, &v| m.max((v - h[0]).abs()))
+    };
+    let (all, first, last) = (dev(0..h.len()), dev(0..1001), dev(h.len() - 1001..h.len()));
+    println!(
+        "verlet on case3_undamped, h = 1e-3, 1000 s: {}; max stored energy {e_max:.4e} J; \
+         max |H - H(0)| {all:.3e} J = {:.3e} of it; first 100 s {first:.3e}, last 100 s {last:.3e} \
+         (ratio {:.3})",
+        stats_line(&run.stats),
+        all / e_max,
+        last / first
+    );
+    assert_eq!(run.stats.accepted, 1_000_000);
+    assert!(all <= 1e-4 * e_max, "energy error {all} vs {e_max}");
+    assert!(last <= 1.5 * first, "drift: {last} vs {first}");
+}
