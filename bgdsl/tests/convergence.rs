@@ -159,6 +159,9 @@ fn methods_follow_a_time_dependent_load() {
         (Method::Rk4, 1e-9),
         (Method::Dopri5, 1e-7),
         (Method::Rodas4, 1e-7),
+        (Method::Rodas5, 1e-7),
+        (Method::Esdirk34, 1e-6),
+        (Method::Trbdf2, 1e-5),
         (Method::Trapezoid, 1e-4),
         (Method::Midpoint, 1e-4),
     ] {
@@ -199,5 +202,92 @@ fn implicit_methods_converge_at_order_2_on_a_nonlinear_problem() {
         let p = slope(&hs, &errs);
         println!("{method} on van der pol (eps = 1): errors {errs:?}, slope {p:.3}");
         assert!((p - 2.0).abs() <= 0.3, "{method}: slope {p}");
+    }
+}
+
+/// Error at t = 2 of an adaptive method held at the fixed step `h` (`h0 = h_max = h` and
+/// tolerances so loose that no step is rejected) on the damped oscillator. Only the final
+/// state is compared, so the third-order Hermite dense output does not enter.
+fn held_step_error(method: Method, h: f64) -> f64 {
+    let (m, k, c, f) = DAMPED;
+    let sys = oscillator(m, k, c, f);
+    let opts = Options {
+        rtol: 1.0,
+        atol: 1.0,
+        h0: Some(h),
+        h_max: Some(h),
+        ..Options::default()
+    };
+    let (samples, stats) = run(&sys, method, Grid::new(0.0, 2.0, 1), &opts).unwrap();
+    assert_eq!(stats.rejected, 0, "{method} at h = {h}: {stats:?}");
+    let exact = oscillator_exact(m, k, c, f, 2.0);
+    let x = &samples[1].1;
+    (x[0] - exact[0]).abs().max((x[1] - exact[1]).abs()) / exact[0].abs().max(exact[1].abs())
+}
+
+/// Fits the order of an adaptive method at held steps `h0 / 2^j` and checks it within 0.3.
+fn check_held_order(method: Method, h0: f64, order: f64) -> f64 {
+    let hs: Vec<f64> = (0..5).map(|j| h0 / f64::powi(2.0, j)).collect();
+    let errs: Vec<f64> = hs.iter().map(|&h| held_step_error(method, h)).collect();
+    for e in &errs {
+        assert!(
+            *e > 1e-13,
+            "{method}: error {e} too close to rounding for a slope"
+        );
+    }
+    let p = slope(&hs, &errs);
+    println!("{method} at held steps {hs:?}: errors {errs:?}, slope {p:.3}");
+    assert!(
+        (p - order).abs() <= 0.3,
+        "{method}: slope {p} instead of {order}"
+    );
+    p
+}
+
+#[test]
+fn rodas4_converges_at_order_4_at_held_steps() {
+    check_held_order(Method::Rodas4, 0.2, 4.0);
+}
+
+#[test]
+fn rodas5_converges_at_order_5_at_held_steps() {
+    check_held_order(Method::Rodas5, 0.4, 5.0);
+}
+
+#[test]
+fn esdirk34_converges_at_order_3_at_held_steps() {
+    check_held_order(Method::Esdirk34, 0.1, 3.0);
+}
+
+#[test]
+fn trbdf2_converges_at_order_2_at_held_steps() {
+    check_held_order(Method::Trbdf2, 0.1, 2.0);
+}
+
+#[test]
+fn rodas5_error_falls_with_rtol() {
+    for params in [STIFF, DAMPED] {
+        let errs = adaptive_errors(Method::Rodas5, params);
+        assert_decreasing(Method::Rodas5, &errs);
+        assert!(errs[errs.len() - 1] < 1e-7);
+    }
+}
+
+#[test]
+fn esdirk34_error_falls_with_rtol() {
+    for params in [STIFF, DAMPED] {
+        let errs = adaptive_errors(Method::Esdirk34, params);
+        assert_decreasing(Method::Esdirk34, &errs);
+        assert!(errs[errs.len() - 1] < 1e-7);
+    }
+}
+
+#[test]
+fn trbdf2_error_falls_with_rtol() {
+    for params in [STIFF, DAMPED] {
+        let errs = adaptive_errors(Method::Trbdf2, params);
+        assert_decreasing(Method::Trbdf2, &errs);
+        // Second order: the global error stays a few hundred times rtol.
+        assert!(errs[errs.len() - 1] < 1e-6);
     }
 }

@@ -71,22 +71,39 @@ fn blow_up() -> TestSystem {
 
 #[test]
 fn adaptive_methods_report_step_size_underflow() {
+    // The numerical solution blows up where its own error lets it: near t = 1 at the default
+    // rtol = 1e-6 (the second-order trbdf2 blows up 4e-5 early), within 1e-6 of it at
+    // rtol = 1e-10.
     let sys = blow_up();
-    for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
-        let r = run(&sys, method, Grid::new(0.0, 0.5, 4), &Options::default());
-        match r {
-            Err(Error::StepSizeTooSmall { t, h }) => {
-                println!("{method}: step size {h:e} too small at t = {t}");
-                assert!(
-                    (t - 1.0).abs() < 1e-6,
-                    "{method}: stopped at {t}, not near 1"
-                );
-            }
-            other => panic!(
-                "{method}: expected StepSizeTooSmall, got {:?}",
-                other.map(|r| r.1)
-            ),
+    let tight = Options {
+        rtol: 1e-10,
+        atol: 1e-10,
+        max_steps: 1_000_000,
+        ..Options::default()
+    };
+    for (opts, distance) in [(Options::default(), 1e-3), (tight, 1e-6)] {
+        for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
+            let r = run(&sys, method, Grid::new(0.0, 0.5, 4), &opts);
+            check_underflow(method, opts.rtol, distance, r.map(|r| r.1));
         }
+    }
+}
+
+fn check_underflow(
+    method: Method,
+    rtol: f64,
+    distance: f64,
+    r: Result<bgdsl::integrate::Stats, Error>,
+) {
+    match r {
+        Err(Error::StepSizeTooSmall { t, h }) => {
+            println!("{method} rtol {rtol:e}: step size {h:e} too small at t = {t}");
+            assert!(
+                (t - 1.0).abs() < distance,
+                "{method}: stopped at {t}, not within {distance} of 1"
+            );
+        }
+        other => panic!("{method}: expected StepSizeTooSmall, got {other:?}"),
     }
 }
 
@@ -275,6 +292,9 @@ fn every_method_parses_from_and_prints_its_name() {
             "rk4",
             "dopri5",
             "rodas4",
+            "rodas5",
+            "trbdf2",
+            "esdirk34",
             "trapezoid",
             "midpoint",
             "verlet",

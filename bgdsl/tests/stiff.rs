@@ -124,3 +124,48 @@ fn rodas4_robertson_with_per_state_atol() {
     println!("robertson rodas4 rtol 1e-6, per-state atol: error {err:.2e}, {stats:?}");
     assert!(err < 1e-4, "error {err}");
 }
+
+/// The newer stiff methods against the same references at rtol = 1e-6; the figures are in
+/// the module documentation.
+#[test]
+fn stiff_methods_van_der_pol_mu_1000() {
+    let sys = van_der_pol(1e-6);
+    for (method, bound, max_steps) in [
+        (Method::Rodas5, 1e-3, 2000),
+        (Method::Esdirk34, 1e-3, 5000),
+        (Method::Trbdf2, 1e-2, 20_000),
+    ] {
+        let (x, stats) = final_state(&sys, method, 2.0, &tol(1e-6, 1e-6)).unwrap();
+        let err = componentwise(&x, &VDP_REF);
+        println!("van der pol {method} rtol 1e-6: error {err:.2e}, {stats:?}");
+        assert!(err < bound, "{method} at rtol 1e-6: error {err}");
+        assert!(stats.accepted < max_steps, "{method}: {stats:?}");
+        assert!(stats.jac_evals > 0 && stats.lu_decomps > 0, "{stats:?}");
+    }
+}
+
+#[test]
+fn stiff_methods_robertson_to_40() {
+    let sys = robertson();
+    for (method, bound) in [
+        (Method::Rodas5, 1e-4),
+        (Method::Esdirk34, 1e-4),
+        (Method::Trbdf2, 1e-3),
+    ] {
+        let (x, stats) = final_state(&sys, method, 40.0, &tol(1e-6, 1e-10)).unwrap();
+        let err = componentwise(&x, &ROBER_REF);
+        println!("robertson {method} rtol 1e-6: error {err:.2e}, {stats:?}");
+        assert!(err < bound, "{method} at rtol 1e-6: error {err}");
+        assert!((x.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn rodas5_agrees_with_the_references_at_tight_tolerance() {
+    let (v, sv) = final_state(&van_der_pol(1e-6), Method::Rodas5, 2.0, &tol(1e-12, 1e-12)).unwrap();
+    let dv = componentwise(&v, &VDP_REF);
+    let (r, sr) = final_state(&robertson(), Method::Rodas5, 40.0, &tol(1e-12, 1e-16)).unwrap();
+    let dr = componentwise(&r, &ROBER_REF);
+    println!("rodas5 rtol 1e-12: van der pol {dv:.2e} {sv:?}, robertson {dr:.2e} {sr:?}");
+    assert!(dv < 1e-8 && dr < 1e-8, "{dv} {dr}");
+}

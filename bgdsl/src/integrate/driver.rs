@@ -160,7 +160,7 @@ where
 /// An embedded-error method whose step size the driver controls.
 pub(crate) trait Adaptive<S: System + ?Sized> {
     /// Order `q` of the local error estimate (`err ~ h^q`), for the step size controller.
-    const ERR_ORDER: f64;
+    fn err_order(&self) -> f64;
 
     /// Prepares the integration from `(t, x)`, in particular `f(t, x)`.
     fn start(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) -> Result<(), Error>;
@@ -224,16 +224,17 @@ where
     }
     let t_end = grid.time(grid.n);
     let h_max = opts.h_max.unwrap_or(f64::INFINITY).min(t_end - t);
+    let order = stepper.err_order();
     stepper.start(cx, t, x)?;
     let mut h = match opts.h0 {
         Some(h0) => h0,
-        None => initial_step(cx, stepper.f0(), t, x, scratch, M::ERR_ORDER),
+        None => initial_step(cx, stepper.f0(), t, x, scratch, order),
     }
     .min(h_max);
 
     // PI controller exponents: with q = 5 these are DOPRI5's alpha = 0.17, beta = 0.04.
-    let beta = 0.2 / M::ERR_ORDER;
-    let alpha = 1.0 / M::ERR_ORDER - 0.75 * beta;
+    let beta = 0.2 / order;
+    let alpha = 1.0 / order - 0.75 * beta;
     let mut err_old = 1e-4_f64;
     let mut last_rejected = false;
     let mut nonfinite_trials = 0;

@@ -134,7 +134,9 @@ impl<'w> Dopri5<'w> {
 }
 
 impl<S: System + ?Sized> Adaptive<S> for Dopri5<'_> {
-    const ERR_ORDER: f64 = 5.0;
+    fn err_order(&self) -> f64 {
+        5.0
+    }
 
     fn start(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) -> Result<(), Error> {
         cx.f(t, x, self.k[0]);

@@ -12,6 +12,9 @@
 //! | `rk4` | explicit, fixed step, order 4 | non-stiff scenes, reference runs |
 //! | `dopri5` | explicit, adaptive 5(4), dense output of order 4 | non-stiff scenes |
 //! | `rodas4` | Rosenbrock, L-stable, adaptive 4(3) | stiff scenes (damped pad); the default |
+//! | `rodas5` | Rosenbrock, L-stable, adaptive 5(4) | stiff scenes at tight tolerances |
+//! | `trbdf2` | ESDIRK (TR-BDF2), L-stable, adaptive 2(3) | stiff scenes at loose tolerances |
+//! | `esdirk34` | ESDIRK, L-stable, adaptive 3(2), simplified Newton | stiff nonlinear scenes |
 //! | `trapezoid`, `midpoint` | implicit, A-stable, fixed step, order 2 | energy-faithful stiff runs |
 //! | `verlet` | symplectic, fixed step, order 2 | undamped mechanical scenes |
 //! | `exact` | zero-order-hold step map `e^{A h}` | linear, autonomous scenes |
@@ -75,6 +78,7 @@
 
 mod driver;
 mod error;
+mod esdirk;
 mod exact;
 mod explicit;
 mod implicit;
@@ -114,6 +118,14 @@ pub enum Method {
     Dopri5,
     /// Rosenbrock RODAS4 of Hairer and Wanner: L-stable, stiffly accurate, adaptive 4(3).
     Rodas4,
+    /// Rosenbrock RODAS5 of Di Marzo: L-stable, stiffly accurate, adaptive 5(4).
+    Rodas5,
+    /// TR-BDF2 (Bank et al., Hosea-Shampine): L-stable ESDIRK, adaptive order 2 with a
+    /// third-order error estimate.
+    Trbdf2,
+    /// ESDIRK3(2)4L\[2\]SA of Kennedy and Carpenter: L-stable, stiffly accurate, adaptive
+    /// 3(2), simplified Newton.
+    Esdirk34,
     /// Implicit trapezoidal rule (Crank-Nicolson), A-stable, order 2, fixed step.
     Trapezoid,
     /// Implicit midpoint rule, A-stable and symplectic, order 2, fixed step.
@@ -126,10 +138,13 @@ pub enum Method {
 
 impl Method {
     /// Every method, in the order `bgsim methods` lists them.
-    pub const ALL: [Method; 7] = [
+    pub const ALL: [Method; 10] = [
         Method::Rk4,
         Method::Dopri5,
         Method::Rodas4,
+        Method::Rodas5,
+        Method::Trbdf2,
+        Method::Esdirk34,
         Method::Trapezoid,
         Method::Midpoint,
         Method::Verlet,
@@ -145,6 +160,9 @@ impl Method {
             Method::Rk4 => "rk4",
             Method::Dopri5 => "dopri5",
             Method::Rodas4 => "rodas4",
+            Method::Rodas5 => "rodas5",
+            Method::Trbdf2 => "trbdf2",
+            Method::Esdirk34 => "esdirk34",
             Method::Trapezoid => "trapezoid",
             Method::Midpoint => "midpoint",
             Method::Verlet => "verlet",
@@ -154,14 +172,23 @@ impl Method {
 
     /// Whether the method chooses its own steps from `rtol` and `atol`.
     pub const fn is_adaptive(self) -> bool {
-        matches!(self, Method::Dopri5 | Method::Rodas4)
+        matches!(
+            self,
+            Method::Dopri5 | Method::Rodas4 | Method::Rodas5 | Method::Trbdf2 | Method::Esdirk34
+        )
     }
 
     /// Whether the method uses the Jacobian (and an LU factorization).
     pub const fn uses_jacobian(self) -> bool {
         matches!(
             self,
-            Method::Rodas4 | Method::Trapezoid | Method::Midpoint | Method::Exact
+            Method::Rodas4
+                | Method::Rodas5
+                | Method::Trbdf2
+                | Method::Esdirk34
+                | Method::Trapezoid
+                | Method::Midpoint
+                | Method::Exact
         )
     }
 
@@ -182,7 +209,14 @@ impl Method {
         match self {
             Method::Rk4 => explicit::Rk4::workspace_len(n),
             Method::Dopri5 => 2 * n + explicit::Dopri5::workspace_len(n),
-            Method::Rodas4 => 2 * n + rosenbrock::Rodas4::workspace_len(n, nnz),
+            Method::Rodas4 => {
+                2 * n + rosenbrock::Rosenbrock::workspace_len(&rosenbrock::RODAS4, n, nnz)
+            }
+            Method::Rodas5 => {
+                2 * n + rosenbrock::Rosenbrock::workspace_len(&rosenbrock::RODAS5, n, nnz)
+            }
+            Method::Trbdf2 => 2 * n + esdirk::Esdirk::workspace_len(&esdirk::TRBDF2, n, nnz),
+            Method::Esdirk34 => 2 * n + esdirk::Esdirk::workspace_len(&esdirk::ESDIRK34, n, nnz),
             Method::Trapezoid | Method::Midpoint => implicit::Implicit::workspace_len(n, nnz),
             Method::Verlet => verlet::Verlet::workspace_len(n),
             Method::Exact => exact::Exact::workspace_len(n, nnz),
@@ -193,7 +227,9 @@ impl Method {
     pub const fn index_workspace_len(self, n: usize) -> usize {
         match self {
             Method::Rk4 | Method::Dopri5 | Method::Verlet => 0,
-            Method::Rodas4 => rosenbrock::Rodas4::index_workspace_len(n),
+            Method::Rodas4 => rosenbrock::Rosenbrock::<6>::index_workspace_len(n),
+            Method::Rodas5 => rosenbrock::Rosenbrock::<8>::index_workspace_len(n),
+            Method::Trbdf2 | Method::Esdirk34 => esdirk::Esdirk::index_workspace_len(n),
             Method::Trapezoid | Method::Midpoint => implicit::Implicit::index_workspace_len(n),
             Method::Exact => exact::Exact::index_workspace_len(n),
         }
@@ -458,7 +494,22 @@ where
         }
         Method::Rodas4 => {
             let scratch = w.take(2 * n);
-            let mut s = rosenbrock::Rodas4::new(sys, n, &mut w, &mut iw);
+            let mut s = rosenbrock::Rosenbrock::new(&rosenbrock::RODAS4, sys, n, &mut w, &mut iw);
+            driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
+        }
+        Method::Rodas5 => {
+            let scratch = w.take(2 * n);
+            let mut s = rosenbrock::Rosenbrock::new(&rosenbrock::RODAS5, sys, n, &mut w, &mut iw);
+            driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
+        }
+        Method::Trbdf2 | Method::Esdirk34 => {
+            let tab = if method == Method::Trbdf2 {
+                &esdirk::TRBDF2
+            } else {
+                &esdirk::ESDIRK34
+            };
+            let scratch = w.take(2 * n);
+            let mut s = esdirk::Esdirk::new(tab, sys, n, &mut w, &mut iw);
             driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
         }
         Method::Trapezoid | Method::Midpoint => {

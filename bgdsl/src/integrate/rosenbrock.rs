@@ -1,5 +1,11 @@
-//! `rodas4`: the L-stable, stiffly accurate Rosenbrock method of order 4(3) of Hairer and
-//! Wanner ("Solving ODEs II", section IV.7; the coefficients of their RODAS code).
+//! `rodas4` and `rodas5`: L-stable, stiffly accurate Rosenbrock methods.
+//!
+//! * `rodas4`: order 4(3) of Hairer and Wanner ("Solving ODEs II", section IV.7; the
+//!   coefficients of their RODAS code), six stages, `gamma = 0.25`.
+//! * `rodas5`: order 5(4) of Di Marzo, "RODAS5(4) -- Méthodes de Rosenbrock d'ordre 5(4)
+//!   adaptées aux problèmes différentiels-algébriques", MSc thesis, Université de Genève
+//!   (1993): eight stages, `gamma = 0.19`, in the same transformed form (the coefficients as
+//!   tabulated by OrdinaryDiffEq.jl's `Rodas5Tableau`).
 //!
 //! A Rosenbrock method solves one linear system per stage with the same matrix
 //! `W = I / (gamma h) - J` and needs no Newton iteration, which suits the linear and mildly
@@ -10,7 +16,8 @@
 //! W K_i = f(t + alpha_i h, x + sum_j a_ij K_j) + sum_j (c_ij / h) K_j + gamma_i h df/dt
 //! ```
 //!
-//! and the step is `x + sum_j m_j K_j`; for RODAS4 the last stage is the error estimate.
+//! and the step is `x + sum_j m_j K_j`; for both methods the last stage is the error estimate
+//! (the solution weights are the last stage's `a` row plus one).
 //!
 //! The Jacobian is evaluated once per accepted step (once in all for a linear system, whose
 //! Jacobian is constant) and `W` is refactored only when `h` or `J` changed; for linear
@@ -22,8 +29,28 @@ use super::driver::{Adaptive, Carve, Ctx, hermite};
 use super::{Error, linalg};
 use crate::System;
 
+/// A Rosenbrock tableau in the transformed form of RODAS.
+pub(crate) struct Tableau<const S: usize> {
+    pub gamma: f64,
+    /// Stage times `alpha_i`.
+    pub alpha: [f64; S],
+    /// Coefficients `gamma_i` of the time derivative.
+    pub gamma_t: [f64; S],
+    /// `a_ij`, strictly lower triangular, row by row.
+    pub a: [[f64; S]; S],
+    /// `c_ij`, strictly lower triangular, row by row.
+    pub c: [[f64; S]; S],
+    /// Solution weights `m_j`.
+    pub m: [f64; S],
+    /// Order `q` of the error estimate `K_S ~ h^q`.
+    pub err_order: f64,
+    /// The method's own continuous extension, if any: rows `h_r` with `D_r = sum_j h_rj K_j`
+    /// and `x(theta) = (1 - theta) x0 + theta (x1 + (1 - theta) (D_1 + theta (D_2 +
+    /// theta D_3)))`. Without one, dense output is cubic Hermite.
+    pub dense: Option<[[f64; S]; 3]>,
+}
+
 const STAGES: usize = 6;
-const GAMMA: f64 = 0.25;
 /// Stage times `alpha_i`.
 const ALPHA: [f64; STAGES] = [0.0, 0.386, 0.21, 0.63, 1.0, 1.0];
 /// Coefficients `gamma_i` of the time derivative.
@@ -113,14 +140,205 @@ const M: [f64; STAGES] = [
     1.0,
 ];
 
-/// The RODAS4 stepper and its workspace.
-pub(crate) struct Rodas4<'w> {
+pub(crate) const RODAS4: Tableau<6> = Tableau {
+    gamma: 0.25,
+    alpha: ALPHA,
+    gamma_t: GAMMA_T,
+    a: A,
+    c: C,
+    m: M,
+    err_order: 4.0,
+    dense: None,
+};
+
+/// RODAS5 (Di Marzo 1993): `gamma_i`, `alpha_i`, `a_ij` and `c_ij`; the last three rows of
+/// `a` repeat the sixth with ones appended (stiffly accurate), and `m` is the eighth row plus
+/// one.
+const R5_A6: [f64; 5] = [
+    -14.096_407_730_512_59,
+    6.925_207_756_232_704,
+    -41.475_108_932_107_28,
+    2.343_771_018_586_405,
+    24.132_152_291_960_62,
+];
+
+pub(crate) const RODAS5: Tableau<8> = Tableau {
+    gamma: 0.19,
+    alpha: [
+        0.0,
+        0.38,
+        0.387_850_999_832_153_3,
+        0.483_971_893_787_384,
+        0.457_047_700_881_958,
+        1.0,
+        1.0,
+        1.0,
+    ],
+    gamma_t: [
+        0.19,
+        -0.182_307_922_533_371_46,
+        -0.319_231_832_186_874_9,
+        0.344_982_862_472_534_3,
+        -0.377_417_564_392_089_8,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    a: [
+        [0.0; 8],
+        [2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            3.040_894_194_418_781,
+            1.041_747_909_077_569,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            2.576_417_536_461_461,
+            1.622_083_060_776_64,
+            -0.908_966_856_026_453_2,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            2.760_842_080_225_597,
+            1.446_624_659_844_071,
+            -0.303_698_008_455_373_8,
+            0.287_749_860_032_544_3,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            R5_A6[0], R5_A6[1], R5_A6[2], R5_A6[3], R5_A6[4], 0.0, 0.0, 0.0,
+        ],
+        [
+            R5_A6[0], R5_A6[1], R5_A6[2], R5_A6[3], R5_A6[4], 1.0, 0.0, 0.0,
+        ],
+        [
+            R5_A6[0], R5_A6[1], R5_A6[2], R5_A6[3], R5_A6[4], 1.0, 1.0, 0.0,
+        ],
+    ],
+    c: [
+        [0.0; 8],
+        [-10.313_238_851_339_93, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            -21.048_231_176_500_03,
+            -7.234_992_135_176_716,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            32.227_515_418_533_23,
+            -4.943_732_386_540_191,
+            19.449_220_310_418_79,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            -20.698_655_795_900_63,
+            -8.816_374_604_402_768,
+            1.260_436_877_740_897,
+            -0.749_564_761_378_714_6,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            -46.220_043_527_112_57,
+            -17.495_348_628_574_72,
+            -289.638_958_289_205_7,
+            93.608_554_004_009_06,
+            318.382_253_421_214_7,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            34.200_137_334_729_35,
+            -14.155_354_027_176_9,
+            57.823_356_409_884,
+            25.833_629_854_123_65,
+            1.408_950_972_071_624,
+            -6.551_835_421_242_162,
+            0.0,
+            0.0,
+        ],
+        [
+            42.570_767_422_911_01,
+            -13.807_706_720_179_97,
+            93.989_384_324_271_24,
+            18.779_196_337_145_03,
+            -31.583_591_872_233_7,
+            -6.685_968_952_921_985,
+            -5.810_979_938_412_932,
+            0.0,
+        ],
+    ],
+    m: [
+        R5_A6[0], R5_A6[1], R5_A6[2], R5_A6[3], R5_A6[4], 1.0, 1.0, 1.0,
+    ],
+    err_order: 5.0,
+    // Fourth-order dense output of OrdinaryDiffEq.jl's Rodas5 (its `h_ij`).
+    dense: Some([
+        [
+            27.354_592_673_333_357,
+            -6.925_207_756_232_857,
+            26.400_377_332_588_59,
+            0.563_523_050_105_297_9,
+            -4.699_151_156_849_391,
+            -1.600_867_746_942_272_5,
+            -1.530_607_444_674_802_8,
+            -1.392_987_294_071_634_4,
+        ],
+        [
+            44.190_242_395_017_22,
+            1.367_794_766_338_192_9e-13,
+            202.932_618_521_716_22,
+            -35.566_933_978_915_4,
+            -181.910_951_521_606_45,
+            3.411_635_140_366_503_3,
+            2.579_354_025_730_806_7,
+            2.243_512_258_273_406_6,
+        ],
+        [
+            -44.098_815_002_174_7,
+            -5.755_396_159_656_812e-13,
+            -181.261_750_345_866_77,
+            56.993_021_948_116_76,
+            183.211_827_414_273_98,
+            -7.480_257_918_273_637,
+            -5.792_426_076_169_686,
+            -5.325_038_597_941_43,
+        ],
+    ]),
+};
+
+/// A RODAS stepper with `S` stages and its workspace.
+pub(crate) struct Rosenbrock<'w, const S: usize> {
+    tab: &'static Tableau<S>,
     n: usize,
     vals: &'w mut [f64],
     jac: &'w mut [f64],
     lu: &'w mut [f64],
     piv: &'w mut [usize],
-    k: [&'w mut [f64]; STAGES],
+    k: [&'w mut [f64]; S],
     f0: &'w mut [f64],
     f1: &'w mut [f64],
     ft: &'w mut [f64],
@@ -128,6 +346,8 @@ pub(crate) struct Rodas4<'w> {
     rhs: &'w mut [f64],
     x1: &'w mut [f64],
     out: &'w mut [f64],
+    /// `D_1, D_2, D_3` of the continuous extension (empty without one).
+    d: &'w mut [f64],
     /// The step size `W` was factored for (NaN: none).
     lu_h: f64,
     /// Whether `jac` (and `ft`) belong to the current accepted point.
@@ -138,22 +358,25 @@ pub(crate) struct Rodas4<'w> {
     autonomous: bool,
 }
 
-impl<'w> Rodas4<'w> {
-    pub const fn workspace_len(n: usize, nnz: usize) -> usize {
-        nnz + 2 * n * n + (STAGES + 7) * n
+impl<'w, const S: usize> Rosenbrock<'w, S> {
+    pub const fn workspace_len(tab: &Tableau<S>, n: usize, nnz: usize) -> usize {
+        let dense = if tab.dense.is_some() { 3 * n } else { 0 };
+        nnz + 2 * n * n + (S + 7) * n + dense
     }
 
     pub const fn index_workspace_len(n: usize) -> usize {
         n
     }
 
-    pub fn new<S: System + ?Sized>(
-        sys: &S,
+    pub fn new<Y: System + ?Sized>(
+        tab: &'static Tableau<S>,
+        sys: &Y,
         n: usize,
         work: &mut Carve<'w, f64>,
         iwork: &mut Carve<'w, usize>,
     ) -> Self {
-        Rodas4 {
+        Rosenbrock {
+            tab,
             n,
             vals: work.take(sys.jacobian_nnz()),
             jac: work.take(n * n),
@@ -167,6 +390,7 @@ impl<'w> Rodas4<'w> {
             rhs: work.take(n),
             x1: work.take(n),
             out: work.take(n),
+            d: work.take(if tab.dense.is_some() { 3 * n } else { 0 }),
             lu_h: f64::NAN,
             jac_current: false,
             ft_current: false,
@@ -176,9 +400,9 @@ impl<'w> Rodas4<'w> {
     }
 
     /// Evaluates `df/dt` at `(t, x)` by a forward difference (non-autonomous systems only).
-    fn refresh_time_derivative<S: System + ?Sized>(
+    fn refresh_time_derivative<Y: System + ?Sized>(
         &mut self,
-        cx: &mut Ctx<'_, S>,
+        cx: &mut Ctx<'_, Y>,
         t: f64,
         x: &[f64],
     ) {
@@ -191,10 +415,12 @@ impl<'w> Rodas4<'w> {
     }
 }
 
-impl<S: System + ?Sized> Adaptive<S> for Rodas4<'_> {
-    const ERR_ORDER: f64 = 4.0;
+impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
+    fn err_order(&self) -> f64 {
+        self.tab.err_order
+    }
 
-    fn start(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) -> Result<(), Error> {
+    fn start(&mut self, cx: &mut Ctx<'_, Y>, t: f64, x: &[f64]) -> Result<(), Error> {
         cx.f(t, x, self.f0);
         self.jac_current = false;
         self.ft_current = false;
@@ -205,7 +431,7 @@ impl<S: System + ?Sized> Adaptive<S> for Rodas4<'_> {
         self.f0
     }
 
-    fn attempt(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &[f64]) -> Result<f64, Error> {
+    fn attempt(&mut self, cx: &mut Ctx<'_, Y>, t: f64, h: f64, x: &[f64]) -> Result<f64, Error> {
         let n = self.n;
         // A non-finite derivative at an accepted point cannot be cured by a smaller step.
         if !linalg::all_finite(self.f0) {
@@ -220,7 +446,7 @@ impl<S: System + ?Sized> Adaptive<S> for Rodas4<'_> {
             self.refresh_time_derivative(cx, t, x);
         }
         if h != self.lu_h {
-            linalg::shifted(n, 1.0 / (GAMMA * h), 1.0, self.jac, self.lu);
+            linalg::shifted(n, 1.0 / (self.tab.gamma * h), 1.0, self.jac, self.lu);
             cx.stats.lu_decomps += 1;
             if !linalg::lu_factor(n, self.lu, self.piv) {
                 self.lu_h = f64::NAN;
@@ -228,7 +454,8 @@ impl<S: System + ?Sized> Adaptive<S> for Rodas4<'_> {
             }
             self.lu_h = h;
         }
-        for s in 0..STAGES {
+        let tab = self.tab;
+        for s in 0..S {
             let (done, rest) = self.k.split_at_mut(s);
             let ks = &mut *rest[0];
             if s == 0 {
@@ -237,19 +464,19 @@ impl<S: System + ?Sized> Adaptive<S> for Rodas4<'_> {
                 for i in 0..n {
                     let mut acc = x[i];
                     for (j, kj) in done.iter().enumerate() {
-                        acc += A[s][j] * kj[i];
+                        acc += tab.a[s][j] * kj[i];
                     }
                     self.y[i] = acc;
                 }
-                cx.f(t + ALPHA[s] * h, self.y, ks);
+                cx.f(t + tab.alpha[s] * h, self.y, ks);
             }
             for i in 0..n {
                 let mut acc = ks[i];
                 for (j, kj) in done.iter().enumerate() {
-                    acc += C[s][j] / h * kj[i];
+                    acc += tab.c[s][j] / h * kj[i];
                 }
                 if !self.autonomous {
-                    acc += GAMMA_T[s] * h * self.ft[i];
+                    acc += tab.gamma_t[s] * h * self.ft[i];
                 }
                 self.rhs[i] = acc;
             }
@@ -259,24 +486,51 @@ impl<S: System + ?Sized> Adaptive<S> for Rodas4<'_> {
         for i in 0..n {
             let mut acc = x[i];
             for (j, kj) in self.k.iter().enumerate() {
-                acc += M[j] * kj[i];
+                acc += tab.m[j] * kj[i];
             }
             self.x1[i] = acc;
         }
-        Ok(cx.err_norm(self.k[STAGES - 1], x, self.x1))
+        let err = cx.err_norm(self.k[S - 1], x, self.x1);
+        if err <= 1.0 {
+            // The step will be accepted: `f` at the new point serves the Hermite dense output
+            // and the next step's first stage. Evaluated here, a non-finite value rejects the
+            // step instead of reaching the samples.
+            cx.f(t + h, self.x1, self.f1);
+            if !linalg::all_finite(self.f1) {
+                return Ok(f64::INFINITY);
+            }
+        }
+        Ok(err)
     }
 
     fn x_new(&self) -> &[f64] {
         self.x1
     }
 
-    fn accept(&mut self, cx: &mut Ctx<'_, S>, _t: f64, _h: f64, _x: &[f64], t_new: f64) {
-        // Needed for the Hermite dense output and as the first stage of the next step.
-        cx.f(t_new, self.x1, self.f1);
+    fn accept(&mut self, _cx: &mut Ctx<'_, Y>, _t: f64, _h: f64, _x: &[f64], _t_new: f64) {
+        if let Some(rows) = &self.tab.dense {
+            let n = self.n;
+            for (r, row) in rows.iter().enumerate() {
+                for i in 0..n {
+                    self.d[r * n + i] = row.iter().zip(&self.k).map(|(c, k)| c * k[i]).sum();
+                }
+            }
+        }
     }
 
     fn dense(&mut self, theta: f64, h: f64, x: &[f64]) -> &[f64] {
-        hermite(theta, h, x, self.f0, self.x1, self.f1, self.out);
+        if self.tab.dense.is_some() {
+            let n = self.n;
+            let s = 1.0 - theta;
+            let (d1, rest) = self.d.split_at(n);
+            let (d2, d3) = rest.split_at(n);
+            for i in 0..n {
+                self.out[i] =
+                    s * x[i] + theta * (self.x1[i] + s * (d1[i] + theta * (d2[i] + theta * d3[i])));
+            }
+        } else {
+            hermite(theta, h, x, self.f0, self.x1, self.f1, self.out);
+        }
         self.out
     }
 

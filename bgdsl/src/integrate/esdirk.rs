@@ -1,0 +1,542 @@
+//! `esdirk34` and `trbdf2`: stiffly accurate, L-stable singly diagonally implicit Runge-Kutta
+//! methods with an explicit first stage (ESDIRK), adaptive through an embedded pair.
+//!
+//! Both methods share one stepper; only the Butcher tableau differs:
+//!
+//! * `esdirk34`: the implicit part of ARK3(2)4L\[2\]SA of Kennedy and Carpenter, "Additive
+//!   Runge-Kutta schemes for convection-diffusion-reaction equations", Appl. Numer. Math. 44
+//!   (2003), table 3: four stages, order 3, embedded order 2, `gamma = 0.4358665215`.
+//! * `trbdf2`: TR-BDF2 of Bank et al. (1985) as the three-stage ESDIRK of Hosea and Shampine,
+//!   "Analysis and implementation of TR-BDF2", Appl. Numer. Math. 20 (1996): a trapezoidal
+//!   stage to `t + (2 - sqrt 2) h`, then a BDF2 stage to `t + h`; order 2, with their
+//!   third-order companion formula for the error estimate.
+//!
+//! Stage `i` solves `Y_i = r_i + h gamma f(t + c_i h, Y_i)` with `r_i = x + h sum_{j<i} a_ij
+//! k_j` by a simplified Newton iteration with the matrix `I - h gamma J`: every stage has the
+//! same `gamma`, so one LU factorization serves all stages, and all steps while `h` and `J`
+//! stay the same (the driver keeps `h` when the controller proposes only a small increase).
+//! After convergence `k_i = (Y_i - r_i) / (h gamma)`, which satisfies the stage equation
+//! exactly and costs no extra evaluation of `f`.
+//!
+//! The Jacobian of a linear system is evaluated once, and one Newton iteration is exact. For a
+//! nonlinear system `J` is kept from step to step while Newton converges quickly (contraction
+//! factor below [`THETA_REFRESH`]); it is re-evaluated at the current point when Newton
+//! converged slowly, when it fails, or after a rejected step. A Newton failure with a fresh
+//! Jacobian rejects the step and the controller halves `h`.
+//!
+//! The error estimate `h sum_j (b_j - bhat_j) k_j` is filtered through `(I - h gamma J)^{-1}`
+//! (Shampine's device, as in RADAU5 and ode23tb) so that stiff components, whose raw estimate
+//! is `O(1)` rather than `O(h^3)`, do not force tiny steps. Dense output is cubic Hermite
+//! between the step's end points.
+
+use super::driver::{Adaptive, Carve, Ctx, hermite};
+use super::{Error, linalg};
+use crate::System;
+
+const MAX_STAGES: usize = 4;
+
+/// An ESDIRK tableau: `a[i][j]` for `j < i` (the diagonal is `gamma` for `i > 0`, the first
+/// row is zero), nodes `c`, and embedded weights `b_hat`. The weights `b` are the last row
+/// of `A` (stiffly accurate): `b_j = a[s-1][j]`, `b_{s-1} = gamma`.
+pub(crate) struct Tableau {
+    pub stages: usize,
+    pub gamma: f64,
+    pub c: [f64; MAX_STAGES],
+    pub a: [[f64; MAX_STAGES]; MAX_STAGES],
+    pub b_hat: [f64; MAX_STAGES],
+}
+
+impl Tableau {
+    /// Weight `b_j` of the main method.
+    pub fn b(&self, j: usize) -> f64 {
+        if j + 1 == self.stages {
+            self.gamma
+        } else {
+            self.a[self.stages - 1][j]
+        }
+    }
+}
+
+/// Kennedy-Carpenter ESDIRK3(2)4L\[2\]SA (the implicit part of ARK3(2)4L\[2\]SA), as exact
+/// rationals from their paper.
+const KC_GAMMA: f64 = 1_767_732_205_903.0 / 4_055_673_282_236.0;
+
+pub(crate) const ESDIRK34: Tableau = Tableau {
+    stages: 4,
+    gamma: KC_GAMMA,
+    c: [0.0, 2.0 * KC_GAMMA, 0.6, 1.0],
+    a: [
+        [0.0; MAX_STAGES],
+        [KC_GAMMA, 0.0, 0.0, 0.0],
+        [
+            2_746_238_789_719.0 / 10_658_868_560_708.0,
+            -640_167_445_237.0 / 6_845_629_431_997.0,
+            0.0,
+            0.0,
+        ],
+        [
+            1_471_266_399_579.0 / 7_840_856_788_654.0,
+            -4_482_444_167_858.0 / 7_529_755_066_697.0,
+            11_266_239_266_428.0 / 11_593_286_722_821.0,
+            0.0,
+        ],
+    ],
+    b_hat: [
+        2_756_255_671_327.0 / 12_835_298_489_170.0,
+        -10_771_552_573_575.0 / 22_201_958_757_719.0,
+        9_247_589_265_047.0 / 10_645_013_368_117.0,
+        2_193_209_047_091.0 / 5_459_859_503_100.0,
+    ],
+};
+
+/// TR-BDF2 with `d = gamma / 2 = 1 - sqrt(2)/2` and `w = sqrt(2)/4` (Hosea-Shampine).
+const TR_D: f64 = 0.292_893_218_813_452_5;
+const TR_W: f64 = 0.353_553_390_593_273_8;
+
+pub(crate) const TRBDF2: Tableau = Tableau {
+    stages: 3,
+    gamma: TR_D,
+    c: [0.0, 2.0 * TR_D, 1.0, 0.0],
+    a: [
+        [0.0; MAX_STAGES],
+        [TR_D, 0.0, 0.0, 0.0],
+        [TR_W, TR_W, 0.0, 0.0],
+        [0.0; MAX_STAGES],
+    ],
+    b_hat: [
+        (1.0 - TR_W) / 3.0,
+        (3.0 * TR_W + 1.0) / 3.0,
+        TR_D / 3.0,
+        0.0,
+    ],
+};
+
+/// Most Newton iterations per stage.
+const NEWTON_MAX: usize = 10;
+/// Newton has converged when the predicted remaining error `eta |delta|` is at most
+/// `min(KAPPA_MAX, sqrt(rtol))` in the weighted norm of the tolerances (Hairer's `FNEWT` of
+/// RADAU5), so that the iteration error stays well below the local error the estimate sees.
+const KAPPA_MAX: f64 = 0.03;
+/// A first Newton correction this small (in the weighted norm) ends the iteration without a
+/// second one; otherwise at least two iterations measure the contraction factor, which is
+/// what decides when a kept Jacobian has gone stale.
+const FIRST_CORRECTION_OK: f64 = 1e-5;
+/// A contraction factor at or above this is divergence.
+const THETA_DIVERGE: f64 = 0.99;
+/// A step whose Newton iterations contracted more slowly than this re-evaluates `J` for the
+/// next step.
+const THETA_REFRESH: f64 = 0.1;
+/// Consecutive Newton failures (each with a fresh Jacobian and half the step of the last)
+/// after which the integration stops with [`Error::NewtonFailed`].
+const MAX_NEWTON_FAILURES: usize = 20;
+/// The error norm reported to the controller for a Newton failure: about halves the step
+/// for an error order of 3.
+const NEWTON_REJECT: f64 = 8.0;
+
+/// How a stage's Newton iteration ended.
+enum Newton {
+    Converged,
+    Diverged,
+    NonFinite,
+}
+
+/// The ESDIRK stepper and its workspace.
+pub(crate) struct Esdirk<'w> {
+    tab: &'static Tableau,
+    n: usize,
+    linear: bool,
+    vals: &'w mut [f64],
+    jac: &'w mut [f64],
+    lu: &'w mut [f64],
+    piv: &'w mut [usize],
+    /// The stage derivatives `k_i`, `stages` vectors one after the other.
+    k: &'w mut [f64],
+    f0: &'w mut [f64],
+    f1: &'w mut [f64],
+    r: &'w mut [f64],
+    y: &'w mut [f64],
+    delta: &'w mut [f64],
+    est: &'w mut [f64],
+    out: &'w mut [f64],
+    /// The step size `lu` was factored for (NaN: none).
+    lu_h: f64,
+    /// Whether `jac` holds a Jacobian at all, and whether it was evaluated at the current
+    /// accepted point.
+    jac_valid: bool,
+    jac_fresh: bool,
+    /// Re-evaluate `J` before the next attempt.
+    refresh_jac: bool,
+    /// Whether the last attempt has not been accepted (so this attempt follows a rejection).
+    pending: bool,
+    /// Slowest contraction in the current step.
+    theta_max: f64,
+    newton_failures: usize,
+}
+
+impl<'w> Esdirk<'w> {
+    pub const fn workspace_len(tab: &Tableau, n: usize, nnz: usize) -> usize {
+        nnz + 2 * n * n + (tab.stages + 7) * n
+    }
+
+    pub const fn index_workspace_len(n: usize) -> usize {
+        n
+    }
+
+    pub fn new<S: System + ?Sized>(
+        tab: &'static Tableau,
+        sys: &S,
+        n: usize,
+        work: &mut Carve<'w, f64>,
+        iwork: &mut Carve<'w, usize>,
+    ) -> Self {
+        Esdirk {
+            tab,
+            n,
+            linear: sys.is_linear(),
+            vals: work.take(sys.jacobian_nnz()),
+            jac: work.take(n * n),
+            lu: work.take(n * n),
+            piv: iwork.take(n),
+            k: work.take(tab.stages * n),
+            f0: work.take(n),
+            f1: work.take(n),
+            r: work.take(n),
+            y: work.take(n),
+            delta: work.take(n),
+            est: work.take(n),
+            out: work.take(n),
+            lu_h: f64::NAN,
+            jac_valid: false,
+            jac_fresh: false,
+            refresh_jac: false,
+            pending: false,
+            theta_max: 0.0,
+            newton_failures: 0,
+        }
+    }
+
+    fn evaluate_jacobian<S: System + ?Sized>(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) {
+        cx.jacobian(t, x, self.vals, self.jac);
+        self.jac_valid = true;
+        self.jac_fresh = true;
+        self.refresh_jac = false;
+        self.lu_h = f64::NAN;
+    }
+
+    /// Solves stage `s >= 1` of the step from `(t, x)`; on convergence `k_s` holds the stage
+    /// derivative and `y` the stage value.
+    fn stage<S: System + ?Sized>(
+        &mut self,
+        cx: &mut Ctx<'_, S>,
+        s: usize,
+        t: f64,
+        h: f64,
+        x: &[f64],
+    ) -> Newton {
+        let n = self.n;
+        let tab = self.tab;
+        let hg = h * tab.gamma;
+        let (done, rest) = self.k.split_at_mut(s * n);
+        for i in 0..n {
+            let mut acc = 0.0;
+            for j in 0..s {
+                acc += tab.a[s][j] * done[j * n + i];
+            }
+            self.r[i] = x[i] + h * acc;
+            // Predictor: the previous stage's derivative.
+            self.y[i] = self.r[i] + hg * done[(s - 1) * n + i];
+        }
+        let tau = t + tab.c[s] * h;
+        let ks = &mut rest[..n];
+        let mut norm_old = 0.0;
+        let kappa = KAPPA_MAX
+            .min(libm::sqrt(cx.rtol))
+            .max(10.0 * f64::EPSILON / cx.rtol);
+        let mut converged = false;
+        for iter in 0..NEWTON_MAX {
+            cx.f(tau, self.y, ks);
+            if !linalg::all_finite(ks) {
+                return Newton::NonFinite;
+            }
+            for i in 0..n {
+                self.delta[i] = self.r[i] + hg * ks[i] - self.y[i];
+            }
+            linalg::lu_solve(n, self.lu, self.piv, self.delta);
+            for i in 0..n {
+                self.y[i] += self.delta[i];
+            }
+            if self.linear {
+                // Newton's method is exact for an affine f with its exact Jacobian.
+                converged = true;
+                break;
+            }
+            let norm = cx.err_norm(self.delta, x, self.y);
+            if !norm.is_finite() {
+                return Newton::NonFinite;
+            }
+            if iter == 0 {
+                if norm <= FIRST_CORRECTION_OK {
+                    converged = true;
+                    break;
+                }
+            } else {
+                let theta = norm / norm_old;
+                self.theta_max = self.theta_max.max(theta);
+                if theta >= THETA_DIVERGE {
+                    return Newton::Diverged;
+                }
+                if theta / (1.0 - theta) * norm <= kappa {
+                    converged = true;
+                    break;
+                }
+            }
+            norm_old = norm;
+        }
+        if !converged {
+            self.theta_max = f64::INFINITY;
+            return Newton::Diverged;
+        }
+        for i in 0..n {
+            ks[i] = (self.y[i] - self.r[i]) / hg;
+        }
+        Newton::Converged
+    }
+}
+
+impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
+    fn err_order(&self) -> f64 {
+        // Both pairs estimate a local error of order h^3.
+        3.0
+    }
+
+    fn start(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) -> Result<(), Error> {
+        cx.f(t, x, self.f0);
+        self.jac_valid = false;
+        self.jac_fresh = false;
+        self.pending = false;
+        Ok(())
+    }
+
+    fn f0(&self) -> &[f64] {
+        self.f0
+    }
+
+    fn attempt(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &[f64]) -> Result<f64, Error> {
+        let n = self.n;
+        let stages = self.tab.stages;
+        // A non-finite derivative at an accepted point cannot be cured by a smaller step.
+        if !linalg::all_finite(self.f0) {
+            return Err(Error::NonFinite { t });
+        }
+        // After a rejection, a Jacobian from an earlier point may be what went wrong.
+        if self.pending && !self.jac_fresh && !self.linear {
+            self.refresh_jac = true;
+        }
+        self.pending = true;
+        loop {
+            if !self.jac_valid || self.refresh_jac {
+                self.evaluate_jacobian(cx, t, x);
+            }
+            if h != self.lu_h {
+                linalg::shifted(n, 1.0, h * self.tab.gamma, self.jac, self.lu);
+                cx.stats.lu_decomps += 1;
+                if !linalg::lu_factor(n, self.lu, self.piv) {
+                    self.lu_h = f64::NAN;
+                    return Err(Error::SingularMatrix { t });
+                }
+                self.lu_h = h;
+            }
+            self.k[..n].copy_from_slice(self.f0);
+            self.theta_max = 0.0;
+            let mut outcome = Newton::Converged;
+            for s in 1..stages {
+                outcome = self.stage(cx, s, t, h, x);
+                if !matches!(outcome, Newton::Converged) {
+                    break;
+                }
+            }
+            match outcome {
+                Newton::Converged => break,
+                // Rejected by the driver, which shrinks the step.
+                Newton::NonFinite => return Ok(f64::INFINITY),
+                Newton::Diverged => {
+                    if !self.jac_fresh {
+                        self.refresh_jac = true;
+                        continue;
+                    }
+                    self.newton_failures += 1;
+                    if self.newton_failures > MAX_NEWTON_FAILURES {
+                        return Err(Error::NewtonFailed { t });
+                    }
+                    return Ok(NEWTON_REJECT);
+                }
+            }
+        }
+        self.newton_failures = 0;
+        // Stiffly accurate: the new point is the last stage value, now in `y`.
+        let tab = self.tab;
+        for i in 0..n {
+            let mut acc = 0.0;
+            for j in 0..stages {
+                acc += (tab.b(j) - tab.b_hat[j]) * self.k[j * n + i];
+            }
+            self.est[i] = h * acc;
+        }
+        linalg::lu_solve(n, self.lu, self.piv, self.est);
+        let err = cx.err_norm(self.est, x, self.y);
+        if err <= 1.0 {
+            // The step will be accepted: `f` at the new point serves the Hermite dense output
+            // and the next step's first stage. Evaluated here, a non-finite value rejects the
+            // step instead of reaching the samples.
+            cx.f(t + h, self.y, self.f1);
+            if !linalg::all_finite(self.f1) {
+                return Ok(f64::INFINITY);
+            }
+        }
+        Ok(err)
+    }
+
+    fn x_new(&self) -> &[f64] {
+        self.y
+    }
+
+    fn accept(&mut self, _cx: &mut Ctx<'_, S>, _t: f64, _h: f64, _x: &[f64], _t_new: f64) {
+        self.pending = false;
+        if self.theta_max > THETA_REFRESH {
+            self.refresh_jac = true;
+        }
+    }
+
+    fn dense(&mut self, theta: f64, h: f64, x: &[f64]) -> &[f64] {
+        hermite(theta, h, x, self.f0, self.y, self.f1, self.out);
+        self.out
+    }
+
+    fn commit(&mut self) {
+        core::mem::swap(&mut self.f0, &mut self.f1);
+        // A linear system's Jacobian is the same everywhere.
+        if !self.linear {
+            self.jac_fresh = false;
+        }
+    }
+
+    fn keeps_steady_h(&self) -> bool {
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ESDIRK34, TRBDF2, Tableau};
+
+    /// `sum_j b_j phi_j` for weights `b` of a tableau.
+    fn dot(tab: &Tableau, b: &dyn Fn(usize) -> f64, phi: &dyn Fn(usize) -> f64) -> f64 {
+        (0..tab.stages).map(|j| b(j) * phi(j)).sum()
+    }
+
+    /// Full `A` including the diagonal.
+    fn a(tab: &Tableau, i: usize, j: usize) -> f64 {
+        if i > 0 && i == j {
+            tab.gamma
+        } else if j < i {
+            tab.a[i][j]
+        } else {
+            0.0
+        }
+    }
+
+    /// Residuals of the order conditions up to order 3 for weights `b`.
+    fn order_residuals(tab: &Tableau, b: &dyn Fn(usize) -> f64) -> [f64; 4] {
+        let c = |j: usize| tab.c[j];
+        let ac = |i: usize| {
+            (0..tab.stages)
+                .map(|j| a(tab, i, j) * tab.c[j])
+                .sum::<f64>()
+        };
+        [
+            dot(tab, b, &|_| 1.0) - 1.0,
+            dot(tab, b, &c) - 0.5,
+            dot(tab, b, &|j| c(j) * c(j)) - 1.0 / 3.0,
+            dot(tab, b, &ac) - 1.0 / 6.0,
+        ]
+    }
+
+    /// The stability function `R(z)` of the (stiffly accurate) method.
+    fn stability(tab: &Tableau, z: f64) -> f64 {
+        let mut y = [0.0; 4];
+        y[0] = 1.0;
+        for i in 1..tab.stages {
+            let s: f64 = (0..i).map(|j| tab.a[i][j] * y[j]).sum();
+            y[i] = (1.0 + z * s) / (1.0 - z * tab.gamma);
+        }
+        y[tab.stages - 1]
+    }
+
+    fn check_consistent_nodes(tab: &Tableau) {
+        for i in 0..tab.stages {
+            let row: f64 = (0..tab.stages).map(|j| a(tab, i, j)).sum();
+            assert!(
+                (row - tab.c[i]).abs() < 1e-15,
+                "row {i}: {row} vs c {}",
+                tab.c[i]
+            );
+        }
+    }
+
+    #[test]
+    fn esdirk34_satisfies_its_order_conditions() {
+        let tab = &ESDIRK34;
+        check_consistent_nodes(tab);
+        let r = order_residuals(tab, &|j| tab.b(j));
+        assert!(r.iter().all(|r| r.abs() < 1e-15), "order 3: {r:?}");
+        let rh = order_residuals(tab, &|j| tab.b_hat[j]);
+        assert!(
+            rh[..2].iter().all(|r| r.abs() < 1e-15),
+            "embedded order 2: {rh:?}"
+        );
+        // The embedded method is of order exactly 2, or the estimate would vanish.
+        assert!(rh[2].abs() > 1e-3 || rh[3].abs() > 1e-3, "{rh:?}");
+    }
+
+    #[test]
+    fn trbdf2_satisfies_its_order_conditions() {
+        let tab = &TRBDF2;
+        check_consistent_nodes(tab);
+        let r = order_residuals(tab, &|j| tab.b(j));
+        assert!(r[..2].iter().all(|r| r.abs() < 1e-15), "order 2: {r:?}");
+        assert!(r[2].abs() > 1e-3, "TR-BDF2 is of order 2 only: {r:?}");
+        // Hosea-Shampine's companion formula is of order 3.
+        let rh = order_residuals(tab, &|j| tab.b_hat[j]);
+        assert!(
+            rh.iter().all(|r| r.abs() < 1e-15),
+            "embedded order 3: {rh:?}"
+        );
+        // gamma = 2 - sqrt 2 for the trapezoidal stage.
+        assert!((tab.c[1] - (2.0 - 2f64.sqrt())).abs() < 1e-15);
+    }
+
+    #[test]
+    fn both_methods_are_l_stable() {
+        for tab in [&ESDIRK34, &TRBDF2] {
+            // R(-inf) = 0, and |R| <= 1 along the left half of the real axis and on the
+            // imaginary axis' real part (the full A-stability check needs complex z; the
+            // real axis and the limit are what the stiff decay relies on).
+            assert!(
+                stability(tab, -1e12).abs() < 1e-9,
+                "{}",
+                stability(tab, -1e12)
+            );
+            for k in 0..200 {
+                let z = -f64::powf(10.0, -3.0 + 0.05 * k as f64);
+                assert!(
+                    stability(tab, z).abs() <= 1.0,
+                    "R({z}) = {}",
+                    stability(tab, z)
+                );
+            }
+            // Consistent with e^z to the method's order near 0.
+            let z: f64 = 1e-2;
+            assert!((stability(tab, z) - z.exp()).abs() < 1e-6);
+        }
+    }
+}
