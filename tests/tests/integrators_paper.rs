@@ -223,22 +223,30 @@ fn modal_reference_matches_the_taylor_expansion_at_small_t() {
 // ---------------------------------------------------------------------------------------------
 // The methods.
 
+/// `exact` (the zero-order-hold map `e^{A h}`, one Padé factorization) on the paper's 101
+/// samples: case1 is the acceptance figure; the other scenes are checked the same way.
 #[test]
-fn exact_meets_the_modal_reference_on_case1() {
-    let run = simulate(
-        generated("case1"),
-        Method::Exact,
-        &PAPER_GRID,
-        &Options::default(),
-    )
-    .unwrap();
-    let reference = modal::reference("case1", &run.t);
-    let (err, last) = errors(&run, &reference);
-    println!(
-        "exact on case1, 101 samples: error {err:.3e}, final {last:.3e}; {}",
-        stats_line(&run.stats)
-    );
-    assert!(err <= 1e-12, "exact vs modal reference: {err}");
+fn exact_meets_the_modal_reference() {
+    let mut failures = Vec::new();
+    for name in modal::SCENES {
+        let run = simulate(
+            generated(name),
+            Method::Exact,
+            &PAPER_GRID,
+            &Options::default(),
+        )
+        .unwrap();
+        let reference = modal::reference(name, &run.t);
+        let (err, last) = errors(&run, &reference);
+        println!(
+            "exact on {name}, 101 samples: error {err:.3e}, final {last:.3e}; {}",
+            stats_line(&run.stats)
+        );
+        if err > 1e-12 {
+            failures.push(format!("{name}: exact vs modal reference: {err}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 /// A method's error on case3_undamped at the paper's samples, stepping at `h`.
@@ -263,6 +271,14 @@ fn fixed_step_methods_converge_at_their_order() {
         (Method::Midpoint, 2.0, &[16, 32, 64, 128, 256, 512]),
         (Method::Verlet, 2.0, &[16, 32, 64, 128, 256, 512]),
     ];
+    // Every fixed-step method but `exact` (which has no step error: it steps at the output
+    // interval with e^{A h}) must be covered here.
+    for m in Method::ALL {
+        assert!(
+            m.is_adaptive() || m == Method::Exact || plans.iter().any(|p| p.0 == m),
+            "{m}: a fixed-step method without a convergence plan"
+        );
+    }
     let mut failures = Vec::new();
     for (method, order, divisions) in plans {
         let h: Vec<f64> = divisions.iter().map(|&m| 0.1 / m as f64).collect();
