@@ -291,3 +291,20 @@ fn trbdf2_error_falls_with_rtol() {
         assert!(errs[errs.len() - 1] < 1e-6);
     }
 }
+
+#[test]
+fn esdirk_methods_reuse_one_factorization_across_stages_and_steps() {
+    // Linear: one Jacobian for the run, and an LU only when the step size changes (the
+    // controller keeps h when it would grow by less than 20 %).
+    let (m, k, c, f) = STIFF;
+    let sys = oscillator(m, k, c, f);
+    for method in [Method::Esdirk34, Method::Trbdf2] {
+        let (_, stats) = run(&sys, method, Grid::new(0.0, 0.05, 100), &Options::default()).unwrap();
+        println!("{method} on the stiff oscillator: {stats:?}");
+        assert_eq!(stats.jac_evals, 1, "{method}: {stats:?}");
+        assert!(
+            3 * stats.lu_decomps < stats.accepted + stats.rejected,
+            "{method}: {stats:?}"
+        );
+    }
+}

@@ -1,14 +1,32 @@
 //! Stiff benchmarks of the Hairer-Wanner test set with published reference values.
 //!
-//! Measured at rtol = 1e-6 (printed with `--nocapture`):
+//! Measured at rtol = 1e-6 (printed with `--nocapture`; "error" is the largest componentwise
+//! relative error at the final time):
 //!
-//! * Van der Pol, scaled form, eps = 1e-6 (mu = 1000), y(0) = (2, 0), t in [0, 2], atol 1e-6:
-//!   rodas4 1077 accepted, 14 rejected, 6534 f-evals, 1077 Jacobians, 1091 LUs, error 2e-7;
-//!   dopri5 runs out of its 100 000 steps at t = 0.116.
-//! * Robertson to t = 40, atol 1e-10: rodas4 86 accepted, 2 rejected, 528 f-evals, error 1e-7.
+//! Van der Pol, scaled form, eps = 1e-6 (mu = 1000), y(0) = (2, 0), t in [0, 2], atol 1e-6:
 //!
-//! Each reference is also checked against rodas4 at rtol = 1e-12, so a wrong transcription
-//! of a reference value would fail here rather than hide a wrong method.
+//! | method | accepted | rejected | f-evals | Jacobians | LUs | error |
+//! | --- | ---: | ---: | ---: | ---: | ---: | ---: |
+//! | rodas4 | 1077 | 14 | 6534 | 1077 | 1091 | 2.0e-7 |
+//! | rodas5 | 457 | 75 | 4183 | 457 | 532 | 6.2e-8 |
+//! | esdirk34 | 1538 | 46 | 20870 | 83 | 1167 | 9.7e-6 |
+//! | trbdf2 | 2955 | 4 | 20635 | 83 | 2116 | 1.4e-4 |
+//!
+//! dopri5 runs out of its 100 000 steps at t = 0.116.
+//!
+//! Robertson to t = 40, atol 1e-10:
+//!
+//! | method | accepted | rejected | f-evals | Jacobians | LUs | error |
+//! | --- | ---: | ---: | ---: | ---: | ---: | ---: |
+//! | rodas4 | 86 | 2 | 528 | 86 | 88 | 1.0e-7 |
+//! | rodas5 | 49 | 2 | 408 | 49 | 51 | 4.4e-8 |
+//! | esdirk34 | 125 | 2 | 1518 | 7 | 56 | 1.7e-6 |
+//! | trbdf2 | 234 | 3 | 1653 | 7 | 65 | 1.9e-5 |
+//!
+//! The Rosenbrock methods evaluate the Jacobian at every step (their order needs it); the
+//! ESDIRK methods keep it while Newton contracts fast and pay in Newton iterations instead.
+//! Each reference is also checked against rodas4 and rodas5 at rtol = 1e-12, so a wrong
+//! transcription of a reference value would fail here rather than hide a wrong method.
 
 mod common;
 

@@ -39,7 +39,9 @@ pub enum Error {
         /// Time at which the factorization failed.
         t: f64,
     },
-    /// The Newton iteration of an implicit fixed-step method did not converge.
+    /// The Newton iteration of an implicit method did not converge: at the step size of a
+    /// fixed-step method, or (`esdirk34`, `trbdf2`) in 20 consecutive tries with a fresh
+    /// Jacobian and halved steps.
     NewtonFailed {
         /// Start of the step that failed.
         t: f64,

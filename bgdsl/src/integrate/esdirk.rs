@@ -461,15 +461,31 @@ mod tests {
         ]
     }
 
-    /// The stability function `R(z)` of the (stiffly accurate) method.
-    fn stability(tab: &Tableau, z: f64) -> f64 {
-        let mut y = [0.0; 4];
-        y[0] = 1.0;
+    /// The stability function `R(z)` of the (stiffly accurate) method at complex `z = (re, im)`:
+    /// `Y_1 = 1`, `Y_i = (1 + z sum_{j<i} a_ij Y_j) / (1 - z gamma)`, `R = Y_s`.
+    fn stability(tab: &Tableau, z: (f64, f64)) -> (f64, f64) {
+        let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+        let div = |a: (f64, f64), b: (f64, f64)| {
+            let d = b.0 * b.0 + b.1 * b.1;
+            ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+        };
+        let mut y = [(0.0, 0.0); 4];
+        y[0] = (1.0, 0.0);
         for i in 1..tab.stages {
-            let s: f64 = (0..i).map(|j| tab.a[i][j] * y[j]).sum();
-            y[i] = (1.0 + z * s) / (1.0 - z * tab.gamma);
+            let mut s = (0.0, 0.0);
+            for j in 0..i {
+                s.0 += tab.a[i][j] * y[j].0;
+                s.1 += tab.a[i][j] * y[j].1;
+            }
+            let num = mul(z, s);
+            let den = (1.0 - z.0 * tab.gamma, -z.1 * tab.gamma);
+            y[i] = div((1.0 + num.0, num.1), den);
         }
         y[tab.stages - 1]
+    }
+
+    fn abs(z: (f64, f64)) -> f64 {
+        z.0.hypot(z.1)
     }
 
     fn check_consistent_nodes(tab: &Tableau) {
@@ -518,25 +534,21 @@ mod tests {
     #[test]
     fn both_methods_are_l_stable() {
         for tab in [&ESDIRK34, &TRBDF2] {
-            // R(-inf) = 0, and |R| <= 1 along the left half of the real axis and on the
-            // imaginary axis' real part (the full A-stability check needs complex z; the
-            // real axis and the limit are what the stiff decay relies on).
-            assert!(
-                stability(tab, -1e12).abs() < 1e-9,
-                "{}",
-                stability(tab, -1e12)
-            );
-            for k in 0..200 {
-                let z = -f64::powf(10.0, -3.0 + 0.05 * k as f64);
-                assert!(
-                    stability(tab, z).abs() <= 1.0,
-                    "R({z}) = {}",
-                    stability(tab, z)
-                );
+            // R(-inf) = 0.
+            assert!(abs(stability(tab, (-1e12, 0.0))) < 1e-9);
+            // |R| <= 1 on the imaginary axis and the negative real axis: with no poles in
+            // the left half plane (the only pole is 1 / gamma > 0), the maximum principle
+            // gives A-stability.
+            for k in 0..400 {
+                let r = f64::powf(10.0, -4.0 + 0.025 * k as f64);
+                for z in [(0.0, r), (-r, 0.0)] {
+                    let v = abs(stability(tab, z));
+                    assert!(v <= 1.0 + 1e-14, "|R({z:?})| = {v}");
+                }
             }
-            // Consistent with e^z to the method's order near 0.
+            // Consistent with e^z near 0.
             let z: f64 = 1e-2;
-            assert!((stability(tab, z) - z.exp()).abs() < 1e-6);
+            assert!((stability(tab, (z, 0.0)).0 - z.exp()).abs() < 1e-6);
         }
     }
 }

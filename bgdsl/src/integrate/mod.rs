@@ -324,7 +324,8 @@ impl Default for Options<'_> {
 pub struct Stats {
     /// Steps taken (fixed-step methods) or accepted (adaptive ones).
     pub accepted: usize,
-    /// Steps rejected by the error control.
+    /// Steps rejected by the error control (for `esdirk34` and `trbdf2` also steps whose
+    /// Newton iteration failed to converge with a fresh Jacobian).
     pub rejected: usize,
     /// Evaluations of the derivative `f`.
     pub f_evals: usize,
