@@ -350,6 +350,16 @@ fn atol_scale(sys: &dyn System) -> Vec<f64> {
 fn adaptive_methods_error_falls_with_the_tolerance() {
     let sys = generated("case3_damped");
     let scale = atol_scale(sys);
+    let kind_max = |kind| {
+        (0..scale.len())
+            .filter(|&i| sys.state_kind(i) == kind)
+            .fold(0.0f64, |m, i| m.max(scale[i]))
+    };
+    println!(
+        "case3_damped state scales: displacements up to {:.3e} m, momenta up to {:.3e} N s",
+        kind_max(bgdsl::StateKind::Displacement),
+        kind_max(bgdsl::StateKind::Momentum)
+    );
     let mut failures = Vec::new();
     for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
         println!("{method} on case3_damped, atol_i = rtol * scale_i:");
