@@ -160,6 +160,7 @@ fn methods_follow_a_time_dependent_load() {
         (Method::Dopri5, 1e-7),
         (Method::Rodas4, 1e-7),
         (Method::Rodas5, 1e-7),
+        (Method::Radau5, 1e-6),
         (Method::Esdirk34, 1e-6),
         (Method::Trbdf2, 1e-5),
         (Method::Trapezoid, 1e-4),
@@ -306,5 +307,20 @@ fn esdirk_methods_reuse_one_factorization_across_stages_and_steps() {
             3 * stats.lu_decomps < stats.accepted + stats.rejected,
             "{method}: {stats:?}"
         );
+    }
+}
+
+#[test]
+fn radau5_converges_at_order_5_at_held_steps() {
+    check_held_order(Method::Radau5, 0.4, 5.0);
+}
+
+#[test]
+fn radau5_error_falls_with_rtol() {
+    for params in [STIFF, DAMPED] {
+        let errs = adaptive_errors(Method::Radau5, params);
+        assert_decreasing(Method::Radau5, &errs);
+        // Cubic Hermite dense output between its long steps limits the accuracy at samples.
+        assert!(errs[errs.len() - 1] < 1e-6);
     }
 }

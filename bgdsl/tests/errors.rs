@@ -291,6 +291,7 @@ fn every_method_parses_from_and_prints_its_name() {
         [
             "rk4",
             "dopri5",
+            "radau5",
             "rodas4",
             "rodas5",
             "trbdf2",

@@ -9,6 +9,7 @@
 //! | --- | ---: | ---: | ---: | ---: | ---: | ---: |
 //! | rodas4 | 1077 | 14 | 6534 | 1077 | 1091 | 2.0e-7 |
 //! | rodas5 | 457 | 75 | 4183 | 457 | 532 | 6.2e-8 |
+//! | radau5 | 835 | 62 | 14265 | 79 | 1414 | 2.2e-8 |
 //! | esdirk34 | 1538 | 46 | 20870 | 83 | 1167 | 9.7e-6 |
 //! | trbdf2 | 2955 | 4 | 20635 | 83 | 2116 | 1.4e-4 |
 //!
@@ -20,11 +21,14 @@
 //! | --- | ---: | ---: | ---: | ---: | ---: | ---: |
 //! | rodas4 | 86 | 2 | 528 | 86 | 88 | 1.0e-7 |
 //! | rodas5 | 49 | 2 | 408 | 49 | 51 | 4.4e-8 |
+//! | radau5 | 82 | 3 | 1308 | 8 | 90 | 1.6e-9 |
 //! | esdirk34 | 125 | 2 | 1518 | 7 | 56 | 1.7e-6 |
 //! | trbdf2 | 234 | 3 | 1653 | 7 | 65 | 1.9e-5 |
 //!
 //! The Rosenbrock methods evaluate the Jacobian at every step (their order needs it); the
-//! ESDIRK methods keep it while Newton contracts fast and pay in Newton iterations instead.
+//! ESDIRK methods and radau5 keep it while Newton contracts fast and pay in Newton
+//! iterations instead (radau5 counts two LUs per factorization: the `3n x 3n` Newton matrix
+//! and the `n x n` matrix of its error estimate).
 //! Each reference is also checked against rodas4 and rodas5 at rtol = 1e-12, so a wrong
 //! transcription of a reference value would fail here rather than hide a wrong method.
 
@@ -150,6 +154,7 @@ fn stiff_methods_van_der_pol_mu_1000() {
     let sys = van_der_pol(1e-6);
     for (method, bound, max_steps) in [
         (Method::Rodas5, 1e-3, 2000),
+        (Method::Radau5, 1e-3, 5000),
         (Method::Esdirk34, 1e-3, 5000),
         (Method::Trbdf2, 1e-2, 20_000),
     ] {
@@ -167,6 +172,7 @@ fn stiff_methods_robertson_to_40() {
     let sys = robertson();
     for (method, bound) in [
         (Method::Rodas5, 1e-4),
+        (Method::Radau5, 1e-4),
         (Method::Esdirk34, 1e-4),
         (Method::Trbdf2, 1e-3),
     ] {

@@ -12,6 +12,7 @@
 //! | `rk4` | explicit, fixed step, order 4 | non-stiff scenes, reference runs |
 //! | `dopri5` | explicit, adaptive 5(4), dense output of order 4 | non-stiff scenes |
 //! | `rodas4` | Rosenbrock, L-stable, adaptive 4(3) | stiff scenes (damped pad); the default |
+//! | `radau5` | Radau IIA collocation, L-stable, adaptive order 5 | stiff scenes, small `n` |
 //! | `rodas5` | Rosenbrock, L-stable, adaptive 5(4) | stiff scenes at tight tolerances |
 //! | `trbdf2` | ESDIRK (TR-BDF2), L-stable, adaptive 2(3) | stiff scenes at loose tolerances |
 //! | `esdirk34` | ESDIRK, L-stable, adaptive 3(2), simplified Newton | stiff nonlinear scenes |
@@ -83,6 +84,7 @@ mod exact;
 mod explicit;
 mod implicit;
 mod linalg;
+mod radau;
 mod rosenbrock;
 mod verlet;
 
@@ -116,6 +118,9 @@ pub enum Method {
     Rk4,
     /// Dormand-Prince 5(4), adaptive, with 4th-order dense output.
     Dopri5,
+    /// Three-stage Radau IIA of order 5 (after Hairer and Wanner's RADAU5): L-stable,
+    /// adaptive, simplified Newton on the real `3n x 3n` system.
+    Radau5,
     /// Rosenbrock RODAS4 of Hairer and Wanner: L-stable, stiffly accurate, adaptive 4(3).
     Rodas4,
     /// Rosenbrock RODAS5 of Di Marzo: L-stable, stiffly accurate, adaptive 5(4).
@@ -138,9 +143,10 @@ pub enum Method {
 
 impl Method {
     /// Every method, in the order `bgsim methods` lists them.
-    pub const ALL: [Method; 10] = [
+    pub const ALL: [Method; 11] = [
         Method::Rk4,
         Method::Dopri5,
+        Method::Radau5,
         Method::Rodas4,
         Method::Rodas5,
         Method::Trbdf2,
@@ -159,6 +165,7 @@ impl Method {
         match self {
             Method::Rk4 => "rk4",
             Method::Dopri5 => "dopri5",
+            Method::Radau5 => "radau5",
             Method::Rodas4 => "rodas4",
             Method::Rodas5 => "rodas5",
             Method::Trbdf2 => "trbdf2",
@@ -174,7 +181,12 @@ impl Method {
     pub const fn is_adaptive(self) -> bool {
         matches!(
             self,
-            Method::Dopri5 | Method::Rodas4 | Method::Rodas5 | Method::Trbdf2 | Method::Esdirk34
+            Method::Dopri5
+                | Method::Radau5
+                | Method::Rodas4
+                | Method::Rodas5
+                | Method::Trbdf2
+                | Method::Esdirk34
         )
     }
 
@@ -182,7 +194,8 @@ impl Method {
     pub const fn uses_jacobian(self) -> bool {
         matches!(
             self,
-            Method::Rodas4
+            Method::Radau5
+                | Method::Rodas4
                 | Method::Rodas5
                 | Method::Trbdf2
                 | Method::Esdirk34
@@ -209,6 +222,7 @@ impl Method {
         match self {
             Method::Rk4 => explicit::Rk4::workspace_len(n),
             Method::Dopri5 => 2 * n + explicit::Dopri5::workspace_len(n),
+            Method::Radau5 => 2 * n + radau::Radau5::workspace_len(n, nnz),
             Method::Rodas4 => {
                 2 * n + rosenbrock::Rosenbrock::workspace_len(&rosenbrock::RODAS4, n, nnz)
             }
@@ -227,6 +241,7 @@ impl Method {
     pub const fn index_workspace_len(self, n: usize) -> usize {
         match self {
             Method::Rk4 | Method::Dopri5 | Method::Verlet => 0,
+            Method::Radau5 => radau::Radau5::index_workspace_len(n),
             Method::Rodas4 => rosenbrock::Rosenbrock::<6>::index_workspace_len(n),
             Method::Rodas5 => rosenbrock::Rosenbrock::<8>::index_workspace_len(n),
             Method::Trbdf2 | Method::Esdirk34 => esdirk::Esdirk::index_workspace_len(n),
@@ -491,6 +506,11 @@ where
         Method::Dopri5 => {
             let scratch = w.take(2 * n);
             let mut s = explicit::Dopri5::new(n, &mut w);
+            driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
+        }
+        Method::Radau5 => {
+            let scratch = w.take(2 * n);
+            let mut s = radau::Radau5::new(sys, n, &mut w, &mut iw);
             driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
         }
         Method::Rodas4 => {
