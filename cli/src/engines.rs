@@ -58,8 +58,14 @@ macro_rules! compiled_models {
 }
 
 compiled_models! {
-    mass_spring_damper = "../models/mass_spring_damper.bg" [nominal, undamped, driven];
+    dc_motor = "../models/dc_motor.bg" [nominal, no_load, coast, switched, driven];
+    duffing = "../models/duffing.bg" [nominal, free, conservative, softening, driven];
     fingertip = "../models/fingertip.bg" [case1, case3_undamped, case3_damped, case4, case5];
+    hydraulic_piston = "../models/hydraulic_piston.bg" [nominal, frictionless, large_piston, driven];
+    mass_spring_damper = "../models/mass_spring_damper.bg" [nominal, undamped, driven, heavy];
+    parallel_capacitors = "../models/parallel_capacitors.bg" [nominal, discharge, unequal, driven];
+    quarter_car = "../models/quarter_car.bg" [nominal, bump, passive_free, driven];
+    series_rlc = "../models/series_rlc.bg" [nominal, lossless, sine, driven];
 }
 
 /// The compiled-in model of that name.

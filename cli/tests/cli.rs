@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use bgdsl::System;
+
 const MSD: &str = "../models/mass_spring_damper.bg";
 
 fn bgsim(args: &[&str]) -> Output {
@@ -127,18 +129,14 @@ fn simulate_writes_header_rows_and_exact_times() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (header, rows) = read_csv(&csv);
-    assert_eq!(
-        header,
-        [
-            "t",
-            "spring.q",
-            "mass.f",
-            "spring.e",
-            "energy",
-            "power",
-            "dissipation"
-        ]
-    );
+    // `t`, then the declared outputs in order.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(MSD);
+    let twin = bgdsl_runtime::RuntimeModel::load(&path).unwrap();
+    let scene = twin.scene("nominal").unwrap();
+    let mut expected = vec!["t".to_string()];
+    expected.extend((0..scene.n_outputs()).map(|i| scene.output_name(i).to_string()));
+    assert_eq!(header, expected);
+    assert_eq!(header[1], "spring.q");
     assert_eq!(rows.len(), 11);
     for (k, r) in rows.iter().enumerate() {
         assert_eq!(r.len(), header.len());
@@ -167,21 +165,59 @@ fn simulate_writes_header_rows_and_exact_times() {
 }
 
 #[test]
-fn simulate_defaults_to_horizon_over_100() {
+fn simulate_defaults_follow_horizon_and_sample() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("out.csv");
+    // A declared horizon and sample set T and H.
+    let bg = dir.path().join("decay.bg");
+    let model = |extra: &str| {
+        format!(
+            "model decay {{ Sf src = 0.0; 0 j; C cap = 2.0; R res = 0.5; bond src -> j; \
+             bond j -> cap; bond j -> res; init cap.q = 1.0; output cap.q; {extra} }}"
+        )
+    };
+    std::fs::write(&bg, model("horizon 2.0; sample 0.5;")).unwrap();
     let o = bgsim(&[
         "simulate",
-        MSD,
-        "--scene",
-        "nominal",
+        bg.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (header, rows) = read_csv(&csv);
+    assert_eq!(header, ["t", "cap.q"]);
+    let times: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(times, ["0", "0.5", "1", "1.5", "2"]);
+    // Without them: 10 s in 100 intervals; a horizon alone gives T / 100.
+    std::fs::write(&bg, model("")).unwrap();
+    let o = bgsim(&[
+        "simulate",
+        bg.to_str().unwrap(),
         "--csv",
         csv.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (_, rows) = read_csv(&csv);
     assert_eq!(rows.len(), 101);
+    assert_eq!(rows[1][0], "0.1");
     assert_eq!(rows[100][0], "10");
+    std::fs::write(&bg, model("horizon 3.0;")).unwrap();
+    let o = bgsim(&[
+        "simulate",
+        bg.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, rows) = read_csv(&csv);
+    assert_eq!(rows.len(), 101);
+    assert_eq!(rows[100][0], format!("{}", 100.0 * (3.0 / 100.0)));
+    // The analytic solution q = exp(-t / (R C)) at t = 3, to the default tolerance.
+    let q: f64 = rows[100][1].parse().unwrap();
+    assert!(
+        (q - (-3.0f64).exp()).abs() < 1e-5 * (-3.0f64).exp() + 1e-9,
+        "{q}"
+    );
 }
 
 #[test]
