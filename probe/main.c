@@ -5,6 +5,8 @@ void probe_case3_undamped_derivative(double t, const double *x, double *dx);
 void probe_case3_damped_derivative(double t, const double *x, double *dx);
 void probe_case4_derivative(double t, const double *x, double *dx);
 void probe_case5_derivative(double t, const double *x, double *dx);
+void probe_tables_case1_derivative(double t, const double *x, double *dx);
+double probe_tables_case1_energy(const double *x);
 
 
 int main(void) {
@@ -14,6 +16,8 @@ int main(void) {
     probe_case3_damped_derivative(0.0, x, dx);
     probe_case4_derivative(0.0, x, dx);
     probe_case5_derivative(0.0, x, dx);
+    probe_tables_case1_derivative(0.0, x, dx);
+    if (probe_tables_case1_energy(x) != 0.0) return 1;
     /* At rest, case 1's only nonzero rate is r4's vertical momentum: the load, -0.01 N. */
     probe_case1_derivative(0.0, x, dx);
     double sum = 0.0;

@@ -77,12 +77,27 @@ pub fn content_hash(text: &str) -> u64 {
 
 /// Tokens for a compiled model: one module per scene, plus `extra` items in the model module.
 pub fn emit(compiled: &Compiled, extra: TokenStream) -> TokenStream {
-    emit::emit_model(&compiled.model.name, &compiled.scenes, extra)
+    emit::emit_model(
+        &compiled.model.name,
+        &compiled.scenes,
+        extra,
+        &emit::EmitOptions::default(),
+    )
 }
 
 /// The generated Rust source of a model file, formatted, with a header naming the command
 /// and the hash of the input.
 pub fn generate_source(file_label: &str, text: &str, command: &str) -> Result<String, Diagnostics> {
+    generate_source_with(file_label, text, command, &emit::EmitOptions::default())
+}
+
+/// [`generate_source`] with explicit emitter options.
+pub fn generate_source_with(
+    file_label: &str,
+    text: &str,
+    command: &str,
+    opts: &emit::EmitOptions,
+) -> Result<String, Diagnostics> {
     let compiled = compile_text(text)?;
     let hash = content_hash(text);
     let source = file_label.to_string();
@@ -92,7 +107,7 @@ pub fn generate_source(file_label: &str, text: &str, command: &str) -> Result<St
         /// FNV-1a hash of the model file's content.
         pub const CONTENT_HASH: u64 = #hash;
     };
-    let tokens = emit(&compiled, extra);
+    let tokens = emit::emit_model(&compiled.model.name, &compiled.scenes, extra, opts);
     let file: syn::File = match syn::parse2(tokens) {
         Ok(f) => f,
         Err(e) => {

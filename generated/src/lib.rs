@@ -6,4 +6,10 @@
 #![no_std]
 
 include!("fingertip.rs");
+
+/// The fingertip in table form (every scene over the table threshold): loops over constant
+/// sparse arrays instead of straight-line code, as large meshes get.
+pub mod tables {
+    include!("fingertip_tables.rs");
+}
 include!("mass_spring_damper.rs");

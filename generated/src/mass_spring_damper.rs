@@ -58,6 +58,8 @@ pub mod mass_spring_damper {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.01f64,
         );
+        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
+        pub const A_VALUES: [f64; JAC_NNZ] = [-1.5f64, -50f64, 0.5f64];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
         pub const A: [[f64; N]; N] = [[-1.5f64, -50f64], [0.5f64, 0f64]];
         /// The constant input matrix.
@@ -215,6 +217,8 @@ pub mod mass_spring_damper {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.01f64,
         );
+        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
+        pub const A_VALUES: [f64; JAC_NNZ] = [-50f64, 0.5f64];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
         pub const A: [[f64; N]; N] = [[0f64, -50f64], [0.5f64, 0f64]];
         /// The constant input matrix.
@@ -369,6 +373,8 @@ pub mod mass_spring_damper {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.01f64,
         );
+        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
+        pub const A_VALUES: [f64; JAC_NNZ] = [-1.5f64, -50f64, 0.5f64];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
         pub const A: [[f64; N]; N] = [[-1.5f64, -50f64], [0.5f64, 0f64]];
         /// The constant input matrix.
@@ -526,6 +532,8 @@ pub mod mass_spring_damper {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.01f64,
         );
+        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
+        pub const A_VALUES: [f64; JAC_NNZ] = [-0.75f64, -80f64, 0.25f64];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
         pub const A: [[f64; N]; N] = [[-0.75f64, -80f64], [0.25f64, 0f64]];
         /// The constant input matrix.

@@ -3,12 +3,18 @@
 
 use std::path::Path;
 
-/// Model file and generated file, relative to the repository root.
-pub const GENERATED: &[(&str, &str)] = &[
-    ("models/fingertip.bg", "generated/src/fingertip.rs"),
+/// Model file, generated file, and the table threshold (`None`: the default).
+pub const GENERATED: &[(&str, &str, Option<usize>)] = &[
+    ("models/fingertip.bg", "generated/src/fingertip.rs", None),
+    (
+        "models/fingertip.bg",
+        "generated/src/fingertip_tables.rs",
+        Some(0),
+    ),
     (
         "models/mass_spring_damper.bg",
         "generated/src/mass_spring_damper.rs",
+        None,
     ),
 ];
 
@@ -17,10 +23,15 @@ fn generated_sources_are_up_to_date() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let bless = std::env::var_os("BGDSL_BLESS").is_some();
     let mut stale = Vec::new();
-    for (model, out) in GENERATED {
+    for &(model, out, threshold) in GENERATED {
         let text = std::fs::read_to_string(root.join(model)).unwrap();
-        let command = format!("bgsim generate {model} -o {out}");
-        let want = bgdsl_codegen::generate_source(model, &text, &command)
+        let mut opts = bgdsl_codegen::emit::EmitOptions::default();
+        let mut command = format!("bgsim generate {model} -o {out}");
+        if let Some(t) = threshold {
+            opts.table_threshold = t;
+            command.push_str(&format!(" --table-threshold {t}"));
+        }
+        let want = bgdsl_codegen::generate_source_with(model, &text, &command, &opts)
             .unwrap_or_else(|d| panic!("{model} does not compile: {d:?}"));
         let path = root.join(out);
         let have = std::fs::read_to_string(&path).unwrap_or_default();
@@ -28,12 +39,12 @@ fn generated_sources_are_up_to_date() {
             if bless {
                 std::fs::write(&path, &want).unwrap();
             } else {
-                stale.push(*out);
+                stale.push(out);
             }
         }
     }
     assert!(
         stale.is_empty(),
-        "stale generated files {stale:?}: run `BGDSL_BLESS=1 cargo test -p bgdsl-generated` or `bgsim generate`"
+        "stale generated files {stale:?}: run `BGDSL_BLESS=1 cargo test -p bgdsl-generated --test up_to_date` or `bgsim generate`"
     );
 }

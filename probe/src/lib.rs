@@ -31,3 +31,23 @@ export!(probe_case3_undamped_derivative, case3_undamped);
 export!(probe_case3_damped_derivative, case3_damped);
 export!(probe_case4_derivative, case4);
 export!(probe_case5_derivative, case5);
+
+/// The table form (loops over constant sparse arrays) must be panic-free too.
+///
+/// # Safety
+/// `x` and `dx` point to 56 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_tables_case1_derivative(t: f64, x: *const [f64; 56], dx: *mut [f64; 56]) {
+    let (x, dx) = unsafe { (&*x, &mut *dx) };
+    bgdsl_generated::tables::fingertip::case1::derivative(t, x, &[], dx);
+}
+
+/// The table-form energy loop.
+///
+/// # Safety
+/// `x` points to 56 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_tables_case1_energy(x: *const [f64; 56]) -> f64 {
+    let x = unsafe { &*x };
+    bgdsl_generated::tables::fingertip::case1::energy(0.0, x, &[])
+}

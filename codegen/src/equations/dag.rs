@@ -676,6 +676,111 @@ impl Dag {
         }
     }
 
+    /// All partial derivatives of `root` at once, by reverse accumulation over the DAG:
+    /// `adjoint(leaf)` for each requested leaf (0 where it does not occur). One sweep,
+    /// linear in the DAG's size, where forward [`Dag::diff`] would need one sweep per leaf.
+    pub fn gradient(&mut self, root: Id, leaves: &[Id]) -> Vec<Id> {
+        let n = root as usize + 1;
+        let mut reach = vec![false; n];
+        let mut stack = vec![root];
+        while let Some(id) = stack.pop() {
+            if !std::mem::replace(&mut reach[id as usize], true) {
+                stack.extend(self.node(id).children());
+            }
+        }
+        let mut adj: Vec<Option<Id>> = vec![None; n];
+        adj[root as usize] = Some(self.constant(1.0));
+        for id in (0..n).rev() {
+            let Some(a) = adj[id].filter(|_| reach[id]) else {
+                continue;
+            };
+            let node = self.node(id as Id);
+            let mut push = |dag: &mut Dag, c: Id, v: Id| {
+                let slot = &mut adj[c as usize];
+                *slot = Some(match *slot {
+                    Some(old) => dag.add(old, v),
+                    None => v,
+                });
+            };
+            match node {
+                Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => {}
+                Node::Neg(x) => {
+                    let v = self.neg(a);
+                    push(self, x, v);
+                }
+                Node::Add(x, y) => {
+                    push(self, x, a);
+                    push(self, y, a);
+                }
+                Node::Sub(x, y) => {
+                    push(self, x, a);
+                    let v = self.neg(a);
+                    push(self, y, v);
+                }
+                Node::Mul(x, y) => {
+                    let vx = self.mul(a, y);
+                    push(self, x, vx);
+                    let vy = self.mul(a, x);
+                    push(self, y, vy);
+                }
+                Node::Div(x, y) => {
+                    let vx = self.div(a, y);
+                    push(self, x, vx);
+                    let q = self.div(id as Id, y);
+                    let aq = self.mul(a, q);
+                    let vy = self.neg(aq);
+                    push(self, y, vy);
+                }
+                Node::Powi(x, k) => {
+                    let p = self.powi(x, k - 1);
+                    let c = self.constant(k as f64);
+                    let cp = self.mul(c, p);
+                    let v = self.mul(a, cp);
+                    push(self, x, v);
+                }
+                Node::Func(f, x) => {
+                    let d = self.func_derivative(f, x, id as Id);
+                    let v = self.mul(a, d);
+                    push(self, x, v);
+                }
+                Node::Pow(x, y) => {
+                    // Local partials, the other operand held fixed.
+                    let yx = self.div(y, x);
+                    let dx = self.mul(id as Id, yx);
+                    let ln = self.func(Func::Ln, x);
+                    let dy = self.mul(id as Id, ln);
+                    let (vx, vy) = (self.mul(a, dx), self.mul(a, dy));
+                    push(self, x, vx);
+                    push(self, y, vy);
+                }
+                Node::Max(x, y) | Node::Min(x, y) => {
+                    let diff = if matches!(node, Node::Max(..)) {
+                        self.sub(x, y)
+                    } else {
+                        self.sub(y, x)
+                    };
+                    let h = self.func(Func::Step, diff);
+                    let one = self.constant(1.0);
+                    let hc = self.sub(one, h);
+                    let (vx, vy) = (self.mul(a, h), self.mul(a, hc));
+                    push(self, x, vx);
+                    push(self, y, vy);
+                }
+            }
+        }
+        let zero = self.constant(0.0);
+        leaves
+            .iter()
+            .map(|&l| {
+                adj.get(l as usize)
+                    .copied()
+                    .flatten()
+                    .filter(|_| (l as usize) < n && reach[l as usize])
+                    .unwrap_or(zero)
+            })
+            .collect()
+    }
+
     /// Whether `leaf` occurs in the expression `id`.
     pub fn depends_on(&self, id: Id, pred: impl Fn(&Node) -> bool) -> bool {
         let mut seen = vec![false; self.nodes.len()];
@@ -791,5 +896,38 @@ mod tests {
         let fdy = (at(&d, f, x0, y0 + h) - at(&d, f, x0, y0 - h)) / (2.0 * h);
         assert!((at(&d, dfx, x0, y0) - fdx).abs() < 1e-7 * fdx.abs().max(1.0));
         assert!((at(&d, dfy, x0, y0) - fdy).abs() < 1e-7 * fdy.abs().max(1.0));
+    }
+}
+
+#[cfg(test)]
+mod gradient_tests {
+    use super::*;
+
+    #[test]
+    fn reverse_gradient_equals_forward_derivatives() {
+        let mut d = Dag::new();
+        let (x, y, z) = (d.state(0), d.state(1), d.state(2));
+        let xy = d.mul(x, y);
+        let s = d.func(Func::Sin, xy);
+        let q = d.div(z, y);
+        let z3 = d.powi(z, 3);
+        let m = d.max(x, z);
+        let shared = d.max(x, xy);
+        let p = d.pow(y, x);
+        let f = d.sum([s, q, z3, m, xy, shared, p]);
+        let g = d.gradient(f, &[x, y, z]);
+        let fwd: Vec<Id> = [x, y, z].iter().map(|&l| d.diff(f, l)).collect();
+        for (xv, yv, zv) in [(0.3, 1.7, -0.4), (2.0, 0.5, 3.0)] {
+            let leaf = |n: &Node| match n {
+                Node::State(0) => xv,
+                Node::State(1) => yv,
+                Node::State(2) => zv,
+                _ => 0.0,
+            };
+            let (a, b) = (d.eval(&g, leaf), d.eval(&fwd, leaf));
+            for (u, v) in a.iter().zip(&b) {
+                assert!((u - v).abs() <= 1e-12 * v.abs().max(1.0), "{u} vs {v}");
+            }
+        }
     }
 }

@@ -314,7 +314,12 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
 /// Models and scenes become Rust modules, so their names must not be Rust keywords.
 fn check_module_name(id: &ast::Ident, what: &str, diags: &mut Diagnostics) {
     const KEYWORDS: &[&str] = &[
-        "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern", "false", "fn", "for", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "gen", "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
+        "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
+        "extern", "false", "fn", "for", "if", "impl", "in", "let", "loop", "match", "mod", "move",
+        "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait",
+        "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do",
+        "final", "gen", "macro", "override", "priv", "try", "typeof", "unsized", "virtual",
+        "yield",
     ];
     if KEYWORDS.contains(&id.name.as_str()) {
         diags.error(id.span, format!("`{}` is a Rust keyword and cannot name a {what} (it becomes a module of the generated code): rename it, e.g. `{}_{what}`", id.name, id.name));
