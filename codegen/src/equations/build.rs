@@ -10,7 +10,7 @@
 //! sparse Jacobian, all nodes of one DAG.
 
 use super::dag::{Dag, Id, Node};
-use super::solve::{SolveError, components, solve_affine};
+use super::solve::{SolveError, solve_system};
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::sema::expr::{Scope, lower};
@@ -476,53 +476,24 @@ impl Builder<'_> {
                 }
             }
         }
-        let deps: Vec<Vec<usize>> = defs
-            .iter()
-            .map(|&d| {
-                self.dag
-                    .vars_of(d)
-                    .into_iter()
-                    .map(|v| v as usize)
-                    .filter(|&v| v < n)
-                    .collect()
-            })
-            .collect();
-        let mut resolved: HashMap<Id, Id> = HashMap::new();
-        for comp in components(&deps) {
-            let cyclic = comp.len() > 1 || deps[comp[0]].contains(&comp[0]);
-            let subst = self.dag.substitute_all(
-                &comp.iter().map(|&v| defs[v]).collect::<Vec<_>>(),
-                &resolved,
-            );
-            if !cyclic {
-                let leaf = self.dag.var(comp[0]);
-                resolved.insert(leaf, subst[0]);
-                continue;
-            }
-            let unknowns: Vec<Id> = comp.iter().map(|&v| self.dag.var(v)).collect();
-            match solve_affine(&mut self.dag, &unknowns, &subst) {
-                Ok(sol) => {
-                    for (u, s) in unknowns.into_iter().zip(sol) {
-                        resolved.insert(u, s);
-                    }
-                }
-                Err(SolveError::Nonlinear(_)) => return Err(self.loop_message(&comp)),
-                Err(SolveError::Singular) => {
-                    let mut d = self.loop_message(&comp);
-                    d.message = format!(
-                        "singular algebraic loop: {}",
-                        d.message
-                            .split(": ")
-                            .nth(0)
-                            .unwrap_or("")
-                            .replace("nonlinear algebraic loop through ", "the loop through ")
-                            + " has no unique solution; check the resistor values and bond directions"
-                    );
-                    return Err(d);
-                }
+        let unknowns: Vec<Id> = (0..n).map(|v| self.dag.var(v)).collect();
+        match solve_system(&mut self.dag, &unknowns, &defs) {
+            Ok(sol) => Ok(unknowns.into_iter().zip(sol).collect()),
+            Err((SolveError::Nonlinear(_), comp)) => Err(self.loop_message(&comp)),
+            Err((SolveError::Singular, comp)) => {
+                let mut d = self.loop_message(&comp);
+                let names = d
+                    .message
+                    .split(": ")
+                    .next()
+                    .unwrap_or("")
+                    .replace("nonlinear algebraic loop through ", "");
+                d.message = format!(
+                    "singular algebraic loop through {names}: it has no unique solution; check the resistor values and bond directions"
+                );
+                Err(d)
             }
         }
-        Ok(resolved)
     }
 }
 
@@ -666,10 +637,12 @@ fn build_inner(
             }
             let t = b.dag.time();
             let mut terms = vec![b.dag.diff(target, t)];
-            for i in 0..nx {
-                let xi = b.dag.state(i);
+            for xi in b.dag.leaves(target, |n| matches!(n, Node::State(_))) {
+                let Node::State(i) = b.dag.node(xi) else {
+                    continue;
+                };
                 let g = b.dag.diff(target, xi);
-                terms.push(b.dag.mul(g, dx_leaf[i]));
+                terms.push(b.dag.mul(g, dx_leaf[i as usize]));
             }
             let rate = b.dag.sum(terms);
             let leaf = b.dag.var(2 * nb + d);
@@ -677,7 +650,7 @@ fn build_inner(
         }
         roots = b.dag.substitute_all(&roots, &ddt_map);
         let defs: Vec<Id> = roots[..nx].to_vec();
-        let sol = solve_affine(&mut b.dag, &dx_leaf, &defs).map_err(|_| {
+        let sol = solve_system(&mut b.dag, &dx_leaf, &defs).map_err(|_| {
             let el = &model.elements[b.ddt_targets[0].0];
             Diagnostic::new(el.span, format!("{} `{}` is in derivative causality, and the state equations it makes cannot be solved (a nonlinear or singular dependency): give the dependent storage a resistive path", el.kind.keyword(), el.name))
         })?;
@@ -725,10 +698,7 @@ fn build_inner(
         .map(|o| o.name.clone())
         .zip(rest[3..].iter().copied())
         .collect();
-    if roots
-        .iter()
-        .any(|&r| b.dag.depends_on(r, |n| matches!(n, Node::Var(_))))
-    {
+    if b.dag.depends_on_any(&roots, |n| matches!(n, Node::Var(_))) {
         return Err(Diagnostic::new(
             model.span,
             "internal error: an unknown survived equation solving; please report this model",
@@ -736,35 +706,29 @@ fn build_inner(
     }
 
     let mut dag = b.dag;
+    // Sparse Jacobians row by row: only the leaves a rate refers to can have nonzero partials.
     let mut jacobian = Vec::new();
-    for j in 0..nx {
-        let xj = dag.state(j);
-        let col = dag.diff_all(&derivative, xj);
-        for (i, &d) in col.iter().enumerate() {
-            if dag.as_const(d) != Some(0.0) {
-                jacobian.push((i, j, d));
+    let mut input_jacobian = Vec::new();
+    for (i, &d) in derivative.iter().enumerate() {
+        for leaf in dag.leaves(d, |n| matches!(n, Node::State(_) | Node::Input(_))) {
+            let p = dag.diff(d, leaf);
+            if dag.as_const(p) == Some(0.0) {
+                continue;
+            }
+            match dag.node(leaf) {
+                Node::State(j) => jacobian.push((i, j as usize, p)),
+                Node::Input(k) => input_jacobian.push((i, k as usize, p)),
+                _ => {}
             }
         }
     }
     jacobian.sort_by_key(|&(i, j, _)| (i, j));
-    let mut input_jacobian = Vec::new();
-    for k in 0..b.inputs.len() {
-        let uk = dag.input(k);
-        let col = dag.diff_all(&derivative, uk);
-        for (i, &d) in col.iter().enumerate() {
-            if dag.as_const(d) != Some(0.0) {
-                input_jacobian.push((i, k, d));
-            }
-        }
-    }
     input_jacobian.sort_by_key(|&(i, j, _)| (i, j));
     let linear = jacobian
         .iter()
         .chain(&input_jacobian)
         .all(|&(_, _, d)| dag.as_const(d).is_some());
-    let autonomous = !derivative
-        .iter()
-        .any(|&d| dag.depends_on(d, |n| matches!(n, Node::Time)));
+    let autonomous = !dag.depends_on_any(&derivative, |n| matches!(n, Node::Time));
     Ok(SceneEquations {
         model: model.name.clone(),
         scene: scene.name.clone(),

@@ -781,6 +781,45 @@ impl Dag {
             .collect()
     }
 
+    /// The leaves of `id`'s expression that satisfy `pred`, as node ids in increasing order.
+    pub fn leaves(&self, id: Id, pred: impl Fn(&Node) -> bool) -> Vec<Id> {
+        let mut seen = std::collections::HashSet::new();
+        let mut out = Vec::new();
+        let mut stack = vec![id];
+        while let Some(n) = stack.pop() {
+            if !seen.insert(n) {
+                continue;
+            }
+            let node = self.node(n);
+            if node.is_leaf() {
+                if pred(&node) {
+                    out.push(n);
+                }
+            } else {
+                stack.extend(node.children());
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
+    /// Whether any of `roots` reaches a node satisfying `pred` (one traversal for all).
+    pub fn depends_on_any(&self, roots: &[Id], pred: impl Fn(&Node) -> bool) -> bool {
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack = roots.to_vec();
+        while let Some(n) = stack.pop() {
+            if std::mem::replace(&mut seen[n as usize], true) {
+                continue;
+            }
+            let node = self.node(n);
+            if pred(&node) {
+                return true;
+            }
+            stack.extend(node.children());
+        }
+        false
+    }
+
     /// Whether `leaf` occurs in the expression `id`.
     pub fn depends_on(&self, id: Id, pred: impl Fn(&Node) -> bool) -> bool {
         let mut seen = vec![false; self.nodes.len()];

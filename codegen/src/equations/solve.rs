@@ -48,6 +48,43 @@ pub fn solve_affine(dag: &mut Dag, unknowns: &[Id], defs: &[Id]) -> Result<Vec<I
     Ok(out)
 }
 
+/// Solves `v = g(v)` for the unknown leaves by strongly connected components: each component
+/// in dependency order, a single unknown that does not refer to itself by substitution, a
+/// cycle by [`solve_affine`]. On failure, the indices (into `unknowns`) of the failing cycle.
+pub fn solve_system(
+    dag: &mut Dag,
+    unknowns: &[Id],
+    defs: &[Id],
+) -> Result<Vec<Id>, (SolveError, Vec<usize>)> {
+    let index: HashMap<Id, usize> = unknowns.iter().enumerate().map(|(k, &u)| (u, k)).collect();
+    let deps: Vec<Vec<usize>> = defs
+        .iter()
+        .map(|&d| {
+            dag.leaves(d, |n| matches!(n, super::dag::Node::Var(_)))
+                .into_iter()
+                .filter_map(|l| index.get(&l).copied())
+                .collect()
+        })
+        .collect();
+    let mut resolved: HashMap<Id, Id> = HashMap::new();
+    for comp in components(&deps) {
+        let subst = dag.substitute_all(
+            &comp.iter().map(|&k| defs[k]).collect::<Vec<_>>(),
+            &resolved,
+        );
+        if comp.len() == 1 && !deps[comp[0]].contains(&comp[0]) {
+            resolved.insert(unknowns[comp[0]], subst[0]);
+            continue;
+        }
+        let us: Vec<Id> = comp.iter().map(|&k| unknowns[k]).collect();
+        let sol = solve_affine(dag, &us, &subst).map_err(|e| (e, comp.clone()))?;
+        for (u, v) in us.into_iter().zip(sol) {
+            resolved.insert(u, v);
+        }
+    }
+    Ok(unknowns.iter().map(|u| resolved[u]).collect())
+}
+
 /// Inverse by Gauss-Jordan elimination with partial pivoting; `None` when singular.
 fn invert(mut a: Vec<Vec<f64>>) -> Option<Vec<Vec<f64>>> {
     let n = a.len();
