@@ -41,7 +41,7 @@ struct Group {
 }
 
 #[derive(Clone, Debug)]
-struct MeshInfo {
+struct MeshDecl {
     name: String,
     span: Span,
     mesh: Mesh,
@@ -59,7 +59,7 @@ pub struct Fem<'a> {
     node_decls: Vec<(&'a ast::Ident, &'a Expr)>,
     fix_decls: Vec<&'a ast::Path>,
     field_decls: Vec<&'a ast::ElementDecl>,
-    meshes: Vec<MeshInfo>,
+    meshes: Vec<MeshDecl>,
     nodes: HashMap<String, (usize, usize, Span)>,
     groups: Vec<Group>,
     /// Per support source element: its mesh DOF.
@@ -126,6 +126,18 @@ impl<'a> Fem<'a> {
 
     pub fn add_field(&mut self, el: &'a ast::ElementDecl) {
         self.field_decls.push(el);
+    }
+
+    /// The meshes' geometry and node names, for the analysed model.
+    pub fn mesh_infos(&self) -> Vec<MeshInfo> {
+        self.meshes
+            .iter()
+            .map(|m| MeshInfo {
+                name: m.name.clone(),
+                mesh: m.mesh.clone(),
+                labels: m.labels.clone(),
+            })
+            .collect()
     }
 
     /// Whether `name` was declared but failed its checks.
@@ -254,7 +266,7 @@ impl<'a> Fem<'a> {
         c: &ast::Construct,
         params: &HashMap<String, f64>,
         diags: &mut Diagnostics,
-    ) -> Option<MeshInfo> {
+    ) -> Option<MeshDecl> {
         let get = |name: &str| c.fields.iter().find(|f| f.name.name == name);
         let num = |e: &Expr, diags: &mut Diagnostics| match const_value(
             e,
@@ -478,7 +490,7 @@ impl<'a> Fem<'a> {
         };
         let supports = Supports::new(&mesh);
         let labels = vec![None; mesh.node_count()];
-        Some(MeshInfo {
+        Some(MeshDecl {
             name: c.name.name.clone(),
             span: c.name.span,
             mesh,

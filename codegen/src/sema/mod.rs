@@ -308,6 +308,7 @@ pub fn analyse(m: &ast::Model) -> Result<Model, Diagnostics> {
         bonds,
         outputs,
         scenes,
+        meshes: fem.mesh_infos(),
     })
 }
 

@@ -152,6 +152,28 @@ pub struct Model {
     pub bonds: Vec<Bond>,
     pub outputs: Vec<Output>,
     pub scenes: Vec<Scene>,
+    /// The model's meshes, for plots and reports.
+    pub meshes: Vec<MeshInfo>,
+}
+
+/// A mesh of the model: its geometry and the names given to its nodes.
+#[derive(Clone, Debug)]
+pub struct MeshInfo {
+    pub name: String,
+    pub mesh: crate::fem::Mesh,
+    /// Per node, the name a `node` declaration gave it.
+    pub labels: Vec<Option<String>>,
+}
+
+impl MeshInfo {
+    /// The output prefix of node `k`: its name, or `MESH.nK` (as in the `MESH.u` outputs).
+    pub fn node_label(&self, k: usize) -> String {
+        self.labels
+            .get(k)
+            .cloned()
+            .flatten()
+            .unwrap_or_else(|| format!("{}.n{k}", self.name))
+    }
 }
 
 impl Model {
