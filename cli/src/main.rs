@@ -9,6 +9,7 @@ mod dot;
 mod engines;
 mod generate;
 mod paper;
+mod plot;
 mod report;
 mod simulate;
 

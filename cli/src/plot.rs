@@ -1,0 +1,341 @@
+//! Figures for `bgsim paper`: line charts and deformed meshes, each written as PNG and SVG.
+//!
+//! A [`Figure`] is data only (titles, series, mesh coordinates); [`Figure::save`] draws the same
+//! figure through plotters' bitmap and SVG backends, so the two files never disagree. Text is
+//! rasterised by `ab_glyph` from the DejaVu Sans file kept in `assets/fonts/` (no system fonts,
+//! no fontconfig); the SVG names the family `sans-serif` and leaves the glyphs to the viewer.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`).
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// The family every text element uses; the embedded font is registered under it.
+const FAMILY: &str = "sans-serif";
+
+/// Distinct, colour-blind-safe line colours (Okabe-Ito), in order of use.
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+];
+
+const LIGHT_GREY: RGBColor = RGBColor(200, 200, 200);
+
+fn register_font() -> Result<(), String> {
+    static ONCE: Once = Once::new();
+    let mut result = Ok(());
+    ONCE.call_once(|| {
+        result = plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+            .map_err(|_| "the embedded font assets/fonts/DejaVuSans.ttf is invalid".to_string());
+    });
+    result
+}
+
+/// One curve of a line panel.
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
+    /// Draw a dot at every point (for a few points, e.g. mesh nodes).
+    pub markers: bool,
+}
+
+/// A chart of curves with labelled axes.
+pub struct LinePanel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+/// A triangle mesh drawn undeformed (light grey) and deformed.
+pub struct MeshPanel {
+    pub title: String,
+    pub triangles: Vec<[usize; 3]>,
+    pub undeformed: Vec<[f64; 2]>,
+    /// Node positions drawn (already exaggerated); one set of coordinates per curve.
+    pub deformed: Vec<DeformedMesh>,
+    /// Nodes to mark with a dot and their name.
+    pub marks: Vec<(usize, String)>,
+}
+
+/// One deformed configuration of a [`MeshPanel`].
+pub struct DeformedMesh {
+    pub label: String,
+    pub nodes: Vec<[f64; 2]>,
+    pub color: RGBColor,
+}
+
+pub enum Panel {
+    Lines(LinePanel),
+    Mesh(MeshPanel),
+}
+
+/// Panels on a grid of `columns`, under a title.
+pub struct Figure {
+    pub title: String,
+    pub columns: usize,
+    pub panels: Vec<Panel>,
+    /// Size in pixels (the SVG uses the same user units).
+    pub size: (u32, u32),
+}
+
+impl Figure {
+    /// Writes `STEM.png` and `STEM.svg`; returns the two paths.
+    pub fn save(&self, stem: &Path) -> Result<[PathBuf; 2], String> {
+        register_font()?;
+        let png = stem.with_extension("png");
+        let svg = stem.with_extension("svg");
+        let fail = |p: &Path, e: String| format!("{}: error: cannot draw: {e}", p.display());
+        {
+            let root = BitMapBackend::new(&png, self.size).into_drawing_area();
+            self.draw(&root).map_err(|e| fail(&png, e))?;
+            root.present().map_err(|e| fail(&png, e.to_string()))?;
+        }
+        {
+            let root = SVGBackend::new(&svg, self.size).into_drawing_area();
+            self.draw(&root).map_err(|e| fail(&svg, e))?;
+            root.present().map_err(|e| fail(&svg, e.to_string()))?;
+        }
+        Ok([png, svg])
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(e)?;
+        let body = root
+            .titled(&self.title, (FAMILY, 22).into_font())
+            .map_err(e)?;
+        let columns = self.columns.max(1);
+        let rows = self.panels.len().div_ceil(columns);
+        let cells = body.split_evenly((rows.max(1), columns));
+        for (panel, cell) in self.panels.iter().zip(&cells) {
+            match panel {
+                Panel::Lines(p) => draw_lines(p, cell)?,
+                Panel::Mesh(p) => draw_mesh(p, cell)?,
+            }
+        }
+        Ok(())
+    }
+}
+
+const MARGIN: u32 = 12;
+const X_LABEL_AREA: u32 = 44;
+const Y_LABEL_AREA: u32 = 86;
+
+/// `[lo, hi]` widened by 5 % each side; a flat range gets a width of its own.
+fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else {
+        (0.05 * lo.abs()).max(1e-9)
+    };
+    (lo - pad, hi + pad)
+}
+
+fn bounds(points: impl Iterator<Item = (f64, f64)>) -> ((f64, f64), (f64, f64)) {
+    let mut b = (
+        (f64::INFINITY, f64::NEG_INFINITY),
+        (f64::INFINITY, f64::NEG_INFINITY),
+    );
+    for (x, y) in points {
+        b.0 = (b.0.0.min(x), b.0.1.max(x));
+        b.1 = (b.1.0.min(y), b.1.1.max(y));
+    }
+    b
+}
+
+/// Tick labels short enough for the label area: 3 significant digits, scientific when small.
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if (1e-2..1e4).contains(&a) {
+        let s = format!("{v:.3}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+fn draw_lines<DB: DrawingBackend>(
+    p: &LinePanel,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (xb, yb) = bounds(p.series.iter().flat_map(|s| s.points.iter().copied()));
+    let (x0, x1) = if xb.0 < xb.1 { xb } else { padded(xb.0, xb.1) };
+    let (y0, y1) = padded(yb.0, yb.1);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, (FAMILY, 17).into_font())
+        .margin(MARGIN)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style((FAMILY, 13))
+        .axis_desc_style((FAMILY, 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(e)?;
+    for s in &p.series {
+        let style = s.color.stroke_width(2);
+        chart
+            .draw_series(LineSeries::new(s.points.iter().copied(), style))
+            .map_err(e)?
+            .label(&s.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        if s.markers {
+            chart
+                .draw_series(
+                    s.points
+                        .iter()
+                        .map(|&(x, y)| Circle::new((x, y), 3, s.color.filled())),
+                )
+                .map_err(e)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+/// Data ranges containing `[x0, x1] x [y0, y1]` with one metre the same length on both axes
+/// in a plotting area of `w x h` pixels, centred on the data.
+fn equal_aspect(x: (f64, f64), y: (f64, f64), w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
+    let (dx, dy) = (x.1 - x.0, y.1 - y.0);
+    let per_px = (dx / w).max(dy / h);
+    let (cx, cy) = (0.5 * (x.0 + x.1), 0.5 * (y.0 + y.1));
+    let (hx, hy) = (0.5 * per_px * w, 0.5 * per_px * h);
+    ((cx - hx, cx + hx), (cy - hy, cy + hy))
+}
+
+fn draw_mesh<DB: DrawingBackend>(
+    p: &MeshPanel,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    // The caption is drawn by hand so the plotting area's size is known before the ranges are
+    // chosen: ChartBuilder subtracts exactly the margins and label areas from what is left.
+    let area = area.titled(&p.title, (FAMILY, 17).into_font()).map_err(e)?;
+    let (w, h) = area.dim_in_pixel();
+    let pw = f64::from(w.saturating_sub(2 * MARGIN + Y_LABEL_AREA).max(1));
+    let ph = f64::from(h.saturating_sub(2 * MARGIN + X_LABEL_AREA).max(1));
+    let all = p
+        .undeformed
+        .iter()
+        .chain(p.deformed.iter().flat_map(|d| d.nodes.iter()))
+        .map(|n| (n[0], n[1]));
+    let (xb, yb) = bounds(all);
+    let (xb, yb) = (padded(xb.0, xb.1), padded(yb.0, yb.1));
+    let (xr, yr) = equal_aspect(xb, yb, pw, ph);
+    let mut chart = ChartBuilder::on(&area)
+        .margin(MARGIN)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style((FAMILY, 13))
+        .axis_desc_style((FAMILY, 15))
+        .draw()
+        .map_err(e)?;
+    let outline = |nodes: &[[f64; 2]], t: &[usize; 3]| {
+        let mut v: Vec<(f64, f64)> = t.iter().map(|&k| (nodes[k][0], nodes[k][1])).collect();
+        v.push(v[0]);
+        v
+    };
+    let grey = LIGHT_GREY.stroke_width(1);
+    chart
+        .draw_series(
+            p.triangles
+                .iter()
+                .map(|t| PathElement::new(outline(&p.undeformed, t), grey)),
+        )
+        .map_err(e)?
+        .label("undeformed")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey));
+    for d in &p.deformed {
+        let style = d.color.stroke_width(2);
+        chart
+            .draw_series(
+                p.triangles
+                    .iter()
+                    .map(|t| PathElement::new(outline(&d.nodes, t), style)),
+            )
+            .map_err(e)?
+            .label(&d.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+    }
+    if let Some(d) = p.deformed.last() {
+        for (k, name) in &p.marks {
+            let at = (d.nodes[*k][0], d.nodes[*k][1]);
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at(at)
+                        + Circle::new((0, 0), 4, BLACK.filled())
+                        + Text::new(name.clone(), (6, -18), (FAMILY, 14).into_font()),
+                ))
+                .map_err(e)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_aspect_keeps_the_data_and_the_scale() {
+        let ((x0, x1), (y0, y1)) = equal_aspect((0.0, 3.0), (0.0, 1.0), 600.0, 400.0);
+        assert!(x0 <= 0.0 && x1 >= 3.0 && y0 <= 0.0 && y1 >= 1.0);
+        assert!(((x1 - x0) / 600.0 - (y1 - y0) / 400.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn ticks_are_short() {
+        assert_eq!(tick(&0.0), "0");
+        assert_eq!(tick(&2.5), "2.5");
+        assert_eq!(tick(&-0.0021957), "-2.20e-3");
+    }
+}
