@@ -7,6 +7,29 @@
 //! trait, so one integrator code serves both engines and comparisons between them are fair.
 //!
 //! This crate is `#![no_std]` and never allocates.
+//!
+//! # Example
+//!
+//! ```
+//! bgdsl::model! {
+//!     model msd {
+//!         param m = 2.0;  param k = 50.0;  param c = 3.0;
+//!         Se force = 1.0;  1 v;  I mass = m;  C spring { stiffness: k };  R damper = c;
+//!         bond force -> v;  bond v -> mass;  bond v -> spring;  bond v -> damper;
+//!         output spring.q, mass.f, energy;
+//!         scene nominal { }
+//!         scene undamped { damper = 0; }
+//!     }
+//! }
+//!
+//! // One module per scene: constants, straight-line functions, a `bgdsl::System`.
+//! let mut dx = [0.0; msd::nominal::N];
+//! msd::nominal::derivative(0.0, &[0.0, 0.01], &[], &mut dx);
+//! // States in declaration order: mass.p, spring.q. dp/dt = F - k q - c p / m.
+//! assert_eq!(msd::nominal::STATE_NAMES, ["mass.p", "spring.q"]);
+//! assert!((dx[0] - (1.0 - 50.0 * 0.01)).abs() < 1e-15);
+//! assert_eq!(msd::undamped::JAC_NNZ, 2, "the undamped scene has no damping term");
+//! ```
 #![no_std]
 
 #[cfg(feature = "macros")]

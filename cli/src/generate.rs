@@ -4,14 +4,28 @@
 //! (`bgdsl_codegen::generate_source`); write mode leaves OUT untouched when its bytes are
 //! already right, so build tools see no change.
 
-use bgdsl_codegen::emit::count_ops;
+use bgdsl_codegen::emit::{EmitOptions, derivative_ops};
 
 use crate::{Failure, GenerateArgs};
 
-/// `bgsim check FILE`.
+/// `bgsim check FILE`: the diagnostics are the command's output, so they go to stdout (one
+/// `FILE:LINE:COL: error: message` a line); the exit status says whether there were any.
 pub fn check(file: &str) -> Result<(), Failure> {
     let text = crate::read_model(file)?;
-    let c = crate::compile(file, &text)?;
+    let c = match bgdsl_codegen::compile_text(&text) {
+        Ok(c) => c,
+        Err(d) => {
+            print!(
+                "{}",
+                bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render(&d)
+            );
+            let n = d.errors.len();
+            return Err(Failure(format!(
+                "{file}: {n} error{}",
+                if n == 1 { "" } else { "s" }
+            )));
+        }
+    };
     println!(
         "{file}: ok: model `{}`, {} scene{} ({})",
         c.model.name,
@@ -27,8 +41,19 @@ pub fn check(file: &str) -> Result<(), Failure> {
 }
 
 /// The command line written into a generated file's header.
-pub fn command_line(file: &str, out: &str) -> String {
-    format!("bgsim generate {file} -o {out}")
+pub fn command_line(file: &str, out: &str, table_threshold: Option<usize>) -> String {
+    match table_threshold {
+        Some(t) => format!("bgsim generate {file} -o {out} --table-threshold {t}"),
+        None => format!("bgsim generate {file} -o {out}"),
+    }
+}
+
+fn options(args: &GenerateArgs) -> EmitOptions {
+    let mut o = EmitOptions::default();
+    if let Some(t) = args.table_threshold {
+        o.table_threshold = t;
+    }
+    o
 }
 
 /// `bgsim generate FILE -o OUT [--check] [--stats]`.
@@ -36,13 +61,15 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
     let file = args.file.as_str();
     let out = args.out.as_str();
     let text = crate::read_model(file)?;
+    let opts = options(args);
+    let command = command_line(file, out, args.table_threshold);
     let source =
-        bgdsl_codegen::generate_source(file, &text, &command_line(file, out)).map_err(|d| {
+        bgdsl_codegen::generate_source_with(file, &text, &command, &opts).map_err(|d| {
             Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render(&d))
         })?;
     if args.stats {
         let c = crate::compile(file, &text)?;
-        print!("{}", stats_table(&c));
+        print!("{}", stats_table(&c, &opts));
     }
     let current = std::fs::read(out).ok();
     let up_to_date = current.as_deref() == Some(source.as_bytes());
@@ -57,8 +84,7 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
             "differs from the generated code"
         };
         return Err(Failure(format!(
-            "{out}: error: {why}; regenerate with `{}`",
-            command_line(file, out)
+            "{out}: error: {why}; regenerate with `{command}`"
         )));
     }
     if up_to_date {
@@ -71,9 +97,9 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Per scene: states, inputs, Jacobian nonzeros and the derivative's operation counts, as an
-/// aligned table with a header line.
-pub fn stats_table(c: &bgdsl_codegen::Compiled) -> String {
+/// Per scene: states, inputs, Jacobian nonzeros, the derivative's form (straight-line or
+/// tables) and its operation counts, as an aligned table with a header line.
+pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
     let w = c
         .scenes
         .iter()
@@ -82,17 +108,23 @@ pub fn stats_table(c: &bgdsl_codegen::Compiled) -> String {
         .unwrap_or(0)
         .max(5);
     let mut t = format!(
-        "{:<w$} {:>6} {:>6} {:>7} {:>5} {:>5} {:>5} {:>5}\n",
-        "scene", "states", "inputs", "jac_nnz", "add", "sub", "mul", "div"
+        "{:<w$} {:>6} {:>6} {:>7} {:>8} {:>5} {:>5} {:>5} {:>5}\n",
+        "scene", "states", "inputs", "jac_nnz", "form", "add", "sub", "mul", "div"
     );
     for s in &c.scenes {
-        let ops = count_ops(&s.dag, &s.derivative);
+        let ops = derivative_ops(s, opts);
+        let form = if opts.uses_tables(s) {
+            "tables"
+        } else {
+            "straight"
+        };
         t.push_str(&format!(
-            "{:<w$} {:>6} {:>6} {:>7} {:>5} {:>5} {:>5} {:>5}\n",
+            "{:<w$} {:>6} {:>6} {:>7} {:>8} {:>5} {:>5} {:>5} {:>5}\n",
             s.scene,
             s.states.len(),
             s.inputs.len(),
             s.jacobian.len(),
+            form,
             ops.add,
             ops.sub,
             ops.mul,

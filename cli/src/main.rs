@@ -144,6 +144,10 @@ pub struct GenerateArgs {
     /// Print per scene: states, inputs, Jacobian nonzeros and the derivative's operations.
     #[arg(long)]
     pub stats: bool,
+    /// Linear scenes with more Jacobian nonzeros than this are emitted as loops over constant
+    /// sparse tables instead of straight-line code [default: 4096].
+    #[arg(long, value_name = "NNZ")]
+    pub table_threshold: Option<usize>,
 }
 
 fn method_parser() -> impl TypedValueParser<Value = Method> {

@@ -90,8 +90,10 @@ fn check_reports_file_line_col_and_fails() {
     let typed = bad.to_str().unwrap();
     let o = bgsim(&["check", typed]);
     assert_eq!(o.status.code(), Some(1));
-    let err = stderr(&o);
-    assert!(err.starts_with(&format!("{typed}:3:5: error: ")), "{err}");
+    // The diagnostics are the command's output (stdout); stderr sums up.
+    let out = stdout(&o);
+    assert!(out.starts_with(&format!("{typed}:3:5: error: ")), "{out}");
+    assert!(stderr(&o).contains("1 error"), "{}", stderr(&o));
 
     // FILE as typed: a relative path stays relative.
     let o = Command::new(env!("CARGO_BIN_EXE_bgsim"))
@@ -101,9 +103,9 @@ fn check_reports_file_line_col_and_fails() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        stderr(&o).starts_with("broken.bg:3:5: error: "),
+        stdout(&o).starts_with("broken.bg:3:5: error: "),
         "{}",
-        stderr(&o)
+        stdout(&o)
     );
 
     let o = bgsim(&["check", "does/not/exist.bg"]);

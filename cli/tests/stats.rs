@@ -65,7 +65,12 @@ fn ops_in_source(src: &str) -> HashMap<String, Ops> {
 
 #[test]
 fn stats_agree_with_the_emitted_derivative() {
-    let models = ["../models/mass_spring_damper.bg"];
+    let models = [
+        "../models/mass_spring_damper.bg",
+        "../models/fingertip.bg",
+        "../models/duffing.bg",
+        "../models/dc_motor.bg",
+    ];
     let dir = tempfile::tempdir().unwrap();
     for model in models {
         let out = dir.path().join("gen.rs");
@@ -81,19 +86,23 @@ fn stats_agree_with_the_emitted_derivative() {
         assert_eq!(
             header,
             [
-                "scene", "states", "inputs", "jac_nnz", "add", "sub", "mul", "div"
+                "scene", "states", "inputs", "jac_nnz", "form", "add", "sub", "mul", "div"
             ]
         );
         let from_text = ops_in_source(&std::fs::read_to_string(&out).unwrap());
         let mut rows = 0;
-        for line in lines.take_while(|l| l.split_whitespace().count() == 8) {
+        for line in lines.take_while(|l| l.split_whitespace().count() == 9) {
             let f: Vec<&str> = line.split_whitespace().collect();
             let n = |i: usize| f[i].parse::<usize>().unwrap();
+            assert_eq!(
+                f[4], "straight",
+                "these models are below the table threshold"
+            );
             let stats = Ops {
-                add: n(4),
-                sub: n(5),
-                mul: n(6),
-                div: n(7),
+                add: n(5),
+                sub: n(6),
+                mul: n(7),
+                div: n(8),
             };
             assert_eq!(stats, from_text[f[0]], "{model} scene {}", f[0]);
             rows += 1;

@@ -478,6 +478,21 @@ fn func_name(f: Func) -> &'static str {
     }
 }
 
+/// Operation counts of a scene's derivative as emitted with `opts`: the straight-line code's
+/// operations, or for the table form the loads' operations plus one multiplication and one
+/// addition per nonzero of `A` and `B`.
+pub fn derivative_ops(s: &SceneEquations, opts: &EmitOptions) -> OpCount {
+    if !opts.uses_tables(s) {
+        return count_ops(&s.dag, &s.derivative);
+    }
+    let (dag, c) = tables::constant_part(s);
+    let mut ops = count_ops(&dag, &c);
+    let entries = s.jacobian.len() + s.input_jacobian.len();
+    ops.mul += entries;
+    ops.add += entries;
+    ops
+}
+
 /// Operation counts of a scene's derivative as emitted.
 pub fn count_ops(dag: &Dag, roots: &[Id]) -> OpCount {
     let uses = use_counts(dag, roots);

@@ -17,6 +17,22 @@ pub struct Tables {
     pub energy: Option<TokenStream>,
 }
 
+/// The part of `dx` that depends on neither state nor input (loads, time functions), in a
+/// copy of the scene's DAG.
+pub fn constant_part(s: &SceneEquations) -> (crate::equations::dag::Dag, Vec<Id>) {
+    let mut dag = s.dag.clone();
+    let zero = dag.constant(0.0);
+    let mut at_zero = HashMap::new();
+    for i in 0..s.states.len() {
+        at_zero.insert(dag.state(i), zero);
+    }
+    for k in 0..s.inputs.len() {
+        at_zero.insert(dag.input(k), zero);
+    }
+    let c = dag.substitute_all(&s.derivative, &at_zero);
+    (dag, c)
+}
+
 /// End (exclusive) of each row's entries in a row-major sorted pattern.
 fn row_ends(n: usize, rows: impl Iterator<Item = usize>) -> Vec<usize> {
     let mut ends = vec![0usize; n];
@@ -34,17 +50,7 @@ fn row_ends(n: usize, rows: impl Iterator<Item = usize>) -> Vec<usize> {
 impl Tables {
     pub fn new(s: &SceneEquations, dx_targets: &[TokenStream]) -> Tables {
         let n = s.states.len();
-        let mut dag = s.dag.clone();
-        let zero = dag.constant(0.0);
-        let mut at_zero = HashMap::new();
-        for i in 0..n {
-            at_zero.insert(dag.state(i), zero);
-        }
-        for k in 0..s.inputs.len() {
-            at_zero.insert(dag.input(k), zero);
-        }
-        // The part of dx that depends on neither state nor input: loads and time functions.
-        let c = dag.substitute_all(&s.derivative, &at_zero);
+        let (mut dag, c) = constant_part(s);
         let constant: Option<Vec<f64>> = c.iter().map(|&id| dag.as_const(id)).collect();
         let (c_item, c_body) = match constant {
             Some(values) => {
