@@ -10,7 +10,7 @@ use std::io::{BufWriter, IsTerminal, Write};
 use std::path::Path;
 
 use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
-use bgdsl::{StateKind, System};
+use bgdsl::System;
 
 use crate::engines::{self, CompiledModel};
 use crate::{Engine, Failure, SimulateArgs, choose_scene};
@@ -241,63 +241,14 @@ pub fn workspace(sys: &dyn System, method: Method) -> (Vec<f64>, Vec<usize>) {
     )
 }
 
-/// Per-state absolute tolerances: `atol_i = rtol * max(m_i, 1e-3 * M_kind, 1e-12)`
-/// (`rtol` taken as at least 1e-12).
-///
-/// `m_i` is the largest `|x_i|` at t = 0 and at the output times of a coarse pilot run
-/// (rodas4, rtol 1e-3): a scene that starts at rest (the paper's) has no scale in `x0`, and
-/// displacements and momenta differ by orders of magnitude, so one scalar atol would be
-/// either too loose for one kind or needlessly tight for the other. `M_kind` is the largest
-/// `m_j` over states of the same [`StateKind`], so a state that stays near zero is not held to
-/// an absolute accuracy far below its siblings'. When the pilot fails, `m_i = |x0_i|` alone.
+/// Per-state absolute tolerances, the library's default rule
+/// ([`bgdsl::integrate::scaled_atol`]): `atol_i = rtol * max(m_i, 1e-3 * M_kind, 1e-12)` with
+/// `m_i` the largest `|x_i|` of a coarse pilot run.
 pub fn default_atol(sys: &dyn System, x0: &[f64], u: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
     let n = x0.len();
-    let mut m: Vec<f64> = x0.iter().map(|v| v.abs()).collect();
-    let x0_scale = m.iter().fold(0.0f64, |a, &b| a.max(b));
-    let pilot = Options {
-        rtol: 1e-3,
-        atol: 1e-3 * x0_scale.max(1e-6),
-        ..Options::DEFAULT
-    };
-    let (mut work, mut iwork) = workspace(sys, Method::Rodas4);
-    let mut x = x0.to_vec();
-    let mut seen = m.clone();
-    let ok = integrate(
-        sys,
-        Method::Rodas4,
-        &mut x,
-        u,
-        grid,
-        &pilot,
-        &mut work,
-        &mut iwork,
-        |_, xs| {
-            for (s, v) in seen.iter_mut().zip(xs) {
-                *s = s.max(v.abs());
-            }
-        },
-    )
-    .is_ok();
-    if ok && seen.iter().all(|v| v.is_finite()) {
-        m = seen;
-    }
-    let kind_max = |kind: StateKind| {
-        (0..n)
-            .filter(|&j| sys.state_kind(j) == kind)
-            .fold(0.0f64, |a, j| a.max(m[j]))
-    };
-    let (md, mp) = (
-        kind_max(StateKind::Displacement),
-        kind_max(StateKind::Momentum),
-    );
-    (0..n)
-        .map(|i| {
-            let k = match sys.state_kind(i) {
-                StateKind::Displacement => md,
-                StateKind::Momentum => mp,
-            };
-            // With rtol = 0 only atol controls the error; keep it positive.
-            rtol.max(1e-12) * m[i].max(1e-3 * k).max(1e-12)
-        })
-        .collect()
+    let mut work = vec![0.0; bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0; bgdsl::integrate::scaled_atol_index_workspace_len(n)];
+    let mut atol = vec![0.0; n];
+    bgdsl::integrate::scaled_atol(sys, x0, u, grid, rtol, &mut work, &mut iwork, &mut atol);
+    atol
 }

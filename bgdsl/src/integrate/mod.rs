@@ -86,12 +86,14 @@ mod implicit;
 mod linalg;
 mod radau;
 mod rosenbrock;
+mod tolerance;
 mod verlet;
 
 use core::fmt;
 use core::str::FromStr;
 
 pub use error::Error;
+pub use tolerance::{scaled_atol, scaled_atol_index_workspace_len, scaled_atol_workspace_len};
 pub use exact::{
     discretize, discretize_index_workspace_len, discretize_system, discretize_workspace_len,
 };
