@@ -343,8 +343,8 @@ fn probe_panels(runs: &[(&Run, usize)]) -> Result<Vec<Panel>, Failure> {
                 .collect::<Result<_, Failure>>()?;
             Ok(Panel::Lines(LinePanel {
                 title: format!("{PROBE}.{c}: {} displacement of node {PROBE}", &c[1..]),
-                x_label: "t (s)".into(),
-                y_label: format!("{PROBE}.{c} (m)"),
+                x_label: ("t".into(), "s".into()),
+                y_label: (format!("{PROBE}.{c}"), "m".into()),
                 series,
             }))
         })
@@ -384,7 +384,6 @@ fn figures<'a>(
                 fmt_t(c1.t[row]),
                 mesh,
                 vec![DeformedMesh {
-                    label: format!("case1, {}", fmt_t(c1.t[row])),
                     nodes: c1.deformed(mesh, row, scale),
                     color: PALETTE[i % PALETTE.len()],
                 }],
@@ -395,7 +394,7 @@ fn figures<'a>(
         "fig06_case1_deformed",
         Figure {
             title: format!(
-                "Fig. 6, case1: deformed pad ({}), {}",
+                "Fig. 6, case1: pad at four times ({}; grey: undeformed), {}",
                 times_label(scale),
                 load_of("case1")
             ),
@@ -442,7 +441,6 @@ fn figures<'a>(
                 format!("{}, {}: {}", r.case, fmt_t(r.t[row]), load_of(r.case)),
                 mesh,
                 vec![DeformedMesh {
-                    label: r.case.to_string(),
                     nodes: r.deformed(mesh, row, scale),
                     color: PALETTE[color],
                 }],
@@ -453,7 +451,8 @@ fn figures<'a>(
         "fig09_10_case4_vs_case1_deformed",
         Figure {
             title: format!(
-                "Figs. 9-10: deformed pad, inclined (case4) vs normal (case1) force ({})",
+                "Figs. 9-10: deformed pad, inclined (case4) vs normal (case1) force ({}; grey: \
+                 undeformed)",
                 times_label(scale)
             ),
             columns: 1,
@@ -481,8 +480,8 @@ fn figures<'a>(
             top_names.last().map_or("", String::as_str),
             fmt_t(c5.t[c5.last()])
         ),
-        x_label: "x + ux (m)".into(),
-        y_label: "uy (m)".into(),
+        x_label: ("x + ux".into(), "m".into()),
+        y_label: ("uy".into(), "m".into()),
         series: [(c5, 2), (dam, 0)]
             .iter()
             .map(|&(r, color)| Series {
@@ -494,10 +493,13 @@ fn figures<'a>(
     let scale = exaggeration(mesh, c5.max_displacement().0);
     let row = c5.last();
     panels.push(mesh_panel(
-        format!("case5 at {} ({})", fmt_t(c5.t[row]), times_label(scale)),
+        format!(
+            "case5 at {} ({}; grey: undeformed)",
+            fmt_t(c5.t[row]),
+            times_label(scale)
+        ),
         mesh,
         vec![DeformedMesh {
-            label: "case5".into(),
             nodes: c5.deformed(mesh, row, scale),
             color: PALETTE[2],
         }],
@@ -515,24 +517,36 @@ fn figures<'a>(
         },
     ));
 
-    // The stored energy of every case.
-    let series = CASES
-        .iter()
-        .enumerate()
-        .map(|(i, &case)| Ok(line(case, get(case).series("energy")?, i)))
-        .collect::<Result<_, Failure>>()?;
+    // The stored energy, in two panels: it grows with the square of the load, so the cases
+    // of 0.001 N would lie flat at the bottom of a chart shared with those of 0.01 N.
+    let energy_panel = |title: &str, cases: &[&str]| -> Result<Panel, Failure> {
+        let series = cases
+            .iter()
+            .map(|&case| {
+                let color = CASES.iter().position(|&c| c == case).unwrap_or(0);
+                Ok(line(case, get(case).series("energy")?, color))
+            })
+            .collect::<Result<_, Failure>>()?;
+        Ok(Panel::Lines(LinePanel {
+            title: title.into(),
+            x_label: ("t".into(), "s".into()),
+            y_label: ("energy".into(), "J".into()),
+            series,
+        }))
+    };
     figs.push((
         "energy_all_cases",
         Figure {
-            title: "Stored energy (1/2 q'Kq + 1/2 p'M⁻¹p) of the five cases".into(),
+            title: "Stored energy 1/2 qᵀKq + 1/2 pᵀM⁻¹p of the five cases".into(),
             columns: 1,
-            panels: vec![Panel::Lines(LinePanel {
-                title: "energy".into(),
-                x_label: "t (s)".into(),
-                y_label: "energy (J)".into(),
-                series,
-            })],
-            size: (1100, 600),
+            panels: vec![
+                energy_panel("loads of 0.01 N", &["case1", "case4"])?,
+                energy_panel(
+                    "loads of 0.001 N",
+                    &["case3_undamped", "case3_damped", "case5"],
+                )?,
+            ],
+            size: (1100, 900),
         },
     ));
     Ok(figs)

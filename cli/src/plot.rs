@@ -51,8 +51,9 @@ pub struct Series {
 /// A chart of curves with labelled axes.
 pub struct LinePanel {
     pub title: String,
-    pub x_label: String,
-    pub y_label: String,
+    /// Axis names and units, drawn as `name (unit)`.
+    pub x_label: (String, String),
+    pub y_label: (String, String),
     pub series: Vec<Series>,
 }
 
@@ -67,9 +68,9 @@ pub struct MeshPanel {
     pub marks: Vec<(usize, String)>,
 }
 
-/// One deformed configuration of a [`MeshPanel`].
+/// One deformed configuration of a [`MeshPanel`] (the panel's title says which: mesh panels
+/// carry no legend, which would hide part of the mesh).
 pub struct DeformedMesh {
-    pub label: String,
     pub nodes: Vec<[f64; 2]>,
     pub color: RGBColor,
 }
@@ -157,18 +158,92 @@ fn bounds(points: impl Iterator<Item = (f64, f64)>) -> ((f64, f64), (f64, f64)) 
     b
 }
 
-/// Tick labels short enough for the label area: 3 significant digits, scientific when small.
-fn tick(v: &f64) -> String {
-    let a = v.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if (1e-2..1e4).contains(&a) {
-        let s = format!("{v:.3}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        s.to_string()
-    } else {
-        format!("{v:.2e}")
+/// How an axis prints its ticks: values divided by `10^exponent`, with `decimals` digits.
+///
+/// Displacements of 1e-5 m would otherwise print as `0.00003` or as an exponent on every tick;
+/// a common power of ten goes into the axis title instead (`r4.ux (10⁻⁵ m)`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct AxisFormat {
+    exponent: i32,
+    decimals: usize,
+}
+
+impl AxisFormat {
+    fn new(lo: f64, hi: f64) -> Self {
+        let m = lo.abs().max(hi.abs());
+        let exponent = if m > 0.0 && m.is_finite() && !(1e-2..1e4).contains(&m) {
+            m.log10().floor() as i32
+        } else {
+            0
+        };
+        let step = (hi - lo) / 10f64.powi(exponent) / 10.0;
+        let decimals = if step > 0.0 && step.is_finite() {
+            (-step.log10()).ceil().clamp(0.0, 6.0) as usize
+        } else {
+            2
+        };
+        AxisFormat { exponent, decimals }
     }
+
+    fn tick(&self, v: f64) -> String {
+        let s = format!("{:.*}", self.decimals, v / 10f64.powi(self.exponent));
+        // No "-0" from a tick that is zero up to round-off.
+        if s.trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            "0".into()
+        } else {
+            s
+        }
+    }
+
+    /// `name (unit)`, the power of ten included.
+    fn title(&self, name: &str, unit: &str) -> String {
+        if self.exponent == 0 {
+            format!("{name} ({unit})")
+        } else {
+            format!("{name} (10{} {unit})", superscript(self.exponent))
+        }
+    }
+}
+
+fn superscript(n: i32) -> String {
+    n.to_string()
+        .chars()
+        .map(|c| match c {
+            '-' => '\u{207b}',
+            '1' => '\u{b9}',
+            '2' => '\u{b2}',
+            '3' => '\u{b3}',
+            d => char::from_u32(0x2070 + d.to_digit(10).unwrap_or(0)).unwrap_or(d),
+        })
+        .collect()
+}
+
+/// The corner of the chart where the fewest points lie, for the legend.
+fn legend_corner(series: &[Series], x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
+    let corners = [
+        (SeriesLabelPosition::LowerRight, 1.0, 0.0),
+        (SeriesLabelPosition::UpperRight, 1.0, 1.0),
+        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
+        (SeriesLabelPosition::UpperLeft, 0.0, 1.0),
+    ];
+    let crowd = |cx: f64, cy: f64| {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|&&(px, py)| {
+                let u = (px - x.0) / (x.1 - x.0);
+                let v = (py - y.0) / (y.1 - y.0);
+                (u - cx).abs() < 0.3 && (v - cy).abs() < 0.3
+            })
+            .count()
+    };
+    corners
+        .into_iter()
+        .min_by_key(|&(_, cx, cy)| crowd(cx, cy))
+        .map_or(SeriesLabelPosition::LowerRight, |c| c.0)
 }
 
 fn draw_lines<DB: DrawingBackend>(
@@ -179,6 +254,7 @@ fn draw_lines<DB: DrawingBackend>(
     let (xb, yb) = bounds(p.series.iter().flat_map(|s| s.points.iter().copied()));
     let (x0, x1) = if xb.0 < xb.1 { xb } else { padded(xb.0, xb.1) };
     let (y0, y1) = padded(yb.0, yb.1);
+    let (fx, fy) = (AxisFormat::new(x0, x1), AxisFormat::new(y0, y1));
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, (FAMILY, 17).into_font())
         .margin(MARGIN)
@@ -188,10 +264,10 @@ fn draw_lines<DB: DrawingBackend>(
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_desc(&p.x_label)
-        .y_desc(&p.y_label)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .x_desc(fx.title(&p.x_label.0, &p.x_label.1))
+        .y_desc(fy.title(&p.y_label.0, &p.y_label.1))
+        .x_label_formatter(&|v| fx.tick(*v))
+        .y_label_formatter(&|v| fy.tick(*v))
         .label_style((FAMILY, 13))
         .axis_desc_style((FAMILY, 15))
         .light_line_style(RGBColor(235, 235, 235))
@@ -219,7 +295,7 @@ fn draw_lines<DB: DrawingBackend>(
         .label_font((FAMILY, 13))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK.mix(0.4))
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend_corner(&p.series, (x0, x1), (y0, y1)))
         .draw()
         .map_err(e)?;
     Ok(())
@@ -254,6 +330,7 @@ fn draw_mesh<DB: DrawingBackend>(
     let (xb, yb) = bounds(all);
     let (xb, yb) = (padded(xb.0, xb.1), padded(yb.0, yb.1));
     let (xr, yr) = equal_aspect(xb, yb, pw, ph);
+    let (fx, fy) = (AxisFormat::new(xr.0, xr.1), AxisFormat::new(yr.0, yr.1));
     let mut chart = ChartBuilder::on(&area)
         .margin(MARGIN)
         .x_label_area_size(X_LABEL_AREA)
@@ -263,10 +340,10 @@ fn draw_mesh<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .x_desc(fx.title("x", "m"))
+        .y_desc(fy.title("y", "m"))
+        .x_label_formatter(&|v| fx.tick(*v))
+        .y_label_formatter(&|v| fy.tick(*v))
         .label_style((FAMILY, 13))
         .axis_desc_style((FAMILY, 15))
         .draw()
@@ -283,9 +360,7 @@ fn draw_mesh<DB: DrawingBackend>(
                 .iter()
                 .map(|t| PathElement::new(outline(&p.undeformed, t), grey)),
         )
-        .map_err(e)?
-        .label("undeformed")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey));
+        .map_err(e)?;
     for d in &p.deformed {
         let style = d.color.stroke_width(2);
         chart
@@ -294,9 +369,7 @@ fn draw_mesh<DB: DrawingBackend>(
                     .iter()
                     .map(|t| PathElement::new(outline(&d.nodes, t), style)),
             )
-            .map_err(e)?
-            .label(&d.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            .map_err(e)?;
     }
     if let Some(d) = p.deformed.last() {
         for (k, name) in &p.marks {
@@ -310,14 +383,6 @@ fn draw_mesh<DB: DrawingBackend>(
                 .map_err(e)?;
         }
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 13))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(e)?;
     Ok(())
 }
 
@@ -333,9 +398,14 @@ mod tests {
     }
 
     #[test]
-    fn ticks_are_short() {
-        assert_eq!(tick(&0.0), "0");
-        assert_eq!(tick(&2.5), "2.5");
-        assert_eq!(tick(&-0.0021957), "-2.20e-3");
+    fn small_axes_move_their_power_of_ten_into_the_title() {
+        let f = AxisFormat::new(-4.0e-4, 5.0e-5);
+        assert_eq!(f.exponent, -4);
+        assert_eq!(f.tick(-2.5e-4), "-2.50");
+        assert_eq!(f.tick(3.0e-21), "0");
+        assert_eq!(f.title("r4.uy", "m"), "r4.uy (10\u{207b}\u{2074} m)");
+        let t = AxisFormat::new(0.0, 10.0);
+        assert_eq!((t.exponent, t.tick(2.0)), (0, "2".to_string()));
+        assert_eq!(AxisFormat::new(-0.002, 0.032).tick(0.015), "0.015");
     }
 }
