@@ -9,8 +9,8 @@ use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::Path;
 
-use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
 use bgdsl::System;
+use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
 
 use crate::engines::{self, CompiledModel};
 use crate::{Engine, Failure, SimulateArgs, choose_scene};
@@ -121,6 +121,24 @@ pub fn prepare_generated(
     })
 }
 
+/// Warns when a fixed-step explicit method's step exceeds its stability limit for the
+/// scene's spectral radius bound (the run would blow up or be garbage).
+fn warn_if_unstable(sys: &dyn System, method: Method, h: f64, file: &str) {
+    if method.is_adaptive() {
+        return;
+    }
+    if let (Some(c), Some(rho)) = (method.stability_limit(), sys.spectral_radius_bound())
+        && h * rho > c
+    {
+        eprintln!(
+            "{file}: warning: step {h} exceeds the stable limit of `{method}` for this scene \
+             (about {:.3e} s = {c} / spectral radius bound {rho:.4e}); use a smaller --dt or a \
+             stiff method such as rodas4",
+            c / rho
+        );
+    }
+}
+
 /// Integrates a prepared scene and writes the CSV.
 pub fn simulate_to_csv(
     p: &Prepared<'_>,
@@ -152,6 +170,8 @@ pub fn simulate_to_csv(
         h: plan.dt,
         ..Options::DEFAULT
     };
+
+    warn_if_unstable(sys, plan.method, plan.dt.unwrap_or(dt_out), file);
 
     let out = File::create(csv)
         .map_err(|e| Failure(format!("{}: error: cannot create: {e}", csv.display())))?;

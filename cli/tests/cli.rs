@@ -440,3 +440,45 @@ fn paper_without_fingertip_is_a_clear_error() {
         assert!(stderr(&o).contains("models/fingertip.bg is not compiled in yet"));
     }
 }
+
+#[test]
+fn simulate_warns_when_an_explicit_step_exceeds_its_stable_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("rk4.csv");
+    // case1's fastest mode is -1000 1/s: rk4 is stable below about 2.8 ms.
+    let o = bgsim(&[
+        "simulate",
+        "../models/fingertip.bg",
+        "--scene",
+        "case1",
+        "--method",
+        "rk4",
+        "--t-end",
+        "0.2",
+        "--dt",
+        "0.01",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&o).contains("warning: step 0.01 exceeds the stable limit of `rk4`"),
+        "{}",
+        stderr(&o)
+    );
+    let o = bgsim(&[
+        "simulate",
+        "../models/fingertip.bg",
+        "--scene",
+        "case1",
+        "--method",
+        "rk4",
+        "--t-end",
+        "0.2",
+        "--dt",
+        "0.001",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}

@@ -215,4 +215,7 @@ impl System for Scene {
     fn is_autonomous(&self) -> bool {
         self.eq.autonomous
     }
+    fn spectral_radius_bound(&self) -> Option<f64> {
+        self.eq.spectral_radius_bound()
+    }
 }

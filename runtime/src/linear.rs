@@ -198,4 +198,7 @@ impl System for LinearScene {
     fn is_autonomous(&self) -> bool {
         true
     }
+    fn spectral_radius_bound(&self) -> Option<f64> {
+        self.scene.spectral_radius_bound()
+    }
 }

@@ -93,10 +93,10 @@ use core::fmt;
 use core::str::FromStr;
 
 pub use error::Error;
-pub use tolerance::{scaled_atol, scaled_atol_index_workspace_len, scaled_atol_workspace_len};
 pub use exact::{
     discretize, discretize_index_workspace_len, discretize_system, discretize_workspace_len,
 };
+pub use tolerance::{scaled_atol, scaled_atol_index_workspace_len, scaled_atol_workspace_len};
 
 use crate::System;
 use driver::{Carve, Ctx};
@@ -176,6 +176,19 @@ impl Method {
             Method::Midpoint => "midpoint",
             Method::Verlet => "verlet",
             Method::Exact => "exact",
+        }
+    }
+
+    /// For explicit methods, the length of the stability interval on the axis that limits it,
+    /// `c` in `h * rho(J) < c`: rk4 2.785 (negative real axis; 2.828 on the imaginary axis),
+    /// dopri5 3.3, verlet 2 (on the imaginary axis, `h omega < 2`). `None` for implicit
+    /// methods and `exact`, which have no step limit.
+    pub const fn stability_limit(self) -> Option<f64> {
+        match self {
+            Method::Rk4 => Some(2.785),
+            Method::Dopri5 => Some(3.3),
+            Method::Verlet => Some(2.0),
+            _ => None,
         }
     }
 

@@ -157,7 +157,7 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
         None => body(&s.dag, &jac_roots, &jac_targets),
     };
     let table_items = tables.as_ref().map(|t| t.items.clone()).unwrap_or_default();
-    let bound = spectral_bound(s);
+    let bound = s.spectral_radius_bound();
     let bound_tokens = opt(bound);
 
     let linear_items = if s.linear {
@@ -294,18 +294,6 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
             }
         }
     }
-}
-
-/// Gershgorin bound on the spectral radius for linear scenes.
-fn spectral_bound(s: &SceneEquations) -> Option<f64> {
-    if !s.linear {
-        return None;
-    }
-    let mut rows = vec![0.0f64; s.states.len()];
-    for &(i, _, id) in &s.jacobian {
-        rows[i] += s.dag.as_const(id).unwrap_or(0.0).abs();
-    }
-    Some(rows.into_iter().fold(0.0, f64::max))
 }
 
 fn lit(v: f64) -> TokenStream {

@@ -69,6 +69,22 @@ pub struct SceneEquations {
     pub sample: Option<f64>,
 }
 
+impl SceneEquations {
+    /// For linear scenes, a bound on the spectral radius of the Jacobian: the largest
+    /// Gershgorin row sum `max_i sum_j |A_ij|`. Explicit methods are stable for steps below
+    /// their stability interval divided by this.
+    pub fn spectral_radius_bound(&self) -> Option<f64> {
+        if !self.linear {
+            return None;
+        }
+        let mut rows = vec![0.0f64; self.states.len()];
+        for &(i, _, id) in &self.jacobian {
+            rows[i] += self.dag.as_const(id).unwrap_or(0.0).abs();
+        }
+        Some(rows.into_iter().fold(0.0, f64::max))
+    }
+}
+
 struct Builder<'m> {
     model: &'m Model,
     causality: &'m Causality,
