@@ -27,32 +27,65 @@ pub const fn scaled_atol_index_workspace_len(n: usize) -> usize {
 ///
 /// # Panics
 /// When `x0` or `atol` does not have `n_states` entries, or a workspace is too short.
-pub fn scaled_atol<S: System + ?Sized>(sys: &S, x0: &[f64], u: &[f64], grid: &Grid, rtol: f64, work: &mut [f64], iwork: &mut [usize], atol: &mut [f64]) {
+pub fn scaled_atol<S: System + ?Sized>(
+    sys: &S,
+    x0: &[f64],
+    u: &[f64],
+    grid: &Grid,
+    rtol: f64,
+    work: &mut [f64],
+    iwork: &mut [usize],
+    atol: &mut [f64],
+) {
     let n = sys.n_states();
-    assert!(x0.len() == n && atol.len() == n, "bgdsl: scaled_atol needs {n} initial values and {n} tolerances");
+    assert!(
+        x0.len() == n && atol.len() == n,
+        "bgdsl: scaled_atol needs {n} initial values and {n} tolerances"
+    );
     let (work, x) = work.split_at_mut(work.len() - n);
     x.copy_from_slice(x0);
     let x0_scale = x0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let pilot = Options { rtol: 1e-3, atol: 1e-3 * x0_scale.max(1e-6), ..Options::DEFAULT };
+    let pilot = Options {
+        rtol: 1e-3,
+        atol: 1e-3 * x0_scale.max(1e-6),
+        ..Options::DEFAULT
+    };
     // `atol` holds the scales while the pilot runs.
     for (m, v) in atol.iter_mut().zip(x0) {
         *m = v.abs();
     }
     let mut seen_finite = true;
-    let ok = integrate(sys, Method::Rodas4, x, u, grid, &pilot, work, iwork, |_, xs| {
-        for (m, v) in atol.iter_mut().zip(xs) {
-            *m = m.max(v.abs());
-            seen_finite &= v.is_finite();
-        }
-    })
+    let ok = integrate(
+        sys,
+        Method::Rodas4,
+        x,
+        u,
+        grid,
+        &pilot,
+        work,
+        iwork,
+        |_, xs| {
+            for (m, v) in atol.iter_mut().zip(xs) {
+                *m = m.max(v.abs());
+                seen_finite &= v.is_finite();
+            }
+        },
+    )
     .is_ok();
     if !(ok && seen_finite) {
         for (m, v) in atol.iter_mut().zip(x0) {
             *m = v.abs();
         }
     }
-    let kind_max = |kind: StateKind, atol: &[f64]| (0..n).filter(|&j| sys.state_kind(j) == kind).fold(0.0f64, |a, j| a.max(atol[j]));
-    let (md, mp) = (kind_max(StateKind::Displacement, atol), kind_max(StateKind::Momentum, atol));
+    let kind_max = |kind: StateKind, atol: &[f64]| {
+        (0..n)
+            .filter(|&j| sys.state_kind(j) == kind)
+            .fold(0.0f64, |a, j| a.max(atol[j]))
+    };
+    let (md, mp) = (
+        kind_max(StateKind::Displacement, atol),
+        kind_max(StateKind::Momentum, atol),
+    );
     for (i, a) in atol.iter_mut().enumerate() {
         let k = match sys.state_kind(i) {
             StateKind::Displacement => md,
