@@ -94,8 +94,12 @@ pub fn run(out: &Path) -> Result<(), Failure> {
     let runs: Vec<Run> = CASES
         .iter()
         .zip(tables)
-        .map(|(&case, table)| Run::new(case, table, mesh))
-        .collect::<Result<_, _>>()?;
+        .map(|(&case, table)| {
+            let mut run = Run::new(case, table, mesh)?;
+            run.static_probe = static_deflection(&twin, case, model.source)?;
+            Ok(run)
+        })
+        .collect::<Result<_, Failure>>()?;
     let get = |case: &str| runs.iter().find(|r| r.case == case).expect("a paper case");
 
     let mut written = Vec::new();
@@ -109,7 +113,7 @@ pub fn run(out: &Path) -> Result<(), Failure> {
 
     let rows: Vec<SummaryRow> = runs
         .iter()
-        .map(|r| SummaryRow::new(r, &twin, model.source))
+        .map(|r| SummaryRow::new(r, mesh))
         .collect::<Result<_, _>>()?;
     let md = summary_markdown(&rows);
     let md_path = out.join("summary.md");
@@ -204,6 +208,8 @@ struct Run {
     t: Vec<f64>,
     /// `u[row][node] = [ux, uy]` (m).
     u: Vec<Vec<[f64; 2]>>,
+    /// The probe's static deflection `K^-1 F` (m), from the twin.
+    static_probe: (f64, f64),
 }
 
 impl Run {
@@ -224,7 +230,13 @@ impl Run {
             .iter()
             .map(|r| cols.iter().map(|c| [r[c[0]], r[c[1]]]).collect())
             .collect();
-        Ok(Run { case, table, t, u })
+        Ok(Run {
+            case,
+            table,
+            t,
+            u,
+            static_probe: (f64::NAN, f64::NAN),
+        })
     }
 
     fn series(&self, name: &str) -> Result<Vec<(f64, f64)>, Failure> {
@@ -329,18 +341,58 @@ fn line(label: &str, points: Vec<(f64, f64)>, color: usize) -> Series {
         points,
         color: PALETTE[color % PALETTE.len()],
         markers: false,
+        dashed: false,
     }
 }
 
-/// Two panels, `r4.ux` and `r4.uy` against time, one curve per case.
+/// Two panels, `r4.ux` and `r4.uy` against time, one curve per case and, dashed in the same
+/// colour, the level it tends to (the static deflection).
 fn probe_panels(runs: &[(&Run, usize)]) -> Result<Vec<Panel>, Failure> {
     ["ux", "uy"]
         .iter()
-        .map(|c| {
-            let series = runs
-                .iter()
-                .map(|(r, color)| Ok(line(r.case, r.series(&format!("{PROBE}.{c}"))?, *color)))
-                .collect::<Result<_, Failure>>()?;
+        .enumerate()
+        .map(|(axis, c)| {
+            let mut series = Vec::new();
+            for &(r, color) in runs {
+                series.push(line(r.case, r.series(&format!("{PROBE}.{c}"))?, color));
+            }
+            // Cases with the same static level (case 3 with and without damping) share a line.
+            struct Level<'r> {
+                value: f64,
+                cases: Vec<&'r str>,
+                color: usize,
+                span: (f64, f64),
+            }
+            let mut levels: Vec<Level> = Vec::new();
+            for &(r, color) in runs {
+                let level = if axis == 0 {
+                    r.static_probe.0
+                } else {
+                    r.static_probe.1
+                };
+                match levels
+                    .iter_mut()
+                    .find(|l| (l.value - level).abs() <= 1e-9 * level.abs())
+                {
+                    Some(l) => l.cases.push(r.case),
+                    None => levels.push(Level {
+                        value: level,
+                        cases: vec![r.case],
+                        color,
+                        span: (r.t[0], r.t[r.last()]),
+                    }),
+                }
+            }
+            for l in levels {
+                series.push(Series {
+                    dashed: true,
+                    ..line(
+                        &format!("static K\u{207b}\u{b9}F of {}", l.cases.join(", ")),
+                        vec![(l.span.0, l.value), (l.span.1, l.value)],
+                        l.color,
+                    )
+                });
+            }
             Ok(Panel::Lines(LinePanel {
                 title: format!("{PROBE}.{c}: {} displacement of node {PROBE}", &c[1..]),
                 x_label: ("t".into(), "s".into()),
@@ -567,16 +619,10 @@ struct SummaryRow {
 }
 
 impl SummaryRow {
-    fn new(r: &Run, twin: &bgdsl_runtime::RuntimeModel, file: &str) -> Result<Self, Failure> {
+    fn new(r: &Run, mesh: &MeshInfo) -> Result<Self, Failure> {
         let last = &r.table.rows[r.last()];
-        let (sx, sy) = static_deflection(twin, r.case, file)?;
+        let (sx, sy) = r.static_probe;
         let (max_u, node, row) = r.max_displacement();
-        let mesh = twin
-            .compiled()
-            .model
-            .meshes
-            .first()
-            .ok_or_else(|| Failure(format!("{file}: error: the model has no mesh")))?;
         Ok(SummaryRow {
             case: r.case,
             t_end: r.t[r.last()],

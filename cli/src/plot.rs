@@ -46,6 +46,8 @@ pub struct Series {
     pub color: RGBColor,
     /// Draw a dot at every point (for a few points, e.g. mesh nodes).
     pub markers: bool,
+    /// A thin dashed line (a reference level) instead of a solid one.
+    pub dashed: bool,
 }
 
 /// A chart of curves with labelled axes.
@@ -274,6 +276,19 @@ fn draw_lines<DB: DrawingBackend>(
         .draw()
         .map_err(e)?;
     for s in &p.series {
+        if s.dashed {
+            let style = s.color.stroke_width(1);
+            chart
+                .draw_series(DashedLineSeries::new(s.points.iter().copied(), 8, 5, style))
+                .map_err(e)?
+                .label(&s.label)
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (9, 0)], style)
+                        + PathElement::new(vec![(15, 0), (24, 0)], style)
+                });
+            continue;
+        }
         let style = s.color.stroke_width(2);
         chart
             .draw_series(LineSeries::new(s.points.iter().copied(), style))
