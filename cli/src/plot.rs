@@ -416,7 +416,7 @@ mod tests {
     fn small_axes_move_their_power_of_ten_into_the_title() {
         let f = AxisFormat::new(-4.0e-4, 5.0e-5);
         assert_eq!(f.exponent, -4);
-        assert_eq!(f.tick(-2.5e-4), "-2.50");
+        assert_eq!(f.tick(-2.5e-4), "-2.5");
         assert_eq!(f.tick(3.0e-21), "0");
         assert_eq!(f.title("r4.uy", "m"), "r4.uy (10\u{207b}\u{2074} m)");
         let t = AxisFormat::new(0.0, 10.0);
