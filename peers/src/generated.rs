@@ -1,0 +1,127 @@
+//! The generated engine: `bgdsl_generated::fingertip::case1::Model` with the library's
+//! integrators. A run allocates its workspaces, (optionally) derives the default per-state
+//! absolute tolerances with `scaled_atol`, integrates and records r4 at every sample: all of it
+//! is what a user's simulation does, so all of it is timed.
+
+use crate::{Candidate, Entry, Problem, STEPS, tune};
+use bgdsl::System;
+use bgdsl::integrate::{
+    Grid, Method, Options, integrate, scaled_atol, scaled_atol_index_workspace_len,
+    scaled_atol_workspace_len,
+};
+use bgdsl_generated::fingertip::case1::Model;
+use std::time::Duration;
+
+/// How the absolute tolerances are chosen.
+#[derive(Clone, Copy, Debug)]
+pub enum Atol {
+    /// The library's default: `scaled_atol` (a coarse pilot run) inside the timed run.
+    Scaled,
+    /// `atol_i = rtol * scale_i`, the same rule computed once beforehand (what the peers get).
+    PerState,
+    /// One `atol` for every state.
+    Scalar(f64),
+}
+
+const GRID: Grid = Grid::new(0.0, crate::DT, STEPS);
+
+/// The default per-state absolute tolerances of the generated model at `rtol`.
+pub fn default_atol(rtol: f64) -> Vec<f64> {
+    let sys = Model;
+    let n = sys.n_states();
+    let mut x0 = vec![0.0; n];
+    sys.initial_state(&mut x0);
+    let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0; scaled_atol_index_workspace_len(n)];
+    let mut atol = vec![0.0; n];
+    scaled_atol(&sys, &x0, &[], &GRID, rtol, &mut work, &mut iwork, &mut atol);
+    atol
+}
+
+/// One whole simulation; `None` when the integrator fails.
+pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> Option<Vec<[f64; 2]>> {
+    let sys = Model;
+    let n = sys.n_states();
+    let mut x = vec![0.0; n];
+    sys.initial_state(&mut x);
+    let mut atol_v = vec![0.0; n];
+    let mut opts = Options {
+        rtol,
+        ..Options::DEFAULT
+    };
+    match atol {
+        Atol::Scaled => {
+            let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+            let mut iwork = vec![0; scaled_atol_index_workspace_len(n)];
+            scaled_atol(&sys, &x, &[], &GRID, rtol, &mut work, &mut iwork, &mut atol_v);
+            opts.atol_per_state = Some(&atol_v);
+        }
+        Atol::PerState => opts.atol_per_state = Some(per_state),
+        Atol::Scalar(a) => opts.atol = a,
+    }
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0; method.index_workspace_len(n)];
+    let mut y = [0.0; 3];
+    let mut r4 = Vec::with_capacity(STEPS + 1);
+    integrate(&sys, method, &mut x, &[], &GRID, &opts, &mut work, &mut iwork, |t, xk| {
+        sys.outputs(t, xk, &[], &mut y);
+        r4.push([y[0], y[1]]);
+    })
+    .ok()?;
+    Some(r4)
+}
+
+/// The adaptive stiff methods tried.
+pub const METHODS: [Method; 5] = [
+    Method::Rodas4,
+    Method::Rodas5,
+    Method::Radau5,
+    Method::Esdirk34,
+    Method::Trbdf2,
+];
+
+/// The relative tolerances tried.
+pub const RTOLS: [f64; 11] = [
+    1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9,
+];
+
+/// Every adaptive stiff method tuned (the fastest setting meeting the target each), then
+/// `exact`. Methods that never meet the target come back in `misses`.
+pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<Entry> {
+    assert_eq!(Model.n_states(), p.n, "the generated model and the twin agree on n");
+    let mut out = Vec::new();
+    for method in METHODS {
+        let mut cands = Vec::new();
+        for rtol in RTOLS {
+            let per_state: Vec<f64> = p.atol_scale.iter().map(|s| s * rtol).collect();
+            let modes = [
+                (Atol::Scaled, "default scaled_atol".to_string()),
+                (Atol::PerState, "per-state".to_string()),
+                (Atol::Scalar(rtol * 1e-3), format!("{:.0e}", rtol * 1e-3)),
+                (Atol::Scalar(rtol * 1e-4), format!("{:.0e}", rtol * 1e-4)),
+            ];
+            for (mode, label) in modes {
+                let ps = per_state.clone();
+                cands.push(Candidate {
+                    tolerances: format!("rtol {rtol:.0e}, atol {label}"),
+                    run: Box::new(move || simulate(method, rtol, mode, &ps)),
+                });
+            }
+        }
+        let mut miss = None;
+        match tune("bgdsl (generated)", method.name(), cands, &p.reference, budget, &mut miss) {
+            Some(e) => out.push(e),
+            None => misses.extend(miss),
+        }
+    }
+    let exact = vec![Candidate {
+        tolerances: "-".into(),
+        run: Box::new(|| simulate(Method::Exact, 1e-6, Atol::Scalar(1e-9), &[])),
+    }];
+    let mut miss = None;
+    match tune("bgdsl (generated)", "exact", exact, &p.reference, budget, &mut miss) {
+        Some(e) => out.push(e),
+        None => misses.extend(miss),
+    }
+    out
+}
