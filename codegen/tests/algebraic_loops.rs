@@ -22,13 +22,30 @@ fn linear_loop_is_solved_exactly() {
     assert_eq!(s.states.len(), 0);
     assert_eq!(s.inputs.len(), 1);
     for i in [2.0, -0.7, 13.0] {
-        let y = s.dag.eval(&s.outputs.iter().map(|o| o.1).collect::<Vec<_>>(), |n| if matches!(n, Node::Input(0)) { i } else { 0.0 });
+        let y = s
+            .dag
+            .eval(&s.outputs.iter().map(|o| o.1).collect::<Vec<_>>(), |n| {
+                if matches!(n, Node::Input(0)) { i } else { 0.0 }
+            });
         // Current divider: R1 carries i * 9 / 12, the series branch i * 3 / 12.
         let (e1, f2) = (3.0 * i * 9.0 / 12.0, i * 3.0 / 12.0);
-        assert!((y[0] - e1).abs() <= 1e-14 * e1.abs(), "r1.e = {} vs {e1}", y[0]);
-        assert!((y[1] - f2).abs() <= 1e-14 * f2.abs(), "r2.f = {} vs {f2}", y[1]);
+        assert!(
+            (y[0] - e1).abs() <= 1e-14 * e1.abs(),
+            "r1.e = {} vs {e1}",
+            y[0]
+        );
+        assert!(
+            (y[1] - f2).abs() <= 1e-14 * f2.abs(),
+            "r2.f = {} vs {f2}",
+            y[1]
+        );
         // Power balance: all source power is dissipated.
-        assert!((y[2] - y[3]).abs() <= 1e-13 * y[3].abs(), "dissipation {} vs power {}", y[2], y[3]);
+        assert!(
+            (y[2] - y[3]).abs() <= 1e-13 * y[3].abs(),
+            "dissipation {} vs power {}",
+            y[2],
+            y[3]
+        );
     }
 }
 
@@ -45,8 +62,15 @@ fn nonlinear_loop_is_reported_with_its_elements() {
 
 #[test]
 fn rust_keywords_cannot_name_models_or_scenes() {
-    let err = compile_text("model loop { Se s = 1.0; R r = 1.0; bond s -> r; scene type { } }").unwrap_err();
+    let err = compile_text("model loop { Se s = 1.0; R r = 1.0; bond s -> r; scene type { } }")
+        .unwrap_err();
     let msgs: Vec<&str> = err.errors.iter().map(|e| e.message.as_str()).collect();
-    assert!(msgs.iter().any(|m| m.contains("`loop` is a Rust keyword")), "{msgs:?}");
-    assert!(msgs.iter().any(|m| m.contains("`type` is a Rust keyword")), "{msgs:?}");
+    assert!(
+        msgs.iter().any(|m| m.contains("`loop` is a Rust keyword")),
+        "{msgs:?}"
+    );
+    assert!(
+        msgs.iter().any(|m| m.contains("`type` is a Rust keyword")),
+        "{msgs:?}"
+    );
 }

@@ -31,19 +31,32 @@ fn generated(name: &str) -> &'static dyn System {
 fn output(sys: &dyn System, x: &[f64], name: &str) -> f64 {
     let mut y = vec![0.0; sys.n_outputs()];
     sys.outputs(0.0, x, &[], &mut y);
-    let k = (0..sys.n_outputs()).find(|&k| sys.output_name(k) == name).expect("output exists");
+    let k = (0..sys.n_outputs())
+        .find(|&k| sys.output_name(k) == name)
+        .expect("output exists");
     y[k]
 }
 
 /// The static solution of a linear scene: A x = -c.
 fn static_state(lin: &LinearScene) -> DVector<f64> {
-    lin.a_dense().lu().solve(&(-lin.c())).expect("A is invertible for a supported pad")
+    lin.a_dense()
+        .lu()
+        .solve(&(-lin.c()))
+        .expect("A is invertible for a supported pad")
 }
 
 #[test]
 fn state_has_the_free_dofs_only() {
-    assert_eq!(fingertip::case1::N, 56, "28 free displacements and 28 free momenta");
-    assert_eq!(fingertip::case1::NU, 0, "the paper's loads are constants folded in");
+    assert_eq!(
+        fingertip::case1::N,
+        56,
+        "28 free displacements and 28 free momenta"
+    );
+    assert_eq!(
+        fingertip::case1::NU,
+        0,
+        "the paper's loads are constants folded in"
+    );
     assert_eq!(fingertip::SCENES, SCENES);
     // Kf has 230 nonzeros (DESIGN.md §1); dq/dp adds 28 and the dashpots another 28.
     assert_eq!(fingertip::case1::JAC_NNZ, 230 + 28 + 28);
@@ -65,8 +78,15 @@ fn damped_eigenvalues_match_design() {
     let lin = LinearScene::dense(twin().scene("case3_damped").unwrap()).unwrap();
     let ev = lin.a_dense().complex_eigenvalues();
     let max_im = ev.iter().fold(0.0f64, |m, z| m.max(z.im.abs()));
-    let (lo, hi) = ev.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| (lo.min(z.re), hi.max(z.re)));
-    assert!(max_im < 1e-6, "overdamped: all real, largest imaginary part {max_im}");
+    let (lo, hi) = ev
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| {
+            (lo.min(z.re), hi.max(z.re))
+        });
+    assert!(
+        max_im < 1e-6,
+        "overdamped: all real, largest imaginary part {max_im}"
+    );
     assert!((lo / -999.957 - 1.0).abs() < 1e-5, "fastest {lo}");
     assert!((hi / -0.0432629 - 1.0).abs() < 1e-5, "slowest {hi}");
 }
@@ -76,8 +96,13 @@ fn undamped_frequencies_match_design() {
     let lin = LinearScene::dense(twin().scene("case3_undamped").unwrap()).unwrap();
     let ev = lin.a_dense().complex_eigenvalues();
     let max_re = ev.iter().fold(0.0f64, |m, z| m.max(z.re.abs()));
-    let (lo, hi) = ev.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), z| (lo.min(z.im.abs()), hi.max(z.im.abs())));
-    assert!(max_re < 1e-9, "undamped: purely imaginary, largest real part {max_re}");
+    let (lo, hi) = ev.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), z| {
+        (lo.min(z.im.abs()), hi.max(z.im.abs()))
+    });
+    assert!(
+        max_re < 1e-9,
+        "undamped: purely imaginary, largest real part {max_re}"
+    );
     assert!((lo / 6.577 - 1.0).abs() < 1e-4, "lowest {lo}");
     assert!((hi / 61.630 - 1.0).abs() < 1e-4, "highest {hi}");
 }
@@ -91,22 +116,42 @@ fn generated_twin_dense_and_csr_agree_at_random_states() {
         let t = model.scene(name).unwrap();
         let dense = LinearScene::dense(model.scene(name).unwrap()).unwrap();
         let csr = LinearScene::csr(model.scene(name).unwrap()).unwrap();
-        assert_eq!(g.jacobian_rows(), t.jacobian_rows(), "{name}: Jacobian pattern");
-        assert_eq!(g.jacobian_cols(), t.jacobian_cols(), "{name}: Jacobian pattern");
+        assert_eq!(
+            g.jacobian_rows(),
+            t.jacobian_rows(),
+            "{name}: Jacobian pattern"
+        );
+        assert_eq!(
+            g.jacobian_cols(),
+            t.jacobian_cols(),
+            "{name}: Jacobian pattern"
+        );
         let n = g.n_states();
         let engines: [&dyn System; 3] = [&t, &dense, &csr];
         for _ in 0..100 {
             let x = random_vec(&mut r, n, 1e-3);
-            let (mut dg, mut jg, mut yg) = (vec![0.0; n], vec![0.0; g.jacobian_nnz()], vec![0.0; g.n_outputs()]);
+            let (mut dg, mut jg, mut yg) = (
+                vec![0.0; n],
+                vec![0.0; g.jacobian_nnz()],
+                vec![0.0; g.n_outputs()],
+            );
             g.derivative(0.0, &x, &[], &mut dg);
             g.jacobian(0.0, &x, &[], &mut jg);
             g.outputs(0.0, &x, &[], &mut yg);
             for e in engines {
-                let (mut d, mut j, mut y) = (vec![0.0; n], vec![0.0; g.jacobian_nnz()], vec![0.0; g.n_outputs()]);
+                let (mut d, mut j, mut y) = (
+                    vec![0.0; n],
+                    vec![0.0; g.jacobian_nnz()],
+                    vec![0.0; g.n_outputs()],
+                );
                 e.derivative(0.0, &x, &[], &mut d);
                 e.jacobian(0.0, &x, &[], &mut j);
                 e.outputs(0.0, &x, &[], &mut y);
-                assert!(rel_err(&dg, &d) <= 1e-12, "{name}: derivative {}", rel_err(&dg, &d));
+                assert!(
+                    rel_err(&dg, &d) <= 1e-12,
+                    "{name}: derivative {}",
+                    rel_err(&dg, &d)
+                );
                 assert!(rel_err(&jg, &j) <= 1e-12, "{name}: Jacobian");
                 assert!(rel_err(&yg, &y) <= 1e-12, "{name}: outputs");
                 let (eg, et) = (g.energy(0.0, &x, &[]), e.energy(0.0, &x, &[]));
@@ -129,8 +174,23 @@ fn exact_solution_at_1000_s_is_the_static_deflection() {
         let m = Method::Exact;
         let mut work = vec![0.0; m.workspace_len(n, g.jacobian_nnz())];
         let mut iwork = vec![0; m.index_workspace_len(n)];
-        integrate(g, m, &mut x, &[], &Grid::new(0.0, 1000.0, 1), &Options::default(), &mut work, &mut iwork, |_, _| {}).unwrap();
-        assert!(rel_err(&x, xs.as_slice()) <= 1e-9, "{name}: {}", rel_err(&x, xs.as_slice()));
+        integrate(
+            g,
+            m,
+            &mut x,
+            &[],
+            &Grid::new(0.0, 1000.0, 1),
+            &Options::default(),
+            &mut work,
+            &mut iwork,
+            |_, _| {},
+        )
+        .unwrap();
+        assert!(
+            rel_err(&x, xs.as_slice()) <= 1e-9,
+            "{name}: {}",
+            rel_err(&x, xs.as_slice())
+        );
     }
 }
 
@@ -141,13 +201,27 @@ fn r4_trajectory(sys: &dyn System) -> Vec<f64> {
     let m = Method::Rodas4;
     let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz())];
     let mut iwork = vec![0; m.index_workspace_len(n)];
-    let opts = Options { rtol: 1e-10, atol: 1e-14, ..Options::default() };
+    let opts = Options {
+        rtol: 1e-10,
+        atol: 1e-14,
+        ..Options::default()
+    };
     let mut out = Vec::new();
     let mut y = vec![0.0; sys.n_outputs()];
-    integrate(sys, m, &mut x, &[], &Grid::new(0.0, 0.1, 100), &opts, &mut work, &mut iwork, |t, x| {
-        sys.outputs(t, x, &[], &mut y);
-        out.extend_from_slice(&y[..2]);
-    })
+    integrate(
+        sys,
+        m,
+        &mut x,
+        &[],
+        &Grid::new(0.0, 0.1, 100),
+        &opts,
+        &mut work,
+        &mut iwork,
+        |t, x| {
+            sys.outputs(t, x, &[], &mut y);
+            out.extend_from_slice(&y[..2]);
+        },
+    )
     .unwrap();
     out
 }
@@ -165,22 +239,38 @@ fn r4_trajectories_agree_between_engines() {
 
 #[test]
 fn undamped_scene_leaves_out_the_damping() {
-    let c = bgdsl_codegen::compile_text(&std::fs::read_to_string("../models/fingertip.bg").unwrap()).unwrap();
+    let c =
+        bgdsl_codegen::compile_text(&std::fs::read_to_string("../models/fingertip.bg").unwrap())
+            .unwrap();
     let ops = |s: &str| {
         let eq = c.scene(s).unwrap();
         bgdsl_codegen::emit::count_ops(&eq.dag, &eq.derivative).flops()
     };
     let (damped, undamped) = (ops("case3_damped"), ops("case3_undamped"));
-    assert!(undamped + 28 <= damped, "undamped {undamped} vs damped {damped}");
+    assert!(
+        undamped + 28 <= damped,
+        "undamped {undamped} vs damped {damped}"
+    );
 }
 
 #[test]
 fn causal_dump_shows_supports_as_zero_flow_sources() {
-    let c = bgdsl_codegen::compile_text(&std::fs::read_to_string("../models/fingertip.bg").unwrap()).unwrap();
+    let c =
+        bgdsl_codegen::compile_text(&std::fs::read_to_string("../models/fingertip.bg").unwrap())
+            .unwrap();
     let dump = c.causal_dump();
-    assert!(dump.contains("Sf pad.support[n0.x] |-> 1 v[n0.x]"), "{dump}");
-    assert!(dump.contains("14 ports held by zero-flow sources (Sf = 0), their states eliminated"), "{dump}");
-    assert!(dump.contains("I M[n0.x]: derivative causality (eliminated)"), "{dump}");
+    assert!(
+        dump.contains("Sf pad.support[n0.x] |-> 1 v[n0.x]"),
+        "{dump}"
+    );
+    assert!(
+        dump.contains("14 ports held by zero-flow sources (Sf = 0), their states eliminated"),
+        "{dump}"
+    );
+    assert!(
+        dump.contains("I M[n0.x]: derivative causality (eliminated)"),
+        "{dump}"
+    );
 }
 
 /// The same pipeline on other meshes: the static deflection through the bond graph equals the
@@ -189,22 +279,36 @@ fn static_check(model_text: &str, (ex, ey): (f64, f64)) {
     let rt = RuntimeModel::from_text(model_text).unwrap();
     let lin = LinearScene::dense(rt.scene("loaded").unwrap()).unwrap();
     let x = static_state(&lin);
-    let (ux, uy) = (output(&lin, x.as_slice(), "tip.ux"), output(&lin, x.as_slice(), "tip.uy"));
+    let (ux, uy) = (
+        output(&lin, x.as_slice(), "tip.ux"),
+        output(&lin, x.as_slice(), "tip.uy"),
+    );
     let scale = ex.abs().max(ey.abs());
-    assert!((ux - ex).abs() <= 1e-10 * scale && (uy - ey).abs() <= 1e-10 * scale, "({ux}, {uy}) vs ({ex}, {ey})");
+    assert!(
+        (ux - ex).abs() <= 1e-10 * scale && (uy - ey).abs() <= 1e-10 * scale,
+        "({ux}, {uy}) vs ({ex}, {ey})"
+    );
 }
 
 #[test]
 fn alternating_3x1_mesh_and_explicit_mesh_go_through_the_same_pipeline() {
-    use bgdsl_codegen::fem::{Axis, Body, Fix, FreeSystem, Material, Mesh, Plane, Split, Supports, dof};
+    use bgdsl_codegen::fem::{
+        Axis, Body, Fix, FreeSystem, Material, Mesh, Plane, Split, Supports, dof,
+    };
     let reference = |mesh: Mesh, tip: usize, load: [f64; 2]| {
-        let body = Body::new(mesh, Material::new(200.0, 0.3, 0.01, Plane::Strain, None).unwrap());
+        let body = Body::new(
+            mesh,
+            Material::new(200.0, 0.3, 0.01, Plane::Strain, None).unwrap(),
+        );
         let mut s = Supports::new(body.mesh());
         s.fix(&body.mesh().left(), Fix::Both).unwrap();
         let free = FreeSystem::new(&body, &s).unwrap();
         let f = free.load_vector(&[(tip, load)]).unwrap();
         let u = free.solve(&f).unwrap();
-        (u[free.free_index(dof(tip, Axis::X)).unwrap()], u[free.free_index(dof(tip, Axis::Y)).unwrap()])
+        (
+            u[free.free_index(dof(tip, Axis::X)).unwrap()],
+            u[free.free_index(dof(tip, Axis::Y)).unwrap()],
+        )
     };
     let common = "
         material rubber = elastic { E: 200.0, nu: 0.3, plane: strain, thickness: 0.01 };
@@ -215,7 +319,9 @@ fn alternating_3x1_mesh_and_explicit_mesh_go_through_the_same_pipeline() {
         output tip.ux, tip.uy, energy;
         scene loaded { load.tip = [0.001, -0.002]; }
     ";
-    let grid = format!("model beam {{ mesh pad = grid {{ x: 0.0..0.03, y: 0.0..0.01, cells: 3 x 1, split: alternating, material: rubber }}; node tip = pad.node(3, 1); {common} }}");
+    let grid = format!(
+        "model beam {{ mesh pad = grid {{ x: 0.0..0.03, y: 0.0..0.01, cells: 3 x 1, split: alternating, material: rubber }}; node tip = pad.node(3, 1); {common} }}"
+    );
     let mesh = Mesh::grid((0.0, 0.03), (0.0, 0.01), (3, 1), Split::Alternating).unwrap();
     let tip = mesh.grid_node(3, 1).unwrap();
     let want = reference(mesh, tip, [0.001, -0.002]);
@@ -224,7 +330,17 @@ fn alternating_3x1_mesh_and_explicit_mesh_go_through_the_same_pipeline() {
     let explicit = format!(
         "model wedge {{ mesh pad = triangles {{ nodes: [[0.0, 0.0], [0.02, 0.0], [0.0, 0.01], [0.02, 0.012], [0.035, 0.006]], triangles: [[0, 1, 3], [0, 3, 2], [1, 4, 3]], material: rubber }}; node tip = pad.at(0.035, 0.006); {common} }}"
     );
-    let mesh = Mesh::explicit(vec![[0.0, 0.0], [0.02, 0.0], [0.0, 0.01], [0.02, 0.012], [0.035, 0.006]], vec![[0, 1, 3], [0, 3, 2], [1, 4, 3]]).unwrap();
+    let mesh = Mesh::explicit(
+        vec![
+            [0.0, 0.0],
+            [0.02, 0.0],
+            [0.0, 0.01],
+            [0.02, 0.012],
+            [0.035, 0.006],
+        ],
+        vec![[0, 1, 3], [0, 3, 2], [1, 4, 3]],
+    )
+    .unwrap();
     let want = reference(mesh, 4, [0.001, -0.002]);
     static_check(&explicit, want);
 }
@@ -232,7 +348,11 @@ fn alternating_3x1_mesh_and_explicit_mesh_go_through_the_same_pipeline() {
 #[test]
 fn checked_in_simulators_equal_the_macro_output() {
     use bgdsl_generated::fingertip as checked_in;
-    assert_eq!(checked_in::CONTENT_HASH, fingertip::CONTENT_HASH, "generated/ is stale: regenerate it");
+    assert_eq!(
+        checked_in::CONTENT_HASH,
+        fingertip::CONTENT_HASH,
+        "generated/ is stale: regenerate it"
+    );
     let mut r = rng(11);
     for _ in 0..100 {
         let x: [f64; 56] = random_vec(&mut r, 56, 1e-3).try_into().unwrap();

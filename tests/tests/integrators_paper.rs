@@ -400,21 +400,39 @@ fn adaptive_methods_at_the_default_options() {
     let mut work = vec![0.0; bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz())];
     let mut iwork = vec![0; bgdsl::integrate::scaled_atol_index_workspace_len(n)];
     let mut atol = vec![0.0; n];
-    bgdsl::integrate::scaled_atol(sys, &x0, &[], &PAPER_GRID, 1e-6, &mut work, &mut iwork, &mut atol);
-    let defaults = Options { atol_per_state: Some(&atol), ..Options::default() };
+    bgdsl::integrate::scaled_atol(
+        sys,
+        &x0,
+        &[],
+        &PAPER_GRID,
+        1e-6,
+        &mut work,
+        &mut iwork,
+        &mut atol,
+    );
+    let defaults = Options {
+        atol_per_state: Some(&atol),
+        ..Options::default()
+    };
     let mut failures = Vec::new();
     let mut best_stiff = usize::MAX;
     for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
         let run = simulate(sys, method, &PAPER_GRID, &defaults).unwrap();
         let (err, last) = errors(&run, &modal::reference("case3_damped", &run.t));
-        println!("{method} on case3_damped at the default tolerance: error {err:.3e}, final {last:.3e}; {}", stats_line(&run.stats));
+        println!(
+            "{method} on case3_damped at the default tolerance: error {err:.3e}, final {last:.3e}; {}",
+            stats_line(&run.stats)
+        );
         if err > 1e-4 {
             failures.push(format!("{method}: error {err}"));
         }
         // For comparison: a single scalar atol (the library's `Options::default()`).
         let scalar = simulate(sys, method, &PAPER_GRID, &Options::default()).unwrap();
         let (e2, _) = errors(&scalar, &modal::reference("case3_damped", &scalar.t));
-        println!("    (with the scalar atol 1e-9 instead: error {e2:.3e}; {})", stats_line(&scalar.stats));
+        println!(
+            "    (with the scalar atol 1e-9 instead: error {e2:.3e}; {})",
+            stats_line(&scalar.stats)
+        );
         if method.uses_jacobian() {
             best_stiff = best_stiff.min(run.stats.accepted + run.stats.rejected);
         }
