@@ -7,10 +7,10 @@
 //! integrates; `solve_dense` interpolates the 101 samples. A run builds the problem and the
 //! solver and integrates: all of it timed.
 
-use crate::{Candidate, Entry, Problem, tune};
+use crate::{Candidate, Entry, Problem, RunResult, tune};
 use diffsol::{
-    DenseMatrix, FaerLU, FaerMat, FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat,
-    OdeBuilder, OdeSolverMethod,
+    DenseMatrix, FaerLU, FaerMat, FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder,
+    OdeSolverMethod,
 };
 use std::time::Duration;
 
@@ -43,7 +43,11 @@ pub enum Backend {
 }
 
 impl Backend {
-    pub const ALL: [Backend; 3] = [Backend::NalgebraDense, Backend::FaerDense, Backend::FaerSparse];
+    pub const ALL: [Backend; 3] = [
+        Backend::NalgebraDense,
+        Backend::FaerDense,
+        Backend::FaerSparse,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -87,13 +91,35 @@ macro_rules! simulate_with {
                 },
                 |_x: &[f64], _p: &[f64], _t: f64, v: &[f64], y: &mut [f64]| csr_mul(csr, v, y),
             )
-            .init(|_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(x0), n)
+            .init(
+                |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(x0),
+                n,
+            )
             .build()
             .ok()?;
-        let ys = match $solver {
-            Solver::Bdf => problem.bdf::<$ls>().ok()?.solve_dense(&p.t).ok()?.0,
-            Solver::TrBdf2 => problem.tr_bdf2::<$ls>().ok()?.solve_dense(&p.t).ok()?.0,
-            Solver::Esdirk34 => problem.esdirk34::<$ls>().ok()?.solve_dense(&p.t).ok()?.0,
+        fn run<'a, E, S>(
+            mut s: S,
+            t: &[f64],
+        ) -> Option<(<E::V as diffsol::DefaultDenseMatrix>::M, String)>
+        where
+            E: diffsol::OdeEquations<T = f64> + 'a,
+            E::V: diffsol::DefaultDenseMatrix,
+            S: OdeSolverMethod<'a, E>,
+        {
+            let ys = s.solve_dense(t).ok()?.0;
+            let st = s.get_statistics();
+            let work = format!(
+                "{} steps, {} rejected, {} LU",
+                st.number_of_steps,
+                st.number_of_error_test_failures,
+                st.number_of_linear_solver_setups
+            );
+            Some((ys, work))
+        }
+        let (ys, work) = match $solver {
+            Solver::Bdf => run(problem.bdf::<$ls>().ok()?, &p.t)?,
+            Solver::TrBdf2 => run(problem.tr_bdf2::<$ls>().ok()?, &p.t)?,
+            Solver::Esdirk34 => run(problem.esdirk34::<$ls>().ok()?, &p.t)?,
         };
         let mut x = vec![0.0; n];
         let r4: Vec<[f64; 2]> = (0..p.t.len())
@@ -104,7 +130,7 @@ macro_rules! simulate_with {
                 p.r4(&x)
             })
             .collect();
-        Some(r4)
+        Some((r4, work))
     }};
 }
 
@@ -115,7 +141,7 @@ pub fn simulate(
     solver: Solver,
     rtol: f64,
     atol: &[f64],
-) -> Option<Vec<[f64; 2]>> {
+) -> RunResult {
     match backend {
         Backend::NalgebraDense => {
             simulate_with!(NalgebraMat<f64>, NalgebraLU<f64>, p, solver, rtol, atol)
@@ -152,7 +178,14 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
             }
             let contender = format!("diffsol ({})", backend.name());
             let mut miss = None;
-            match tune(&contender, solver.name(), cands, &p.reference, budget, &mut miss) {
+            match tune(
+                &contender,
+                solver.name(),
+                cands,
+                &p.reference,
+                budget,
+                &mut miss,
+            ) {
                 Some(e) => out.push(e),
                 None => misses.extend(miss),
             }

@@ -3,7 +3,7 @@
 //! absolute tolerances with `scaled_atol`, integrates and records r4 at every sample: all of it
 //! is what a user's simulation does, so all of it is timed.
 
-use crate::{Candidate, Entry, Problem, STEPS, tune};
+use crate::{Candidate, Entry, Problem, RunResult, STEPS, tune};
 use bgdsl::System;
 use bgdsl::integrate::{
     Grid, Method, Options, integrate, scaled_atol, scaled_atol_index_workspace_len,
@@ -34,12 +34,21 @@ pub fn default_atol(rtol: f64) -> Vec<f64> {
     let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
     let mut iwork = vec![0; scaled_atol_index_workspace_len(n)];
     let mut atol = vec![0.0; n];
-    scaled_atol(&sys, &x0, &[], &GRID, rtol, &mut work, &mut iwork, &mut atol);
+    scaled_atol(
+        &sys,
+        &x0,
+        &[],
+        &GRID,
+        rtol,
+        &mut work,
+        &mut iwork,
+        &mut atol,
+    );
     atol
 }
 
 /// One whole simulation; `None` when the integrator fails.
-pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> Option<Vec<[f64; 2]>> {
+pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> RunResult {
     let sys = Model;
     let n = sys.n_states();
     let mut x = vec![0.0; n];
@@ -53,7 +62,16 @@ pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> Opt
         Atol::Scaled => {
             let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
             let mut iwork = vec![0; scaled_atol_index_workspace_len(n)];
-            scaled_atol(&sys, &x, &[], &GRID, rtol, &mut work, &mut iwork, &mut atol_v);
+            scaled_atol(
+                &sys,
+                &x,
+                &[],
+                &GRID,
+                rtol,
+                &mut work,
+                &mut iwork,
+                &mut atol_v,
+            );
             opts.atol_per_state = Some(&atol_v);
         }
         Atol::PerState => opts.atol_per_state = Some(per_state),
@@ -61,14 +79,28 @@ pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> Opt
     }
     let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
     let mut iwork = vec![0; method.index_workspace_len(n)];
-    let mut y = [0.0; 3];
+    let mut y = [0.0; bgdsl_generated::fingertip::case1::NY];
     let mut r4 = Vec::with_capacity(STEPS + 1);
-    integrate(&sys, method, &mut x, &[], &GRID, &opts, &mut work, &mut iwork, |t, xk| {
-        sys.outputs(t, xk, &[], &mut y);
-        r4.push([y[0], y[1]]);
-    })
+    let s = integrate(
+        &sys,
+        method,
+        &mut x,
+        &[],
+        &GRID,
+        &opts,
+        &mut work,
+        &mut iwork,
+        |t, xk| {
+            sys.outputs(t, xk, &[], &mut y);
+            r4.push([y[0], y[1]]);
+        },
+    )
     .ok()?;
-    Some(r4)
+    let work = format!(
+        "{} steps, {} rejected, {} LU",
+        s.accepted, s.rejected, s.lu_decomps
+    );
+    Some((r4, work))
 }
 
 /// The adaptive stiff methods tried.
@@ -88,7 +120,15 @@ pub const RTOLS: [f64; 11] = [
 /// Every adaptive stiff method tuned (the fastest setting meeting the target each), then
 /// `exact`. Methods that never meet the target come back in `misses`.
 pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<Entry> {
-    assert_eq!(Model.n_states(), p.n, "the generated model and the twin agree on n");
+    assert_eq!(
+        Model.n_states(),
+        p.n,
+        "the generated model and the twin agree on n"
+    );
+    assert_eq!(
+        (Model.output_name(0), Model.output_name(1)),
+        ("r4.ux", "r4.uy")
+    );
     let mut out = Vec::new();
     for method in METHODS {
         let mut cands = Vec::new();
@@ -109,7 +149,14 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
             }
         }
         let mut miss = None;
-        match tune("bgdsl (generated)", method.name(), cands, &p.reference, budget, &mut miss) {
+        match tune(
+            "bgdsl (generated)",
+            method.name(),
+            cands,
+            &p.reference,
+            budget,
+            &mut miss,
+        ) {
             Some(e) => out.push(e),
             None => misses.extend(miss),
         }
@@ -119,7 +166,14 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
         run: Box::new(|| simulate(Method::Exact, 1e-6, Atol::Scalar(1e-9), &[])),
     }];
     let mut miss = None;
-    match tune("bgdsl (generated)", "exact", exact, &p.reference, budget, &mut miss) {
+    match tune(
+        "bgdsl (generated)",
+        "exact",
+        exact,
+        &p.reference,
+        budget,
+        &mut miss,
+    ) {
         Some(e) => out.push(e),
         None => misses.extend(miss),
     }

@@ -21,8 +21,8 @@
 //! * SciPy's `solve_ivp` (Radau, BDF, LSODA) runs in Python (`peers/scipy/bench.py`) on the
 //!   export that [`Problem::export_json`] writes.
 
-pub mod generated;
 pub mod diffsol_peer;
+pub mod generated;
 
 use ::bgdsl::System;
 use bgdsl_runtime::{LinearScene, RuntimeModel};
@@ -73,7 +73,9 @@ impl Problem {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/fingertip.bg");
         let model = RuntimeModel::load(std::path::Path::new(path))
             .unwrap_or_else(|e| panic!("cannot load the fingertip model: {e}"));
-        let scene = model.scene(SCENE).expect("the fingertip model has scene case1");
+        let scene = model
+            .scene(SCENE)
+            .expect("the fingertip model has scene case1");
         let lin = LinearScene::dense(scene).expect("case1 is linear and autonomous");
         let a = lin.a_dense();
         let n = a.nrows();
@@ -220,13 +222,18 @@ pub struct Entry {
     pub error: f64,
     pub median: Duration,
     pub runs: usize,
+    /// The solver's work in one run: steps, rejections, factorizations (as the solver counts).
+    pub work: String,
 }
+
+/// What one run returns: r4 at every sample and the solver's work counters.
+pub type RunResult = Option<(Vec<[f64; 2]>, String)>;
 
 /// A candidate setting of one method: a label for its tolerances and a run that returns the r4
 /// samples (or `None` when the solver failed).
 pub struct Candidate<'a> {
     pub tolerances: String,
-    pub run: Box<dyn Fn() -> Option<Vec<[f64; 2]>> + 'a>,
+    pub run: Box<dyn Fn() -> RunResult + 'a>,
 }
 
 /// Tunes one method: every candidate runs once and is scored; those meeting [`TARGET`] are
@@ -242,10 +249,12 @@ pub fn tune(
 ) -> Option<Entry> {
     let mut passing = Vec::new();
     for cand in &candidates {
-        let err = (cand.run)().map_or(f64::INFINITY, |r| error(&r, reference));
+        let (err, work) = (cand.run)().map_or((f64::INFINITY, String::new()), |(r, w)| {
+            (error(&r, reference), w)
+        });
         if err <= TARGET {
             let t = time(budget / 8, 5, || (cand.run)());
-            passing.push((t.median, err, cand));
+            passing.push((t.median, err, work, cand));
         } else if best_miss.as_ref().is_none_or(|m| err < m.error) {
             *best_miss = Some(Entry {
                 contender: contender.into(),
@@ -254,10 +263,11 @@ pub fn tune(
                 error: err,
                 median: Duration::ZERO,
                 runs: 0,
+                work,
             });
         }
     }
-    let (_, err, best) = passing.into_iter().min_by_key(|p| p.0)?;
+    let (_, err, work, best) = passing.into_iter().min_by_key(|p| p.0)?;
     let t = time(budget, 20, || (best.run)());
     Some(Entry {
         contender: contender.into(),
@@ -266,6 +276,7 @@ pub fn tune(
         error: err,
         median: t.median,
         runs: t.runs,
+        work,
     })
 }
 

@@ -94,6 +94,7 @@ fn scipy(root: &Path, export: &Path, budget: Duration, misses: &mut Vec<Entry>) 
             error: v["error"].as_f64().unwrap_or(f64::INFINITY),
             median: Duration::from_secs_f64(v["median_s"].as_f64().unwrap_or(0.0)),
             runs: v["runs"].as_u64().unwrap_or(0) as usize,
+            work: s("work"),
         };
         if e.error <= TARGET && e.runs > 0 {
             entries.push(e);
@@ -116,24 +117,25 @@ fn print_table(entries: &[Entry], misses: &[Entry]) {
     };
     let base = best.median.as_secs_f64();
     println!(
-        "| contender | method | tolerances | max rel error | median time | runs | time / bgdsl best |"
+        "| contender | method | tolerances | max rel error | median time | runs | time / bgdsl best | work per run |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
     for e in entries {
         println!(
-            "| {} | {} | {} | {:.2e} | {} | {} | {:.1} |",
+            "| {} | {} | {} | {:.2e} | {} | {} | {:.2} | {} |",
             e.contender,
             e.method,
             e.tolerances,
             e.error,
             fmt_duration(e.median),
             e.runs,
-            e.median.as_secs_f64() / base
+            e.median.as_secs_f64() / base,
+            e.work
         );
     }
     for e in misses {
         println!(
-            "| {} | {} | none meets {TARGET:.0e} (closest: {}) | {:.2e} | - | - | - |",
+            "| {} | {} | none meets {TARGET:.0e} (closest: {}) | {:.2e} | - | - | - | - |",
             e.contender, e.method, e.tolerances, e.error
         );
     }
