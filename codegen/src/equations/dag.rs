@@ -418,14 +418,7 @@ impl Dag {
         match n {
             0 => self.constant(1.0),
             1 => a,
-            _ => {
-                let node = Node::Powi(a, n);
-                if self.all_const(&node) {
-                    self.fold(node)
-                } else {
-                    self.intern(node)
-                }
-            }
+            _ => self.folded(Node::Powi(a, n)),
         }
     }
 
@@ -436,7 +429,11 @@ impl Dag {
         {
             return self.powi(a, e as i32);
         }
-        let n = Node::Pow(a, b);
+        self.folded(Node::Pow(a, b))
+    }
+
+    /// A node that folds when all its children are constants.
+    fn folded(&mut self, n: Node) -> Id {
         if self.all_const(&n) {
             self.fold(n)
         } else {
@@ -445,35 +442,22 @@ impl Dag {
     }
 
     pub fn func(&mut self, f: Func, a: Id) -> Id {
-        let n = Node::Func(f, a);
-        if self.all_const(&n) {
-            self.fold(n)
-        } else {
-            self.intern(n)
-        }
+        self.folded(Node::Func(f, a))
     }
 
     pub fn max(&mut self, a: Id, b: Id) -> Id {
-        let n = Node::Max(a.min(b), a.max(b));
         if a == b {
-            return a;
-        }
-        if self.all_const(&n) {
-            self.fold(n)
+            a
         } else {
-            self.intern(n)
+            self.folded(Node::Max(a.min(b), a.max(b)))
         }
     }
 
     pub fn min(&mut self, a: Id, b: Id) -> Id {
-        let n = Node::Min(a.min(b), a.max(b));
         if a == b {
-            return a;
-        }
-        if self.all_const(&n) {
-            self.fold(n)
+            a
         } else {
-            self.intern(n)
+            self.folded(Node::Min(a.min(b), a.max(b)))
         }
     }
 
