@@ -109,12 +109,15 @@ fn cargo() -> String {
     std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
 }
 
-/// `cargo ARGS` in `dir` with the shared target folder; panics with its output on failure.
-fn run_cargo(dir: &Path, target: &Path, args: &[&str]) {
-    let out = Command::new(cargo())
-        .args(args)
-        .arg("--target-dir")
-        .arg(target)
+/// `cargo ARGS` in `dir`, with the shared target folder when given; exits with cargo's output
+/// on failure.
+fn run_cargo(dir: &Path, target: Option<&Path>, args: &[&str]) {
+    let mut cmd = Command::new(cargo());
+    cmd.args(args);
+    if let Some(t) = target {
+        cmd.arg("--target-dir").arg(t);
+    }
+    let out = cmd
         .current_dir(dir)
         .env_remove("CARGO_TARGET_DIR")
         .env_remove("RUSTFLAGS")
@@ -150,8 +153,10 @@ fn write_if_changed(path: &Path, text: &str) {
     }
 }
 
-/// The timing program: median over 31 batches of the per-call time of `derivative`, each batch
-/// long enough (at least 2 ms) that the clock's resolution does not matter.
+/// The timing program: median over 51 batches of the per-call time of `derivative`, each batch
+/// long enough (at least 2 ms) that the clock's resolution does not matter. It calls the
+/// Jacobian, outputs and energy once too, so the build compiles what an integrator uses
+/// (every generated function is `#[inline]`: an unused one would cost no compile time).
 fn timing_main(model: &str, scene: &str) -> String {
     format!(
         r#"// Written by bench/src/bin/scaling.rs.
@@ -179,11 +184,16 @@ fn main() {{
     }}
     let u = [0.0f64; s::NU];
     let mut dx = [0.0f64; s::N];
+    let mut jac = [0.0f64; s::JAC_NNZ];
+    s::jacobian(0.0, black_box(&x), &u, &mut jac);
+    let mut y = [0.0f64; s::NY];
+    s::outputs(0.0, black_box(&x), &u, &mut y);
+    black_box((&jac, &y, s::energy(0.0, black_box(&x), &u)));
     let mut k = 1usize;
     while batch(k, &x, &u, &mut dx) < 2e-3 {{
         k *= 2;
     }}
-    let mut per_call: Vec<f64> = (0..31).map(|_| batch(k, &x, &u, &mut dx) / k as f64).collect();
+    let mut per_call: Vec<f64> = (0..51).map(|_| batch(k, &x, &u, &mut dx) / k as f64).collect();
     per_call.sort_by(f64::total_cmp);
     println!("{{}}", per_call[per_call.len() / 2] * 1e9);
 }}
@@ -223,21 +233,31 @@ fn measure(args: &Args, target: &Path, mesh: &str, form: Form, default_form: boo
     );
     write_if_changed(&dir.join("src/generated.rs"), &source);
     // Resolve the lock file first, so the timed build only compiles.
-    run_cargo(&dir, target, &["generate-lockfile", "--offline", "-q"]);
-    run_cargo(&dir, target, &["clean", "--release", "-q", "-p", &name]);
+    run_cargo(&dir, None, &["generate-lockfile", "--offline", "-q"]);
+    run_cargo(
+        &dir,
+        Some(target),
+        &["clean", "--release", "-q", "-p", &name],
+    );
     eprintln!("scaling: building {name} ...");
     let t0 = Instant::now();
-    run_cargo(&dir, target, &["build", "--release", "-q"]);
+    run_cargo(&dir, Some(target), &["build", "--release", "-q"]);
     let compile_s = secs(t0);
 
+    // The least of three runs' medians: on a shared machine a run can land next to another
+    // process on the same core for its whole (short) duration.
     let exe = target.join("release").join(&name);
-    let out = Command::new(&exe)
-        .output()
-        .unwrap_or_else(|e| fail(&format!("{}: {e}", exe.display())));
-    let derivative_ns: f64 = String::from_utf8_lossy(&out.stdout)
-        .trim()
-        .parse()
-        .unwrap_or_else(|_| fail(&format!("{} printed no time", exe.display())));
+    let derivative_ns = (0..3)
+        .map(|_| {
+            let out = Command::new(&exe)
+                .output()
+                .unwrap_or_else(|e| fail(&format!("{}: {e}", exe.display())));
+            String::from_utf8_lossy(&out.stdout)
+                .trim()
+                .parse::<f64>()
+                .unwrap_or_else(|_| fail(&format!("{} printed no time", exe.display())))
+        })
+        .fold(f64::INFINITY, f64::min);
 
     Row {
         mesh: mesh.to_string(),
@@ -278,7 +298,7 @@ fn main() {
         "fn main() {\n    let _ = bgdsl::StateKind::Displacement;\n}\n",
     );
     eprintln!("scaling: warm-up build of bgdsl ...");
-    run_cargo(&warm, &target, &["build", "--release", "-q"]);
+    run_cargo(&warm, Some(&target), &["build", "--release", "-q"]);
 
     let default_opts = EmitOptions::default();
     let mut rows = Vec::new();
