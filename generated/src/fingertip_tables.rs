@@ -16,6 +16,17 @@ pub mod fingertip {
         "case4",
         "case5",
     ];
+    /// The scene named `name`, as a [`::bgdsl::System`].
+    pub fn scene(name: &str) -> ::core::option::Option<&'static dyn ::bgdsl::System> {
+        match name {
+            "case1" => ::core::option::Option::Some(&case1::Model),
+            "case3_undamped" => ::core::option::Option::Some(&case3_undamped::Model),
+            "case3_damped" => ::core::option::Option::Some(&case3_damped::Model),
+            "case4" => ::core::option::Option::Some(&case4::Model),
+            "case5" => ::core::option::Option::Some(&case5::Model),
+            _ => ::core::option::Option::None,
+        }
+    }
     /// Scene `case1` of model `fingertip`: 56 states, 0 inputs, 45 outputs.
     pub mod case1 {
         /// Number of states.

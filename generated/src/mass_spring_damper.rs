@@ -10,6 +10,16 @@ pub mod mass_spring_damper {
     pub const CONTENT_HASH: u64 = 15109356161269018265u64;
     /// The scenes of this model, in declaration order.
     pub const SCENES: &[&str] = &["nominal", "undamped", "driven", "heavy"];
+    /// The scene named `name`, as a [`::bgdsl::System`].
+    pub fn scene(name: &str) -> ::core::option::Option<&'static dyn ::bgdsl::System> {
+        match name {
+            "nominal" => ::core::option::Option::Some(&nominal::Model),
+            "undamped" => ::core::option::Option::Some(&undamped::Model),
+            "driven" => ::core::option::Option::Some(&driven::Model),
+            "heavy" => ::core::option::Option::Some(&heavy::Model),
+            _ => ::core::option::Option::None,
+        }
+    }
     /// Scene `nominal` of model `mass_spring_damper`: 2 states, 0 inputs, 7 outputs.
     pub mod nominal {
         /// Number of states.

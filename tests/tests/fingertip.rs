@@ -18,14 +18,7 @@ fn twin() -> RuntimeModel {
 }
 
 fn generated(name: &str) -> &'static dyn System {
-    match name {
-        "case1" => &fingertip::case1::Model,
-        "case3_undamped" => &fingertip::case3_undamped::Model,
-        "case3_damped" => &fingertip::case3_damped::Model,
-        "case4" => &fingertip::case4::Model,
-        "case5" => &fingertip::case5::Model,
-        _ => unreachable!("unknown scene {name}"),
-    }
+    fingertip::scene(name).unwrap_or_else(|| panic!("unknown scene {name}"))
 }
 
 fn output(sys: &dyn System, x: &[f64], name: &str) -> f64 {

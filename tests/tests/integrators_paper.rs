@@ -21,14 +21,7 @@ use nalgebra::{DMatrix, DVector};
 bgdsl::model!(file = "../models/fingertip.bg");
 
 fn generated(name: &str) -> &'static dyn System {
-    match name {
-        "case1" => &fingertip::case1::Model,
-        "case3_undamped" => &fingertip::case3_undamped::Model,
-        "case3_damped" => &fingertip::case3_damped::Model,
-        "case4" => &fingertip::case4::Model,
-        "case5" => &fingertip::case5::Model,
-        _ => unreachable!("unknown scene {name}"),
-    }
+    fingertip::scene(name).unwrap_or_else(|| panic!("unknown scene {name}"))
 }
 
 /// The paper's output grid: 101 samples, t = k 0.1 s, k = 0..=100.
