@@ -179,3 +179,29 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
     }
     out
 }
+
+/// The set-up share of `exact`: the time of `discretize_system` alone (the Padé `e^{A h}` of
+/// the 56 x 56 matrix and `Gamma`), median as [`crate::time`] takes it.
+pub fn exact_setup_time(budget: Duration) -> Duration {
+    use bgdsl::integrate::discretize_system;
+    let sys = Model;
+    let n = sys.n_states();
+    let mut phi = vec![0.0; n * n];
+    let mut gamma = vec![0.0; n];
+    let mut work = vec![0.0; Method::Exact.workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0; Method::Exact.index_workspace_len(n)];
+    crate::time(budget, 20, || {
+        discretize_system(
+            &sys,
+            &[],
+            crate::DT,
+            &mut phi,
+            &mut gamma,
+            &mut work,
+            &mut iwork,
+        )
+        .expect("case1 discretizes");
+        phi[0]
+    })
+    .median
+}

@@ -54,6 +54,14 @@ fn main() {
         entries.extend(scipy(&root, &export, budget, &mut misses));
     }
     print_table(&entries, &misses);
+    if let Some(e) = entries.iter().find(|e| e.method == "exact") {
+        let setup = bgdsl_peers::generated::exact_setup_time(budget);
+        println!(
+            "exact: discretize_system alone (e^{{A h}} and Gamma, set-up) {} of the run's {}",
+            fmt_duration(setup),
+            fmt_duration(e.median)
+        );
+    }
 }
 
 /// Runs the SciPy script with the project's virtual environment; its stdout carries one JSON
@@ -105,7 +113,7 @@ fn scipy(root: &Path, export: &Path, budget: Duration, misses: &mut Vec<Entry>) 
     entries
 }
 
-fn fastest<'a>(entries: &'a [Entry], pick: impl Fn(&Entry) -> bool) -> Option<&'a Entry> {
+fn fastest(entries: &[Entry], pick: impl Fn(&Entry) -> bool) -> Option<&Entry> {
     entries.iter().filter(|e| pick(e)).min_by_key(|e| e.median)
 }
 
