@@ -1,0 +1,508 @@
+//! `cargo run --release -p bgdsl-studies --bin stability`: the stability study of
+//! docs/STABILITY.md. Loads the scenes of models/stability.bg, models/stability_strain.bg and
+//! models/scaling/fingertip_12x4.bg through the run-time twin, prints markdown tables and
+//! writes docs/STABILITY.md and docs/figures/stability_*.{png,svg}. Every figure in the
+//! document comes from this run.
+
+use bgdsl::System;
+use bgdsl::integrate::{Error, Grid, Method};
+use bgdsl_runtime::{LinearScene, RuntimeModel};
+use bgdsl_studies::plot::{LogLog, Series};
+use bgdsl_studies::stability::{
+    Reference, Run, Spectrum, default_atol, observed_step_limit, outputs_of, relative_error,
+    run_method, spectral_step_limit,
+};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+/// Error above which a run that returned `Ok` counts as silently wrong.
+const SILENT_TOL: f64 = 1e-3;
+
+/// (model file, scene, what it varies from the baseline).
+const SCENES: &[(&str, &str, &str)] = &[
+    ("models/stability.bg", "base", "baseline (case3_damped)"),
+    ("models/stability.bg", "r_0", "R = 0"),
+    ("models/stability.bg", "r_1em3", "R = 1e-3"),
+    ("models/stability.bg", "r_1e3", "R = 1e3"),
+    ("models/stability.bg", "r_1e5", "R = 1e5"),
+    ("models/stability.bg", "e_1", "E = 1"),
+    ("models/stability.bg", "e_1e6", "E = 1e6"),
+    ("models/stability.bg", "e_1e9", "E = 1e9"),
+    ("models/stability.bg", "m_1em6", "m = 1e-6"),
+    ("models/stability.bg", "m_1", "m = 1"),
+    ("models/stability.bg", "case1", "load 0.01 N (case1)"),
+    ("models/stability.bg", "case1_x100", "load 1 N (100 x case1)"),
+    ("models/stability.bg", "base_x100", "load 0.1 N (100 x base)"),
+    ("models/stability_strain.bg", "nu_0p3", "plane strain, nu = 0.3"),
+    ("models/stability_strain.bg", "nu_0p49", "plane strain, nu = 0.49"),
+    ("models/stability_strain.bg", "nu_0p499", "plane strain, nu = 0.499"),
+    ("models/stability_strain.bg", "nu_0p4999", "plane strain, nu = 0.4999"),
+    ("models/scaling/fingertip_12x4.bg", "case1", "mesh 12 x 4 (case1)"),
+];
+
+/// Everything the study finds for one scene.
+struct SceneResult {
+    label: String,
+    varied: &'static str,
+    n: usize,
+    spectrum: Spectrum,
+    gershgorin: Option<f64>,
+    reference_check: f64,
+    static_check: Option<f64>,
+    slowest_left: f64,
+    limits: Vec<Limit>,
+    runs: Vec<Run>,
+}
+
+/// Step limits of one explicit method.
+struct Limit {
+    method: Method,
+    /// `stability_limit / rho`, `stability_limit / Gershgorin bound`, from the spectrum, observed.
+    over_rho: f64,
+    over_bound: Option<f64>,
+    spectral: Option<f64>,
+    observed: Option<f64>,
+}
+
+fn g(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.is_infinite() {
+        "inf".into()
+    } else if v.is_nan() {
+        "NaN".into()
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("—".into(), g)
+}
+
+fn error_name(e: &Error) -> String {
+    match *e {
+        Error::NonFinite { t } => format!("NonFinite (t = {t:.3})"),
+        Error::StepSizeTooSmall { t, .. } => format!("StepSizeTooSmall (t = {t:.3})"),
+        Error::SingularMatrix { t } => format!("SingularMatrix (t = {t:.3})"),
+        Error::NewtonFailed { t } => format!("NewtonFailed (t = {t:.3})"),
+        Error::MaxSteps { t, .. } => format!("MaxSteps (t = {t:.3})"),
+        Error::NotApplicable { reason, .. } => format!("NotApplicable ({reason})"),
+        ref other => format!("{other:?}"),
+    }
+}
+
+fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Result<SceneResult, String> {
+    let model = RuntimeModel::load(&root.join(file)).map_err(|e| e.to_string())?;
+    let scene = model
+        .scene(scene_name)
+        .ok_or_else(|| format!("{file}: no scene `{scene_name}`"))?;
+    let horizon = scene.horizon().unwrap_or(10.0);
+    let lin = LinearScene::dense(scene).ok_or_else(|| format!("{file}:{scene_name}: not linear"))?;
+    let twin = lin.scene();
+    let n = twin.n_states();
+    let kinds: Vec<_> = (0..n).map(|i| twin.state_kind(i)).collect();
+    let a = lin.a_dense();
+    let c = lin.c().clone();
+    let spectrum = Spectrum::new(&a, &kinds);
+    let gershgorin = lin.spectral_radius_bound();
+
+    let grid = Grid::up_to(0.0, horizon, 0.1);
+    let mut x0 = vec![0.0; n];
+    twin.initial_state(&mut x0);
+    let to_vecs = |r: &Reference| r.states.iter().map(|x| x.as_slice().to_vec()).collect::<Vec<_>>();
+    let reference = Reference::new(&a, &c, &x0, grid.dt, grid.n, 1);
+    let ref_states = to_vecs(&reference);
+    let ref_out = outputs_of(twin, &grid, &ref_states);
+    let halves = to_vecs(&Reference::new(&a, &c, &x0, grid.dt, grid.n, 2));
+    let (reference_check, _) = relative_error(&ref_out, &outputs_of(twin, &grid, &halves));
+
+    // The equilibrium, and how far the slowest mode is from it at the horizon.
+    let x_star: Vec<f64> = a
+        .clone()
+        .lu()
+        .solve(&(-&c))
+        .ok_or("A is singular")?
+        .as_slice()
+        .to_vec();
+    let slowest_left = (-spectrum.min_re * horizon).exp();
+    let static_check = (slowest_left < 1e-6).then(|| {
+        let fin = outputs_of(twin, &grid, &[x_star.clone()]);
+        let last = vec![ref_out.last().cloned().unwrap_or_default()];
+        relative_error(&last, &fin).0
+    });
+
+    let undamped = spectrum.max_re == 0.0;
+    let mut limits = Vec::new();
+    for method in [Method::Rk4, Method::Dopri5, Method::Verlet] {
+        if method == Method::Verlet && !undamped {
+            continue;
+        }
+        let cst = method.stability_limit().expect("explicit");
+        let spectral = spectral_step_limit(method, &spectrum);
+        let observed = match method {
+            Method::Rk4 | Method::Verlet => {
+                observed_step_limit(&lin, method, &x_star, spectral.unwrap_or(cst / spectrum.rho))
+            }
+            _ => None,
+        };
+        limits.push(Limit {
+            method,
+            over_rho: cst / spectrum.rho,
+            over_bound: gershgorin.map(|b| cst / b),
+            spectral,
+            observed,
+        });
+    }
+
+    let atol = default_atol(twin, &x0, &grid);
+    let runs = Method::ALL
+        .iter()
+        .map(|&m| run_method(twin, m, &x0, &grid, &atol, &ref_out))
+        .collect();
+    let label = if file.contains("scaling") {
+        format!("12x4/{scene_name}")
+    } else {
+        scene_name.to_string()
+    };
+    Ok(SceneResult {
+        label,
+        varied,
+        n,
+        spectrum,
+        gershgorin,
+        reference_check,
+        static_check,
+        slowest_left,
+        limits,
+        runs,
+    })
+}
+
+/// Today's date (UTC) as YYYY-MM-DD, from the days since 1970 (Hinnant's civil_from_days).
+fn today() -> String {
+    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let z = (secs / 86_400) as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+fn tables(results: &[SceneResult]) -> String {
+    let mut s = String::new();
+    let w = &mut s;
+
+    let _ = writeln!(w, "## 1. Spectrum of A\n");
+    let _ = writeln!(
+        w,
+        "Eigenvalues from the mechanical block form (roots of `s^2 + (r/m) s + mu`, `mu` the \
+         eigenvalues of `K / m`) where A has it, else a Schur decomposition; `Schur dev` is \
+         the relative difference of the Schur decomposition's spectral radius. The stiffness \
+         ratio is max |Re| / min |Re| (inf when undamped). `bound` is the Gershgorin bound \
+         emitted with the scene (`System::spectral_radius_bound`).\n"
+    );
+    let _ = writeln!(
+        w,
+        "| scene | varies | n | rho = max abs | min abs | min abs Re | max abs Re | max abs Im | stiffness ratio | bound | bound / rho | Schur dev |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in results {
+        let sp = &r.spectrum;
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.label,
+            r.varied,
+            r.n,
+            g(sp.rho),
+            g(sp.min_abs),
+            g(sp.min_re),
+            g(sp.max_re),
+            g(sp.max_im),
+            g(sp.stiffness_ratio()),
+            opt(r.gershgorin),
+            opt(r.gershgorin.map(|b| b / sp.rho)),
+            if sp.structural { g((sp.schur_rho - sp.rho).abs() / sp.rho) } else { "(Schur)".into() },
+        );
+    }
+
+    let _ = writeln!(w, "\n## 2. The reference\n");
+    let _ = writeln!(
+        w,
+        "Exact solution by `exp([[A, c], [0, 0]] dt)` stepped over the 101 samples. `dt vs dt/2`: \
+         the same with two half-interval exponentials per sample (worst output column, relative). \
+         `static`: the reference at the horizon against the equilibrium `-A^-1 c`, where the \
+         slowest mode has decayed below 1e-6 (`e^(-min Re T)` is the part of it left at T).\n"
+    );
+    let _ = writeln!(w, "| scene | dt vs dt/2 | e^(-min Re T) | static at T |");
+    let _ = writeln!(w, "|---|---|---|---|");
+    for r in results {
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} |",
+            r.label,
+            g(r.reference_check),
+            g(r.slowest_left),
+            opt(r.static_check)
+        );
+    }
+
+    let _ = writeln!(w, "\n## 3. Largest stable step of the explicit methods\n");
+    let _ = writeln!(
+        w,
+        "`c / rho` and `c / bound`: `Method::stability_limit()` (rk4 2.785, dopri5 3.3, verlet 2) \
+         over the true spectral radius and over the Gershgorin bound. `spectrum`: the largest h \
+         with `|R(h lambda)| <= 1` for every eigenvalue, from the method's stability polynomial \
+         (for verlet `h omega <= 2`). `observed`: bisection on fixed-step runs of 4000 steps \
+         from the equilibrium plus a seeded perturbation of every state, unstable when the \
+         deviation grows 1e6-fold or turns non-finite (rk4 on every scene, verlet on undamped \
+         ones; dopri5 chooses its own steps). `obs / spectrum` near 1 means the prediction holds.\n"
+    );
+    let _ = writeln!(
+        w,
+        "| scene | method | c / rho | c / bound | spectrum | observed | obs / spectrum | obs / (c / rho) |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
+    for r in results {
+        for l in &r.limits {
+            let ratio = |d: Option<f64>| match (l.observed, d) {
+                (Some(o), Some(d)) => format!("{o_d:.4}", o_d = o / d),
+                _ => "—".into(),
+            };
+            let _ = writeln!(
+                w,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                r.label,
+                l.method,
+                g(l.over_rho),
+                opt(l.over_bound),
+                opt(l.spectral),
+                opt(l.observed),
+                ratio(l.spectral),
+                ratio(Some(l.over_rho)),
+            );
+        }
+    }
+
+    let _ = writeln!(w, "\n## 4. Which methods succeed\n");
+    let _ = writeln!(
+        w,
+        "Every method at its default tolerance (rtol 1e-6, per-state atol from `scaled_atol`), \
+         fixed-step methods at their default step (the output interval, 0.1 s), 10 s, 101 \
+         samples, on the run-time twin. A cell is the worst relative output error against the \
+         reference, or the error the run returned. **Bold**: returned `Ok` with an error above \
+         1e-3 (silently wrong).\n"
+    );
+    let _ = write!(w, "| scene |");
+    for m in Method::ALL {
+        let _ = write!(w, " {m} |");
+    }
+    let _ = writeln!(w);
+    let _ = writeln!(w, "|---|{}", "---|".repeat(Method::ALL.len()));
+    for r in results {
+        let _ = write!(w, "| {} |", r.label);
+        for run in &r.runs {
+            let cell = match &run.result {
+                Ok(_) if run.silent_failure(SILENT_TOL) => format!("**{}**", g(run.error)),
+                Ok(_) => g(run.error),
+                Err(e) => short_error(e),
+            };
+            let _ = write!(w, " {cell} |");
+        }
+        let _ = writeln!(w);
+    }
+
+    let _ = writeln!(w, "\n## 5. Cost of the successful runs\n");
+    let _ = writeln!(
+        w,
+        "Steps attempted (accepted + rejected), derivative evaluations, Jacobian evaluations, LU \
+         factorizations and the least wall time of up to 5 repeats (ms; one shared machine, \
+         read as ratios).\n"
+    );
+    let _ = writeln!(w, "| scene | method | error | error at T | steps | f-evals | J-evals | LUs | ms |");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
+    for r in results {
+        for run in &r.runs {
+            if let Ok(st) = &run.result {
+                let _ = writeln!(
+                    w,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3} |",
+                    r.label,
+                    run.method,
+                    g(run.error),
+                    g(run.error_final),
+                    st.accepted + st.rejected,
+                    st.f_evals,
+                    st.jac_evals,
+                    st.lu_decomps,
+                    run.seconds * 1e3
+                );
+            }
+        }
+    }
+
+    let _ = writeln!(w, "\n## 6. Silent failures\n");
+    let _ = writeln!(
+        w,
+        "Runs that returned `Ok` with a worst relative output error above 1e-3. Fixed-step \
+         methods have no error control, so a coarse step is the caller's choice; an adaptive \
+         method (or `exact`) here is a bug.\n"
+    );
+    let mut any = false;
+    let _ = writeln!(w, "| scene | method | kind | error | error at T | samples | steps |");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    for r in results {
+        for run in &r.runs {
+            if run.silent_failure(SILENT_TOL) {
+                any = true;
+                let kind = if run.method.is_adaptive() || run.method == Method::Exact {
+                    "**adaptive/exact: bug**"
+                } else {
+                    "fixed step, no error control"
+                };
+                let st = run.result.as_ref().expect("ok");
+                let _ = writeln!(
+                    w,
+                    "| {} | {} | {} | {} | {} | {} | {} |",
+                    r.label,
+                    run.method,
+                    kind,
+                    g(run.error),
+                    g(run.error_final),
+                    run.samples,
+                    st.accepted + st.rejected
+                );
+            }
+        }
+    }
+    if !any {
+        let _ = writeln!(w, "| none | | | | | | |");
+    }
+    s
+}
+
+fn short_error(e: &Error) -> String {
+    match e {
+        Error::NotApplicable { .. } => "n/a".into(),
+        other => error_name(other),
+    }
+}
+
+fn figures(root: &Path, results: &[SceneResult]) -> Result<Vec<String>, String> {
+    let dir = root.join("docs/figures");
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let mut series = Vec::new();
+    for (i, m) in Method::ALL.iter().enumerate() {
+        if !m.is_adaptive() {
+            continue;
+        }
+        let points = results
+            .iter()
+            .filter_map(|r| {
+                let run = &r.runs[i];
+                run.result
+                    .as_ref()
+                    .ok()
+                    .map(|st| (r.spectrum.rho, (st.accepted + st.rejected) as f64))
+            })
+            .collect();
+        series.push(Series { label: m.name().into(), points, line: false });
+    }
+    LogLog {
+        title: "Steps over 10 s against the spectral radius (successful runs)".into(),
+        x_label: "spectral radius of A (1/s)".into(),
+        y_label: "steps attempted".into(),
+        series,
+    }
+    .save(&dir.join("stability_steps"))?;
+
+    let mut observed = Vec::new();
+    let mut predicted = Vec::new();
+    for r in results {
+        if let Some(l) = r.limits.iter().find(|l| l.method == Method::Rk4) {
+            predicted.push((r.spectrum.rho, l.over_rho));
+            if let Some(o) = l.observed {
+                observed.push((r.spectrum.rho, o));
+            }
+        }
+    }
+    LogLog {
+        title: "Largest stable rk4 step: observed and 2.785 / rho".into(),
+        x_label: "spectral radius of A (1/s)".into(),
+        y_label: "h (s)".into(),
+        series: vec![
+            Series { label: "2.785 / rho".into(), points: predicted, line: true },
+            Series { label: "observed (bisection)".into(), points: observed, line: false },
+        ],
+    }
+    .save(&dir.join("stability_rk4_limit"))?;
+    Ok(vec!["stability_steps".into(), "stability_rk4_limit".into()])
+}
+
+fn main() -> ExitCode {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let start = Instant::now();
+    let mut results = Vec::new();
+    for &(file, scene, varied) in SCENES {
+        let t = Instant::now();
+        match study(&root, file, scene, varied) {
+            Ok(r) => {
+                eprintln!("{file} {scene}: {:.1} s", t.elapsed().as_secs_f64());
+                results.push(r);
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    let body = tables(&results);
+    println!("{body}");
+    let figs = match figures(&root, &results) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: figures: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let mut doc = String::new();
+    let _ = writeln!(doc, "# Stability on stiff and extreme scenes\n");
+    let _ = writeln!(
+        doc,
+        "Written by `cargo run --release -p bgdsl-studies --bin stability` on {} ({:.0} s); \
+         every number and figure below comes from that run. Do not edit by hand.\n",
+        today(),
+        start.elapsed().as_secs_f64()
+    );
+    let _ = writeln!(doc, "{INTRO}");
+    let _ = writeln!(doc, "{body}");
+    let _ = writeln!(doc, "\n## 7. Figures\n");
+    for f in figs {
+        let _ = writeln!(doc, "![{f}](figures/{f}.svg)\n");
+    }
+    if let Err(e) = std::fs::write(root.join("docs/STABILITY.md"), doc) {
+        eprintln!("error: docs/STABILITY.md: {e}");
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}
+
+const INTRO: &str = "\
+The scenes are the paper's fingertip (DESIGN.md §1) varied one thing at a time from the \
+baseline `base`, the paper's case3_damped (0.001 N down at r4, plane stress E = 1000 N/m^2, \
+nu = 0.5, 0.01 kg per node and direction, R = 10 N s/m per DOF): damping, Young's modulus \
+and node mass in `models/stability.bg` (parameters overridden per scene, `D = ...`), plane \
+strain with nu -> 0.5 in `models/stability_strain.bg`, loads 100 times the paper's, and the \
+12 x 4 mesh of `models/scaling/fingertip_12x4.bg` (case1; the finer meshes of \
+models/scaling/ are measured in the scaling benchmark). Every scene is linear and \
+autonomous, `dx/dt = A x + c`; `A` and `c` are the run-time twin's (`LinearScene::dense`), \
+so the analysis never goes through the integrators under test.
+";

@@ -1,0 +1,490 @@
+//! Stability of the integrators on linear scenes `dx/dt = A x + c`.
+//!
+//! Everything here is computed from the run-time twin's `A` and `c`
+//! ([`bgdsl_runtime::LinearScene`]), independently of the integrators under test:
+//!
+//! - [`Spectrum`]: the eigenvalues of `A`. When `A` has the mechanical block form of the
+//!   paper's scenes (`q' = p / m`, `p' = -K q - (r / m) p + f`, one scalar `m` and `r`), they
+//!   come from the symmetric eigenvalues `mu` of `K / m` as the roots of `s^2 + (r/m) s + mu`,
+//!   each root taken in its cancellation-free form, so the slow modes of a very stiff scene
+//!   keep full relative accuracy; a Schur decomposition of `A` cross-checks them.
+//! - [`Reference`]: the exact solution on the output grid by the exponential of the augmented
+//!   matrix `[[A, c], [0, 0]] dt`, which maps `(x_k, 1)` to `(x_{k+1}, 1)`; the same with half
+//!   the interval cross-checks it.
+//! - [`spectral_step_limit`]: the largest `h` with `|R(h lambda)| <= 1` for every eigenvalue,
+//!   from the method's stability function; [`observed_step_limit`] finds it by bisection on
+//!   actual runs.
+//! - [`run_method`]: one run of a method at its default tolerance with per-state `atol`,
+//!   compared with the reference (DESIGN §6: worst output column of max |error| over max
+//!   |reference|).
+
+use bgdsl::integrate::{
+    Error, Grid, Method, Options, Stats, integrate, scaled_atol, scaled_atol_index_workspace_len,
+    scaled_atol_workspace_len,
+};
+use bgdsl::{StateKind, System};
+use nalgebra::{Complex, DMatrix, DVector, SymmetricEigen};
+use std::time::Instant;
+
+/// The eigenvalues of `A` and the figures the study reports.
+#[derive(Clone, Debug)]
+pub struct Spectrum {
+    /// The eigenvalues (structural when [`Spectrum::structural`], else Schur).
+    pub eigenvalues: Vec<Complex<f64>>,
+    /// Whether they come from the mechanical block form (see the module note).
+    pub structural: bool,
+    /// Largest |lambda| (the spectral radius).
+    pub rho: f64,
+    /// Smallest |lambda|.
+    pub min_abs: f64,
+    /// Smallest and largest |Re lambda|.
+    pub min_re: f64,
+    pub max_re: f64,
+    /// Largest |Im lambda|.
+    pub max_im: f64,
+    /// The spectral radius by a Schur decomposition of `A`.
+    pub schur_rho: f64,
+}
+
+impl Spectrum {
+    /// The spectrum of `a`; `kinds` are the state kinds (for the block form).
+    pub fn new(a: &DMatrix<f64>, kinds: &[StateKind]) -> Spectrum {
+        let schur: Vec<Complex<f64>> = a.clone().complex_eigenvalues().iter().copied().collect();
+        let schur_rho = schur.iter().fold(0.0f64, |m, l| m.max(l.norm()));
+        let (eigenvalues, structural) = match structural_eigenvalues(a, kinds) {
+            Some(e) => (e, true),
+            None => (schur, false),
+        };
+        let fold = |f: &dyn Fn(&Complex<f64>) -> f64, init: f64, pick: fn(f64, f64) -> f64| {
+            eigenvalues.iter().fold(init, |m, l| pick(m, f(l)))
+        };
+        Spectrum {
+            rho: fold(&|l| l.norm(), 0.0, f64::max),
+            min_abs: fold(&|l| l.norm(), f64::INFINITY, f64::min),
+            min_re: fold(&|l| l.re.abs(), f64::INFINITY, f64::min),
+            max_re: fold(&|l| l.re.abs(), 0.0, f64::max),
+            max_im: fold(&|l| l.im.abs(), 0.0, f64::max),
+            eigenvalues,
+            structural,
+            schur_rho,
+        }
+    }
+
+    /// The stiffness ratio max |Re| / min |Re| (infinite for an undamped scene).
+    pub fn stiffness_ratio(&self) -> f64 {
+        if self.min_re > 0.0 {
+            self.max_re / self.min_re
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// The eigenvalues of `A = [[0, g I], [-K, -a I]]` (states ordered q then p, paired by
+/// position) as the roots of `s^2 + a s + g mu_K`; `None` when `A` lacks that form.
+fn structural_eigenvalues(a: &DMatrix<f64>, kinds: &[StateKind]) -> Option<Vec<Complex<f64>>> {
+    let q: Vec<usize> = (0..kinds.len())
+        .filter(|&i| kinds[i] == StateKind::Displacement)
+        .collect();
+    let p: Vec<usize> = (0..kinds.len())
+        .filter(|&i| kinds[i] == StateKind::Momentum)
+        .collect();
+    let nd = q.len();
+    if nd == 0 || p.len() != nd {
+        return None;
+    }
+    let g = a[(q[0], p[0])];
+    let damp = -a[(p[0], p[0])];
+    if g <= 0.0 {
+        return None;
+    }
+    let mut k = DMatrix::zeros(nd, nd);
+    let mut knorm = 0.0f64;
+    for i in 0..nd {
+        for j in 0..nd {
+            k[(i, j)] = -a[(p[i], q[j])];
+            knorm = knorm.max(k[(i, j)].abs());
+        }
+    }
+    for i in 0..nd {
+        for j in 0..nd {
+            let (eqp, epp) = if i == j { (g, -damp) } else { (0.0, 0.0) };
+            let close = |x: f64, y: f64, s: f64| (x - y).abs() <= 1e-12 * s;
+            if !close(a[(q[i], p[j])], eqp, g)
+                || !close(a[(p[i], p[j])], epp, damp.abs().max(1e-300))
+                || a[(q[i], q[j])] != 0.0
+                || !close(k[(i, j)], k[(j, i)], knorm)
+            {
+                return None;
+            }
+        }
+    }
+    let mu = SymmetricEigen::new(k).eigenvalues;
+    let mut out = Vec::with_capacity(2 * nd);
+    for &m in mu.iter() {
+        let m = g * m;
+        let disc = damp * damp - 4.0 * m;
+        if disc >= 0.0 {
+            // Real roots: the large one without cancellation, the small one as m / large.
+            let big = -0.5 * (damp + disc.sqrt());
+            out.push(Complex::new(big, 0.0));
+            out.push(Complex::new(if big != 0.0 { m / big } else { 0.0 }, 0.0));
+        } else {
+            let im = 0.5 * (-disc).sqrt();
+            out.push(Complex::new(-0.5 * damp, im));
+            out.push(Complex::new(-0.5 * damp, -im));
+        }
+    }
+    Some(out)
+}
+
+/// The stability function `R(z)` of an explicit method's step (its amplification of a mode
+/// `x' = lambda x` with `z = h lambda`), or for verlet the condition `h omega < 2`.
+pub fn stability_function(method: Method, z: Complex<f64>) -> f64 {
+    let one = Complex::new(1.0, 0.0);
+    match method {
+        Method::Rk4 => (one + z * (one + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))).norm(),
+        // Dormand-Prince 5: the 5th-order Taylor polynomial plus z^6 / 600.
+        Method::Dopri5 => (one
+            + z * (one
+                + z * (0.5 + z * (1.0 / 6.0 + z * (1.0 / 24.0 + z * (1.0 / 120.0 + z / 600.0))))))
+            .norm(),
+        // Velocity Verlet on q'' = -omega^2 q: |eigenvalues| of the step map are 1 while
+        // h omega <= 2 and grow beyond.
+        Method::Verlet => {
+            if z.norm() <= 2.0 {
+                1.0
+            } else {
+                2.0
+            }
+        }
+        _ => 0.0,
+    }
+}
+
+/// The largest `h` with `|R(s lambda)| <= 1` for all `s` in `[0, h]` and every eigenvalue
+/// (the first exit from the stability region along each ray), for an explicit method;
+/// `None` for the others.
+pub fn spectral_step_limit(method: Method, spectrum: &Spectrum) -> Option<f64> {
+    method.stability_limit()?;
+    let tol = 1e-12;
+    let mut h_min = f64::INFINITY;
+    for &l in &spectrum.eigenvalues {
+        let r = l.norm();
+        if r == 0.0 {
+            continue;
+        }
+        // Scan s |lambda| in (0, 4] for the first exit, then bisect on it.
+        let unstable = |s: f64| stability_function(method, l * s) > 1.0 + tol;
+        let steps = 800;
+        let mut lo = 0.0;
+        let mut hi = f64::NAN;
+        for k in 1..=steps {
+            let s = 4.0 / r * k as f64 / steps as f64;
+            if unstable(s) {
+                hi = s;
+                break;
+            }
+            lo = s;
+        }
+        if hi.is_nan() {
+            continue;
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if unstable(mid) { hi = mid } else { lo = mid }
+        }
+        h_min = h_min.min(lo);
+    }
+    Some(h_min)
+}
+
+/// A simple seeded generator for perturbations (xorshift64*): reproducible, no dependency.
+struct Xorshift(u64);
+
+impl Xorshift {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let v = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        (v >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// Whether `method` at fixed step `h` stays bounded for `steps` steps on `sys`, started at
+/// the equilibrium `x_star` plus a seeded perturbation of every state (scaled per state kind
+/// to the equilibrium's size). A run is unstable when it errs (non-finite state) or the
+/// deviation from `x_star` grows by more than 1e6 (a mode with |R| = 1 + eps grows by
+/// e^(eps steps): at 4000 steps this resolves the limit to about 0.1 %).
+pub fn stable_at<S: System + ?Sized>(
+    sys: &S,
+    method: Method,
+    x_star: &[f64],
+    h: f64,
+    steps: usize,
+    work: &mut [f64],
+) -> bool {
+    let n = sys.n_states();
+    let scale = |kind: StateKind| {
+        let m = (0..n)
+            .filter(|&i| sys.state_kind(i) == kind)
+            .fold(0.0f64, |m, i| m.max(x_star[i].abs()));
+        if m > 0.0 { m } else { 1.0 }
+    };
+    let (sq, sp) = (scale(StateKind::Displacement), scale(StateKind::Momentum));
+    let mut rng = Xorshift(0x9E37_79B9_7F4A_7C15);
+    let mut x: Vec<f64> = (0..n)
+        .map(|i| {
+            let s = if sys.state_kind(i) == StateKind::Displacement { sq } else { sp };
+            x_star[i] + s * rng.next()
+        })
+        .collect();
+    let dev = |x: &[f64]| {
+        (0..n).fold(0.0f64, |m, i| {
+            let s = if sys.state_kind(i) == StateKind::Displacement { sq } else { sp };
+            m.max((x[i] - x_star[i]).abs() / s)
+        })
+    };
+    let d0 = dev(&x);
+    let per_sample = 50;
+    let grid = Grid::new(0.0, h * per_sample as f64, steps / per_sample);
+    let opts = Options {
+        h: Some(h),
+        ..Options::DEFAULT
+    };
+    let mut grew = false;
+    let r = integrate(sys, method, &mut x, &[], &grid, &opts, work, &mut [], |_, xs| {
+        grew |= !(dev(xs) <= 1e6 * d0);
+    });
+    r.is_ok() && !grew
+}
+
+/// The largest stable fixed step of `method` on `sys`, by bisection between `guess / 8` and
+/// `8 guess` on [`stable_at`] (20 halvings: 1e-5 relative); `None` when the bracket does not
+/// hold a limit.
+pub fn observed_step_limit<S: System + ?Sized>(
+    sys: &S,
+    method: Method,
+    x_star: &[f64],
+    guess: f64,
+) -> Option<f64> {
+    let n = sys.n_states();
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let steps = 4000;
+    let (mut lo, mut hi) = (guess / 8.0, guess * 8.0);
+    if !stable_at(sys, method, x_star, lo, steps, &mut work)
+        || stable_at(sys, method, x_star, hi, steps, &mut work)
+    {
+        return None;
+    }
+    for _ in 0..20 {
+        let mid = (lo * hi).sqrt();
+        if stable_at(sys, method, x_star, mid, steps, &mut work) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(lo)
+}
+
+/// The exact solution of `x' = A x + c` on the grid `t_k = k dt`, `k = 0 ..= n`, from `x0`.
+#[derive(Clone, Debug)]
+pub struct Reference {
+    pub states: Vec<DVector<f64>>,
+}
+
+impl Reference {
+    /// Steps the exact map `exp([[A, c], [0, 0]] dt / sub)` `sub` times per output interval.
+    pub fn new(a: &DMatrix<f64>, c: &DVector<f64>, x0: &[f64], dt: f64, n: usize, sub: usize) -> Self {
+        let m = a.nrows();
+        let mut aug = DMatrix::zeros(m + 1, m + 1);
+        aug.view_mut((0, 0), (m, m)).copy_from(a);
+        aug.view_mut((0, m), (m, 1)).copy_from(c);
+        let e = (aug * (dt / sub as f64)).exp();
+        let mut y = DVector::zeros(m + 1);
+        y.rows_mut(0, m).copy_from_slice(x0);
+        y[m] = 1.0;
+        let mut states = vec![y.rows(0, m).into_owned()];
+        for _ in 0..n {
+            for _ in 0..sub {
+                y = &e * &y;
+            }
+            states.push(y.rows(0, m).into_owned());
+        }
+        Reference { states }
+    }
+}
+
+/// Outputs of `sys` at every sample of a state trajectory.
+pub fn outputs_of<S: System + ?Sized>(sys: &S, grid: &Grid, states: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    states
+        .iter()
+        .enumerate()
+        .map(|(k, x)| {
+            let mut y = vec![0.0; sys.n_outputs()];
+            sys.outputs(grid.time(k), x, &[], &mut y);
+            y
+        })
+        .collect()
+}
+
+/// DESIGN §6: per output column, max over the samples of |error| over max over the samples
+/// of |reference|; the worst column, over all samples and at the last one. Columns that are
+/// zero in the reference are skipped when the run has them zero too, and count as infinite
+/// error otherwise. Samples the run did not reach are not compared.
+pub fn relative_error(reference: &[Vec<f64>], run: &[Vec<f64>]) -> (f64, f64) {
+    let cols = reference.first().map_or(0, |r| r.len());
+    let last = run.len().min(reference.len());
+    let (mut worst, mut worst_final) = (0.0f64, 0.0f64);
+    for j in 0..cols {
+        let scale = reference.iter().fold(0.0f64, |m, r| m.max(r[j].abs()));
+        let err = (0..last).fold(0.0f64, |m, k| m.max((run[k][j] - reference[k][j]).abs()));
+        let fin = if last > 0 {
+            (run[last - 1][j] - reference[last - 1][j]).abs()
+        } else {
+            0.0
+        };
+        let rel = |e: f64| {
+            if !e.is_finite() {
+                f64::INFINITY
+            } else if scale > 0.0 {
+                e / scale
+            } else if e == 0.0 {
+                0.0
+            } else {
+                f64::INFINITY
+            }
+        };
+        worst = worst.max(rel(err));
+        worst_final = worst_final.max(rel(fin));
+    }
+    (worst, worst_final)
+}
+
+/// One run of a method against the reference.
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub method: Method,
+    pub result: Result<Stats, Error>,
+    /// Worst relative output error over the samples delivered, and at the last of them.
+    pub error: f64,
+    pub error_final: f64,
+    /// Samples delivered (101 for a complete run).
+    pub samples: usize,
+    /// Least wall time of the repeats, in seconds.
+    pub seconds: f64,
+}
+
+impl Run {
+    /// Finished without an error but off the reference by more than `tol`.
+    pub fn silent_failure(&self, tol: f64) -> bool {
+        self.result.is_ok() && !(self.error <= tol)
+    }
+}
+
+/// Runs `method` on `sys` over `grid` from `x0` at the default tolerances (`rtol` 1e-6) with
+/// per-state `atol`, fixed-step methods at their default step (the output interval), and
+/// compares the outputs with `reference_outputs`. Cheap runs are repeated (up to 5 times,
+/// about 0.2 s) and the least wall time kept.
+pub fn run_method<S: System + ?Sized>(
+    sys: &S,
+    method: Method,
+    x0: &[f64],
+    grid: &Grid,
+    atol: &[f64],
+    reference_outputs: &[Vec<f64>],
+) -> Run {
+    let n = sys.n_states();
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0usize; method.index_workspace_len(n)];
+    let opts = Options {
+        atol_per_state: Some(atol),
+        ..Options::DEFAULT
+    };
+    let mut seconds = f64::INFINITY;
+    let mut total = 0.0;
+    let mut outcome = None;
+    for _ in 0..5 {
+        let mut x = x0.to_vec();
+        let mut states: Vec<Vec<f64>> = Vec::with_capacity(grid.n + 1);
+        let t = Instant::now();
+        let result = integrate(sys, method, &mut x, &[], grid, &opts, &mut work, &mut iwork, |_, xs| {
+            states.push(xs.to_vec())
+        });
+        let s = t.elapsed().as_secs_f64();
+        seconds = seconds.min(s);
+        total += s;
+        outcome = Some((result, states));
+        if total > 0.2 {
+            break;
+        }
+    }
+    let (result, states) = outcome.expect("at least one run");
+    let outs = outputs_of(sys, grid, &states);
+    let (error, error_final) = relative_error(reference_outputs, &outs);
+    Run {
+        method,
+        result,
+        error,
+        error_final,
+        samples: states.len(),
+        seconds,
+    }
+}
+
+/// The default per-state absolute tolerances for `rtol` 1e-6 ([`scaled_atol`]).
+pub fn default_atol<S: System + ?Sized>(sys: &S, x0: &[f64], grid: &Grid) -> Vec<f64> {
+    let n = sys.n_states();
+    let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0usize; scaled_atol_index_workspace_len(n)];
+    let mut atol = vec![0.0; n];
+    scaled_atol(sys, x0, &[], grid, Options::DEFAULT.rtol, &mut work, &mut iwork, &mut atol);
+    atol
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rk4_real_axis_limit_matches_the_documented_constant() {
+        let s = Spectrum {
+            eigenvalues: vec![Complex::new(-1.0, 0.0)],
+            structural: true,
+            rho: 1.0,
+            min_abs: 1.0,
+            min_re: 1.0,
+            max_re: 1.0,
+            max_im: 0.0,
+            schur_rho: 1.0,
+        };
+        let h = spectral_step_limit(Method::Rk4, &s).unwrap();
+        assert!((h - 2.785).abs() < 1e-3, "{h}");
+        let h = spectral_step_limit(Method::Dopri5, &s).unwrap();
+        assert!((h - 3.3).abs() < 0.01, "{h}");
+    }
+
+    #[test]
+    fn structural_eigenvalues_of_one_oscillator() {
+        // q' = 2 p, p' = -3 q - 4 p: s^2 + 4 s + 6 = 0, s = -2 +- i sqrt(2).
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 2.0, -3.0, -4.0]);
+        let s = Spectrum::new(&a, &[StateKind::Displacement, StateKind::Momentum]);
+        assert!(s.structural);
+        assert!((s.max_im - 2f64.sqrt()).abs() < 1e-14 && (s.max_re - 2.0).abs() < 1e-14);
+        assert!((s.rho - s.schur_rho).abs() < 1e-12);
+    }
+
+    #[test]
+    fn reference_of_a_decay_to_a_constant() {
+        // x' = -x + 1 from 0: x = 1 - e^-t.
+        let a = DMatrix::from_element(1, 1, -1.0);
+        let c = DVector::from_element(1, 1.0);
+        let r = Reference::new(&a, &c, &[0.0], 0.5, 4, 1);
+        for (k, x) in r.states.iter().enumerate() {
+            let t = 0.5 * k as f64;
+            assert!((x[0] - (1.0 - (-t).exp())).abs() < 1e-14);
+        }
+    }
+}
