@@ -213,10 +213,13 @@ impl Xorshift {
 }
 
 /// Whether `method` at fixed step `h` stays bounded for `steps` steps on `sys`, started at
-/// the equilibrium `x_star` plus a seeded perturbation of every state (scaled per state kind
-/// to the equilibrium's size). A run is unstable when it errs (non-finite state) or the
-/// deviation from `x_star` grows by more than 1e6 (a mode with |R| = 1 + eps grows by
-/// e^(eps steps): at 4000 steps this resolves the limit to about 0.1 %).
+/// the equilibrium `x_star` plus a seeded perturbation of every displacement (of the size of
+/// the equilibrium's largest displacement; of every state when there are no displacements).
+/// The deviation is measured by the stored energy of `x - x_star` ([`System::energy`], a
+/// quadratic form for these scenes), which does not change as a mode trades displacement for
+/// momentum. A run is unstable when it errs (non-finite state) or that energy grows 1e12-fold
+/// (an amplitude 1e6-fold: a mode with |R| = 1 + eps grows by e^(eps steps), so 4000 steps
+/// resolve the limit to about 0.1 %).
 pub fn stable_at<S: System + ?Sized>(
     sys: &S,
     method: Method,
@@ -226,27 +229,22 @@ pub fn stable_at<S: System + ?Sized>(
     work: &mut [f64],
 ) -> bool {
     let n = sys.n_states();
-    let scale = |kind: StateKind| {
-        let m = (0..n)
-            .filter(|&i| sys.state_kind(i) == kind)
-            .fold(0.0f64, |m, i| m.max(x_star[i].abs()));
-        if m > 0.0 { m } else { 1.0 }
-    };
-    let (sq, sp) = (scale(StateKind::Displacement), scale(StateKind::Momentum));
+    let has_q = (0..n).any(|i| sys.state_kind(i) == StateKind::Displacement);
+    let pick = |i: usize| !has_q || sys.state_kind(i) == StateKind::Displacement;
+    let sq = (0..n).filter(|&i| pick(i)).fold(0.0f64, |m, i| m.max(x_star[i].abs()));
+    let sq = if sq > 0.0 { sq } else { 1.0 };
     let mut rng = Xorshift(0x9E37_79B9_7F4A_7C15);
     let mut x: Vec<f64> = (0..n)
-        .map(|i| {
-            let s = if sys.state_kind(i) == StateKind::Displacement { sq } else { sp };
-            x_star[i] + s * rng.next()
-        })
+        .map(|i| x_star[i] + if pick(i) { sq * rng.next() } else { 0.0 })
         .collect();
-    let dev = |x: &[f64]| {
-        (0..n).fold(0.0f64, |m, i| {
-            let s = if sys.state_kind(i) == StateKind::Displacement { sq } else { sp };
-            m.max((x[i] - x_star[i]).abs() / s)
-        })
+    let mut d = vec![0.0; n];
+    let mut dev = |x: &[f64]| {
+        for i in 0..n {
+            d[i] = x[i] - x_star[i];
+        }
+        sys.energy(0.0, &d, &[]).abs()
     };
-    let d0 = dev(&x);
+    let e0 = dev(&x);
     let per_sample = 50;
     let grid = Grid::new(0.0, h * per_sample as f64, steps / per_sample);
     let opts = Options {
@@ -255,7 +253,7 @@ pub fn stable_at<S: System + ?Sized>(
     };
     let mut grew = false;
     let r = integrate(sys, method, &mut x, &[], &grid, &opts, work, &mut [], |_, xs| {
-        grew |= !(dev(xs) <= 1e6 * d0);
+        grew |= !(dev(xs) <= 1e12 * e0);
     });
     r.is_ok() && !grew
 }
@@ -330,22 +328,62 @@ pub fn outputs_of<S: System + ?Sized>(sys: &S, grid: &Grid, states: &[Vec<f64>])
         .collect()
 }
 
-/// DESIGN §6: per output column, max over the samples of |error| over max over the samples
-/// of |reference|; the worst column, over all samples and at the last one. Columns that are
-/// zero in the reference are skipped when the run has them zero too, and count as infinite
-/// error otherwise. Samples the run did not reach are not compared.
-pub fn relative_error(reference: &[Vec<f64>], run: &[Vec<f64>]) -> (f64, f64) {
-    let cols = reference.first().map_or(0, |r| r.len());
-    let last = run.len().min(reference.len());
-    let (mut worst, mut worst_final) = (0.0f64, 0.0f64);
-    for j in 0..cols {
-        let scale = reference.iter().fold(0.0f64, |m, r| m.max(r[j].abs()));
-        let err = (0..last).fold(0.0f64, |m, k| m.max((run[k][j] - reference[k][j]).abs()));
-        let fin = if last > 0 {
-            (run[last - 1][j] - reference[last - 1][j]).abs()
+/// Output columns grouped into outputs: a vector output (`pad.u`, one column `pad.NODE.ux`
+/// or `pad.NODE.uy` per entry, or entries named `NAME[...]`) is one group, compared in the max-norm of its reference (DESIGN §6), so entries near zero
+/// do not fail spuriously; a scalar output is a group of its own.
+pub fn output_groups<S: System + ?Sized>(sys: &S) -> Vec<(String, Vec<usize>)> {
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for j in 0..sys.n_outputs() {
+        let name = sys.output_name(j);
+        let key = if let Some((head, _)) = name.split_once('[') {
+            head.to_string()
+        } else if name.matches('.').count() >= 2 {
+            let mesh = name.split('.').next().unwrap_or(name);
+            format!("{mesh}.u")
         } else {
-            0.0
+            name.to_string()
         };
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => g.1.push(j),
+            None => groups.push((key, vec![j])),
+        }
+    }
+    groups
+}
+
+/// The error of a run against the reference (DESIGN §6).
+#[derive(Clone, Debug, Default)]
+pub struct RelError {
+    /// Worst over the outputs of max over the samples of |error| over max over the samples of
+    /// |reference| (the max-norm over a vector output's entries).
+    pub worst: f64,
+    /// The same at the last sample compared.
+    pub last: f64,
+    /// The output where `worst` occurs.
+    pub output: String,
+}
+
+/// Compares `run` with `reference` per output group (see [`output_groups`]). A group that is
+/// zero in the reference is skipped when the run has it zero too, and counts as infinite
+/// error otherwise. Samples the run did not reach are not compared.
+pub fn relative_error(
+    groups: &[(String, Vec<usize>)],
+    reference: &[Vec<f64>],
+    run: &[Vec<f64>],
+) -> RelError {
+    let compared = run.len().min(reference.len());
+    let mut out = RelError::default();
+    for (name, cols) in groups {
+        let max_over = |rows: &mut dyn Iterator<Item = usize>, f: &dyn Fn(usize, usize) -> f64| {
+            rows.fold(0.0f64, |m, k| cols.iter().fold(m, |m, &j| m.max(f(k, j))))
+        };
+        let scale = max_over(&mut (0..reference.len()), &|k, j| reference[k][j].abs());
+        let diff = |k: usize, j: usize| {
+            let d = (run[k][j] - reference[k][j]).abs();
+            if d.is_nan() { f64::INFINITY } else { d }
+        };
+        let err = max_over(&mut (0..compared), &diff);
+        let fin = max_over(&mut (compared.saturating_sub(1)..compared), &diff);
         let rel = |e: f64| {
             if !e.is_finite() {
                 f64::INFINITY
@@ -357,10 +395,13 @@ pub fn relative_error(reference: &[Vec<f64>], run: &[Vec<f64>]) -> (f64, f64) {
                 f64::INFINITY
             }
         };
-        worst = worst.max(rel(err));
-        worst_final = worst_final.max(rel(fin));
+        if rel(err) > out.worst || out.output.is_empty() {
+            out.worst = out.worst.max(rel(err));
+            out.output = name.clone();
+        }
+        out.last = out.last.max(rel(fin));
     }
-    (worst, worst_final)
+    out
 }
 
 /// One run of a method against the reference.
@@ -368,9 +409,8 @@ pub fn relative_error(reference: &[Vec<f64>], run: &[Vec<f64>]) -> (f64, f64) {
 pub struct Run {
     pub method: Method,
     pub result: Result<Stats, Error>,
-    /// Worst relative output error over the samples delivered, and at the last of them.
-    pub error: f64,
-    pub error_final: f64,
+    /// Relative output error over the samples delivered.
+    pub error: RelError,
     /// Samples delivered (101 for a complete run).
     pub samples: usize,
     /// Least wall time of the repeats, in seconds.
@@ -380,7 +420,7 @@ pub struct Run {
 impl Run {
     /// Finished without an error but off the reference by more than `tol`.
     pub fn silent_failure(&self, tol: f64) -> bool {
-        self.result.is_ok() && !(self.error <= tol)
+        self.result.is_ok() && !(self.error.worst <= tol)
     }
 }
 
@@ -423,12 +463,11 @@ pub fn run_method<S: System + ?Sized>(
     }
     let (result, states) = outcome.expect("at least one run");
     let outs = outputs_of(sys, grid, &states);
-    let (error, error_final) = relative_error(reference_outputs, &outs);
+    let error = relative_error(&output_groups(sys), reference_outputs, &outs);
     Run {
         method,
         result,
         error,
-        error_final,
         samples: states.len(),
         seconds,
     }

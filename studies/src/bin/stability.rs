@@ -5,11 +5,12 @@
 //! document comes from this run.
 
 use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method};
+use bgdsl::integrate::{Error, Grid, Method, Options};
 use bgdsl_runtime::{LinearScene, RuntimeModel};
 use bgdsl_studies::plot::{LogLog, Series};
 use bgdsl_studies::stability::{
-    Reference, Run, Spectrum, default_atol, observed_step_limit, outputs_of, relative_error,
+    Reference, Run, Spectrum, default_atol, observed_step_limit, output_groups, outputs_of,
+    relative_error,
     run_method, spectral_step_limit,
 };
 use std::fmt::Write as _;
@@ -117,7 +118,9 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
     let ref_states = to_vecs(&reference);
     let ref_out = outputs_of(twin, &grid, &ref_states);
     let halves = to_vecs(&Reference::new(&a, &c, &x0, grid.dt, grid.n, 2));
-    let (reference_check, _) = relative_error(&ref_out, &outputs_of(twin, &grid, &halves));
+    let groups = output_groups(twin);
+    let reference_check =
+        relative_error(&groups, &ref_out, &outputs_of(twin, &grid, &halves)).worst;
 
     // The equilibrium, and how far the slowest mode is from it at the horizon.
     let x_star: Vec<f64> = a
@@ -131,7 +134,7 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
     let static_check = (slowest_left < 1e-6).then(|| {
         let fin = outputs_of(twin, &grid, &[x_star.clone()]);
         let last = vec![ref_out.last().cloned().unwrap_or_default()];
-        relative_error(&last, &fin).0
+        relative_error(&groups, &last, &fin).worst
     });
 
     let undamped = spectrum.max_re == 0.0;
@@ -311,8 +314,8 @@ fn tables(results: &[SceneResult]) -> String {
         let _ = write!(w, "| {} |", r.label);
         for run in &r.runs {
             let cell = match &run.result {
-                Ok(_) if run.silent_failure(SILENT_TOL) => format!("**{}**", g(run.error)),
-                Ok(_) => g(run.error),
+                Ok(_) if run.silent_failure(SILENT_TOL) => format!("**{}**", g(run.error.worst)),
+                Ok(_) => g(run.error.worst),
                 Err(e) => short_error(e),
             };
             let _ = write!(w, " {cell} |");
@@ -327,18 +330,19 @@ fn tables(results: &[SceneResult]) -> String {
          factorizations and the least wall time of up to 5 repeats (ms; one shared machine, \
          read as ratios).\n"
     );
-    let _ = writeln!(w, "| scene | method | error | error at T | steps | f-evals | J-evals | LUs | ms |");
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "| scene | method | error | worst output | error at T | steps | f-evals | J-evals | LUs | ms |");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         for run in &r.runs {
             if let Ok(st) = &run.result {
                 let _ = writeln!(
                     w,
-                    "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3} |",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} |",
                     r.label,
                     run.method,
-                    g(run.error),
-                    g(run.error_final),
+                    g(run.error.worst),
+                    run.error.output,
+                    g(run.error.last),
                     st.accepted + st.rejected,
                     st.f_evals,
                     st.jac_evals,
@@ -357,8 +361,8 @@ fn tables(results: &[SceneResult]) -> String {
          method (or `exact`) here is a bug.\n"
     );
     let mut any = false;
-    let _ = writeln!(w, "| scene | method | kind | error | error at T | samples | steps |");
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "| scene | method | kind | error | worst output | error at T | error / rtol | samples | steps |");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
     for r in results {
         for run in &r.runs {
             if run.silent_failure(SILENT_TOL) {
@@ -371,12 +375,14 @@ fn tables(results: &[SceneResult]) -> String {
                 let st = run.result.as_ref().expect("ok");
                 let _ = writeln!(
                     w,
-                    "| {} | {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     r.label,
                     run.method,
                     kind,
-                    g(run.error),
-                    g(run.error_final),
+                    g(run.error.worst),
+                    run.error.output,
+                    g(run.error.last),
+                    g(run.error.worst / Options::DEFAULT.rtol),
                     run.samples,
                     st.accepted + st.rejected
                 );
@@ -384,7 +390,7 @@ fn tables(results: &[SceneResult]) -> String {
         }
     }
     if !any {
-        let _ = writeln!(w, "| none | | | | | | |");
+        let _ = writeln!(w, "| none | | | | | | | | |");
     }
     s
 }
