@@ -73,14 +73,31 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Work-precision, benchmark and stability report (not implemented yet).
+    /// Work-precision report: error against run time of every method on both engines.
+    #[command(
+        long_about = "Work-precision report: every method that applies, on both \
+        engines (generated and run-time twin), over a sweep of tolerances or steps, on the \
+        paper's five fingertip scenes and two textbook models; errors against an independent \
+        reference (matrix exponential for linear scenes, radau5 at rtol 1e-13 otherwise).\n\n\
+        Writes DIR/work_precision.csv, DIR/work_precision.md and a log-log figure per scene \
+        (PNG and SVG), then the `## Work-precision` section of docs/PERFORMANCE.md and \
+        docs/figures/work_precision_case1.png. Takes a few minutes."
+    )]
     Report {
-        /// Directory for the report.
+        /// Directory for the report (created when missing).
         #[arg(long)]
         out: PathBuf,
-        /// Check that the report in DIR is up to date instead of writing it.
+        /// Regenerate into a temporary directory and exit with status 1 when the
+        /// `## Work-precision` section of docs/PERFORMANCE.md differs. Timings differ from run
+        /// to run, so only the non-timing columns are compared: the scenes, each table row's
+        /// method and parameter, and its error rounded to one significant digit. Writes
+        /// nothing.
         #[arg(long)]
         check: bool,
+        /// A reduced configuration for tests (one scene, two tolerances, three runs); writes
+        /// only DIR.
+        #[arg(long, hide = true)]
+        quick: bool,
     },
 }
 
@@ -185,7 +202,7 @@ fn main() -> ExitCode {
         Command::Generate(args) => generate::run(&args),
         Command::Dot { file, scene } => dot::run(&file, scene.as_deref()),
         Command::Paper { out } => paper::run(&out),
-        Command::Report { out, check } => report::run(&out, check),
+        Command::Report { out, check, quick } => report::run(&out, check, quick),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -401,6 +401,159 @@ fn draw_mesh<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Work-precision diagrams: a [`LinePanel`] on logarithmic axes (both), for `bgsim report`.
+impl LinePanel {
+    /// Writes `STEM.png` and `STEM.svg` of this panel alone, both axes logarithmic; points
+    /// that are not positive and finite are left out. Returns the two paths.
+    pub fn save_loglog(&self, stem: &Path, size: (u32, u32)) -> Result<[PathBuf; 2], String> {
+        register_font()?;
+        let png = stem.with_extension("png");
+        let svg = stem.with_extension("svg");
+        let fail = |p: &Path, e: String| format!("{}: error: cannot draw: {e}", p.display());
+        {
+            let root = BitMapBackend::new(&png, size).into_drawing_area();
+            draw_loglog(self, &root).map_err(|e| fail(&png, e))?;
+            root.present().map_err(|e| fail(&png, e.to_string()))?;
+        }
+        {
+            let root = SVGBackend::new(&svg, size).into_drawing_area();
+            draw_loglog(self, &root).map_err(|e| fail(&svg, e))?;
+            root.present().map_err(|e| fail(&svg, e.to_string()))?;
+        }
+        Ok([png, svg])
+    }
+}
+
+/// The corner of a log-log chart where the fewest points lie, for the legend.
+fn loglog_legend_corner(p: &LinePanel, x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
+    let frac = |v: f64, (lo, hi): (f64, f64)| (v.log10() - lo.log10()) / (hi.log10() - lo.log10());
+    let corners = [
+        (SeriesLabelPosition::UpperRight, 1.0, 1.0),
+        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
+        (SeriesLabelPosition::LowerRight, 1.0, 0.0),
+        (SeriesLabelPosition::UpperLeft, 0.0, 1.0),
+    ];
+    let crowd = |cx: f64, cy: f64| {
+        p.series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|&&(px, py)| {
+                px > 0.0
+                    && py > 0.0
+                    && (frac(px, x) - cx).abs() < 0.4
+                    && (frac(py, y) - cy).abs() < 0.5
+            })
+            .count()
+    };
+    corners
+        .into_iter()
+        .min_by_key(|&(_, cx, cy)| crowd(cx, cy))
+        .map_or(SeriesLabelPosition::UpperRight, |c| c.0)
+}
+
+/// `10^k` written with a superscript exponent, for a logarithmic axis's ticks.
+fn power_of_ten_tick(v: f64) -> String {
+    let k = v.log10();
+    if (k - k.round()).abs() < 1e-9 {
+        format!("10{}", superscript(k.round() as i32))
+    } else {
+        String::new()
+    }
+}
+
+fn draw_loglog<DB: DrawingBackend>(
+    p: &LinePanel,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    area.fill(&WHITE).map_err(e)?;
+    let good = |&(x, y): &(f64, f64)| x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite();
+    let (xb, yb) = bounds(
+        p.series
+            .iter()
+            .flat_map(|s| s.points.iter().copied())
+            .filter(good),
+    );
+    let widen = |(lo, hi): (f64, f64)| {
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0) {
+            return (1e-6, 1.0);
+        }
+        // Whole decades, so every power of ten labels a tick.
+        (
+            10f64.powf(lo.log10().floor()),
+            10f64.powf(hi.log10().ceil().max(lo.log10().floor() + 1.0)),
+        )
+    };
+    let ((x0, x1), (y0, y1)) = (widen(xb), widen(yb));
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, (FAMILY, 18).into_font())
+        .margin(MARGIN)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(format!("{} ({})", p.x_label.0, p.x_label.1))
+        .y_desc(format!("{} ({})", p.y_label.0, p.y_label.1))
+        .x_label_formatter(&|v| power_of_ten_tick(*v))
+        .y_label_formatter(&|v| power_of_ten_tick(*v))
+        .label_style((FAMILY, 13))
+        .axis_desc_style((FAMILY, 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(e)?;
+    for s in &p.series {
+        let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(good).collect();
+        let width = if s.dashed { 1 } else { 2 };
+        let style = s.color.stroke_width(width);
+        // Unlabelled curves (e.g. a second engine drawn dashed) get no legend entry.
+        let labelled = !s.label.is_empty();
+        if s.dashed {
+            let anno = chart
+                .draw_series(DashedLineSeries::new(pts.iter().copied(), 6, 4, style))
+                .map_err(e)?;
+            if labelled {
+                anno.label(&s.label).legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (9, 0)], style)
+                        + PathElement::new(vec![(15, 0), (24, 0)], style)
+                });
+            }
+        } else {
+            let anno = chart
+                .draw_series(LineSeries::new(pts.iter().copied(), style))
+                .map_err(e)?;
+            if labelled {
+                anno.label(&s.label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            }
+        }
+        if s.markers {
+            let color = s.color;
+            let hollow = s.dashed;
+            chart
+                .draw_series(pts.iter().map(move |&(x, y)| {
+                    if hollow {
+                        Circle::new((x, y), 3, color.stroke_width(1))
+                    } else {
+                        Circle::new((x, y), 3, color.filled())
+                    }
+                }))
+                .map_err(e)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, 12))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .position(loglog_legend_corner(p, (x0, x1), (y0, y1)))
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
