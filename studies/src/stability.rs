@@ -424,8 +424,7 @@ impl Run {
     }
 }
 
-/// Runs `method` on `sys` over `grid` from `x0` at the default tolerances (`rtol` 1e-6) with
-/// per-state `atol`, fixed-step methods at their default step (the output interval), and
+/// Runs `method` on `sys` over `grid` from `x0` at `rtol` with per-state `atol`, fixed-step methods at their default step (the output interval), and
 /// compares the outputs with `reference_outputs`. Cheap runs are repeated (up to 5 times,
 /// about 0.2 s) and the least wall time kept.
 pub fn run_method<S: System + ?Sized>(
@@ -433,6 +432,7 @@ pub fn run_method<S: System + ?Sized>(
     method: Method,
     x0: &[f64],
     grid: &Grid,
+    rtol: f64,
     atol: &[f64],
     reference_outputs: &[Vec<f64>],
 ) -> Run {
@@ -440,6 +440,7 @@ pub fn run_method<S: System + ?Sized>(
     let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
     let mut iwork = vec![0usize; method.index_workspace_len(n)];
     let opts = Options {
+        rtol,
         atol_per_state: Some(atol),
         ..Options::DEFAULT
     };
@@ -473,13 +474,13 @@ pub fn run_method<S: System + ?Sized>(
     }
 }
 
-/// The default per-state absolute tolerances for `rtol` 1e-6 ([`scaled_atol`]).
-pub fn default_atol<S: System + ?Sized>(sys: &S, x0: &[f64], grid: &Grid) -> Vec<f64> {
+/// The default per-state absolute tolerances for `rtol` ([`scaled_atol`]).
+pub fn default_atol<S: System + ?Sized>(sys: &S, x0: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
     let n = sys.n_states();
     let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
     let mut iwork = vec![0usize; scaled_atol_index_workspace_len(n)];
     let mut atol = vec![0.0; n];
-    scaled_atol(sys, x0, &[], grid, Options::DEFAULT.rtol, &mut work, &mut iwork, &mut atol);
+    scaled_atol(sys, x0, &[], grid, rtol, &mut work, &mut iwork, &mut atol);
     atol
 }
 

@@ -55,6 +55,8 @@ struct SceneResult {
     slowest_left: f64,
     limits: Vec<Limit>,
     runs: Vec<Run>,
+    /// Reruns of silently wrong adaptive methods at tighter `rtol`.
+    sweeps: Vec<(Method, Vec<(f64, Run)>)>,
 }
 
 /// Step limits of one explicit method.
@@ -160,11 +162,26 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
         });
     }
 
-    let atol = default_atol(twin, &x0, &grid);
-    let runs = Method::ALL
+    let rtol = Options::DEFAULT.rtol;
+    let atol = default_atol(twin, &x0, &grid, rtol);
+    let runs: Vec<Run> = Method::ALL
         .iter()
-        .map(|&m| run_method(twin, m, &x0, &grid, &atol, &ref_out))
+        .map(|&m| run_method(twin, m, &x0, &grid, rtol, &atol, &ref_out))
         .collect();
+    // Adaptive methods that were silently off: do tighter tolerances cure it?
+    let mut sweeps = Vec::new();
+    for run in &runs {
+        if run.silent_failure(SILENT_TOL) && run.method.is_adaptive() {
+            let tighter = [1e-7, 1e-8, 1e-9]
+                .iter()
+                .map(|&rt| {
+                    let atol = default_atol(twin, &x0, &grid, rt);
+                    (rt, run_method(twin, run.method, &x0, &grid, rt, &atol, &ref_out))
+                })
+                .collect();
+            sweeps.push((run.method, tighter));
+        }
+    }
     let label = if file.contains("scaling") {
         format!("12x4/{scene_name}")
     } else {
@@ -181,6 +198,7 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
         slowest_left,
         limits,
         runs,
+        sweeps,
     })
 }
 
@@ -392,6 +410,140 @@ fn tables(results: &[SceneResult]) -> String {
     if !any {
         let _ = writeln!(w, "| none | | | | | | | | |");
     }
+
+    let _ = writeln!(w, "\n### Adaptive methods at tighter tolerances\n");
+    let _ = writeln!(
+        w,
+        "Each silently wrong adaptive run again at rtol 1e-7, 1e-8 and 1e-9 (atol rescaled by \
+         `scaled_atol`): an error that falls with the tolerance is the global error of a local \
+         error control accumulating over many steps, not a broken step.\n"
+    );
+    let _ = writeln!(w, "| scene | method | rtol | result | error | worst output | steps |");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let mut swept = false;
+    for r in results {
+        for (m, rows) in &r.sweeps {
+            let base = r.runs.iter().find(|run| run.method == *m).expect("ran");
+            for (rt, run) in std::iter::once((Options::DEFAULT.rtol, base)).chain(rows.iter().map(|(a, b)| (*a, b))) {
+                swept = true;
+                let (res, steps) = match &run.result {
+                    Ok(st) => ("Ok".to_string(), (st.accepted + st.rejected).to_string()),
+                    Err(e) => (error_name(e), "—".into()),
+                };
+                let _ = writeln!(
+                    w,
+                    "| {} | {} | {} | {} | {} | {} | {} |",
+                    r.label,
+                    m,
+                    g(rt),
+                    res,
+                    g(run.error.worst),
+                    run.error.output,
+                    steps
+                );
+            }
+        }
+    }
+    if !swept {
+        let _ = writeln!(w, "| none | | | | | | |");
+    }
+    s
+}
+
+/// The study's findings, in words around figures taken from the results.
+fn findings(results: &[SceneResult]) -> String {
+    let mut s = String::from("## Findings\n\n");
+    let w = &mut s;
+    let mut adaptive = Vec::new();
+    let mut blown = Vec::new();
+    for r in results {
+        for run in &r.runs {
+            if !run.silent_failure(SILENT_TOL) {
+                continue;
+            }
+            if run.method.is_adaptive() || run.method == Method::Exact {
+                adaptive.push(format!(
+                    "{} on `{}` ({} off by {})",
+                    run.method,
+                    r.label,
+                    run.error.output,
+                    g(run.error.worst)
+                ));
+            } else if run.method.stability_limit().is_some() && !(run.error.worst <= 1.0) {
+                blown.push(format!("{} on `{}`", run.method, r.label));
+            }
+        }
+    }
+    let _ = writeln!(
+        w,
+        "- Adaptive methods (and `exact`) that returned `Ok` more than 1e-3 off the reference: {}. \
+         See the tolerance table in §6 for whether a tighter rtol cures each.",
+        if adaptive.is_empty() { "none".to_string() } else { adaptive.join("; ") }
+    );
+    let _ = writeln!(
+        w,
+        "- Explicit fixed-step runs past their stability limit that returned `Ok` with a \
+         blown-up but still finite state (the integrators only flag non-finite states): {}.",
+        if blown.is_empty() { "none".to_string() } else { blown.join("; ") }
+    );
+    let exact_worst = results
+        .iter()
+        .filter_map(|r| r.runs.iter().find(|run| run.method == Method::Exact))
+        .fold(0.0f64, |m, run| m.max(run.error.worst));
+    let ref_worst = results.iter().fold(0.0f64, |m, r| m.max(r.reference_check));
+    let _ = writeln!(
+        w,
+        "- `exact` agrees with the matrix-exponential reference to {} at worst; the reference \
+         agrees with itself at half the interval to {}.",
+        g(exact_worst),
+        g(ref_worst)
+    );
+    let worst_bound = results
+        .iter()
+        .filter_map(|r| r.gershgorin.map(|b| (b / r.spectrum.rho, &r.label)))
+        .fold((0.0f64, String::new()), |m, (q, l)| if q > m.0 { (q, l.clone()) } else { m });
+    let least_bound = results
+        .iter()
+        .filter_map(|r| r.gershgorin.map(|b| b / r.spectrum.rho))
+        .fold(f64::INFINITY, f64::min);
+    let _ = writeln!(
+        w,
+        "- The Gershgorin bound over the spectral radius is at least {:.4} on every scene; it \
+         overestimates the radius by up to {} (`{}`): rows of `A` mix stiffness (N/m) and inverse mass (1/kg), so when `E / m` is \
+         large the bound grows like `K` while the radius grows like `sqrt(K / m)`; a step limit \
+         taken from the bound is safe but can be that much too small.",
+        least_bound,
+        g(worst_bound.0),
+        worst_bound.1
+    );
+    let mut dopri = (f64::INFINITY, String::new());
+    let mut rk4 = (0.0f64, 1.0f64);
+    for r in results {
+        for l in &r.limits {
+            if let Some(sp) = l.spectral {
+                if l.method == Method::Dopri5 && sp / l.over_rho < dopri.0 {
+                    dopri = (sp / l.over_rho, r.label.clone());
+                }
+            }
+            if let (Some(o), Some(sp)) = (l.observed, l.spectral) {
+                let q = o / sp;
+                rk4 = (rk4.0.max(q), rk4.1.min(q));
+            }
+        }
+    }
+    let _ = writeln!(
+        w,
+        "- Bisection confirms the limits computed from the spectrum and the stability \
+         polynomials: observed / predicted lies in [{:.4}, {:.4}]. `stability_limit / rho` \
+         holds on the negative real axis (damped, overdamped scenes) but not for dopri5 near \
+         the imaginary axis: its true limit is {:.3} of `3.3 / rho` on `{}` (there dopri5 is stable \
+         only up to |h lambda| = {:.3}).",
+        rk4.1,
+        rk4.0,
+        dopri.0,
+        dopri.1,
+        dopri.0 * Method::Dopri5.stability_limit().unwrap_or(0.0)
+    );
     s
 }
 
@@ -471,7 +623,7 @@ fn main() -> ExitCode {
         }
     }
     let body = tables(&results);
-    println!("{body}");
+    println!("{}\n{body}", findings(&results));
     let figs = match figures(&root, &results) {
         Ok(f) => f,
         Err(e) => {
@@ -489,6 +641,7 @@ fn main() -> ExitCode {
         start.elapsed().as_secs_f64()
     );
     let _ = writeln!(doc, "{INTRO}");
+    let _ = writeln!(doc, "{}", findings(&results));
     let _ = writeln!(doc, "{body}");
     let _ = writeln!(doc, "\n## 7. Figures\n");
     for f in figs {
