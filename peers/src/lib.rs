@@ -13,9 +13,9 @@
 //! run-time assembly of `A` and `c` from the model text ([`Problem::assemble`]), which they
 //! receive as plain matrices.
 //!
-//! * [`generated`]: the generated `bgdsl_generated::fingertip::case1::Model` with the library's
+//! * bgdsl, module [`generated`]: the generated `bgdsl_generated::fingertip::case1::Model` with the library's
 //!   integrators, adaptive stiff methods at several tolerances and `exact`.
-//! * [`diffsol_peer`]: the `diffsol` crate's BDF, TR-BDF2 and ESDIRK34 on
+//! * diffsol, module [`diffsol_peer`]: the `diffsol` crate's BDF, TR-BDF2 and ESDIRK34 on
 //!   `dx = A x + c`, dense (nalgebra and faer) and sparse (faer), the Jacobian given as the
 //!   product `A v`.
 //! * SciPy's `solve_ivp` (Radau, BDF, LSODA) runs in Python (`peers/scipy/bench.py`) on the
