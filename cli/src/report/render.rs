@@ -263,8 +263,8 @@ fn section_range(text: &str) -> Option<(usize, usize)> {
     start.map(|s| (s, text.len()))
 }
 
-/// Writes the section into docs/PERFORMANCE.md: replaced where it is, else inserted after the
-/// title, else a new file. The file is read right before writing (others edit other sections).
+/// Writes the section into docs/PERFORMANCE.md: replaced where it is, else inserted at the top
+/// (after the title and its introduction, before the first section), else a new file. The file is read right before writing (others edit other sections).
 pub fn update_docs(doc: &Path, section: &str) -> Result<(), Failure> {
     let section = format!("{}\n", section.trim_end());
     let text = match std::fs::read_to_string(doc) {
@@ -284,28 +284,27 @@ pub fn update_docs(doc: &Path, section: &str) -> Result<(), Failure> {
     } else if text.trim().is_empty() {
         format!("# Performance\n\n{section}")
     } else {
-        // After the title line and the blank lines below it.
-        let mut at = 0;
-        let mut lines = text.split_inclusive('\n');
-        if let Some(first) = lines.next()
-            && first.starts_with("# ")
-        {
-            at = first.len();
-            for l in lines {
-                if l.trim().is_empty() {
-                    at += l.len();
-                } else {
-                    break;
-                }
+        // At the top, after the title and its introduction: before the first section.
+        let mut at = text.len();
+        let mut offset = 0;
+        for line in text.split_inclusive('\n') {
+            if line.starts_with("## ") {
+                at = offset;
+                break;
             }
+            offset += line.len();
         }
         let head = &text[..at];
-        let head_sep = if head.is_empty() || head.ends_with("\n\n") {
+        let head_sep = if head.ends_with("\n\n") {
             ""
-        } else {
+        } else if head.ends_with('\n') {
             "\n"
+        } else {
+            "\n\n"
         };
-        format!("{head}{head_sep}{section}\n{}", &text[at..])
+        let tail = &text[at..];
+        let tail_sep = if tail.is_empty() { "" } else { "\n" };
+        format!("{head}{head_sep}{section}{tail_sep}{tail}")
     };
     if new != text {
         std::fs::write(doc, new)
@@ -412,18 +411,18 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("bgsim-render-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let doc = dir.join("PERFORMANCE.md");
-        std::fs::write(&doc, "# Performance\n\n## Scaling\n\nkeep\n").unwrap();
+        std::fs::write(&doc, "# Performance\n\nIntro.\n\n## Scaling\n\nkeep\n").unwrap();
         update_docs(&doc, "## Work-precision\n\none\n").unwrap();
         let t = std::fs::read_to_string(&doc).unwrap();
         assert_eq!(
             t,
-            "# Performance\n\n## Work-precision\n\none\n\n## Scaling\n\nkeep\n"
+            "# Performance\n\nIntro.\n\n## Work-precision\n\none\n\n## Scaling\n\nkeep\n"
         );
         update_docs(&doc, "## Work-precision\n\ntwo\n").unwrap();
         let t = std::fs::read_to_string(&doc).unwrap();
         assert_eq!(
             t,
-            "# Performance\n\n## Work-precision\n\ntwo\n\n## Scaling\n\nkeep\n"
+            "# Performance\n\nIntro.\n\n## Work-precision\n\ntwo\n\n## Scaling\n\nkeep\n"
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
