@@ -75,7 +75,9 @@ impl LogLog {
             .flat_map(|s| s.points.iter())
             .map(pick)
             .filter(|v| v.is_finite() && *v > 0.0)
-            .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
         if hi > 0.0 {
             (lo / 2.0, hi * 2.0)
         } else {

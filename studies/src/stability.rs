@@ -231,7 +231,9 @@ pub fn stable_at<S: System + ?Sized>(
     let n = sys.n_states();
     let has_q = (0..n).any(|i| sys.state_kind(i) == StateKind::Displacement);
     let pick = |i: usize| !has_q || sys.state_kind(i) == StateKind::Displacement;
-    let sq = (0..n).filter(|&i| pick(i)).fold(0.0f64, |m, i| m.max(x_star[i].abs()));
+    let sq = (0..n)
+        .filter(|&i| pick(i))
+        .fold(0.0f64, |m, i| m.max(x_star[i].abs()));
     let sq = if sq > 0.0 { sq } else { 1.0 };
     let mut rng = Xorshift(0x9E37_79B9_7F4A_7C15);
     let mut x: Vec<f64> = (0..n)
@@ -252,9 +254,20 @@ pub fn stable_at<S: System + ?Sized>(
         ..Options::DEFAULT
     };
     let mut grew = false;
-    let r = integrate(sys, method, &mut x, &[], &grid, &opts, work, &mut [], |_, xs| {
-        grew |= !(dev(xs) <= 1e12 * e0);
-    });
+    let r = integrate(
+        sys,
+        method,
+        &mut x,
+        &[],
+        &grid,
+        &opts,
+        work,
+        &mut [],
+        |_, xs| {
+            // NaN counts as growth.
+            grew |= dev(xs).partial_cmp(&(1e12 * e0)) != Some(core::cmp::Ordering::Less);
+        },
+    );
     r.is_ok() && !grew
 }
 
@@ -295,7 +308,14 @@ pub struct Reference {
 
 impl Reference {
     /// Steps the exact map `exp([[A, c], [0, 0]] dt / sub)` `sub` times per output interval.
-    pub fn new(a: &DMatrix<f64>, c: &DVector<f64>, x0: &[f64], dt: f64, n: usize, sub: usize) -> Self {
+    pub fn new(
+        a: &DMatrix<f64>,
+        c: &DVector<f64>,
+        x0: &[f64],
+        dt: f64,
+        n: usize,
+        sub: usize,
+    ) -> Self {
         let m = a.nrows();
         let mut aug = DMatrix::zeros(m + 1, m + 1);
         aug.view_mut((0, 0), (m, m)).copy_from(a);
@@ -420,7 +440,7 @@ pub struct Run {
 impl Run {
     /// Finished without an error but off the reference by more than `tol`.
     pub fn silent_failure(&self, tol: f64) -> bool {
-        self.result.is_ok() && !(self.error.worst <= tol)
+        self.result.is_ok() && self.error.worst.partial_cmp(&tol) != Some(core::cmp::Ordering::Less)
     }
 }
 
@@ -451,9 +471,17 @@ pub fn run_method<S: System + ?Sized>(
         let mut x = x0.to_vec();
         let mut states: Vec<Vec<f64>> = Vec::with_capacity(grid.n + 1);
         let t = Instant::now();
-        let result = integrate(sys, method, &mut x, &[], grid, &opts, &mut work, &mut iwork, |_, xs| {
-            states.push(xs.to_vec())
-        });
+        let result = integrate(
+            sys,
+            method,
+            &mut x,
+            &[],
+            grid,
+            &opts,
+            &mut work,
+            &mut iwork,
+            |_, xs| states.push(xs.to_vec()),
+        );
         let s = t.elapsed().as_secs_f64();
         seconds = seconds.min(s);
         total += s;

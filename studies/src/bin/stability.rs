@@ -10,8 +10,7 @@ use bgdsl_runtime::{LinearScene, RuntimeModel};
 use bgdsl_studies::plot::{LogLog, Series};
 use bgdsl_studies::stability::{
     Reference, Run, Spectrum, default_atol, observed_step_limit, output_groups, outputs_of,
-    relative_error,
-    run_method, spectral_step_limit,
+    relative_error, run_method, spectral_step_limit,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -34,13 +33,41 @@ const SCENES: &[(&str, &str, &str)] = &[
     ("models/stability.bg", "m_1em6", "m = 1e-6"),
     ("models/stability.bg", "m_1", "m = 1"),
     ("models/stability.bg", "case1", "load 0.01 N (case1)"),
-    ("models/stability.bg", "case1_x100", "load 1 N (100 x case1)"),
-    ("models/stability.bg", "base_x100", "load 0.1 N (100 x base)"),
-    ("models/stability_strain.bg", "nu_0p3", "plane strain, nu = 0.3"),
-    ("models/stability_strain.bg", "nu_0p49", "plane strain, nu = 0.49"),
-    ("models/stability_strain.bg", "nu_0p499", "plane strain, nu = 0.499"),
-    ("models/stability_strain.bg", "nu_0p4999", "plane strain, nu = 0.4999"),
-    ("models/scaling/fingertip_12x4.bg", "case1", "mesh 12 x 4 (case1)"),
+    (
+        "models/stability.bg",
+        "case1_x100",
+        "load 1 N (100 x case1)",
+    ),
+    (
+        "models/stability.bg",
+        "base_x100",
+        "load 0.1 N (100 x base)",
+    ),
+    (
+        "models/stability_strain.bg",
+        "nu_0p3",
+        "plane strain, nu = 0.3",
+    ),
+    (
+        "models/stability_strain.bg",
+        "nu_0p49",
+        "plane strain, nu = 0.49",
+    ),
+    (
+        "models/stability_strain.bg",
+        "nu_0p499",
+        "plane strain, nu = 0.499",
+    ),
+    (
+        "models/stability_strain.bg",
+        "nu_0p4999",
+        "plane strain, nu = 0.4999",
+    ),
+    (
+        "models/scaling/fingertip_12x4.bg",
+        "case1",
+        "mesh 12 x 4 (case1)",
+    ),
 ];
 
 /// Everything the study finds for one scene.
@@ -97,13 +124,19 @@ fn error_name(e: &Error) -> String {
     }
 }
 
-fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Result<SceneResult, String> {
+fn study(
+    root: &Path,
+    file: &str,
+    scene_name: &str,
+    varied: &'static str,
+) -> Result<SceneResult, String> {
     let model = RuntimeModel::load(&root.join(file)).map_err(|e| e.to_string())?;
     let scene = model
         .scene(scene_name)
         .ok_or_else(|| format!("{file}: no scene `{scene_name}`"))?;
     let horizon = scene.horizon().unwrap_or(10.0);
-    let lin = LinearScene::dense(scene).ok_or_else(|| format!("{file}:{scene_name}: not linear"))?;
+    let lin =
+        LinearScene::dense(scene).ok_or_else(|| format!("{file}:{scene_name}: not linear"))?;
     let twin = lin.scene();
     let n = twin.n_states();
     let kinds: Vec<_> = (0..n).map(|i| twin.state_kind(i)).collect();
@@ -115,7 +148,12 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
     let grid = Grid::up_to(0.0, horizon, 0.1);
     let mut x0 = vec![0.0; n];
     twin.initial_state(&mut x0);
-    let to_vecs = |r: &Reference| r.states.iter().map(|x| x.as_slice().to_vec()).collect::<Vec<_>>();
+    let to_vecs = |r: &Reference| {
+        r.states
+            .iter()
+            .map(|x| x.as_slice().to_vec())
+            .collect::<Vec<_>>()
+    };
     let reference = Reference::new(&a, &c, &x0, grid.dt, grid.n, 1);
     let ref_states = to_vecs(&reference);
     let ref_out = outputs_of(twin, &grid, &ref_states);
@@ -134,7 +172,7 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
         .to_vec();
     let slowest_left = (-spectrum.min_re * horizon).exp();
     let static_check = (slowest_left < 1e-6).then(|| {
-        let fin = outputs_of(twin, &grid, &[x_star.clone()]);
+        let fin = outputs_of(twin, &grid, std::slice::from_ref(&x_star));
         let last = vec![ref_out.last().cloned().unwrap_or_default()];
         relative_error(&groups, &last, &fin).worst
     });
@@ -148,9 +186,12 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
         let cst = method.stability_limit().expect("explicit");
         let spectral = spectral_step_limit(method, &spectrum);
         let observed = match method {
-            Method::Rk4 | Method::Verlet => {
-                observed_step_limit(&lin, method, &x_star, spectral.unwrap_or(cst / spectrum.rho))
-            }
+            Method::Rk4 | Method::Verlet => observed_step_limit(
+                &lin,
+                method,
+                &x_star,
+                spectral.unwrap_or(cst / spectrum.rho),
+            ),
             _ => None,
         };
         limits.push(Limit {
@@ -176,7 +217,10 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
                 .iter()
                 .map(|&rt| {
                     let atol = default_atol(twin, &x0, &grid, rt);
-                    (rt, run_method(twin, run.method, &x0, &grid, rt, &atol, &ref_out))
+                    (
+                        rt,
+                        run_method(twin, run.method, &x0, &grid, rt, &atol, &ref_out),
+                    )
                 })
                 .collect();
             sweeps.push((run.method, tighter));
@@ -204,7 +248,9 @@ fn study(root: &Path, file: &str, scene_name: &str, varied: &'static str) -> Res
 
 /// Today's date (UTC) as YYYY-MM-DD, from the days since 1970 (Hinnant's civil_from_days).
 fn today() -> String {
-    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
     let z = (secs / 86_400) as i64 + 719_468;
     let era = z.div_euclid(146_097);
     let doe = z - era * 146_097;
@@ -251,7 +297,11 @@ fn tables(results: &[SceneResult]) -> String {
             g(sp.stiffness_ratio()),
             opt(r.gershgorin),
             opt(r.gershgorin.map(|b| b / sp.rho)),
-            if sp.structural { g((sp.schur_rho - sp.rho).abs() / sp.rho) } else { "(Schur)".into() },
+            if sp.structural {
+                g((sp.schur_rho - sp.rho).abs() / sp.rho)
+            } else {
+                "(Schur)".into()
+            },
         );
     }
 
@@ -348,7 +398,10 @@ fn tables(results: &[SceneResult]) -> String {
          factorizations and the least wall time of up to 5 repeats (ms; one shared machine, \
          read as ratios).\n"
     );
-    let _ = writeln!(w, "| scene | method | error | worst output | error at T | steps | f-evals | J-evals | LUs | ms |");
+    let _ = writeln!(
+        w,
+        "| scene | method | error | worst output | error at T | steps | f-evals | J-evals | LUs | ms |"
+    );
     let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         for run in &r.runs {
@@ -379,7 +432,10 @@ fn tables(results: &[SceneResult]) -> String {
          method (or `exact`) here is a bug.\n"
     );
     let mut any = false;
-    let _ = writeln!(w, "| scene | method | kind | error | worst output | error at T | error / rtol | samples | steps |");
+    let _ = writeln!(
+        w,
+        "| scene | method | kind | error | worst output | error at T | error / rtol | samples | steps |"
+    );
     let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
     for r in results {
         for run in &r.runs {
@@ -418,13 +474,18 @@ fn tables(results: &[SceneResult]) -> String {
          `scaled_atol`): an error that falls with the tolerance is the global error of a local \
          error control accumulating over many steps, not a broken step.\n"
     );
-    let _ = writeln!(w, "| scene | method | rtol | result | error | worst output | steps |");
+    let _ = writeln!(
+        w,
+        "| scene | method | rtol | result | error | worst output | steps |"
+    );
     let _ = writeln!(w, "|---|---|---|---|---|---|---|");
     let mut swept = false;
     for r in results {
         for (m, rows) in &r.sweeps {
             let base = r.runs.iter().find(|run| run.method == *m).expect("ran");
-            for (rt, run) in std::iter::once((Options::DEFAULT.rtol, base)).chain(rows.iter().map(|(a, b)| (*a, b))) {
+            for (rt, run) in std::iter::once((Options::DEFAULT.rtol, base))
+                .chain(rows.iter().map(|(a, b)| (*a, b)))
+            {
                 swept = true;
                 let (res, steps) = match &run.result {
                     Ok(st) => ("Ok".to_string(), (st.accepted + st.rejected).to_string()),
@@ -469,7 +530,7 @@ fn findings(results: &[SceneResult]) -> String {
                     run.error.output,
                     g(run.error.worst)
                 ));
-            } else if run.method.stability_limit().is_some() && !(run.error.worst <= 1.0) {
+            } else if run.method.stability_limit().is_some() && run.error.worst > 1.0 {
                 blown.push(format!("{} on `{}`", run.method, r.label));
             }
         }
@@ -478,13 +539,21 @@ fn findings(results: &[SceneResult]) -> String {
         w,
         "- Adaptive methods (and `exact`) that returned `Ok` more than 1e-3 off the reference: {}. \
          See the tolerance table in §6 for whether a tighter rtol cures each.",
-        if adaptive.is_empty() { "none".to_string() } else { adaptive.join("; ") }
+        if adaptive.is_empty() {
+            "none".to_string()
+        } else {
+            adaptive.join("; ")
+        }
     );
     let _ = writeln!(
         w,
         "- Explicit fixed-step runs past their stability limit that returned `Ok` with a \
          blown-up but still finite state (the integrators only flag non-finite states): {}.",
-        if blown.is_empty() { "none".to_string() } else { blown.join("; ") }
+        if blown.is_empty() {
+            "none".to_string()
+        } else {
+            blown.join("; ")
+        }
     );
     let exact_worst = results
         .iter()
@@ -501,7 +570,9 @@ fn findings(results: &[SceneResult]) -> String {
     let worst_bound = results
         .iter()
         .filter_map(|r| r.gershgorin.map(|b| (b / r.spectrum.rho, &r.label)))
-        .fold((0.0f64, String::new()), |m, (q, l)| if q > m.0 { (q, l.clone()) } else { m });
+        .fold((0.0f64, String::new()), |m, (q, l)| {
+            if q > m.0 { (q, l.clone()) } else { m }
+        });
     let least_bound = results
         .iter()
         .filter_map(|r| r.gershgorin.map(|b| b / r.spectrum.rho))
@@ -520,10 +591,11 @@ fn findings(results: &[SceneResult]) -> String {
     let mut rk4 = (0.0f64, 1.0f64);
     for r in results {
         for l in &r.limits {
-            if let Some(sp) = l.spectral {
-                if l.method == Method::Dopri5 && sp / l.over_rho < dopri.0 {
-                    dopri = (sp / l.over_rho, r.label.clone());
-                }
+            if let Some(sp) = l.spectral
+                && l.method == Method::Dopri5
+                && sp / l.over_rho < dopri.0
+            {
+                dopri = (sp / l.over_rho, r.label.clone());
             }
             if let (Some(o), Some(sp)) = (l.observed, l.spectral) {
                 let q = o / sp;
@@ -572,7 +644,11 @@ fn figures(root: &Path, results: &[SceneResult]) -> Result<Vec<String>, String> 
                     .map(|st| (r.spectrum.rho, (st.accepted + st.rejected) as f64))
             })
             .collect();
-        series.push(Series { label: m.name().into(), points, line: false });
+        series.push(Series {
+            label: m.name().into(),
+            points,
+            line: false,
+        });
     }
     LogLog {
         title: "Steps over 10 s against the spectral radius (successful runs)".into(),
@@ -597,8 +673,16 @@ fn figures(root: &Path, results: &[SceneResult]) -> Result<Vec<String>, String> 
         x_label: "spectral radius of A (1/s)".into(),
         y_label: "h (s)".into(),
         series: vec![
-            Series { label: "2.785 / rho".into(), points: predicted, line: true },
-            Series { label: "observed (bisection)".into(), points: observed, line: false },
+            Series {
+                label: "2.785 / rho".into(),
+                points: predicted,
+                line: true,
+            },
+            Series {
+                label: "observed (bisection)".into(),
+                points: observed,
+                line: false,
+            },
         ],
     }
     .save(&dir.join("stability_rk4_limit"))?;
