@@ -429,7 +429,7 @@ fn tables(results: &[SceneResult]) -> String {
         w,
         "Runs that returned `Ok` with a worst relative output error above 1e-3. Fixed-step \
          methods have no error control, so a coarse step is the caller's choice; an adaptive \
-         method (or `exact`) here is a bug.\n"
+         method (or `exact`) here missed its tolerance without saying so.\n"
     );
     let mut any = false;
     let _ = writeln!(
@@ -442,7 +442,7 @@ fn tables(results: &[SceneResult]) -> String {
             if run.silent_failure(SILENT_TOL) {
                 any = true;
                 let kind = if run.method.is_adaptive() || run.method == Method::Exact {
-                    "**adaptive/exact: bug**"
+                    "**adaptive/exact: tolerance not met**"
                 } else {
                     "fixed step, no error control"
                 };
