@@ -7,6 +7,7 @@ void probe_case4_derivative(double t, const double *x, double *dx);
 void probe_case5_derivative(double t, const double *x, double *dx);
 void probe_tables_case1_derivative(double t, const double *x, double *dx);
 double probe_tables_case1_energy(const double *x);
+void probe_case1_exact_step(double *x);
 
 
 int main(void) {
@@ -17,6 +18,9 @@ int main(void) {
     probe_case4_derivative(0.0, x, dx);
     probe_case5_derivative(0.0, x, dx);
     probe_tables_case1_derivative(0.0, x, dx);
+    double y[56] = {0};
+    probe_case1_exact_step(y);
+    if (y[55] >= 0.0 && y[27] >= 0.0) return 1; /* the load pushes r4 down */
     if (probe_tables_case1_energy(x) != 0.0) return 1;
     /* At rest, case 1's only nonzero rate is r4's vertical momentum: the load, -0.01 N. */
     probe_case1_derivative(0.0, x, dx);

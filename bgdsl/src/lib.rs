@@ -39,4 +39,4 @@ pub mod integrate;
 pub mod math;
 pub mod system;
 
-pub use system::{StateKind, System};
+pub use system::{ExactMap, StateKind, System};

@@ -88,6 +88,25 @@ pub trait System {
     fn spectral_radius_bound(&self) -> Option<f64> {
         None
     }
+    /// For a linear, autonomous scene with a declared output step: its zero-order-hold step
+    /// map computed at compile time, so the `exact` method needs no matrix exponential.
+    fn exact_map(&self) -> Option<ExactMap<'_>> {
+        None
+    }
+}
+
+/// The step map `x(t + h) = Phi x(t) + Gamma_u u + gamma` of a linear, autonomous scene with
+/// inputs held over the step (zero-order hold).
+#[derive(Clone, Copy, Debug)]
+pub struct ExactMap<'a> {
+    /// The step `h` the map is for.
+    pub h: f64,
+    /// `Phi = e^{A h}`, row-major, `n * n`.
+    pub phi: &'a [f64],
+    /// `gamma = (integral_0^h e^{A s} ds) c`, `n`.
+    pub gamma: &'a [f64],
+    /// `Gamma_u = (integral_0^h e^{A s} ds) B`, row-major, `n * nu`.
+    pub gamma_u: &'a [f64],
 }
 
 /// Views a slice as a fixed-size array: the bridge from [`System`]'s slices to a generated

@@ -74,6 +74,39 @@ pub mod mass_spring_damper {
         pub const A: [[f64; N]; N] = [[-1.5f64, -50f64], [0.5f64, 0f64]];
         /// The constant input matrix.
         pub const B: [[f64; NU]; N] = [[], []];
+        /// The output step the exact step map is for (the scene's `sample`).
+        pub const EXACT_STEP: f64 = 0.01f64;
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
+        pub const PHI: [[f64; N]; N] = [
+            [0.9838746276340142f64, -0.49606192790235304f64],
+            [0.004960619279023529f64, 0.998756485471085f64],
+        ];
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
+        pub const GAMMA_U: [[f64; NU]; N] = [[], []];
+        /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
+        pub const GAMMA: [f64; N] = [
+            0.009921238558047059f64,
+            0.000024870290578300104f64,
+        ];
+        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
+        #[inline]
+        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+            let x0 = *x;
+            for ((xi, (prow, grow)), g) in x
+                .iter_mut()
+                .zip(PHI.iter().zip(GAMMA_U.iter()))
+                .zip(GAMMA.iter())
+            {
+                let mut acc = *g;
+                for (p, xj) in prow.iter().zip(x0.iter()) {
+                    acc += p * xj;
+                }
+                for (gu, uk) in grow.iter().zip(u.iter()) {
+                    acc += gu * uk;
+                }
+                *xi = acc;
+            }
+        }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
@@ -177,6 +210,14 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+                ::core::option::Option::Some(::bgdsl::ExactMap {
+                    h: EXACT_STEP,
+                    phi: PHI.as_flattened(),
+                    gamma: &GAMMA,
+                    gamma_u: GAMMA_U.as_flattened(),
+                })
+            }
         }
     }
     /// Scene `undamped` of model `mass_spring_damper`: 2 states, 0 inputs, 7 outputs.
@@ -233,6 +274,36 @@ pub mod mass_spring_damper {
         pub const A: [[f64; N]; N] = [[0f64, -50f64], [0.5f64, 0f64]];
         /// The constant input matrix.
         pub const B: [[f64; NU]; N] = [[], []];
+        /// The output step the exact step map is for (the scene's `sample`).
+        pub const EXACT_STEP: f64 = 0.01f64;
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
+        pub const PHI: [[f64; N]; N] = [
+            [0.9987502603949663f64, -0.49979169270678325f64],
+            [0.004997916927067833f64, 0.9987502603949663f64],
+        ];
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
+        pub const GAMMA_U: [[f64; NU]; N] = [[], []];
+        /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
+        pub const GAMMA: [f64; N] = [0f64, 0f64];
+        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
+        #[inline]
+        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+            let x0 = *x;
+            for ((xi, (prow, grow)), g) in x
+                .iter_mut()
+                .zip(PHI.iter().zip(GAMMA_U.iter()))
+                .zip(GAMMA.iter())
+            {
+                let mut acc = *g;
+                for (p, xj) in prow.iter().zip(x0.iter()) {
+                    acc += p * xj;
+                }
+                for (gu, uk) in grow.iter().zip(u.iter()) {
+                    acc += gu * uk;
+                }
+                *xi = acc;
+            }
+        }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
@@ -333,6 +404,14 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+                ::core::option::Option::Some(::bgdsl::ExactMap {
+                    h: EXACT_STEP,
+                    phi: PHI.as_flattened(),
+                    gamma: &GAMMA,
+                    gamma_u: GAMMA_U.as_flattened(),
+                })
+            }
         }
     }
     /// Scene `driven` of model `mass_spring_damper`: 2 states, 1 inputs, 7 outputs.
@@ -389,6 +468,39 @@ pub mod mass_spring_damper {
         pub const A: [[f64; N]; N] = [[-1.5f64, -50f64], [0.5f64, 0f64]];
         /// The constant input matrix.
         pub const B: [[f64; NU]; N] = [[1f64], [0f64]];
+        /// The output step the exact step map is for (the scene's `sample`).
+        pub const EXACT_STEP: f64 = 0.01f64;
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
+        pub const PHI: [[f64; N]; N] = [
+            [0.9838746276340142f64, -0.49606192790235304f64],
+            [0.004960619279023529f64, 0.998756485471085f64],
+        ];
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
+        pub const GAMMA_U: [[f64; NU]; N] = [
+            [0.009921238558047059f64],
+            [0.000024870290578300104f64],
+        ];
+        /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
+        pub const GAMMA: [f64; N] = [0f64, 0f64];
+        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
+        #[inline]
+        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+            let x0 = *x;
+            for ((xi, (prow, grow)), g) in x
+                .iter_mut()
+                .zip(PHI.iter().zip(GAMMA_U.iter()))
+                .zip(GAMMA.iter())
+            {
+                let mut acc = *g;
+                for (p, xj) in prow.iter().zip(x0.iter()) {
+                    acc += p * xj;
+                }
+                for (gu, uk) in grow.iter().zip(u.iter()) {
+                    acc += gu * uk;
+                }
+                *xi = acc;
+            }
+        }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
@@ -492,6 +604,14 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+                ::core::option::Option::Some(::bgdsl::ExactMap {
+                    h: EXACT_STEP,
+                    phi: PHI.as_flattened(),
+                    gamma: &GAMMA,
+                    gamma_u: GAMMA_U.as_flattened(),
+                })
+            }
         }
     }
     /// Scene `heavy` of model `mass_spring_damper`: 2 states, 0 inputs, 7 outputs.
@@ -548,6 +668,39 @@ pub mod mass_spring_damper {
         pub const A: [[f64; N]; N] = [[-0.75f64, -80f64], [0.25f64, 0f64]];
         /// The constant input matrix.
         pub const B: [[f64; NU]; N] = [[], []];
+        /// The output step the exact step map is for (the scene's `sample`).
+        pub const EXACT_STEP: f64 = 0.01f64;
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
+        pub const PHI: [[f64; N]; N] = [
+            [0.9915332066921947f64, -0.7967418436112612f64],
+            [0.0024898182612851914f64, 0.9990026614760502f64],
+        ];
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
+        pub const GAMMA_U: [[f64; NU]; N] = [[], []];
+        /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
+        pub const GAMMA: [f64; N] = [
+            0.009959273045140767f64,
+            0.000012466731549372112f64,
+        ];
+        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
+        #[inline]
+        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+            let x0 = *x;
+            for ((xi, (prow, grow)), g) in x
+                .iter_mut()
+                .zip(PHI.iter().zip(GAMMA_U.iter()))
+                .zip(GAMMA.iter())
+            {
+                let mut acc = *g;
+                for (p, xj) in prow.iter().zip(x0.iter()) {
+                    acc += p * xj;
+                }
+                for (gu, uk) in grow.iter().zip(u.iter()) {
+                    acc += gu * uk;
+                }
+                *xi = acc;
+            }
+        }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
@@ -650,6 +803,14 @@ pub mod mass_spring_damper {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+                ::core::option::Option::Some(::bgdsl::ExactMap {
+                    h: EXACT_STEP,
+                    phi: PHI.as_flattened(),
+                    gamma: &GAMMA,
+                    gamma_u: GAMMA_U.as_flattened(),
+                })
             }
         }
     }

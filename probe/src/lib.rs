@@ -42,6 +42,16 @@ pub unsafe extern "C" fn probe_tables_case1_derivative(t: f64, x: *const [f64; 5
     bgdsl_generated::tables::fingertip::case1::derivative(t, x, &[], dx);
 }
 
+/// The compile-time exact step (`x <- Phi x + gamma`).
+///
+/// # Safety
+/// `x` points to 56 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_case1_exact_step(x: *mut [f64; 56]) {
+    let x = unsafe { &mut *x };
+    fingertip::case1::exact_step(x, &[]);
+}
+
 /// The table-form energy loop.
 ///
 /// # Safety

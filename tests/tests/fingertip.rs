@@ -358,3 +358,31 @@ fn checked_in_simulators_equal_the_macro_output() {
         assert_eq!(a, b);
     }
 }
+
+#[test]
+fn compile_time_step_map_equals_the_run_time_exponential() {
+    let model = twin();
+    for name in ["case1", "case3_undamped", "case5"] {
+        let g = generated(name);
+        let map = g.exact_map().expect("a linear scene with `sample` carries its step map");
+        assert_eq!(map.h, 0.1);
+        // The twin has no compiled map: its `exact` computes e^{A h} at run time.
+        let t = model.scene(name).unwrap();
+        assert!(t.exact_map().is_none());
+        let run = |sys: &dyn System| {
+            let n = sys.n_states();
+            let mut x = vec![0.0; n];
+            sys.initial_state(&mut x);
+            let m = Method::Exact;
+            let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz())];
+            let mut iwork = vec![0; m.index_workspace_len(n)];
+            let mut out = Vec::new();
+            let stats = integrate(sys, m, &mut x, &[], &Grid::new(0.0, 0.1, 100), &Options::default(), &mut work, &mut iwork, |_, x| out.extend_from_slice(x)).unwrap();
+            (out, stats.lu_decomps)
+        };
+        let ((a, lu_a), (b, lu_b)) = (run(g), run(&t));
+        assert_eq!(lu_a, 0, "{name}: the compiled map needs no factorization");
+        assert!(lu_b > 0);
+        assert!(rel_err(&a, &b) <= 1e-12, "{name}: {}", rel_err(&a, &b));
+    }
+}

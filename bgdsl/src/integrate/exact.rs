@@ -358,7 +358,18 @@ impl<'w> Exact<'w> {
         let gamma = work.take(n);
         let tmp = work.take(n);
         let rest = work.take(system_workspace_len(n, cx.sys.jacobian_nnz()));
-        discretize_counted(cx, h, phi, gamma, rest, iwork)?;
+        // A step map the compiler computed for this very step saves the matrix exponential.
+        let nu = cx.u.len();
+        match cx.sys.exact_map() {
+            Some(map) if (map.h - h).abs() <= 1e-12 * h && map.phi.len() == n * n && map.gamma.len() == n && map.gamma_u.len() == n * nu => {
+                phi.copy_from_slice(map.phi);
+                for i in 0..n {
+                    let row = &map.gamma_u[i * nu..(i + 1) * nu];
+                    gamma[i] = map.gamma[i] + row.iter().zip(cx.u).map(|(g, u)| g * u).sum::<f64>();
+                }
+            }
+            _ => discretize_counted(cx, h, phi, gamma, rest, iwork)?,
+        }
         Ok(Exact { phi, gamma, tmp, h })
     }
 }

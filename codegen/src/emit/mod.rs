@@ -10,6 +10,7 @@ use crate::equations::{SceneEquations, StateKind};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
+mod exact;
 mod tables;
 
 /// Arithmetic operations of one function, counted from the emitted code (an FMA counts 2).
@@ -168,6 +169,7 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
         None => body(&s.dag, &jac_roots, &jac_targets),
     };
     let table_items = tables.as_ref().map(|t| t.items.clone()).unwrap_or_default();
+    let (exact_items, exact_map) = exact::items(s).unwrap_or_default();
     let bound = s.spectral_radius_bound();
     let bound_tokens = opt(bound);
 
@@ -247,6 +249,7 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
             pub const SAMPLE: ::core::option::Option<f64> = #sample;
             #linear_items
             #table_items
+            #exact_items
 
             /// The state derivative `dx = f(t, x, u)`.
             #[inline]
@@ -302,6 +305,7 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
                 fn is_linear(&self) -> bool { LINEAR }
                 fn is_autonomous(&self) -> bool { AUTONOMOUS }
                 fn spectral_radius_bound(&self) -> ::core::option::Option<f64> { SPECTRAL_RADIUS_BOUND }
+                #exact_map
             }
         }
     }
