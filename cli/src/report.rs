@@ -52,9 +52,10 @@ pub struct Config {
     pub budget: Duration,
     pub min_runs: usize,
     pub max_runs: usize,
-    /// When a run on either engine takes longer than this, the sweep of its method stops
-    /// after that parameter (the report has to fit in a few minutes).
-    pub slow_run: Duration,
+    /// An adaptive method's sweep stops after the first parameter whose run takes more steps
+    /// (accepted and rejected) than this: the report has to fit in a few minutes, and a rule
+    /// on work rather than on time keeps the rows the same from run to run (`--check`).
+    pub max_adaptive_steps: usize,
     /// Fixed-step sweeps skip steps that would take more than this many steps over the horizon.
     pub max_fixed_steps: f64,
 }
@@ -69,7 +70,7 @@ impl Config {
             budget: Duration::from_millis(50),
             min_runs: 5,
             max_runs: 1000,
-            slow_run: Duration::from_millis(400),
+            max_adaptive_steps: 4000,
             max_fixed_steps: 2.0e5,
         }
     }
@@ -83,7 +84,7 @@ impl Config {
             budget: Duration::from_millis(2),
             min_runs: 3,
             max_runs: 3,
-            slow_run: Duration::from_millis(200),
+            max_adaptive_steps: 4000,
             max_fixed_steps: 2.0e4,
         }
     }
@@ -313,7 +314,7 @@ fn measure_scene(
         let before = rows.len();
         let mut first_error = None;
         'sweep: for param in params {
-            let mut slow = false;
+            let mut slow = None;
             for (engine, sys) in [
                 (EngineKind::Generated, generated),
                 (EngineKind::Runtime, runtime),
@@ -331,7 +332,10 @@ fn measure_scene(
                             m.seconds,
                             m.runs
                         );
-                        slow |= m.single > cfg.slow_run;
+                        let steps = m.stats.accepted + m.stats.rejected;
+                        if method.is_adaptive() && steps > cfg.max_adaptive_steps {
+                            slow = Some(steps);
+                        }
                         rows.push(Row {
                             model: model_name,
                             scene,
@@ -344,14 +348,16 @@ fn measure_scene(
                             runs: m.runs,
                             stats: m.stats,
                         });
-                        if slow && engine == EngineKind::Runtime {
+                        if let Some(steps) = slow
+                            && engine == EngineKind::Runtime
+                        {
                             skips.push(Skip {
                                 method,
                                 reason: format!(
-                                    "sweep stopped after {}={:.0e}: a run takes {:.1} s",
+                                    "sweep stopped after {}={:.0e}: {steps} steps, more than {}",
                                     param.kind(),
                                     param.value(),
-                                    m.single.as_secs_f64()
+                                    cfg.max_adaptive_steps
                                 ),
                             });
                             break 'sweep;
@@ -468,7 +474,6 @@ fn parameters(
 
 struct Measured {
     seconds: f64,
-    single: Duration,
     runs: usize,
     stats: Stats,
 }
@@ -541,7 +546,6 @@ fn measure(
     Ok((
         Measured {
             seconds,
-            single,
             runs,
             stats,
         },
