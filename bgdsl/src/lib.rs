@@ -11,6 +11,8 @@
 //! # Example
 //!
 //! ```
+//! # #[cfg(feature = "macros")]
+//! # fn main() {
 //! bgdsl::model! {
 //!     model msd {
 //!         param m = 2.0;  param k = 50.0;  param c = 3.0;
@@ -29,6 +31,9 @@
 //! assert_eq!(msd::nominal::STATE_NAMES, ["mass.p", "spring.q"]);
 //! assert!((dx[0] - (1.0 - 50.0 * 0.01)).abs() < 1e-15);
 //! assert_eq!(msd::undamped::JAC_NNZ, 2, "the undamped scene has no damping term");
+//! # }
+//! # #[cfg(not(feature = "macros"))]
+//! # fn main() {}
 //! ```
 #![no_std]
 

@@ -364,7 +364,9 @@ fn compile_time_step_map_equals_the_run_time_exponential() {
     let model = twin();
     for name in ["case1", "case3_undamped", "case5"] {
         let g = generated(name);
-        let map = g.exact_map().expect("a linear scene with `sample` carries its step map");
+        let map = g
+            .exact_map()
+            .expect("a linear scene with `sample` carries its step map");
         assert_eq!(map.h, 0.1);
         // The twin has no compiled map: its `exact` computes e^{A h} at run time.
         let t = model.scene(name).unwrap();
@@ -377,7 +379,18 @@ fn compile_time_step_map_equals_the_run_time_exponential() {
             let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz())];
             let mut iwork = vec![0; m.index_workspace_len(n)];
             let mut out = Vec::new();
-            let stats = integrate(sys, m, &mut x, &[], &Grid::new(0.0, 0.1, 100), &Options::default(), &mut work, &mut iwork, |_, x| out.extend_from_slice(x)).unwrap();
+            let stats = integrate(
+                sys,
+                m,
+                &mut x,
+                &[],
+                &Grid::new(0.0, 0.1, 100),
+                &Options::default(),
+                &mut work,
+                &mut iwork,
+                |_, x| out.extend_from_slice(x),
+            )
+            .unwrap();
             (out, stats.lu_decomps)
         };
         let ((a, lu_a), (b, lu_b)) = (run(g), run(&t));
@@ -385,4 +398,47 @@ fn compile_time_step_map_equals_the_run_time_exponential() {
         assert!(lu_b > 0);
         assert!(rel_err(&a, &b) <= 1e-12, "{name}: {}", rel_err(&a, &b));
     }
+}
+
+#[test]
+fn explicit_steps_beyond_the_stability_limit_are_refused() {
+    use bgdsl::integrate::Error;
+    let run = |name: &str, method: Method, h: f64| {
+        let g = generated(name);
+        let n = g.n_states();
+        let mut x = vec![0.0; n];
+        g.initial_state(&mut x);
+        let mut work = vec![0.0; method.workspace_len(n, g.jacobian_nnz())];
+        let mut iwork = vec![0; method.index_workspace_len(n)];
+        let opts = Options {
+            h: Some(h),
+            ..Options::default()
+        };
+        integrate(
+            g,
+            method,
+            &mut x,
+            &[],
+            &Grid::new(0.0, 0.1, 10),
+            &opts,
+            &mut work,
+            &mut iwork,
+            |_, _| {},
+        )
+    };
+    // rk4: stable below 2.785 / 1000 s on the damped pad; verlet below 2 / 61.63 s undamped.
+    match run("case1", Method::Rk4, 0.01) {
+        Err(Error::UnstableStep { limit, .. }) => {
+            assert!((limit / 2.785e-3 - 1.0).abs() < 0.01, "limit {limit}")
+        }
+        other => panic!("rk4 at h = 0.01 should be refused: {other:?}"),
+    }
+    assert!(run("case1", Method::Rk4, 0.002).is_ok());
+    match run("case3_undamped", Method::Verlet, 0.1) {
+        Err(Error::UnstableStep { limit, .. }) => {
+            assert!((limit / (2.0 / 61.630) - 1.0).abs() < 0.01, "limit {limit}")
+        }
+        other => panic!("verlet at h = 0.1 should be refused: {other:?}"),
+    }
+    assert!(run("case3_undamped", Method::Verlet, 0.01).is_ok());
 }

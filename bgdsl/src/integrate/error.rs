@@ -46,6 +46,14 @@ pub enum Error {
         /// Start of the step that failed.
         t: f64,
     },
+    /// A fixed-step explicit method was asked for a step beyond its stability interval on
+    /// this (linear) system: the result would grow without bound, not approximate it.
+    UnstableStep {
+        /// The step asked for.
+        h: f64,
+        /// The largest stable step, `stability_limit / rho(J)`.
+        limit: f64,
+    },
     /// An adaptive method used up [`Options::max_steps`](super::Options::max_steps).
     MaxSteps {
         /// Time reached.
@@ -96,6 +104,11 @@ impl fmt::Display for Error {
                     "Newton iteration did not converge in the step from t = {t}"
                 )
             }
+            Error::UnstableStep { h, limit } => write!(
+                f,
+                "the step {h} is beyond the stability limit of this explicit method for this system \
+                 (stable below about {limit:.4e}); take a smaller step or a stiff method"
+            ),
             Error::MaxSteps { t, steps } => {
                 write!(f, "maximum number of steps ({steps}) reached at t = {t}")
             }

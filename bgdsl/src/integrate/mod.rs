@@ -86,6 +86,7 @@ mod implicit;
 mod linalg;
 mod radau;
 mod rosenbrock;
+mod stability;
 mod tolerance;
 mod verlet;
 
@@ -235,7 +236,7 @@ impl Method {
     pub const fn workspace_len(self, n: usize, nnz: usize) -> usize {
         // Adaptive methods also need two vectors for the initial step size estimate.
         match self {
-            Method::Rk4 => explicit::Rk4::workspace_len(n),
+            Method::Rk4 => explicit::Rk4::workspace_len(n) + stability::workspace_len(n, nnz),
             Method::Dopri5 => 2 * n + explicit::Dopri5::workspace_len(n),
             Method::Radau5 => 2 * n + radau::Radau5::workspace_len(n, nnz),
             Method::Rodas4 => {
@@ -247,7 +248,7 @@ impl Method {
             Method::Trbdf2 => 2 * n + esdirk::Esdirk::workspace_len(&esdirk::TRBDF2, n, nnz),
             Method::Esdirk34 => 2 * n + esdirk::Esdirk::workspace_len(&esdirk::ESDIRK34, n, nnz),
             Method::Trapezoid | Method::Midpoint => implicit::Implicit::workspace_len(n, nnz),
-            Method::Verlet => verlet::Verlet::workspace_len(n),
+            Method::Verlet => verlet::Verlet::workspace_len(n) + stability::workspace_len(n, nnz),
             Method::Exact => exact::Exact::workspace_len(n, nnz),
         }
     }
@@ -515,6 +516,13 @@ where
     let on = &mut on_sample;
     match method {
         Method::Rk4 => {
+            stability::check(
+                sys,
+                method,
+                h,
+                u,
+                w.take(stability::workspace_len(n, sys.jacobian_nnz())),
+            )?;
             let mut s = explicit::Rk4::new(n, &mut w);
             driver::run_fixed(&mut cx, &mut s, grid, h, x, on)?;
         }
@@ -559,6 +567,13 @@ where
         }
         Method::Verlet => {
             verlet::check(sys)?;
+            stability::check(
+                sys,
+                method,
+                h,
+                u,
+                w.take(stability::workspace_len(n, sys.jacobian_nnz())),
+            )?;
             let mut s = verlet::Verlet::new(n, &mut w);
             driver::run_fixed(&mut cx, &mut s, grid, h, x, on)?;
         }

@@ -1,0 +1,89 @@
+//! A guard for fixed-step explicit methods: on a linear system, a step beyond the method's
+//! stability interval makes the solution grow without bound while it may stay finite for a
+//! long time, which would be wrong output without an error. Before integrating, the spectral
+//! radius of the constant Jacobian is estimated by power iteration and a step with
+//! `h rho > limit` is refused.
+
+use super::{Error, Method};
+use crate::System;
+
+/// `f64` workspace the guard needs.
+pub(crate) const fn workspace_len(n: usize, nnz: usize) -> usize {
+    nnz + 2 * n
+}
+
+/// The spectral radius of `J` (given by its sparse pattern and values), by power iteration:
+/// the geometric mean of the growth factors over the second half of the iterations, which
+/// converges for complex pairs too (the factors oscillate about `|lambda|`).
+pub(crate) fn spectral_radius(
+    n: usize,
+    rows: &[usize],
+    cols: &[usize],
+    vals: &[f64],
+    v: &mut [f64],
+    w: &mut [f64],
+) -> f64 {
+    const ITERS: usize = 200;
+    // A fixed, irregular start vector, so no eigenvector is missed by symmetry.
+    for (i, x) in v.iter_mut().enumerate() {
+        let y = (i as f64) * 0.618_033_988_749_895;
+        *x = 1.0 + (y - libm::floor(y));
+    }
+    let norm = |x: &[f64]| libm::sqrt(x.iter().map(|a| a * a).sum::<f64>());
+    let nv = norm(v);
+    v.iter_mut().for_each(|x| *x /= nv);
+    let mut log_sum = 0.0;
+    let mut counted = 0usize;
+    for k in 0..ITERS {
+        w.fill(0.0);
+        for ((&r, &c), &a) in rows.iter().zip(cols).zip(vals) {
+            if r < n && c < n {
+                w[r] += a * v[c];
+            }
+        }
+        let g = norm(w);
+        if !(g > 0.0 && g.is_finite()) {
+            return if g == 0.0 { 0.0 } else { f64::INFINITY };
+        }
+        if k >= ITERS / 2 {
+            log_sum += libm::log(g);
+            counted += 1;
+        }
+        for (a, b) in v.iter_mut().zip(w.iter()) {
+            *a = b / g;
+        }
+    }
+    libm::exp(log_sum / counted as f64)
+}
+
+/// Refuses `h` for `method` when the system is linear and `h rho(J)` exceeds the method's
+/// stability interval (with a 2 % margin for the estimate).
+pub(crate) fn check<S: System + ?Sized>(
+    sys: &S,
+    method: Method,
+    h: f64,
+    u: &[f64],
+    work: &mut [f64],
+) -> Result<(), Error> {
+    let Some(limit) = method.stability_limit() else {
+        return Ok(());
+    };
+    if !sys.is_linear() {
+        return Ok(());
+    }
+    let (n, nnz) = (sys.n_states(), sys.jacobian_nnz());
+    let (vals, rest) = work.split_at_mut(nnz);
+    let (v, rest) = rest.split_at_mut(n);
+    let w = &mut rest[..n];
+    // The Jacobian of a linear system is the same everywhere: evaluate it at the origin.
+    w.fill(0.0);
+    sys.jacobian(0.0, w, u, vals);
+    let rho = spectral_radius(n, sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w);
+    if h * rho > limit * 1.02 {
+        return Err(Error::UnstableStep {
+            h,
+            limit: limit / rho,
+        });
+    }
+    Ok(())
+}
