@@ -361,7 +361,12 @@ impl<'w> Exact<'w> {
         // A step map the compiler computed for this very step saves the matrix exponential.
         let nu = cx.u.len();
         match cx.sys.exact_map() {
-            Some(map) if (map.h - h).abs() <= 1e-12 * h && map.phi.len() == n * n && map.gamma.len() == n && map.gamma_u.len() == n * nu => {
+            Some(map)
+                if (map.h - h).abs() <= 1e-12 * h
+                    && map.phi.len() == n * n
+                    && map.gamma.len() == n
+                    && map.gamma_u.len() == n * nu =>
+            {
                 phi.copy_from_slice(map.phi);
                 for i in 0..n {
                     let row = &map.gamma_u[i * nu..(i + 1) * nu];
