@@ -56,6 +56,13 @@ impl<'a, S: System + ?Sized> Ctx<'a, S> {
         );
     }
 
+    /// Evaluates the sparse Jacobian into `vals` only, for a [`super::linalg::Factorization`]
+    /// that assembles its matrix from them.
+    pub fn jacobian_values(&mut self, t: f64, x: &[f64], vals: &mut [f64]) {
+        self.stats.jac_evals += 1;
+        self.sys.jacobian(t, x, self.u, vals);
+    }
+
     /// Absolute tolerance of state `i`.
     fn atol_of(&self, i: usize) -> f64 {
         match self.atol_per_state {

@@ -1,9 +1,16 @@
-//! Small dense linear algebra on row-major slices, without allocation.
+//! Small linear algebra on slices, without allocation.
 //!
 //! The implicit methods and `exact` need an LU factorization with partial pivoting, solves and
 //! matrix products. The scenes are small (56 states for the paper's pad), so dense kernels on
-//! caller-provided slices are simpler and faster than a sparse factorization; the System's
-//! sparse Jacobian is scattered into a dense matrix once per evaluation.
+//! caller-provided slices serve `exact` and the `3n x 3n` system of `radau5`.
+//!
+//! The iteration matrices `d I - s J` of the Rosenbrock, ESDIRK and implicit methods go through
+//! a [`Factorization`] instead: bond-graph Jacobians are sparse (the pad's has 286 nonzeros in
+//! 56 x 56) and, once the states are renumbered by reverse Cuthill-McKee ([`rcm`]), banded with
+//! a bandwidth near 10. A banded LU then costs `O(n kl (kl + ku))` instead of `O(n^3)`, and
+//! assembling the matrix straight from the sparse values costs `O(nnz)` instead of `O(n^2)`.
+//! The ordering depends only on the Jacobian's pattern, so it is computed once per integration;
+//! when the band would not pay, the factorization stays dense in the System's own order.
 
 /// Writes the dense `n x n` row-major matrix with the sparse entries `(rows[k], cols[k],
 /// vals[k])`; duplicated positions add up, as in a COO matrix.
@@ -125,6 +132,420 @@ pub(crate) fn shifted(n: usize, diag: f64, scale: f64, j: &[f64], m: &mut [f64])
 /// True when every entry is finite.
 pub(crate) fn all_finite(x: &[f64]) -> bool {
     x.iter().all(|v| v.is_finite())
+}
+
+/// Marks a node the breadth-first search has not reached.
+const UNSEEN: usize = usize::MAX;
+
+/// Reverse Cuthill-McKee ordering of the symmetrised pattern of `I + J`, where `J` has the
+/// structural nonzeros `(rows[k], cols[k])`: `perm[new] = old`.
+///
+/// Each connected component is numbered by a breadth-first search from a pseudo-peripheral
+/// node (George and Liu's iteration: restart from a least-degree node of the last level while
+/// that deepens the level structure), each level in the order of its parents and then by
+/// increasing degree; the whole numbering is then reversed. The degree is the number of
+/// off-diagonal pattern entries in a node's row and column, so a symmetric pattern counts
+/// each neighbour twice; that changes no comparison.
+///
+/// Without an adjacency list (which would need `O(nnz)` index space), a level is expanded by
+/// one pass over the pattern, so the cost is `O(depth * nnz)` per search: a few thousand
+/// operations for the pad, once per integration. `deg`, `lev` and `par` are scratch vectors of
+/// `n` entries.
+pub(crate) fn rcm(
+    n: usize,
+    rows: &[usize],
+    cols: &[usize],
+    perm: &mut [usize],
+    deg: &mut [usize],
+    lev: &mut [usize],
+    par: &mut [usize],
+) {
+    let (perm, deg, lev, par) = (&mut perm[..n], &mut deg[..n], &mut lev[..n], &mut par[..n]);
+    deg.fill(0);
+    for (&r, &c) in rows.iter().zip(cols) {
+        if r != c {
+            deg[r] += 1;
+            deg[c] += 1;
+        }
+    }
+    // `lev` stays set for numbered nodes, so it also marks what is done; a search from a new
+    // component never reaches them.
+    lev.fill(UNSEEN);
+    let mut start = 0;
+    while start < n {
+        let mut root = UNSEEN;
+        for i in 0..n {
+            if lev[i] == UNSEEN && (root == UNSEEN || deg[i] < deg[root]) {
+                root = i;
+            }
+        }
+        let (mut end, mut last, mut depth) = bfs(root, start, rows, cols, deg, lev, par, perm);
+        loop {
+            // The least-degree node of the last level is the next candidate root.
+            let cand = perm[last..end]
+                .iter()
+                .copied()
+                .min_by_key(|&v| deg[v])
+                .unwrap_or(root);
+            clear(&perm[start..end], lev);
+            let (e, l, d) = bfs(cand, start, rows, cols, deg, lev, par, perm);
+            if d > depth {
+                (root, end, last, depth) = (cand, e, l, d);
+            } else {
+                // Keep the better search, the one from `root`.
+                clear(&perm[start..e], lev);
+                let (e, _, _) = bfs(root, start, rows, cols, deg, lev, par, perm);
+                end = e;
+                break;
+            }
+        }
+        start = end;
+    }
+    perm.reverse();
+}
+
+fn clear(nodes: &[usize], lev: &mut [usize]) {
+    for &v in nodes {
+        lev[v] = UNSEEN;
+    }
+}
+
+/// A Cuthill-McKee search of `root`'s component, numbered into `queue[start..]`. Returns the
+/// end of the numbering, the start of the last level and the number of levels less one.
+#[allow(clippy::too_many_arguments)]
+fn bfs(
+    root: usize,
+    start: usize,
+    rows: &[usize],
+    cols: &[usize],
+    deg: &[usize],
+    lev: &mut [usize],
+    par: &mut [usize],
+    queue: &mut [usize],
+) -> (usize, usize, usize) {
+    // For numbered nodes `par` holds their position; for nodes of the level being built, the
+    // least position of a parent, which orders the level.
+    queue[start] = root;
+    lev[root] = 0;
+    par[root] = start;
+    let (mut lo, mut hi, mut depth) = (start, start + 1, 0);
+    loop {
+        let mut next = hi;
+        for (&r, &c) in rows.iter().zip(cols) {
+            if r == c {
+                continue;
+            }
+            for (a, b) in [(r, c), (c, r)] {
+                if lev[a] != depth {
+                    continue;
+                }
+                if lev[b] == UNSEEN {
+                    lev[b] = depth + 1;
+                    par[b] = par[a];
+                    queue[next] = b;
+                    next += 1;
+                } else if lev[b] == depth + 1 && par[a] < par[b] {
+                    par[b] = par[a];
+                }
+            }
+        }
+        if next == hi {
+            return (hi, lo, depth);
+        }
+        // Insertion sort by (parent, degree, index): levels are short.
+        let level = &mut queue[hi..next];
+        for i in 1..level.len() {
+            let v = level[i];
+            let key = (par[v], deg[v], v);
+            let mut j = i;
+            while j > 0 && (par[level[j - 1]], deg[level[j - 1]], level[j - 1]) > key {
+                level[j] = level[j - 1];
+                j -= 1;
+            }
+            level[j] = v;
+        }
+        for (k, &v) in level.iter().enumerate() {
+            par[v] = hi + k;
+        }
+        (lo, hi, depth) = (hi, next, depth + 1);
+    }
+}
+
+/// The lower and upper bandwidths `(kl, ku)` of the pattern `(rows, cols)` after the
+/// renumbering `iperm[old] = new`.
+pub(crate) fn bandwidths(rows: &[usize], cols: &[usize], iperm: &[usize]) -> (usize, usize) {
+    let (mut kl, mut ku) = (0, 0);
+    for (&r, &c) in rows.iter().zip(cols) {
+        let (i, j) = (iperm[r], iperm[c]);
+        if i > j {
+            kl = kl.max(i - j);
+        } else {
+            ku = ku.max(j - i);
+        }
+    }
+    (kl, ku)
+}
+
+/// Rows of the band storage of an `n x n` matrix with bandwidths `kl, ku` that
+/// [`band_factor`] needs: `2 kl + ku + 1` (the `kl` extra superdiagonals take the fill of
+/// row interchanges), as LAPACK's `gbtrf`.
+pub(crate) const fn band_rows(kl: usize, ku: usize) -> usize {
+    2 * kl + ku + 1
+}
+
+/// The index of entry `(i, j)` in band storage: column-major, `ldab = band_rows(kl, ku)` rows
+/// per column, the diagonal in row `kl + ku`.
+#[inline]
+pub(crate) const fn band_index(ldab: usize, kv: usize, i: usize, j: usize) -> usize {
+    j * ldab + kv + i - j
+}
+
+/// Banded LU factorization with partial pivoting in place (LAPACK's `gbtf2`): `ab` holds the
+/// matrix in band storage ([`band_index`], the top `kl` rows zero), and afterwards `U` (with
+/// `kl + ku` superdiagonals) and the multipliers of `L`; row `k` was swapped with `piv[k]`.
+/// Returns `false` when a pivot is zero or not finite.
+pub(crate) fn band_factor(
+    n: usize,
+    kl: usize,
+    ku: usize,
+    ab: &mut [f64],
+    piv: &mut [usize],
+) -> bool {
+    let ldab = band_rows(kl, ku);
+    let kv = kl + ku;
+    let ab = &mut ab[..ldab * n];
+    // The last column that the pivots so far have made nonzero in the rows being eliminated.
+    let mut ju = 0;
+    for j in 0..n {
+        let km = kl.min(n - 1 - j);
+        let colj = &ab[j * ldab + kv..j * ldab + kv + km + 1];
+        let mut jp = 0;
+        let mut max = colj[0].abs();
+        for (r, v) in colj.iter().enumerate().skip(1) {
+            if v.abs() > max {
+                max = v.abs();
+                jp = r;
+            }
+        }
+        piv[j] = j + jp;
+        if max == 0.0 || !max.is_finite() {
+            return false;
+        }
+        ju = ju.max((j + ku + jp).min(n - 1));
+        if jp != 0 {
+            for c in j..=ju {
+                ab.swap(band_index(ldab, kv, j, c), band_index(ldab, kv, j + jp, c));
+            }
+        }
+        if km > 0 {
+            let (left, right) = ab.split_at_mut((j + 1) * ldab);
+            let colj = &mut left[j * ldab + kv..j * ldab + kv + km + 1];
+            let inv = 1.0 / colj[0];
+            let l = &mut colj[1..];
+            for x in l.iter_mut() {
+                *x *= inv;
+            }
+            let l = &*l;
+            for c in j + 1..=ju {
+                let col = &mut right[(c - j - 1) * ldab..(c - j) * ldab];
+                let top = kv + j - c;
+                let akc = col[top];
+                if akc != 0.0 {
+                    for (x, li) in col[top + 1..top + 1 + km].iter_mut().zip(l) {
+                        *x -= li * akc;
+                    }
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Solves `A x = b` in place with the factors of [`band_factor`] (LAPACK's `gbtrs`).
+pub(crate) fn band_solve(n: usize, kl: usize, ku: usize, ab: &[f64], piv: &[usize], b: &mut [f64]) {
+    let ldab = band_rows(kl, ku);
+    let kv = kl + ku;
+    let b = &mut b[..n];
+    if kl > 0 {
+        for j in 0..n.saturating_sub(1) {
+            let lm = kl.min(n - 1 - j);
+            b.swap(j, piv[j]);
+            let bj = b[j];
+            if bj != 0.0 {
+                let l = &ab[j * ldab + kv + 1..j * ldab + kv + 1 + lm];
+                for (x, li) in b[j + 1..j + 1 + lm].iter_mut().zip(l) {
+                    *x -= li * bj;
+                }
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        let col = &ab[j * ldab..(j + 1) * ldab];
+        let bj = b[j] / col[kv];
+        b[j] = bj;
+        if bj != 0.0 {
+            let i0 = j.saturating_sub(kv);
+            for (x, u) in b[i0..j].iter_mut().zip(&col[kv + i0 - j..kv]) {
+                *x -= u * bj;
+            }
+        }
+    }
+}
+
+/// The storage a [`Factorization`] chose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Layout {
+    /// Dense row-major `n x n` in the System's order, factored by [`lu_factor`].
+    Dense,
+    /// Band storage in the RCM order, factored by [`band_factor`].
+    Banded { kl: usize, ku: usize },
+}
+
+/// Whether to let the pattern decide the storage or to force one (tests compare the two).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Choice {
+    Auto,
+    Dense,
+}
+
+/// The LU factorization of an iteration matrix `d I - s J` whose `J` has a fixed sparse
+/// pattern, banded after an RCM renumbering when that pays and dense otherwise.
+///
+/// The renumbering and the choice are made once, in [`Factorization::new`], from the pattern.
+/// Banded storage is chosen when the band factorization's work `n kl (kl + ku)` is below
+/// `n^3 / 6` (about a quarter of the dense LU's) and the band, with its fill rows and an `n`
+/// vector for permuting right-hand sides, fits in the `n^2` entries the dense matrix would
+/// take; so the workspace is the same either way.
+pub(crate) struct Factorization<'w> {
+    n: usize,
+    layout: Layout,
+    /// `n^2` entries: the dense matrix, or the band followed by an `n` vector.
+    a: &'w mut [f64],
+    piv: &'w mut [usize],
+    /// `perm[new] = old` and `iperm[old] = new` (banded only).
+    perm: &'w mut [usize],
+    iperm: &'w mut [usize],
+}
+
+impl<'w> Factorization<'w> {
+    /// `f64` entries [`Factorization::new`] takes.
+    pub const fn workspace_len(n: usize) -> usize {
+        n * n
+    }
+
+    /// `usize` entries [`Factorization::new`] takes: pivots, the permutation both ways, and
+    /// one more `n` for the RCM search.
+    pub const fn index_workspace_len(n: usize) -> usize {
+        4 * n
+    }
+
+    /// Chooses the storage for the pattern `(rows, cols)` of `J` (the diagonal of `d I` is
+    /// implied). `a` needs [`Factorization::workspace_len`] entries and `iwork`
+    /// [`Factorization::index_workspace_len`].
+    pub fn new(
+        n: usize,
+        rows: &[usize],
+        cols: &[usize],
+        choice: Choice,
+        a: &'w mut [f64],
+        iwork: &'w mut [usize],
+    ) -> Self {
+        let (piv, rest) = iwork[..4 * n].split_at_mut(n);
+        let (perm, rest) = rest.split_at_mut(n);
+        let (iperm, scratch) = rest.split_at_mut(n);
+        let mut f = Factorization {
+            n,
+            layout: Layout::Dense,
+            a: &mut a[..n * n],
+            piv,
+            perm,
+            iperm,
+        };
+        if choice == Choice::Dense || n < 4 {
+            return f;
+        }
+        // RCM's scratch: the pivots, the inverse permutation and one more vector, all free now.
+        rcm(n, rows, cols, f.perm, f.piv, f.iperm, scratch);
+        for (new, &old) in f.perm.iter().enumerate() {
+            f.iperm[old] = new;
+        }
+        let (mut kl, mut ku) = bandwidths(rows, cols, f.iperm);
+        // RCM minimises the symmetrised profile; the System's own order can still be better.
+        for (i, p) in f.piv.iter_mut().enumerate() {
+            *p = i;
+        }
+        let (kl0, ku0) = bandwidths(rows, cols, f.piv);
+        if kl0 * (kl0 + ku0) <= kl * (kl + ku) {
+            (kl, ku) = (kl0, ku0);
+            for i in 0..n {
+                f.perm[i] = i;
+                f.iperm[i] = i;
+            }
+        }
+        let pays = 6 * kl * (kl + ku) < n * n;
+        let fits = (band_rows(kl, ku) + 1) * n <= n * n;
+        if pays && fits {
+            f.layout = Layout::Banded { kl, ku };
+        }
+        f
+    }
+
+    /// The storage chosen.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// Assembles `d I - s J` from the sparse values `vals` of `J` (in the order of `rows`,
+    /// `cols`) and factors it. Returns `false` when it is singular to working precision or not
+    /// finite.
+    pub fn factor(&mut self, d: f64, s: f64, rows: &[usize], cols: &[usize], vals: &[f64]) -> bool {
+        let n = self.n;
+        match self.layout {
+            Layout::Dense => {
+                self.a.fill(0.0);
+                for ((&r, &c), &v) in rows.iter().zip(cols).zip(vals) {
+                    self.a[r * n + c] -= s * v;
+                }
+                for i in 0..n {
+                    self.a[i * n + i] += d;
+                }
+                lu_factor(n, self.a, self.piv)
+            }
+            Layout::Banded { kl, ku } => {
+                let ldab = band_rows(kl, ku);
+                let kv = kl + ku;
+                let ab = &mut self.a[..ldab * n];
+                ab.fill(0.0);
+                for ((&r, &c), &v) in rows.iter().zip(cols).zip(vals) {
+                    let (i, j) = (self.iperm[r], self.iperm[c]);
+                    ab[band_index(ldab, kv, i, j)] -= s * v;
+                }
+                for j in 0..n {
+                    ab[band_index(ldab, kv, j, j)] += d;
+                }
+                band_factor(n, kl, ku, ab, self.piv)
+            }
+        }
+    }
+
+    /// Solves `(d I - s J) x = b` in place with the last successful [`Factorization::factor`].
+    pub fn solve(&mut self, b: &mut [f64]) {
+        let n = self.n;
+        match self.layout {
+            Layout::Dense => lu_solve(n, self.a, self.piv, b),
+            Layout::Banded { kl, ku } => {
+                let (ab, tmp) = self.a.split_at_mut(band_rows(kl, ku) * n);
+                let tmp = &mut tmp[..n];
+                for (t, &old) in tmp.iter_mut().zip(self.perm.iter()) {
+                    *t = b[old];
+                }
+                band_solve(n, kl, ku, ab, self.piv, tmp);
+                for (&t, &old) in tmp.iter().zip(self.perm.iter()) {
+                    b[old] = t;
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -62,7 +62,7 @@
 //! let method = Method::Rodas4;
 //! const N: usize = 2;
 //! let mut work = [0.0; 256];
-//! let mut iwork = [0usize; N];
+//! let mut iwork = [0usize; Method::Rodas4.index_workspace_len(N)];
 //! assert!(method.workspace_len(N, 2) <= work.len());
 //!
 //! let mut x = [1.0, 0.0];

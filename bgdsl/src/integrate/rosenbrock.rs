@@ -335,9 +335,8 @@ pub(crate) struct Rosenbrock<'w, const S: usize> {
     tab: &'static Tableau<S>,
     n: usize,
     vals: &'w mut [f64],
-    jac: &'w mut [f64],
-    lu: &'w mut [f64],
-    piv: &'w mut [usize],
+    /// `W`, banded or dense as the Jacobian's pattern allows.
+    lu: linalg::Factorization<'w>,
     k: [&'w mut [f64]; S],
     f0: &'w mut [f64],
     f1: &'w mut [f64],
@@ -350,7 +349,7 @@ pub(crate) struct Rosenbrock<'w, const S: usize> {
     d: &'w mut [f64],
     /// The step size `W` was factored for (NaN: none).
     lu_h: f64,
-    /// Whether `jac` (and `ft`) belong to the current accepted point.
+    /// Whether `vals` (and `ft`) belong to the current accepted point.
     jac_current: bool,
     /// Whether `ft` belongs to the current accepted point.
     ft_current: bool,
@@ -361,11 +360,11 @@ pub(crate) struct Rosenbrock<'w, const S: usize> {
 impl<'w, const S: usize> Rosenbrock<'w, S> {
     pub const fn workspace_len(tab: &Tableau<S>, n: usize, nnz: usize) -> usize {
         let dense = if tab.dense.is_some() { 3 * n } else { 0 };
-        nnz + 2 * n * n + (S + 7) * n + dense
+        nnz + linalg::Factorization::workspace_len(n) + (S + 7) * n + dense
     }
 
     pub const fn index_workspace_len(n: usize) -> usize {
-        n
+        linalg::Factorization::index_workspace_len(n)
     }
 
     pub fn new<Y: System + ?Sized>(
@@ -379,9 +378,14 @@ impl<'w, const S: usize> Rosenbrock<'w, S> {
             tab,
             n,
             vals: work.take(sys.jacobian_nnz()),
-            jac: work.take(n * n),
-            lu: work.take(n * n),
-            piv: iwork.take(n),
+            lu: linalg::Factorization::new(
+                n,
+                sys.jacobian_rows(),
+                sys.jacobian_cols(),
+                linalg::Choice::Auto,
+                work.take(linalg::Factorization::workspace_len(n)),
+                iwork.take(linalg::Factorization::index_workspace_len(n)),
+            ),
             k: core::array::from_fn(|_| work.take(n)),
             f0: work.take(n),
             f1: work.take(n),
@@ -438,7 +442,7 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
             return Err(Error::NonFinite { t });
         }
         if !self.jac_current {
-            cx.jacobian(t, x, self.vals, self.jac);
+            cx.jacobian_values(t, x, self.vals);
             self.jac_current = true;
             self.lu_h = f64::NAN;
         }
@@ -446,9 +450,12 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
             self.refresh_time_derivative(cx, t, x);
         }
         if h != self.lu_h {
-            linalg::shifted(n, 1.0 / (self.tab.gamma * h), 1.0, self.jac, self.lu);
             cx.stats.lu_decomps += 1;
-            if !linalg::lu_factor(n, self.lu, self.piv) {
+            let (rows, cols) = (cx.sys.jacobian_rows(), cx.sys.jacobian_cols());
+            if !self
+                .lu
+                .factor(1.0 / (self.tab.gamma * h), 1.0, rows, cols, self.vals)
+            {
                 self.lu_h = f64::NAN;
                 return Err(Error::SingularMatrix { t });
             }
@@ -480,7 +487,7 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
                 }
                 self.rhs[i] = acc;
             }
-            linalg::lu_solve(n, self.lu, self.piv, self.rhs);
+            self.lu.solve(self.rhs);
             ks.copy_from_slice(self.rhs);
         }
         for i in 0..n {

@@ -1,0 +1,184 @@
+//! Banded and dense iteration matrices must give the same integration.
+//!
+//! The stiff methods factor `d I - s J` in band storage after a reverse Cuthill-McKee
+//! renumbering when the Jacobian's pattern is banded enough, and dense otherwise. A System
+//! that declares its full `n x n` pattern (with zeros off the band) is the same ODE but takes
+//! the dense path, so running both compares the two paths on identical mathematics.
+//!
+//! The test systems are tridiagonal in a scrambled state order (so only a renumbering finds the
+//! band), stiff (eigenvalues from about -1 to -4e3, with oscillating parts), and linear or with
+//! a cubic damping term per state (a Jacobian that changes every step).
+//!
+//! `cargo test -p bgdsl --no-default-features --release --test banded -- --ignored --nocapture`
+//! prints the timing of the banded path against the dense one.
+
+mod common;
+
+use bgdsl::integrate::{Grid, Method, Options};
+use bgdsl::{StateKind, System};
+use common::{TestSystem, run};
+
+/// A seeded permutation of `0..n` (a linear congruential generator drives Fisher-Yates).
+fn scramble(n: usize, seed: u64) -> Vec<usize> {
+    let mut p: Vec<usize> = (0..n).collect();
+    let mut s = seed;
+    for i in (1..n).rev() {
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        let j = ((s >> 33) % (i as u64 + 1)) as usize;
+        p.swap(i, j);
+    }
+    p
+}
+
+/// `x' = A x - c x^3` with `A` tridiagonal in the order `sigma` (state `sigma[i]` is chain node
+/// `i`): diffusion `d` plus a skew coupling `k`. With `full`, the declared pattern is all of
+/// `n x n`.
+fn chain(n: usize, cubic: f64, full: bool) -> TestSystem {
+    let sigma = scramble(n, 0x5eed);
+    let (d, k) = (1.0e3, 3.0e2);
+    // The band entries (node i, node j, value), node order.
+    let mut band = Vec::new();
+    for i in 0..n {
+        band.push((i, i, -2.0 * d - 1.0));
+        if i > 0 {
+            band.push((i, i - 1, d + k));
+        }
+        if i + 1 < n {
+            band.push((i, i + 1, d - k));
+        }
+    }
+    let entries: Vec<(usize, usize, f64)> = band
+        .iter()
+        .map(|&(i, j, v)| (sigma[i], sigma[j], v))
+        .collect();
+    let (rows, cols): (Vec<usize>, Vec<usize>) = if full {
+        (0..n * n).map(|e| (e / n, e % n)).unzip()
+    } else {
+        entries.iter().map(|&(r, c, _)| (r, c)).unzip()
+    };
+    let (e_f, e_j) = (entries.clone(), entries);
+    let x0: Vec<f64> = (0..n).map(|i| ((i * 7 % 11) as f64 - 5.0) / 5.0).collect();
+    TestSystem {
+        kinds: vec![StateKind::Displacement; n],
+        rows,
+        cols,
+        f: Box::new(move |_, x, dx| {
+            for (i, xi) in x.iter().enumerate() {
+                dx[i] = -cubic * xi * xi * xi;
+            }
+            for &(r, c, v) in &e_f {
+                dx[r] += v * x[c];
+            }
+        }),
+        jac: Box::new(move |_, x, vals| {
+            if full {
+                vals.fill(0.0);
+                for &(r, c, v) in &e_j {
+                    vals[r * n + c] += v;
+                }
+                for i in 0..n {
+                    vals[i * n + i] -= 3.0 * cubic * x[i] * x[i];
+                }
+            } else {
+                // The diagonal entries come first in every node's triple, in `band` order.
+                for (val, &(r, c, v)) in vals.iter_mut().zip(&e_j) {
+                    *val = if r == c {
+                        v - 3.0 * cubic * x[r] * x[r]
+                    } else {
+                        v
+                    };
+                }
+            }
+        }),
+        linear: cubic == 0.0,
+        autonomous: true,
+        x0,
+    }
+}
+
+const STIFF: [Method; 7] = [
+    Method::Rodas4,
+    Method::Rodas5,
+    Method::Esdirk34,
+    Method::Trbdf2,
+    Method::Radau5,
+    Method::Trapezoid,
+    Method::Midpoint,
+];
+
+fn opts() -> Options<'static> {
+    Options {
+        rtol: 1e-6,
+        atol: 1e-9,
+        h: Some(1e-2),
+        ..Options::default()
+    }
+}
+
+#[test]
+fn banded_and_dense_paths_agree() {
+    let n = 50;
+    let grid = Grid::new(0.0, 0.05, 20);
+    for cubic in [0.0, 5.0] {
+        let (sparse, full) = (chain(n, cubic, false), chain(n, cubic, true));
+        for m in STIFF {
+            let (a, sa) = run(&sparse, m, grid, &opts()).unwrap();
+            let (b, sb) = run(&full, m, grid, &opts()).unwrap();
+            assert_eq!(sa.accepted, sb.accepted, "{m} cubic {cubic}: same steps");
+            let scale = b
+                .iter()
+                .flat_map(|s| &s.1)
+                .fold(0.0_f64, |m, v| m.max(v.abs()));
+            let diff = a
+                .iter()
+                .zip(&b)
+                .flat_map(|(x, y)| x.1.iter().zip(&y.1))
+                .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                diff <= 1e-12 * scale,
+                "{m} cubic {cubic}: banded and dense differ by {diff:e} (scale {scale:e})"
+            );
+        }
+    }
+}
+
+/// Median wall time of `reps` runs, in microseconds.
+fn median_us<S: System>(sys: &S, m: Method, grid: Grid, reps: usize) -> f64 {
+    let mut t: Vec<f64> = (0..reps)
+        .map(|_| {
+            let start = std::time::Instant::now();
+            run(sys, m, grid, &opts()).unwrap();
+            start.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[reps / 2]
+}
+
+#[test]
+#[ignore = "timing; run with --release --ignored --nocapture"]
+fn banded_path_timing() {
+    let n = 56;
+    let grid = Grid::new(0.0, 0.05, 20);
+    for cubic in [0.0, 5.0] {
+        let (sparse, full) = (chain(n, cubic, false), chain(n, cubic, true));
+        // `BANDED_TIMING=rodas5` times one method only (for a profiler).
+        let only = std::env::var("BANDED_TIMING").ok();
+        for m in STIFF
+            .into_iter()
+            .filter(|m| only.as_deref().is_none_or(|o| o == m.name()))
+        {
+            let (_, st) = run(&sparse, m, grid, &opts()).unwrap();
+            let a = median_us(&sparse, m, grid, 51);
+            let b = median_us(&full, m, grid, 51);
+            println!(
+                "n {n} cubic {cubic} {m:>9}: {:>4} steps {:>4} LUs  sparse pattern {a:8.1} us  full pattern {b:8.1} us  ratio {:.2}",
+                st.accepted,
+                st.lu_decomps,
+                b / a
+            );
+        }
+    }
+}
