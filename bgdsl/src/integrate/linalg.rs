@@ -303,13 +303,21 @@ pub(crate) const fn band_index(ldab: usize, kv: usize, i: usize, j: usize) -> us
 /// Banded LU factorization with partial pivoting in place (LAPACK's `gbtf2`): `ab` holds the
 /// matrix in band storage ([`band_index`], the top `kl` rows zero), and afterwards `U` (with
 /// `kl + ku` superdiagonals) and the multipliers of `L`; row `k` was swapped with `piv[k]`.
-/// Returns `false` when a pivot is zero or not finite.
+/// Returns `false` when a pivot is zero or not finite. The diagonal of `U` is stored as its
+/// reciprocal.
+///
+/// The band is rarely full: RCM keeps the profile below the bandwidth and pivots are rare
+/// when `d I` dominates. So `lext[j]` gets the number of multipliers in column `j` of `L` up
+/// to its last nonzero, and `uext[j]` the number of entries of column `j` of `U` above the
+/// diagonal from its first nonzero; the elimination and [`band_solve`] skip the rest.
 pub(crate) fn band_factor(
     n: usize,
     kl: usize,
     ku: usize,
     ab: &mut [f64],
     piv: &mut [usize],
+    lext: &mut [usize],
+    uext: &mut [usize],
 ) -> bool {
     let ldab = band_rows(kl, ku);
     let kv = kl + ku;
@@ -345,7 +353,9 @@ pub(crate) fn band_factor(
             for x in l.iter_mut() {
                 *x *= inv;
             }
-            let l = &*l;
+            let km = l.iter().rposition(|&x| x != 0.0).map_or(0, |p| p + 1);
+            lext[j] = km;
+            let l = &l[..km];
             for c in j + 1..=ju {
                 let col = &mut right[(c - j - 1) * ldab..(c - j) * ldab];
                 let top = kv + j - c;
@@ -358,36 +368,52 @@ pub(crate) fn band_factor(
             }
         }
     }
+    for (j, u) in uext[..n].iter_mut().enumerate() {
+        let col = &mut ab[j * ldab..j * ldab + kv + 1];
+        *u = col[..kv]
+            .iter()
+            .position(|&x| x != 0.0)
+            .map_or(0, |p| kv - p);
+        // The solve multiplies by the reciprocal: a division on its critical path would cost
+        // a third of its time.
+        col[kv] = 1.0 / col[kv];
+    }
     true
 }
 
 /// Solves `A x = b` in place with the factors of [`band_factor`] (LAPACK's `gbtrs`).
-pub(crate) fn band_solve(n: usize, kl: usize, ku: usize, ab: &[f64], piv: &[usize], b: &mut [f64]) {
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn band_solve(
+    n: usize,
+    kl: usize,
+    ku: usize,
+    ab: &[f64],
+    piv: &[usize],
+    lext: &[usize],
+    uext: &[usize],
+    b: &mut [f64],
+) {
     let ldab = band_rows(kl, ku);
     let kv = kl + ku;
     let b = &mut b[..n];
     if kl > 0 {
         for j in 0..n.saturating_sub(1) {
-            let lm = kl.min(n - 1 - j);
+            let lm = lext[j];
             b.swap(j, piv[j]);
             let bj = b[j];
-            if bj != 0.0 {
-                let l = &ab[j * ldab + kv + 1..j * ldab + kv + 1 + lm];
-                for (x, li) in b[j + 1..j + 1 + lm].iter_mut().zip(l) {
-                    *x -= li * bj;
-                }
+            let l = &ab[j * ldab + kv + 1..j * ldab + kv + 1 + lm];
+            for (x, li) in b[j + 1..j + 1 + lm].iter_mut().zip(l) {
+                *x -= li * bj;
             }
         }
     }
     for j in (0..n).rev() {
         let col = &ab[j * ldab..(j + 1) * ldab];
-        let bj = b[j] / col[kv];
+        let bj = b[j] * col[kv];
         b[j] = bj;
-        if bj != 0.0 {
-            let i0 = j.saturating_sub(kv);
-            for (x, u) in b[i0..j].iter_mut().zip(&col[kv + i0 - j..kv]) {
-                *x -= u * bj;
-            }
+        let i0 = j - uext[j];
+        for (x, u) in b[i0..j].iter_mut().zip(&col[kv + i0 - j..kv]) {
+            *x -= u * bj;
         }
     }
 }
@@ -425,6 +451,9 @@ pub(crate) struct Factorization<'w> {
     /// `perm[new] = old` and `iperm[old] = new` (banded only).
     perm: &'w mut [usize],
     iperm: &'w mut [usize],
+    /// The extents of `L`'s and `U`'s columns (banded only, see [`band_factor`]).
+    lext: &'w mut [usize],
+    uext: &'w mut [usize],
 }
 
 impl<'w> Factorization<'w> {
@@ -434,9 +463,9 @@ impl<'w> Factorization<'w> {
     }
 
     /// `usize` entries [`Factorization::new`] takes: pivots, the permutation both ways, and
-    /// one more `n` for the RCM search.
+    /// the column extents of the band factors (which are RCM's scratch before).
     pub const fn index_workspace_len(n: usize) -> usize {
-        4 * n
+        5 * n
     }
 
     /// Chooses the storage for the pattern `(rows, cols)` of `J` (the diagonal of `d I` is
@@ -450,9 +479,10 @@ impl<'w> Factorization<'w> {
         a: &'w mut [f64],
         iwork: &'w mut [usize],
     ) -> Self {
-        let (piv, rest) = iwork[..4 * n].split_at_mut(n);
+        let (piv, rest) = iwork[..5 * n].split_at_mut(n);
         let (perm, rest) = rest.split_at_mut(n);
-        let (iperm, scratch) = rest.split_at_mut(n);
+        let (iperm, rest) = rest.split_at_mut(n);
+        let (lext, uext) = rest.split_at_mut(n);
         let mut f = Factorization {
             n,
             layout: Layout::Dense,
@@ -460,12 +490,14 @@ impl<'w> Factorization<'w> {
             piv,
             perm,
             iperm,
+            lext,
+            uext,
         };
         if choice == Choice::Dense || n < 4 {
             return f;
         }
         // RCM's scratch: the pivots, the inverse permutation and one more vector, all free now.
-        rcm(n, rows, cols, f.perm, f.piv, f.iperm, scratch);
+        rcm(n, rows, cols, f.perm, f.piv, f.iperm, f.lext);
         for (new, &old) in f.perm.iter().enumerate() {
             f.iperm[old] = new;
         }
@@ -487,6 +519,7 @@ impl<'w> Factorization<'w> {
         if pays && fits {
             f.layout = Layout::Banded { kl, ku };
         }
+
         f
     }
 
@@ -523,7 +556,7 @@ impl<'w> Factorization<'w> {
                 for j in 0..n {
                     ab[band_index(ldab, kv, j, j)] += d;
                 }
-                band_factor(n, kl, ku, ab, self.piv)
+                band_factor(n, kl, ku, ab, self.piv, self.lext, self.uext)
             }
         }
     }
@@ -539,7 +572,7 @@ impl<'w> Factorization<'w> {
                 for (t, &old) in tmp.iter_mut().zip(self.perm.iter()) {
                     *t = b[old];
                 }
-                band_solve(n, kl, ku, ab, self.piv, tmp);
+                band_solve(n, kl, ku, ab, self.piv, self.lext, self.uext, tmp);
                 for (&t, &old) in tmp.iter().zip(self.perm.iter()) {
                     b[old] = t;
                 }

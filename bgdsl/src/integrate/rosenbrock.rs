@@ -477,10 +477,15 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
                 }
                 cx.f(t + tab.alpha[s] * h, self.y, ks);
             }
+            // `c_ij / h` once per stage rather than once per state.
+            let mut ch = [0.0; S];
+            for (c, t) in ch.iter_mut().zip(&tab.c[s]) {
+                *c = t / h;
+            }
             for i in 0..n {
                 let mut acc = ks[i];
                 for (j, kj) in done.iter().enumerate() {
-                    acc += tab.c[s][j] / h * kj[i];
+                    acc += ch[j] * kj[i];
                 }
                 if !self.autonomous {
                     acc += tab.gamma_t[s] * h * self.ft[i];
