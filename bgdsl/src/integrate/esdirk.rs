@@ -146,9 +146,8 @@ pub(crate) struct Esdirk<'w> {
     n: usize,
     linear: bool,
     vals: &'w mut [f64],
-    jac: &'w mut [f64],
-    lu: &'w mut [f64],
-    piv: &'w mut [usize],
+    /// `I - h gamma J`, banded or dense as the Jacobian's pattern allows.
+    lu: linalg::Factorization<'w>,
     /// The stage derivatives `k_i`, `stages` vectors one after the other.
     k: &'w mut [f64],
     f0: &'w mut [f64],
@@ -175,11 +174,11 @@ pub(crate) struct Esdirk<'w> {
 
 impl<'w> Esdirk<'w> {
     pub const fn workspace_len(tab: &Tableau, n: usize, nnz: usize) -> usize {
-        nnz + 2 * n * n + (tab.stages + 7) * n
+        nnz + linalg::Factorization::workspace_len(n) + (tab.stages + 7) * n
     }
 
     pub const fn index_workspace_len(n: usize) -> usize {
-        n
+        linalg::Factorization::index_workspace_len(n)
     }
 
     pub fn new<S: System + ?Sized>(
@@ -194,9 +193,14 @@ impl<'w> Esdirk<'w> {
             n,
             linear: sys.is_linear(),
             vals: work.take(sys.jacobian_nnz()),
-            jac: work.take(n * n),
-            lu: work.take(n * n),
-            piv: iwork.take(n),
+            lu: linalg::Factorization::new(
+                n,
+                sys.jacobian_rows(),
+                sys.jacobian_cols(),
+                linalg::Choice::Auto,
+                work.take(linalg::Factorization::workspace_len(n)),
+                iwork.take(linalg::Factorization::index_workspace_len(n)),
+            ),
             k: work.take(tab.stages * n),
             f0: work.take(n),
             f1: work.take(n),
@@ -216,7 +220,7 @@ impl<'w> Esdirk<'w> {
     }
 
     fn evaluate_jacobian<S: System + ?Sized>(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) {
-        cx.jacobian(t, x, self.vals, self.jac);
+        cx.jacobian_values(t, x, self.vals);
         self.jac_valid = true;
         self.jac_fresh = true;
         self.refresh_jac = false;
@@ -261,7 +265,7 @@ impl<'w> Esdirk<'w> {
             for i in 0..n {
                 self.delta[i] = self.r[i] + hg * ks[i] - self.y[i];
             }
-            linalg::lu_solve(n, self.lu, self.piv, self.delta);
+            self.lu.solve(self.delta);
             for i in 0..n {
                 self.y[i] += self.delta[i];
             }
@@ -338,9 +342,12 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
                 self.evaluate_jacobian(cx, t, x);
             }
             if h != self.lu_h {
-                linalg::shifted(n, 1.0, h * self.tab.gamma, self.jac, self.lu);
                 cx.stats.lu_decomps += 1;
-                if !linalg::lu_factor(n, self.lu, self.piv) {
+                let (rows, cols) = (cx.sys.jacobian_rows(), cx.sys.jacobian_cols());
+                if !self
+                    .lu
+                    .factor(1.0, h * self.tab.gamma, rows, cols, self.vals)
+                {
                     self.lu_h = f64::NAN;
                     return Err(Error::SingularMatrix { t });
                 }
@@ -382,7 +389,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
             }
             self.est[i] = h * acc;
         }
-        linalg::lu_solve(n, self.lu, self.piv, self.est);
+        self.lu.solve(self.est);
         let err = cx.err_norm(self.est, x, self.y);
         if err <= 1.0 {
             // The step will be accepted: `f` at the new point serves the Hermite dense output
