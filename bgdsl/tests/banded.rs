@@ -9,13 +9,12 @@
 //! band), stiff (eigenvalues from about -1 to -4e3, with oscillating parts), and linear or with
 //! a cubic damping term per state (a Jacobian that changes every step).
 //!
-//! `cargo test -p bgdsl --no-default-features --release --test banded -- --ignored --nocapture`
-//! prints the timing of the banded path against the dense one.
+//! Speed is measured in benchmarks (`bench/`, `bgsim report`, the peers driver), not here.
 
 mod common;
 
 use bgdsl::integrate::{Grid, Method, Options};
-use bgdsl::{StateKind, System};
+use bgdsl::StateKind;
 use common::{TestSystem, run};
 
 /// A seeded permutation of `0..n` (a linear congruential generator drives Fisher-Yates).
@@ -144,41 +143,4 @@ fn banded_and_dense_paths_agree() {
     }
 }
 
-/// Median wall time of `reps` runs, in microseconds.
-fn median_us<S: System>(sys: &S, m: Method, grid: Grid, reps: usize) -> f64 {
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let start = std::time::Instant::now();
-            run(sys, m, grid, &opts()).unwrap();
-            start.elapsed().as_secs_f64() * 1e6
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[reps / 2]
-}
 
-#[test]
-#[ignore = "timing; run with --release --ignored --nocapture"]
-fn banded_path_timing() {
-    let n = 56;
-    let grid = Grid::new(0.0, 0.05, 20);
-    for cubic in [0.0, 5.0] {
-        let (sparse, full) = (chain(n, cubic, false), chain(n, cubic, true));
-        // `BANDED_TIMING=rodas5` times one method only (for a profiler).
-        let only = std::env::var("BANDED_TIMING").ok();
-        for m in STIFF
-            .into_iter()
-            .filter(|m| only.as_deref().is_none_or(|o| o == m.name()))
-        {
-            let (_, st) = run(&sparse, m, grid, &opts()).unwrap();
-            let a = median_us(&sparse, m, grid, 51);
-            let b = median_us(&full, m, grid, 51);
-            println!(
-                "n {n} cubic {cubic} {m:>9}: {:>4} steps {:>4} LUs  sparse pattern {a:8.1} us  full pattern {b:8.1} us  ratio {:.2}",
-                st.accepted,
-                st.lu_decomps,
-                b / a
-            );
-        }
-    }
-}
