@@ -13,8 +13,8 @@
 
 mod common;
 
-use bgdsl::integrate::{Grid, Method, Options};
 use bgdsl::StateKind;
+use bgdsl::integrate::{Grid, Method, Options};
 use common::{TestSystem, run};
 
 /// A seeded permutation of `0..n` (a linear congruential generator drives Fisher-Yates).
@@ -142,5 +142,3 @@ fn banded_and_dense_paths_agree() {
         }
     }
 }
-
-
