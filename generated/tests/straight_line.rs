@@ -47,8 +47,9 @@ fn fingertip_derivatives_are_straight_line() {
             .collect();
         for w in toks.windows(2) {
             let trivial = |t: &str| matches!(t, "0f64" | "1f64" | "0.0" | "1.0");
+            let by_trivial = (w[1] == "*" && trivial(w[0])) || (w[0] == "*" && trivial(w[1]));
             assert!(
-                !(w[1] == "*" && trivial(w[0])) && !(w[0] == "*" && trivial(w[1])),
+                !by_trivial,
                 "{scene}: multiplication by a trivial constant: {w:?}"
             );
         }

@@ -155,7 +155,7 @@ pub fn exact(twin: &bgdsl_runtime::LinearScene, grid: &Grid) -> Result<Reference
         }
         None => "no static check (A is singular)".to_string(),
     };
-    if !(dev_exact <= 1e-9) {
+    if dev_exact.is_nan() || dev_exact > 1e-9 {
         return Err(format!(
             "the matrix-exponential reference and the `exact` method disagree by {dev_exact:.1e}"
         ));
@@ -204,7 +204,7 @@ pub fn tight(sys: &dyn System, grid: &Grid) -> Result<Reference, String> {
         &tight_run(sys, Method::Rodas5, grid, TIGHT_RTOL)?,
     );
     let (dev, _) = error(&second, &main);
-    if !(dev <= 1e-8) {
+    if dev.is_nan() || dev > 1e-8 {
         return Err(format!(
             "the references radau5 and rodas5 at rtol 1e-13 disagree by {dev:.1e}"
         ));

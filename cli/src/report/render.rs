@@ -116,7 +116,7 @@ fn param_text(p: Param) -> String {
     }
 }
 
-fn find<'a>(r: &'a SceneReport, m: Method, p: Param, e: EngineKind) -> Option<&'a Row> {
+fn find(r: &SceneReport, m: Method, p: Param, e: EngineKind) -> Option<&Row> {
     r.rows
         .iter()
         .find(|row| row.method == m && row.param == p && row.engine == e)
