@@ -42,6 +42,20 @@ impl<'a, S: System + ?Sized> Ctx<'a, S> {
         self.sys.derivative(t, x, self.u, dx);
     }
 
+    /// The error of a step with its derivative at the new point: for a step that will be
+    /// accepted (`err <= 1`), `f(t_new, y)` goes into `f_new`, where it serves the Hermite
+    /// dense output and the next step's first stage; a non-finite value there rejects the
+    /// step (an infinite error) instead of reaching the samples.
+    pub fn error_with_f_new(&mut self, err: f64, t_new: f64, y: &[f64], f_new: &mut [f64]) -> f64 {
+        if err <= 1.0 {
+            self.f(t_new, y, f_new);
+            if !f_new.iter().all(|v| v.is_finite()) {
+                return f64::INFINITY;
+            }
+        }
+        err
+    }
+
     /// Evaluates the sparse Jacobian into `vals` and scatters it into the dense `jac`.
     pub fn jacobian(&mut self, t: f64, x: &[f64], vals: &mut [f64], jac: &mut [f64]) {
         self.stats.jac_evals += 1;

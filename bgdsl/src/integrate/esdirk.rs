@@ -391,16 +391,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
         }
         self.lu.solve(self.est);
         let err = cx.err_norm(self.est, x, self.y);
-        if err <= 1.0 {
-            // The step will be accepted: `f` at the new point serves the Hermite dense output
-            // and the next step's first stage. Evaluated here, a non-finite value rejects the
-            // step instead of reaching the samples.
-            cx.f(t + h, self.y, self.f1);
-            if !linalg::all_finite(self.f1) {
-                return Ok(f64::INFINITY);
-            }
-        }
-        Ok(err)
+        Ok(cx.error_with_f_new(err, t + h, self.y, self.f1))
     }
 
     fn x_new(&self) -> &[f64] {

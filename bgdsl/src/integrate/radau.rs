@@ -290,13 +290,7 @@ impl<S: System + ?Sized> Adaptive<S> for Radau5<'_> {
         }
         linalg::lu_solve(n, self.e1, self.epiv, self.est);
         let err = cx.err_norm(self.est, x, self.x1);
-        if err <= 1.0 {
-            cx.f(t + h, self.x1, self.f1);
-            if !linalg::all_finite(self.f1) {
-                return Ok(f64::INFINITY);
-            }
-        }
-        Ok(err)
+        Ok(cx.error_with_f_new(err, t + h, self.x1, self.f1))
     }
 
     fn x_new(&self) -> &[f64] {

@@ -503,16 +503,7 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
             self.x1[i] = acc;
         }
         let err = cx.err_norm(self.k[S - 1], x, self.x1);
-        if err <= 1.0 {
-            // The step will be accepted: `f` at the new point serves the Hermite dense output
-            // and the next step's first stage. Evaluated here, a non-finite value rejects the
-            // step instead of reaching the samples.
-            cx.f(t + h, self.x1, self.f1);
-            if !linalg::all_finite(self.f1) {
-                return Ok(f64::INFINITY);
-            }
-        }
-        Ok(err)
+        Ok(cx.error_with_f_new(err, t + h, self.x1, self.f1))
     }
 
     fn x_new(&self) -> &[f64] {
