@@ -47,25 +47,7 @@ fn main() {
     );
 
     println!("#### Derivative, median ns per call\n");
-    println!(
-        "| scene | generated | tables | dense | CSR | twin | dense / generated | CSR / generated | twin / generated |"
-    );
-    println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
-    for scene in SCENES {
-        let t = |v| median_ns(&home, "derivative", scene, v);
-        let g = t("generated");
-        println!(
-            "| {scene} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            ns(g),
-            ns(t("tables")),
-            ns(t("dense")),
-            ns(t("csr")),
-            ns(t("twin")),
-            ratio(t("dense"), g),
-            ratio(t("csr"), g),
-            ratio(t("twin"), g),
-        );
-    }
+    timing_table(&home, "derivative");
 
     println!("\n#### Derivative, operations per call and GFLOP/s\n");
     println!(
@@ -102,12 +84,18 @@ fn main() {
     }
 
     println!("\n#### Jacobian (its nonzeros in pattern order), median ns per call\n");
+    timing_table(&home, "jacobian");
+}
+
+/// One markdown table of median ns per call of `function` (derivative or Jacobian) for every
+/// scene and engine, with the ratios to the generated code.
+fn timing_table(home: &std::path::Path, function: &str) {
     println!(
         "| scene | generated | tables | dense | CSR | twin | dense / generated | CSR / generated | twin / generated |"
     );
     println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
     for scene in SCENES {
-        let t = |v| median_ns(&home, "jacobian", scene, v);
+        let t = |v| median_ns(home, function, scene, v);
         let g = t("generated");
         println!(
             "| {scene} | {} | {} | {} | {} | {} | {} | {} | {} |",
