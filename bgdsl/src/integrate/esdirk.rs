@@ -20,7 +20,7 @@
 //!
 //! The Jacobian of a linear system is evaluated once, and one Newton iteration is exact. For a
 //! nonlinear system `J` is kept from step to step while Newton converges quickly (contraction
-//! factor below [`THETA_REFRESH`]); it is re-evaluated at the current point when Newton
+//! factor below [`THETA_REFRESH`](super::newton::THETA_REFRESH)); it is re-evaluated at the current point when Newton
 //! converged slowly, when it fails, or after a rejected step. A Newton failure with a fresh
 //! Jacobian rejects the step and the controller halves `h`.
 //!
@@ -30,6 +30,7 @@
 //! between the step's end points.
 
 use super::driver::{Adaptive, Carve, Ctx, hermite};
+use super::newton::JacobianAge;
 use super::{Error, linalg};
 use crate::System;
 
@@ -123,9 +124,6 @@ const KAPPA_MAX: f64 = 0.03;
 const FIRST_CORRECTION_OK: f64 = 1e-5;
 /// A contraction factor at or above this is divergence.
 const THETA_DIVERGE: f64 = 0.99;
-/// A step whose Newton iterations contracted more slowly than this re-evaluates `J` for the
-/// next step.
-const THETA_REFRESH: f64 = 0.1;
 /// Consecutive Newton failures (each with a fresh Jacobian and half the step of the last)
 /// after which the integration stops with [`Error::NewtonFailed`].
 const MAX_NEWTON_FAILURES: usize = 20;
@@ -159,16 +157,8 @@ pub(crate) struct Esdirk<'w> {
     out: &'w mut [f64],
     /// The step size `lu` was factored for (NaN: none).
     lu_h: f64,
-    /// Whether `jac` holds a Jacobian at all, and whether it was evaluated at the current
-    /// accepted point.
-    jac_valid: bool,
-    jac_fresh: bool,
-    /// Re-evaluate `J` before the next attempt.
-    refresh_jac: bool,
-    /// Whether the last attempt has not been accepted (so this attempt follows a rejection).
-    pending: bool,
-    /// Slowest contraction in the current step.
-    theta_max: f64,
+    /// When to re-evaluate `J`.
+    age: JacobianAge,
     newton_failures: usize,
 }
 
@@ -210,20 +200,14 @@ impl<'w> Esdirk<'w> {
             est: work.take(n),
             out: work.take(n),
             lu_h: f64::NAN,
-            jac_valid: false,
-            jac_fresh: false,
-            refresh_jac: false,
-            pending: false,
-            theta_max: 0.0,
+            age: JacobianAge::new(sys.is_linear()),
             newton_failures: 0,
         }
     }
 
     fn evaluate_jacobian<S: System + ?Sized>(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) {
         cx.jacobian_values(t, x, self.vals);
-        self.jac_valid = true;
-        self.jac_fresh = true;
-        self.refresh_jac = false;
+        self.age.evaluated();
         self.lu_h = f64::NAN;
     }
 
@@ -285,7 +269,7 @@ impl<'w> Esdirk<'w> {
                 }
             } else {
                 let theta = norm / norm_old;
-                self.theta_max = self.theta_max.max(theta);
+                self.age.theta_max = self.age.theta_max.max(theta);
                 if theta >= THETA_DIVERGE {
                     return Newton::Diverged;
                 }
@@ -297,7 +281,7 @@ impl<'w> Esdirk<'w> {
             norm_old = norm;
         }
         if !converged {
-            self.theta_max = f64::INFINITY;
+            self.age.theta_max = f64::INFINITY;
             return Newton::Diverged;
         }
         for i in 0..n {
@@ -315,9 +299,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
 
     fn start(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) -> Result<(), Error> {
         cx.f(t, x, self.f0);
-        self.jac_valid = false;
-        self.jac_fresh = false;
-        self.pending = false;
+        self.age.start();
         Ok(())
     }
 
@@ -332,13 +314,9 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
         if !linalg::all_finite(self.f0) {
             return Err(Error::NonFinite { t });
         }
-        // After a rejection, a Jacobian from an earlier point may be what went wrong.
-        if self.pending && !self.jac_fresh && !self.linear {
-            self.refresh_jac = true;
-        }
-        self.pending = true;
+        self.age.begin_attempt();
         loop {
-            if !self.jac_valid || self.refresh_jac {
+            if self.age.needs_evaluation() {
                 self.evaluate_jacobian(cx, t, x);
             }
             if h != self.lu_h {
@@ -354,7 +332,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
                 self.lu_h = h;
             }
             self.k[..n].copy_from_slice(self.f0);
-            self.theta_max = 0.0;
+            self.age.theta_max = 0.0;
             let mut outcome = Newton::Converged;
             for s in 1..stages {
                 outcome = self.stage(cx, s, t, h, x);
@@ -367,8 +345,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
                 // Rejected by the driver, which shrinks the step.
                 Newton::NonFinite => return Ok(f64::INFINITY),
                 Newton::Diverged => {
-                    if !self.jac_fresh {
-                        self.refresh_jac = true;
+                    if self.age.retry_after_divergence() {
                         continue;
                     }
                     self.newton_failures += 1;
@@ -399,10 +376,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
     }
 
     fn accept(&mut self, _cx: &mut Ctx<'_, S>, _t: f64, _h: f64, _x: &[f64], _t_new: f64) {
-        self.pending = false;
-        if self.theta_max > THETA_REFRESH {
-            self.refresh_jac = true;
-        }
+        self.age.accepted();
     }
 
     fn dense(&mut self, theta: f64, h: f64, x: &[f64]) -> &[f64] {
@@ -412,10 +386,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
 
     fn commit(&mut self) {
         core::mem::swap(&mut self.f0, &mut self.f1);
-        // A linear system's Jacobian is the same everywhere.
-        if !self.linear {
-            self.jac_fresh = false;
-        }
+        self.age.committed();
     }
 
     fn keeps_steady_h(&self) -> bool {

@@ -84,6 +84,7 @@ mod exact;
 mod explicit;
 mod implicit;
 mod linalg;
+mod newton;
 mod radau;
 mod rosenbrock;
 mod stability;

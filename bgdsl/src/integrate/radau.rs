@@ -15,6 +15,7 @@
 //! order `h^4`; its matrix is factored alongside. Dense output is cubic Hermite.
 
 use super::driver::{Adaptive, Carve, Ctx, hermite};
+use super::newton::JacobianAge;
 use super::{Error, linalg};
 use crate::System;
 
@@ -48,7 +49,6 @@ const NEWTON_MAX: usize = 10;
 const KAPPA_MAX: f64 = 0.03;
 const FIRST_CORRECTION_OK: f64 = 1e-5;
 const THETA_DIVERGE: f64 = 0.99;
-const THETA_REFRESH: f64 = 0.1;
 const MAX_NEWTON_FAILURES: usize = 20;
 /// The error norm reported for a Newton failure: about halves the step for order 4.
 const NEWTON_REJECT: f64 = 10.0;
@@ -80,11 +80,7 @@ pub(crate) struct Radau5<'w> {
     est: &'w mut [f64],
     out: &'w mut [f64],
     lu_h: f64,
-    jac_valid: bool,
-    jac_fresh: bool,
-    refresh_jac: bool,
-    pending: bool,
-    theta_max: f64,
+    age: JacobianAge,
     newton_failures: usize,
 }
 
@@ -122,11 +118,7 @@ impl<'w> Radau5<'w> {
             est: work.take(n),
             out: work.take(n),
             lu_h: f64::NAN,
-            jac_valid: false,
-            jac_fresh: false,
-            refresh_jac: false,
-            pending: false,
-            theta_max: 0.0,
+            age: JacobianAge::new(sys.is_linear()),
             newton_failures: 0,
         }
     }
@@ -205,7 +197,7 @@ impl<'w> Radau5<'w> {
                 }
             } else {
                 let theta = norm / norm_old;
-                self.theta_max = self.theta_max.max(theta);
+                self.age.theta_max = self.age.theta_max.max(theta);
                 if theta >= THETA_DIVERGE {
                     return Newton::Diverged;
                 }
@@ -215,7 +207,7 @@ impl<'w> Radau5<'w> {
             }
             norm_old = norm;
         }
-        self.theta_max = f64::INFINITY;
+        self.age.theta_max = f64::INFINITY;
         Newton::Diverged
     }
 }
@@ -227,9 +219,7 @@ impl<S: System + ?Sized> Adaptive<S> for Radau5<'_> {
 
     fn start(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) -> Result<(), Error> {
         cx.f(t, x, self.f0);
-        self.jac_valid = false;
-        self.jac_fresh = false;
-        self.pending = false;
+        self.age.start();
         Ok(())
     }
 
@@ -242,16 +232,11 @@ impl<S: System + ?Sized> Adaptive<S> for Radau5<'_> {
         if !linalg::all_finite(self.f0) {
             return Err(Error::NonFinite { t });
         }
-        if self.pending && !self.jac_fresh && !self.linear {
-            self.refresh_jac = true;
-        }
-        self.pending = true;
+        self.age.begin_attempt();
         loop {
-            if !self.jac_valid || self.refresh_jac {
+            if self.age.needs_evaluation() {
                 cx.jacobian(t, x, self.vals, self.jac);
-                self.jac_valid = true;
-                self.jac_fresh = true;
-                self.refresh_jac = false;
+                self.age.evaluated();
                 self.lu_h = f64::NAN;
             }
             if h != self.lu_h {
@@ -262,13 +247,12 @@ impl<S: System + ?Sized> Adaptive<S> for Radau5<'_> {
                 }
                 self.lu_h = h;
             }
-            self.theta_max = 0.0;
+            self.age.theta_max = 0.0;
             match self.newton(cx, t, h, x) {
                 Newton::Converged => break,
                 Newton::NonFinite => return Ok(f64::INFINITY),
                 Newton::Diverged => {
-                    if !self.jac_fresh {
-                        self.refresh_jac = true;
+                    if self.age.retry_after_divergence() {
                         continue;
                     }
                     self.newton_failures += 1;
@@ -298,10 +282,7 @@ impl<S: System + ?Sized> Adaptive<S> for Radau5<'_> {
     }
 
     fn accept(&mut self, _cx: &mut Ctx<'_, S>, _t: f64, _h: f64, _x: &[f64], _t_new: f64) {
-        self.pending = false;
-        if self.theta_max > THETA_REFRESH {
-            self.refresh_jac = true;
-        }
+        self.age.accepted();
     }
 
     fn dense(&mut self, theta: f64, h: f64, x: &[f64]) -> &[f64] {
@@ -311,9 +292,7 @@ impl<S: System + ?Sized> Adaptive<S> for Radau5<'_> {
 
     fn commit(&mut self) {
         core::mem::swap(&mut self.f0, &mut self.f1);
-        if !self.linear {
-            self.jac_fresh = false;
-        }
+        self.age.committed();
     }
 
     fn keeps_steady_h(&self) -> bool {
