@@ -40,8 +40,11 @@
 #[cfg(feature = "macros")]
 pub use bgdsl_macro::model;
 
+pub mod fixed;
 pub mod integrate;
 pub mod math;
+mod real;
 pub mod system;
 
+pub use real::Real;
 pub use system::{ExactMap, StateKind, System};

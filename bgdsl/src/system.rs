@@ -5,6 +5,13 @@
 //! contract: `x` and `dx` have [`System::n_states`] entries, `u` has [`System::n_inputs`],
 //! `y` has [`System::n_outputs`], Jacobian values have [`System::jacobian_nnz`]. Passing
 //! other lengths is a programmer error and panics with a message.
+//!
+//! The trait is generic over the scene's floating-point type `T` ([`Real`], `f64` by
+//! default): the integrators of [`crate::integrate`] drive `System<f64>`, the fixed-step
+//! steppers of [`crate::fixed`] any `System<T>`. A scene generated in `f32` implements both,
+//! `System<f64>` by rounding its arguments to `f32` and widening its results.
+
+use crate::Real;
 
 /// What a state variable is physically; integrators such as velocity Verlet need to know
 /// which states are generalized displacements and which are momenta.
@@ -44,7 +51,7 @@ pub enum StateKind {
 /// Decay.derivative(0.0, &[2.0], &[], &mut dx);
 /// assert_eq!(dx, [-2.0]);
 /// ```
-pub trait System {
+pub trait System<T: Real = f64> {
     /// Number of states `N`.
     fn n_states(&self) -> usize;
     /// Number of inputs `NU`.
@@ -58,13 +65,13 @@ pub trait System {
     /// Name of output `i`, as declared (`"r4.ux"`, `"energy"`).
     fn output_name(&self, i: usize) -> &str;
     /// Writes the scene's initial state.
-    fn initial_state(&self, x0: &mut [f64]);
+    fn initial_state(&self, x0: &mut [T]);
     /// Writes `dx = f(t, x, u)`.
-    fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
+    fn derivative(&self, t: T, x: &[T], u: &[T], dx: &mut [T]);
     /// Writes the declared outputs.
-    fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]);
+    fn outputs(&self, t: T, x: &[T], u: &[T], y: &mut [T]);
     /// Stored energy (kinetic and potential) in joules.
-    fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64;
+    fn energy(&self, t: T, x: &[T], u: &[T]) -> T;
     /// Row indices of the structurally nonzero Jacobian entries `df_i/dx_j`, row-major.
     fn jacobian_rows(&self) -> &[usize];
     /// Column indices matching [`System::jacobian_rows`].
@@ -74,7 +81,7 @@ pub trait System {
         self.jacobian_rows().len()
     }
     /// Writes the Jacobian values in the order of the pattern.
-    fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]);
+    fn jacobian(&self, t: T, x: &[T], u: &[T], values: &mut [T]);
     /// True when `f` is affine in `x` and `u` with constant coefficients (`dx = A x + B u + c(t)`).
     fn is_linear(&self) -> bool {
         false
@@ -84,13 +91,14 @@ pub trait System {
     fn is_autonomous(&self) -> bool {
         false
     }
-    /// A bound on the spectral radius of the Jacobian, when the compiler could derive one.
+    /// A bound on the spectral radius of the Jacobian, when the compiler could derive one
+    /// (in `f64` whatever `T` is: it serves step-size checks).
     fn spectral_radius_bound(&self) -> Option<f64> {
         None
     }
     /// For a linear, autonomous scene with a declared output step: its zero-order-hold step
     /// map computed at compile time, so the `exact` method needs no matrix exponential.
-    fn exact_map(&self) -> Option<ExactMap<'_>> {
+    fn exact_map(&self) -> Option<ExactMap<'_, T>> {
         None
     }
 }
@@ -98,15 +106,15 @@ pub trait System {
 /// The step map `x(t + h) = Phi x(t) + Gamma_u u + gamma` of a linear, autonomous scene with
 /// inputs held over the step (zero-order hold).
 #[derive(Clone, Copy, Debug)]
-pub struct ExactMap<'a> {
+pub struct ExactMap<'a, T = f64> {
     /// The step `h` the map is for.
-    pub h: f64,
+    pub h: T,
     /// `Phi = e^{A h}`, row-major, `n * n`.
-    pub phi: &'a [f64],
+    pub phi: &'a [T],
     /// `gamma = (integral_0^h e^{A s} ds) c`, `n`.
-    pub gamma: &'a [f64],
+    pub gamma: &'a [T],
     /// `Gamma_u = (integral_0^h e^{A s} ds) B`, row-major, `n * nu`.
-    pub gamma_u: &'a [f64],
+    pub gamma_u: &'a [T],
 }
 
 /// Views a slice as a fixed-size array: the bridge from [`System`]'s slices to a generated
@@ -116,7 +124,7 @@ pub struct ExactMap<'a> {
 /// When the length is not `N` (a programmer error: the caller passed a wrong-sized buffer).
 #[inline]
 #[track_caller]
-pub fn array<const N: usize>(s: &[f64]) -> &[f64; N] {
+pub fn array<T, const N: usize>(s: &[T]) -> &[T; N] {
     match s.try_into() {
         Ok(a) => a,
         Err(_) => panic!(
@@ -130,10 +138,43 @@ pub fn array<const N: usize>(s: &[f64]) -> &[f64; N] {
 /// Views a mutable slice as a fixed-size array; see [`array`].
 #[inline]
 #[track_caller]
-pub fn array_mut<const N: usize>(s: &mut [f64]) -> &mut [f64; N] {
+pub fn array_mut<T, const N: usize>(s: &mut [T]) -> &mut [T; N] {
     let len = s.len();
     match s.try_into() {
         Ok(a) => a,
         Err(_) => panic!("bgdsl: slice of length {} where the scene needs {}", len, N),
+    }
+}
+
+/// A state or input of an `f32` scene from the `f64` integrators: each entry rounded to the
+/// nearest `f32`.
+///
+/// # Panics
+/// When the length is not `N` (a programmer error, as for [`array`]).
+#[inline]
+#[track_caller]
+pub fn narrow<const N: usize>(s: &[f64]) -> [f32; N] {
+    let a: &[f64; N] = array(s);
+    let mut out = [0.0f32; N];
+    for (o, v) in out.iter_mut().zip(a) {
+        *o = *v as f32;
+    }
+    out
+}
+
+/// The results of an `f32` scene for the `f64` integrators: `dst[i] = src[i]` (exact).
+///
+/// # Panics
+/// When the lengths differ (a programmer error).
+#[inline]
+#[track_caller]
+pub fn widen(src: &[f32], dst: &mut [f64]) {
+    assert_eq!(
+        src.len(),
+        dst.len(),
+        "bgdsl: widening slices of different lengths"
+    );
+    for (d, s) in dst.iter_mut().zip(src) {
+        *d = *s as f64;
     }
 }

@@ -4,7 +4,7 @@
 //! (`bgdsl_codegen::generate_source`); write mode leaves OUT untouched when its bytes are
 //! already right, so build tools see no change.
 
-use bgdsl_codegen::emit::{EmitOptions, derivative_ops};
+use bgdsl_codegen::emit::{EmitOptions, Precision, derivative_ops};
 
 use crate::{Failure, GenerateArgs};
 
@@ -41,11 +41,20 @@ pub fn check(file: &str) -> Result<(), Failure> {
 }
 
 /// The command line written into a generated file's header.
-pub fn command_line(file: &str, out: &str, table_threshold: Option<usize>) -> String {
-    match table_threshold {
-        Some(t) => format!("bgsim generate {file} -o {out} --table-threshold {t}"),
-        None => format!("bgsim generate {file} -o {out}"),
+pub fn command_line(
+    file: &str,
+    out: &str,
+    table_threshold: Option<usize>,
+    precision: Precision,
+) -> String {
+    let mut c = format!("bgsim generate {file} -o {out}");
+    if let Some(t) = table_threshold {
+        c.push_str(&format!(" --table-threshold {t}"));
     }
+    if precision != Precision::F64 {
+        c.push_str(&format!(" --precision {}", precision.name()));
+    }
+    c
 }
 
 fn options(args: &GenerateArgs) -> EmitOptions {
@@ -53,6 +62,8 @@ fn options(args: &GenerateArgs) -> EmitOptions {
     if let Some(t) = args.table_threshold {
         o.table_threshold = t;
     }
+    // clap admits only the names `Precision::from_name` knows.
+    o.precision = Precision::from_name(&args.precision).unwrap_or_default();
     o
 }
 
@@ -62,7 +73,7 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
     let out = args.out.as_str();
     let text = crate::read_model(file)?;
     let opts = options(args);
-    let command = command_line(file, out, args.table_threshold);
+    let command = command_line(file, out, args.table_threshold, opts.precision);
     let source =
         bgdsl_codegen::generate_source_with(file, &text, &command, &opts).map_err(|d| {
             Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render(&d))

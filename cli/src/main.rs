@@ -165,6 +165,10 @@ pub struct GenerateArgs {
     /// sparse tables instead of straight-line code [default: 4096].
     #[arg(long, value_name = "NNZ")]
     pub table_threshold: Option<usize>,
+    /// The floating-point type of the generated scenes: `f64`, or `f32` for small targets
+    /// (the scenes then implement `System<f32>` for `bgdsl::fixed` and `System<f64>`).
+    #[arg(long, value_name = "TYPE", default_value = "f64", value_parser = ["f64", "f32"])]
+    pub precision: String,
 }
 
 fn method_parser() -> impl TypedValueParser<Value = Method> {

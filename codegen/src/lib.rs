@@ -77,12 +77,33 @@ pub fn content_hash(text: &str) -> u64 {
 
 /// Tokens for a compiled model: one module per scene, plus `extra` items in the model module.
 pub fn emit(compiled: &Compiled, extra: TokenStream) -> TokenStream {
-    emit::emit_model(
-        &compiled.model.name,
-        &compiled.scenes,
-        extra,
-        &emit::EmitOptions::default(),
-    )
+    emit_with(compiled, extra, &emit::EmitOptions::default())
+}
+
+/// [`emit`] with explicit emitter options.
+pub fn emit_with(compiled: &Compiled, extra: TokenStream, opts: &emit::EmitOptions) -> TokenStream {
+    emit::emit_model(&compiled.model.name, &compiled.scenes, extra, opts)
+}
+
+/// Whether every scene can be emitted with `opts`: in `f32`, a constant beyond the range of
+/// `f32` (about 3.4e38) is an error at its scene.
+pub fn check_emit(compiled: &Compiled, opts: &emit::EmitOptions) -> Result<(), Diagnostics> {
+    let mut d = Diagnostics::default();
+    if opts.precision == emit::Precision::F32 {
+        for (s, sc) in compiled.scenes.iter().zip(&compiled.model.scenes) {
+            if let Some(v) = emit::f32_overflow(s) {
+                d.push(Diagnostic::new(
+                    sc.span,
+                    format!(
+                        "scene `{}` has the constant {v:e}, beyond the range of f32 (about 3.4e38); \
+                         rescale the model's units or generate it in f64",
+                        s.scene
+                    ),
+                ));
+            }
+        }
+    }
+    d.finish(())
 }
 
 /// The generated Rust source of a model file, formatted, with a header naming the command
@@ -99,6 +120,7 @@ pub fn generate_source_with(
     opts: &emit::EmitOptions,
 ) -> Result<String, Diagnostics> {
     let compiled = compile_text(text)?;
+    check_emit(&compiled, opts)?;
     let hash = content_hash(text);
     let source = file_label.to_string();
     let extra = quote! {
@@ -124,31 +146,112 @@ pub fn generate_source_with(
     ))
 }
 
-/// The macro's work: expands `model { ... }` tokens or `file = "PATH"`. Errors become
+/// The macro's work: expands `model { ... }` tokens or `file = "PATH"`, after options
+/// `precision = f32` and `table_threshold = N` (each followed by `,`). Errors become
 /// `compile_error!`s at their spans, with an empty model module beside them so the user sees
 /// the real error rather than a cascade.
 pub fn expand(input: TokenStream, manifest_dir: Option<&str>) -> TokenStream {
-    let tokens: Vec<proc_macro2::TokenTree> = input.clone().into_iter().collect();
-    if let [
-        proc_macro2::TokenTree::Ident(kw),
-        proc_macro2::TokenTree::Punct(eq),
-        proc_macro2::TokenTree::Literal(lit),
-    ] = &tokens[..]
-        && kw == "file"
-        && eq.as_char() == '='
-    {
-        return expand_file(lit, manifest_dir);
+    let MacroInput { opts, file, rest } = match macro_input(input) {
+        Ok(m) => m,
+        Err(e) => return e,
+    };
+    if let Some(lit) = file {
+        if let Some(t) = rest.clone().into_iter().next() {
+            let span = t.span();
+            return quote::quote_spanned!(span=> compile_error!("unexpected tokens after `file = \"...\"`: a model comes from the file or from the macro, not both"););
+        }
+        return expand_file(&lit, manifest_dir, &opts);
     }
-    match syntax::parse_tokens(input) {
-        Ok(ast) => match compile(&ast) {
-            Ok(c) => emit(&c, TokenStream::new()),
+    match syntax::parse_tokens(rest) {
+        Ok(ast) => match compile(&ast).and_then(|c| check_emit(&c, &opts).map(|()| c)) {
+            Ok(c) => emit_with(&c, TokenStream::new(), &opts),
             Err(d) => errors_to_tokens(&d, None, Some(&ast.name.name)),
         },
         Err(d) => errors_to_tokens(&d, None, None),
     }
 }
 
-fn expand_file(lit: &proc_macro2::Literal, manifest_dir: Option<&str>) -> TokenStream {
+struct MacroInput {
+    opts: emit::EmitOptions,
+    file: Option<proc_macro2::Literal>,
+    rest: TokenStream,
+}
+
+/// Splits the leading `key = value,` options off the macro input.
+fn macro_input(input: TokenStream) -> Result<MacroInput, TokenStream> {
+    use proc_macro2::TokenTree as T;
+    let tokens: Vec<T> = input.into_iter().collect();
+    let mut m = MacroInput {
+        opts: emit::EmitOptions::default(),
+        file: None,
+        rest: TokenStream::new(),
+    };
+    let err =
+        |span: proc_macro2::Span, msg: String| quote::quote_spanned!(span=> compile_error!(#msg););
+    let mut i = 0;
+    while let (Some(T::Ident(key)), Some(T::Punct(eq))) = (tokens.get(i), tokens.get(i + 1)) {
+        if eq.as_char() != '=' {
+            break;
+        }
+        let Some(value) = tokens.get(i + 2) else {
+            return Err(err(eq.span(), format!("expected a value after `{key} =`")));
+        };
+        match (key.to_string().as_str(), value) {
+            ("file", T::Literal(l)) => m.file = Some(l.clone()),
+            ("file", v) => {
+                return Err(err(
+                    v.span(),
+                    "expected a string path: `file = \"../models/NAME.bg\"`".into(),
+                ));
+            }
+            ("precision", v) => match emit::Precision::from_name(&v.to_string()) {
+                Some(p) if matches!(v, T::Ident(_)) => m.opts.precision = p,
+                _ => {
+                    return Err(err(
+                        v.span(),
+                        format!("unknown precision `{v}`: expected `f64` or `f32`"),
+                    ));
+                }
+            },
+            ("table_threshold", v) => match v.to_string().replace('_', "").parse::<usize>() {
+                Ok(n) => m.opts.table_threshold = n,
+                Err(_) => {
+                    return Err(err(
+                        v.span(),
+                        format!("expected a number of nonzeros, found `{v}`"),
+                    ));
+                }
+            },
+            (other, _) => {
+                return Err(err(
+                    key.span(),
+                    format!(
+                        "unknown option `{other}`: expected `file`, `precision` or `table_threshold`"
+                    ),
+                ));
+            }
+        }
+        i += 3;
+        match tokens.get(i) {
+            Some(T::Punct(p)) if p.as_char() == ',' => i += 1,
+            None => {}
+            Some(t) => {
+                return Err(err(
+                    t.span(),
+                    format!("expected `,` after the option `{key} = ...`"),
+                ));
+            }
+        }
+    }
+    m.rest = tokens[i..].iter().cloned().collect();
+    Ok(m)
+}
+
+fn expand_file(
+    lit: &proc_macro2::Literal,
+    manifest_dir: Option<&str>,
+    opts: &emit::EmitOptions,
+) -> TokenStream {
     let span = lit.span();
     let raw = lit.to_string();
     let Some(rel) = raw.strip_prefix('"').and_then(|r| r.strip_suffix('"')) else {
@@ -172,7 +275,7 @@ fn expand_file(lit: &proc_macro2::Literal, manifest_dir: Option<&str>) -> TokenS
     let file = SourceFile::new(rel, text);
     let abs = path.to_string_lossy().to_string();
     let hash = content_hash(&file.text);
-    match compile_text(&file.text) {
+    match compile_text(&file.text).and_then(|c| check_emit(&c, opts).map(|()| c)) {
         Ok(c) => {
             let extra = quote! {
                 // Rebuild when the model file changes.
@@ -182,7 +285,7 @@ fn expand_file(lit: &proc_macro2::Literal, manifest_dir: Option<&str>) -> TokenS
                 /// FNV-1a hash of the model file's content.
                 pub const CONTENT_HASH: u64 = #hash;
             };
-            emit(&c, extra)
+            emit_with(&c, extra, opts)
         }
         Err(d) => {
             let name = syntax::parse_text(&file.text).ok().map(|m| m.name.name);

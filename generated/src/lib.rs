@@ -12,4 +12,12 @@ include!("fingertip.rs");
 pub mod tables {
     include!("fingertip_tables.rs");
 }
+
+/// The fingertip in single precision (`--precision f32`): `f32` states, constants and
+/// arithmetic for targets without a double-precision FPU. Each scene implements
+/// `bgdsl::System<f32>` (driven by `bgdsl::fixed`) and `bgdsl::System<f64>` (rounding to `f32`
+/// inside, for every integrator of `bgdsl::integrate`).
+pub mod single {
+    include!("fingertip_f32.rs");
+}
 include!("mass_spring_damper.rs");

@@ -22,6 +22,8 @@ pub mod mass_spring_damper {
     }
     /// Scene `nominal` of model `mass_spring_damper`: 2 states, 0 inputs, 7 outputs.
     pub mod nominal {
+        /// The floating-point type of this scene's states, constants and arithmetic.
+        pub type Scalar = f64;
         /// Number of states.
         pub const N: usize = 2;
         /// Number of inputs.
@@ -46,7 +48,7 @@ pub mod mass_spring_damper {
             "dissipation",
         ];
         /// The initial state.
-        pub const X0: [f64; N] = [0f64, 0.05f64];
+        pub const X0: [Scalar; N] = [0.0, 0.05];
         /// Rows of the Jacobian's nonzeros, row-major.
         pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 0, 1];
         /// Columns of the Jacobian's nonzeros.
@@ -58,39 +60,36 @@ pub mod mass_spring_damper {
         /// A bound on the spectral radius of the Jacobian (linear scenes: the largest
         /// Gershgorin disc radius plus centre).
         pub const SPECTRAL_RADIUS_BOUND: ::core::option::Option<f64> = ::core::option::Option::Some(
-            51.5f64,
+            51.5,
         );
         /// The scene's declared horizon, if any.
         pub const HORIZON: ::core::option::Option<f64> = ::core::option::Option::Some(
-            10f64,
+            10.0,
         );
         /// The scene's declared output step, if any.
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
-            0.01f64,
+            0.01,
         );
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
-        pub const A_VALUES: [f64; JAC_NNZ] = [-1.5f64, -50f64, 0.5f64];
+        pub const A_VALUES: [Scalar; JAC_NNZ] = [-1.5, -50.0, 0.5];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[f64; N]; N] = [[-1.5f64, -50f64], [0.5f64, 0f64]];
+        pub const A: [[Scalar; N]; N] = [[-1.5, -50.0], [0.5, 0.0]];
         /// The constant input matrix.
-        pub const B: [[f64; NU]; N] = [[], []];
+        pub const B: [[Scalar; NU]; N] = [[], []];
         /// The output step the exact step map is for (the scene's `sample`).
-        pub const EXACT_STEP: f64 = 0.01f64;
+        pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[f64; N]; N] = [
-            [0.9838746276340142f64, -0.49606192790235304f64],
-            [0.004960619279023529f64, 0.998756485471085f64],
+        pub const PHI: [[Scalar; N]; N] = [
+            [0.9838746276340142, -0.49606192790235304],
+            [0.004960619279023529, 0.998756485471085],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[f64; NU]; N] = [[], []];
+        pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [f64; N] = [
-            0.009921238558047059f64,
-            0.000024870290578300104f64,
-        ];
+        pub const GAMMA: [Scalar; N] = [0.009921238558047059, 0.000024870290578300104];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
         #[inline]
-        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+        pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
             let x0 = *x;
             for ((xi, (prow, grow)), g) in x
                 .iter_mut()
@@ -99,54 +98,69 @@ pub mod mass_spring_damper {
             {
                 let mut acc = *g;
                 for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += p * xj;
+                    acc += *p * *xj;
                 }
                 for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += gu * uk;
+                    acc += *gu * *uk;
                 }
                 *xi = acc;
             }
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
-        pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
+        pub fn derivative(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            dx: &mut [Scalar; N],
+        ) {
             let _ = (t, &x, &u);
-            dx[0] = 1f64 - 50f64 * x[1] - 1.5f64 * x[0];
-            dx[1] = 0.5f64 * x[0];
+            dx[0] = 1.0 - 50.0 * x[1] - 1.5 * x[0];
+            dx[1] = 0.5 * x[0];
         }
         /// The declared outputs.
         #[inline]
-        pub fn outputs(t: f64, x: &[f64; N], u: &[f64; NU], y: &mut [f64; NY]) {
+        pub fn outputs(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            y: &mut [Scalar; NY],
+        ) {
             let _ = (t, &x, &u);
-            let v15 = 0.5f64 * x[0];
-            let v36 = v15 * (1.5f64 * x[0]);
+            let v15 = 0.5 * x[0];
+            let v36 = v15 * (1.5 * x[0]);
             y[0] = x[1];
             y[1] = v15;
-            y[2] = 50f64 * x[1];
+            y[2] = 50.0 * x[1];
             y[3] = v36;
-            y[4] = 0.25f64 * (x[0] * x[0]) + 25f64 * (x[1] * x[1]);
+            y[4] = 0.25 * (x[0] * x[0]) + 25.0 * (x[1] * x[1]);
             y[5] = v15;
             y[6] = v36;
         }
         /// The stored energy (joules).
         #[inline]
-        pub fn energy(t: f64, x: &[f64; N], u: &[f64; NU]) -> f64 {
+        pub fn energy(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU]) -> Scalar {
             let _ = (t, &x, &u);
-            let e = 0.25f64 * (x[0] * x[0]) + 25f64 * (x[1] * x[1]);
+            let e = 0.25 * (x[0] * x[0]) + 25.0 * (x[1] * x[1]);
             e
         }
         /// The Jacobian's nonzeros, in the order of `JAC_ROWS`/`JAC_COLS`.
         #[inline]
-        pub fn jacobian(t: f64, x: &[f64; N], u: &[f64; NU], jac: &mut [f64; JAC_NNZ]) {
+        pub fn jacobian(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            jac: &mut [Scalar; JAC_NNZ],
+        ) {
             let _ = (t, &x, &u);
-            jac[0] = -1.5f64;
-            jac[1] = -50f64;
-            jac[2] = 0.5f64;
+            jac[0] = -1.5;
+            jac[1] = -50.0;
+            jac[2] = 0.5;
         }
         /// This scene as a [`::bgdsl::System`] for the integrators.
         #[derive(Clone, Copy, Debug, Default)]
         pub struct Model;
-        impl ::bgdsl::System for Model {
+        impl ::bgdsl::System<Scalar> for Model {
             fn n_states(&self) -> usize {
                 N
             }
@@ -165,10 +179,16 @@ pub mod mass_spring_damper {
             fn output_name(&self, i: usize) -> &str {
                 OUTPUT_NAMES[i]
             }
-            fn initial_state(&self, x0: &mut [f64]) {
+            fn initial_state(&self, x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+            fn derivative(
+                &self,
+                t: Scalar,
+                x: &[Scalar],
+                u: &[Scalar],
+                dx: &mut [Scalar],
+            ) {
                 derivative(
                     t,
                     ::bgdsl::system::array(x),
@@ -176,7 +196,7 @@ pub mod mass_spring_damper {
                     ::bgdsl::system::array_mut(dx),
                 )
             }
-            fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
                 outputs(
                     t,
                     ::bgdsl::system::array(x),
@@ -184,7 +204,7 @@ pub mod mass_spring_damper {
                     ::bgdsl::system::array_mut(y),
                 )
             }
-            fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
                 energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
             }
             fn jacobian_rows(&self) -> &[usize] {
@@ -193,7 +213,13 @@ pub mod mass_spring_damper {
             fn jacobian_cols(&self) -> &[usize] {
                 &JAC_COLS
             }
-            fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
+            fn jacobian(
+                &self,
+                t: Scalar,
+                x: &[Scalar],
+                u: &[Scalar],
+                values: &mut [Scalar],
+            ) {
                 jacobian(
                     t,
                     ::bgdsl::system::array(x),
@@ -210,7 +236,9 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
-            fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+            fn exact_map(
+                &self,
+            ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
                 ::core::option::Option::Some(::bgdsl::ExactMap {
                     h: EXACT_STEP,
                     phi: PHI.as_flattened(),
@@ -222,6 +250,8 @@ pub mod mass_spring_damper {
     }
     /// Scene `undamped` of model `mass_spring_damper`: 2 states, 0 inputs, 7 outputs.
     pub mod undamped {
+        /// The floating-point type of this scene's states, constants and arithmetic.
+        pub type Scalar = f64;
         /// Number of states.
         pub const N: usize = 2;
         /// Number of inputs.
@@ -246,7 +276,7 @@ pub mod mass_spring_damper {
             "dissipation",
         ];
         /// The initial state.
-        pub const X0: [f64; N] = [0f64, 0.05f64];
+        pub const X0: [Scalar; N] = [0.0, 0.05];
         /// Rows of the Jacobian's nonzeros, row-major.
         pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 1];
         /// Columns of the Jacobian's nonzeros.
@@ -258,36 +288,36 @@ pub mod mass_spring_damper {
         /// A bound on the spectral radius of the Jacobian (linear scenes: the largest
         /// Gershgorin disc radius plus centre).
         pub const SPECTRAL_RADIUS_BOUND: ::core::option::Option<f64> = ::core::option::Option::Some(
-            50f64,
+            50.0,
         );
         /// The scene's declared horizon, if any.
         pub const HORIZON: ::core::option::Option<f64> = ::core::option::Option::Some(
-            10f64,
+            10.0,
         );
         /// The scene's declared output step, if any.
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
-            0.01f64,
+            0.01,
         );
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
-        pub const A_VALUES: [f64; JAC_NNZ] = [-50f64, 0.5f64];
+        pub const A_VALUES: [Scalar; JAC_NNZ] = [-50.0, 0.5];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[f64; N]; N] = [[0f64, -50f64], [0.5f64, 0f64]];
+        pub const A: [[Scalar; N]; N] = [[0.0, -50.0], [0.5, 0.0]];
         /// The constant input matrix.
-        pub const B: [[f64; NU]; N] = [[], []];
+        pub const B: [[Scalar; NU]; N] = [[], []];
         /// The output step the exact step map is for (the scene's `sample`).
-        pub const EXACT_STEP: f64 = 0.01f64;
+        pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[f64; N]; N] = [
-            [0.9987502603949663f64, -0.49979169270678325f64],
-            [0.004997916927067833f64, 0.9987502603949663f64],
+        pub const PHI: [[Scalar; N]; N] = [
+            [0.9987502603949663, -0.49979169270678325],
+            [0.004997916927067833, 0.9987502603949663],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[f64; NU]; N] = [[], []];
+        pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [f64; N] = [0f64, 0f64];
+        pub const GAMMA: [Scalar; N] = [0.0, 0.0];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
         #[inline]
-        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+        pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
             let x0 = *x;
             for ((xi, (prow, grow)), g) in x
                 .iter_mut()
@@ -296,51 +326,66 @@ pub mod mass_spring_damper {
             {
                 let mut acc = *g;
                 for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += p * xj;
+                    acc += *p * *xj;
                 }
                 for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += gu * uk;
+                    acc += *gu * *uk;
                 }
                 *xi = acc;
             }
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
-        pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
+        pub fn derivative(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            dx: &mut [Scalar; N],
+        ) {
             let _ = (t, &x, &u);
-            dx[0] = -(50f64 * x[1]);
-            dx[1] = 0.5f64 * x[0];
+            dx[0] = -(50.0 * x[1]);
+            dx[1] = 0.5 * x[0];
         }
         /// The declared outputs.
         #[inline]
-        pub fn outputs(t: f64, x: &[f64; N], u: &[f64; NU], y: &mut [f64; NY]) {
+        pub fn outputs(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            y: &mut [Scalar; NY],
+        ) {
             let _ = (t, &x, &u);
             y[0] = x[1];
-            y[1] = 0.5f64 * x[0];
-            y[2] = 50f64 * x[1];
-            y[3] = 0f64;
-            y[4] = 0.25f64 * (x[0] * x[0]) + 25f64 * (x[1] * x[1]);
-            y[5] = 0f64;
-            y[6] = 0f64;
+            y[1] = 0.5 * x[0];
+            y[2] = 50.0 * x[1];
+            y[3] = 0.0;
+            y[4] = 0.25 * (x[0] * x[0]) + 25.0 * (x[1] * x[1]);
+            y[5] = 0.0;
+            y[6] = 0.0;
         }
         /// The stored energy (joules).
         #[inline]
-        pub fn energy(t: f64, x: &[f64; N], u: &[f64; NU]) -> f64 {
+        pub fn energy(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU]) -> Scalar {
             let _ = (t, &x, &u);
-            let e = 0.25f64 * (x[0] * x[0]) + 25f64 * (x[1] * x[1]);
+            let e = 0.25 * (x[0] * x[0]) + 25.0 * (x[1] * x[1]);
             e
         }
         /// The Jacobian's nonzeros, in the order of `JAC_ROWS`/`JAC_COLS`.
         #[inline]
-        pub fn jacobian(t: f64, x: &[f64; N], u: &[f64; NU], jac: &mut [f64; JAC_NNZ]) {
+        pub fn jacobian(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            jac: &mut [Scalar; JAC_NNZ],
+        ) {
             let _ = (t, &x, &u);
-            jac[0] = -50f64;
-            jac[1] = 0.5f64;
+            jac[0] = -50.0;
+            jac[1] = 0.5;
         }
         /// This scene as a [`::bgdsl::System`] for the integrators.
         #[derive(Clone, Copy, Debug, Default)]
         pub struct Model;
-        impl ::bgdsl::System for Model {
+        impl ::bgdsl::System<Scalar> for Model {
             fn n_states(&self) -> usize {
                 N
             }
@@ -359,10 +404,16 @@ pub mod mass_spring_damper {
             fn output_name(&self, i: usize) -> &str {
                 OUTPUT_NAMES[i]
             }
-            fn initial_state(&self, x0: &mut [f64]) {
+            fn initial_state(&self, x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+            fn derivative(
+                &self,
+                t: Scalar,
+                x: &[Scalar],
+                u: &[Scalar],
+                dx: &mut [Scalar],
+            ) {
                 derivative(
                     t,
                     ::bgdsl::system::array(x),
@@ -370,7 +421,7 @@ pub mod mass_spring_damper {
                     ::bgdsl::system::array_mut(dx),
                 )
             }
-            fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
                 outputs(
                     t,
                     ::bgdsl::system::array(x),
@@ -378,7 +429,7 @@ pub mod mass_spring_damper {
                     ::bgdsl::system::array_mut(y),
                 )
             }
-            fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
                 energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
             }
             fn jacobian_rows(&self) -> &[usize] {
@@ -387,7 +438,13 @@ pub mod mass_spring_damper {
             fn jacobian_cols(&self) -> &[usize] {
                 &JAC_COLS
             }
-            fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
+            fn jacobian(
+                &self,
+                t: Scalar,
+                x: &[Scalar],
+                u: &[Scalar],
+                values: &mut [Scalar],
+            ) {
                 jacobian(
                     t,
                     ::bgdsl::system::array(x),
@@ -404,7 +461,9 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
-            fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+            fn exact_map(
+                &self,
+            ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
                 ::core::option::Option::Some(::bgdsl::ExactMap {
                     h: EXACT_STEP,
                     phi: PHI.as_flattened(),
@@ -416,6 +475,8 @@ pub mod mass_spring_damper {
     }
     /// Scene `driven` of model `mass_spring_damper`: 2 states, 1 inputs, 7 outputs.
     pub mod driven {
+        /// The floating-point type of this scene's states, constants and arithmetic.
+        pub type Scalar = f64;
         /// Number of states.
         pub const N: usize = 2;
         /// Number of inputs.
@@ -440,7 +501,7 @@ pub mod mass_spring_damper {
             "dissipation",
         ];
         /// The initial state.
-        pub const X0: [f64; N] = [0f64, 0.05f64];
+        pub const X0: [Scalar; N] = [0.0, 0.05];
         /// Rows of the Jacobian's nonzeros, row-major.
         pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 0, 1];
         /// Columns of the Jacobian's nonzeros.
@@ -452,39 +513,39 @@ pub mod mass_spring_damper {
         /// A bound on the spectral radius of the Jacobian (linear scenes: the largest
         /// Gershgorin disc radius plus centre).
         pub const SPECTRAL_RADIUS_BOUND: ::core::option::Option<f64> = ::core::option::Option::Some(
-            51.5f64,
+            51.5,
         );
         /// The scene's declared horizon, if any.
         pub const HORIZON: ::core::option::Option<f64> = ::core::option::Option::Some(
-            10f64,
+            10.0,
         );
         /// The scene's declared output step, if any.
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
-            0.01f64,
+            0.01,
         );
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
-        pub const A_VALUES: [f64; JAC_NNZ] = [-1.5f64, -50f64, 0.5f64];
+        pub const A_VALUES: [Scalar; JAC_NNZ] = [-1.5, -50.0, 0.5];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[f64; N]; N] = [[-1.5f64, -50f64], [0.5f64, 0f64]];
+        pub const A: [[Scalar; N]; N] = [[-1.5, -50.0], [0.5, 0.0]];
         /// The constant input matrix.
-        pub const B: [[f64; NU]; N] = [[1f64], [0f64]];
+        pub const B: [[Scalar; NU]; N] = [[1.0], [0.0]];
         /// The output step the exact step map is for (the scene's `sample`).
-        pub const EXACT_STEP: f64 = 0.01f64;
+        pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[f64; N]; N] = [
-            [0.9838746276340142f64, -0.49606192790235304f64],
-            [0.004960619279023529f64, 0.998756485471085f64],
+        pub const PHI: [[Scalar; N]; N] = [
+            [0.9838746276340142, -0.49606192790235304],
+            [0.004960619279023529, 0.998756485471085],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[f64; NU]; N] = [
-            [0.009921238558047059f64],
-            [0.000024870290578300104f64],
+        pub const GAMMA_U: [[Scalar; NU]; N] = [
+            [0.009921238558047059],
+            [0.000024870290578300104],
         ];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [f64; N] = [0f64, 0f64];
+        pub const GAMMA: [Scalar; N] = [0.0, 0.0];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
         #[inline]
-        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+        pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
             let x0 = *x;
             for ((xi, (prow, grow)), g) in x
                 .iter_mut()
@@ -493,54 +554,69 @@ pub mod mass_spring_damper {
             {
                 let mut acc = *g;
                 for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += p * xj;
+                    acc += *p * *xj;
                 }
                 for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += gu * uk;
+                    acc += *gu * *uk;
                 }
                 *xi = acc;
             }
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
-        pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
+        pub fn derivative(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            dx: &mut [Scalar; N],
+        ) {
             let _ = (t, &x, &u);
-            dx[0] = u[0] - 50f64 * x[1] - 1.5f64 * x[0];
-            dx[1] = 0.5f64 * x[0];
+            dx[0] = u[0] - 50.0 * x[1] - 1.5 * x[0];
+            dx[1] = 0.5 * x[0];
         }
         /// The declared outputs.
         #[inline]
-        pub fn outputs(t: f64, x: &[f64; N], u: &[f64; NU], y: &mut [f64; NY]) {
+        pub fn outputs(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            y: &mut [Scalar; NY],
+        ) {
             let _ = (t, &x, &u);
-            let v16 = 0.5f64 * x[0];
-            let v38 = v16 * (1.5f64 * x[0]);
+            let v16 = 0.5 * x[0];
+            let v38 = v16 * (1.5 * x[0]);
             y[0] = x[1];
             y[1] = v16;
-            y[2] = 50f64 * x[1];
+            y[2] = 50.0 * x[1];
             y[3] = v38;
-            y[4] = 0.25f64 * (x[0] * x[0]) + 25f64 * (x[1] * x[1]);
+            y[4] = 0.25 * (x[0] * x[0]) + 25.0 * (x[1] * x[1]);
             y[5] = u[0] * v16;
             y[6] = v38;
         }
         /// The stored energy (joules).
         #[inline]
-        pub fn energy(t: f64, x: &[f64; N], u: &[f64; NU]) -> f64 {
+        pub fn energy(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU]) -> Scalar {
             let _ = (t, &x, &u);
-            let e = 0.25f64 * (x[0] * x[0]) + 25f64 * (x[1] * x[1]);
+            let e = 0.25 * (x[0] * x[0]) + 25.0 * (x[1] * x[1]);
             e
         }
         /// The Jacobian's nonzeros, in the order of `JAC_ROWS`/`JAC_COLS`.
         #[inline]
-        pub fn jacobian(t: f64, x: &[f64; N], u: &[f64; NU], jac: &mut [f64; JAC_NNZ]) {
+        pub fn jacobian(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            jac: &mut [Scalar; JAC_NNZ],
+        ) {
             let _ = (t, &x, &u);
-            jac[0] = -1.5f64;
-            jac[1] = -50f64;
-            jac[2] = 0.5f64;
+            jac[0] = -1.5;
+            jac[1] = -50.0;
+            jac[2] = 0.5;
         }
         /// This scene as a [`::bgdsl::System`] for the integrators.
         #[derive(Clone, Copy, Debug, Default)]
         pub struct Model;
-        impl ::bgdsl::System for Model {
+        impl ::bgdsl::System<Scalar> for Model {
             fn n_states(&self) -> usize {
                 N
             }
@@ -559,10 +635,16 @@ pub mod mass_spring_damper {
             fn output_name(&self, i: usize) -> &str {
                 OUTPUT_NAMES[i]
             }
-            fn initial_state(&self, x0: &mut [f64]) {
+            fn initial_state(&self, x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+            fn derivative(
+                &self,
+                t: Scalar,
+                x: &[Scalar],
+                u: &[Scalar],
+                dx: &mut [Scalar],
+            ) {
                 derivative(
                     t,
                     ::bgdsl::system::array(x),
@@ -570,7 +652,7 @@ pub mod mass_spring_damper {
                     ::bgdsl::system::array_mut(dx),
                 )
             }
-            fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
                 outputs(
                     t,
                     ::bgdsl::system::array(x),
@@ -578,7 +660,7 @@ pub mod mass_spring_damper {
                     ::bgdsl::system::array_mut(y),
                 )
             }
-            fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
                 energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
             }
             fn jacobian_rows(&self) -> &[usize] {
@@ -587,7 +669,13 @@ pub mod mass_spring_damper {
             fn jacobian_cols(&self) -> &[usize] {
                 &JAC_COLS
             }
-            fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
+            fn jacobian(
+                &self,
+                t: Scalar,
+                x: &[Scalar],
+                u: &[Scalar],
+                values: &mut [Scalar],
+            ) {
                 jacobian(
                     t,
                     ::bgdsl::system::array(x),
@@ -604,7 +692,9 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
-            fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+            fn exact_map(
+                &self,
+            ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
                 ::core::option::Option::Some(::bgdsl::ExactMap {
                     h: EXACT_STEP,
                     phi: PHI.as_flattened(),
@@ -616,6 +706,8 @@ pub mod mass_spring_damper {
     }
     /// Scene `heavy` of model `mass_spring_damper`: 2 states, 0 inputs, 7 outputs.
     pub mod heavy {
+        /// The floating-point type of this scene's states, constants and arithmetic.
+        pub type Scalar = f64;
         /// Number of states.
         pub const N: usize = 2;
         /// Number of inputs.
@@ -640,7 +732,7 @@ pub mod mass_spring_damper {
             "dissipation",
         ];
         /// The initial state.
-        pub const X0: [f64; N] = [0.5f64, 0.05f64];
+        pub const X0: [Scalar; N] = [0.5, 0.05];
         /// Rows of the Jacobian's nonzeros, row-major.
         pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 0, 1];
         /// Columns of the Jacobian's nonzeros.
@@ -652,39 +744,36 @@ pub mod mass_spring_damper {
         /// A bound on the spectral radius of the Jacobian (linear scenes: the largest
         /// Gershgorin disc radius plus centre).
         pub const SPECTRAL_RADIUS_BOUND: ::core::option::Option<f64> = ::core::option::Option::Some(
-            80.75f64,
+            80.75,
         );
         /// The scene's declared horizon, if any.
         pub const HORIZON: ::core::option::Option<f64> = ::core::option::Option::Some(
-            10f64,
+            10.0,
         );
         /// The scene's declared output step, if any.
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
-            0.01f64,
+            0.01,
         );
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
-        pub const A_VALUES: [f64; JAC_NNZ] = [-0.75f64, -80f64, 0.25f64];
+        pub const A_VALUES: [Scalar; JAC_NNZ] = [-0.75, -80.0, 0.25];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[f64; N]; N] = [[-0.75f64, -80f64], [0.25f64, 0f64]];
+        pub const A: [[Scalar; N]; N] = [[-0.75, -80.0], [0.25, 0.0]];
         /// The constant input matrix.
-        pub const B: [[f64; NU]; N] = [[], []];
+        pub const B: [[Scalar; NU]; N] = [[], []];
         /// The output step the exact step map is for (the scene's `sample`).
-        pub const EXACT_STEP: f64 = 0.01f64;
+        pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[f64; N]; N] = [
-            [0.9915332066921947f64, -0.7967418436112612f64],
-            [0.0024898182612851914f64, 0.9990026614760502f64],
+        pub const PHI: [[Scalar; N]; N] = [
+            [0.9915332066921947, -0.7967418436112612],
+            [0.0024898182612851914, 0.9990026614760502],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[f64; NU]; N] = [[], []];
+        pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [f64; N] = [
-            0.009959273045140767f64,
-            0.000012466731549372112f64,
-        ];
+        pub const GAMMA: [Scalar; N] = [0.009959273045140767, 0.000012466731549372112];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
         #[inline]
-        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+        pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
             let x0 = *x;
             for ((xi, (prow, grow)), g) in x
                 .iter_mut()
@@ -693,54 +782,69 @@ pub mod mass_spring_damper {
             {
                 let mut acc = *g;
                 for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += p * xj;
+                    acc += *p * *xj;
                 }
                 for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += gu * uk;
+                    acc += *gu * *uk;
                 }
                 *xi = acc;
             }
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
-        pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
+        pub fn derivative(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            dx: &mut [Scalar; N],
+        ) {
             let _ = (t, &x, &u);
-            dx[0] = 1f64 - 80f64 * x[1] - 0.75f64 * x[0];
-            dx[1] = 0.25f64 * x[0];
+            dx[0] = 1.0 - 80.0 * x[1] - 0.75 * x[0];
+            dx[1] = 0.25 * x[0];
         }
         /// The declared outputs.
         #[inline]
-        pub fn outputs(t: f64, x: &[f64; N], u: &[f64; NU], y: &mut [f64; NY]) {
+        pub fn outputs(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            y: &mut [Scalar; NY],
+        ) {
             let _ = (t, &x, &u);
-            let v15 = 0.25f64 * x[0];
-            let v36 = v15 * (0.75f64 * x[0]);
+            let v15 = 0.25 * x[0];
+            let v36 = v15 * (0.75 * x[0]);
             y[0] = x[1];
             y[1] = v15;
-            y[2] = 80f64 * x[1];
+            y[2] = 80.0 * x[1];
             y[3] = v36;
-            y[4] = 0.125f64 * (x[0] * x[0]) + 40f64 * (x[1] * x[1]);
+            y[4] = 0.125 * (x[0] * x[0]) + 40.0 * (x[1] * x[1]);
             y[5] = v15;
             y[6] = v36;
         }
         /// The stored energy (joules).
         #[inline]
-        pub fn energy(t: f64, x: &[f64; N], u: &[f64; NU]) -> f64 {
+        pub fn energy(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU]) -> Scalar {
             let _ = (t, &x, &u);
-            let e = 0.125f64 * (x[0] * x[0]) + 40f64 * (x[1] * x[1]);
+            let e = 0.125 * (x[0] * x[0]) + 40.0 * (x[1] * x[1]);
             e
         }
         /// The Jacobian's nonzeros, in the order of `JAC_ROWS`/`JAC_COLS`.
         #[inline]
-        pub fn jacobian(t: f64, x: &[f64; N], u: &[f64; NU], jac: &mut [f64; JAC_NNZ]) {
+        pub fn jacobian(
+            t: Scalar,
+            x: &[Scalar; N],
+            u: &[Scalar; NU],
+            jac: &mut [Scalar; JAC_NNZ],
+        ) {
             let _ = (t, &x, &u);
-            jac[0] = -0.75f64;
-            jac[1] = -80f64;
-            jac[2] = 0.25f64;
+            jac[0] = -0.75;
+            jac[1] = -80.0;
+            jac[2] = 0.25;
         }
         /// This scene as a [`::bgdsl::System`] for the integrators.
         #[derive(Clone, Copy, Debug, Default)]
         pub struct Model;
-        impl ::bgdsl::System for Model {
+        impl ::bgdsl::System<Scalar> for Model {
             fn n_states(&self) -> usize {
                 N
             }
@@ -759,10 +863,16 @@ pub mod mass_spring_damper {
             fn output_name(&self, i: usize) -> &str {
                 OUTPUT_NAMES[i]
             }
-            fn initial_state(&self, x0: &mut [f64]) {
+            fn initial_state(&self, x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+            fn derivative(
+                &self,
+                t: Scalar,
+                x: &[Scalar],
+                u: &[Scalar],
+                dx: &mut [Scalar],
+            ) {
                 derivative(
                     t,
                     ::bgdsl::system::array(x),
@@ -770,7 +880,7 @@ pub mod mass_spring_damper {
                     ::bgdsl::system::array_mut(dx),
                 )
             }
-            fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
                 outputs(
                     t,
                     ::bgdsl::system::array(x),
@@ -778,7 +888,7 @@ pub mod mass_spring_damper {
                     ::bgdsl::system::array_mut(y),
                 )
             }
-            fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
                 energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
             }
             fn jacobian_rows(&self) -> &[usize] {
@@ -787,7 +897,13 @@ pub mod mass_spring_damper {
             fn jacobian_cols(&self) -> &[usize] {
                 &JAC_COLS
             }
-            fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
+            fn jacobian(
+                &self,
+                t: Scalar,
+                x: &[Scalar],
+                u: &[Scalar],
+                values: &mut [Scalar],
+            ) {
                 jacobian(
                     t,
                     ::bgdsl::system::array(x),
@@ -804,7 +920,9 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
-            fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+            fn exact_map(
+                &self,
+            ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
                 ::core::option::Option::Some(::bgdsl::ExactMap {
                     h: EXACT_STEP,
                     phi: PHI.as_flattened(),

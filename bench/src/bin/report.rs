@@ -36,8 +36,12 @@ fn main() {
     let home = criterion_home();
     let lines = EmitOptions {
         table_threshold: usize::MAX,
+        ..EmitOptions::default()
     };
-    let tables = EmitOptions { table_threshold: 0 };
+    let tables = EmitOptions {
+        table_threshold: 0,
+        ..EmitOptions::default()
+    };
 
     println!(
         "Medians of `cargo bench -p bgdsl-bench --bench derivative` read from {} on {} by \

@@ -88,6 +88,7 @@ impl Form {
                 Form::Lines => usize::MAX,
                 Form::Tables => 0,
             },
+            ..EmitOptions::default()
         }
     }
 }

@@ -33,25 +33,16 @@ impl<'w> Rk4<'w> {
     }
 }
 
-/// `out = x + c k`.
-fn axpy(out: &mut [f64], x: &[f64], c: f64, k: &[f64]) {
-    for ((o, x), k) in out.iter_mut().zip(x).zip(k) {
-        *o = x + c * k;
-    }
-}
-
 impl<S: System + ?Sized> FixedStep<S> for Rk4<'_> {
     fn step(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &mut [f64]) -> Result<(), Error> {
-        cx.f(t, x, self.k1);
-        axpy(self.tmp, x, 0.5 * h, self.k1);
-        cx.f(t + 0.5 * h, self.tmp, self.k2);
-        axpy(self.tmp, x, 0.5 * h, self.k2);
-        cx.f(t + 0.5 * h, self.tmp, self.k3);
-        axpy(self.tmp, x, h, self.k3);
-        cx.f(t + h, self.tmp, self.k4);
-        for i in 0..x.len() {
-            x[i] += h / 6.0 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
-        }
+        let mut k = [
+            &mut *self.k1,
+            &mut *self.k2,
+            &mut *self.k3,
+            &mut *self.k4,
+            &mut *self.tmp,
+        ];
+        crate::fixed::rk4_step(|t, x, dx| cx.f(t, x, dx), t, h, x, &mut k);
         Ok(())
     }
 }

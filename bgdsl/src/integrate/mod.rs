@@ -99,6 +99,9 @@ pub use exact::{
     discretize, discretize_index_workspace_len, discretize_system, discretize_workspace_len,
 };
 pub use tolerance::{scaled_atol, scaled_atol_index_workspace_len, scaled_atol_workspace_len};
+// For the any-precision steppers of `crate::fixed`.
+pub(crate) use stability::spectral_radius;
+pub(crate) use verlet::check as verlet_separable;
 
 use crate::System;
 use driver::{Carve, Ctx};

@@ -5,7 +5,7 @@
 //! `h rho > limit` is refused.
 
 use super::{Error, Method};
-use crate::System;
+use crate::{Real, System};
 
 /// `f64` workspace the guard needs.
 pub(crate) const fn workspace_len(n: usize, nnz: usize) -> usize {
@@ -15,42 +15,48 @@ pub(crate) const fn workspace_len(n: usize, nnz: usize) -> usize {
 /// The spectral radius of `J` (given by its sparse pattern and values), by power iteration:
 /// the geometric mean of the growth factors over the second half of the iterations, which
 /// converges for complex pairs too (the factors oscillate about `|lambda|`).
-pub(crate) fn spectral_radius(
+pub(crate) fn spectral_radius<T: Real>(
     n: usize,
     rows: &[usize],
     cols: &[usize],
-    vals: &[f64],
-    v: &mut [f64],
-    w: &mut [f64],
+    vals: &[T],
+    v: &mut [T],
+    w: &mut [T],
 ) -> f64 {
     const ITERS: usize = 200;
     // A fixed, irregular start vector, so no eigenvector is missed by symmetry.
     for (i, x) in v.iter_mut().enumerate() {
         let y = (i as f64) * 0.618_033_988_749_895;
-        *x = 1.0 + (y - libm::floor(y));
+        *x = T::from_f64(1.0 + (y - libm::floor(y)));
     }
-    let norm = |x: &[f64]| libm::sqrt(x.iter().map(|a| a * a).sum::<f64>());
+    let norm = |x: &[T]| {
+        let mut s = T::ZERO;
+        for a in x {
+            s += *a * *a;
+        }
+        s.sqrt()
+    };
     let nv = norm(v);
     v.iter_mut().for_each(|x| *x /= nv);
     let mut log_sum = 0.0;
     let mut counted = 0usize;
     for k in 0..ITERS {
-        w.fill(0.0);
+        w.fill(T::ZERO);
         for ((&r, &c), &a) in rows.iter().zip(cols).zip(vals) {
             if r < n && c < n {
                 w[r] += a * v[c];
             }
         }
         let g = norm(w);
-        if !(g > 0.0 && g.is_finite()) {
-            return if g == 0.0 { 0.0 } else { f64::INFINITY };
+        if !(g > T::ZERO && g.is_finite()) {
+            return if g == T::ZERO { 0.0 } else { f64::INFINITY };
         }
         if k >= ITERS / 2 {
-            log_sum += libm::log(g);
+            log_sum += libm::log(g.to_f64());
             counted += 1;
         }
         for (a, b) in v.iter_mut().zip(w.iter()) {
-            *a = b / g;
+            *a = *b / g;
         }
     }
     libm::exp(log_sum / counted as f64)

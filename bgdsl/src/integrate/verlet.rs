@@ -17,10 +17,10 @@
 
 use super::driver::{Carve, Ctx, FixedStep};
 use super::{Error, Method};
-use crate::{StateKind, System};
+use crate::{Real, StateKind, System};
 
 /// Checks that the system is separable in the sense above.
-pub(crate) fn check<S: System + ?Sized>(sys: &S) -> Result<(), Error> {
+pub(crate) fn check<T: Real, S: System<T> + ?Sized>(sys: &S) -> Result<(), Error> {
     let not_applicable = |reason| Error::NotApplicable {
         method: Method::Verlet,
         reason,
@@ -65,26 +65,15 @@ impl<'w> Verlet<'w> {
 impl<S: System + ?Sized> FixedStep<S> for Verlet<'_> {
     fn step(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &mut [f64]) -> Result<(), Error> {
         let sys = cx.sys;
-        let kick = |x: &mut [f64], f: &[f64]| {
-            for i in 0..x.len() {
-                if sys.state_kind(i) == StateKind::Momentum {
-                    x[i] += 0.5 * h * f[i];
-                }
-            }
-        };
-        if !self.cached {
-            cx.f(t, x, self.f);
-        }
-        kick(x, self.f);
-        cx.f(t + 0.5 * h, x, self.f);
-        for i in 0..x.len() {
-            if sys.state_kind(i) == StateKind::Displacement {
-                x[i] += h * self.f[i];
-            }
-        }
-        cx.f(t + h, x, self.f);
-        kick(x, self.f);
-        self.cached = true;
+        crate::fixed::verlet_step(
+            |t, x, dx| cx.f(t, x, dx),
+            |i| sys.state_kind(i),
+            t,
+            h,
+            x,
+            self.f,
+            &mut self.cached,
+        );
         Ok(())
     }
 }

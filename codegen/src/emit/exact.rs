@@ -44,32 +44,32 @@ pub fn items(s: &SceneEquations) -> Option<(TokenStream, TokenStream)> {
     let step = lit(h);
     let items = quote! {
         /// The output step the exact step map is for (the scene's `sample`).
-        pub const EXACT_STEP: f64 = #step;
+        pub const EXACT_STEP: Scalar = #step;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[f64; N]; N] = [#(#phi),*];
+        pub const PHI: [[Scalar; N]; N] = [#(#phi),*];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[f64; NU]; N] = [#(#gamma_u),*];
+        pub const GAMMA_U: [[Scalar; NU]; N] = [#(#gamma_u),*];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [f64; N] = [#(#gamma),*];
+        pub const GAMMA: [Scalar; N] = [#(#gamma),*];
 
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
         #[inline]
-        pub fn exact_step(x: &mut [f64; N], u: &[f64; NU]) {
+        pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
             let x0 = *x;
             for ((xi, (prow, grow)), g) in x.iter_mut().zip(PHI.iter().zip(GAMMA_U.iter())).zip(GAMMA.iter()) {
                 let mut acc = *g;
                 for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += p * xj;
+                    acc += *p * *xj;
                 }
                 for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += gu * uk;
+                    acc += *gu * *uk;
                 }
                 *xi = acc;
             }
         }
     };
     let map = quote! {
-        fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_>> {
+        fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
             ::core::option::Option::Some(::bgdsl::ExactMap { h: EXACT_STEP, phi: PHI.as_flattened(), gamma: &GAMMA, gamma_u: GAMMA_U.as_flattened() })
         }
     };

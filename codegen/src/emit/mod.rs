@@ -35,6 +35,36 @@ impl OpCount {
 /// Scenes with more states than this get no dense `A` and `B` constants.
 pub const DENSE_LIMIT: usize = 64;
 
+/// The floating-point type of the emitted scenes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Precision {
+    /// `f64`, what every integrator runs in.
+    #[default]
+    F64,
+    /// `f32`, for small targets: the scenes implement `System<f32>` (for `bgdsl::fixed`) and
+    /// `System<f64>` (rounding to `f32` inside, for every integrator).
+    F32,
+}
+
+impl Precision {
+    /// `"f64"` or `"f32"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
+    }
+
+    /// The precision named `name` (`f64`, `f32`).
+    pub fn from_name(name: &str) -> Option<Precision> {
+        match name {
+            "f64" => Some(Precision::F64),
+            "f32" => Some(Precision::F32),
+            _ => None,
+        }
+    }
+}
+
 /// Choices of the emitter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct EmitOptions {
@@ -42,14 +72,29 @@ pub struct EmitOptions {
     /// and energy as loops over constant sparse tables instead of straight-line code, so
     /// compile time stays bounded on large meshes.
     pub table_threshold: usize,
+    /// The floating-point type of states, constants and arithmetic.
+    pub precision: Precision,
 }
 
 impl Default for EmitOptions {
     fn default() -> Self {
         EmitOptions {
             table_threshold: 4096,
+            precision: Precision::F64,
         }
     }
+}
+
+/// The first constant of a scene that is finite in `f64` but overflows `f32`, if the scene is
+/// to be emitted in `f32`.
+pub fn f32_overflow(s: &SceneEquations) -> Option<f64> {
+    (0..s.dag.len() as Id)
+        .filter_map(|id| match s.dag.node(id) {
+            Node::Const(b) => Some(f64::from_bits(b)),
+            _ => None,
+        })
+        .chain(s.states.iter().map(|x| x.initial))
+        .find(|v| v.is_finite() && v.abs() > f32::MAX as f64)
 }
 
 impl EmitOptions {
@@ -196,16 +241,16 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
             });
             quote! {
                 /// The constant state matrix: `dx = A x + B u + c(t)`.
-                pub const A: [[f64; N]; N] = [#(#arows),*];
+                pub const A: [[Scalar; N]; N] = [#(#arows),*];
                 /// The constant input matrix.
-                pub const B: [[f64; NU]; N] = [#(#brows),*];
+                pub const B: [[Scalar; NU]; N] = [#(#brows),*];
             }
         } else {
             quote!()
         };
         quote! {
             /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
-            pub const A_VALUES: [f64; JAC_NNZ] = [#(#a_vals),*];
+            pub const A_VALUES: [Scalar; JAC_NNZ] = [#(#a_vals),*];
             #dense
         }
     } else {
@@ -215,9 +260,27 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
         " Scene `{}` of model `{}`: {} states, {} inputs, {} outputs.",
         s.scene, s.model, n, nu, ny
     );
+    let scalar = format_ident!("{}", opts.precision.name());
+    let widened = match opts.precision {
+        Precision::F64 => quote!(),
+        Precision::F32 => widened_impl(),
+    };
+    let range_error = match (opts.precision, f32_overflow(s)) {
+        (Precision::F32, Some(v)) => {
+            let msg = format!(
+                "scene `{}` of model `{}` has the constant {v:e}, beyond the range of f32; generate it in f64",
+                s.scene, s.model
+            );
+            quote!(::core::compile_error!(#msg);)
+        }
+        _ => quote!(),
+    };
     quote! {
         #[doc = #doc]
         pub mod #name {
+            #range_error
+            /// The floating-point type of this scene's states, constants and arithmetic.
+            pub type Scalar = #scalar;
             /// Number of states.
             pub const N: usize = #n_l;
             /// Number of inputs.
@@ -231,7 +294,7 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
             pub const INPUT_NAMES: [&str; NU] = [#(#input_names),*];
             pub const OUTPUT_NAMES: [&str; NY] = [#(#output_names),*];
             /// The initial state.
-            pub const X0: [f64; N] = [#(#x0),*];
+            pub const X0: [Scalar; N] = [#(#x0),*];
             /// Rows of the Jacobian's nonzeros, row-major.
             pub const JAC_ROWS: [usize; JAC_NNZ] = [#(#rows),*];
             /// Columns of the Jacobian's nonzeros.
@@ -253,26 +316,26 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
 
             /// The state derivative `dx = f(t, x, u)`.
             #[inline]
-            pub fn derivative(t: f64, x: &[f64; N], u: &[f64; NU], dx: &mut [f64; N]) {
+            pub fn derivative(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU], dx: &mut [Scalar; N]) {
                 #derivative
             }
 
             /// The declared outputs.
             #[inline]
-            pub fn outputs(t: f64, x: &[f64; N], u: &[f64; NU], y: &mut [f64; NY]) {
+            pub fn outputs(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU], y: &mut [Scalar; NY]) {
                 #outputs
             }
 
             /// The stored energy (joules).
             #[inline]
-            pub fn energy(t: f64, x: &[f64; N], u: &[f64; NU]) -> f64 {
+            pub fn energy(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU]) -> Scalar {
                 #energy
                 e
             }
 
             /// The Jacobian's nonzeros, in the order of `JAC_ROWS`/`JAC_COLS`.
             #[inline]
-            pub fn jacobian(t: f64, x: &[f64; N], u: &[f64; NU], jac: &mut [f64; JAC_NNZ]) {
+            pub fn jacobian(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU], jac: &mut [Scalar; JAC_NNZ]) {
                 #jacobian
             }
 
@@ -280,26 +343,26 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
             #[derive(Clone, Copy, Debug, Default)]
             pub struct Model;
 
-            impl ::bgdsl::System for Model {
+            impl ::bgdsl::System<Scalar> for Model {
                 fn n_states(&self) -> usize { N }
                 fn n_inputs(&self) -> usize { NU }
                 fn n_outputs(&self) -> usize { NY }
                 fn state_name(&self, i: usize) -> &str { STATE_NAMES[i] }
                 fn state_kind(&self, i: usize) -> ::bgdsl::StateKind { STATE_KINDS[i] }
                 fn output_name(&self, i: usize) -> &str { OUTPUT_NAMES[i] }
-                fn initial_state(&self, x0: &mut [f64]) { x0.copy_from_slice(&X0) }
-                fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+                fn initial_state(&self, x0: &mut [Scalar]) { x0.copy_from_slice(&X0) }
+                fn derivative(&self, t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
                     derivative(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u), ::bgdsl::system::array_mut(dx))
                 }
-                fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+                fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
                     outputs(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u), ::bgdsl::system::array_mut(y))
                 }
-                fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+                fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
                     energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
                 }
                 fn jacobian_rows(&self) -> &[usize] { &JAC_ROWS }
                 fn jacobian_cols(&self) -> &[usize] { &JAC_COLS }
-                fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
+                fn jacobian(&self, t: Scalar, x: &[Scalar], u: &[Scalar], values: &mut [Scalar]) {
                     jacobian(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u), ::bgdsl::system::array_mut(values))
                 }
                 fn is_linear(&self) -> bool { LINEAR }
@@ -307,22 +370,67 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
                 fn spectral_radius_bound(&self) -> ::core::option::Option<f64> { SPECTRAL_RADIUS_BOUND }
                 #exact_map
             }
+            #widened
         }
     }
 }
 
+/// For an `f32` scene, `System<f64>`: the arguments rounded to `f32`, the scene's `f32`
+/// functions, the results widened, so every `f64` integrator can drive the `f32` arithmetic.
+fn widened_impl() -> TokenStream {
+    quote! {
+        /// The `f32` scene for the `f64` integrators: arguments rounded to `f32`, results
+        /// widened (no exact step map: `exact` discretizes at run time).
+        impl ::bgdsl::System<f64> for Model {
+            fn n_states(&self) -> usize { N }
+            fn n_inputs(&self) -> usize { NU }
+            fn n_outputs(&self) -> usize { NY }
+            fn state_name(&self, i: usize) -> &str { STATE_NAMES[i] }
+            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind { STATE_KINDS[i] }
+            fn output_name(&self, i: usize) -> &str { OUTPUT_NAMES[i] }
+            fn initial_state(&self, x0: &mut [f64]) { ::bgdsl::system::widen(&X0, x0) }
+            fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+                let mut d = [0.0; N];
+                derivative(t as Scalar, &::bgdsl::system::narrow(x), &::bgdsl::system::narrow(u), &mut d);
+                ::bgdsl::system::widen(&d, dx)
+            }
+            fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+                let mut o = [0.0; NY];
+                outputs(t as Scalar, &::bgdsl::system::narrow(x), &::bgdsl::system::narrow(u), &mut o);
+                ::bgdsl::system::widen(&o, y)
+            }
+            fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+                energy(t as Scalar, &::bgdsl::system::narrow(x), &::bgdsl::system::narrow(u)) as f64
+            }
+            fn jacobian_rows(&self) -> &[usize] { &JAC_ROWS }
+            fn jacobian_cols(&self) -> &[usize] { &JAC_COLS }
+            fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
+                let mut v = [0.0; JAC_NNZ];
+                jacobian(t as Scalar, &::bgdsl::system::narrow(x), &::bgdsl::system::narrow(u), &mut v);
+                ::bgdsl::system::widen(&v, values)
+            }
+            fn is_linear(&self) -> bool { LINEAR }
+            fn is_autonomous(&self) -> bool { AUTONOMOUS }
+            fn spectral_radius_bound(&self) -> ::core::option::Option<f64> { SPECTRAL_RADIUS_BOUND }
+        }
+    }
+}
+
+/// A constant of the scene's `Scalar` type: an unsuffixed literal, typed by its context
+/// (a `[Scalar; N]` constant, an operand of scene arithmetic), so the same tokens serve `f64`
+/// and `f32` (where the decimal is rounded once, to the nearest `f32`).
 fn lit(v: f64) -> TokenStream {
     if v.is_nan() {
-        return quote!(::core::f64::NAN);
+        return quote!(Scalar::NAN);
     }
     if v.is_infinite() {
         return if v > 0.0 {
-            quote!(::core::f64::INFINITY)
+            quote!(Scalar::INFINITY)
         } else {
-            quote!(::core::f64::NEG_INFINITY)
+            quote!(Scalar::NEG_INFINITY)
         };
     }
-    let l = Literal::f64_suffixed(v.abs());
+    let l = Literal::f64_unsuffixed(v.abs());
     if v.is_sign_negative() && v != 0.0 {
         quote!(-#l)
     } else {
@@ -418,7 +526,7 @@ fn expr(dag: &Dag, id: Id, bound: &[bool], ctx: u8) -> TokenStream {
             let i = Literal::u32_unsuffixed(i);
             quote!(u[#i])
         }
-        Node::Var(_) => quote!(::core::f64::NAN),
+        Node::Var(_) => quote!(Scalar::NAN),
         Node::Neg(a) => {
             let a = expr(dag, a, bound, 4);
             quote!(-#a)
@@ -429,11 +537,7 @@ fn expr(dag: &Dag, id: Id, bound: &[bool], ctx: u8) -> TokenStream {
         Node::Div(a, b) => bin(dag, a, b, bound, 2, quote!(/)),
         Node::Powi(a, n) => {
             let prod = powi_product(dag, a, n.unsigned_abs() as usize, bound);
-            if n < 0 {
-                quote!(1.0f64 / (#prod))
-            } else {
-                prod
-            }
+            if n < 0 { quote!(1.0 / (#prod)) } else { prod }
         }
         Node::Pow(a, b) => {
             let (a, b) = (expr(dag, a, bound, 0), expr(dag, b, bound, 0));
