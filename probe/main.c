@@ -8,6 +8,8 @@ void probe_case5_derivative(double t, const double *x, double *dx);
 void probe_tables_case1_derivative(double t, const double *x, double *dx);
 double probe_tables_case1_energy(const double *x);
 void probe_case1_exact_step(double *x);
+void probe_f32_case1_derivative(float t, const float *x, float *dx);
+void probe_f32_case1_exact_step(float *x);
 
 
 int main(void) {
@@ -27,5 +29,13 @@ int main(void) {
     double sum = 0.0;
     for (int i = 0; i < 56; i++) sum += dx[i];
     printf("no_std probe: sum of case1 dx at rest = %g\n", sum);
-    return (sum > -0.0100001 && sum < -0.0099999) ? 0 : 1;
+    if (!(sum > -0.0100001 && sum < -0.0099999)) return 1;
+    /* The f32 scene: the same load, in single precision. */
+    float xf[56] = {0}, dxf[56];
+    probe_f32_case1_derivative(0.0f, xf, dxf);
+    float sumf = 0.0f;
+    for (int i = 0; i < 56; i++) sumf += dxf[i];
+    probe_f32_case1_exact_step(xf);
+    printf("no_std probe: sum of f32 case1 dx at rest = %g\n", sumf);
+    return (sumf > -0.0100001f && sumf < -0.0099999f && xf[55] + xf[27] < 0.0f) ? 0 : 1;
 }

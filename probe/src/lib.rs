@@ -61,3 +61,21 @@ pub unsafe extern "C" fn probe_tables_case1_energy(x: *const [f64; 56]) -> f64 {
     let x = unsafe { &*x };
     bgdsl_generated::tables::fingertip::case1::energy(0.0, x, &[])
 }
+
+/// The single-precision fingertip (`--precision f32`): its derivative and exact step.
+///
+/// # Safety
+/// `x` and `dx` point to 56 floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_f32_case1_derivative(t: f32, x: *const [f32; 56], dx: *mut [f32; 56]) {
+    let (x, dx) = unsafe { (&*x, &mut *dx) };
+    bgdsl_generated::single::fingertip::case1::derivative(t, x, &[], dx);
+}
+
+/// # Safety
+/// `x` points to 56 floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_f32_case1_exact_step(x: *mut [f32; 56]) {
+    let x = unsafe { &mut *x };
+    bgdsl_generated::single::fingertip::case1::exact_step(x, &[]);
+}
