@@ -14,6 +14,7 @@
 
 mod reference;
 mod render;
+mod single;
 
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -155,6 +156,8 @@ pub struct SceneReport {
     pub reference_note: String,
     pub rows: Vec<Row>,
     pub skips: Vec<Skip>,
+    /// The scene generated in `f32`, where bgsim has it (the fingertip's).
+    pub single: Vec<single::SingleRow>,
 }
 
 pub fn run(out: &Path, check: bool, quick: bool) -> Result<(), Failure> {
@@ -394,6 +397,11 @@ fn measure_scene(
             None => {}
         }
     }
+    let single = if model_name == "fingertip" {
+        single::measure(scene, &rows, &reference.outputs, &grid)
+    } else {
+        Vec::new()
+    };
     Ok(SceneReport {
         model: model_name,
         scene,
@@ -401,6 +409,7 @@ fn measure_scene(
         reference_note: reference.note,
         rows,
         skips,
+        single,
     })
 }
 

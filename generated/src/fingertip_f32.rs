@@ -27,6 +27,20 @@ pub mod fingertip {
             _ => ::core::option::Option::None,
         }
     }
+    /// The scene named `name` in its own precision, as a `System<f32>` for
+    /// `bgdsl::fixed` ([`scene`] gives its `System<f64>`).
+    pub fn scene_f32(
+        name: &str,
+    ) -> ::core::option::Option<&'static dyn ::bgdsl::System<f32>> {
+        match name {
+            "case1" => ::core::option::Option::Some(&case1::Model),
+            "case3_undamped" => ::core::option::Option::Some(&case3_undamped::Model),
+            "case3_damped" => ::core::option::Option::Some(&case3_damped::Model),
+            "case4" => ::core::option::Option::Some(&case4::Model),
+            "case5" => ::core::option::Option::Some(&case5::Model),
+            _ => ::core::option::Option::None,
+        }
+    }
     /// Scene `case1` of model `fingertip`: 56 states, 0 inputs, 45 outputs.
     pub mod case1 {
         /// The floating-point type of this scene's states, constants and arithmetic.

@@ -109,7 +109,7 @@ pub fn figure(r: &SceneReport) -> LinePanel {
     }
 }
 
-fn param_text(p: Param) -> String {
+pub(super) fn param_text(p: Param) -> String {
     match p {
         Param::Rtol(r) => format!("rtol {r:.0e}"),
         Param::Step(h) => format!("h {h}"),
@@ -120,6 +120,18 @@ fn find(r: &SceneReport, m: Method, p: Param, e: EngineKind) -> Option<&Row> {
     r.rows
         .iter()
         .find(|row| row.method == m && row.param == p && row.engine == e)
+}
+
+/// The generated engine's row a table shows for `method`: the loosest parameter reaching
+/// [`TARGET_ERROR`] (rows are in sweep order, loosest first), else the smallest error.
+pub fn chosen_row(rows: &[Row], method: Method) -> Option<&Row> {
+    let gen_rows = rows
+        .iter()
+        .filter(|row| row.method == method && row.engine == EngineKind::Generated);
+    gen_rows
+        .clone()
+        .find(|row| row.error <= TARGET_ERROR)
+        .or_else(|| gen_rows.min_by(|a, b| a.error.total_cmp(&b.error)))
 }
 
 /// The markdown tables of every scene (shared by work_precision.md and the docs section).
@@ -150,7 +162,6 @@ pub fn tables(reports: &[SceneReport], figure_dir: Option<&str>) -> String {
             if gen_rows.is_empty() {
                 continue;
             }
-            // Rows are in sweep order, loosest first.
             match gen_rows.iter().find(|row| row.error <= TARGET_ERROR) {
                 Some(g) => {
                     let rt = find(r, method, g.param, EngineKind::Runtime);
@@ -192,6 +203,9 @@ pub fn tables(reports: &[SceneReport], figure_dir: Option<&str>) -> String {
             }
         }
         s.push('\n');
+        if !r.single.is_empty() {
+            s.push_str(&super::single::table(&r.single));
+        }
     }
     s
 }
