@@ -6,11 +6,12 @@
 //! the generated source's size, the time of `cargo build --release` of a fresh cargo project
 //! holding only that file and a timing `main` (after a warm-up build of `bgdsl` into the same
 //! target folder, so only the generated code is compiled), and the median time of the compiled
-//! derivative, which that program prints. The output is the markdown of the "Scaling" section
+//! derivative, which that program prints after checking it against `c + A x` from the
+//! module's constant tables (`JAC_ROWS`, `JAC_COLS`, `A_VALUES`). The output is the markdown of the "Scaling" section
 //! of `docs/PERFORMANCE.md`.
 //!
-//! `cargo run --release -p bgdsl-bench --bin scaling [-- --meshes 6x2,12x4 --lines-max-nnz N
-//! --out DIR]`
+//! `cargo run --release -p bgdsl-bench --bin scaling [-- --meshes 6x2,12x4 --forms lines,tables
+//! --lines-max-nnz N --out DIR]`
 
 use bgdsl_bench::{log_log_slope, today, workspace_root};
 use bgdsl_codegen::emit::{EmitOptions, derivative_ops};
@@ -24,6 +25,7 @@ const DEFAULT_LINES_MAX_NNZ: usize = 10_000;
 
 struct Args {
     meshes: Vec<String>,
+    forms: Vec<Form>,
     lines_max_nnz: usize,
     out: PathBuf,
 }
@@ -31,6 +33,7 @@ struct Args {
 fn parse_args() -> Args {
     let mut a = Args {
         meshes: ["6x2", "12x4", "24x8", "48x16"].map(String::from).to_vec(),
+        forms: vec![Form::Lines, Form::Tables],
         lines_max_nnz: DEFAULT_LINES_MAX_NNZ,
         out: workspace_root().join("target/scaling"),
     };
@@ -42,6 +45,16 @@ fn parse_args() -> Args {
         };
         match flag.as_str() {
             "--meshes" => a.meshes = value().split(',').map(String::from).collect(),
+            "--forms" => {
+                a.forms = value()
+                    .split(',')
+                    .map(|f| match f {
+                        "lines" => Form::Lines,
+                        "tables" => Form::Tables,
+                        _ => fail("--forms takes lines, tables or both"),
+                    })
+                    .collect()
+            }
             "--lines-max-nnz" => {
                 a.lines_max_nnz = value()
                     .parse()
@@ -49,7 +62,10 @@ fn parse_args() -> Args {
             }
             "--out" => a.out = value().into(),
             "-h" | "--help" => {
-                println!("scaling [--meshes 6x2,12x4,24x8,48x16] [--lines-max-nnz N] [--out DIR]");
+                println!(
+                    "scaling [--meshes 6x2,12x4,24x8,48x16] [--forms lines,tables] \
+                     [--lines-max-nnz N] [--out DIR]"
+                );
                 std::process::exit(0);
             }
             other => fail(&format!("unknown argument {other}")),
@@ -190,6 +206,21 @@ fn main() {{
     let mut y = [0.0f64; s::NY];
     s::outputs(0.0, black_box(&x), &u, &mut y);
     black_box((&jac, &y, s::energy(0.0, black_box(&x), &u)));
+    // The derivative is c + A x: check it against the CSR product of the constant tables
+    // (c from the derivative at x = 0), so every form timed here is also verified.
+    let mut c = [0.0f64; s::N];
+    s::derivative(0.0, &[0.0; s::N], &u, &mut c);
+    let mut ax = c;
+    for ((&i, &j), &a) in s::JAC_ROWS.iter().zip(s::JAC_COLS.iter()).zip(s::A_VALUES.iter()) {{
+        ax[i] += a * x[j];
+    }}
+    s::derivative(0.0, &x, &u, &mut dx);
+    let scale = ax.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let err = dx.iter().zip(&ax).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    if !(err <= 1e-12 * scale) {{
+        eprintln!("derivative differs from c + A x: max error {{err:e}}, scale {{scale:e}}");
+        std::process::exit(1);
+    }}
     let mut k = 1usize;
     while batch(k, &x, &u, &mut dx) < 2e-3 {{
         k *= 2;
@@ -253,6 +284,13 @@ fn measure(args: &Args, target: &Path, mesh: &str, form: Form, default_form: boo
             let out = Command::new(&exe)
                 .output()
                 .unwrap_or_else(|e| fail(&format!("{}: {e}", exe.display())));
+            if !out.status.success() {
+                fail(&format!(
+                    "{} failed: {}",
+                    exe.display(),
+                    String::from_utf8_lossy(&out.stderr)
+                ));
+            }
             String::from_utf8_lossy(&out.stdout)
                 .trim()
                 .parse::<f64>()
@@ -315,7 +353,7 @@ fn main() {
         } else {
             Form::Lines
         };
-        for form in [Form::Lines, Form::Tables] {
+        for &form in &args.forms {
             if form == Form::Lines
                 && default_form != Form::Lines
                 && scene.jacobian.len() > args.lines_max_nnz

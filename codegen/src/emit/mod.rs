@@ -11,6 +11,7 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
 mod exact;
+mod stencil;
 mod tables;
 
 /// Arithmetic operations of one function, counted from the emitted code (an FMA counts 2).
