@@ -399,6 +399,49 @@ fn generate_check_passes_fresh_and_fails_modified() {
 }
 
 #[test]
+fn generate_f32_writes_single_precision_and_refuses_out_of_range_constants() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("msd32.rs");
+    let out_s = out.to_str().unwrap();
+    let o = bgsim(&["generate", MSD, "-o", out_s, "--precision", "f32"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.contains("--precision f32` from"),
+        "the header names the flag"
+    );
+    assert!(text.contains("pub type Scalar = f32;"));
+    assert!(text.contains("impl ::bgdsl::System<f64> for Model"));
+
+    // 1e40 N/m does not fit f32: an error at the scene, not code that fails to compile.
+    let model = dir.path().join("stiff.bg");
+    std::fs::write(
+        &model,
+        "model stiff {\n    1 v;  I mass = 1.0;  C spring { stiffness: 1e40 };\n    \
+         bond v -> mass;  bond v -> spring;\n    output spring.q;\n    scene huge { }\n}\n",
+    )
+    .unwrap();
+    let o = bgsim(&[
+        "generate",
+        model.to_str().unwrap(),
+        "-o",
+        out_s,
+        "--precision",
+        "f32",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("stiff.bg:5:11: error: scene `huge`"), "{err}");
+    assert!(
+        err.contains("beyond the range of f32") && err.contains("generate it in f64"),
+        "{err}"
+    );
+    // The same model is fine in f64.
+    let o = bgsim(&["generate", model.to_str().unwrap(), "-o", out_s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
 fn dot_has_one_edge_per_bond_and_causal_strokes() {
     let o = bgsim(&["dot", MSD, "--scene", "nominal"]);
     assert!(o.status.success(), "{}", stderr(&o));
