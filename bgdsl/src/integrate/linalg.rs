@@ -147,10 +147,13 @@ const UNSEEN: usize = usize::MAX;
 /// off-diagonal pattern entries in a node's row and column, so a symmetric pattern counts
 /// each neighbour twice; that changes no comparison.
 ///
-/// Without an adjacency list (which would need `O(nnz)` index space), a level is expanded by
-/// one pass over the pattern, so the cost is `O(depth * nnz)` per search: a few thousand
-/// operations for the pad, once per integration. `deg`, `lev` and `par` are scratch vectors of
-/// `n` entries.
+/// The searches walk an adjacency list that is built first in `adj`, which needs
+/// [`rcm_adjacency_len`] entries: the library's workspaces are `f64`, so the indices are kept
+/// as `f64` bit patterns (`f64::from_bits`, never used as numbers). So each search costs
+/// `O(nnz)`, and the whole
+/// ordering a few microseconds for the pad, once per integration. `deg`, `lev` and `par` are
+/// scratch vectors of `n` entries.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn rcm(
     n: usize,
     rows: &[usize],
@@ -159,6 +162,7 @@ pub(crate) fn rcm(
     deg: &mut [usize],
     lev: &mut [usize],
     par: &mut [usize],
+    adj: &mut [f64],
 ) {
     let (perm, deg, lev, par) = (&mut perm[..n], &mut deg[..n], &mut lev[..n], &mut par[..n]);
     deg.fill(0);
@@ -168,6 +172,25 @@ pub(crate) fn rcm(
             deg[c] += 1;
         }
     }
+    // `adj[..=n]` are the offsets of the lists in `adj[n + 1..]`; `lev` is the fill cursor.
+    let adj = &mut adj[..rcm_adjacency_len(n, rows, cols)];
+    let (off, list) = adj.split_at_mut(n + 1);
+    let mut sum = 0;
+    for i in 0..n {
+        off[i] = f64::from_bits(sum as u64);
+        lev[i] = sum;
+        sum += deg[i];
+    }
+    off[n] = f64::from_bits(sum as u64);
+    for (&r, &c) in rows.iter().zip(cols) {
+        if r != c {
+            list[lev[r]] = f64::from_bits(c as u64);
+            lev[r] += 1;
+            list[lev[c]] = f64::from_bits(r as u64);
+            lev[c] += 1;
+        }
+    }
+    let adj = Adjacency { off, list };
     // `lev` stays set for numbered nodes, so it also marks what is done; a search from a new
     // component never reaches them.
     lev.fill(UNSEEN);
@@ -179,7 +202,7 @@ pub(crate) fn rcm(
                 root = i;
             }
         }
-        let (mut end, mut last, mut depth) = bfs(root, start, rows, cols, deg, lev, par, perm);
+        let (mut end, mut last, mut depth) = bfs(root, start, &adj, deg, lev, par, perm);
         loop {
             // The least-degree node of the last level is the next candidate root.
             let cand = perm[last..end]
@@ -188,13 +211,13 @@ pub(crate) fn rcm(
                 .min_by_key(|&v| deg[v])
                 .unwrap_or(root);
             clear(&perm[start..end], lev);
-            let (e, l, d) = bfs(cand, start, rows, cols, deg, lev, par, perm);
+            let (e, l, d) = bfs(cand, start, &adj, deg, lev, par, perm);
             if d > depth {
                 (root, end, last, depth) = (cand, e, l, d);
             } else {
                 // Keep the better search, the one from `root`.
                 clear(&perm[start..e], lev);
-                let (e, _, _) = bfs(root, start, rows, cols, deg, lev, par, perm);
+                let (e, _, _) = bfs(root, start, &adj, deg, lev, par, perm);
                 end = e;
                 break;
             }
@@ -202,6 +225,29 @@ pub(crate) fn rcm(
         start = end;
     }
     perm.reverse();
+}
+
+/// The entries of the adjacency list that [`rcm`] builds: `n + 1` offsets and two per
+/// off-diagonal pattern entry.
+pub(crate) fn rcm_adjacency_len(n: usize, rows: &[usize], cols: &[usize]) -> usize {
+    n + 1 + 2 * rows.iter().zip(cols).filter(|(r, c)| r != c).count()
+}
+
+/// The symmetrised pattern as adjacency lists: node `i`'s neighbours are
+/// `list[off[i] .. off[i + 1]]`.
+struct Adjacency<'a> {
+    off: &'a [f64],
+    list: &'a [f64],
+}
+
+impl Adjacency<'_> {
+    fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
+        let (a, b) = (
+            self.off[i].to_bits() as usize,
+            self.off[i + 1].to_bits() as usize,
+        );
+        self.list[a..b].iter().map(|&v| v.to_bits() as usize)
+    }
 }
 
 fn clear(nodes: &[usize], lev: &mut [usize]) {
@@ -212,40 +258,32 @@ fn clear(nodes: &[usize], lev: &mut [usize]) {
 
 /// A Cuthill-McKee search of `root`'s component, numbered into `queue[start..]`. Returns the
 /// end of the numbering, the start of the last level and the number of levels less one.
-#[allow(clippy::too_many_arguments)]
 fn bfs(
     root: usize,
     start: usize,
-    rows: &[usize],
-    cols: &[usize],
+    adj: &Adjacency<'_>,
     deg: &[usize],
     lev: &mut [usize],
     par: &mut [usize],
     queue: &mut [usize],
 ) -> (usize, usize, usize) {
     // For numbered nodes `par` holds their position; for nodes of the level being built, the
-    // least position of a parent, which orders the level.
+    // least position of a parent, which orders the level. The level's nodes are expanded in
+    // the order of their positions, so the first parent to reach a node is its least.
     queue[start] = root;
     lev[root] = 0;
     par[root] = start;
     let (mut lo, mut hi, mut depth) = (start, start + 1, 0);
     loop {
         let mut next = hi;
-        for (&r, &c) in rows.iter().zip(cols) {
-            if r == c {
-                continue;
-            }
-            for (a, b) in [(r, c), (c, r)] {
-                if lev[a] != depth {
-                    continue;
-                }
+        for q in lo..hi {
+            let a = queue[q];
+            for b in adj.neighbours(a) {
                 if lev[b] == UNSEEN {
                     lev[b] = depth + 1;
-                    par[b] = par[a];
+                    par[b] = q;
                     queue[next] = b;
                     next += 1;
-                } else if lev[b] == depth + 1 && par[a] < par[b] {
-                    par[b] = par[a];
                 }
             }
         }
@@ -496,17 +534,23 @@ impl<'w> Factorization<'w> {
         if choice == Choice::Dense || n < 4 {
             return f;
         }
-        // RCM's scratch: the pivots, the inverse permutation and one more vector, all free now.
-        rcm(n, rows, cols, f.perm, f.piv, f.iperm, f.lext);
-        for (new, &old) in f.perm.iter().enumerate() {
-            f.iperm[old] = new;
-        }
-        let (mut kl, mut ku) = bandwidths(rows, cols, f.iperm);
-        // RCM minimises the symmetrised profile; the System's own order can still be better.
+        // The System's own order, and RCM's when its adjacency list fits in the matrix's space
+        // (when it does not, the pattern is far too dense for a band to pay anyway).
         for (i, p) in f.piv.iter_mut().enumerate() {
             *p = i;
         }
         let (kl0, ku0) = bandwidths(rows, cols, f.piv);
+        let (mut kl, mut ku) = (n, n);
+        if rcm_adjacency_len(n, rows, cols) <= f.a.len() {
+            // RCM's scratch: the pivots, the inverse permutation and one more vector, all free
+            // now, and the matrix's space for the adjacency list.
+            rcm(n, rows, cols, f.perm, f.piv, f.iperm, f.lext, f.a);
+            for (new, &old) in f.perm.iter().enumerate() {
+                f.iperm[old] = new;
+            }
+            (kl, ku) = bandwidths(rows, cols, f.iperm);
+        }
+        // RCM minimises the symmetrised profile; the System's own order can still be better.
         if kl0 * (kl0 + ku0) <= kl * (kl + ku) {
             (kl, ku) = (kl0, ku0);
             for i in 0..n {
@@ -668,7 +712,8 @@ mod tests {
     fn rcm_bandwidths(n: usize, rows: &[usize], cols: &[usize]) -> (usize, usize) {
         let mut perm = vec![0; n];
         let (mut a, mut b, mut c) = (vec![0; n], vec![0; n], vec![0; n]);
-        rcm(n, rows, cols, &mut perm, &mut a, &mut b, &mut c);
+        let mut adj = vec![0.0; rcm_adjacency_len(n, rows, cols)];
+        rcm(n, rows, cols, &mut perm, &mut a, &mut b, &mut c, &mut adj);
         let mut iperm = vec![usize::MAX; n];
         for (new, &old) in perm.iter().enumerate() {
             iperm[old] = new;

@@ -330,6 +330,14 @@ pub(crate) const RODAS5: Tableau<8> = Tableau {
     ]),
 };
 
+/// `y += a x`.
+#[inline]
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * x;
+    }
+}
+
 /// A RODAS stepper with `S` stages and its workspace.
 pub(crate) struct Rosenbrock<'w, const S: usize> {
     tab: &'static Tableau<S>,
@@ -342,7 +350,6 @@ pub(crate) struct Rosenbrock<'w, const S: usize> {
     f1: &'w mut [f64],
     ft: &'w mut [f64],
     y: &'w mut [f64],
-    rhs: &'w mut [f64],
     x1: &'w mut [f64],
     out: &'w mut [f64],
     /// `D_1, D_2, D_3` of the continuous extension (empty without one).
@@ -360,7 +367,7 @@ pub(crate) struct Rosenbrock<'w, const S: usize> {
 impl<'w, const S: usize> Rosenbrock<'w, S> {
     pub const fn workspace_len(tab: &Tableau<S>, n: usize, nnz: usize) -> usize {
         let dense = if tab.dense.is_some() { 3 * n } else { 0 };
-        nnz + linalg::Factorization::workspace_len(n) + (S + 7) * n + dense
+        nnz + linalg::Factorization::workspace_len(n) + (S + 6) * n + dense
     }
 
     pub const fn index_workspace_len(n: usize) -> usize {
@@ -391,7 +398,6 @@ impl<'w, const S: usize> Rosenbrock<'w, S> {
             f1: work.take(n),
             ft: work.take(n),
             y: work.take(n),
-            rhs: work.take(n),
             x1: work.take(n),
             out: work.take(n),
             d: work.take(if tab.dense.is_some() { 3 * n } else { 0 }),
@@ -436,7 +442,6 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
     }
 
     fn attempt(&mut self, cx: &mut Ctx<'_, Y>, t: f64, h: f64, x: &[f64]) -> Result<f64, Error> {
-        let n = self.n;
         // A non-finite derivative at an accepted point cannot be cured by a smaller step.
         if !linalg::all_finite(self.f0) {
             return Err(Error::NonFinite { t });
@@ -462,45 +467,32 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
             self.lu_h = h;
         }
         let tab = self.tab;
+        // The stage sums run as one `axpy` per earlier stage, over contiguous vectors; each
+        // entry still accumulates its terms in stage order.
         for s in 0..S {
             let (done, rest) = self.k.split_at_mut(s);
             let ks = &mut *rest[0];
             if s == 0 {
                 ks.copy_from_slice(self.f0);
             } else {
-                for i in 0..n {
-                    let mut acc = x[i];
-                    for (j, kj) in done.iter().enumerate() {
-                        acc += tab.a[s][j] * kj[i];
-                    }
-                    self.y[i] = acc;
+                self.y.copy_from_slice(x);
+                for (kj, &a) in done.iter().zip(&tab.a[s]) {
+                    axpy(a, kj, self.y);
                 }
                 cx.f(t + tab.alpha[s] * h, self.y, ks);
             }
             // `c_ij / h` once per stage rather than once per state.
-            let mut ch = [0.0; S];
-            for (c, t) in ch.iter_mut().zip(&tab.c[s]) {
-                *c = t / h;
+            for (kj, &c) in done.iter().zip(&tab.c[s]) {
+                axpy(c / h, kj, ks);
             }
-            for i in 0..n {
-                let mut acc = ks[i];
-                for (j, kj) in done.iter().enumerate() {
-                    acc += ch[j] * kj[i];
-                }
-                if !self.autonomous {
-                    acc += tab.gamma_t[s] * h * self.ft[i];
-                }
-                self.rhs[i] = acc;
+            if !self.autonomous {
+                axpy(tab.gamma_t[s] * h, self.ft, ks);
             }
-            self.lu.solve(self.rhs);
-            ks.copy_from_slice(self.rhs);
+            self.lu.solve(ks);
         }
-        for i in 0..n {
-            let mut acc = x[i];
-            for (j, kj) in self.k.iter().enumerate() {
-                acc += tab.m[j] * kj[i];
-            }
-            self.x1[i] = acc;
+        self.x1.copy_from_slice(x);
+        for (kj, &m) in self.k.iter().zip(&tab.m) {
+            axpy(m, kj, self.x1);
         }
         let err = cx.err_norm(self.k[S - 1], x, self.x1);
         Ok(cx.error_with_f_new(err, t + h, self.x1, self.f1))
@@ -512,10 +504,10 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
 
     fn accept(&mut self, _cx: &mut Ctx<'_, Y>, _t: f64, _h: f64, _x: &[f64], _t_new: f64) {
         if let Some(rows) = &self.tab.dense {
-            let n = self.n;
-            for (r, row) in rows.iter().enumerate() {
-                for i in 0..n {
-                    self.d[r * n + i] = row.iter().zip(&self.k).map(|(c, k)| c * k[i]).sum();
+            for (row, d) in rows.iter().zip(self.d.chunks_exact_mut(self.n)) {
+                d.fill(0.0);
+                for (c, k) in row.iter().zip(&self.k) {
+                    axpy(*c, k, d);
                 }
             }
         }
