@@ -52,27 +52,29 @@ fn matrix_rows(dag: &crate::equations::dag::Dag, s: &SceneEquations) -> Vec<Vec<
     rows
 }
 
-/// `base + r * stride`, without the product when `stride` is 1.
+/// `base + r * stride`, without the product when `stride` is 1 and the sum when `base` is 0.
 fn affine(base: usize, stride: usize) -> TokenStream {
     let b = Literal::usize_unsuffixed(base);
-    if stride == 1 {
-        quote!(#b + r)
+    let step = if stride == 1 {
+        quote!(r)
     } else {
         let s = Literal::usize_unsuffixed(stride);
-        quote!(#b + r * #s)
-    }
+        quote!(r * #s)
+    };
+    if base == 0 { step } else { quote!(#b + #step) }
 }
 
 /// Runs with the same stride and length whose rows sit side by side (the `x` and `y` rows of
 /// the same nodes) as one loop: `dx[i] = dx[i] + v0 * x[i + o0] + ...` for each, summed in
 /// column order like the rows' CSR product, so the result is the same to the bit, and the
 /// `x` the runs share loaded once. Values shared by every row of a run are immediates; the
-/// others come from the loop's table `RUNj`, one array per step.
+/// others come from the loop's table `RUNj`, one array per term over the steps (so the
+/// optimizer can take two steps at once with plain vector loads).
 fn run_loop(j: usize, runs: &[&stencil::Run]) -> (TokenStream, TokenStream) {
     let (stride, len) = (runs[0].stride, runs[0].len);
-    let mut slot = 0usize;
-    let mut updates = Vec::new();
+    let name = format_ident!("RUN{}", j);
     let mut varying: Vec<(usize, usize)> = Vec::new();
+    let mut updates = Vec::new();
     for (m, run) in runs.iter().enumerate() {
         let row = affine(run.first, stride);
         let mut terms = Vec::new();
@@ -81,13 +83,12 @@ fn run_loop(j: usize, runs: &[&stencil::Run]) -> (TokenStream, TokenStream) {
             let v = match run.shared(k) {
                 Some(v) => lit(v),
                 None => {
-                    let s = Literal::usize_unsuffixed(slot);
-                    slot += 1;
+                    let s = Literal::usize_unsuffixed(varying.len());
                     varying.push((m, k));
-                    quote!(v[#s])
+                    quote!(at(&#name[#s], r))
                 }
             };
-            terms.push(quote!(+ #v * x_at(x, #at)));
+            terms.push(quote!(+ #v * at(x, #at)));
         }
         updates.push(quote! {
             if let ::core::option::Option::Some(d) = dx.get_mut(#row) {
@@ -96,27 +97,27 @@ fn run_loop(j: usize, runs: &[&stencil::Run]) -> (TokenStream, TokenStream) {
         });
     }
     let len_l = Literal::usize_unsuffixed(len);
-    if slot == 0 {
-        return (quote!(), quote!(for r in 0..#len_l { #(#updates)* }));
+    let body = quote!(for r in 0..#len_l { #(#updates)* });
+    if varying.is_empty() {
+        return (quote!(), body);
     }
-    let name = format_ident!("RUN{}", j);
-    let width = Literal::usize_unsuffixed(slot);
-    let table = (0..len).map(|r| {
-        let vs = varying.iter().map(|&(m, k)| lit(runs[m].values[r][k]));
+    let width = Literal::usize_unsuffixed(varying.len());
+    let table = varying.iter().map(|&(m, k)| {
+        let vs = runs[m].values.iter().map(|row| lit(row[k]));
         quote!([#(#vs),*])
     });
     let firsts: Vec<String> = runs.iter().map(|r| r.first.to_string()).collect();
     let doc = format!(
         " Values of the stencil runs of rows {{{}}} + {stride} r, r < {len}, that differ between \
-         their rows.",
+         their rows: one array over `r` per term.",
         firsts.join(", ")
     );
     (
         quote! {
             #[doc = #doc]
-            const #name: [[f64; #width]; #len_l] = [#(#table),*];
+            const #name: [[f64; #len_l]; #width] = [#(#table),*];
         },
-        quote!(for (r, v) in #name.iter().enumerate() { #(#updates)* }),
+        body,
     )
 }
 
@@ -174,7 +175,7 @@ fn rest_rows(rows: &[Vec<(usize, f64)>], rest: &[usize]) -> (TokenStream, TokenS
             {
                 let mut acc = *d;
                 for (&a, &c) in values.iter().zip(cols) {
-                    acc += a * x_at(x, c as usize);
+                    acc += a * at(x, c as usize);
                 }
                 *d = acc;
             }
@@ -234,11 +235,11 @@ impl Tables {
             #(#b_terms)*
         };
         let mut items = quote! {
-            /// `x[i]`, or 0 past the end (never, by construction): an index without a panic
+            /// `a[i]`, or 0 past the end (never, by construction): an index without a panic
             /// path.
             #[inline(always)]
-            fn x_at(x: &[f64; N], i: usize) -> f64 {
-                match x.get(i) {
+            fn at<const L: usize>(a: &[f64; L], i: usize) -> f64 {
+                match a.get(i) {
                     ::core::option::Option::Some(&v) => v,
                     ::core::option::Option::None => 0.0,
                 }
