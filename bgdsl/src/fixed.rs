@@ -154,7 +154,13 @@ where
             if method == Method::Verlet {
                 crate::integrate::verlet_separable(sys)?;
             }
-            stability_guard(sys, method, h, u, &mut work[..sys.jacobian_nnz() + 2 * n])?;
+            crate::integrate::stability_check(
+                sys,
+                method,
+                h.to_f64(),
+                u,
+                &mut work[..sys.jacobian_nnz() + 2 * n],
+            )?;
             if method == Method::Rk4 {
                 let (k1, rest) = work.split_at_mut(n);
                 let (k2, rest) = rest.split_at_mut(n);
@@ -250,36 +256,6 @@ fn split_interval<T: Real>(dt: T, h: T) -> (usize, T) {
     } else {
         (m, last)
     }
-}
-
-/// Refuses a step beyond the method's stability interval on a linear system: the spectral
-/// radius from the power iteration of [`crate::integrate`] (in `f64`).
-fn stability_guard<T: Real, S: System<T> + ?Sized>(
-    sys: &S,
-    method: Method,
-    h: T,
-    u: &[T],
-    work: &mut [T],
-) -> Result<(), Error> {
-    let (Some(limit), true) = (method.stability_limit(), sys.is_linear()) else {
-        return Ok(());
-    };
-    let (n, nnz) = (sys.n_states(), sys.jacobian_nnz());
-    let (vals, rest) = work.split_at_mut(nnz);
-    let (v, rest) = rest.split_at_mut(n);
-    let w = &mut rest[..n];
-    w.fill(T::ZERO);
-    sys.jacobian(T::ZERO, w, u, vals);
-    let rho =
-        crate::integrate::spectral_radius(n, sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w);
-    let h = h.to_f64();
-    if h * rho > limit * 1.02 {
-        return Err(Error::UnstableStep {
-            h,
-            limit: limit / rho,
-        });
-    }
-    Ok(())
 }
 
 /// One classical Runge-Kutta step of `f` from `(t, x)`; `k` holds `k1 .. k4` and a scratch

@@ -100,7 +100,7 @@ pub use exact::{
 };
 pub use tolerance::{scaled_atol, scaled_atol_index_workspace_len, scaled_atol_workspace_len};
 // For the any-precision steppers of `crate::fixed`.
-pub(crate) use stability::spectral_radius;
+pub(crate) use stability::check as stability_check;
 pub(crate) use verlet::check as verlet_separable;
 
 use crate::System;

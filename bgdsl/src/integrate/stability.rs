@@ -15,7 +15,7 @@ pub(crate) const fn workspace_len(n: usize, nnz: usize) -> usize {
 /// The spectral radius of `J` (given by its sparse pattern and values), by power iteration:
 /// the geometric mean of the growth factors over the second half of the iterations, which
 /// converges for complex pairs too (the factors oscillate about `|lambda|`).
-pub(crate) fn spectral_radius<T: Real>(
+fn spectral_radius<T: Real>(
     n: usize,
     rows: &[usize],
     cols: &[usize],
@@ -63,13 +63,14 @@ pub(crate) fn spectral_radius<T: Real>(
 }
 
 /// Refuses `h` for `method` when the system is linear and `h rho(J)` exceeds the method's
-/// stability interval (with a 2 % margin for the estimate).
-pub(crate) fn check<S: System + ?Sized>(
+/// stability interval (with a 2 % margin for the estimate). Any precision: the `f64`
+/// integrators and the steppers of `crate::fixed` share it.
+pub(crate) fn check<T: Real, S: System<T> + ?Sized>(
     sys: &S,
     method: Method,
     h: f64,
-    u: &[f64],
-    work: &mut [f64],
+    u: &[T],
+    work: &mut [T],
 ) -> Result<(), Error> {
     let Some(limit) = method.stability_limit() else {
         return Ok(());
@@ -82,8 +83,8 @@ pub(crate) fn check<S: System + ?Sized>(
     let (v, rest) = rest.split_at_mut(n);
     let w = &mut rest[..n];
     // The Jacobian of a linear system is the same everywhere: evaluate it at the origin.
-    w.fill(0.0);
-    sys.jacobian(0.0, w, u, vals);
+    w.fill(T::ZERO);
+    sys.jacobian(T::ZERO, w, u, vals);
     let rho = spectral_radius(n, sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w);
     if h * rho > limit * 1.02 {
         return Err(Error::UnstableStep {
