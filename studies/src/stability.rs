@@ -502,6 +502,99 @@ pub fn run_method<S: System + ?Sized>(
     }
 }
 
+/// One step of an adaptive method from an exact state: the method's own local error estimate
+/// against its true local error, both in the weighted RMS norm the step control uses.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalError {
+    /// The step size.
+    pub h: f64,
+    /// The weighted norm of the method's error estimate (the step is accepted when <= 1).
+    pub estimated: f64,
+    /// The weighted norm of `x1 - exp(A h) x0 - ...`, the step's true local error.
+    pub actual: f64,
+}
+
+/// Measures [`LocalError`] for one step of `h` of `method` from `x0` at `t0` on the linear
+/// scene `x' = A x + c`, treating the integrator as a black box: with `rtol = s rtol0` and
+/// `atol = s atol0` the weighted norm of a linear step scales as `1 / s`, and the step is
+/// accepted exactly when its norm is at most 1, so bisection on `s` over one-step runs
+/// (`h0 = h_max = h`, `max_steps = 1`) finds the estimate's norm at `s = 1`. `None` when
+/// no run in the bracket succeeds.
+#[allow(clippy::too_many_arguments)]
+pub fn one_step_local_error<S: System + ?Sized>(
+    sys: &S,
+    a: &DMatrix<f64>,
+    c: &DVector<f64>,
+    method: Method,
+    t0: f64,
+    x0: &[f64],
+    h: f64,
+    rtol: f64,
+    atol: &[f64],
+) -> Option<LocalError> {
+    let n = sys.n_states();
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut iwork = vec![0usize; method.index_workspace_len(n)];
+    let grid = Grid::new(t0, h, 1);
+    let mut step = |s: f64| -> Option<Vec<f64>> {
+        let at: Vec<f64> = atol.iter().map(|v| v * s).collect();
+        let opts = Options {
+            rtol: rtol * s,
+            atol_per_state: Some(&at),
+            h0: Some(h),
+            h_max: Some(h),
+            max_steps: 1,
+            ..Options::DEFAULT
+        };
+        let mut x = x0.to_vec();
+        integrate(
+            sys,
+            method,
+            &mut x,
+            &[],
+            &grid,
+            &opts,
+            &mut work,
+            &mut iwork,
+            |_, _| {},
+        )
+        .ok()
+        .map(|_| x)
+    };
+    // Bisection in log s: rejected at lo, accepted at hi.
+    let (mut lo, mut hi) = (1e-12f64, 1e12f64);
+    let x1 = step(hi)?;
+    if step(lo).is_some() {
+        lo = 0.0;
+    }
+    if lo > 0.0 {
+        for _ in 0..80 {
+            let mid = (lo * hi).sqrt();
+            if step(mid).is_some() {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            if hi / lo < 1.0 + 1e-6 {
+                break;
+            }
+        }
+    }
+    let exact = Reference::new(a, c, x0, h, 1, 1);
+    let xe = exact.states[1].as_slice();
+    let mut s2 = 0.0;
+    for i in 0..n {
+        let sc = atol[i] + rtol * x0[i].abs().max(x1[i].abs());
+        let r = (x1[i] - xe[i]) / sc;
+        s2 += r * r;
+    }
+    Some(LocalError {
+        h,
+        estimated: hi,
+        actual: (s2 / n as f64).sqrt(),
+    })
+}
+
 /// The default per-state absolute tolerances for `rtol` ([`scaled_atol`]).
 pub fn default_atol<S: System + ?Sized>(sys: &S, x0: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
     let n = sys.n_states();

@@ -210,6 +210,12 @@ pub(crate) trait Adaptive<S: System + ?Sized> {
     fn keeps_steady_h(&self) -> bool {
         false
     }
+
+    /// Called after an accepted step has moved the state to `t`: a method that tracks an
+    /// estimate of its global error stops the run here when it is too large.
+    fn check_accepted(&self, _t: f64) -> Result<(), Error> {
+        Ok(())
+    }
 }
 
 /// The step size controller's constants (Hairer, Norsett and Wanner, "Solving ODEs I",
@@ -303,6 +309,7 @@ where
             stepper.commit();
             t = t_new;
             cx.stats.accepted += 1;
+            stepper.check_accepted(t)?;
             nonfinite_trials = 0;
 
             let mut ratio = SAFETY * libm::pow(err, -alpha) * libm::pow(err_old, beta);

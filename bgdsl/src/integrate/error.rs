@@ -61,6 +61,20 @@ pub enum Error {
         /// Steps attempted (accepted and rejected).
         steps: usize,
     },
+    /// The estimated global error of a method whose step control holds only the local error
+    /// (`trbdf2`: the error of each step, propagated with the step's linearization and
+    /// summed) exceeded a fixed multiple of the tolerance: the local errors accumulate over
+    /// many steps, as on a long undamped oscillation, and the result would be off by far more
+    /// than the tolerance asks.
+    GlobalErrorTooLarge {
+        /// The method.
+        method: Method,
+        /// Time reached.
+        t: f64,
+        /// The estimate's weighted RMS norm, in units of the tolerance (a step is accepted
+        /// when its local error is at most 1).
+        estimate: f64,
+    },
     /// The method cannot integrate this system (e.g. `verlet` on a damped scene, `exact` on a
     /// nonlinear one).
     NotApplicable {
@@ -112,6 +126,18 @@ impl fmt::Display for Error {
             Error::MaxSteps { t, steps } => {
                 write!(f, "maximum number of steps ({steps}) reached at t = {t}")
             }
+            Error::GlobalErrorTooLarge {
+                method,
+                t,
+                estimate,
+            } => write!(
+                f,
+                "the estimated global error of `{}` reached {estimate:.3e} times the tolerance \
+                 at t = {t}: its local errors accumulate over many steps (an undamped \
+                 oscillation?); a tighter rtol shrinks the error but not below this ratio: \
+                 use a higher-order method such as rodas5 or radau5",
+                method.name()
+            ),
             Error::NotApplicable { method, reason } => {
                 write!(f, "method `{}` does not apply: {reason}", method.name())
             }

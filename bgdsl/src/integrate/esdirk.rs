@@ -28,10 +28,32 @@
 //! (Shampine's device, as in RADAU5 and ode23tb) so that stiff components, whose raw estimate
 //! is `O(1)` rather than `O(h^3)`, do not force tiny steps. Dense output is cubic Hermite
 //! between the step's end points.
+//!
+//! # The global error of `trbdf2`
+//!
+//! TR-BDF2 carries its second-order solution and estimates that solution's local error with
+//! the third-order companion (no local extrapolation): one step from an exact state on the
+//! undamped pad (docs/STABILITY.md) gives an estimate within 1 % of the true local error.
+//! A local error control, however, bounds each step's error, not their sum. On a dissipative
+//! scene early errors decay; on an undamped oscillation each step's phase error is kept, so
+//! the global error grows like the number of steps times the tolerance (the undamped pad at
+//! rtol 1e-6: 8762 steps, 4e-3 off, falling only like `rtol^(2/3)`). So `trbdf2` also
+//! estimates its global error: once the sum of its accepted local error norms exceeds
+//! [`TRACK_FROM`] (the errors before add at most that much), it propagates
+//! `g <- Phi g + est` with the step's linearization `Phi` (see
+//! [`Esdirk::propagate_global_error`]) and stops with [`Error::GlobalErrorTooLarge`] when
+//! `|g|` exceeds [`GLOBAL_ERROR_LIMIT`] (scaled with the tolerance as a second-order method's
+//! error scales), `|g|` in the weighted RMS norm with the scale `max(atol_i, rtol max_t |x_i|)` (the largest value each state has reached, as
+//! the relative output errors of DESIGN §6 are measured). On the stability scenes the
+//! propagated estimate agrees with the true weighted global error to 2 % where that error is
+//! large (undamped pad: estimate 3457, true 3410 at the output samples) and overestimates it
+//! on very stiff oscillatory scenes (E = 1e9: 137, true 0.013), which is what sets the limit
+//! with a margin. esdirk34 carries its third-order solution and estimates its second-order
+//! one, so its estimate bounds rather than tracks the error; it is not checked.
 
 use super::driver::{Adaptive, Carve, Ctx, hermite};
 use super::newton::JacobianAge;
-use super::{Error, linalg};
+use super::{Error, Method, linalg};
 use crate::System;
 
 const MAX_STAGES: usize = 4;
@@ -40,11 +62,16 @@ const MAX_STAGES: usize = 4;
 /// row is zero), nodes `c`, and embedded weights `b_hat`. The weights `b` are the last row
 /// of `A` (stiffly accurate): `b_j = a[s-1][j]`, `b_{s-1} = gamma`.
 pub(crate) struct Tableau {
+    pub method: Method,
     pub stages: usize,
     pub gamma: f64,
     pub c: [f64; MAX_STAGES],
     pub a: [[f64; MAX_STAGES]; MAX_STAGES],
     pub b_hat: [f64; MAX_STAGES],
+    /// The embedded formula is of higher order than the propagated one, so the estimate is
+    /// the local error of the solution the method carries on (no local extrapolation), and
+    /// propagating it estimates the global error (see [`GLOBAL_ERROR_LIMIT`]).
+    pub estimates_propagated: bool,
 }
 
 impl Tableau {
@@ -63,6 +90,7 @@ impl Tableau {
 const KC_GAMMA: f64 = 1_767_732_205_903.0 / 4_055_673_282_236.0;
 
 pub(crate) const ESDIRK34: Tableau = Tableau {
+    method: Method::Esdirk34,
     stages: 4,
     gamma: KC_GAMMA,
     c: [0.0, 2.0 * KC_GAMMA, 0.6, 1.0],
@@ -88,6 +116,7 @@ pub(crate) const ESDIRK34: Tableau = Tableau {
         9_247_589_265_047.0 / 10_645_013_368_117.0,
         2_193_209_047_091.0 / 5_459_859_503_100.0,
     ],
+    estimates_propagated: false,
 };
 
 /// TR-BDF2 with `d = gamma / 2 = 1 - sqrt(2)/2` and `w = sqrt(2)/4` (Hosea-Shampine).
@@ -95,6 +124,7 @@ const TR_D: f64 = 0.292_893_218_813_452_5;
 const TR_W: f64 = 0.353_553_390_593_273_8;
 
 pub(crate) const TRBDF2: Tableau = Tableau {
+    method: Method::Trbdf2,
     stages: 3,
     gamma: TR_D,
     c: [0.0, 2.0 * TR_D, 1.0, 0.0],
@@ -110,7 +140,31 @@ pub(crate) const TRBDF2: Tableau = Tableau {
         TR_D / 3.0,
         0.0,
     ],
+    estimates_propagated: true,
 };
+
+/// The largest global error estimate of `trbdf2` at rtol [`GLOBAL_ERROR_RTOL`] (in units of
+/// the tolerance: the weighted RMS norm of the module documentation) before the run stops
+/// with [`Error::GlobalErrorTooLarge`]: 1e3, the ratio of error to rtol at which
+/// docs/STABILITY.md calls a run at the default rtol 1e-6 silently wrong. A second-order
+/// method cannot be tolerance proportional: over a fixed stretch of oscillation it takes
+/// `~ rtol^(-1/3)` steps, so its global error goes like `rtol^(2/3)` and the ratio to rtol
+/// like `rtol^(-1/3)`; the limit at another rtol scales the same way, `1e3 (1e-6 /
+/// rtol)^(1/3)`, so whether a run stops does not depend on the tolerance asked for, only on
+/// how the scene accumulates errors (the blow-up of tests/errors.rs at rtol 1e-10 is a few
+/// thousand tolerances off before its singularity, which is the problem to report). The
+/// undamped pad reaches 3.5 times the limit at every rtol from 1e-6 to 1e-9; the largest
+/// estimate on a damped stability scene is 0.14 of it (E = 1e9, where it overestimates the
+/// true error a thousandfold).
+pub(crate) const GLOBAL_ERROR_LIMIT: f64 = 1e3;
+/// The rtol at which [`GLOBAL_ERROR_LIMIT`] applies as it stands.
+pub(crate) const GLOBAL_ERROR_RTOL: f64 = 1e-6;
+/// The sum of the accepted steps' local error norms from which the global error is
+/// propagated. The errors of the steps before add at most this much to the global error
+/// (with non-expanding step maps), a tenth of [`GLOBAL_ERROR_LIMIT`]; the propagation costs
+/// one sparse product with `J` and `stages - 1` solves per step, so short or damped runs
+/// skip it (the paper's damped pad sums to 86 over 10 s at rtol 1e-6).
+pub(crate) const TRACK_FROM: f64 = 100.0;
 
 /// Most Newton iterations per stage.
 const NEWTON_MAX: usize = 10;
@@ -155,6 +209,22 @@ pub(crate) struct Esdirk<'w> {
     delta: &'w mut [f64],
     est: &'w mut [f64],
     out: &'w mut [f64],
+    /// The propagated global error estimate (methods with `estimates_propagated` only).
+    global: &'w mut [f64],
+    /// Its weighted norm after the last accepted step.
+    global_norm: f64,
+    /// The sum of the local error norms of the accepted steps.
+    err_sum: f64,
+    /// The local error norm of the last attempt.
+    last_err: f64,
+    /// Whether `global` is being propagated.
+    tracking: bool,
+    /// The sum of the weighted norms of the local errors propagated into `global`.
+    est_sum: f64,
+    /// [`GLOBAL_ERROR_LIMIT`] at this run's rtol.
+    global_limit: f64,
+    /// The largest `|x_i|` of the accepted points so far, the scale of the global error.
+    scale: &'w mut [f64],
     /// The step size `lu` was factored for (NaN: none).
     lu_h: f64,
     /// When to re-evaluate `J`.
@@ -164,7 +234,7 @@ pub(crate) struct Esdirk<'w> {
 
 impl<'w> Esdirk<'w> {
     pub const fn workspace_len(tab: &Tableau, n: usize, nnz: usize) -> usize {
-        nnz + linalg::Factorization::workspace_len(n) + (tab.stages + 7) * n
+        nnz + linalg::Factorization::workspace_len(n) + (tab.stages + 9) * n
     }
 
     pub const fn index_workspace_len(n: usize) -> usize {
@@ -199,6 +269,14 @@ impl<'w> Esdirk<'w> {
             delta: work.take(n),
             est: work.take(n),
             out: work.take(n),
+            global: work.take(n),
+            global_norm: 0.0,
+            err_sum: 0.0,
+            last_err: 0.0,
+            tracking: false,
+            est_sum: 0.0,
+            global_limit: f64::INFINITY,
+            scale: work.take(n),
             lu_h: f64::NAN,
             age: JacobianAge::new(sys.is_linear()),
             newton_failures: 0,
@@ -291,6 +369,84 @@ impl<'w> Esdirk<'w> {
     }
 }
 
+impl Esdirk<'_> {
+    /// The weighted RMS norm of `e` with the scale `max(atol_i, rtol max_t |x_i|)`.
+    fn weighted_norm<S: System + ?Sized>(&self, cx: &Ctx<'_, S>, e: &[f64]) -> f64 {
+        let n = self.n;
+        if n == 0 {
+            return 0.0;
+        }
+        let mut sum = 0.0;
+        for i in 0..n {
+            let atol = cx.atol_per_state.map_or(cx.atol, |a| a[i]);
+            let r = e[i] / atol.max(cx.rtol * self.scale[i]);
+            sum += r * r;
+        }
+        libm::sqrt(sum / n as f64)
+    }
+
+    /// After an accepted step of `h` from `x` (to `y`): `g <- Phi g + est`, where `Phi` is
+    /// the step's linearization (the ESDIRK stages applied to a perturbation, with the step's
+    /// Jacobian and factorization: `dY_1 = g`, `dk_1 = J g`, `dY_s = (I - h gamma J)^{-1}
+    /// (g + h sum_{j<s} a_sj dk_j)`, `dk_s = (dY_s - dr_s) / (h gamma)`, `Phi g = dY_last`)
+    /// and `est` the step's filtered local error estimate; then the weighted norm of `g`,
+    /// at most the sum of the local errors' norms.
+    /// Costs one product with the sparse Jacobian and `stages - 1` solves per accepted step.
+    fn propagate_global_error<S: System + ?Sized>(&mut self, cx: &Ctx<'_, S>, h: f64) {
+        let n = self.n;
+        let tab = self.tab;
+        let hg = h * tab.gamma;
+        // dk_1 = J g into the first stage slot.
+        let k1 = &mut self.k[..n];
+        k1.fill(0.0);
+        let (rows, cols) = (cx.sys.jacobian_rows(), cx.sys.jacobian_cols());
+        for ((&r, &c), &v) in rows.iter().zip(cols).zip(self.vals.iter()) {
+            k1[r] += v * self.global[c];
+        }
+        for s in 1..tab.stages {
+            let (done, rest) = self.k.split_at_mut(s * n);
+            for i in 0..n {
+                let mut acc = 0.0;
+                for j in 0..s {
+                    acc += tab.a[s][j] * done[j * n + i];
+                }
+                self.r[i] = self.global[i] + h * acc;
+                self.delta[i] = self.r[i];
+            }
+            self.lu.solve(self.delta);
+            let ks = &mut rest[..n];
+            for i in 0..n {
+                ks[i] = (self.delta[i] - self.r[i]) / hg;
+            }
+        }
+        // Stiffly accurate: Phi g is the last stage perturbation, now in `delta`.
+        for i in 0..n {
+            self.global[i] = self.delta[i] + self.est[i];
+        }
+        self.est_sum += self.weighted_norm(cx, self.est);
+        self.global_norm = self.weighted_norm(cx, self.global);
+        // Where the problem itself amplifies perturbations (a blow-up, an unstable
+        // equilibrium), no local error control keeps the global error near the tolerance;
+        // that is the problem's conditioning, not an accumulation of the method's errors, so
+        // the estimate is held to the sum of the local errors it propagates (its bound for
+        // non-expanding step maps).
+        if self.global_norm > self.est_sum {
+            let q = self.est_sum / self.global_norm;
+            for v in self.global.iter_mut() {
+                *v *= q;
+            }
+            self.global_norm = self.est_sum;
+        }
+        if !self.global_norm.is_finite() {
+            // A step the control accepted has a finite estimate; an overflow here says
+            // nothing about the solution, so tracking starts again.
+            self.global.fill(0.0);
+            self.global_norm = 0.0;
+            self.est_sum = 0.0;
+        }
+    }
+}
+
 impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
     fn err_order(&self) -> f64 {
         // Both pairs estimate a local error of order h^3.
@@ -300,6 +456,17 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
     fn start(&mut self, cx: &mut Ctx<'_, S>, t: f64, x: &[f64]) -> Result<(), Error> {
         cx.f(t, x, self.f0);
         self.age.start();
+        self.global.fill(0.0);
+        self.global_norm = 0.0;
+        self.err_sum = 0.0;
+        self.tracking = false;
+        self.est_sum = 0.0;
+        // A second-order method's global error goes like rtol^(2/3) at best.
+        self.global_limit =
+            GLOBAL_ERROR_LIMIT * libm::cbrt(GLOBAL_ERROR_RTOL / cx.rtol.max(f64::MIN_POSITIVE));
+        for (s, v) in self.scale.iter_mut().zip(x) {
+            *s = v.abs();
+        }
         Ok(())
     }
 
@@ -368,6 +535,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
         }
         self.lu.solve(self.est);
         let err = cx.err_norm(self.est, x, self.y);
+        self.last_err = err;
         Ok(cx.error_with_f_new(err, t + h, self.y, self.f1))
     }
 
@@ -375,8 +543,32 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
         self.y
     }
 
-    fn accept(&mut self, _cx: &mut Ctx<'_, S>, _t: f64, _h: f64, _x: &[f64], _t_new: f64) {
+    fn accept(&mut self, cx: &mut Ctx<'_, S>, _t: f64, h: f64, _x: &[f64], _t_new: f64) {
         self.age.accepted();
+        if self.tab.estimates_propagated {
+            self.err_sum += self.last_err;
+            if self.err_sum > TRACK_FROM {
+                self.tracking = true;
+            }
+            // Track the running scale of every state from the start.
+            for (s, v) in self.scale.iter_mut().zip(self.y.iter()) {
+                *s = s.max(v.abs());
+            }
+            if self.tracking {
+                self.propagate_global_error(cx, h);
+            }
+        }
+    }
+
+    fn check_accepted(&self, t: f64) -> Result<(), Error> {
+        if self.global_norm > self.global_limit {
+            return Err(Error::GlobalErrorTooLarge {
+                method: self.tab.method,
+                t,
+                estimate: self.global_norm,
+            });
+        }
+        Ok(())
     }
 
     fn dense(&mut self, theta: f64, h: f64, x: &[f64]) -> &[f64] {

@@ -9,8 +9,8 @@ use bgdsl::integrate::{Error, Grid, Method, Options};
 use bgdsl_runtime::{LinearScene, RuntimeModel};
 use bgdsl_studies::plot::{LogLog, Series};
 use bgdsl_studies::stability::{
-    Reference, Run, Spectrum, default_atol, observed_step_limit, output_groups, outputs_of,
-    relative_error, run_method, spectral_step_limit,
+    LocalError, Reference, Run, Spectrum, default_atol, observed_step_limit, one_step_local_error,
+    output_groups, outputs_of, relative_error, run_method, spectral_step_limit,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -84,7 +84,15 @@ struct SceneResult {
     runs: Vec<Run>,
     /// Reruns of silently wrong adaptive methods at tighter `rtol`.
     sweeps: Vec<(Method, Vec<(f64, Run)>)>,
+    /// One-step local errors of the ESDIRK methods from exact states (scenes of
+    /// [`LOCAL_SCENES`] only): method, start time, measurement.
+    local: Vec<(Method, f64, LocalError)>,
 }
+
+/// Scenes on which the one-step local error of the ESDIRK methods is measured.
+const LOCAL_SCENES: &[&str] = &["base", "r_0", "r_1em3"];
+/// Start times of the one-step measurements (output samples, so the state is the reference's).
+const LOCAL_TIMES: &[usize] = &[10, 50];
 
 /// Step limits of one explicit method.
 struct Limit {
@@ -119,6 +127,9 @@ fn error_name(e: &Error) -> String {
         Error::SingularMatrix { t } => format!("SingularMatrix (t = {t:.3})"),
         Error::NewtonFailed { t } => format!("NewtonFailed (t = {t:.3})"),
         Error::MaxSteps { t, .. } => format!("MaxSteps (t = {t:.3})"),
+        Error::GlobalErrorTooLarge { t, estimate, .. } => {
+            format!("GlobalErrorTooLarge (t = {t:.3}, {estimate:.0} tol)")
+        }
         Error::NotApplicable { reason, .. } => format!("NotApplicable ({reason})"),
         ref other => format!("{other:?}"),
     }
@@ -212,7 +223,8 @@ fn study(
     // Adaptive methods that were silently off: do tighter tolerances cure it?
     let mut sweeps = Vec::new();
     for run in &runs {
-        if run.silent_failure(SILENT_TOL) && run.method.is_adaptive() {
+        let stopped = matches!(run.result, Err(Error::GlobalErrorTooLarge { .. }));
+        if (run.silent_failure(SILENT_TOL) || stopped) && run.method.is_adaptive() {
             let tighter = [1e-7, 1e-8, 1e-9]
                 .iter()
                 .map(|&rt| {
@@ -231,6 +243,34 @@ fn study(
     } else {
         scene_name.to_string()
     };
+    let mut local = Vec::new();
+    if LOCAL_SCENES.contains(&label.as_str()) {
+        for method in [Method::Trbdf2, Method::Esdirk34] {
+            let Some(run) = runs.iter().find(|r| r.method == method) else {
+                continue;
+            };
+            let Ok(st) = &run.result else { continue };
+            // The run's mean step, and a quarter and four times it.
+            let h_run = horizon / st.accepted.max(1) as f64;
+            for &k in LOCAL_TIMES {
+                for h in [h_run / 4.0, h_run, 4.0 * h_run] {
+                    if let Some(le) = one_step_local_error(
+                        twin,
+                        &a,
+                        &c,
+                        method,
+                        grid.time(k),
+                        &ref_states[k],
+                        h,
+                        rtol,
+                        &atol,
+                    ) {
+                        local.push((method, grid.time(k), le));
+                    }
+                }
+            }
+        }
+    }
     Ok(SceneResult {
         label,
         varied,
@@ -243,6 +283,7 @@ fn study(
         limits,
         runs,
         sweeps,
+        local,
     })
 }
 
@@ -470,9 +511,12 @@ fn tables(results: &[SceneResult]) -> String {
     let _ = writeln!(w, "\n### Adaptive methods at tighter tolerances\n");
     let _ = writeln!(
         w,
-        "Each silently wrong adaptive run again at rtol 1e-7, 1e-8 and 1e-9 (atol rescaled by \
-         `scaled_atol`): an error that falls with the tolerance is the global error of a local \
-         error control accumulating over many steps, not a broken step.\n"
+        "Each silently wrong adaptive run, and each that stopped with `GlobalErrorTooLarge`, \
+         again at rtol 1e-7, 1e-8 and 1e-9 (atol rescaled by `scaled_atol`): an error that \
+         falls with the tolerance is the global error of a local error control accumulating \
+         over many steps, not a broken step. trbdf2's limit on its global error estimate \
+         scales like a second-order method's error to rtol ratio, `1e3 (1e-6 / rtol)^(1/3)` \
+         tolerances, so a scene that accumulates stops at every rtol.\n"
     );
     let _ = writeln!(
         w,
@@ -508,6 +552,39 @@ fn tables(results: &[SceneResult]) -> String {
     if !swept {
         let _ = writeln!(w, "| none | | | | | | |");
     }
+
+    let _ = writeln!(w, "\n### Local error estimates of the ESDIRK methods\n");
+    let _ = writeln!(
+        w,
+        "One step of `h` from the reference state at `t0` (rtol 1e-6, the runs' atol): the \
+         method's own error estimate (what its step control compares with 1, found by \
+         bisection on the tolerance over one-step runs) against the step's true local error \
+         (against `exp(A h)`), both in the weighted RMS norm of the step control. `h` is the \
+         run's mean step `T / accepted steps`, a quarter and four times it. A ratio near 1 \
+         means the estimate measures the local error of the solution the method propagates \
+         (trbdf2); esdirk34 propagates its third-order solution and estimates the error of the \
+         embedded second-order one, so its ratio is small.\n"
+    );
+    let _ = writeln!(
+        w,
+        "| scene | method | t0 | h | estimated | true | true / estimated |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    for r in results {
+        for (m, t0, le) in &r.local {
+            let _ = writeln!(
+                w,
+                "| {} | {} | {} | {} | {} | {} | {:.3} |",
+                r.label,
+                m,
+                t0,
+                g(le.h),
+                g(le.estimated),
+                g(le.actual),
+                le.actual / le.estimated
+            );
+        }
+    }
     s
 }
 
@@ -517,6 +594,20 @@ fn findings(results: &[SceneResult]) -> String {
     let w = &mut s;
     let mut adaptive = Vec::new();
     let mut blown = Vec::new();
+    let mut stopped = Vec::new();
+    for r in results {
+        for run in &r.runs {
+            if let Err(Error::GlobalErrorTooLarge { t, estimate, .. }) = run.result {
+                stopped.push(format!(
+                    "{} on `{}` (at t = {t:.2} s, estimate {} tolerances; {} off up to there)",
+                    run.method,
+                    r.label,
+                    g(estimate),
+                    g(run.error.worst)
+                ));
+            }
+        }
+    }
     for r in results {
         for run in &r.runs {
             if !run.silent_failure(SILENT_TOL) {
@@ -543,6 +634,18 @@ fn findings(results: &[SceneResult]) -> String {
             "none".to_string()
         } else {
             adaptive.join("; ")
+        }
+    );
+    let _ = writeln!(
+        w,
+        "- Adaptive runs that stopped with `GlobalErrorTooLarge` (the propagated local error \
+         estimates of trbdf2 exceeded 1e3 tolerances at rtol 1e-6: local errors accumulating \
+         over many oscillation periods; the trbdf2 estimate of one step agrees with the true \
+         local error, §6): {}.",
+        if stopped.is_empty() {
+            "none".to_string()
+        } else {
+            stopped.join("; ")
         }
     );
     let _ = writeln!(
