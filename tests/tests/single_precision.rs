@@ -307,3 +307,47 @@ mod from_the_macro {
         assert!((x[1] - 0.1).abs() < 1e-5 && x[0].abs() < 1e-4, "{x:?}");
     }
 }
+
+mod table_form {
+    // The table form (loops over constant arrays, as large meshes get) in f32 too.
+    bgdsl::model!(
+        precision = f32,
+        table_threshold = 0,
+        file = "../models/fingertip.bg"
+    );
+
+    #[test]
+    fn f32_table_form_matches_the_f32_straight_line_scene() {
+        use bgdsl::System;
+        let mut g = bgdsl_tests::rng(7);
+        for scene in super::SCENES {
+            let tables: &dyn System<f32> = fingertip::scene_f32(scene).unwrap();
+            let lines = super::f32_scene(scene);
+            let n = lines.n_states();
+            for _ in 0..20 {
+                let x: Vec<f32> = bgdsl_tests::random_vec(&mut g, n, 1e-3)
+                    .iter()
+                    .map(|&v| v as f32)
+                    .collect();
+                let (mut a, mut b) = (vec![0.0f32; n], vec![0.0f32; n]);
+                tables.derivative(0.0, &x, &[], &mut a);
+                lines.derivative(0.0, &x, &[], &mut b);
+                let scale = b.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    // Both in f32, summed in different orders: a few roundoffs of max |dx|.
+                    assert!(
+                        (a[i] - b[i]).abs() <= 1e-5 * scale,
+                        "{scene} dx[{i}]: tables {} vs straight-line {}",
+                        a[i],
+                        b[i]
+                    );
+                }
+                let (ea, eb) = (tables.energy(0.0, &x, &[]), lines.energy(0.0, &x, &[]));
+                assert!(
+                    (ea - eb).abs() <= 1e-5 * eb.abs(),
+                    "{scene} energy {ea} vs {eb}"
+                );
+            }
+        }
+    }
+}

@@ -115,7 +115,7 @@ fn run_loop(j: usize, runs: &[&stencil::Run]) -> (TokenStream, TokenStream) {
     (
         quote! {
             #[doc = #doc]
-            const #name: [[f64; #len_l]; #width] = [#(#table),*];
+            const #name: [[Scalar; #len_l]; #width] = [#(#table),*];
         },
         body,
     )
@@ -161,7 +161,7 @@ fn rest_rows(rows: &[Vec<(usize, f64)>], rest: &[usize]) -> (TokenStream, TokenS
         pub const REST_ROWS: [u32; #nr] = [#(#row_idx),*];
         pub const REST_ROW_END: [u32; #nr] = [#(#ends),*];
         pub const REST_COLS: [u32; #nz] = [#(#cols),*];
-        pub const REST_VALUES: [f64; #nz] = [#(#values),*];
+        pub const REST_VALUES: [Scalar; #nz] = [#(#values),*];
     };
     let body = quote! {
         let mut k = 0usize;
@@ -196,7 +196,7 @@ impl Tables {
                 (
                     quote! {
                         /// The constant part of the derivative (the loads).
-                        pub const C0: [f64; N] = [#(#values),*];
+                        pub const C0: [Scalar; N] = [#(#values),*];
                     },
                     quote!(*dx = C0;),
                 )
@@ -238,7 +238,7 @@ impl Tables {
             /// `a[i]`, or 0 past the end (never, by construction): an index without a panic
             /// path.
             #[inline(always)]
-            fn at<const L: usize>(a: &[f64; L], i: usize) -> f64 {
+            fn at<const L: usize>(a: &[Scalar; L], i: usize) -> Scalar {
                 match a.get(i) {
                     ::core::option::Option::Some(&v) => v,
                     ::core::option::Option::None => 0.0,
@@ -267,10 +267,10 @@ impl Tables {
                 /// row ends), its gradient at zero and its value at zero:
                 /// `E = E0 + sum_i x_i (G0_i + 1/2 sum_j H_ij x_j)`.
                 pub const H_COLS: [usize; #nh] = [#(#cols),*];
-                pub const H_VALUES: [f64; #nh] = [#(#values),*];
+                pub const H_VALUES: [Scalar; #nh] = [#(#values),*];
                 pub const H_ROW_END: [usize; N] = [#(#ends),*];
-                pub const G0: [f64; N] = [#(#linear),*];
-                pub const E0: f64 = #constant;
+                pub const G0: [Scalar; N] = [#(#linear),*];
+                pub const E0: Scalar = #constant;
             });
             quote! {
                 let _ = (t, &u);
