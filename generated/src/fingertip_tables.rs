@@ -3916,14 +3916,14 @@ pub mod fingertip {
         /// `a[i]`, or 0 past the end (never, by construction): an index without a panic
         /// path.
         #[inline(always)]
-        fn at<const L: usize>(a: &[f64; L], i: usize) -> f64 {
+        fn at<const L: usize>(a: &[Scalar; L], i: usize) -> Scalar {
             match a.get(i) {
                 ::core::option::Option::Some(&v) => v,
                 ::core::option::Option::None => 0.0,
             }
         }
         /// The constant part of the derivative (the loads).
-        pub const C0: [f64; N] = [
+        pub const C0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -3982,7 +3982,7 @@ pub mod fingertip {
             0.0,
         ];
         /// Values of the stencil runs of rows {30, 31} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN1: [[f64; 5]; 14] = [
+        const RUN1: [[Scalar; 5]; 14] = [
             [
                 6.666666666666666,
                 6.666666666666666,
@@ -4047,7 +4047,7 @@ pub mod fingertip {
             [2.4999999999999996, 2.5, 2.5, 2.5, 2.5],
         ];
         /// Values of the stencil runs of rows {44, 45} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN2: [[f64; 5]; 18] = [
+        const RUN2: [[Scalar; 5]; 18] = [
             [2.4999999999999996, 2.4999999999999996, 2.5, 2.5, 2.5],
             [
                 1.6666666666666663,
@@ -4169,7 +4169,7 @@ pub mod fingertip {
             32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50,
             51, 52, 53, 54, 55,
         ];
-        pub const H_VALUES: [f64; 258] = [
+        pub const H_VALUES: [Scalar; 258] = [
             8.333333333333332,
             -2.4999999999999996,
             -6.666666666666666,
@@ -4435,7 +4435,7 @@ pub mod fingertip {
             236, 237, 238, 239, 240, 241, 242, 243, 244, 245, 246, 247, 248, 249, 250,
             251, 252, 253, 254, 255, 256, 257, 258,
         ];
-        pub const G0: [f64; N] = [
+        pub const G0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -4493,7 +4493,7 @@ pub mod fingertip {
             0.0,
             0.0,
         ];
-        pub const E0: f64 = 0.0;
+        pub const E0: Scalar = 0.0;
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.1;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
@@ -12186,14 +12186,14 @@ pub mod fingertip {
         /// `a[i]`, or 0 past the end (never, by construction): an index without a panic
         /// path.
         #[inline(always)]
-        fn at<const L: usize>(a: &[f64; L], i: usize) -> f64 {
+        fn at<const L: usize>(a: &[Scalar; L], i: usize) -> Scalar {
             match a.get(i) {
                 ::core::option::Option::Some(&v) => v,
                 ::core::option::Option::None => 0.0,
             }
         }
         /// The constant part of the derivative (the loads).
-        pub const C0: [f64; N] = [
+        pub const C0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -12252,7 +12252,7 @@ pub mod fingertip {
             0.0,
         ];
         /// Values of the stencil runs of rows {30, 31} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN1: [[f64; 5]; 14] = [
+        const RUN1: [[Scalar; 5]; 14] = [
             [
                 6.666666666666666,
                 6.666666666666666,
@@ -12317,7 +12317,7 @@ pub mod fingertip {
             [2.4999999999999996, 2.5, 2.5, 2.5, 2.5],
         ];
         /// Values of the stencil runs of rows {44, 45} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN2: [[f64; 5]; 18] = [
+        const RUN2: [[Scalar; 5]; 18] = [
             [2.4999999999999996, 2.4999999999999996, 2.5, 2.5, 2.5],
             [
                 1.6666666666666663,
@@ -12439,7 +12439,7 @@ pub mod fingertip {
             32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50,
             51, 52, 53, 54, 55,
         ];
-        pub const H_VALUES: [f64; 258] = [
+        pub const H_VALUES: [Scalar; 258] = [
             8.333333333333332,
             -2.4999999999999996,
             -6.666666666666666,
@@ -12705,7 +12705,7 @@ pub mod fingertip {
             236, 237, 238, 239, 240, 241, 242, 243, 244, 245, 246, 247, 248, 249, 250,
             251, 252, 253, 254, 255, 256, 257, 258,
         ];
-        pub const G0: [f64; N] = [
+        pub const G0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -12763,7 +12763,7 @@ pub mod fingertip {
             0.0,
             0.0,
         ];
-        pub const E0: f64 = 0.0;
+        pub const E0: Scalar = 0.0;
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.1;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
@@ -20474,14 +20474,14 @@ pub mod fingertip {
         /// `a[i]`, or 0 past the end (never, by construction): an index without a panic
         /// path.
         #[inline(always)]
-        fn at<const L: usize>(a: &[f64; L], i: usize) -> f64 {
+        fn at<const L: usize>(a: &[Scalar; L], i: usize) -> Scalar {
             match a.get(i) {
                 ::core::option::Option::Some(&v) => v,
                 ::core::option::Option::None => 0.0,
             }
         }
         /// The constant part of the derivative (the loads).
-        pub const C0: [f64; N] = [
+        pub const C0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -20540,7 +20540,7 @@ pub mod fingertip {
             0.0,
         ];
         /// Values of the stencil runs of rows {30, 31} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN1: [[f64; 5]; 14] = [
+        const RUN1: [[Scalar; 5]; 14] = [
             [
                 6.666666666666666,
                 6.666666666666666,
@@ -20605,7 +20605,7 @@ pub mod fingertip {
             [2.4999999999999996, 2.5, 2.5, 2.5, 2.5],
         ];
         /// Values of the stencil runs of rows {44, 45} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN2: [[f64; 5]; 18] = [
+        const RUN2: [[Scalar; 5]; 18] = [
             [2.4999999999999996, 2.4999999999999996, 2.5, 2.5, 2.5],
             [
                 1.6666666666666663,
@@ -20727,7 +20727,7 @@ pub mod fingertip {
             32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50,
             51, 52, 53, 54, 55,
         ];
-        pub const H_VALUES: [f64; 258] = [
+        pub const H_VALUES: [Scalar; 258] = [
             8.333333333333332,
             -2.4999999999999996,
             -6.666666666666666,
@@ -20993,7 +20993,7 @@ pub mod fingertip {
             236, 237, 238, 239, 240, 241, 242, 243, 244, 245, 246, 247, 248, 249, 250,
             251, 252, 253, 254, 255, 256, 257, 258,
         ];
-        pub const G0: [f64; N] = [
+        pub const G0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -21051,7 +21051,7 @@ pub mod fingertip {
             0.0,
             0.0,
         ];
-        pub const E0: f64 = 0.0;
+        pub const E0: Scalar = 0.0;
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.1;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
@@ -28774,14 +28774,14 @@ pub mod fingertip {
         /// `a[i]`, or 0 past the end (never, by construction): an index without a panic
         /// path.
         #[inline(always)]
-        fn at<const L: usize>(a: &[f64; L], i: usize) -> f64 {
+        fn at<const L: usize>(a: &[Scalar; L], i: usize) -> Scalar {
             match a.get(i) {
                 ::core::option::Option::Some(&v) => v,
                 ::core::option::Option::None => 0.0,
             }
         }
         /// The constant part of the derivative (the loads).
-        pub const C0: [f64; N] = [
+        pub const C0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -28840,7 +28840,7 @@ pub mod fingertip {
             0.0,
         ];
         /// Values of the stencil runs of rows {30, 31} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN1: [[f64; 5]; 14] = [
+        const RUN1: [[Scalar; 5]; 14] = [
             [
                 6.666666666666666,
                 6.666666666666666,
@@ -28905,7 +28905,7 @@ pub mod fingertip {
             [2.4999999999999996, 2.5, 2.5, 2.5, 2.5],
         ];
         /// Values of the stencil runs of rows {44, 45} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN2: [[f64; 5]; 18] = [
+        const RUN2: [[Scalar; 5]; 18] = [
             [2.4999999999999996, 2.4999999999999996, 2.5, 2.5, 2.5],
             [
                 1.6666666666666663,
@@ -29027,7 +29027,7 @@ pub mod fingertip {
             32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50,
             51, 52, 53, 54, 55,
         ];
-        pub const H_VALUES: [f64; 258] = [
+        pub const H_VALUES: [Scalar; 258] = [
             8.333333333333332,
             -2.4999999999999996,
             -6.666666666666666,
@@ -29293,7 +29293,7 @@ pub mod fingertip {
             236, 237, 238, 239, 240, 241, 242, 243, 244, 245, 246, 247, 248, 249, 250,
             251, 252, 253, 254, 255, 256, 257, 258,
         ];
-        pub const G0: [f64; N] = [
+        pub const G0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -29351,7 +29351,7 @@ pub mod fingertip {
             0.0,
             0.0,
         ];
-        pub const E0: f64 = 0.0;
+        pub const E0: Scalar = 0.0;
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.1;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
@@ -37074,14 +37074,14 @@ pub mod fingertip {
         /// `a[i]`, or 0 past the end (never, by construction): an index without a panic
         /// path.
         #[inline(always)]
-        fn at<const L: usize>(a: &[f64; L], i: usize) -> f64 {
+        fn at<const L: usize>(a: &[Scalar; L], i: usize) -> Scalar {
             match a.get(i) {
                 ::core::option::Option::Some(&v) => v,
                 ::core::option::Option::None => 0.0,
             }
         }
         /// The constant part of the derivative (the loads).
-        pub const C0: [f64; N] = [
+        pub const C0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -37140,7 +37140,7 @@ pub mod fingertip {
             0.0,
         ];
         /// Values of the stencil runs of rows {30, 31} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN1: [[f64; 5]; 14] = [
+        const RUN1: [[Scalar; 5]; 14] = [
             [
                 6.666666666666666,
                 6.666666666666666,
@@ -37205,7 +37205,7 @@ pub mod fingertip {
             [2.4999999999999996, 2.5, 2.5, 2.5, 2.5],
         ];
         /// Values of the stencil runs of rows {44, 45} + 2 r, r < 5, that differ between their rows: one array over `r` per term.
-        const RUN2: [[f64; 5]; 18] = [
+        const RUN2: [[Scalar; 5]; 18] = [
             [2.4999999999999996, 2.4999999999999996, 2.5, 2.5, 2.5],
             [
                 1.6666666666666663,
@@ -37327,7 +37327,7 @@ pub mod fingertip {
             32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50,
             51, 52, 53, 54, 55,
         ];
-        pub const H_VALUES: [f64; 258] = [
+        pub const H_VALUES: [Scalar; 258] = [
             8.333333333333332,
             -2.4999999999999996,
             -6.666666666666666,
@@ -37593,7 +37593,7 @@ pub mod fingertip {
             236, 237, 238, 239, 240, 241, 242, 243, 244, 245, 246, 247, 248, 249, 250,
             251, 252, 253, 254, 255, 256, 257, 258,
         ];
-        pub const G0: [f64; N] = [
+        pub const G0: [Scalar; N] = [
             0.0,
             0.0,
             0.0,
@@ -37651,7 +37651,7 @@ pub mod fingertip {
             0.0,
             0.0,
         ];
-        pub const E0: f64 = 0.0;
+        pub const E0: Scalar = 0.0;
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.1;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
