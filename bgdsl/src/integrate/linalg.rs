@@ -325,10 +325,11 @@ pub(crate) fn bandwidths(rows: &[usize], cols: &[usize], iperm: &[usize]) -> (us
 }
 
 /// Rows of the band storage of an `n x n` matrix with bandwidths `kl, ku` that
-/// [`band_factor`] needs: `2 kl + ku + 1` (the `kl` extra superdiagonals take the fill of
-/// row interchanges), as LAPACK's `gbtrf`.
+/// [`band_factor`] needs: `2 kl + ku + 1` as LAPACK's `gbtrf` (the `kl` extra superdiagonals
+/// take the fill of row interchanges), and one more row that stays zero, for the paired
+/// updates of [`band_solve`].
 pub(crate) const fn band_rows(kl: usize, ku: usize) -> usize {
-    2 * kl + ku + 1
+    2 * kl + ku + 2
 }
 
 /// The index of entry `(i, j)` in band storage: column-major, `ldab = band_rows(kl, ku)` rows
@@ -341,8 +342,8 @@ pub(crate) const fn band_index(ldab: usize, kv: usize, i: usize, j: usize) -> us
 /// Banded LU factorization with partial pivoting in place (LAPACK's `gbtf2`): `ab` holds the
 /// matrix in band storage ([`band_index`], the top `kl` rows zero), and afterwards `U` (with
 /// `kl + ku` superdiagonals) and the multipliers of `L`; row `k` was swapped with `piv[k]`.
-/// Returns `false` when a pivot is zero or not finite. The diagonal of `U` is stored as its
-/// reciprocal.
+/// Returns `false` when a pivot is zero or not finite. The reciprocals of the diagonal of `U`
+/// go to `dinv`, and zeros take their place in `ab`.
 ///
 /// The band is rarely full: RCM keeps the profile below the bandwidth and pivots are rare
 /// when `d I` dominates. So `lext[j]` gets the number of multipliers in column `j` of `L` up
@@ -356,6 +357,7 @@ pub(crate) fn band_factor(
     piv: &mut [usize],
     lext: &mut [usize],
     uext: &mut [usize],
+    dinv: &mut [f64],
 ) -> bool {
     let ldab = band_rows(kl, ku);
     let kv = kl + ku;
@@ -383,6 +385,7 @@ pub(crate) fn band_factor(
                 ab.swap(band_index(ldab, kv, j, c), band_index(ldab, kv, j + jp, c));
             }
         }
+        lext[j] = 0;
         if km > 0 {
             let (left, right) = ab.split_at_mut((j + 1) * ldab);
             let colj = &mut left[j * ldab + kv..j * ldab + kv + km + 1];
@@ -406,7 +409,7 @@ pub(crate) fn band_factor(
             }
         }
     }
-    for (j, u) in uext[..n].iter_mut().enumerate() {
+    for (j, (u, di)) in uext[..n].iter_mut().zip(&mut dinv[..n]).enumerate() {
         let col = &mut ab[j * ldab..j * ldab + kv + 1];
         *u = col[..kv]
             .iter()
@@ -414,12 +417,31 @@ pub(crate) fn band_factor(
             .map_or(0, |p| kv - p);
         // The solve multiplies by the reciprocal: a division on its critical path would cost
         // a third of its time.
-        col[kv] = 1.0 / col[kv];
+        *di = 1.0 / col[kv];
+        col[kv] = 0.0;
     }
     true
 }
 
-/// Solves `A x = b` in place with the factors of [`band_factor`] (LAPACK's `gbtrs`).
+/// `y -= a x` by aligned pairs: `y` starts at an even index of the right-hand side and has
+/// an even length. Consecutive columns of the band solve update windows shifted by one entry;
+/// two-entry vector loads that straddle two earlier two-entry stores cannot take their data
+/// from the store buffer and stall, so every access to the right-hand side's entries within
+/// a sweep stays on the same pairs.
+#[inline]
+fn sub_pairs(a: f64, x: &[f64], y: &mut [f64]) {
+    for (y, x) in y.chunks_exact_mut(2).zip(x.chunks_exact(2)) {
+        y[0] -= x[0] * a;
+        y[1] -= x[1] * a;
+    }
+}
+
+/// Solves `A x = b` in place with the factors of [`band_factor`] (LAPACK's `gbtrs`). `b`
+/// has [`band_solve_len`] entries: the right-hand side and two of padding.
+///
+/// Each column's update runs over aligned pairs of `b` ([`sub_pairs`]): it is widened to an
+/// even start and an even end with the zeros that the band holds there (the zeroed diagonal,
+/// the entries above `U`'s extent or the band's last row).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn band_solve(
     n: usize,
@@ -429,31 +451,50 @@ pub(crate) fn band_solve(
     piv: &[usize],
     lext: &[usize],
     uext: &[usize],
+    dinv: &[f64],
     b: &mut [f64],
 ) {
     let ldab = band_rows(kl, ku);
     let kv = kl + ku;
-    let b = &mut b[..n];
+    let b = &mut b[..band_solve_len(n)];
+    let ab = &ab[..ldab * n];
     if kl > 0 {
-        for j in 0..n.saturating_sub(1) {
-            let lm = lext[j];
-            b.swap(j, piv[j]);
-            let bj = b[j];
-            let l = &ab[j * ldab + kv + 1..j * ldab + kv + 1 + lm];
-            for (x, li) in b[j + 1..j + 1 + lm].iter_mut().zip(l) {
-                *x -= li * bj;
+        for j in 0..n {
+            let p = piv[j];
+            if p != j {
+                b.swap(j, p);
             }
+            let lm = lext[j];
+            if lm == 0 {
+                continue;
+            }
+            let bj = b[j];
+            // Rows `s .. e` of column `j`: `L`'s multipliers, after the zeroed diagonal when
+            // `j` is even, and a zero of the band's last row when needed.
+            let s = (j + 1) & !1;
+            let e = (j + 2 + lm) & !1;
+            let base = j * ldab + kv + s - j;
+            sub_pairs(bj, &ab[base..base + e - s], &mut b[s..e]);
         }
     }
     for j in (0..n).rev() {
-        let col = &ab[j * ldab..(j + 1) * ldab];
-        let bj = b[j] * col[kv];
-        b[j] = bj;
-        let i0 = j - uext[j];
-        for (x, u) in b[i0..j].iter_mut().zip(&col[kv + i0 - j..kv]) {
-            *x -= u * bj;
+        let bj = b[j] * dinv[j];
+        let um = uext[j];
+        if um > 0 {
+            // Rows `s .. e`: `U`'s column from an even row down to the zeroed diagonal when
+            // `j` is odd.
+            let s = (j - um) & !1;
+            let e = (j + 1) & !1;
+            let base = j * ldab + kv + s - j;
+            sub_pairs(bj, &ab[base..base + e - s], &mut b[s..e]);
         }
+        b[j] = bj;
     }
+}
+
+/// The length of the right-hand side of [`band_solve`] for `n` unknowns.
+pub(crate) const fn band_solve_len(n: usize) -> usize {
+    n + 2
 }
 
 /// The storage a [`Factorization`] chose.
@@ -477,13 +518,14 @@ pub(crate) enum Choice {
 ///
 /// The renumbering and the choice are made once, in [`Factorization::new`], from the pattern.
 /// Banded storage is chosen when the band factorization's work `n kl (kl + ku)` is below
-/// `n^3 / 6` (about a quarter of the dense LU's) and the band, with its fill rows and an `n`
-/// vector for permuting right-hand sides, fits in the `n^2` entries the dense matrix would
-/// take; so the workspace is the same either way.
+/// `n^3 / 6` (about a quarter of the dense LU's) and the band, with its fill rows, the
+/// reciprocal diagonal and the padded vector for permuting right-hand sides, fits in the `n^2`
+/// entries the dense matrix would take; so the workspace is the same either way.
 pub(crate) struct Factorization<'w> {
     n: usize,
     layout: Layout,
-    /// `n^2` entries: the dense matrix, or the band followed by an `n` vector.
+    /// `n^2` entries: the dense matrix, or the band followed by `U`'s reciprocal diagonal and
+    /// the right-hand side of [`band_solve`].
     a: &'w mut [f64],
     piv: &'w mut [usize],
     /// `perm[new] = old` and `iperm[old] = new` (banded only).
@@ -559,7 +601,7 @@ impl<'w> Factorization<'w> {
             }
         }
         let pays = 6 * kl * (kl + ku) < n * n;
-        let fits = (band_rows(kl, ku) + 1) * n <= n * n;
+        let fits = (band_rows(kl, ku) + 1) * n + band_solve_len(n) <= n * n;
         if pays && fits {
             f.layout = Layout::Banded { kl, ku };
         }
@@ -592,7 +634,7 @@ impl<'w> Factorization<'w> {
             Layout::Banded { kl, ku } => {
                 let ldab = band_rows(kl, ku);
                 let kv = kl + ku;
-                let ab = &mut self.a[..ldab * n];
+                let (ab, rest) = self.a.split_at_mut(ldab * n);
                 ab.fill(0.0);
                 for ((&r, &c), &v) in rows.iter().zip(cols).zip(vals) {
                     let (i, j) = (self.iperm[r], self.iperm[c]);
@@ -601,7 +643,16 @@ impl<'w> Factorization<'w> {
                 for j in 0..n {
                     ab[band_index(ldab, kv, j, j)] += d;
                 }
-                band_factor(n, kl, ku, ab, self.piv, self.lext, self.uext)
+                band_factor(
+                    n,
+                    kl,
+                    ku,
+                    ab,
+                    self.piv,
+                    self.lext,
+                    self.uext,
+                    &mut rest[..n],
+                )
             }
         }
     }
@@ -612,12 +663,13 @@ impl<'w> Factorization<'w> {
         match self.layout {
             Layout::Dense => lu_solve(n, self.a, self.piv, b),
             Layout::Banded { kl, ku } => {
-                let (ab, tmp) = self.a.split_at_mut(band_rows(kl, ku) * n);
-                let tmp = &mut tmp[..n];
+                let (ab, rest) = self.a.split_at_mut(band_rows(kl, ku) * n);
+                let (dinv, tmp) = rest.split_at_mut(n);
+                let tmp = &mut tmp[..band_solve_len(n)];
                 for (t, &old) in tmp.iter_mut().zip(self.perm.iter()) {
                     *t = b[old];
                 }
-                band_solve(n, kl, ku, ab, self.piv, self.lext, self.uext, tmp);
+                band_solve(n, kl, ku, ab, self.piv, self.lext, self.uext, dinv, tmp);
                 for (&t, &old) in tmp.iter().zip(self.perm.iter()) {
                     b[old] = t;
                 }
@@ -790,13 +842,17 @@ mod tests {
             let mut bd = b.clone();
             let mut piv = vec![0; n];
             let (mut lext, mut uext) = (vec![0; n], vec![0; n]);
+            let mut dinv = vec![0.0; n];
             assert!(band_factor(
-                n, kl, ku, &mut ab, &mut piv, &mut lext, &mut uext
+                n, kl, ku, &mut ab, &mut piv, &mut lext, &mut uext, &mut dinv
             ));
             if kl > 0 {
                 assert!(piv.iter().enumerate().any(|(k, &p)| p != k), "pivoted");
             }
-            band_solve(n, kl, ku, &ab, &piv, &lext, &uext, &mut b);
+            let mut bp = vec![0.0; band_solve_len(n)];
+            bp[..n].copy_from_slice(&b);
+            band_solve(n, kl, ku, &ab, &piv, &lext, &uext, &dinv, &mut bp);
+            b.copy_from_slice(&bp[..n]);
             let mut dpiv = vec![0; n];
             assert!(lu_factor(n, &mut dense, &mut dpiv));
             lu_solve(n, &dense, &dpiv, &mut bd);
