@@ -78,10 +78,13 @@ enum Command {
         long_about = "Work-precision report: every method that applies, on both \
         engines (generated and run-time twin), over a sweep of tolerances or steps, on the \
         paper's five fingertip scenes and two textbook models; errors against an independent \
-        reference (matrix exponential for linear scenes, radau5 at rtol 1e-13 otherwise).\n\n\
+        reference (matrix exponential for linear scenes, radau5 at rtol 1e-13 otherwise); the \
+        fingertip also generated in f32. Then the stability study on stiff and extreme scenes.\n\n\
         Writes DIR/work_precision.csv, DIR/work_precision.md and a log-log figure per scene \
-        (PNG and SVG), then the `## Work-precision` section of docs/PERFORMANCE.md and \
-        docs/figures/work_precision_case1.png. Takes a few minutes."
+        (PNG and SVG), then the `## Work-precision` section of docs/PERFORMANCE.md, \
+        docs/figures/work_precision_case1.png, docs/STABILITY.md and its figures. The \
+        derivative micro-benchmarks (criterion) and the scaling and peer runs have their own \
+        commands in docs/PERFORMANCE.md. Takes a few minutes."
     )]
     Report {
         /// Directory for the report (created when missing).

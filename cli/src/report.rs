@@ -10,7 +10,8 @@
 //! asks: one warm-up run, then the median of enough runs to fill a time budget (at least a
 //! minimum count), `black_box` on inputs and outputs, set-up (workspace allocation, atol rule)
 //! included. The results go to `work_precision.csv`, one log-log figure per scene and
-//! `work_precision.md` ([`render`]); a full run also rewrites the docs section and figure.
+//! `work_precision.md` ([`render`]); a full run also rewrites the docs section and figure, and
+//! runs the stability study of docs/STABILITY.md (`bgdsl_studies::report`).
 
 mod reference;
 mod render;
@@ -205,6 +206,15 @@ pub fn run(out: &Path, check: bool, quick: bool) -> Result<(), Failure> {
             })?;
             println!("{}", to.display());
         }
+        // The stability study (docs/STABILITY.md and its figures).
+        let t = Instant::now();
+        bgdsl_studies::report::write_stability_doc(&root)
+            .map_err(|e| Failure(format!("bgsim: error: stability study: {e}")))?;
+        eprintln!(
+            "report: stability study in {:.1} s",
+            t.elapsed().as_secs_f64()
+        );
+        println!("{}", root.join("docs/STABILITY.md").display());
     }
     Ok(())
 }

@@ -1,20 +1,19 @@
-//! `cargo run --release -p bgdsl-studies --bin stability`: the stability study of
-//! docs/STABILITY.md. Loads the scenes of models/stability.bg, models/stability_strain.bg and
-//! models/scaling/fingertip_12x4.bg through the run-time twin, prints markdown tables and
-//! writes docs/STABILITY.md and docs/figures/stability_*.{png,svg}. Every figure in the
-//! document comes from this run.
+//! The stability study of docs/STABILITY.md, run by `bgsim report` and by `cargo run --release
+//! -p bgdsl-studies --bin stability`: loads the scenes of models/stability.bg,
+//! models/stability_strain.bg and models/scaling/fingertip_12x4.bg through the run-time twin,
+//! prints markdown tables and writes docs/STABILITY.md and docs/figures/stability_*.{png,svg}.
+//! Every figure in the document comes from this run.
 
-use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options};
-use bgdsl_runtime::{LinearScene, RuntimeModel};
-use bgdsl_studies::plot::{LogLog, Series};
-use bgdsl_studies::stability::{
+use crate::plot::{LogLog, Series};
+use crate::stability::{
     LocalError, Reference, Run, Spectrum, default_atol, observed_step_limit, one_step_local_error,
     output_groups, outputs_of, relative_error, run_method, spectral_step_limit,
 };
+use bgdsl::System;
+use bgdsl::integrate::{Error, Grid, Method, Options};
+use bgdsl_runtime::{LinearScene, RuntimeModel};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::ExitCode;
+use std::path::Path;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 /// Error above which a run that returned `Ok` counts as silently wrong.
@@ -792,38 +791,27 @@ fn figures(root: &Path, results: &[SceneResult]) -> Result<Vec<String>, String> 
     Ok(vec!["stability_steps".into(), "stability_rk4_limit".into()])
 }
 
-fn main() -> ExitCode {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+/// Runs the study on the repository at `root` and writes docs/STABILITY.md and its figures;
+/// prints the tables. The error names the scene or file that failed.
+pub fn write_stability_doc(root: &Path) -> Result<(), String> {
     let start = Instant::now();
     let mut results = Vec::new();
     for &(file, scene, varied) in SCENES {
         let t = Instant::now();
-        match study(&root, file, scene, varied) {
-            Ok(r) => {
-                eprintln!("{file} {scene}: {:.1} s", t.elapsed().as_secs_f64());
-                results.push(r);
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::FAILURE;
-            }
-        }
+        let r = study(root, file, scene, varied)?;
+        eprintln!("{file} {scene}: {:.1} s", t.elapsed().as_secs_f64());
+        results.push(r);
     }
     let body = tables(&results);
     println!("{}\n{body}", findings(&results));
-    let figs = match figures(&root, &results) {
-        Ok(f) => f,
-        Err(e) => {
-            eprintln!("error: figures: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
+    let figs = figures(root, &results).map_err(|e| format!("figures: {e}"))?;
     let mut doc = String::new();
     let _ = writeln!(doc, "# Stability on stiff and extreme scenes\n");
     let _ = writeln!(
         doc,
-        "Written by `cargo run --release -p bgdsl-studies --bin stability` on {} ({:.0} s); \
-         every number and figure below comes from that run. Do not edit by hand.\n",
+        "Written by `cargo run --release -p bgsim -- report --out out/report` (or `cargo run \
+         --release -p bgdsl-studies --bin stability`) on {} ({:.0} s); every number and figure \
+         below comes from that run. Do not edit by hand.\n",
         today(),
         start.elapsed().as_secs_f64()
     );
@@ -834,11 +822,8 @@ fn main() -> ExitCode {
     for f in figs {
         let _ = writeln!(doc, "![{f}](figures/{f}.svg)\n");
     }
-    if let Err(e) = std::fs::write(root.join("docs/STABILITY.md"), doc) {
-        eprintln!("error: docs/STABILITY.md: {e}");
-        return ExitCode::FAILURE;
-    }
-    ExitCode::SUCCESS
+    std::fs::write(root.join("docs/STABILITY.md"), doc)
+        .map_err(|e| format!("docs/STABILITY.md: {e}"))
 }
 
 const INTRO: &str = "\
