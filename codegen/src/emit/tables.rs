@@ -395,7 +395,7 @@ mod tests {
                 let i = run.first + r * run.stride;
                 let mut d = dx[i];
                 for (&col, &v) in run.cols.iter().zip(&run.values[r]) {
-                    d = d + v * x[col + r * run.stride];
+                    d += v * x[col + r * run.stride];
                 }
                 dx[i] = d;
             }
