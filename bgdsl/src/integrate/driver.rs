@@ -224,6 +224,13 @@ const SAFETY: f64 = 0.9;
 const RATIO_MIN: f64 = 0.2;
 const RATIO_MAX: f64 = 10.0;
 
+/// A method that [`Adaptive::keeps_steady_h`] keeps its step when the controller proposes a
+/// growth of at most this factor: one more step now and then instead of a new factorization
+/// at every step. On a decaying transient the controller proposes about 1.3 step after step
+/// (rodas5 on the pad at rtol 3e-5, atol 3e-9: 22 steps and 22 LUs with a bound of 1.2; 26
+/// steps and 15 LUs, at a lower error, with 1.6).
+const STEADY_RATIO_MAX: f64 = 1.6;
+
 /// Consecutive non-finite trial steps after which the driver gives up with
 /// [`Error::NonFinite`] rather than shrinking the step further.
 const MAX_NONFINITE_TRIALS: usize = 40;
@@ -317,7 +324,7 @@ where
             if last_rejected {
                 ratio = ratio.min(1.0);
             }
-            if stepper.keeps_steady_h() && (1.0..=1.2).contains(&ratio) {
+            if stepper.keeps_steady_h() && (1.0..=STEADY_RATIO_MAX).contains(&ratio) {
                 ratio = 1.0;
             }
             err_old = err.max(1e-4);
