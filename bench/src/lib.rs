@@ -64,6 +64,26 @@ pub fn median_ns(home: &Path, function: &str, scene: &str, variant: &str) -> Opt
     median_from_estimates(&std::fs::read_to_string(path).ok()?)
 }
 
+/// The fastest of a criterion `sample.json`'s samples (each a batch of many iterations), in
+/// nanoseconds per iteration: the statistic least disturbed by other load on a shared machine
+/// (bursts only ever slow a sample down).
+pub fn fastest_from_samples(json: &str) -> Option<f64> {
+    let v: serde_json::Value = serde_json::from_str(json).ok()?;
+    let iters = v.get("iters")?.as_array()?;
+    let times = v.get("times")?.as_array()?;
+    iters
+        .iter()
+        .zip(times)
+        .filter_map(|(i, t)| Some(t.as_f64()? / i.as_f64()?))
+        .min_by(f64::total_cmp)
+}
+
+/// The fastest sample of one benchmark of the latest run, in nanoseconds per iteration.
+pub fn fastest_ns(home: &Path, function: &str, scene: &str, variant: &str) -> Option<f64> {
+    let path = bench_dir(home, function, scene, variant).join("sample.json");
+    fastest_from_samples(&std::fs::read_to_string(path).ok()?)
+}
+
 /// A state with every entry nonzero and of the size a loaded pad reaches (millimetres,
 /// millinewton-seconds), the same for every implementation.
 pub fn test_state(n: usize) -> Vec<f64> {

@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p bgdsl-bench --bin report`
 
-use bgdsl_bench::{SCENES, criterion_home, median_ns, today, workspace_root};
+use bgdsl_bench::{SCENES, criterion_home, fastest_ns, median_ns, today, workspace_root};
 use bgdsl_codegen::emit::{EmitOptions, derivative_ops};
 
 fn ns(v: Option<f64>) -> String {
@@ -44,14 +44,20 @@ fn main() {
     };
 
     println!(
-        "Medians of `cargo bench -p bgdsl-bench --bench derivative` read from {} on {} by \
+        "Medians and fastest samples of `cargo bench -p bgdsl-bench --bench derivative` read from {} on {} by \
          `cargo run --release -p bgdsl-bench --bin report`.\n",
         home.strip_prefix(&root).unwrap_or(&home).display(),
         today()
     );
 
     println!("#### Derivative, median ns per call\n");
-    timing_table(&home, "derivative");
+    timing_table(&home, "derivative", median_ns);
+    println!(
+        "\n#### Derivative, fastest of criterion's samples, ns per call\n\n\
+         Each sample is a batch of many calls; load from other processes only slows a sample \
+         down, so the fastest one is the steadiest figure on a shared machine.\n"
+    );
+    timing_table(&home, "derivative", fastest_ns);
 
     println!("\n#### Derivative, operations per call and GFLOP/s\n");
     println!(
@@ -88,18 +94,23 @@ fn main() {
     }
 
     println!("\n#### Jacobian (its nonzeros in pattern order), median ns per call\n");
-    timing_table(&home, "jacobian");
+    timing_table(&home, "jacobian", median_ns);
 }
 
-/// One markdown table of median ns per call of `function` (derivative or Jacobian) for every
-/// scene and engine, with the ratios to the generated code.
-fn timing_table(home: &std::path::Path, function: &str) {
+/// One markdown table of ns per call of `function` (derivative or Jacobian), by the statistic
+/// `stat` (median or fastest sample), for every scene and engine, with the ratios to the
+/// generated code.
+fn timing_table(
+    home: &std::path::Path,
+    function: &str,
+    stat: fn(&std::path::Path, &str, &str, &str) -> Option<f64>,
+) {
     println!(
         "| scene | generated | tables | dense | CSR | twin | dense / generated | CSR / generated | twin / generated |"
     );
     println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
     for scene in SCENES {
-        let t = |v| median_ns(home, function, scene, v);
+        let t = |v| stat(home, function, scene, v);
         let g = t("generated");
         println!(
             "| {scene} | {} | {} | {} | {} | {} | {} | {} | {} |",
