@@ -44,11 +44,12 @@
 //! [`Esdirk::propagate_global_error`]) and stops with [`Error::GlobalErrorTooLarge`] when
 //! `|g|` exceeds [`GLOBAL_ERROR_LIMIT`] (scaled with the tolerance as a second-order method's
 //! error scales), `|g|` in the weighted RMS norm with the scale `max(atol_i, rtol max_t |x_i|)` (the largest value each state has reached, as
-//! the relative output errors of DESIGN §6 are measured). On the stability scenes the
-//! propagated estimate agrees with the true weighted global error to 2 % where that error is
-//! large (undamped pad: estimate 3457, true 3410 at the output samples) and overestimates it
-//! on very stiff oscillatory scenes (E = 1e9: 137, true 0.013), which is what sets the limit
-//! with a margin. esdirk34 carries its third-order solution and estimates its second-order
+//! the relative output errors of DESIGN §6 are measured). While it was being developed (before
+//! the estimate was capped by the sum of the local errors, see below) the propagated estimate
+//! agreed with the true weighted global error to 2 % where that error is large (undamped pad:
+//! 3457 against 3410 at the output samples) and overestimated it on very stiff oscillatory
+//! scenes (E = 1e9: 137 against 0.013), which is why the limit has a margin; docs/STABILITY.md
+//! gives the current figures (where the runs stop, and with what estimate). esdirk34 carries its third-order solution and estimates its second-order
 //! one, so its estimate bounds rather than tracks the error; it is not checked.
 
 use super::driver::{Adaptive, Carve, Ctx, hermite};
@@ -152,10 +153,9 @@ pub(crate) const TRBDF2: Tableau = Tableau {
 /// like `rtol^(-1/3)`; the limit at another rtol scales the same way, `1e3 (1e-6 /
 /// rtol)^(1/3)`, so whether a run stops does not depend on the tolerance asked for, only on
 /// how the scene accumulates errors (the blow-up of tests/errors.rs at rtol 1e-10 is a few
-/// thousand tolerances off before its singularity, which is the problem to report). The
-/// undamped pad reaches 3.5 times the limit at every rtol from 1e-6 to 1e-9; the largest
-/// estimate on a damped stability scene is 0.14 of it (E = 1e9, where it overestimates the
-/// true error a thousandfold).
+/// thousand tolerances off before its singularity, which is the problem to report). On the
+/// stability scenes (docs/STABILITY.md) the undamped pad passes the limit at every rtol from
+/// 1e-6 to 1e-9 and no damped scene reaches it.
 pub(crate) const GLOBAL_ERROR_LIMIT: f64 = 1e3;
 /// The rtol at which [`GLOBAL_ERROR_LIMIT`] applies as it stands.
 pub(crate) const GLOBAL_ERROR_RTOL: f64 = 1e-6;
