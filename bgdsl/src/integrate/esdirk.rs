@@ -155,7 +155,7 @@ pub(crate) const TRBDF2: Tableau = Tableau {
 /// how the scene accumulates errors (the blow-up of tests/errors.rs at rtol 1e-10 is a few
 /// thousand tolerances off before its singularity, which is the problem to report). On the
 /// stability scenes (docs/STABILITY.md) the undamped pad passes the limit at every rtol from
-/// 1e-6 to 1e-9 and no damped scene reaches it.
+/// 1e-6 to 1e-9, and of the damped scenes only the nearly undamped one (R = 1e-3) does.
 pub(crate) const GLOBAL_ERROR_LIMIT: f64 = 1e3;
 /// The rtol at which [`GLOBAL_ERROR_LIMIT`] applies as it stands.
 pub(crate) const GLOBAL_ERROR_RTOL: f64 = 1e-6;
