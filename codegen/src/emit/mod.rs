@@ -276,6 +276,7 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
         s.scene, s.model, n, nu, ny
     );
     let scalar = format_ident!("{}", opts.precision.name());
+    let shape = system_shape();
     let widened = match opts.precision {
         Precision::F64 => quote!(),
         Precision::F32 => widened_impl(),
@@ -359,12 +360,7 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
             pub struct Model;
 
             impl ::bgdsl::System<Scalar> for Model {
-                fn n_states(&self) -> usize { N }
-                fn n_inputs(&self) -> usize { NU }
-                fn n_outputs(&self) -> usize { NY }
-                fn state_name(&self, i: usize) -> &str { STATE_NAMES[i] }
-                fn state_kind(&self, i: usize) -> ::bgdsl::StateKind { STATE_KINDS[i] }
-                fn output_name(&self, i: usize) -> &str { OUTPUT_NAMES[i] }
+                #shape
                 fn initial_state(&self, x0: &mut [Scalar]) { x0.copy_from_slice(&X0) }
                 fn derivative(&self, t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
                     derivative(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u), ::bgdsl::system::array_mut(dx))
@@ -390,19 +386,27 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
     }
 }
 
+/// The `System` methods that do not depend on the floating-point type: sizes and names.
+fn system_shape() -> TokenStream {
+    quote! {
+        fn n_states(&self) -> usize { N }
+        fn n_inputs(&self) -> usize { NU }
+        fn n_outputs(&self) -> usize { NY }
+        fn state_name(&self, i: usize) -> &str { STATE_NAMES[i] }
+        fn state_kind(&self, i: usize) -> ::bgdsl::StateKind { STATE_KINDS[i] }
+        fn output_name(&self, i: usize) -> &str { OUTPUT_NAMES[i] }
+    }
+}
+
 /// For an `f32` scene, `System<f64>`: the arguments rounded to `f32`, the scene's `f32`
 /// functions, the results widened, so every `f64` integrator can drive the `f32` arithmetic.
 fn widened_impl() -> TokenStream {
+    let shape = system_shape();
     quote! {
         /// The `f32` scene for the `f64` integrators: arguments rounded to `f32`, results
         /// widened (no exact step map: `exact` discretizes at run time).
         impl ::bgdsl::System<f64> for Model {
-            fn n_states(&self) -> usize { N }
-            fn n_inputs(&self) -> usize { NU }
-            fn n_outputs(&self) -> usize { NY }
-            fn state_name(&self, i: usize) -> &str { STATE_NAMES[i] }
-            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind { STATE_KINDS[i] }
-            fn output_name(&self, i: usize) -> &str { OUTPUT_NAMES[i] }
+            #shape
             fn initial_state(&self, x0: &mut [f64]) { ::bgdsl::system::widen(&X0, x0) }
             fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
                 let mut d = [0.0; N];
