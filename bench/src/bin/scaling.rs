@@ -60,7 +60,12 @@ fn parse_args() -> Args {
                     .parse()
                     .unwrap_or_else(|_| fail("--lines-max-nnz needs a number"))
             }
-            "--out" => a.out = value().into(),
+            // Absolute: the builds run with each project folder as their working directory.
+            "--out" => {
+                let dir = PathBuf::from(value());
+                a.out = std::path::absolute(&dir)
+                    .unwrap_or_else(|e| fail(&format!("--out {}: {e}", dir.display())));
+            }
             "-h" | "--help" => {
                 println!(
                     "scaling [--meshes 6x2,12x4,24x8,48x16] [--forms lines,tables] \
