@@ -121,13 +121,19 @@ pub fn prepare_generated(
     })
 }
 
-/// Warns when a fixed-step explicit method's step exceeds its stability limit for the
-/// scene's spectral radius bound (the run would blow up or be garbage).
-fn warn_if_unstable(sys: &dyn System, method: Method, h: f64, file: &str) {
+/// Warns about a fixed step the scene cannot take well: beyond an explicit method's stability
+/// limit (the run would blow up or be garbage), or, for `trapezoid` and `midpoint` (A-stable,
+/// so they never blow up), so long that the fastest modes are not resolved; these two do not
+/// damp such modes, so their errors stay in the output. Both use the scene's spectral radius
+/// bound.
+fn warn_about_step(sys: &dyn System, method: Method, h: f64, file: &str) {
     if method.is_adaptive() {
         return;
     }
-    if let (Some(c), Some(rho)) = (method.stability_limit(), sys.spectral_radius_bound())
+    let Some(rho) = sys.spectral_radius_bound() else {
+        return;
+    };
+    if let Some(c) = method.stability_limit()
         && h * rho > c
     {
         eprintln!(
@@ -137,7 +143,24 @@ fn warn_if_unstable(sys: &dyn System, method: Method, h: f64, file: &str) {
             c / rho
         );
     }
+    if matches!(method, Method::Trapezoid | Method::Midpoint) && h * rho > UNRESOLVED {
+        eprintln!(
+            "{file}: warning: step {h} leaves this scene's fastest modes unresolved with \
+             `{method}` (h times the spectral radius bound {rho:.4e} is {:.1}, above \
+             {UNRESOLVED}); `{method}` neither damps nor follows them, so expect large errors \
+             where they are excited: use --dt below {:.3e} s or an adaptive method such as \
+             rodas4",
+            h * rho,
+            UNRESOLVED / rho
+        );
+    }
 }
+
+/// `h rho` above which `trapezoid` and `midpoint` no longer follow the fastest mode: an
+/// oscillation of frequency `w` turns by `2 atan(h w / 2)` a step instead of `h w` (0.43 rad
+/// short at `h w = 2`), and a decaying mode's factor `(1 - h r / 2) / (1 + h r / 2)` turns
+/// negative past `h r = 2` and tends to -1 (the mode flips sign each step and stays).
+const UNRESOLVED: f64 = 2.0;
 
 /// Integrates a prepared scene and writes the CSV.
 pub fn simulate_to_csv(
@@ -171,7 +194,7 @@ pub fn simulate_to_csv(
         ..Options::DEFAULT
     };
 
-    warn_if_unstable(sys, plan.method, plan.dt.unwrap_or(dt_out), file);
+    warn_about_step(sys, plan.method, plan.dt.unwrap_or(dt_out), file);
 
     let out = File::create(csv)
         .map_err(|e| Failure(format!("{}: error: cannot create: {e}", csv.display())))?;

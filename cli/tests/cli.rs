@@ -485,6 +485,45 @@ fn paper_without_fingertip_is_a_clear_error() {
 }
 
 #[test]
+fn simulate_warns_when_trapezoid_leaves_the_fastest_modes_unresolved() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("trap.csv");
+    let run = |dt: &str| {
+        bgsim(&[
+            "simulate",
+            "../models/fingertip.bg",
+            "--scene",
+            "case3_undamped",
+            "--method",
+            "trapezoid",
+            "--t-end",
+            "0.2",
+            "--dt",
+            dt,
+            "--csv",
+            csv.to_str().unwrap(),
+        ])
+    };
+    // Undamped pad: spectral radius bound 100 1/s, so h = 0.1 s gives h rho = 10.
+    let o = run("0.1");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains(
+            "warning: step 0.1 leaves this scene's fastest modes unresolved with `trapezoid`"
+        ) && err.contains("is 10.0"),
+        "{err}"
+    );
+    // h rho = 1: resolved, no warning.
+    let o = run("0.01");
+    assert!(
+        o.status.success() && !stderr(&o).contains("warning"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn simulate_warns_when_an_explicit_step_exceeds_its_stable_limit() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("rk4.csv");
