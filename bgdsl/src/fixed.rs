@@ -130,25 +130,7 @@ where
     if !x.iter().all(|v| v.is_finite()) {
         return Err(Error::NonFinite { t: t0.to_f64() });
     }
-    let time = |k: usize| t0 + T::from_usize(k) * dt;
-    on_sample(time(0), x);
-    let mut steps = 0usize;
-    let mut advance = |step: &mut dyn FnMut(T, T, &mut [T]), x: &mut [T], h: T| {
-        let (m, h_last) = split_interval(dt, h);
-        for k in 0..intervals {
-            let tk = time(k);
-            for j in 0..m {
-                let t = tk + T::from_usize(j) * h;
-                step(t, if j + 1 == m { h_last } else { h }, x);
-                steps += 1;
-                if !x.iter().all(|v| v.is_finite()) {
-                    return Err(Error::NonFinite { t: t.to_f64() });
-                }
-            }
-            on_sample(time(k + 1), x);
-        }
-        Ok(())
-    };
+    let grid = Grid { t0, dt, intervals };
     match method {
         Method::Rk4 | Method::Verlet => {
             if method == Method::Verlet {
@@ -168,18 +150,19 @@ where
                 let (k4, rest) = rest.split_at_mut(n);
                 let tmp = &mut rest[..n];
                 let mut k = [k1, k2, k3, k4, tmp];
-                advance(
-                    &mut |t, h, x| {
-                        rk4_step(|t, x, dx| sys.derivative(t, x, u, dx), t, h, x, &mut k)
-                    },
+                grid.run(
                     x,
                     h,
-                )?;
+                    |t, h, x| rk4_step(|t, x, dx| sys.derivative(t, x, u, dx), t, h, x, &mut k),
+                    &mut on_sample,
+                )
             } else {
                 let f = &mut work[..n];
                 let mut cached = false;
-                advance(
-                    &mut |t, h, x| {
+                grid.run(
+                    x,
+                    h,
+                    |t, h, x| {
                         verlet_step(
                             |t, x, dx| sys.derivative(t, x, u, dx),
                             |i| sys.state_kind(i),
@@ -190,9 +173,8 @@ where
                             &mut cached,
                         )
                     },
-                    x,
-                    h,
-                )?;
+                    &mut on_sample,
+                )
             }
         }
         _ => {
@@ -220,8 +202,10 @@ where
                     *g += *gu * *uk;
                 }
             }
-            advance(
-                &mut |_, _, x| {
+            grid.run(
+                x,
+                dt,
+                |_, _, x| {
                     for (i, out) in tmp.iter_mut().enumerate() {
                         let mut acc = gamma[i];
                         for (p, xj) in map.phi[i * n..(i + 1) * n].iter().zip(x.iter()) {
@@ -231,12 +215,49 @@ where
                     }
                     x.copy_from_slice(tmp);
                 },
-                x,
-                dt,
-            )?;
+                &mut on_sample,
+            )
         }
     }
-    Ok(steps)
+}
+
+/// The output grid `t0 + k dt`, `k = 0 ..= intervals`.
+struct Grid<T> {
+    t0: T,
+    dt: T,
+    intervals: usize,
+}
+
+impl<T: Real> Grid<T> {
+    fn time(&self, k: usize) -> T {
+        self.t0 + T::from_usize(k) * self.dt
+    }
+
+    /// Calls `on_sample` at every output time and `step(t, h, x)` between them, `ceil(dt / h)`
+    /// steps an interval ([`split_interval`]); stops at a non-finite state. Returns the steps
+    /// taken. Generic over `step`, so each method's step is inlined into the loop.
+    fn run(
+        &self,
+        x: &mut [T],
+        h: T,
+        mut step: impl FnMut(T, T, &mut [T]),
+        on_sample: &mut impl FnMut(T, &[T]),
+    ) -> Result<usize, Error> {
+        on_sample(self.time(0), x);
+        let (m, h_last) = split_interval(self.dt, h);
+        for k in 0..self.intervals {
+            let tk = self.time(k);
+            for j in 0..m {
+                let t = tk + T::from_usize(j) * h;
+                step(t, if j + 1 == m { h_last } else { h }, x);
+                if !x.iter().all(|v| v.is_finite()) {
+                    return Err(Error::NonFinite { t: t.to_f64() });
+                }
+            }
+            on_sample(self.time(k + 1), x);
+        }
+        Ok(self.intervals * m)
+    }
 }
 
 /// `m` steps per output interval `dt`: `m - 1` of size `h` and a last one of `h_last`

@@ -217,8 +217,6 @@ pub(crate) struct Esdirk<'w> {
     err_sum: f64,
     /// The local error norm of the last attempt.
     last_err: f64,
-    /// Whether `global` is being propagated.
-    tracking: bool,
     /// The sum of the weighted norms of the local errors propagated into `global`.
     est_sum: f64,
     /// [`GLOBAL_ERROR_LIMIT`] at this run's rtol.
@@ -273,7 +271,6 @@ impl<'w> Esdirk<'w> {
             global_norm: 0.0,
             err_sum: 0.0,
             last_err: 0.0,
-            tracking: false,
             est_sum: 0.0,
             global_limit: f64::INFINITY,
             scale: work.take(n),
@@ -397,12 +394,8 @@ impl Esdirk<'_> {
         let tab = self.tab;
         let hg = h * tab.gamma;
         // dk_1 = J g into the first stage slot.
-        let k1 = &mut self.k[..n];
-        k1.fill(0.0);
         let (rows, cols) = (cx.sys.jacobian_rows(), cx.sys.jacobian_cols());
-        for ((&r, &c), &v) in rows.iter().zip(cols).zip(self.vals.iter()) {
-            k1[r] += v * self.global[c];
-        }
+        linalg::sparse_matvec(rows, cols, self.vals, self.global, &mut self.k[..n]);
         for s in 1..tab.stages {
             let (done, rest) = self.k.split_at_mut(s * n);
             for i in 0..n {
@@ -459,7 +452,6 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
         self.global.fill(0.0);
         self.global_norm = 0.0;
         self.err_sum = 0.0;
-        self.tracking = false;
         self.est_sum = 0.0;
         // A second-order method's global error goes like rtol^(2/3) at best.
         self.global_limit =
@@ -547,14 +539,12 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
         self.age.accepted();
         if self.tab.estimates_propagated {
             self.err_sum += self.last_err;
-            if self.err_sum > TRACK_FROM {
-                self.tracking = true;
-            }
             // Track the running scale of every state from the start.
             for (s, v) in self.scale.iter_mut().zip(self.y.iter()) {
                 *s = s.max(v.abs());
             }
-            if self.tracking {
+            // `global` is propagated once the local errors sum past TRACK_FROM.
+            if self.err_sum > TRACK_FROM {
                 self.propagate_global_error(cx, h);
             }
         }

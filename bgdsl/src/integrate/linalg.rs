@@ -12,6 +12,8 @@
 //! The ordering depends only on the Jacobian's pattern, so it is computed once per integration;
 //! when the band would not pay, the factorization stays dense in the System's own order.
 
+use crate::Real;
+
 /// Writes the dense `n x n` row-major matrix with the sparse entries `(rows[k], cols[k],
 /// vals[k])`; duplicated positions add up, as in a COO matrix.
 pub(crate) fn scatter(n: usize, rows: &[usize], cols: &[usize], vals: &[f64], dense: &mut [f64]) {
@@ -103,6 +105,23 @@ pub(crate) fn matvec(n: usize, a: &[f64], x: &[f64], y: &mut [f64]) {
             .zip(x)
             .map(|(a, x)| a * x)
             .sum();
+    }
+}
+
+/// `y = A x` for `A` given by its nonzeros (`rows`, `cols`, `vals`, as a System's Jacobian
+/// pattern), in any precision; entries outside `y` or `x` are skipped.
+pub(crate) fn sparse_matvec<T: Real>(
+    rows: &[usize],
+    cols: &[usize],
+    vals: &[T],
+    x: &[T],
+    y: &mut [T],
+) {
+    y.fill(T::ZERO);
+    for ((&r, &c), &a) in rows.iter().zip(cols).zip(vals) {
+        if let (Some(yr), Some(&xc)) = (y.get_mut(r), x.get(c)) {
+            *yr += a * xc;
+        }
     }
 }
 

@@ -14,9 +14,9 @@ pub(crate) const fn workspace_len(n: usize, nnz: usize) -> usize {
 
 /// The spectral radius of `J` (given by its sparse pattern and values), by power iteration:
 /// the geometric mean of the growth factors over the second half of the iterations, which
-/// converges for complex pairs too (the factors oscillate about `|lambda|`).
+/// converges for complex pairs too (the factors oscillate about `|lambda|`). `v` and `w` are
+/// scratch vectors of the system's size.
 fn spectral_radius<T: Real>(
-    n: usize,
     rows: &[usize],
     cols: &[usize],
     vals: &[T],
@@ -41,12 +41,7 @@ fn spectral_radius<T: Real>(
     let mut log_sum = 0.0;
     let mut counted = 0usize;
     for k in 0..ITERS {
-        w.fill(T::ZERO);
-        for ((&r, &c), &a) in rows.iter().zip(cols).zip(vals) {
-            if r < n && c < n {
-                w[r] += a * v[c];
-            }
-        }
+        super::linalg::sparse_matvec(rows, cols, vals, v, w);
         let g = norm(w);
         if !(g > T::ZERO && g.is_finite()) {
             return if g == T::ZERO { 0.0 } else { f64::INFINITY };
@@ -85,7 +80,7 @@ pub(crate) fn check<T: Real, S: System<T> + ?Sized>(
     // The Jacobian of a linear system is the same everywhere: evaluate it at the origin.
     w.fill(T::ZERO);
     sys.jacobian(T::ZERO, w, u, vals);
-    let rho = spectral_radius(n, sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w);
+    let rho = spectral_radius(sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w);
     if h * rho > limit * 1.02 {
         return Err(Error::UnstableStep {
             h,
