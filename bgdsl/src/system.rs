@@ -91,6 +91,21 @@ pub trait System<T: Real = f64> {
     fn is_autonomous(&self) -> bool {
         false
     }
+    /// The sorted, distinct times at which `f` jumps or has a kink in `t` (the switching
+    /// times of `step`, `pulse`, `ramp` and any other piecewise time function), so that an
+    /// integrator can end a step exactly on each and restart there. Empty for a scene whose
+    /// time dependence is smooth (or absent). Generated scenes return their `BREAKPOINTS`.
+    fn breakpoints(&self) -> &[f64] {
+        &[]
+    }
+    /// Writes `dfdt = ∂f/∂t (t, x, u)`, the explicit time derivative (for a piecewise time
+    /// function, that of the piece that holds on `[t, next breakpoint)`: the right-hand
+    /// derivative), and returns `true`. The default writes nothing and returns `false`: the
+    /// system does not provide it, and an integrator that needs it (Rosenbrock methods on a
+    /// non-autonomous system) approximates it by a one-sided difference inside the step.
+    fn time_derivative(&self, _t: T, _x: &[T], _u: &[T], _dfdt: &mut [T]) -> bool {
+        false
+    }
     /// A bound on the spectral radius of the Jacobian, when the compiler could derive one
     /// (in `f64` whatever `T` is: it serves step-size checks).
     fn spectral_radius_bound(&self) -> Option<f64> {
