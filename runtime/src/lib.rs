@@ -107,6 +107,8 @@ pub struct Scene {
     energy: Tape,
     powers: Tape,
     jacobian: Tape,
+    /// `∂f/∂t`, for a non-autonomous scene.
+    time_derivative: Option<Tape>,
     rows: Vec<usize>,
     cols: Vec<usize>,
     scratch: RefCell<Vec<f64>>,
@@ -122,6 +124,7 @@ impl Scene {
             energy: Tape::new(&eq.dag, &[eq.energy]),
             powers: Tape::new(&eq.dag, &[eq.source_power, eq.dissipation]),
             jacobian: Tape::new(&eq.dag, &jac),
+            time_derivative: (!eq.autonomous).then(|| Tape::new(&eq.dag, &eq.time_derivative)),
             rows: eq.jacobian.iter().map(|j| j.0).collect(),
             cols: eq.jacobian.iter().map(|j| j.1).collect(),
             scratch: RefCell::new(Vec::new()),
@@ -217,5 +220,17 @@ impl System for Scene {
     }
     fn spectral_radius_bound(&self) -> Option<f64> {
         self.eq.spectral_radius_bound()
+    }
+    fn breakpoints(&self) -> &[f64] {
+        &self.eq.breakpoints
+    }
+    fn time_derivative(&self, t: f64, x: &[f64], u: &[f64], dfdt: &mut [f64]) -> bool {
+        match &self.time_derivative {
+            Some(tape) => {
+                tape.eval(t, x, u, &mut self.scratch.borrow_mut(), dfdt);
+                true
+            }
+            None => false,
+        }
     }
 }

@@ -228,6 +228,9 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
         Some(_) => quote!(*jac = A_VALUES;),
         None => body(&s.dag, &jac_roots, &jac_targets),
     };
+    let bps = s.breakpoints.iter().map(|&v| Literal::f64_unsuffixed(v));
+    let k_l = Literal::usize_unsuffixed(s.breakpoints.len());
+    let (time_items, time_impl, time_widened) = time_items(s);
     let table_items = tables.as_ref().map(|t| t.items.clone()).unwrap_or_default();
     let (exact_items, exact_map) = exact::items(s).unwrap_or_default();
     let bound = s.spectral_radius_bound();
@@ -279,7 +282,7 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
     let shape = system_shape();
     let widened = match opts.precision {
         Precision::F64 => quote!(),
-        Precision::F32 => widened_impl(),
+        Precision::F32 => widened_impl(time_widened),
     };
     let range_error = match (opts.precision, f32_overflow(s)) {
         (Precision::F32, Some(v)) => {
@@ -326,6 +329,10 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
             pub const HORIZON: ::core::option::Option<f64> = #horizon;
             /// The scene's declared output step, if any.
             pub const SAMPLE: ::core::option::Option<f64> = #sample;
+            /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+            /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+            /// is (times must not lose digits); integrators end a step on each.
+            pub const BREAKPOINTS: [f64; #k_l] = [#(#bps),*];
             #linear_items
             #table_items
             #exact_items
@@ -355,6 +362,8 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
                 #jacobian
             }
 
+            #time_items
+
             /// This scene as a [`::bgdsl::System`] for the integrators.
             #[derive(Clone, Copy, Debug, Default)]
             pub struct Model;
@@ -379,6 +388,8 @@ pub fn emit_scene(s: &SceneEquations, opts: &EmitOptions) -> TokenStream {
                 fn is_linear(&self) -> bool { LINEAR }
                 fn is_autonomous(&self) -> bool { AUTONOMOUS }
                 fn spectral_radius_bound(&self) -> ::core::option::Option<f64> { SPECTRAL_RADIUS_BOUND }
+                fn breakpoints(&self) -> &[f64] { &BREAKPOINTS }
+                #time_impl
                 #exact_map
             }
             #widened
@@ -398,9 +409,48 @@ fn system_shape() -> TokenStream {
     }
 }
 
+/// For a non-autonomous scene, the function `time_derivative` (`∂f/∂t`, right-hand at
+/// breakpoints), its `System` method, and that method for the widened `f32` impl; an
+/// autonomous scene has none of them (the trait's default says it has no time terms).
+fn time_items(s: &SceneEquations) -> (TokenStream, TokenStream, TokenStream) {
+    if s.autonomous {
+        return Default::default();
+    }
+    let targets: Vec<TokenStream> = (0..s.states.len())
+        .map(|i| {
+            let i = Literal::usize_unsuffixed(i);
+            quote!(dfdt[#i])
+        })
+        .collect();
+    let code = body(&s.dag, &s.time_derivative, &targets);
+    let items = quote! {
+        /// The explicit time derivative `dfdt = ∂f/∂t (t, x, u)`, states and inputs held: at a
+        /// breakpoint the derivative of the piece that holds from there on (right-hand).
+        #[inline]
+        pub fn time_derivative(t: Scalar, x: &[Scalar; N], u: &[Scalar; NU], dfdt: &mut [Scalar; N]) {
+            #code
+        }
+    };
+    let native = quote! {
+        fn time_derivative(&self, t: Scalar, x: &[Scalar], u: &[Scalar], dfdt: &mut [Scalar]) -> bool {
+            time_derivative(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u), ::bgdsl::system::array_mut(dfdt));
+            true
+        }
+    };
+    let widened = quote! {
+        fn time_derivative(&self, t: f64, x: &[f64], u: &[f64], dfdt: &mut [f64]) -> bool {
+            let mut d = [0.0; N];
+            time_derivative(t as Scalar, &::bgdsl::system::narrow(x), &::bgdsl::system::narrow(u), &mut d);
+            ::bgdsl::system::widen(&d, dfdt);
+            true
+        }
+    };
+    (items, native, widened)
+}
+
 /// For an `f32` scene, `System<f64>`: the arguments rounded to `f32`, the scene's `f32`
 /// functions, the results widened, so every `f64` integrator can drive the `f32` arithmetic.
-fn widened_impl() -> TokenStream {
+fn widened_impl(time: TokenStream) -> TokenStream {
     let shape = system_shape();
     quote! {
         /// The `f32` scene for the `f64` integrators: arguments rounded to `f32`, results
@@ -431,6 +481,8 @@ fn widened_impl() -> TokenStream {
             fn is_linear(&self) -> bool { LINEAR }
             fn is_autonomous(&self) -> bool { AUTONOMOUS }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> { SPECTRAL_RADIUS_BOUND }
+            fn breakpoints(&self) -> &[f64] { &BREAKPOINTS }
+            #time
         }
     }
 }

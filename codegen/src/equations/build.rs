@@ -65,6 +65,12 @@ pub struct SceneEquations {
     pub linear: bool,
     /// `f` does not depend on `t`.
     pub autonomous: bool,
+    /// The sorted, distinct times in `(0, ∞)` at which a time function of `f` switches
+    /// (see [`super::time`]); empty for an autonomous scene.
+    pub breakpoints: Vec<f64>,
+    /// `∂f_i/∂t`, one root per state, right-hand at breakpoints; empty for an autonomous
+    /// scene.
+    pub time_derivative: Vec<Id>,
     pub horizon: Option<f64>,
     pub sample: Option<f64>,
 }
@@ -745,6 +751,14 @@ fn build_inner(
         .chain(&input_jacobian)
         .all(|&(_, _, d)| dag.as_const(d).is_some());
     let autonomous = !dag.depends_on_any(&derivative, |n| matches!(n, Node::Time));
+    let (breakpoints, time_derivative) = if autonomous {
+        (Vec::new(), Vec::new())
+    } else {
+        (
+            super::time::breakpoints(&dag, &derivative),
+            super::time::time_derivative(&mut dag, &derivative),
+        )
+    };
     Ok(SceneEquations {
         model: model.name.clone(),
         scene: scene.name.clone(),
@@ -760,6 +774,8 @@ fn build_inner(
         input_jacobian,
         linear,
         autonomous,
+        breakpoints,
+        time_derivative,
         horizon: scene.horizon,
         sample: scene.sample,
     })

@@ -625,7 +625,7 @@ impl Dag {
     }
 
     /// f'(a) for `id = f(a)`.
-    fn func_derivative(&mut self, f: Func, a: Id, id: Id) -> Id {
+    pub(crate) fn func_derivative(&mut self, f: Func, a: Id, id: Id) -> Id {
         let one = self.constant(1.0);
         match f {
             Func::Sqrt => {

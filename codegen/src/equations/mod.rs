@@ -3,5 +3,6 @@
 mod build;
 pub mod dag;
 pub mod solve;
+pub mod time;
 
 pub use build::{InputInfo, SceneEquations, StateInfo, StateKind, build};

@@ -1,0 +1,663 @@
+//! The explicit time dependence of a scene: its breakpoints and its symbolic `∂f/∂t`.
+//!
+//! Both walk the derivative's DAG bottom-up in id order (children have smaller ids than
+//! their parents), never recursively, so deep source expressions cost no stack.
+//!
+//! **Breakpoints** are the times in `(0, ∞)` at which a piecewise node that depends on `t`
+//! alone switches: `H(a)` (`step`, `pulse`), `sign(a)` and `abs(a)` where `a` crosses 0, and
+//! `max(a, b)`, `min(a, b)` (`ramp`) where `a - b` does. They are found when the switching
+//! argument is affine in `t` (every `step`, `pulse` and `ramp` of the language, and `abs`,
+//! `sign`, `min`, `max` of affine expressions of `t`, such as `min(t, 2)`), exactly, or
+//! affine between switches of its own parts (a held ramp `min(ramp(0.5), 1)`, a step of a
+//! sum of pulses), from its line on each piece. Each time is then moved to the first `f64`
+//! at which the argument, evaluated as the generated code evaluates it, is on its new side.
+//! A piecewise node whose argument depends on a state or an input switches at a time no
+//! compiler can know, and one whose argument is a nonlinear function of `t`
+//! (`sign(sin(t))`) has switching times this analysis does not solve for: neither is
+//! listed, and integrators meet them with their ordinary step control.
+//!
+//! **`∂f/∂t`** is the forward derivative in `t` with states and inputs held, with
+//! right-hand derivatives for the piecewise nodes, so that at a breakpoint it is the
+//! derivative of the piece that holds from there on: `d/dt H(a) = d/dt sign(a) = 0`,
+//! `d/dt |a| = s a'` and `d/dt max(a, b) = a'` or `b'`, chosen by the side that is active
+//! just after `t` (the sign of `a - b`, or on a tie the sign of `a' - b'`).
+
+use super::dag::{Dag, Func, Id, Node};
+
+/// The nodes reachable from `roots`, as a mask over ids `0..=max(roots)`.
+fn reachable(dag: &Dag, roots: &[Id]) -> Vec<bool> {
+    let n = roots.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let mut reach = vec![false; n];
+    let mut stack: Vec<Id> = roots.to_vec();
+    while let Some(id) = stack.pop() {
+        if !std::mem::replace(&mut reach[id as usize], true) {
+            stack.extend(dag.node(id).children());
+        }
+    }
+    reach
+}
+
+/// `slope * t + intercept`, when a node is affine in `t` with constant coefficients.
+type Affine = Option<(f64, f64)>;
+
+fn affine(node: Node, aff: &[Affine]) -> Affine {
+    let of = |c: Id| aff[c as usize];
+    match node {
+        Node::Const(b) => Some((0.0, f64::from_bits(b))),
+        Node::Time => Some((1.0, 0.0)),
+        Node::Neg(a) => of(a).map(|(s, c)| (-s, -c)),
+        Node::Add(a, b) => {
+            let ((sa, ca), (sb, cb)) = (of(a)?, of(b)?);
+            Some((sa + sb, ca + cb))
+        }
+        Node::Sub(a, b) => {
+            let ((sa, ca), (sb, cb)) = (of(a)?, of(b)?);
+            Some((sa - sb, ca - cb))
+        }
+        Node::Mul(a, b) => {
+            let ((sa, ca), (sb, cb)) = (of(a)?, of(b)?);
+            if sa == 0.0 {
+                Some((ca * sb, ca * cb))
+            } else if sb == 0.0 {
+                Some((sa * cb, ca * cb))
+            } else {
+                None
+            }
+        }
+        Node::Div(a, b) => {
+            let ((sa, ca), (sb, cb)) = (of(a)?, of(b)?);
+            (sb == 0.0 && cb != 0.0).then_some((sa / cb, ca / cb))
+        }
+        // Anything else of a non-constant argument is not affine (a constant one would have
+        // been folded by the DAG's constructors).
+        _ => None,
+    }
+}
+
+/// A function of `t` alone that is affine (`degree` 1) or constant (`degree` 0) between
+/// its `kinks` (sorted times, before the start included, where it or a part of it switches):
+/// a ramp held by `min`, a sum of pulses.
+#[derive(Clone, Debug)]
+struct Piecewise {
+    degree: u8,
+    kinks: Vec<f64>,
+}
+
+fn merge(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut k: Vec<f64> = a.iter().chain(b).copied().collect();
+    k.sort_by(f64::total_cmp);
+    k.dedup();
+    k
+}
+
+/// The piecewise form of `node` from its children's, before its own switches are added.
+fn piecewise(node: Node, pw: &[Option<Piecewise>]) -> Option<Piecewise> {
+    let of = |c: Id| pw[c as usize].as_ref();
+    let both = |a: Id, b: Id, degree: u8| {
+        let (pa, pb) = (of(a)?, of(b)?);
+        Some(Piecewise {
+            degree,
+            kinks: merge(&pa.kinks, &pb.kinks),
+        })
+    };
+    let deg = |c: Id| of(c).map_or(u8::MAX, |p| p.degree);
+    match node {
+        Node::Const(_) => Some(Piecewise {
+            degree: 0,
+            kinks: Vec::new(),
+        }),
+        Node::Time => Some(Piecewise {
+            degree: 1,
+            kinks: Vec::new(),
+        }),
+        Node::State(_) | Node::Input(_) | Node::Var(_) => None,
+        Node::Neg(a) => of(a).cloned(),
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Max(a, b) | Node::Min(a, b) => {
+            both(a, b, deg(a).max(deg(b)))
+        }
+        Node::Mul(a, b) if deg(a).saturating_add(deg(b)) <= 1 => both(a, b, deg(a) + deg(b)),
+        Node::Div(a, b) if deg(b) == 0 => both(a, b, deg(a)),
+        Node::Pow(a, b) if deg(a) == 0 && deg(b) == 0 => both(a, b, 0),
+        Node::Powi(a, _) if deg(a) == 0 => of(a).cloned(),
+        Node::Func(Func::Step | Func::Sign, a) => of(a).map(|p| Piecewise {
+            degree: 0,
+            kinks: p.kinks.clone(),
+        }),
+        Node::Func(Func::Abs, a) => of(a).cloned(),
+        // A smooth function of a piecewise-constant argument is piecewise constant.
+        Node::Func(_, a) if deg(a) == 0 => of(a).cloned(),
+        _ => None,
+    }
+}
+
+/// The value at `t` of the nodes of `t` alone up to `root`, computed as the emitted code and
+/// the twin compute them (the one definition of each operation, [`super::dag::apply`]).
+fn eval_at(dag: &Dag, t_only: &[bool], root: Id, t: f64, vals: &mut Vec<f64>) -> f64 {
+    vals.clear();
+    vals.resize(root as usize + 1, f64::NAN);
+    for id in 0..=root as usize {
+        if t_only[id] {
+            let node = dag.node(id as Id);
+            vals[id] = match node {
+                Node::Time => t,
+                _ => super::dag::apply(&node, |c| vals[c as usize]),
+            };
+        }
+    }
+    vals[root as usize]
+}
+
+/// A switching argument `a - b` (`b` absent for `H(a)`, `sign(a)`, `|a|`: `max` and `min`
+/// compare `a` with `b`, which for finite values is the sign of `a - b`).
+struct Switch<'d> {
+    dag: &'d Dag,
+    t_only: &'d [bool],
+    a: Id,
+    b: Option<Id>,
+    /// A jump of `H` (else a kink or a jump of `sign`).
+    heaviside: bool,
+}
+
+impl Switch<'_> {
+    fn value(&self, t: f64) -> f64 {
+        let mut vals = Vec::new();
+        let va = eval_at(self.dag, self.t_only, self.a, t, &mut vals);
+        let vb = self
+            .b
+            .map_or(0.0, |b| eval_at(self.dag, self.t_only, b, t, &mut vals));
+        va - vb
+    }
+
+    /// Whether the argument is on its side after a crossing at `t` with sign `slope`. A
+    /// rising argument is there from `g = 0` on. A falling one is too for a kink (`|g|`,
+    /// `max`, `min` are continuous: the tie belongs to both pieces) and for `sign` (0 at the
+    /// tie, no longer the old value), but `H(0) = 1` still holds the old value of a falling
+    /// `H`, whose new side is `g < 0`.
+    fn after(&self, t: f64, slope: f64) -> bool {
+        let v = self.value(t);
+        if slope > 0.0 {
+            v >= 0.0
+        } else if self.heaviside {
+            v < 0.0
+        } else {
+            v <= 0.0
+        }
+    }
+
+    /// The zero of `slope * t + intercept`, moved by at most a few units in the last place
+    /// so that it is the first `f64` time at which the evaluated argument is on its side
+    /// after the crossing: an integrator that restarts there sees the new piece at once.
+    fn crossing(&self, slope: f64, intercept: f64) -> Option<f64> {
+        if slope == 0.0 || !slope.is_finite() {
+            return None;
+        }
+        let mut r = -intercept / slope;
+        if !r.is_finite() {
+            return None;
+        }
+        for _ in 0..64 {
+            if !self.after(r, slope) {
+                r = r.next_up();
+            } else if self.after(r.next_down(), slope) {
+                r = r.next_down();
+            } else {
+                return Some(r);
+            }
+        }
+        // No switch of the evaluated argument near the line's zero.
+        None
+    }
+
+    /// The crossings of an argument that is affine between `kinks`: on each interval its
+    /// line through two interior points, and that line's zero when it lies inside (a zero
+    /// on a kink is that kink, listed already).
+    fn crossings(&self, kinks: &[f64]) -> Vec<f64> {
+        let mut ends = vec![f64::NEG_INFINITY];
+        ends.extend_from_slice(kinks);
+        ends.push(f64::INFINITY);
+        let mut out = Vec::new();
+        for w in ends.windows(2) {
+            let (lo, hi) = (w[0], w[1]);
+            let (p, q) = match (lo.is_finite(), hi.is_finite()) {
+                (true, true) => (lo + (hi - lo) / 3.0, lo + 2.0 * (hi - lo) / 3.0),
+                (false, true) => (hi - 2.0 * hi.abs().max(1.0), hi - hi.abs().max(1.0)),
+                (true, false) => (lo + lo.abs().max(1.0), lo + 2.0 * lo.abs().max(1.0)),
+                (false, false) => (0.0, 1.0),
+            };
+            let (gp, gq) = (self.value(p), self.value(q));
+            // A difference at the level of rounding is a constant piece (`t - (t - 1)`),
+            // not a line with a far-away zero.
+            if (gq - gp).abs() <= 16.0 * f64::EPSILON * gp.abs().max(gq.abs()) {
+                continue;
+            }
+            let slope = (gq - gp) / (q - p);
+            if let Some(r) = self.crossing(slope, gp - slope * p)
+                && r > lo
+                && r < hi
+            {
+                out.push(r);
+            }
+        }
+        out
+    }
+}
+
+/// The kinks of a switching argument `a - b` that is piecewise affine, `None` otherwise.
+fn argument_kinks(pw: &[Option<Piecewise>], a: Id, b: Option<Id>) -> Option<Vec<f64>> {
+    let pa = pw[a as usize].as_ref()?;
+    let (degree, kinks) = match b {
+        None => (pa.degree, pa.kinks.clone()),
+        Some(b) => {
+            let pb = pw[b as usize].as_ref()?;
+            (pa.degree.max(pb.degree), merge(&pa.kinks, &pb.kinks))
+        }
+    };
+    (degree <= 1).then_some(kinks)
+}
+
+/// The sorted, distinct times in `(0, ∞)` at which a piecewise function of `t` alone, used
+/// by `roots`, switches (see the module note for which are found).
+pub fn breakpoints(dag: &Dag, roots: &[Id]) -> Vec<f64> {
+    let reach = reachable(dag, roots);
+    let n = reach.len();
+    let mut aff: Vec<Affine> = vec![None; n];
+    let mut pw: Vec<Option<Piecewise>> = vec![None; n];
+    // `t_only[id]`: the node depends on time and constants only.
+    let mut t_only = vec![false; n];
+    let mut out = Vec::new();
+    for id in 0..n {
+        if !reach[id] {
+            continue;
+        }
+        let node = dag.node(id as Id);
+        t_only[id] = match node {
+            Node::Const(_) | Node::Time => true,
+            Node::State(_) | Node::Input(_) | Node::Var(_) => false,
+            _ => node.children().all(|c| t_only[c as usize]),
+        };
+        if !t_only[id] {
+            continue;
+        }
+        aff[id] = affine(node, &aff);
+        pw[id] = piecewise(node, &pw);
+        let (a, b) = match node {
+            Node::Func(Func::Step | Func::Sign | Func::Abs, a) => (a, None),
+            Node::Max(a, b) | Node::Min(a, b) => (a, Some(b)),
+            _ => continue,
+        };
+        let switch = Switch {
+            dag,
+            t_only: &t_only,
+            a,
+            b,
+            heaviside: matches!(node, Node::Func(Func::Step, _)),
+        };
+        let exact = match b {
+            None => aff[a as usize],
+            Some(b) => match (aff[a as usize], aff[b as usize]) {
+                (Some((sa, ca)), Some((sb, cb))) => Some((sa - sb, ca - cb)),
+                _ => None,
+            },
+        };
+        let own = if let Some((slope, intercept)) = exact {
+            switch.crossing(slope, intercept).into_iter().collect()
+        } else if let Some(kinks) = argument_kinks(&pw, a, b) {
+            switch.crossings(&kinks)
+        } else {
+            Vec::new()
+        };
+        if let Some(p) = pw[id].as_mut() {
+            p.kinks = merge(&p.kinks, &own);
+        }
+        out.extend(own);
+    }
+    out.retain(|&r| r > 0.0);
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    out
+}
+
+/// `∂root/∂t` for each of `roots`, states and inputs held, with right-hand derivatives at
+/// the switches of piecewise nodes (see the module note).
+pub fn time_derivative(dag: &mut Dag, roots: &[Id]) -> Vec<Id> {
+    let reach = reachable(dag, roots);
+    let zero = dag.constant(0.0);
+    let mut dt: Vec<Id> = vec![zero; reach.len()];
+    for id in 0..reach.len() {
+        if !reach[id] {
+            continue;
+        }
+        let node = dag.node(id as Id);
+        let d = |c: Id| dt[c as usize];
+        dt[id] = match node {
+            Node::Const(_) | Node::State(_) | Node::Input(_) | Node::Var(_) => zero,
+            Node::Time => dag.constant(1.0),
+            Node::Neg(a) => dag.neg(d(a)),
+            Node::Add(a, b) => dag.add(d(a), d(b)),
+            Node::Sub(a, b) => dag.sub(d(a), d(b)),
+            Node::Mul(a, b) => {
+                let l = dag.mul(d(a), b);
+                let r = dag.mul(a, d(b));
+                dag.add(l, r)
+            }
+            Node::Div(a, b) => {
+                // (a/b)' = a'/b - a b' / b^2
+                let l = dag.div(d(a), b);
+                let ab = dag.mul(a, d(b));
+                let bb = dag.powi(b, 2);
+                let r = dag.div(ab, bb);
+                dag.sub(l, r)
+            }
+            Node::Powi(a, e) => {
+                let p = dag.powi(a, e - 1);
+                let c = dag.constant(e as f64);
+                let cp = dag.mul(c, p);
+                dag.mul(cp, d(a))
+            }
+            Node::Pow(a, b) => {
+                // (a^b)' = a^b (b' ln a + b a'/a)
+                let ln_a = dag.func(Func::Ln, a);
+                let t1 = dag.mul(d(b), ln_a);
+                let ba = dag.mul(b, d(a));
+                let t2 = dag.div(ba, a);
+                let s = dag.add(t1, t2);
+                dag.mul(id as Id, s)
+            }
+            Node::Func(f, a) => {
+                let da = d(a);
+                if dag.as_const(da) == Some(0.0) {
+                    zero
+                } else {
+                    match f {
+                        // Piecewise constant: 0 on every piece.
+                        Func::Step | Func::Sign => zero,
+                        Func::Abs => {
+                            let s = right_sign(dag, a, da);
+                            dag.mul(s, da)
+                        }
+                        _ => {
+                            let fd = dag.func_derivative(f, a, id as Id);
+                            dag.mul(fd, da)
+                        }
+                    }
+                }
+            }
+            Node::Max(a, b) | Node::Min(a, b) => {
+                let (da, db) = (d(a), d(b));
+                if da == db {
+                    da
+                } else {
+                    // `a` is the active side just after `t` when `a - b` (max) or `b - a`
+                    // (min) is positive, or is zero and growing.
+                    let (g, dg) = if matches!(node, Node::Max(..)) {
+                        (dag.sub(a, b), dag.sub(da, db))
+                    } else {
+                        (dag.sub(b, a), dag.sub(db, da))
+                    };
+                    let h = right_heaviside(dag, g, dg);
+                    let one = dag.constant(1.0);
+                    let hc = dag.sub(one, h);
+                    let l = dag.mul(h, da);
+                    let r = dag.mul(hc, db);
+                    dag.add(l, r)
+                }
+            }
+        };
+    }
+    roots.iter().map(|&r| dt[r as usize]).collect()
+}
+
+/// The sign of `g` just after `t`, given `g' = dg`: `sign(g)`, or on `g = 0` the sign of `g'`.
+/// Written as `sign(2 sign(g) + sign(g'))`: `|2 sign(g)| = 2` outweighs `|sign(g')| <= 1`.
+fn right_sign(dag: &mut Dag, g: Id, dg: Id) -> Id {
+    if let Some(c) = dag.as_const(dg) {
+        // A constant rate: the tie goes to its side, or to `sign(g)` itself when it is 0.
+        if c == 0.0 {
+            return dag.func(Func::Sign, g);
+        }
+        let h = right_heaviside(dag, g, dg);
+        let two = dag.constant(2.0);
+        let hh = dag.mul(two, h);
+        let one = dag.constant(1.0);
+        return dag.sub(hh, one);
+    }
+    let s = dag.func(Func::Sign, g);
+    let two = dag.constant(2.0);
+    let s2 = dag.mul(two, s);
+    let ds = dag.func(Func::Sign, dg);
+    let sum = dag.add(s2, ds);
+    dag.func(Func::Sign, sum)
+}
+
+/// 1 when `g >= 0` holds just after `t` (`g > 0`, or `g = 0` and `g' >= 0`), else 0.
+fn right_heaviside(dag: &mut Dag, g: Id, dg: Id) -> Id {
+    match dag.as_const(dg) {
+        // Rising or flat: `H(g)` with `H(0) = 1` already takes the new side at the tie.
+        Some(c) if c >= 0.0 => dag.func(Func::Step, g),
+        // Falling: `g >= 0` just after `t` only if `g > 0` now, `1 - H(-g)`.
+        Some(_) => {
+            let ng = dag.neg(g);
+            let h = dag.func(Func::Step, ng);
+            let one = dag.constant(1.0);
+            dag.sub(one, h)
+        }
+        None => {
+            let s = dag.func(Func::Sign, g);
+            let two = dag.constant(2.0);
+            let s2 = dag.mul(two, s);
+            let ds = dag.func(Func::Sign, dg);
+            let sum = dag.add(s2, ds);
+            dag.func(Func::Step, sum)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The one scene of a model text.
+    fn scene(text: &str) -> crate::equations::SceneEquations {
+        let c = crate::compile_text(text).unwrap_or_else(|d| panic!("{d:?}"));
+        c.scenes.into_iter().next().expect("one scene")
+    }
+
+    /// An RC circuit (`dq/dt = V(t) - q`) driven by `source`.
+    fn rc(source: &str) -> String {
+        format!(
+            "model rc {{ Se v = {source}; 1 i; R res = 1.0; C cap = 1.0;
+             bond v -> i; bond i -> res; bond i -> cap; }}"
+        )
+    }
+
+    #[test]
+    fn breakpoints_of_every_time_function() {
+        let s = scene(&rc(
+            "step(1.0, 0.5) + pulse(2.0, 1.0, 1.3) + ramp(0.5, 2.0) \
+             + abs(t - 2.5) + min(t, 3) + max(0.5 * t, 2) + sign(t - 5) \
+             + step(-1.0) + ramp(3.0, -1.0) + 0.1 * sin(7 * t)",
+        ));
+        // The step at -1 is a constant, the ramp from -1 has its kink before the start, and
+        // the sine is smooth; everything else switches where a hand solves its argument.
+        assert_eq!(
+            s.breakpoints,
+            [0.5, 1.0, 1.3, 2.0, 2.5, 3.0, 4.0, 5.0],
+            "{:?}",
+            s.breakpoints
+        );
+    }
+
+    #[test]
+    fn a_repeated_switching_time_is_listed_once_and_smooth_scenes_have_none() {
+        let s = scene(&rc("step(0.5) + pulse(0.5, 0.75) - ramp(0.75)"));
+        assert_eq!(s.breakpoints, [0.5, 0.75]);
+        let s = scene(&rc("sin(3 * t) + exp(-t) * cos(t) + t^2"));
+        assert!(!s.autonomous);
+        assert!(s.breakpoints.is_empty());
+        let s = scene(&rc("step(1.0, -2.0)"));
+        assert!(s.autonomous && s.breakpoints.is_empty());
+    }
+
+    #[test]
+    fn an_inexact_crossing_is_the_first_time_of_the_new_piece() {
+        // H(t - 0.1 - 0.2): the argument's zero is not a float; the breakpoint is the first
+        // time at which the evaluated argument is >= 0.
+        let s = scene(&rc("step(0.1 + 0.2 * 1.0 + t / 3)"));
+        let [b] = s.breakpoints[..] else {
+            panic!("{:?}", s.breakpoints)
+        };
+        // H(t - (0.3 + t/3)) = H(2t/3 - 0.3): t = 0.45.
+        assert!((b - 0.45).abs() < 1e-15, "{b}");
+        // As the DAG computes it: the sum folded, the division a product by 1/3.
+        let arg = |t: f64| t - ((0.1 + 0.2) + (1.0 / 3.0) * t);
+        assert!(arg(b) >= 0.0 && arg(b.next_down()) < 0.0);
+    }
+
+    #[test]
+    fn switches_that_depend_on_a_state_are_not_breakpoints() {
+        // A nonlinear conductance `f = 0.1 e + max(e, 0)` in series with the capacitor sees
+        // `e = V(t) - q`: its switch moves with the state. The pulse still gives its times.
+        let s = scene(
+            "model clip { Se v = pulse(1.0, 2.0); 1 i; R d { f: 0.1 * e + max(e, 0.0) };
+             C cap = 1.0; bond v -> i; bond i -> d; bond i -> cap; }",
+        );
+        assert!(!s.linear);
+        assert_eq!(s.breakpoints, [1.0, 2.0]);
+    }
+
+    #[test]
+    fn piecewise_affine_arguments_switch_between_their_kinks() {
+        // A ramp held at 1 V from t = 1.5, and a step of a sum of pulses (never crossing 0
+        // between their own jumps, so nothing new), and |ramp - 0.25| (0 at t = 0.75).
+        let s = scene(&rc("min(ramp(1.0, 0.5), 1.0)"));
+        assert_eq!(s.breakpoints, [0.5, 1.5]);
+        let s = scene(&rc("step(t - pulse(1.0, 2.0) - pulse(3.0, 4.0) + 0.5)"));
+        assert_eq!(s.breakpoints, [1.0, 2.0, 3.0, 4.0]);
+        let s = scene(&rc("abs(ramp(0.5) - 0.25)"));
+        assert_eq!(s.breakpoints, [0.5, 0.75]);
+    }
+
+    /// `f` and `∂f/∂t` at `(t, x)` of a DAG with one state.
+    fn at(d: &Dag, roots: &[Id], t: f64, x: f64) -> Vec<f64> {
+        d.eval(roots, |n| match n {
+            Node::Time => t,
+            Node::State(0) => x,
+            _ => f64::NAN,
+        })
+    }
+
+    #[test]
+    fn time_derivative_matches_central_differences() {
+        let mut d = Dag::new();
+        let t = d.time();
+        let x = d.state(0);
+        let c = |d: &mut Dag, v: f64| d.constant(v);
+        let mut terms = Vec::new();
+        // sin(3 t) x
+        let k3 = c(&mut d, 3.0);
+        let w = d.mul(k3, t);
+        let s = d.func(Func::Sin, w);
+        terms.push(d.mul(s, x));
+        // exp(-t) x^2
+        let nt = d.neg(t);
+        let e = d.func(Func::Exp, nt);
+        let x2 = d.powi(x, 2);
+        terms.push(d.mul(e, x2));
+        // x / (1 + t) + t^2.5 + tanh(t x) + atan(t) + sqrt(1 + t) + ln(2 + t) + cosh(t) / t^3
+        let one = c(&mut d, 1.0);
+        let opt = d.add(one, t);
+        terms.push(d.div(x, opt));
+        let p = c(&mut d, 2.5);
+        terms.push(d.pow(t, p));
+        let tx = d.mul(t, x);
+        terms.push(d.func(Func::Tanh, tx));
+        terms.push(d.func(Func::Atan, t));
+        terms.push(d.func(Func::Sqrt, opt));
+        let two = c(&mut d, 2.0);
+        let tpt = d.add(two, t);
+        terms.push(d.func(Func::Ln, tpt));
+        let ch = d.func(Func::Cosh, t);
+        let t3 = d.powi(t, -3);
+        terms.push(d.mul(ch, t3));
+        // abs(t - 1.2) x + max(2 t - 1, x) + min(t, x) + x^t + tan(0.3 t) + sinh(cos(t))
+        let k = c(&mut d, 1.2);
+        let tm = d.sub(t, k);
+        let a = d.func(Func::Abs, tm);
+        terms.push(d.mul(a, x));
+        let tt = d.mul(two, t);
+        let tt1 = d.sub(tt, one);
+        terms.push(d.max(tt1, x));
+        terms.push(d.min(t, x));
+        terms.push(d.pow(x, t));
+        let k = c(&mut d, 0.3);
+        let kt = d.mul(k, t);
+        terms.push(d.func(Func::Tan, kt));
+        let co = d.func(Func::Cos, t);
+        terms.push(d.func(Func::Sinh, co));
+        let f = d.sum(terms);
+        let [df] = time_derivative(&mut d, &[f])[..] else {
+            panic!("one root")
+        };
+        let h = 1e-6;
+        for (tv, xv) in [(0.4, 1.3), (0.7, 0.2), (2.1, 1.7), (3.3, 0.9), (1.5, 2.5)] {
+            let fd = (at(&d, &[f], tv + h, xv)[0] - at(&d, &[f], tv - h, xv)[0]) / (2.0 * h);
+            let v = at(&d, &[df], tv, xv)[0];
+            assert!(
+                (v - fd).abs() <= 1e-7 * fd.abs().max(1.0),
+                "t = {tv}, x = {xv}: {v} vs {fd}"
+            );
+        }
+    }
+
+    #[test]
+    fn time_derivative_is_right_handed_at_switches() {
+        let mut d = Dag::new();
+        let t = d.time();
+        let x = d.state(0);
+        let one = d.constant(1.0);
+        let two = d.constant(2.0);
+        let zero = d.constant(0.0);
+        let half = d.constant(0.5);
+        let tm1 = d.sub(t, one);
+        let one_mt = d.sub(one, t);
+        let ht = d.mul(half, t);
+        let ht_h = d.sub(ht, half);
+        let xt = d.mul(x, t);
+        let t2 = d.powi(t, 2);
+        let cases: Vec<(&str, Id, f64, f64, f64)> = vec![
+            // (what, expression, t, x, right-hand derivative)
+            ("ramp", d.max(tm1, zero), 1.0, 0.0, 1.0),
+            ("falling ramp", d.max(one_mt, zero), 1.0, 0.0, 0.0),
+            ("saturation", d.min(t, two), 2.0, 0.0, 0.0),
+            ("min, before", d.min(t, two), 1.5, 0.0, 1.0),
+            ("abs", d.func(Func::Abs, tm1), 1.0, 0.0, 1.0),
+            ("abs, falling", d.func(Func::Abs, one_mt), 1.0, 0.0, 1.0),
+            ("abs, before", d.func(Func::Abs, one_mt), 0.5, 0.0, -1.0),
+            ("tie of slopes 1 and 1/2", d.max(tm1, ht_h), 1.0, 0.0, 1.0),
+            (
+                "min tie of slopes 1 and 1/2",
+                d.min(tm1, ht_h),
+                1.0,
+                0.0,
+                0.5,
+            ),
+            // max(x t, t^2) at t = x: t^2 takes over, slope 2 t.
+            ("state-dependent tie", d.max(xt, t2), 1.5, 1.5, 3.0),
+            ("step", d.func(Func::Step, tm1), 1.0, 0.0, 0.0),
+            ("sign", d.func(Func::Sign, tm1), 1.0, 0.0, 0.0),
+        ];
+        for (what, f, tv, xv, want) in cases {
+            let [df] = time_derivative(&mut d, &[f])[..] else {
+                panic!("one root")
+            };
+            let got = at(&d, &[df], tv, xv)[0];
+            assert_eq!(got, want, "{what}");
+            // The right-hand difference quotient agrees.
+            let h = 1e-7;
+            let fd = (at(&d, &[f], tv + h, xv)[0] - at(&d, &[f], tv, xv)[0]) / h;
+            if !matches!(what, "step" | "sign") {
+                assert!((fd - want).abs() < 1e-6, "{what}: difference quotient {fd}");
+            }
+        }
+    }
+}
