@@ -314,6 +314,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -8254,6 +8258,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -8551,6 +8558,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -16437,6 +16448,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -16736,6 +16750,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -24676,6 +24694,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -24975,6 +24996,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -32916,6 +32941,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -33215,6 +33243,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -41154,6 +41186,9 @@ pub mod fingertip {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
             }
             fn exact_map(
                 &self,

@@ -328,6 +328,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -8268,6 +8272,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -8354,6 +8361,9 @@ pub mod fingertip {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
             }
         }
     }
@@ -8642,6 +8652,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -16528,6 +16542,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -16614,6 +16631,9 @@ pub mod fingertip {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
             }
         }
     }
@@ -16904,6 +16924,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -24844,6 +24868,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -24930,6 +24957,9 @@ pub mod fingertip {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
             }
         }
     }
@@ -25220,6 +25250,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -33161,6 +33195,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -33247,6 +33284,9 @@ pub mod fingertip {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
             }
         }
     }
@@ -33537,6 +33577,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -41477,6 +41521,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -41563,6 +41610,9 @@ pub mod fingertip {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
             }
         }
     }

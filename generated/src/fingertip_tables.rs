@@ -314,6 +314,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -8315,6 +8319,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -8612,6 +8619,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -16573,6 +16584,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -16872,6 +16886,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -24873,6 +24891,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -25172,6 +25193,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -33173,6 +33198,9 @@ pub mod fingertip {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -33472,6 +33500,10 @@ pub mod fingertip {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.1,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0,
@@ -41472,6 +41504,9 @@ pub mod fingertip {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
             }
             fn exact_map(
                 &self,

@@ -70,6 +70,10 @@ pub mod mass_spring_damper {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.01,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-1.5, -50.0, 0.5];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
@@ -236,6 +240,9 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -298,6 +305,10 @@ pub mod mass_spring_damper {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.01,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-50.0, 0.5];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
@@ -461,6 +472,9 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -523,6 +537,10 @@ pub mod mass_spring_damper {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.01,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-1.5, -50.0, 0.5];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
@@ -692,6 +710,9 @@ pub mod mass_spring_damper {
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
             }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
+            }
             fn exact_map(
                 &self,
             ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
@@ -754,6 +775,10 @@ pub mod mass_spring_damper {
         pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::Some(
             0.01,
         );
+        /// The sorted, distinct times in `(0, ∞)` at which a time function of the scene
+        /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
+        /// is (times must not lose digits); integrators end a step on each.
+        pub const BREAKPOINTS: [f64; 0] = [];
         /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-0.75, -80.0, 0.25];
         /// The constant state matrix: `dx = A x + B u + c(t)`.
@@ -919,6 +944,9 @@ pub mod mass_spring_damper {
             }
             fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
                 SPECTRAL_RADIUS_BOUND
+            }
+            fn breakpoints(&self) -> &[f64] {
+                &BREAKPOINTS
             }
             fn exact_map(
                 &self,

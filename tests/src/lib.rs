@@ -28,6 +28,7 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
 pub mod linalg;
 pub mod modal;
 pub mod textbook;
+pub mod time_loads;
 
 use bgdsl::System;
 
@@ -234,4 +235,62 @@ pub fn rk4<S: System + ?Sized>(
         }
         each(t0 + (k + 1) as f64 * h, x);
     }
+}
+
+/// `∂f/∂t` of a [`System`] at `(t, x, u)`, or `None` when it does not provide it.
+pub fn time_derivative_of<S: System + ?Sized>(
+    sys: &S,
+    t: f64,
+    x: &[f64],
+    u: &[f64],
+) -> Option<Vec<f64>> {
+    let mut d = vec![f64::NAN; sys.n_states()];
+    sys.time_derivative(t, x, u, &mut d).then_some(d)
+}
+
+/// `∂f/∂t` by central differences of the derivative, step `h`.
+pub fn time_difference_of<S: System + ?Sized>(
+    sys: &S,
+    t: f64,
+    x: &[f64],
+    u: &[f64],
+    h: f64,
+) -> Vec<f64> {
+    let (p, m) = (
+        derivative_of(sys, t + h, x, u),
+        derivative_of(sys, t - h, x, u),
+    );
+    p.iter().zip(&m).map(|(a, b)| (a - b) / (2.0 * h)).collect()
+}
+
+/// The time terms of two systems over seeded random points `(t, x, u)` (as
+/// [`compare_systems`] draws them): panics unless both give the same breakpoints, both
+/// provide `∂f/∂t` or neither does; returns the worst per-column relative disagreement of
+/// `∂f/∂t` (0 when neither provides it).
+pub fn compare_time_terms<A: System + ?Sized, B: System + ?Sized>(
+    a: &A,
+    b: &B,
+    x_scale: &[f64],
+    u_scale: &[f64],
+    t_max: f64,
+    samples: usize,
+    seed: u64,
+) -> f64 {
+    assert_eq!(a.breakpoints(), b.breakpoints(), "breakpoints differ");
+    let mut rng = rng(seed);
+    let mut err = ColumnErr::new(b.n_states());
+    for _ in 0..samples {
+        let t = random_time(&mut rng, t_max);
+        let x = random_scaled(&mut rng, x_scale);
+        let u = random_scaled(&mut rng, u_scale);
+        match (
+            time_derivative_of(a, t, &x, &u),
+            time_derivative_of(b, t, &x, &u),
+        ) {
+            (Some(da), Some(db)) => err.push(&da, &db),
+            (None, None) => {}
+            (da, db) => panic!("only one provides ∂f/∂t at t = {t}: {da:?} vs {db:?}"),
+        }
+    }
+    err.worst()
 }

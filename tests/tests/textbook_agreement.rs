@@ -176,3 +176,35 @@ impl RowErr {
             .fold(0.0, f64::max)
     }
 }
+
+/// The time terms: the same breakpoints, and the same `∂f/∂t` (or none, for autonomous
+/// scenes) at seeded random states, times and inputs.
+#[test]
+fn twin_and_generated_code_agree_on_time_terms() {
+    let mut non_autonomous = 0;
+    for (seed, (model, scene, generated)) in generated_scenes().into_iter().enumerate() {
+        let case = textbook::case(model, scene);
+        let twin = twin(model, scene);
+        non_autonomous += usize::from(!twin.is_autonomous());
+        let r = bgdsl_tests::compare_time_terms(
+            generated.as_ref(),
+            &twin,
+            &case.x_scale,
+            &case.u_scale,
+            case.t_max,
+            200,
+            2000 + seed as u64,
+        );
+        eprintln!(
+            "{model}/{scene}: ∂f/∂t {r:.1e}, breakpoints {:?}",
+            twin.breakpoints()
+        );
+        assert!(r <= 1e-12, "{model}/{scene}: ∂f/∂t {r:e}");
+        assert_eq!(
+            twin.breakpoints().is_empty(),
+            !matches!(scene, "switched" | "bump")
+        );
+    }
+    // series_rlc/sine, dc_motor/switched, quarter_car/bump, duffing/nominal and softening.
+    assert_eq!(non_autonomous, 5);
+}
