@@ -109,7 +109,9 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
 }
 
 /// Per scene: states, inputs, Jacobian nonzeros, the derivative's form (straight-line or
-/// tables) and its operation counts, as an aligned table with a header line.
+/// tables) and its operation counts, as an aligned table with a header line; then, after a
+/// blank line, the breakpoints of the scenes that have any (the table's rows stay the lines
+/// up to the first blank one).
 pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
     let w = c
         .scenes
@@ -141,6 +143,18 @@ pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
             ops.mul,
             ops.div
         ));
+    }
+    let timed: Vec<_> = c
+        .scenes
+        .iter()
+        .filter(|s| !s.breakpoints.is_empty())
+        .collect();
+    if !timed.is_empty() {
+        t.push_str("\nbreakpoints (s), where integrators end a step:\n");
+        for s in timed {
+            let times: Vec<String> = s.breakpoints.iter().map(|b| format!("{b:?}")).collect();
+            t.push_str(&format!("  {}: {}\n", s.scene, times.join(", ")));
+        }
     }
     t
 }

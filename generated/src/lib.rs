@@ -21,3 +21,7 @@ pub mod single {
     include!("fingertip_f32.rs");
 }
 include!("mass_spring_damper.rs");
+
+// A small non-autonomous model (step, pulse and sine loads): its scenes carry `BREAKPOINTS` and
+// a straight-line `time_derivative`, for review and for the straight-line and no_std checks.
+include!("two_mass_loads.rs");

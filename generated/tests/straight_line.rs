@@ -3,6 +3,12 @@
 //! damping terms in the undamped scene.
 
 fn derivative_bodies(src: &str) -> Vec<(String, String)> {
+    bodies_of(src, "derivative")
+}
+
+/// Per scene module, the body of its `fn NAME(`, on one line.
+fn bodies_of(src: &str, name: &str) -> Vec<(String, String)> {
+    let head = format!("pub fn {name}(");
     let mut out = Vec::new();
     let mut scene = String::new();
     let mut lines = src.lines();
@@ -11,7 +17,7 @@ fn derivative_bodies(src: &str) -> Vec<(String, String)> {
         if let Some(rest) = t.strip_prefix("pub mod ") {
             scene = rest.trim_end_matches(" {").to_string();
         }
-        if t.starts_with("pub fn derivative(") {
+        if t.starts_with(&head) {
             let mut body = String::new();
             for l in lines.by_ref() {
                 if l.trim() == "}"
@@ -28,36 +34,43 @@ fn derivative_bodies(src: &str) -> Vec<(String, String)> {
     out
 }
 
+/// No loops, no constant arrays, no multiplication by 0, 1 or -1.
+fn assert_straight_line(scene: &str, body: &str) {
+    for banned in ["for ", "while ", "loop ", "const ", "= ["] {
+        assert!(
+            !body.contains(banned),
+            "{scene}: straight-line code contains `{banned}`"
+        );
+    }
+    // Multiplication by 0, 1 or -1, checked token by token.
+    let toks: Vec<&str> = body
+        .split_whitespace()
+        .map(|t| t.trim_matches(|c| matches!(c, '(' | ')' | ';' | ',' | '-')))
+        .collect();
+    for w in toks.windows(2) {
+        let trivial = |t: &str| matches!(t, "0f64" | "1f64" | "0.0" | "1.0");
+        let by_trivial = (w[1] == "*" && trivial(w[0])) || (w[0] == "*" && trivial(w[1]));
+        assert!(
+            !by_trivial,
+            "{scene}: multiplication by a trivial constant: {w:?}"
+        );
+    }
+}
+
 #[test]
 fn fingertip_derivatives_are_straight_line() {
     let src = include_str!("../src/fingertip.rs");
     let bodies = derivative_bodies(src);
     assert_eq!(bodies.len(), 5, "one derivative per scene");
     for (scene, body) in &bodies {
-        for banned in ["for ", "while ", "loop ", "const ", "= ["] {
-            assert!(
-                !body.contains(banned),
-                "{scene}: derivative contains `{banned}`"
-            );
-        }
-        // Multiplication by 0, 1 or -1, checked token by token.
-        let toks: Vec<&str> = body
-            .split_whitespace()
-            .map(|t| t.trim_matches(|c| matches!(c, '(' | ')' | ';' | ',' | '-')))
-            .collect();
-        for w in toks.windows(2) {
-            let trivial = |t: &str| matches!(t, "0f64" | "1f64" | "0.0" | "1.0");
-            let by_trivial = (w[1] == "*" && trivial(w[0])) || (w[0] == "*" && trivial(w[1]));
-            assert!(
-                !by_trivial,
-                "{scene}: multiplication by a trivial constant: {w:?}"
-            );
-        }
+        assert_straight_line(scene, body);
         assert!(
             body.contains("dx[55] ="),
             "{scene}: all 56 rates are written"
         );
     }
+    // The fingertip's scenes are autonomous: no time derivative is emitted.
+    assert!(bodies_of(src, "time_derivative").is_empty());
     // The undamped scene's momentum rates have no velocity terms: its derivative reads each
     // momentum exactly once (dq/dt = p/m), the damped one twice.
     let count = |scene: &str, pat: &str| {
@@ -69,4 +82,28 @@ fn fingertip_derivatives_are_straight_line() {
     };
     assert_eq!(count("case3_undamped", "* x[55]"), 1);
     assert_eq!(count("case3_damped", "* x[55]"), 2);
+}
+
+/// A non-autonomous model: the derivative and `∂f/∂t` are straight-line too, and `∂f/∂t`
+/// reads no state (the loads are functions of `t` alone and the scene is linear).
+#[test]
+fn time_derivatives_are_straight_line() {
+    let src = include_str!("../src/two_mass_loads.rs");
+    let derivatives = derivative_bodies(src);
+    let times = bodies_of(src, "time_derivative");
+    assert_eq!(derivatives.len(), 3, "one derivative per scene");
+    assert_eq!(times.len(), 3, "one time derivative per scene");
+    for (scene, body) in derivatives.iter().chain(&times) {
+        assert_straight_line(scene, body);
+    }
+    for (scene, body) in &times {
+        assert!(
+            body.contains("dfdt[3] ="),
+            "{scene}: all 4 rates are written"
+        );
+        assert!(
+            !body.contains("x["),
+            "{scene}: ∂f/∂t of a linear scene reads no state"
+        );
+    }
 }

@@ -31,6 +31,12 @@ pub const GENERATED: &[(&str, &str, Option<usize>, Precision)] = &[
         None,
         Precision::F64,
     ),
+    (
+        "models/two_mass_loads.bg",
+        "generated/src/two_mass_loads.rs",
+        None,
+        Precision::F64,
+    ),
 ];
 
 #[test]
