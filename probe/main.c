@@ -8,6 +8,7 @@ void probe_case5_derivative(double t, const double *x, double *dx);
 void probe_tables_case1_derivative(double t, const double *x, double *dx);
 double probe_tables_case1_energy(const double *x);
 void probe_case1_exact_step(double *x);
+void probe_two_mass_time_derivative(double t, const double *x, double *dfdt);
 void probe_f32_case1_derivative(float t, const float *x, float *dx);
 void probe_f32_case1_exact_step(float *x);
 
@@ -30,6 +31,10 @@ int main(void) {
     for (int i = 0; i < 56; i++) sum += dx[i];
     printf("no_std probe: sum of case1 dx at rest = %g\n", sum);
     if (!(sum > -0.0100001 && sum < -0.0099999)) return 1;
+    /* The two-mass model's time derivative at t = 0: only the sine load's, 0.5 * 5 cos(0). */
+    double x4[4] = {0}, dfdt[4];
+    probe_two_mass_time_derivative(0.0, x4, dfdt);
+    if (dfdt[2] != 2.5 || dfdt[0] != 0.0) return 1;
     /* The f32 scene: the same load, in single precision. */
     float xf[56] = {0}, dxf[56];
     probe_f32_case1_derivative(0.0f, xf, dxf);

@@ -62,6 +62,17 @@ pub unsafe extern "C" fn probe_tables_case1_energy(x: *const [f64; 56]) -> f64 {
     bgdsl_generated::tables::fingertip::case1::energy(0.0, x, &[])
 }
 
+/// A non-autonomous scene's explicit time derivative (`∂f/∂t` of the two-mass model under
+/// step, pulse and sine loads) must be panic-free too.
+///
+/// # Safety
+/// `x` and `dfdt` point to 4 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_two_mass_time_derivative(t: f64, x: *const [f64; 4], dfdt: *mut [f64; 4]) {
+    let (x, dfdt) = unsafe { (&*x, &mut *dfdt) };
+    bgdsl_generated::two_mass_loads::mixed::time_derivative(t, x, &[], dfdt);
+}
+
 /// The single-precision fingertip (`--precision f32`): its derivative and exact step.
 ///
 /// # Safety

@@ -117,6 +117,27 @@ fn the_documented_causal_dump_is_the_compilers() {
     assert_eq!(compiled.causal_dump(), dump.text);
 }
 
+/// The breakpoints and `∂f/∂t` the reference states for its `rc_switched` example (section
+/// 1.11), in the twin: `dq/dt = V(t) - q`, so `∂f/∂t = V'(t)`.
+#[test]
+fn the_documented_breakpoints_and_time_derivative_are_the_compilers() {
+    let block = blocks()
+        .into_iter()
+        .find(|b| b.info == "bg" && b.text.contains("model rc_switched {"))
+        .expect("the rc_switched example");
+    let model = bgdsl_runtime::RuntimeModel::from_text(&block.text).unwrap();
+    let scene = model.scene("nominal").unwrap();
+    assert_eq!(scene.breakpoints(), [0.5, 1.0, 1.3, 2.0, 2.5]);
+    for k in 0..=400 {
+        let t = k as f64 * 0.01;
+        let ramp = if (2.0..2.5).contains(&t) { 0.2 } else { 0.0 };
+        let want = ramp + 0.5 * (5.0 * t).cos();
+        let mut d = [0.0];
+        assert!(scene.time_derivative(t, &[0.3], &[], &mut d));
+        assert!((d[0] - want).abs() < 1e-15, "t = {t}: {} vs {want}", d[0]);
+    }
+}
+
 /// The tutorial's last model, run in the twin with the library's RK4, against the closed form
 /// of the underdamped oscillator `m x'' + c x' + k x = F`, `x(0) = 0.05`, `x'(0) = 0`.
 #[test]
