@@ -302,3 +302,32 @@ fn autonomous_scenes_have_no_time_terms() {
     let s = rt.scene("nominal").unwrap();
     assert!(s.is_autonomous() && s.breakpoints().is_empty());
 }
+
+bgdsl::model!(file = "models/every_function.bg");
+
+/// Every elementary and time function of `t` works in a source
+/// (`tests/models/every_function.bg`): the generated derivative and
+/// `∂f/∂t` agree with the twin, `∂f/∂t` with central differences, and the breakpoints are
+/// the switching times of `abs`, `sign`, `min`, `max`, `step`, `ramp` and `pulse`.
+#[test]
+fn every_function_of_t_works_in_a_source() {
+    let g = &every_function::nominal::Model;
+    let tw = twin("models/every_function.bg", "nominal");
+    let want = [0.7, 1.1, 1.2, 1.5, 2.0, 2.5, 3.0, 3.5];
+    assert_eq!(every_function::nominal::BREAKPOINTS, want);
+    assert_eq!(tw.breakpoints(), want);
+    let a = bgdsl_tests::compare_systems(g, &tw, &[2.0], &[], 5.0, 200, 21);
+    assert!(a.worst() <= 1e-12, "{a:?}");
+    let r = bgdsl_tests::compare_time_terms(g, &tw, &[2.0], &[], 5.0, 200, 22);
+    assert!(r <= 1e-12, "∂f/∂t: {r}");
+    let mut err = ColumnErr::new(1);
+    for k in 0..500 {
+        let t = 0.01 + k as f64 * 0.00998;
+        if want.iter().any(|b| (t - b).abs() < 1e-3) {
+            continue;
+        }
+        let fd = time_difference_of(g, t, &[0.4], &[], 1e-5);
+        err.push(&time_derivative_of(g, t, &[0.4], &[]).unwrap(), &fd);
+    }
+    assert!(err.worst() <= 1e-6, "{}", err.worst());
+}
