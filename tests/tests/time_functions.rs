@@ -51,20 +51,36 @@ fn generated_tables(model: &str, scene: &str) -> &'static dyn System {
     .unwrap_or_else(|| panic!("no table-form scene {model}/{scene}"))
 }
 
-/// Every scene of both models: `(model, path, scene, hand-listed breakpoints, x scale)`.
-fn scenes() -> Vec<(&'static str, &'static str, &'static str, Vec<f64>, Vec<f64>)> {
+/// One scene of the two models, with its hand-listed breakpoints and the scale of random
+/// states.
+struct Case {
+    model: &'static str,
+    path: &'static str,
+    scene: &'static str,
+    breakpoints: Vec<f64>,
+    x_scale: Vec<f64>,
+}
+
+/// Every scene of both models.
+fn scenes() -> Vec<Case> {
     let mut out = Vec::new();
     for s in RC_SCENES {
-        out.push(("rc_loads", RC_PATH, s.name, s.breakpoints(), vec![2.0]));
+        out.push(Case {
+            model: "rc_loads",
+            path: RC_PATH,
+            scene: s.name,
+            breakpoints: s.breakpoints(),
+            x_scale: vec![2.0],
+        });
     }
     for (scene, _, _) in TWO_MASS_SCENES {
-        out.push((
-            "two_mass_loads",
-            TWO_MASS_PATH,
+        out.push(Case {
+            model: "two_mass_loads",
+            path: TWO_MASS_PATH,
             scene,
-            TWO_MASS.breakpoints(scene),
-            vec![1.0, 0.1, 1.0, 0.1],
-        ));
+            breakpoints: TWO_MASS.breakpoints(scene),
+            x_scale: vec![1.0, 0.1, 1.0, 0.1],
+        });
     }
     out
 }
@@ -83,7 +99,14 @@ fn breakpoints_are_the_hand_listed_switching_times() {
     assert_eq!(two_mass_loads::smooth::BREAKPOINTS, [0.0; 0]);
     // `f32` scenes keep their times in `f64`.
     assert_eq!(single::rc_loads::step_off_grid::BREAKPOINTS, [0.537]);
-    for (model, path, scene, want, _) in scenes() {
+    for Case {
+        model,
+        path,
+        scene,
+        breakpoints: want,
+        ..
+    } in scenes()
+    {
         let g = generated(model, scene);
         assert_eq!(g.breakpoints(), want, "{model}/{scene}: generated");
         assert_eq!(
@@ -193,7 +216,14 @@ fn time_derivative_matches_central_differences() {
         eprintln!("{name}: {:.1e}", err.worst());
         assert!(err.worst() <= 1e-6, "{name}: {}", err.worst());
     };
-    for (model, path, scene, _, x_scale) in scenes() {
+    for Case {
+        model,
+        path,
+        scene,
+        x_scale,
+        ..
+    } in scenes()
+    {
         let tw = twin(path, scene);
         let t_max = tw.horizon().unwrap_or(10.0);
         check(
@@ -225,7 +255,8 @@ fn time_derivative_matches_central_differences() {
 
 #[test]
 fn generated_code_agrees_with_the_twin_on_time_terms() {
-    for (seed, (model, path, scene, _, x_scale)) in scenes().into_iter().enumerate() {
+    for (seed, c) in scenes().into_iter().enumerate() {
+        let (model, path, scene, x_scale) = (c.model, c.path, c.scene, c.x_scale);
         let tw = twin(path, scene);
         let t_max = tw.horizon().unwrap_or(10.0);
         for (form, g) in [
