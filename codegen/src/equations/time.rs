@@ -130,19 +130,17 @@ fn piecewise(node: Node, pw: &[Option<Piecewise>]) -> Option<Piecewise> {
     }
 }
 
-/// The value at `t` of the nodes of `t` alone up to `root`, computed as the emitted code and
-/// the twin compute them (the one definition of each operation, [`super::dag::apply`]).
-fn eval_at(dag: &Dag, t_only: &[bool], root: Id, t: f64, vals: &mut Vec<f64>) -> f64 {
-    vals.clear();
-    vals.resize(root as usize + 1, f64::NAN);
-    for id in 0..=root as usize {
-        if t_only[id] {
-            let node = dag.node(id as Id);
-            vals[id] = match node {
-                Node::Time => t,
-                _ => super::dag::apply(&node, |c| vals[c as usize]),
-            };
-        }
+/// The value at `t` of `root`, a node of `t` alone, computed as the emitted code and the twin
+/// compute it (the one definition of each operation, [`super::dag::apply`]). `t_ids` lists the
+/// nodes of `t` alone in increasing id order, so only those up to `root` are evaluated (in a
+/// large scene, the loads' few nodes), into `vals`, a scratch indexed by id.
+fn eval_at(dag: &Dag, t_ids: &[Id], root: Id, t: f64, vals: &mut [f64]) -> f64 {
+    for &id in t_ids.iter().take_while(|&&id| id <= root) {
+        let node = dag.node(id);
+        vals[id as usize] = match node {
+            Node::Time => t,
+            _ => super::dag::apply(&node, |c| vals[c as usize]),
+        };
     }
     vals[root as usize]
 }
@@ -151,7 +149,8 @@ fn eval_at(dag: &Dag, t_only: &[bool], root: Id, t: f64, vals: &mut Vec<f64>) ->
 /// compare `a` with `b`, which for finite values is the sign of `a - b`).
 struct Switch<'d> {
     dag: &'d Dag,
-    t_only: &'d [bool],
+    t_ids: &'d [Id],
+    vals: &'d mut [f64],
     a: Id,
     b: Option<Id>,
     /// A jump of `H` (else a kink or a jump of `sign`).
@@ -159,12 +158,12 @@ struct Switch<'d> {
 }
 
 impl Switch<'_> {
-    fn value(&self, t: f64) -> f64 {
-        let mut vals = Vec::new();
-        let va = eval_at(self.dag, self.t_only, self.a, t, &mut vals);
-        let vb = self
-            .b
-            .map_or(0.0, |b| eval_at(self.dag, self.t_only, b, t, &mut vals));
+    fn value(&mut self, t: f64) -> f64 {
+        let va = eval_at(self.dag, self.t_ids, self.a, t, self.vals);
+        let vb = match self.b {
+            Some(b) => eval_at(self.dag, self.t_ids, b, t, self.vals),
+            None => 0.0,
+        };
         va - vb
     }
 
@@ -173,7 +172,7 @@ impl Switch<'_> {
     /// `max`, `min` are continuous: the tie belongs to both pieces) and for `sign` (0 at the
     /// tie, no longer the old value), but `H(0) = 1` still holds the old value of a falling
     /// `H`, whose new side is `g < 0`.
-    fn after(&self, t: f64, slope: f64) -> bool {
+    fn after(&mut self, t: f64, slope: f64) -> bool {
         let v = self.value(t);
         if slope > 0.0 {
             v >= 0.0
@@ -184,34 +183,65 @@ impl Switch<'_> {
         }
     }
 
-    /// The zero of `slope * t + intercept`, moved by at most a few units in the last place
-    /// so that it is the first `f64` time at which the evaluated argument is on its side
-    /// after the crossing: an integrator that restarts there sees the new piece at once.
-    fn crossing(&self, slope: f64, intercept: f64) -> Option<f64> {
+    /// The zero of `slope * t + intercept`, moved (by a few units in the last place, as a
+    /// rule) to the first `f64` time at which the evaluated argument is on its side after the
+    /// crossing, so that an integrator that restarts there sees the new piece at once: a
+    /// bracket around the line's zero widened by doublings, then bisection down to adjacent
+    /// floats. `None` when the evaluated argument does not switch near the line's zero.
+    fn crossing(&mut self, slope: f64, intercept: f64) -> Option<f64> {
         if slope == 0.0 || !slope.is_finite() {
             return None;
         }
-        let mut r = -intercept / slope;
+        let r = -intercept / slope;
         if !r.is_finite() {
             return None;
         }
-        for _ in 0..64 {
-            if !self.after(r, slope) {
-                r = r.next_up();
-            } else if self.after(r.next_down(), slope) {
-                r = r.next_down();
+        let reach = 1e-6 * r.abs().max(1.0);
+        // At most about 130 doublings from here to `reach`, even for a zero near 0.
+        let mut step = f64::EPSILON * r.abs().max(1e-30);
+        let (mut lo, mut hi) = if self.after(r, slope) {
+            // Down until before the switch.
+            loop {
+                let lo = r - step;
+                if !self.after(lo, slope) {
+                    break (lo, r);
+                }
+                step *= 2.0;
+                if step > reach {
+                    return None;
+                }
+            }
+        } else {
+            loop {
+                let hi = r + step;
+                if self.after(hi, slope) {
+                    break (r, hi);
+                }
+                step *= 2.0;
+                if step > reach {
+                    return None;
+                }
+            }
+        };
+        // `lo` is before the switch, `hi` after it.
+        while lo.next_up() < hi {
+            let mid = lo + (hi - lo) / 2.0;
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if self.after(mid, slope) {
+                hi = mid;
             } else {
-                return Some(r);
+                lo = mid;
             }
         }
-        // No switch of the evaluated argument near the line's zero.
-        None
+        Some(hi)
     }
 
     /// The crossings of an argument that is affine between `kinks`: on each interval its
     /// line through two interior points, and that line's zero when it lies inside (a zero
     /// on a kink is that kink, listed already).
-    fn crossings(&self, kinks: &[f64]) -> Vec<f64> {
+    fn crossings(&mut self, kinks: &[f64]) -> Vec<f64> {
         let mut ends = vec![f64::NEG_INFINITY];
         ends.extend_from_slice(kinks);
         ends.push(f64::INFINITY);
@@ -262,8 +292,10 @@ pub fn breakpoints(dag: &Dag, roots: &[Id]) -> Vec<f64> {
     let n = reach.len();
     let mut aff: Vec<Affine> = vec![None; n];
     let mut pw: Vec<Option<Piecewise>> = vec![None; n];
-    // `t_only[id]`: the node depends on time and constants only.
+    // `t_only[id]`: the node depends on time and constants only; `t_ids` lists those nodes.
     let mut t_only = vec![false; n];
+    let mut t_ids: Vec<Id> = Vec::new();
+    let mut vals = vec![f64::NAN; n];
     let mut out = Vec::new();
     for id in 0..n {
         if !reach[id] {
@@ -278,6 +310,7 @@ pub fn breakpoints(dag: &Dag, roots: &[Id]) -> Vec<f64> {
         if !t_only[id] {
             continue;
         }
+        t_ids.push(id as Id);
         aff[id] = affine(node, &aff);
         pw[id] = piecewise(node, &pw);
         let (a, b) = match node {
@@ -285,9 +318,10 @@ pub fn breakpoints(dag: &Dag, roots: &[Id]) -> Vec<f64> {
             Node::Max(a, b) | Node::Min(a, b) => (a, Some(b)),
             _ => continue,
         };
-        let switch = Switch {
+        let mut switch = Switch {
             dag,
-            t_only: &t_only,
+            t_ids: &t_ids,
+            vals: &mut vals,
             a,
             b,
             heaviside: matches!(node, Node::Func(Func::Step, _)),
@@ -659,5 +693,29 @@ mod tests {
                 assert!((fd - want).abs() < 1e-6, "{what}: difference quotient {fd}");
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod crossing_tests {
+    use super::*;
+
+    /// `H(1e-3 t - 0.7e-3)`: the line's zero, computed as a quotient, need not be where the
+    /// evaluated argument switches; the bracket and bisection find the first float at which
+    /// it is on, next to 0.7.
+    #[test]
+    fn crossing_brackets_and_bisects() {
+        let mut d = Dag::new();
+        let t = d.time();
+        let k = d.constant(1e-3);
+        let kt = d.mul(k, t);
+        let c = d.constant(0.7e-3);
+        let arg = d.sub(kt, c);
+        let h = d.func(Func::Step, arg);
+        let b = breakpoints(&d, &[h]);
+        let [r] = b[..] else { panic!("{b:?}") };
+        let g = |t: f64| 1e-3 * t - 0.7e-3;
+        assert!(g(r) >= 0.0 && g(r.next_down()) < 0.0, "{r}");
+        assert!((r - 0.7).abs() < 1e-15, "{r}");
     }
 }
