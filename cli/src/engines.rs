@@ -65,7 +65,9 @@ compiled_models! {
     mass_spring_damper = "../models/mass_spring_damper.bg" [nominal, undamped, driven, heavy];
     parallel_capacitors = "../models/parallel_capacitors.bg" [nominal, discharge, unequal, driven];
     quarter_car = "../models/quarter_car.bg" [nominal, bump, passive_free, driven];
+    rc_loads = "../models/rc_loads.bg" [step, step_off_grid, pulse, ramp, late_pulse, sine];
     series_rlc = "../models/series_rlc.bg" [nominal, lossless, sine, driven];
+    two_mass_loads = "../models/two_mass_loads.bg" [mixed, piecewise, smooth];
 }
 
 /// The compiled-in model of that name.
