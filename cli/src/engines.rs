@@ -29,6 +29,11 @@ pub struct CompiledModel {
 }
 
 impl CompiledModel {
+    /// The file the macro read, as a path on the machine bgsim was built on.
+    pub fn source_path(&self) -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(self.source)
+    }
+
     pub fn scene(&self, name: &str) -> Option<&CompiledScene> {
         self.scenes.iter().find(|s| s.name == name)
     }

@@ -6,6 +6,9 @@
 
 use bgdsl_codegen::emit::{EmitOptions, Precision, derivative_ops};
 
+use std::io::Write;
+
+use crate::output::{AtomicFile, same_file};
 use crate::{Failure, GenerateArgs};
 
 /// `bgsim check FILE`: the diagnostics are the command's output, so they go to stdout (one
@@ -67,29 +70,74 @@ fn options(args: &GenerateArgs) -> EmitOptions {
     o
 }
 
-/// `bgsim generate FILE -o OUT [--check] [--stats]`.
+/// `bgsim generate FILE [-o OUT] [--check] [--stats]`. Without `-o`, or with `-o -`, the
+/// code goes to stdout and every message to stderr. A regular OUT is replaced whole (a
+/// temporary file renamed over it) and only when its bytes change; anything else (a device
+/// such as /dev/stdout, a pipe) is written to directly, never read.
 pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
     let file = args.file.as_str();
-    let out = args.out.as_str();
+    let out = args.out.as_deref().filter(|o| *o != "-");
     let text = crate::read_model(file)?;
     let opts = options(args);
-    let command = command_line(file, out, args.table_threshold, opts.precision);
+    let command = command_line(
+        file,
+        out.unwrap_or("-"),
+        args.table_threshold,
+        opts.precision,
+    );
     let source =
         bgdsl_codegen::generate_source_with(file, &text, &command, &opts).map_err(|d| {
             Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render(&d))
         })?;
-    if args.stats {
+    let stats = if args.stats {
         let c = crate::compile(file, &text)?;
-        print!("{}", stats_table(&c, &opts));
+        Some(stats_table(&c, &opts))
+    } else {
+        None
+    };
+    let Some(out) = out else {
+        if args.check {
+            return Err(Failure(
+                "generate: error: --check compares with a file: name it with -o OUT.rs".into(),
+            ));
+        }
+        // The code is stdout's content, so the table goes to stderr.
+        if let Some(t) = &stats {
+            eprint!("{t}");
+        }
+        let mut o = std::io::stdout().lock();
+        return o
+            .write_all(source.as_bytes())
+            .and_then(|()| o.flush())
+            .map_err(|e| Failure(format!("generate: error: cannot write to stdout: {e}")));
+    };
+    if let Some(t) = &stats {
+        print!("{t}");
     }
-    let current = std::fs::read(out).ok();
+    let path = std::path::Path::new(out);
+    if same_file(path, std::path::Path::new(file)) {
+        return Err(Failure(format!(
+            "{out}: error: -o names the model file {file}; writing the code there would destroy \
+             the model: choose another output file"
+        )));
+    }
+    // Only a regular file is read back or replaced; a device or pipe is written to directly
+    // (reading /dev/stdout when it is a pipe would wait forever).
+    let regular = std::fs::metadata(path).map_or(true, |m| m.is_file());
+    let current = if regular {
+        std::fs::read(path).ok()
+    } else {
+        None
+    };
     let up_to_date = current.as_deref() == Some(source.as_bytes());
     if args.check {
         if up_to_date {
-            println!("{out}: up to date");
+            eprintln!("{out}: up to date");
             return Ok(());
         }
-        let why = if current.is_none() {
+        let why = if !regular {
+            "is not a regular file"
+        } else if current.is_none() {
             "is missing"
         } else {
             "differs from the generated code"
@@ -99,11 +147,20 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
         )));
     }
     if up_to_date {
-        println!("{out}: unchanged");
-    } else {
-        std::fs::write(out, source.as_bytes())
+        eprintln!("{out}: unchanged");
+    } else if regular {
+        let mut f = AtomicFile::create(path)?;
+        f.writer()
+            .write_all(source.as_bytes())
             .map_err(|e| Failure(format!("{out}: error: cannot write: {e}")))?;
-        println!("{out}: written");
+        f.commit()?;
+        eprintln!("{out}: written");
+    } else {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .and_then(|mut f| f.write_all(source.as_bytes()))
+            .map_err(|e| Failure(format!("{out}: error: cannot write: {e}")))?;
     }
     Ok(())
 }

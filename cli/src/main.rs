@@ -8,10 +8,14 @@
 mod dot;
 mod engines;
 mod generate;
+mod input;
+mod interrupt;
+mod output;
 mod paper;
 mod plot;
 mod report;
 mod simulate;
+mod strain;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -121,43 +125,58 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub scene: Option<String>,
     /// Engine [default: generated when compiled into bgsim with a matching content hash,
-    /// else runtime].
+    /// else runtime]. The engine that ran is stated on stderr.
     #[arg(long, value_enum)]
     pub engine: Option<Engine>,
-    /// Integration method.
+    /// Integration method (`bgsim methods` lists them).
     #[arg(long, default_value = "rodas4", value_parser = method_parser())]
     pub method: Method,
     /// End time in seconds [default: the scene's horizon, else 10].
-    #[arg(long, value_name = "T", value_parser = positive)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = positive)]
     pub t_end: Option<f64>,
-    /// Output interval H in seconds: rows at t = k H for k = 0..=round(T/H)
-    /// [default: the scene's sample, else T/100].
-    #[arg(long, value_name = "H", value_parser = positive)]
+    /// Output interval H in seconds: rows at t = k H for k = 0..=round(T/H); refused when
+    /// the last row would be past T [default: the scene's sample, else T/100].
+    #[arg(long, value_name = "H", allow_hyphen_values = true, value_parser = positive)]
     pub dt_out: Option<f64>,
     /// Step of fixed-step methods in seconds [default: the output interval].
-    #[arg(long, value_name = "STEP", value_parser = positive)]
+    #[arg(long, value_name = "STEP", allow_hyphen_values = true, value_parser = positive)]
     pub dt: Option<f64>,
-    /// Relative tolerance of adaptive methods.
-    #[arg(long, value_name = "R", default_value_t = 1e-6, value_parser = non_negative)]
-    pub rtol: f64,
+    /// Relative tolerance of adaptive methods, 1e-14 <= R < 1 [default: 1e-6].
+    #[arg(long, value_name = "R", allow_hyphen_values = true, value_parser = rtol)]
+    pub rtol: Option<f64>,
     /// Absolute tolerance of adaptive methods, the same for every state [default: per state,
     /// rtol * max(m_i, 1e-3 * M_kind, 1e-12), where m_i is the largest |x_i| seen at the
     /// output times of a coarse pilot run (rodas4, rtol 1e-3) or at t = 0, and M_kind the
     /// largest m_j among states of the same kind (displacements or momenta)].
-    #[arg(long, value_name = "A", value_parser = non_negative)]
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = non_negative)]
     pub atol: Option<f64>,
-    /// Output CSV file: a header `t,OUTPUT,...` then one row per output time.
+    /// Output CSV file: a header `t,OUTPUT,...` then one row per output time. Written whole
+    /// on success; a failed or interrupted run leaves it untouched (its rows, if any, go to
+    /// OUT.partial).
     #[arg(long, value_name = "OUT")]
     pub csv: PathBuf,
+    /// Values for the scene's `input` sources, repeatable: NAME=EXPR (an expression of t in
+    /// the model language, e.g. `F=2*step(0.5)`), or a CSV file with a header `t,NAME,...`
+    /// (linear between rows; held with --input-hold).
+    #[arg(long, value_name = "NAME=EXPR|FILE.csv", allow_hyphen_values = true)]
+    pub input: Vec<String>,
+    /// Hold each input CSV row's values until the next row (zero-order hold) instead of
+    /// interpolating linearly.
+    #[arg(long)]
+    pub input_hold: bool,
+    /// Most rows the CSV may have; a longer grid is refused before the run.
+    #[arg(long, value_name = "N", default_value_t = simulate::MAX_ROWS)]
+    pub max_rows: u64,
 }
 
 #[derive(clap::Args, Debug)]
 pub struct GenerateArgs {
     /// The model file (.bg).
     pub file: String,
-    /// The Rust file to write (written only when its bytes change).
+    /// The Rust file to write (written only when its bytes change); `-` or no -o writes the
+    /// code to stdout. Messages go to stderr.
     #[arg(short = 'o', long = "out", value_name = "OUT.rs")]
-    pub out: String,
+    pub out: Option<String>,
     /// Do not write: exit with status 1 when OUT differs from what would be generated.
     #[arg(long)]
     pub check: bool,
@@ -182,15 +201,25 @@ fn method_parser() -> impl TypedValueParser<Value = Method> {
 fn positive(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
-        Ok(_) => Err("must be positive and finite".into()),
+        Ok(v) => Err(format!(
+            "{v} is not allowed: the value must be positive and finite"
+        )),
         Err(e) => Err(e.to_string()),
     }
+}
+
+fn rtol(s: &str) -> Result<f64, String> {
+    let v = s.parse::<f64>().map_err(|e| e.to_string())?;
+    simulate::check_rtol(v)?;
+    Ok(v)
 }
 
 fn non_negative(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v >= 0.0 && v.is_finite() => Ok(v),
-        Ok(_) => Err("must be non-negative and finite".into()),
+        Ok(v) => Err(format!(
+            "{v} is not allowed: the value must be non-negative and finite"
+        )),
         Err(e) => Err(e.to_string()),
     }
 }
@@ -215,7 +244,12 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure(msg)) => {
             eprintln!("{}", msg.trim_end());
-            ExitCode::FAILURE
+            if interrupt::requested() {
+                // The shell's convention for a run ended by SIGINT.
+                ExitCode::from(130)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

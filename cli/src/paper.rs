@@ -66,12 +66,8 @@ pub fn run(out: &Path) -> Result<(), Failure> {
     std::fs::create_dir_all(out)
         .map_err(|e| Failure(format!("{}: error: cannot create: {e}", out.display())))?;
     let plan = Plan {
-        method: bgdsl::integrate::Method::DEFAULT,
-        t_end: None,
         dt_out: Some(SAMPLE),
-        dt: None,
-        rtol: 1e-6,
-        atol: None,
+        ..Plan::new(bgdsl::integrate::Method::DEFAULT)
     };
     let mut tables = Vec::new();
     for case in CASES {

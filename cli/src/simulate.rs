@@ -1,25 +1,50 @@
 //! `bgsim simulate`: one scene, one method, one CSV.
 //!
-//! Both engines end in the same code: a `&dyn System` driven by `bgdsl::integrate` with a
-//! heap workspace, each sample's outputs written as a CSV row. Rows are at `t = k H` for
-//! `k = 0 ..= round(T / H)`, `t` computed as the product `k * H` and printed with `{}`
-//! (shortest round-trip). Inputs of a scene declared with `input` are held at 0.
+//! Both engines end in the same code: the scene wrapped in [`Driven`] (which evaluates the
+//! `--input` signals and can stop the integrator from inside), driven by `bgdsl::integrate`
+//! through the one function [`integrate_grid`], each sample's outputs written as a CSV row.
+//! Rows are at `t = k H` for `k = 0 ..= round(T / H)`, `t` computed as the product `k * H`;
+//! numbers are written by [`fmt_f64`] (shortest round-trip). docs/CLI.md is the user's guide
+//! to what follows: the checks before a run (grid, tolerances, files) and during it
+//! (non-finite outputs, strains, Ctrl-C), each a clear error or warning.
+//!
+//! The CSV is written to a temporary file next to OUT and renamed over it only when the run
+//! succeeds; a failed or interrupted run leaves OUT as it was and keeps its rows, if any, in
+//! `OUT.partial`.
 
-use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::{IsTerminal, Write};
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Stats, integrate};
+use bgdsl_codegen::Compiled;
+use bgdsl_codegen::equations::SceneEquations;
 
 use crate::engines::{self, CompiledModel};
+use crate::input::{self, Driven, InputJacobian, Stop};
+use crate::output::{AtomicFile, fmt_f64, same_file};
+use crate::strain;
 use crate::{Engine, Failure, SimulateArgs, choose_scene};
+
+/// The default of `--max-rows`.
+pub const MAX_ROWS: u64 = 10_000_000;
+
+/// The accepted relative tolerances: `RTOL_MIN <= rtol < RTOL_MAX`.
+pub const RTOL_MIN: f64 = 1e-14;
+pub const RTOL_MAX: f64 = 1.0;
+
+/// Most steps a fixed-step run may take (beyond it, no run ends in reasonable time).
+pub const MAX_FIXED_STEPS: f64 = 1e12;
 
 /// A scene ready to run, from either engine.
 pub struct Prepared<'a> {
     pub system: &'a dyn System,
     pub horizon: Option<f64>,
     pub sample: Option<f64>,
+    /// The scene's analysed model and equations, when at hand: input names and the input
+    /// Jacobian for `--input`, mesh geometry for the strain check.
+    pub analysed: Option<(&'a Compiled, &'a SceneEquations)>,
 }
 
 /// What to integrate and how.
@@ -30,10 +55,67 @@ pub struct Plan {
     pub dt: Option<f64>,
     pub rtol: f64,
     pub atol: Option<f64>,
+    pub max_rows: u64,
+    /// The `--input` arguments.
+    pub inputs: Vec<String>,
+    pub input_hold: bool,
+}
+
+impl Plan {
+    /// The defaults of `bgsim simulate` with `method`.
+    pub fn new(method: Method) -> Self {
+        Plan {
+            method,
+            t_end: None,
+            dt_out: None,
+            dt: None,
+            rtol: 1e-6,
+            atol: None,
+            max_rows: MAX_ROWS,
+            inputs: Vec::new(),
+            input_hold: false,
+        }
+    }
+}
+
+/// Checks a relative tolerance (the range docs/CLI.md documents).
+pub fn check_rtol(rtol: f64) -> Result<(), String> {
+    if (RTOL_MIN..RTOL_MAX).contains(&rtol) {
+        return Ok(());
+    }
+    let why = if rtol == 0.0 {
+        "0 would ask for an exact result, which no method can give"
+    } else if rtol < 0.0 {
+        "a tolerance cannot be negative"
+    } else if rtol < RTOL_MIN {
+        "below it, rounding errors of f64 dominate and steps shrink without end"
+    } else {
+        "from 1 up, the error control accepts errors as large as the solution"
+    };
+    Err(format!(
+        "{} is outside the accepted range {RTOL_MIN:e} <= rtol < {RTOL_MAX}: {why}",
+        fmt_f64(rtol)
+    ))
 }
 
 pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let file = args.file.as_str();
+    if same_file(&args.csv, Path::new(file)) {
+        return Err(Failure(format!(
+            "{}: error: --csv names the model file {file}; writing the CSV there would destroy \
+             the model: choose another output file",
+            args.csv.display()
+        )));
+    }
+    for i in &args.input {
+        if same_file(&args.csv, Path::new(i)) {
+            return Err(Failure(format!(
+                "{}: error: --csv names the input file {i}; writing the CSV there would \
+                 destroy the input: choose another output file",
+                args.csv.display()
+            )));
+        }
+    }
     let text = crate::read_model(file)?;
     let hash = bgdsl_codegen::content_hash(&text);
     let plan = Plan {
@@ -41,9 +123,32 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         t_end: args.t_end,
         dt_out: args.dt_out,
         dt: args.dt,
-        rtol: args.rtol,
+        rtol: args.rtol.unwrap_or(1e-6),
         atol: args.atol,
+        max_rows: args.max_rows,
+        inputs: args.input.clone(),
+        input_hold: args.input_hold,
     };
+    if !plan.method.is_adaptive() {
+        for (given, flag) in [
+            (args.rtol.is_some(), "--rtol"),
+            (args.atol.is_some(), "--atol"),
+        ] {
+            if given {
+                eprintln!(
+                    "{file}: warning: {flag} has no effect on `{}`, a fixed-step method (it \
+                     steps at --dt)",
+                    plan.method
+                );
+            }
+        }
+    } else if args.dt.is_some() {
+        eprintln!(
+            "{file}: warning: --dt has no effect on `{}`, an adaptive method (it chooses its \
+             steps from --rtol and --atol)",
+            plan.method
+        );
+    }
     let compiled = engines::by_hash(hash);
     let engine = match (args.engine, compiled) {
         (Some(e), _) => e,
@@ -57,7 +162,18 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
                 None => return Err(not_compiled_in(file, &text, hash)),
             };
             let scene = choose_scene(file, model.name, model.scene_names, args.scene.as_deref())?;
-            let prepared = prepare_generated(model, scene, file)?;
+            let analysed = crate::compile(file, &text)?;
+            let mut prepared = prepare_generated(model, scene, file)?;
+            prepared.analysed = analysed.scene(scene).map(|eq| (&analysed, eq));
+            eprintln!(
+                "{file}: note: engine: generated (model `{}` compiled into bgsim{})",
+                model.name,
+                if args.engine.is_some() {
+                    ""
+                } else {
+                    ", whose content hash matches the file's"
+                }
+            );
             simulate_to_csv(&prepared, &plan, &args.csv, file)
         }
         Engine::Runtime => {
@@ -69,10 +185,19 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             let sc = rt
                 .scene(scene)
                 .ok_or_else(|| Failure(format!("{file}: error: no scene `{scene}`")))?;
+            let why = if args.engine.is_some() {
+                "as asked"
+            } else {
+                "no simulator compiled into bgsim has the file's content hash"
+            };
+            eprintln!(
+                "{file}: note: engine: runtime (the run-time twin interprets the file; {why})"
+            );
             let prepared = Prepared {
                 system: &sc,
                 horizon: sc.horizon(),
                 sample: sc.sample(),
+                analysed: rt.compiled().scene(scene).map(|eq| (rt.compiled(), eq)),
             };
             simulate_to_csv(&prepared, &plan, &args.csv, file)
         }
@@ -85,10 +210,18 @@ fn not_compiled_in(file: &str, text: &str, hash: u64) -> Failure {
         .ok()
         .map(|m| m.name.name);
     match name.as_deref().and_then(engines::by_name) {
-        Some(m) => Failure(format!(
+        Some(m) if same_file(&m.source_path(), Path::new(file)) => Failure(format!(
             "{file}: error: stale generated simulator: model `{}` was compiled into bgsim from \
-             {} with content hash {:#018x}, but {file} has content hash {hash:#018x}; rebuild \
-             bgsim (`cargo build --release -p bgsim`) or use `--engine runtime`",
+             this file ({}) with content hash {:#018x}, but the file has changed since (content \
+             hash {hash:#018x}); rebuild bgsim (`cargo build --release -p bgsim`) or use \
+             `--engine runtime`",
+            m.name, m.source, m.content_hash
+        )),
+        Some(m) => Failure(format!(
+            "{file}: error: {file} is not the compiled-in model file: bgsim's generated \
+             simulator of model `{}` was compiled from {} (content hash {:#018x}), and {file} \
+             (content hash {hash:#018x}) is another text with the same model name, so that \
+             simulator would be stale for it; use `--engine runtime` to simulate {file}",
             m.name, m.source, m.content_hash
         )),
         None => {
@@ -118,6 +251,7 @@ pub fn prepare_generated(
         system: s.system,
         horizon: s.horizon,
         sample: s.sample,
+        analysed: None,
     })
 }
 
@@ -162,6 +296,93 @@ fn warn_about_step(sys: &dyn System, method: Method, h: f64, file: &str) {
 /// negative past `h r = 2` and tends to -1 (the mode flips sign each step and stays).
 const UNRESOLVED: f64 = 2.0;
 
+/// The output grid of a run, checked: at least two rows, at most `max_rows`, the last one at
+/// `T` (to rounding) or before it, never past it.
+pub fn output_grid(
+    t_end: f64,
+    dt_out: f64,
+    max_rows: u64,
+    file: &str,
+) -> Result<(Grid, Option<String>), Failure> {
+    let (t_s, h_s) = (fmt_f64(t_end), fmt_f64(dt_out));
+    if !(t_end > 0.0 && t_end.is_finite()) {
+        return Err(Failure(format!(
+            "{file}: error: the end time {t_s} must be positive and finite (set --t-end)"
+        )));
+    }
+    if !(dt_out > 0.0 && dt_out.is_finite()) {
+        return Err(Failure(format!(
+            "{file}: error: the output interval {h_s} (from t-end {t_s}) must be positive \
+             and finite (set --dt-out)"
+        )));
+    }
+    let ratio = t_end / dt_out;
+    if !ratio.is_finite() || ratio.round() + 1.0 > max_rows as f64 {
+        return Err(Failure(format!(
+            "{file}: error: t-end {t_s} with an output interval of {h_s} gives {:e} rows, \
+             above the limit of {max_rows}: use a larger --dt-out, a shorter --t-end, or raise \
+             the limit with --max-rows",
+            ratio.round() + 1.0
+        )));
+    }
+    let n = ratio.round();
+    if n < 1.0 {
+        return Err(Failure(format!(
+            "{file}: error: the output interval {h_s} is longer than the run ({t_s} s), so \
+             the CSV would hold only the row at t = 0: use an output interval of at most \
+             {t_s} (--dt-out) or a longer run (--t-end)"
+        )));
+    }
+    let last = n * dt_out;
+    // Within rounding of T counts as T (k H is a product, so T / 100 * 100 may be T + 1 ulp).
+    let tol = 1e-9 * t_end;
+    if last > t_end + tol {
+        let fewer = n - 1.0;
+        let more = ratio.ceil();
+        return Err(Failure(format!(
+            "{file}: error: the output interval {h_s} does not divide t-end {t_s}: the \
+             rows at k H, k = 0..=round(T / H) = {n}, would end at t = {}, past the end: use \
+             --dt-out {} ({more} intervals) or --t-end {}",
+            fmt_f64(last),
+            fmt_f64(t_end / more),
+            fmt_f64(fewer * dt_out)
+        )));
+    }
+    let note = (last < t_end - tol).then(|| {
+        format!(
+            "{file}: warning: the output interval {h_s} does not divide t-end {t_s}: the \
+             last row is at t = {}, before the end (use --dt-out {} to end at {t_s})",
+            fmt_f64(last),
+            fmt_f64(t_end / ratio.ceil())
+        )
+    });
+    Ok((Grid::new(0.0, dt_out, n as usize), note))
+}
+
+/// The one call into the library's integrators (`on_sample` at every output time), with a
+/// heap workspace of the sizes the method needs. Kept alone so that a change of the library's
+/// entry point is a change here only.
+pub fn integrate_grid(
+    sys: &dyn System,
+    method: Method,
+    x: &mut [f64],
+    grid: &Grid,
+    opts: &Options<'_>,
+    on_sample: impl FnMut(f64, &[f64]),
+) -> Result<Stats, Error> {
+    let (mut work, mut iwork) = workspace(sys, method);
+    let u = vec![0.0; sys.n_inputs()];
+    integrate(
+        sys, method, x, &u, grid, opts, &mut work, &mut iwork, on_sample,
+    )
+}
+
+/// Why the sample callback stopped the run.
+enum Halt {
+    NonFinite { column: String, value: f64, t: f64 },
+    Write(std::io::Error),
+}
+
 /// Integrates a prepared scene and writes the CSV.
 pub fn simulate_to_csv(
     p: &Prepared<'_>,
@@ -169,21 +390,65 @@ pub fn simulate_to_csv(
     csv: &Path,
     file: &str,
 ) -> Result<(), Failure> {
-    let sys = p.system;
+    crate::interrupt::install();
     let t_end = plan.t_end.or(p.horizon).unwrap_or(10.0);
     let dt_out = plan.dt_out.or(p.sample).unwrap_or(t_end / 100.0);
-    if !(dt_out > 0.0 && dt_out.is_finite()) {
+    let (grid, grid_note) = output_grid(t_end, dt_out, plan.max_rows, file)?;
+    check_rtol(plan.rtol).map_err(|e| Failure(format!("--rtol {}: error: {e}", plan.rtol)))?;
+    if p.system.n_outputs() == 0 {
         return Err(Failure(format!(
-            "{file}: error: the output interval {dt_out} (from t-end {t_end}) must be positive"
+            "{file}: error: the scene has no outputs, so the CSV would hold only the time: \
+             declare some with `output ...;` (e.g. `output energy;`)"
         )));
     }
-    let grid = Grid::up_to(0.0, t_end, dt_out);
+    let h = plan.dt.unwrap_or(dt_out);
+    if !plan.method.is_adaptive() && plan.method != Method::Exact {
+        let steps = t_end / h;
+        if !(steps <= MAX_FIXED_STEPS) {
+            return Err(Failure(format!(
+                "{file}: error: --dt {h} over {t_end} s is {steps:e} steps of `{}`, more than any \
+                 run can take ({MAX_FIXED_STEPS:e}): use a larger --dt",
+                plan.method
+            )));
+        }
+    }
+
+    // The scene with its inputs.
+    let inner = p.system;
+    let input_names: Vec<String> = match p.analysed {
+        Some((_, eq)) => eq.inputs.iter().map(|i| i.name.clone()).collect(),
+        None => (0..inner.n_inputs()).map(|k| format!("u{k}")).collect(),
+    };
+    let scene_name = p.analysed.map_or("?", |(_, eq)| eq.scene.as_str());
+    let params = p
+        .analysed
+        .and_then(|(c, eq)| c.model.scenes.iter().find(|s| s.name == eq.scene))
+        .map(|s| s.params.clone())
+        .unwrap_or_default();
+    let bound = input::bind(
+        file,
+        scene_name,
+        &input_names,
+        &plan.inputs,
+        plan.input_hold,
+        t_end,
+        &params,
+    )?;
+    for w in &bound.warnings {
+        eprintln!("{w}");
+    }
+    let stop = Stop::default();
+    let jac_u = p.analysed.map(|(_, eq)| InputJacobian { eq: eq.clone() });
+    let sys = Driven::new(inner, bound, jac_u, &stop);
+    let sys: &dyn System = &sys;
+
     let n = sys.n_states();
-    let u = vec![0.0; sys.n_inputs()];
     let mut x0 = vec![0.0; n];
     sys.initial_state(&mut x0);
     let atol_per_state = match plan.atol {
-        None if plan.method.is_adaptive() => Some(default_atol(sys, &x0, &u, &grid, plan.rtol)),
+        None if plan.method.is_adaptive() => {
+            Some(default_atol(sys, &x0, &[], &pilot_grid(&grid), plan.rtol))
+        }
         _ => None,
     };
     let opts = Options {
@@ -193,86 +458,196 @@ pub fn simulate_to_csv(
         h: plan.dt,
         ..Options::DEFAULT
     };
+    if let Some(note) = &grid_note {
+        eprintln!("{note}");
+    }
+    warn_about_step(sys, plan.method, h, file);
+    if crate::interrupt::requested() {
+        return Err(interrupted(csv, None, 0));
+    }
 
-    warn_about_step(sys, plan.method, plan.dt.unwrap_or(dt_out), file);
-
-    let out = File::create(csv)
-        .map_err(|e| Failure(format!("{}: error: cannot create: {e}", csv.display())))?;
-    let mut w = BufWriter::new(out);
-    let mut header = String::from("t");
+    // One column per quantity: an output named twice (a named node in `pad.u`) is written once.
+    let mut columns: Vec<usize> = Vec::new();
     for i in 0..sys.n_outputs() {
+        if !columns
+            .iter()
+            .any(|&j| sys.output_name(j) == sys.output_name(i))
+        {
+            columns.push(i);
+        }
+    }
+    let mut out = AtomicFile::create(csv)?;
+    let mut header = String::from("t");
+    for &i in &columns {
         header.push(',');
         header.push_str(sys.output_name(i));
     }
     let io_err =
         |e: std::io::Error| Failure(format!("{}: error: cannot write: {e}", csv.display()));
-    writeln!(w, "{header}").map_err(io_err)?;
+    writeln!(out.writer(), "{header}").map_err(io_err)?;
 
-    let progress = std::io::stderr().is_terminal().then(|| {
-        let bar = indicatif::ProgressBar::new(grid.n as u64 + 1);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} samples {elapsed}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar
-    });
-
+    let progress = progress_bar(grid.n as u64 + 1);
+    let start = Instant::now();
+    let mut monitor = p.analysed.and_then(|(c, eq)| strain::Monitor::new(c, eq));
     let mut y = vec![0.0; sys.n_outputs()];
     let mut line = String::new();
-    let mut write_error = None;
-    let mut k = 0usize;
+    let mut halt: Option<Halt> = None;
+    let mut rows = 0usize;
+    let mut last_t = None;
     let mut x = x0;
-    let (mut work, mut iwork) = workspace(sys, plan.method);
-    let result = integrate(
-        sys,
-        plan.method,
-        &mut x,
-        &u,
-        &grid,
-        &opts,
-        &mut work,
-        &mut iwork,
-        |_, xs| {
-            // t as k * H exactly, as DESIGN §5 prescribes (the integrator's t is the same).
-            let t = grid.time(k);
-            k += 1;
-            if write_error.is_some() {
+    let result = {
+        let w = out.writer();
+        integrate_grid(sys, plan.method, &mut x, &grid, &opts, |_, xs| {
+            if halt.is_some() || crate::interrupt::requested() {
+                stop.requested.set(true);
                 return;
             }
-            sys.outputs(t, xs, &u, &mut y);
-            line.clear();
-            line.push_str(&format!("{t}"));
-            for v in &y {
-                line.push(',');
-                line.push_str(&format!("{v}"));
+            // t as k * H exactly, as docs/CLI.md prescribes (the integrator's t is the same).
+            let t = grid.time(rows);
+            sys.outputs(t, xs, &[], &mut y);
+            if let Some(i) = (0..y.len()).find(|&i| !y[i].is_finite()) {
+                halt = Some(Halt::NonFinite {
+                    column: sys.output_name(i).to_string(),
+                    value: y[i],
+                    t,
+                });
+                stop.requested.set(true);
+                return;
             }
-            if let Err(e) = writeln!(w, "{line}") {
-                write_error = Some(e);
+            line.clear();
+            line.push_str(&fmt_f64(t));
+            for &i in &columns {
+                line.push(',');
+                line.push_str(&fmt_f64(y[i]));
+            }
+            line.push('\n');
+            if let Err(e) = w.write_all(line.as_bytes()) {
+                halt = Some(Halt::Write(e));
+                stop.requested.set(true);
+                return;
+            }
+            rows += 1;
+            last_t = Some(t);
+            if let Some(m) = &mut monitor {
+                m.observe(t, xs);
             }
             if let Some(b) = &progress {
+                if b.is_hidden() && start.elapsed() > Duration::from_secs(1) {
+                    b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                }
                 b.inc(1);
             }
-        },
-    );
+        })
+    };
     if let Some(b) = &progress {
         b.finish_and_clear();
     }
-    if let Some(e) = write_error {
-        return Err(io_err(e));
+    let strain_warning = monitor.as_ref().and_then(|m| m.warning(file));
+    match halt {
+        Some(Halt::Write(e)) => return Err(io_err(e)),
+        Some(Halt::NonFinite { column, value, t }) => {
+            let kept = keep(out, rows)?;
+            let mut msg = format!(
+                "{file}: error: output `{column}` is {} at t = {} (row {} of the grid): the \
+                 numbers are unusable from there on, so the run was stopped; {} was left \
+                 untouched. A parameter or initial value so small or large that the scene's \
+                 arithmetic overflows is the usual cause: rescale it",
+                fmt_f64(value),
+                fmt_f64(t),
+                rows + 1,
+                csv.display()
+            );
+            push_partial_note(&mut msg, kept.as_deref(), rows, last_t);
+            if let Some(w) = strain_warning {
+                msg = format!("{w}\n{msg}");
+            }
+            return Err(Failure(msg));
+        }
+        None => {}
     }
-    w.flush().map_err(io_err)?;
+    if crate::interrupt::requested() {
+        let kept = keep(out, rows)?;
+        return Err(interrupted(csv, kept.as_deref().map(|p| (p, last_t)), rows));
+    }
+    if let Some(w) = &strain_warning {
+        eprintln!("{w}");
+    }
     match result {
-        Ok(_) => Ok(()),
-        Err(e) => Err(integration_failure(file, plan.method, &e, csv, k)),
+        Ok(_) => out.commit(),
+        Err(e) => {
+            let kept = keep(out, rows)?;
+            let mut msg = format!(
+                "{file}: error: integration with `{}` failed: {e}; {} was left untouched",
+                plan.method,
+                csv.display()
+            );
+            push_partial_note(&mut msg, kept.as_deref(), rows, last_t);
+            Err(Failure(msg))
+        }
     }
 }
 
-fn integration_failure(file: &str, method: Method, e: &Error, csv: &Path, rows: usize) -> Failure {
-    Failure(format!(
-        "{file}: error: integration with `{method}` failed: {e}\n{}: note: holds the {rows} \
-         samples computed before the failure",
+/// A progress bar drawn on a terminal once a run has taken more than a second (hidden until
+/// then, so short runs print nothing).
+fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(len),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} rows {elapsed} (about {eta} left)",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    })
+}
+
+/// Keeps the rows of a failed run in `OUT.partial`, when there are any.
+fn keep(out: AtomicFile, rows: usize) -> Result<Option<std::path::PathBuf>, Failure> {
+    if rows == 0 {
+        return Ok(None);
+    }
+    out.keep_partial().map(Some)
+}
+
+fn push_partial_note(msg: &mut String, kept: Option<&Path>, rows: usize, last_t: Option<f64>) {
+    if let Some(p) = kept {
+        msg.push_str(&format!(
+            "\n{}: note: holds the {} computed before the failure (t = 0 to {}); it is not a \
+             complete result",
+            p.display(),
+            rows_word(rows),
+            last_t.map_or_else(|| "0".into(), fmt_f64)
+        ));
+    }
+}
+
+fn interrupted(csv: &Path, kept: Option<(&Path, Option<f64>)>, rows: usize) -> Failure {
+    let mut msg = format!(
+        "bgsim: interrupted: the run was stopped; {} was left untouched",
         csv.display()
-    ))
+    );
+    if let Some((p, last_t)) = kept {
+        msg.push_str(&format!(
+            "\n{}: note: holds the {} computed before the interrupt, each whole (t = 0 to \
+             {}); it is not a complete result",
+            p.display(),
+            rows_word(rows),
+            last_t.map_or_else(|| "0".into(), fmt_f64)
+        ));
+    }
+    Failure(msg)
+}
+
+fn rows_word(n: usize) -> String {
+    if n == 1 {
+        "1 row".into()
+    } else {
+        format!("{n} rows")
+    }
 }
 
 /// Heap workspaces of the sizes the method needs.
@@ -282,6 +657,23 @@ pub fn workspace(sys: &dyn System, method: Method) -> (Vec<f64>, Vec<usize>) {
         vec![0.0; method.workspace_len(n, sys.jacobian_nnz())],
         vec![0; method.index_workspace_len(n)],
     )
+}
+
+/// Most output intervals of the pilot run behind the default tolerances of `simulate`: its
+/// scales come from the largest values seen, which a coarser grid over the same horizon finds
+/// as well, and its cost must not grow with the output grid (a pilot sampled at 1e-300 s never
+/// ends: that was "rodas4 never leaves its pilot run").
+const PILOT_INTERVALS: usize = 10_000;
+
+/// The grid of the pilot run: the output grid, or for more than [`PILOT_INTERVALS`] intervals
+/// a coarser one over the same horizon.
+fn pilot_grid(grid: &Grid) -> Grid {
+    if grid.n > PILOT_INTERVALS {
+        let every = grid.n.div_ceil(PILOT_INTERVALS);
+        Grid::new(grid.t0, grid.dt * every as f64, grid.n / every)
+    } else {
+        *grid
+    }
 }
 
 /// Per-state absolute tolerances, the library's default rule

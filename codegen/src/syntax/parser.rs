@@ -431,6 +431,23 @@ impl Parser {
         Ok(Path { segments, span })
     }
 
+    /// One expression, then the end of input (an expression given outside a model, such as
+    /// a time function on the command line).
+    pub fn parse_expr_only(mut self) -> Result<Expr, Diagnostics> {
+        let e = self.expr().map_err(|d| {
+            self.diags.push(d);
+            std::mem::take(&mut self.diags)
+        })?;
+        if self.peek().kind != TokKind::Eof {
+            let t = self.peek().clone();
+            self.diags.error(
+                t.span,
+                format!("unexpected {} after the expression", t.describe()),
+            );
+        }
+        std::mem::take(&mut self.diags).finish(e)
+    }
+
     pub fn expr(&mut self) -> PResult<Expr> {
         let lhs = self.additive()?;
         if self.is_punct(Punct::DotDot) {
