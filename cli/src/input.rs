@@ -190,6 +190,7 @@ impl TimeExpr {
                 Span::Text { lo, .. } => SourceFile::new("", text).line_col(lo).1,
                 Span::Tokens(_) => 1,
             };
+            let msg = msg.replace("the end of the model", "the end of the expression");
             Failure(format!(
                 "{shown}: error: at column {col} of the expression: {msg}"
             ))

@@ -318,11 +318,18 @@ pub fn output_grid(
     }
     let ratio = t_end / dt_out;
     if !ratio.is_finite() || ratio.round() + 1.0 > max_rows as f64 {
+        let rows = ratio.round() + 1.0;
+        let rows = if !rows.is_finite() {
+            "more than 1e308".to_string()
+        } else if rows < 1e15 {
+            format!("{}", rows as u64)
+        } else {
+            format!("{rows:e}")
+        };
         return Err(Failure(format!(
-            "{file}: error: t-end {t_s} with an output interval of {h_s} gives {:e} rows, \
+            "{file}: error: t-end {t_s} with an output interval of {h_s} gives {rows} rows, \
              above the limit of {max_rows}: use a larger --dt-out, a shorter --t-end, or raise \
-             the limit with --max-rows",
-            ratio.round() + 1.0
+             the limit with --max-rows"
         )));
     }
     let n = ratio.round();
@@ -542,7 +549,7 @@ pub fn simulate_to_csv(
     if let Some(b) = &progress {
         b.finish_and_clear();
     }
-    let strain_warning = monitor.as_ref().and_then(|m| m.warning(file));
+    let strain_warning = monitor.as_ref().and_then(|m| m.message(file));
     match halt {
         Some(Halt::Write(e)) => return Err(io_err(e)),
         Some(Halt::NonFinite { column, value, t }) => {

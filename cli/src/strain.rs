@@ -1,6 +1,9 @@
 //! The small-strain check of `bgsim simulate`: the meshes' materials are linear elastic, a law
-//! that holds only for small strains, so a run whose elements strain by more than
-//! [`LIMIT`] is warned about, naming the element and the time.
+//! that holds only for small strains, so a run whose elements strain by more than [`LIMIT`]
+//! (5 %) gets a note, and one beyond [`GROSS`] (100 %: displacements as large as the element)
+//! a warning, each naming the element and the time. The paper's own cases strain the pad by
+//! up to 45 % (case1, 0.01 N), which DESIGN's "small-strain theory is stretched" already says:
+//! they get the note, a 1e6 N load the warning.
 //!
 //! The strain of a constant-strain triangle is `B u_e` (engineering shear), from its corners'
 //! displacements; a displacement is the C-field state of its DOF (`K[r4.x]`), zero on a fixed
@@ -14,8 +17,11 @@ use bgdsl_codegen::equations::SceneEquations;
 use bgdsl_codegen::fem::Cst;
 use bgdsl_codegen::syntax::ast::ElementKind;
 
-/// The strain above which the small-strain (linear) law is no longer trusted: 5 %.
+/// The strain above which the small-strain (linear) law is no longer accurate: 5 %.
 pub const LIMIT: f64 = 0.05;
+
+/// The strain beyond which the linear law's displacements mean nothing: 100 %.
+pub const GROSS: f64 = 1.0;
 
 struct Element {
     mesh: String,
@@ -129,23 +135,40 @@ impl Monitor {
         }
     }
 
-    /// The warning, when the strain passed [`LIMIT`].
-    pub fn warning(&self, file: &str) -> Option<String> {
+    /// The note (above [`LIMIT`]) or warning (above [`GROSS`]), when the strain passed
+    /// [`LIMIT`].
+    pub fn message(&self, file: &str) -> Option<String> {
         let first = self.first_over.as_ref()?;
         let peak = self.peak.as_ref()?;
+        let (kind, advice) = if peak.strain > GROSS {
+            (
+                "warning",
+                "these displacements mean nothing: reduce the load or use a finite-strain material",
+            )
+        } else {
+            (
+                "note",
+                "expect errors of that order against a finite-strain model",
+            )
+        };
         Some(format!(
-            "{file}: warning: strain {:.3} ({:.1} %) in {} at t = {}, above the {} % up to which \
-             the linear (small-strain) material law holds; it peaks at {:.3e} in {} at t = {}: \
-             these displacements are outside the model's validity, reduce the load or use a \
-             finite-strain material",
-            first.strain,
-            100.0 * first.strain,
+            "{file}: {kind}: strain {} in {} at t = {}, above the {} % up to which the linear \
+             (small-strain) material law holds; it peaks at {} in {} at t = {}: {advice}",
+            percent(first.strain),
             first.element,
-            first.t,
+            crate::output::fmt_f64(first.t),
             100.0 * LIMIT,
-            peak.strain,
+            percent(peak.strain),
             peak.element,
-            peak.t
+            crate::output::fmt_f64(peak.t)
         ))
+    }
+}
+
+fn percent(s: f64) -> String {
+    if s < 10.0 {
+        format!("{:.1} %", 100.0 * s)
+    } else {
+        format!("{:.3e} %", 100.0 * s)
     }
 }

@@ -312,8 +312,9 @@ fn generated_engine_refuses_a_stale_model() {
     let o = bgsim(&a.iter().map(String::as_str).collect::<Vec<_>>());
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
+    // A copy elsewhere is another file, not a stale build (the real model file is unchanged).
     assert!(
-        err.contains("stale") && err.contains("content hash"),
+        err.contains("not the compiled-in model file") && err.contains("content hash"),
         "{err}"
     );
     // The run-time engine simulates the modified file, and so does the default engine.
@@ -384,7 +385,7 @@ fn generate_check_passes_fresh_and_fails_modified() {
     let before = std::fs::metadata(&out).unwrap().modified().unwrap();
     let o = bgsim(&["generate", MSD, "-o", out_s]);
     assert!(o.status.success());
-    assert!(stdout(&o).contains("unchanged"));
+    assert!(stderr(&o).contains("unchanged"));
     assert_eq!(std::fs::metadata(&out).unwrap().modified().unwrap(), before);
 
     std::fs::write(&out, text.replace("pub mod nominal", "pub mod nominal2")).unwrap();
