@@ -86,8 +86,9 @@ impl Table {
                 return Err(err(
                     ln,
                     format!(
-                        "{} fields where the header has {} ({})",
+                        "{} field{} where the header has {} ({})",
                         row.len(),
+                        if row.len() == 1 { "" } else { "s" },
                         fields.len(),
                         fields.join(",")
                     ),
@@ -597,5 +598,151 @@ impl System for Driven<'_> {
         } else {
             None
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `dx/dt = -x + 2 u` with breakpoints of its own and an exact time derivative.
+    struct Lag;
+    impl System for Lag {
+        fn n_states(&self) -> usize {
+            1
+        }
+        fn n_inputs(&self) -> usize {
+            1
+        }
+        fn n_outputs(&self) -> usize {
+            1
+        }
+        fn state_name(&self, _i: usize) -> &str {
+            "x"
+        }
+        fn state_kind(&self, _i: usize) -> StateKind {
+            StateKind::Displacement
+        }
+        fn output_name(&self, _i: usize) -> &str {
+            "x"
+        }
+        fn initial_state(&self, x0: &mut [f64]) {
+            x0[0] = 0.0;
+        }
+        fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+            dx[0] = -x[0] + 2.0 * u[0];
+        }
+        fn outputs(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64]) {
+            y[0] = x[0];
+        }
+        fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 {
+            0.0
+        }
+        fn jacobian_rows(&self) -> &[usize] {
+            &[0]
+        }
+        fn jacobian_cols(&self) -> &[usize] {
+            &[0]
+        }
+        fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], v: &mut [f64]) {
+            v[0] = -1.0;
+        }
+        fn breakpoints(&self) -> &[f64] {
+            &[0.25, 2.0]
+        }
+        fn time_derivative(&self, _t: f64, _x: &[f64], _u: &[f64], dfdt: &mut [f64]) -> bool {
+            dfdt[0] = 0.0;
+            true
+        }
+    }
+
+    /// The same scene from the language, for its input Jacobian `df/du = 2`.
+    fn lag_equations() -> SceneEquations {
+        let c = bgdsl_codegen::compile_text(
+            "model lag { Se src = input; 1 j; R r = 1.0; C c { stiffness: 1.0 }; \
+             TF n = 0.5; bond src -> n; bond n -> j; bond j -> r; bond j -> c; output c.q; }",
+        )
+        .unwrap();
+        c.scenes[0].clone()
+    }
+
+    fn table(text: &str, hold: bool) -> Rc<Table> {
+        Rc::new(Table::parse("in.csv", text, hold).unwrap())
+    }
+
+    #[test]
+    fn tables_interpolate_or_hold_and_their_rows_are_breakpoints() {
+        let tab = table("t,src\n0,0\n1,2\n3,2\n", false);
+        let held = table("t,src\n0,0\n1,2\n3,2\n", true);
+        assert_eq!(tab.value(0, 0.5), 1.0);
+        assert_eq!(held.value(0, 0.5), 0.0);
+        assert_eq!(held.value(0, 1.0), 2.0, "right-continuous at a row");
+        assert_eq!(tab.value(0, 10.0), 2.0, "held after the last row");
+        assert_eq!(tab.slope(0, 0.5), 2.0);
+        assert_eq!(tab.slope(0, 1.0), 0.0, "the right-hand slope at a kink");
+        assert_eq!(held.slope(0, 0.5), 0.0);
+        let stop = Stop::default();
+        let bound = Bound {
+            signals: vec![Signal::Table { table: tab, col: 0 }],
+            breakpoints: vec![1.0, 3.0],
+            warnings: Vec::new(),
+        };
+        let d = Driven::new(
+            &Lag,
+            bound,
+            Some(InputJacobian {
+                eq: lag_equations(),
+            }),
+            &stop,
+        );
+        assert_eq!(d.breakpoints(), [0.25, 1.0, 2.0, 3.0]);
+        assert_eq!(d.n_inputs(), 0);
+        assert!(!d.is_autonomous());
+        let mut dx = [0.0];
+        d.derivative(0.5, &[0.0], &[], &mut dx);
+        assert_eq!(dx, [2.0]);
+        // dfdt = the inner's 0 plus B du/dt = 2 * 2.
+        let mut dfdt = [f64::NAN];
+        assert!(d.time_derivative(0.5, &[0.0], &[], &mut dfdt));
+        assert!((dfdt[0] - 4.0).abs() < 1e-15, "{dfdt:?}");
+        // Without the input Jacobian there is no B: no time derivative either.
+        let bound = Bound {
+            signals: vec![Signal::Table {
+                table: table("t,src\n0,0\n1,2\n", false),
+                col: 0,
+            }],
+            breakpoints: vec![],
+            warnings: Vec::new(),
+        };
+        let d = Driven::new(&Lag, bound, None, &stop);
+        assert!(!d.time_derivative(0.5, &[0.0], &[], &mut dfdt));
+        // A stop request poisons the derivative so that the integrator gives up.
+        stop.requested.set(true);
+        d.derivative(0.5, &[0.0], &[], &mut dx);
+        assert!(dx[0].is_nan());
+    }
+
+    #[test]
+    fn expressions_give_values_slopes_and_breakpoints() {
+        let params = HashMap::from([("a".to_string(), 3.0)]);
+        let mut e = TimeExpr::new("src", "a * ramp(0.5) + pulse(1, 2)", &params).unwrap();
+        let mut bp = e.breakpoints();
+        bp.sort_by(f64::total_cmp);
+        bp.dedup();
+        assert_eq!(bp, [0.5, 1.0, 2.0]);
+        let s = Signal::Expr(Rc::new(e));
+        assert_eq!(s.value(1.5), 3.0 + 1.0);
+        assert_eq!(s.slope(1.5), 3.0);
+        assert_eq!(s.value(0.25), 0.0);
+        let err = TimeExpr::new("src", "sin(x)", &params).unwrap_err().0;
+        assert!(
+            err.contains("at column 5") && err.contains("unknown name `x`"),
+            "{err}"
+        );
+        let err = TimeExpr::new("src", "1 2", &params).unwrap_err().0;
+        assert!(
+            err.contains("at column 3") && err.contains("after the expression"),
+            "{err}"
+        );
     }
 }

@@ -694,3 +694,28 @@ pub fn default_atol(sys: &dyn System, x0: &[f64], u: &[f64], grid: &Grid, rtol: 
     bgdsl::integrate::scaled_atol(sys, x0, u, grid, rtol, &mut work, &mut iwork, &mut atol);
     atol
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pilot_grid_covers_the_horizon_in_at_most_ten_thousand_intervals() {
+        // Small grids are the pilot's own, so the default tolerances stay as they were.
+        let g = Grid::new(0.0, 0.01, 1000);
+        assert_eq!(pilot_grid(&g), g);
+        // The largest grid the row limit lets through: 1e7 intervals, sampled 1 in 1000.
+        let g = Grid::new(0.0, 1e-6, 10_000_000);
+        let p = pilot_grid(&g);
+        assert!(p.n <= PILOT_INTERVALS, "{p:?}");
+        assert!((p.time(p.n) - g.time(g.n)).abs() <= 1e-12, "{p:?}");
+    }
+
+    #[test]
+    fn rtol_range() {
+        assert!(check_rtol(1e-14).is_ok() && check_rtol(0.999).is_ok());
+        for bad in [0.0, -1e-6, 1e-15, 1.0, 1e10, f64::NAN, f64::INFINITY] {
+            assert!(check_rtol(bad).is_err(), "{bad}");
+        }
+    }
+}
