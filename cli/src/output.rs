@@ -185,7 +185,7 @@ mod tests {
             assert_eq!(fmt_f64(v).parse::<f64>().unwrap().to_bits(), v.to_bits());
         }
         // No field is longer than the 24 characters of the longest shortest form.
-        for v in [1.0 / 3.0, -1e-310, 123456789.123456789, 2.0f64.powi(-1074)] {
+        for v in [1.0 / 3.0, -1e-310, 123456789.12345679, 2.0f64.powi(-1074)] {
             let s = fmt_f64(v);
             assert!(s.len() <= 24, "{s}");
             assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits());

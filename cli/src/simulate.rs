@@ -411,7 +411,7 @@ pub fn simulate_to_csv(
     let h = plan.dt.unwrap_or(dt_out);
     if !plan.method.is_adaptive() && plan.method != Method::Exact {
         let steps = t_end / h;
-        if !(steps <= MAX_FIXED_STEPS) {
+        if steps.is_nan() || steps > MAX_FIXED_STEPS {
             return Err(Failure(format!(
                 "{file}: error: --dt {h} over {t_end} s is {steps:e} steps of `{}`, more than any \
                  run can take ({MAX_FIXED_STEPS:e}): use a larger --dt",
