@@ -42,6 +42,18 @@ impl AtomicFile {
     /// Creates the temporary file next to `target`.
     pub fn create(target: &Path) -> Result<Self, Failure> {
         let shown = target.display();
+        // Through a symbolic link to the file it names, so the link stays a link (and
+        // `/dev/stdout` redirected to a file writes that file).
+        let resolved;
+        let target = match std::fs::symlink_metadata(target) {
+            Ok(m) if m.file_type().is_symlink() => {
+                resolved = target
+                    .canonicalize()
+                    .map_err(|e| Failure(format!("{shown}: error: cannot follow the link: {e}")))?;
+                resolved.as_path()
+            }
+            _ => target,
+        };
         let name = target
             .file_name()
             .ok_or_else(|| Failure(format!("{shown}: error: not a file name")))?
@@ -189,6 +201,46 @@ mod tests {
             let s = fmt_f64(v);
             assert!(s.len() <= 24, "{s}");
             assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits());
+        }
+    }
+
+    #[test]
+    fn an_atomic_file_replaces_the_target_only_on_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("out.csv");
+        std::fs::write(&target, "old").unwrap();
+        let mut f = AtomicFile::create(&target).unwrap();
+        f.writer().write_all(b"new").unwrap();
+        drop(f);
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "old");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporary left"
+        );
+        let mut f = AtomicFile::create(&target).unwrap();
+        f.writer().write_all(b"part").unwrap();
+        let p = f.keep_partial().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "part");
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "old");
+        let mut f = AtomicFile::create(&target).unwrap();
+        f.writer().write_all(b"new").unwrap();
+        f.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+        #[cfg(unix)]
+        {
+            let link = dir.path().join("link.csv");
+            std::os::unix::fs::symlink(&target, &link).unwrap();
+            let mut f = AtomicFile::create(&link).unwrap();
+            f.writer().write_all(b"through").unwrap();
+            f.commit().unwrap();
+            assert!(
+                std::fs::symlink_metadata(&link)
+                    .unwrap()
+                    .file_type()
+                    .is_symlink()
+            );
+            assert_eq!(std::fs::read_to_string(&target).unwrap(), "through");
         }
     }
 }
