@@ -384,8 +384,11 @@ pub fn bind(
             ));
         }
         breakpoints.extend(table.t.iter().copied().filter(|t| *t > 0.0));
+        // A held table's last row holds by definition; a linear one that stops early was
+        // probably meant to go on.
         if let Some(&last) = table.t.last()
             && last < t_end
+            && !hold
         {
             warnings.push(format!(
                 "{a}: warning: the table ends at t = {last}, before the end of the run ({t_end}): \

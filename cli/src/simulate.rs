@@ -539,8 +539,14 @@ pub fn simulate_to_csv(
                 m.observe(t, xs);
             }
             if let Some(b) = &progress {
-                if b.is_hidden() && start.elapsed() > Duration::from_secs(1) {
-                    b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                // Drawn once the run is expected to take more than about a second: projected
+                // from the rows done after a quarter of a second.
+                if b.is_hidden() {
+                    let spent = start.elapsed();
+                    let projected = spent.as_secs_f64() * (grid.n + 1) as f64 / rows as f64;
+                    if spent > Duration::from_millis(250) && projected > 1.0 {
+                        b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                    }
                 }
                 b.inc(1);
             }
@@ -594,8 +600,8 @@ pub fn simulate_to_csv(
     }
 }
 
-/// A progress bar drawn on a terminal once a run has taken more than a second (hidden until
-/// then, so short runs print nothing).
+/// A progress bar for a terminal, hidden until the run is expected to take more than about a
+/// second, so short runs print nothing.
 fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
     std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::with_draw_target(
