@@ -436,11 +436,11 @@ pub fn bind(
 
 /// `df/du` of a scene, from its equations: the structural nonzeros `(i, k)` and their
 /// expressions, for `B du/dt` in [`Driven::time_derivative`].
-pub struct InputJacobian {
-    pub eq: SceneEquations,
+pub struct InputJacobian<'a> {
+    pub eq: &'a SceneEquations,
 }
 
-impl InputJacobian {
+impl InputJacobian<'_> {
     fn add_product(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) {
         let ids: Vec<Id> = self.eq.input_jacobian.iter().map(|e| e.2).collect();
         let vals = self.eq.dag.eval(&ids, |n| match *n {
@@ -473,7 +473,7 @@ pub struct Driven<'a> {
     inner: &'a dyn System,
     signals: Vec<Signal>,
     breakpoints: Vec<f64>,
-    jac_u: Option<InputJacobian>,
+    jac_u: Option<InputJacobian<'a>>,
     stop: &'a Stop,
     u: RefCell<Vec<f64>>,
 }
@@ -482,7 +482,7 @@ impl<'a> Driven<'a> {
     pub fn new(
         inner: &'a dyn System,
         bound: Bound,
-        jac_u: Option<InputJacobian>,
+        jac_u: Option<InputJacobian<'a>>,
         stop: &'a Stop,
     ) -> Self {
         assert_eq!(
@@ -690,14 +690,8 @@ mod tests {
             breakpoints: vec![1.0, 3.0],
             warnings: Vec::new(),
         };
-        let d = Driven::new(
-            &Lag,
-            bound,
-            Some(InputJacobian {
-                eq: lag_equations(),
-            }),
-            &stop,
-        );
+        let eq = lag_equations();
+        let d = Driven::new(&Lag, bound, Some(InputJacobian { eq: &eq }), &stop);
         assert_eq!(d.breakpoints(), [0.25, 1.0, 2.0, 3.0]);
         assert_eq!(d.n_inputs(), 0);
         assert!(!d.is_autonomous());

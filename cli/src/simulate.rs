@@ -413,8 +413,10 @@ pub fn simulate_to_csv(
         let steps = t_end / h;
         if steps.is_nan() || steps > MAX_FIXED_STEPS {
             return Err(Failure(format!(
-                "{file}: error: --dt {h} over {t_end} s is {steps:e} steps of `{}`, more than any \
-                 run can take ({MAX_FIXED_STEPS:e}): use a larger --dt",
+                "{file}: error: --dt {} over {} s is {steps:e} steps of `{}`, more than any run \
+                 can take ({MAX_FIXED_STEPS:e}): use a larger --dt",
+                fmt_f64(h),
+                fmt_f64(t_end),
                 plan.method
             )));
         }
@@ -445,7 +447,7 @@ pub fn simulate_to_csv(
         eprintln!("{w}");
     }
     let stop = Stop::default();
-    let jac_u = p.analysed.map(|(_, eq)| InputJacobian { eq: eq.clone() });
+    let jac_u = p.analysed.map(|(_, eq)| InputJacobian { eq });
     let sys = Driven::new(inner, bound, jac_u, &stop);
     let sys: &dyn System = &sys;
 
