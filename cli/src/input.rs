@@ -41,6 +41,8 @@ impl Table {
     }
 
     pub fn parse(file: &str, text: &str, hold: bool) -> Result<Table, Failure> {
+        // A byte-order mark, as spreadsheet programs write, is not part of the header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let err = |line: usize, msg: String| Failure(format!("{file}:{line}: error: {msg}"));
         let mut lines = text
             .lines()
@@ -717,6 +719,16 @@ mod tests {
         stop.requested.set(true);
         d.derivative(0.5, &[0.0], &[], &mut dx);
         assert!(dx[0].is_nan());
+    }
+
+    #[test]
+    fn tables_from_spreadsheets_parse() {
+        let t = Table::parse("in.csv", "\u{feff}t, src\r\n0, 1\r\n\r\n2, 3\r\n", false).unwrap();
+        assert_eq!(
+            (t.names.as_slice(), t.t.as_slice()),
+            (&["src".to_string()][..], &[0.0, 2.0][..])
+        );
+        assert_eq!(t.value(0, 1.0), 2.0);
     }
 
     #[test]
