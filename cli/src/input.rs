@@ -336,6 +336,7 @@ pub fn bind(
     let mut given: Vec<Option<(Signal, String)>> = vec![None; inputs.len()];
     let mut breakpoints = Vec::new();
     let mut warnings = Vec::new();
+    let mut tables: Vec<&str> = Vec::new();
     for a in args {
         let as_expr = a
             .split_once('=')
@@ -365,6 +366,7 @@ pub fn bind(
             return Err(Failure(format!("--input {a}: error: {hint}")));
         }
         let table = Rc::new(Table::read(a, hold)?);
+        tables.push(a.as_str());
         for (c, n) in table.names.iter().enumerate() {
             let Some(k) = inputs.iter().position(|i| i == n) else {
                 return Err(Failure(format!(
@@ -404,6 +406,18 @@ pub fn bind(
         .filter(|(_, g)| g.is_none())
         .map(|(n, _)| n.as_str())
         .collect();
+    if let (Some(first), Some(csv)) = (missing.first(), tables.first()) {
+        let names = missing
+            .iter()
+            .map(|m| format!("`{m}`"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(Failure(format!(
+            "{csv}:1: error: the header has no column for {names} (scene `{scene}` has the \
+             inputs {list}): add the column{}, or give it with --input {first}=EXPR",
+            if missing.len() == 1 { "" } else { "s" }
+        )));
+    }
     if !missing.is_empty() {
         let (s, them) = if missing.len() == 1 {
             ("", "it")

@@ -310,6 +310,42 @@ fn every_bad_input_file_gets_an_error_with_its_file_and_line() {
             stderr(&o)
         );
     }
+    // A table without a column for an input names the table, its header line and the input.
+    let two = "model two { Se a = input; Se b = input; 1 j; R r = 1.0; C c = 1.0; \
+               bond a -> j; bond b -> j; bond j -> r; bond j -> c; output c.q; }";
+    std::fs::write(dir.path().join("two.bg"), two).unwrap();
+    std::fs::write(dir.path().join("only_a.csv"), "t,a\n0,1\n").unwrap();
+    let o = bgsim(
+        dir.path(),
+        &[
+            "simulate",
+            "two.bg",
+            "--input",
+            "only_a.csv",
+            "--csv",
+            "out.csv",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("only_a.csv:1: error: the header has no column for `b`"),
+        "{}",
+        stderr(&o)
+    );
+    let o = bgsim(
+        dir.path(),
+        &[
+            "simulate",
+            "two.bg",
+            "--input",
+            "only_a.csv",
+            "--input",
+            "b=0",
+            "--csv",
+            "two.csv",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
     let o = bgsim(
         dir.path(),
         &[
