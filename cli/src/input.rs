@@ -235,7 +235,9 @@ impl TimeExpr {
 
     /// Times after 0 where the expression jumps or has a kink: the zeros of the arguments of
     /// `step` (so of `pulse`), `sign` and `abs`, and where the two sides of `min` and `max`
-    /// (so of `ramp`) cross, for arguments affine in `t`.
+    /// (so of `ramp`) cross, for arguments affine in `t`. (The compiler's own breakpoint
+    /// finder, `equations::time::breakpoints`, which also handles piecewise-affine arguments,
+    /// can replace this once this branch meets it.)
     pub fn breakpoints(&mut self) -> Vec<f64> {
         let mut out = Vec::new();
         let time = self.dag.time();
