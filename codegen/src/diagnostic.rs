@@ -3,7 +3,10 @@
 //! A model comes either as tokens inside `bgdsl::model! { ... }` (spans are compiler spans, so
 //! `compile_error!` lands on the offending token) or as text from a file (spans are byte
 //! ranges, rendered as `FILE:LINE:COL: message`). Every phase collects all of its errors in a
-//! [`Diagnostics`] before the pipeline stops, so a user sees every problem at once.
+//! [`Diagnostics`] before the pipeline stops, so a user sees every problem at once. A
+//! [`Severity::Warning`] (a model that compiles but is likely wrong) never stops it; warnings
+//! travel beside the result ([`crate::Compiled::warnings`]). Rendering shows at most
+//! [`MAX_SHOWN`] diagnostics, then how many more there were.
 
 use std::fmt;
 
@@ -35,20 +38,54 @@ impl Span {
     }
 }
 
-/// One error, with an optional second location (the other party of a conflict).
+/// How many diagnostics a rendering shows before it counts the rest.
+pub const MAX_SHOWN: usize = 50;
+
+/// Whether a diagnostic stops compilation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Severity {
+    /// The model is refused.
+    #[default]
+    Error,
+    /// The model compiles, but is probably not what was meant.
+    Warning,
+}
+
+impl Severity {
+    /// `error` or `warning`, as rendered after the location.
+    pub fn label(self) -> &'static str {
+        match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        }
+    }
+}
+
+/// One error or warning, with an optional second location (the other party of a conflict).
 #[derive(Clone, Debug)]
 pub struct Diagnostic {
     pub span: Span,
     pub message: String,
     pub related: Vec<(Span, String)>,
+    pub severity: Severity,
 }
 
 impl Diagnostic {
+    /// An error.
     pub fn new(span: Span, message: impl Into<String>) -> Self {
         Diagnostic {
             span,
             message: message.into(),
             related: Vec::new(),
+            severity: Severity::Error,
+        }
+    }
+
+    /// A warning: reported, but the model still compiles.
+    pub fn warning(span: Span, message: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::new(span, message)
         }
     }
 
@@ -151,21 +188,59 @@ impl SourceFile {
         }
     }
 
-    /// Every error as `FILE:LINE:COL: message`, related locations on their own lines.
+    /// Every error as `FILE:LINE:COL: error: message`, related locations on their own
+    /// lines; at most [`MAX_SHOWN`], then a line counting the rest.
     pub fn render(&self, diags: &Diagnostics) -> String {
+        self.render_list(&diags.errors)
+    }
+
+    /// Diagnostics of either severity as `FILE:LINE:COL: error: message` or
+    /// `FILE:LINE:COL: warning: message`; at most [`MAX_SHOWN`], then a count of the rest.
+    pub fn render_list(&self, diags: &[Diagnostic]) -> String {
         let mut out = String::new();
-        for d in &diags.errors {
+        for d in diags.iter().take(MAX_SHOWN) {
             out.push_str(&format!(
-                "{}: error: {}\n",
+                "{}: {}: {}\n",
                 self.location(d.span),
+                d.severity.label(),
                 d.message
             ));
             for (span, msg) in &d.related {
                 out.push_str(&format!("{}: note: {}\n", self.location(*span), msg));
             }
         }
+        if let (Some(more), Some(first)) = (more_line(diags), diags.get(MAX_SHOWN)) {
+            out.push_str(&format!("{}: {more}\n", self.location(first.span)));
+        }
         out
     }
+}
+
+/// `note: and N more errors from here on (only the first 50 are shown)` when a list is
+/// capped; rendered at the first diagnostic left out.
+pub fn more_line(diags: &[Diagnostic]) -> Option<String> {
+    let rest = diags.get(MAX_SHOWN..)?;
+    if rest.is_empty() {
+        return None;
+    }
+    let errors = rest
+        .iter()
+        .filter(|d| d.severity == Severity::Error)
+        .count();
+    let warnings = rest.len() - errors;
+    let count = |n: usize, what: &str| match n {
+        0 => None,
+        1 => Some(format!("1 more {what}")),
+        n => Some(format!("{n} more {what}s")),
+    };
+    let parts: Vec<String> = [count(errors, "error"), count(warnings, "warning")]
+        .into_iter()
+        .flatten()
+        .collect();
+    Some(format!(
+        "note: and {} from here on (only the first {MAX_SHOWN} are shown)",
+        parts.join(" and ")
+    ))
 }
 
 impl fmt::Display for Diagnostic {

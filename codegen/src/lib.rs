@@ -27,6 +27,9 @@ pub struct Compiled {
     pub causality: causality::Causality,
     /// One entry per scene, in declaration order.
     pub scenes: Vec<equations::SceneEquations>,
+    /// Warnings ([`diagnostic::Severity::Warning`]): the model compiles, but probably not as
+    /// meant (e.g. a stored energy without a minimum at the initial state).
+    pub warnings: Vec<Diagnostic>,
 }
 
 impl Compiled {
@@ -46,19 +49,28 @@ pub fn compile(ast: &syntax::ast::Model) -> Result<Compiled, Diagnostics> {
     let causality = causality::assign(&model)?;
     let mut diags = Diagnostics::default();
     let mut scenes = Vec::new();
+    let mut warnings = Vec::new();
     for sc in &model.scenes {
+        warnings.extend(equations::checks::energy_warnings(&model, &causality, sc));
         match equations::build(&model, &causality, sc) {
-            Ok(s) => scenes.push(s),
+            Ok(s) => {
+                if let Some(d) = equations::checks::overflow(&model, sc, &s) {
+                    diags.push(d);
+                }
+                scenes.push(s);
+            }
             Err(d) => diags.extend(d),
         }
     }
-    // Dedupe the same structural error found in every scene.
+    // Dedupe the same error or warning found in every scene.
     let mut seen = std::collections::HashSet::new();
     diags.errors.retain(|d| seen.insert(d.message.clone()));
+    warnings.retain(|d| seen.insert(d.message.clone()));
     diags.finish(Compiled {
         model,
         causality,
         scenes,
+        warnings,
     })
 }
 
@@ -309,7 +321,7 @@ fn errors_to_tokens(
     model_name: Option<&str>,
 ) -> TokenStream {
     let mut out = TokenStream::new();
-    for e in &d.errors {
+    for e in d.errors.iter().take(diagnostic::MAX_SHOWN) {
         let msg = &e.message;
         let span = e.span.proc_span();
         out.extend(quote::quote_spanned!(span=> compile_error!(#msg);));
@@ -318,6 +330,10 @@ fn errors_to_tokens(
             let note = format!("note: {note}");
             out.extend(quote::quote_spanned!(span=> compile_error!(#note);));
         }
+    }
+    if let (Some(more), Some(first)) = (diagnostic::more_line(&d.errors), d.errors.get(diagnostic::MAX_SHOWN)) {
+        let span = first.span.proc_span();
+        out.extend(quote::quote_spanned!(span=> compile_error!(#more);));
     }
     if let Some(n) = model_name {
         let m = quote::format_ident!("{}", n);
@@ -328,7 +344,11 @@ fn errors_to_tokens(
 
 fn errors_to_tokens_at(d: &Diagnostics, file: &SourceFile, span: proc_macro2::Span) -> TokenStream {
     let mut out = TokenStream::new();
-    for e in &d.errors {
+    if let (Some(more), Some(first)) = (diagnostic::more_line(&d.errors), d.errors.get(diagnostic::MAX_SHOWN)) {
+        let msg = format!("{}: {more}", file.location(first.span));
+        out.extend(quote::quote_spanned!(span=> compile_error!(#msg);));
+    }
+    for e in d.errors.iter().take(diagnostic::MAX_SHOWN) {
         let mut msg = format!("{}: {}", file.location(e.span), e.message);
         for (s, note) in &e.related {
             msg.push_str(&format!("\n{}: note: {note}", file.location(*s)));

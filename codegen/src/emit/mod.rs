@@ -484,15 +484,29 @@ fn use_counts(dag: &Dag, roots: &[Id]) -> Vec<usize> {
     uses
 }
 
+/// The deepest inline expression the emitter writes (see [`body`]).
+const MAX_INLINE_DEPTH: usize = 64;
+
 /// Statements computing `roots` into `targets` (`dx[0]`, `let e`, ...).
 fn body(dag: &Dag, roots: &[Id], targets: &[TokenStream]) -> TokenStream {
     let uses = use_counts(dag, roots);
     let mut bound = vec![false; dag.len()];
     let mut lets = Vec::new();
     let max = roots.iter().copied().max().map_or(0, |m| m as usize + 1);
+    // How deeply each node's inline expression nests; deeper than MAX_INLINE_DEPTH, it is
+    // bound to a `let` instead, so neither `expr` nor the Rust compiler recurses without
+    // bound on a long chain (a junction with thousands of bonds).
+    let mut depth = vec![0usize; max];
     for id in 0..max {
         let node = dag.node(id as Id);
-        if uses[id] > 1 && !node.is_leaf() {
+        depth[id] = 1 + node
+            .children()
+            .map(|c| if bound[c as usize] { 1 } else { depth[c as usize] })
+            .max()
+            .unwrap_or(0);
+        let deep = depth[id] > MAX_INLINE_DEPTH && uses[id] > 0;
+        if (uses[id] > 1 || deep) && !node.is_leaf() {
+            depth[id] = 1;
             let v = var(id as Id);
             let e = expr(dag, id as Id, &bound, 0);
             lets.push(quote!(let #v = #e;));

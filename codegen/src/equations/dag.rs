@@ -487,25 +487,32 @@ impl Dag {
             .collect()
     }
 
+    /// Iterative post-order (children in order, then the node), so a deep DAG (a long sum)
+    /// cannot overflow the stack; nodes are created in the same order as a recursive walk.
     fn subst_rec(&mut self, id: Id, map: &HashMap<Id, Id>, memo: &mut HashMap<Id, Id>) -> Id {
-        if let Some(&r) = map.get(&id) {
-            return r;
-        }
-        if let Some(&r) = memo.get(&id) {
-            return r;
-        }
-        let n = self.node(id);
-        let r = if n.is_leaf() {
-            id
-        } else {
-            let mut kids = [0; 2];
-            for (k, c) in n.children().enumerate() {
-                kids[k] = self.subst_rec(c, map, memo);
+        let done = |memo: &HashMap<Id, Id>, n: Id| map.get(&n).or_else(|| memo.get(&n)).copied();
+        let mut stack = vec![(id, false)];
+        while let Some((n, expanded)) = stack.pop() {
+            if done(memo, n).is_some() {
+                continue;
             }
-            self.rebuild(n, kids)
-        };
-        memo.insert(id, r);
-        r
+            let node = self.node(n);
+            if node.is_leaf() {
+                memo.insert(n, n);
+            } else if !expanded {
+                stack.push((n, true));
+                let kids: Vec<Id> = node.children().collect();
+                stack.extend(kids.into_iter().rev().map(|c| (c, false)));
+            } else {
+                let mut kids = [0; 2];
+                for (k, c) in node.children().enumerate() {
+                    kids[k] = done(memo, c).unwrap_or(c);
+                }
+                let r = self.rebuild(node, kids);
+                memo.insert(n, r);
+            }
+        }
+        done(memo, id).unwrap_or(id)
     }
 
     /// The same operation as `n` on new children, through the simplifying constructors.
@@ -539,39 +546,70 @@ impl Dag {
             .collect()
     }
 
+    /// Iterative post-order like [`Dag::subst_rec`]: children first, in order, then the node.
     fn diff_rec(&mut self, id: Id, wrt: Id, memo: &mut HashMap<Id, Id>) -> Id {
+        let mut stack = vec![(id, false)];
+        while let Some((n, expanded)) = stack.pop() {
+            if n != wrt && memo.contains_key(&n) {
+                continue;
+            }
+            let node = self.node(n);
+            if n == wrt || node.is_leaf() || expanded {
+                let r = self.diff_node(n, wrt, memo);
+                if n != wrt {
+                    memo.insert(n, r);
+                }
+            } else {
+                stack.push((n, true));
+                let kids: Vec<Id> = node.children().collect();
+                stack.extend(kids.into_iter().rev().map(|c| (c, false)));
+            }
+        }
+        if id == wrt {
+            self.constant(1.0)
+        } else {
+            memo[&id]
+        }
+    }
+
+    /// The derivative of `id`, its children's derivatives already in `memo`.
+    fn diff_node(&mut self, id: Id, wrt: Id, memo: &HashMap<Id, Id>) -> Id {
         if id == wrt {
             return self.constant(1.0);
         }
-        if let Some(&r) = memo.get(&id) {
-            return r;
-        }
+        let d = |dag: &mut Dag, c: Id| {
+            if c == wrt {
+                dag.constant(1.0)
+            } else {
+                memo[&c]
+            }
+        };
         let n = self.node(id);
-        let r = match n {
+        match n {
             Node::Const(_) | Node::Time | Node::State(_) | Node::Input(_) | Node::Var(_) => {
                 self.constant(0.0)
             }
             Node::Neg(a) => {
-                let da = self.diff_rec(a, wrt, memo);
+                let da = d(self, a);
                 self.neg(da)
             }
             Node::Add(a, b) => {
-                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let (da, db) = (d(self, a), d(self, b));
                 self.add(da, db)
             }
             Node::Sub(a, b) => {
-                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let (da, db) = (d(self, a), d(self, b));
                 self.sub(da, db)
             }
             Node::Mul(a, b) => {
-                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let (da, db) = (d(self, a), d(self, b));
                 let l = self.mul(da, b);
                 let r = self.mul(a, db);
                 self.add(l, r)
             }
             Node::Div(a, b) => {
                 // (a/b)' = a'/b - a b' / b^2
-                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let (da, db) = (d(self, a), d(self, b));
                 let l = self.div(da, b);
                 let ab = self.mul(a, db);
                 let bb = self.powi(b, 2);
@@ -579,7 +617,7 @@ impl Dag {
                 self.sub(l, r)
             }
             Node::Powi(a, e) => {
-                let da = self.diff_rec(a, wrt, memo);
+                let da = d(self, a);
                 let p = self.powi(a, e - 1);
                 let c = self.constant(e as f64);
                 let cp = self.mul(c, p);
@@ -587,7 +625,7 @@ impl Dag {
             }
             Node::Pow(a, b) => {
                 // (a^b)' = a^b (b' ln a + b a'/a)
-                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let (da, db) = (d(self, a), d(self, b));
                 let ln_a = self.func(Func::Ln, a);
                 let t1 = self.mul(db, ln_a);
                 let ba = self.mul(b, da);
@@ -596,7 +634,7 @@ impl Dag {
                 self.mul(id, s)
             }
             Node::Func(f, a) => {
-                let da = self.diff_rec(a, wrt, memo);
+                let da = d(self, a);
                 if self.is_const(da, 0.0) {
                     da
                 } else {
@@ -606,7 +644,7 @@ impl Dag {
             }
             Node::Max(a, b) | Node::Min(a, b) => {
                 // Which branch is active: H(a - b) for max, H(b - a) for min.
-                let (da, db) = (self.diff_rec(a, wrt, memo), self.diff_rec(b, wrt, memo));
+                let (da, db) = (d(self, a), d(self, b));
                 let diff = if matches!(n, Node::Max(..)) {
                     self.sub(a, b)
                 } else {
@@ -619,9 +657,7 @@ impl Dag {
                 let r = self.mul(hc, db);
                 self.add(l, r)
             }
-        };
-        memo.insert(id, r);
-        r
+        }
     }
 
     /// f'(a) for `id = f(a)`.

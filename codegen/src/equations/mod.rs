@@ -1,6 +1,7 @@
 //! Equations: from the causal bond graph to explicit state equations in an expression DAG.
 
 mod build;
+pub mod checks;
 pub mod dag;
 pub mod solve;
 

@@ -5,6 +5,8 @@ pub mod ast;
 mod parser;
 pub mod token;
 
+pub use parser::{BALANCE_OVER, MAX_NESTING};
+
 use crate::diagnostic::Diagnostics;
 
 /// Parses a model from source text (a `.bg` file or a string at run time).

@@ -1,9 +1,24 @@
 //! A recursive-descent parser over the token list. On an error it records a diagnostic and
 //! skips to the next `;` or `}` so later items still get checked.
+//!
+//! Hostile input must not overflow the stack, here or in the phases after it, which walk
+//! expressions recursively. So nesting (parentheses, function arguments, brackets, power
+//! exponents) is limited to [`MAX_NESTING`] levels with a located error; a run of unary signs
+//! is read in a loop and folded to at most one negation; and a long chain of `+ -` or `* /`
+//! (machine-generated models have them) is built as a balanced tree of depth about
+//! log2(terms) instead of a left-deep one, which is also pairwise summation.
 
 use super::ast::*;
 use super::token::{Punct, Tok, TokKind};
 use crate::diagnostic::{Diagnostic, Diagnostics, Span};
+
+/// The deepest nesting of parentheses, function arguments, brackets and power exponents in
+/// one expression (docs/LANGUAGE.md, "Limits").
+pub const MAX_NESTING: usize = 100;
+
+/// Chains of more operands than this are built as a balanced tree; shorter ones stay
+/// left-associative, so hand-written expressions evaluate exactly in the written order.
+pub const BALANCE_OVER: usize = 16;
 
 const KEYWORDS: &str = "param, bond, init, output, scene, horizon, sample, material, mesh, node, fix, or an element kind (Se, Sf, I, C, R, TF, GY, 0, 1)";
 
@@ -11,6 +26,8 @@ pub struct Parser {
     toks: Vec<Tok>,
     pos: usize,
     diags: Diagnostics,
+    /// Current expression nesting, against [`MAX_NESTING`].
+    depth: usize,
 }
 
 type PResult<T> = Result<T, Diagnostic>;
@@ -21,6 +38,7 @@ impl Parser {
             toks,
             pos: 0,
             diags: Diagnostics::default(),
+            depth: 0,
         }
     }
 
@@ -458,60 +476,78 @@ impl Parser {
     }
 
     fn additive(&mut self) -> PResult<Expr> {
-        let mut lhs = self.multiplicative()?;
+        let first = self.multiplicative()?;
+        let mut rest = Vec::new();
         loop {
             let op = if self.is_punct(Punct::Plus) {
                 BinOp::Add
             } else if self.is_punct(Punct::Minus) {
                 BinOp::Sub
             } else {
-                return Ok(lhs);
+                return Ok(chain(first, rest));
             };
             self.bump();
-            let rhs = self.multiplicative()?;
-            let span = lhs.span.to(rhs.span);
-            lhs = Expr {
-                kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
-                span,
-            };
+            rest.push((op, self.multiplicative()?));
         }
     }
 
     fn multiplicative(&mut self) -> PResult<Expr> {
-        let mut lhs = self.unary()?;
+        let first = self.unary()?;
+        let mut rest = Vec::new();
         loop {
             let op = if self.is_punct(Punct::Star) {
                 BinOp::Mul
             } else if self.is_punct(Punct::Slash) {
                 BinOp::Div
             } else {
-                return Ok(lhs);
+                return Ok(chain(first, rest));
             };
             self.bump();
-            let rhs = self.unary()?;
-            let span = lhs.span.to(rhs.span);
-            lhs = Expr {
-                kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
-                span,
-            };
+            rest.push((op, self.unary()?));
         }
     }
 
+    /// Unary signs, read in a loop (`- - x` is `x`), then a power. Every recursive path of
+    /// the expression grammar passes here, so this is where nesting is counted.
     fn unary(&mut self) -> PResult<Expr> {
-        if self.is_punct(Punct::Minus) {
-            let start = self.bump().span;
-            let inner = self.unary()?;
-            let span = start.to(inner.span);
-            return Ok(Expr {
-                kind: ExprKind::Neg(Box::new(inner)),
-                span,
-            });
+        let mut negate = None::<Span>;
+        loop {
+            if self.is_punct(Punct::Minus) {
+                let s = self.bump().span;
+                negate = match negate {
+                    None => Some(s),
+                    Some(_) => None,
+                };
+            } else if self.is_punct(Punct::Plus) {
+                self.bump();
+            } else {
+                break;
+            }
         }
-        if self.is_punct(Punct::Plus) {
-            self.bump();
-            return self.unary();
+        if self.depth >= MAX_NESTING {
+            let t = self.peek();
+            return Err(Diagnostic::new(
+                t.span,
+                format!(
+                    "expression nested too deeply: more than {MAX_NESTING} levels of parentheses, \
+                     function arguments, brackets or powers; split it into `param`s"
+                ),
+            ));
         }
-        self.power()
+        self.depth += 1;
+        let inner = self.power();
+        self.depth -= 1;
+        let inner = inner?;
+        Ok(match negate {
+            Some(start) => {
+                let span = start.to(inner.span);
+                Expr {
+                    kind: ExprKind::Neg(Box::new(inner)),
+                    span,
+                }
+            }
+            None => inner,
+        })
     }
 
     /// `a ^ b`, right-associative and binding tighter than unary minus on its left
@@ -587,5 +623,48 @@ impl Parser {
             }
             _ => Err(self.expected("an expression")),
         }
+    }
+}
+
+/// `first op1 t1 op2 t2 ...` for one precedence level (`+ -` or `* /`): left-associative up to
+/// [`BALANCE_OVER`] operands, else a balanced tree with the same value in exact arithmetic.
+fn chain(first: Expr, rest: Vec<(BinOp, Expr)>) -> Expr {
+    fn node(op: BinOp, a: Expr, b: Expr) -> Expr {
+        let span = a.span.to(b.span);
+        Expr {
+            kind: ExprKind::Binary(op, Box::new(a), Box::new(b)),
+            span,
+        }
+    }
+    if rest.len() < BALANCE_OVER {
+        return rest.into_iter().fold(first, |a, (op, b)| node(op, a, b));
+    }
+    // Operands with their signs (`+`/`*` is `true`). Adjacent pairs are combined level by
+    // level; a combined run is relative to its first operand's sign, so the run `- b + c`
+    // becomes `b - c`, to be subtracted.
+    let positive = |op: BinOp| matches!(op, BinOp::Add | BinOp::Mul);
+    let (plus, minus) = match rest[0].0 {
+        BinOp::Add | BinOp::Sub => (BinOp::Add, BinOp::Sub),
+        _ => (BinOp::Mul, BinOp::Div),
+    };
+    let mut level: Vec<(bool, Expr)> = Vec::with_capacity(rest.len() + 1);
+    level.push((true, first));
+    level.extend(rest.into_iter().map(|(op, e)| (positive(op), e)));
+    while level.len() > 1 {
+        let mut next = Vec::with_capacity(level.len().div_ceil(2));
+        let mut it = level.into_iter();
+        while let Some((sa, a)) = it.next() {
+            next.push(match it.next() {
+                Some((sb, b)) => (sa, node(if sa == sb { plus } else { minus }, a, b)),
+                None => (sa, a),
+            });
+        }
+        level = next;
+    }
+    // The first operand is positive, so the whole chain is the one remaining run.
+    let mut level = level.into_iter();
+    match level.next() {
+        Some((_, e)) => e,
+        None => unreachable!("a chain has at least one operand"),
     }
 }

@@ -145,11 +145,11 @@ pub fn lex_text(text: &str) -> Result<Vec<Tok>, Diagnostics> {
                 continue;
             }
             match parse_number(&text[start..i]) {
-                Some(v) => toks.push(Tok {
+                Ok(v) => toks.push(Tok {
                     kind: TokKind::Number(v),
                     span,
                 }),
-                None => diags.error(span, format!("invalid number `{}`", &text[start..i])),
+                Err(bad) => diags.error(span, bad.message(&text[start..i], "")),
             }
             continue;
         }
@@ -267,9 +267,37 @@ fn scan_number(b: &[u8], mut i: usize) -> usize {
     i
 }
 
-fn parse_number(s: &str) -> Option<f64> {
+/// Why a number literal was refused.
+enum BadNumber {
+    Invalid,
+    /// The literal's magnitude is beyond `f64` (it would be infinite) or so small that it
+    /// would round to zero.
+    OutOfRange,
+}
+
+impl BadNumber {
+    fn message(&self, s: &str, hint: &str) -> String {
+        match self {
+            BadNumber::Invalid => format!("invalid number `{s}`{hint}"),
+            BadNumber::OutOfRange => format!(
+                "number out of range: `{s}` is beyond the range of f64 (magnitudes from about \
+                 4.9e-324 to 1.8e308); rescale the model's units"
+            ),
+        }
+    }
+}
+
+fn parse_number(s: &str) -> Result<f64, BadNumber> {
     let clean: String = s.chars().filter(|&c| c != '_').collect();
-    clean.parse::<f64>().ok().filter(|v| v.is_finite())
+    let v = clean.parse::<f64>().map_err(|_| BadNumber::Invalid)?;
+    let nonzero_digits = clean
+        .split(['e', 'E'])
+        .next()
+        .is_some_and(|m| m.bytes().any(|b| (b'1'..=b'9').contains(&b)));
+    if !v.is_finite() || (v == 0.0 && nonzero_digits) {
+        return Err(BadNumber::OutOfRange);
+    }
+    Ok(v)
 }
 
 /// Flattens a macro's token stream into the parser's token list.
@@ -287,9 +315,24 @@ pub fn lex_tokens(stream: TokenStream) -> Result<Vec<Tok>, Diagnostics> {
     diags.finish(toks)
 }
 
+/// Flattens nested groups with an explicit stack of open groups, so deeply nested input
+/// (thousands of parentheses) cannot overflow the stack.
 fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
-    let mut pending_joint: Option<(char, proc_macro2::Span)> = None;
-    for tt in stream {
+    // Each open group: its remaining tokens, the closing token to push after them, and the
+    // pending joint punctuation of that level.
+    type Level = (
+        proc_macro2::token_stream::IntoIter,
+        Option<Tok>,
+        Option<(char, proc_macro2::Span)>,
+    );
+    let mut stack: Vec<Level> = vec![(stream.into_iter(), None, None)];
+    while let Some((iter, _, pending_joint)) = stack.last_mut() {
+        let Some(tt) = iter.next() else {
+            if let Some((_, Some(close), _)) = stack.pop() {
+                toks.push(close);
+            }
+            continue;
+        };
         let joint = pending_joint.take();
         match tt {
             TokenTree::Group(g) => {
@@ -298,7 +341,7 @@ fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
                     Delimiter::Brace => (Punct::LBrace, Punct::RBrace),
                     Delimiter::Bracket => (Punct::LBracket, Punct::RBracket),
                     Delimiter::None => {
-                        flatten(g.stream(), toks, diags);
+                        stack.push((g.stream().into_iter(), None, None));
                         continue;
                     }
                 };
@@ -306,11 +349,11 @@ fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
                     kind: TokKind::Punct(open),
                     span: Span::Tokens(g.span_open()),
                 });
-                flatten(g.stream(), toks, diags);
-                toks.push(Tok {
+                let close = Tok {
                     kind: TokKind::Punct(close),
                     span: Span::Tokens(g.span_close()),
-                });
+                };
+                stack.push((g.stream().into_iter(), Some(close), None));
             }
             TokenTree::Ident(id) => {
                 let s = id.to_string();
@@ -346,8 +389,10 @@ fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
                     }),
                     None => diags.error(Span::Tokens(span), format!("unexpected character `{c}`")),
                 }
-                if p.spacing() == Spacing::Joint {
-                    pending_joint = Some((c, span));
+                if p.spacing() == Spacing::Joint
+                    && let Some(level) = stack.last_mut()
+                {
+                    level.2 = Some((c, span));
                 }
             }
             TokenTree::Literal(lit) => {
@@ -362,9 +407,14 @@ fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
                     // Rust lexes `0..3` as `0` `..` `3` and `1.0` as one literal; suffixes such
                     // as `1.0f64` or `6x2` are not numbers of this language.
                     let end = scan_number(s.as_bytes(), 0);
-                    match (end == s.len()).then(|| parse_number(&s)).flatten() {
-                        Some(v) => toks.push(Tok { kind: TokKind::Number(v), span }),
-                        None => diags.error(span, format!("invalid number `{s}`: write a plain number, separated from names by a space")),
+                    let parsed = if end == s.len() {
+                        parse_number(&s)
+                    } else {
+                        Err(BadNumber::Invalid)
+                    };
+                    match parsed {
+                        Ok(v) => toks.push(Tok { kind: TokKind::Number(v), span }),
+                        Err(bad) => diags.error(span, bad.message(&s, ": write a plain number, separated from names by a space")),
                     }
                 } else {
                     diags.error(span, format!("unexpected literal `{s}`"));
