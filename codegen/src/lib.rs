@@ -50,11 +50,14 @@ pub fn compile(ast: &syntax::ast::Model) -> Result<Compiled, Diagnostics> {
     let mut diags = Diagnostics::default();
     let mut scenes = Vec::new();
     let mut warnings = Vec::new();
+    let mut overflow_seen = std::collections::HashSet::new();
     for sc in &model.scenes {
         warnings.extend(equations::checks::energy_warnings(&model, &causality, sc));
         match equations::build(&model, &causality, sc) {
             Ok(s) => {
-                if let Some(d) = equations::checks::overflow(&model, sc, &s) {
+                if let Some((key, d)) = equations::checks::overflow(&model, sc, &s)
+                    && overflow_seen.insert(key)
+                {
                     diags.push(d);
                 }
                 scenes.push(s);

@@ -485,7 +485,7 @@ fn use_counts(dag: &Dag, roots: &[Id]) -> Vec<usize> {
 }
 
 /// The deepest inline expression the emitter writes (see [`body`]).
-const MAX_INLINE_DEPTH: usize = 64;
+const MAX_INLINE_DEPTH: usize = 256;
 
 /// Statements computing `roots` into `targets` (`dx[0]`, `let e`, ...).
 fn body(dag: &Dag, roots: &[Id], targets: &[TokenStream]) -> TokenStream {

@@ -28,8 +28,13 @@ use crate::syntax::ast::ElementKind;
 const PROBE_BUDGET: usize = 20_000_000;
 
 /// The first quantity of `eq` that is not finite, as an error at the element with the most
-/// extreme value (or at the scene).
-pub fn overflow(model: &Model, scene: &Scene, eq: &SceneEquations) -> Option<Diagnostic> {
+/// extreme value (or at the scene), with a key that is the same for every scene blaming that
+/// element (one error per culprit is enough).
+pub fn overflow(
+    model: &Model,
+    scene: &Scene,
+    eq: &SceneEquations,
+) -> Option<(String, Diagnostic)> {
     let (found, at) = non_finite(eq)?;
     let what = match found {
         Quantity::Derivative(i) => format!("the rate of `{}`", eq.states[i].name),
@@ -46,33 +51,30 @@ pub fn overflow(model: &Model, scene: &Scene, eq: &SceneEquations) -> Option<Dia
         Probe::Initial(v) => format!("is {v} at the initial state"),
         Probe::Coefficient(v) => format!("has the coefficient {v}"),
         Probe::Unit(v, i) => format!(
-            "is {v} at the state `{}` = 1 (a coefficient beyond f64)",
+            "is {v} for `{}` = 1 (one of its coefficients is beyond f64)",
             eq.states[i].name
         ),
     };
     let culprit = extreme_value(model, scene);
-    let (span, blame) = match culprit {
+    Some(match culprit {
         Some((elem, text, v)) if v.abs().log10().abs() >= 30.0 => {
             let el = &model.elements[elem];
-            (
-                el.span,
-                format!(
-                    "{} `{}` has {text} {v:e}: values this large or small make the scene's \
-                     numbers overflow f64 (about 1.8e308); rescale the model's units",
-                    el.kind.keyword(),
-                    el.name
-                ),
-            )
+            let blame = format!("{} `{}` has {text} {v:e}", el.kind.keyword(), el.name);
+            let msg = format!(
+                "{blame}, too large or small for f64 arithmetic (magnitudes up to about 1.8e308) \
+                 with the model's other values: in scene `{}`, {what} {at}; rescale the model's units",
+                scene.name
+            );
+            (blame, Diagnostic::new(el.span, msg))
         }
-        _ => (
-            scene.span,
-            "check the values and laws at the initial state".to_string(),
-        ),
-    };
-    Some(Diagnostic::new(
-        span,
-        format!("in scene `{}`, {what} {at}: {blame}", scene.name),
-    ))
+        _ => {
+            let msg = format!(
+                "in scene `{}`, {what} {at}: check the values and laws at the initial state",
+                scene.name
+            );
+            (msg.clone(), Diagnostic::new(scene.span, msg))
+        }
+    })
 }
 
 #[derive(Clone, Copy)]
