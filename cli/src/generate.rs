@@ -26,6 +26,11 @@ pub fn check(file: &str) -> Result<(), Failure> {
             )));
         }
     };
+    // Warnings are printed like errors but do not fail the check.
+    print!(
+        "{}",
+        bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render_list(&c.warnings)
+    );
     println!(
         "{file}: ok: model `{}`, {} scene{} ({})",
         c.model.name,

@@ -220,10 +220,22 @@ fn main() -> ExitCode {
     }
 }
 
-/// Reads a model file; the error names the file as typed.
+/// Reads a model file; the error names the file as typed. A file that is not UTF-8 is refused
+/// at its first invalid byte, as `FILE:LINE:COL` (the column counts the characters before it).
 pub fn read_model(file: &str) -> Result<String, Failure> {
-    std::fs::read_to_string(file)
-        .map_err(|e| Failure(format!("{file}: error: cannot read the model file: {e}")))
+    let bytes = std::fs::read(file)
+        .map_err(|e| Failure(format!("{file}: error: cannot read the model file: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let valid = String::from_utf8_lossy(&bytes[..at]);
+        let (line, col) = bgdsl_codegen::diagnostic::SourceFile::new(file, valid).line_col(at);
+        Failure(format!(
+            "{file}:{line}:{col}: error: invalid UTF-8: byte 0x{:02x} at byte offset {at}; \
+             model files are UTF-8 text (re-save the file as UTF-8)",
+            bytes[at]
+        ))
+    })
 }
 
 /// Compiles a model text; errors rendered as `FILE:LINE:COL: error: message`.
