@@ -19,8 +19,12 @@ fn text(b: &[u8]) -> String {
 }
 
 fn model(name: &str) -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../models").join(name))
-        .unwrap()
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../models")
+            .join(name),
+    )
+    .unwrap()
 }
 
 fn with_source(expr: &str) -> String {
@@ -41,10 +45,15 @@ fn deep_and_long_expressions_never_crash_check() {
         "{out}"
     );
     // A 20,000-term sum, 100,000 minus signs and a law with 20,000 terms compile.
-    let law: Vec<String> = (0..20_000).map(|k| format!("tanh(f / {})", k + 1)).collect();
+    let law: Vec<String> = (0..20_000)
+        .map(|k| format!("tanh(f / {})", k + 1))
+        .collect();
     for (name, t) in [
         ("sum.bg", with_source(&vec!["1"; 20_000].join("+"))),
-        ("minus.bg", with_source(&format!("{}1", "-".repeat(100_000)))),
+        (
+            "minus.bg",
+            with_source(&format!("{}1", "-".repeat(100_000))),
+        ),
         (
             "law.bg",
             format!(

@@ -334,7 +334,10 @@ fn errors_to_tokens(
             out.extend(quote::quote_spanned!(span=> compile_error!(#note);));
         }
     }
-    if let (Some(more), Some(first)) = (diagnostic::more_line(&d.errors), d.errors.get(diagnostic::MAX_SHOWN)) {
+    if let (Some(more), Some(first)) = (
+        diagnostic::more_line(&d.errors),
+        d.errors.get(diagnostic::MAX_SHOWN),
+    ) {
         let span = first.span.proc_span();
         out.extend(quote::quote_spanned!(span=> compile_error!(#more);));
     }
@@ -347,7 +350,10 @@ fn errors_to_tokens(
 
 fn errors_to_tokens_at(d: &Diagnostics, file: &SourceFile, span: proc_macro2::Span) -> TokenStream {
     let mut out = TokenStream::new();
-    if let (Some(more), Some(first)) = (diagnostic::more_line(&d.errors), d.errors.get(diagnostic::MAX_SHOWN)) {
+    if let (Some(more), Some(first)) = (
+        diagnostic::more_line(&d.errors),
+        d.errors.get(diagnostic::MAX_SHOWN),
+    ) {
         let msg = format!("{}: {more}", file.location(first.span));
         out.extend(quote::quote_spanned!(span=> compile_error!(#msg);));
     }

@@ -47,7 +47,10 @@ fn a_tiny_mass_is_refused_at_the_mass() {
         first.starts_with(&format!("{}: error:", at("hp.bg", &text, "mass = m"))),
         "{r}"
     );
-    assert!(first.contains("I `mass` has the inertia 1e-300, too large or small"), "{r}");
+    assert!(
+        first.contains("I `mass` has the inertia 1e-300, too large or small"),
+        "{r}"
+    );
     assert_eq!(r.lines().count(), 1, "one error for the one culprit: {r}");
     assert!(first.contains("rescale the model's units"), "{r}");
 }
@@ -76,11 +79,17 @@ fn a_huge_initial_momentum_is_refused_at_the_inductor() {
     );
     let r = refused("rlc.bg", &text);
     assert!(
-        r.starts_with(&format!("{}: error:", at("rlc.bg", &text, "inductor = Lval"))),
+        r.starts_with(&format!(
+            "{}: error:",
+            at("rlc.bg", &text, "inductor = Lval")
+        )),
         "{r}"
     );
     assert!(r.contains("at the initial state"), "{r}");
-    assert!(r.contains("I `inductor` has the initial state 1e308"), "{r}");
+    assert!(
+        r.contains("I `inductor` has the initial state 1e308"),
+        "{r}"
+    );
 }
 
 #[test]
@@ -88,12 +97,24 @@ fn moderate_extremes_still_compile() {
     // Stiff but representable: a dashpot of 1e9, a mass of 1e-30, a capacitance of 1e-12.
     for (file, from, to) in [
         ("hydraulic_piston.bg", "param m = 5.0;", "param m = 1e-30;"),
-        ("series_rlc.bg", "param Cval = 1.0e-3;", "param Cval = 1e-12;"),
+        (
+            "series_rlc.bg",
+            "param Cval = 1.0e-3;",
+            "param Cval = 1e-12;",
+        ),
         ("mass_spring_damper.bg", "", ""),
-        ("fingertip.bg", "R D = pad.dashpot(10.0);", "R D = pad.dashpot(1e9);"),
+        (
+            "fingertip.bg",
+            "R D = pad.dashpot(10.0);",
+            "R D = pad.dashpot(1e9);",
+        ),
     ] {
         let text = model(file);
-        let text = if from.is_empty() { text } else { edit(&text, from, to) };
+        let text = if from.is_empty() {
+            text
+        } else {
+            edit(&text, from, to)
+        };
         if let Err(d) = bgdsl_codegen::compile_text(&text) {
             panic!("{}", SourceFile::new(file, text.as_str()).render(&d));
         }
@@ -128,7 +149,9 @@ fn an_energy_without_a_minimum_is_a_located_warning() {
         let w = warnings(&text);
         let loc = at("e.bg", &text, law);
         assert!(
-            w.starts_with(&format!("{loc}: warning: the stored energy of I `m` has no minimum")),
+            w.starts_with(&format!(
+                "{loc}: warning: the stored energy of I `m` has no minimum"
+            )),
             "{law}: {w}"
         );
         assert!(w.contains(why), "{law}: {w}");
@@ -158,7 +181,10 @@ fn a_number_beyond_f64_is_out_of_range() {
         let text = storage_model(&format!("p^2 / {lit}"), "");
         let r = refused("e.bg", &text);
         assert!(
-            r.starts_with(&format!("{}: error: number out of range: `{lit}`", at("e.bg", &text, lit))),
+            r.starts_with(&format!(
+                "{}: error: number out of range: `{lit}`",
+                at("e.bg", &text, lit)
+            )),
             "{r}"
         );
     }
@@ -174,7 +200,10 @@ fn rendering_is_capped() {
     assert_eq!(lines.len(), MAX_SHOWN + 1, "{r}");
     let last = lines[MAX_SHOWN];
     assert!(
-        last.starts_with(&format!("junk.bg:1:{}: note: and 450 more errors", 2 * MAX_SHOWN + 1)),
+        last.starts_with(&format!(
+            "junk.bg:1:{}: note: and 450 more errors",
+            2 * MAX_SHOWN + 1
+        )),
         "{last}"
     );
     assert!(last.contains(&format!("only the first {MAX_SHOWN} are shown")));

@@ -29,9 +29,7 @@ fn small_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
 
 /// A model whose effort source has the value `expr`.
 fn with_source(expr: &str) -> String {
-    format!(
-        "model deep {{ Se s = {expr}; 1 j; I m = 1.0; bond s -> j; bond j -> m; output m.p; }}"
-    )
+    format!("model deep {{ Se s = {expr}; 1 j; I m = 1.0; bond s -> j; bond j -> m; output m.p; }}")
 }
 
 /// A model whose resistor has the law `e: law`.
@@ -83,12 +81,21 @@ fn ten_times_the_nesting_limit_is_a_located_error() {
         let (checked, emitted) = both_paths(text);
         let rendered = checked.expect_err("too deep");
         assert!(
-            rendered.starts_with(&format!("deep.bg:1:{col}: error: expression nested too deeply")),
+            rendered.starts_with(&format!(
+                "deep.bg:1:{col}: error: expression nested too deeply"
+            )),
             "{rendered}"
         );
         assert!(rendered.contains(&format!("more than {MAX_NESTING} levels")));
-        assert_eq!(rendered.lines().count(), 1, "one error, no cascade: {rendered}");
-        assert!(emitted.contains("expression nested too deeply"), "{emitted}");
+        assert_eq!(
+            rendered.lines().count(),
+            1,
+            "one error, no cascade: {rendered}"
+        );
+        assert!(
+            emitted.contains("expression nested too deeply"),
+            "{emitted}"
+        );
     }
 }
 
@@ -167,7 +174,8 @@ fn a_junction_with_thousands_of_bonds_compiles() {
     // One 1-junction with 5,000 resistors: its effort sum is a chain of 5,000 terms in the
     // DAG, which substitution, differentiation and emission walk without recursion.
     let n = 5_000;
-    let mut text = String::from("model wide { Se s = 1.0; 1 j; I m = 1.0; bond s -> j; bond j -> m; ");
+    let mut text =
+        String::from("model wide { Se s = 1.0; 1 j; I m = 1.0; bond s -> j; bond j -> m; ");
     for k in 0..n {
         text.push_str(&format!("R r{k} = {}; bond j -> r{k}; ", 1 + k % 5));
     }
@@ -181,7 +189,9 @@ fn a_junction_with_thousands_of_bonds_compiles() {
 fn generated_source_of_a_long_sum_formats() {
     // `bgsim generate` formats the emitted code with syn and prettyplease, which recurse on
     // nesting: the emitted expressions are bounded in depth.
-    let law: Vec<String> = (0..20_000).map(|k| format!("tanh(f / {})", k + 1)).collect();
+    let law: Vec<String> = (0..20_000)
+        .map(|k| format!("tanh(f / {})", k + 1))
+        .collect();
     let text = with_law(&law.join(" + "));
     let src = small_stack(move || {
         bgdsl_codegen::generate_source("deep.bg", &text, "test").map_err(|d| d.errors.len())

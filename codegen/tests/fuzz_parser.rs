@@ -27,9 +27,9 @@ use std::time::{Duration, Instant};
 
 use bgdsl_codegen::diagnostic::{Diagnostic, SourceFile, Span};
 use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use proptest::test_runner::{Config, RngSeed};
 
 fn config(cases: u32, seed: u64) -> Config {
     Config {
@@ -568,7 +568,15 @@ fn fuzz_check_path(cases: usize, seed: u64) -> Result<FuzzStats, String> {
 }
 
 fn report(stats: &FuzzStats) -> String {
-    let snippet: String = stats.slowest_case.chars().take(if std::env::var_os("BGDSL_FUZZ_FULL").is_some() { usize::MAX } else { 160 }).collect();
+    let snippet: String = stats
+        .slowest_case
+        .chars()
+        .take(if std::env::var_os("BGDSL_FUZZ_FULL").is_some() {
+            usize::MAX
+        } else {
+            160
+        })
+        .collect();
     format!(
         "{} cases: {} compiled, {} refused ({} errors), 0 panics, 0 stack overflows; \
          total {:.1?}, slowest {:.1?} on {snippet:?}...",
@@ -580,7 +588,11 @@ fn report(stats: &FuzzStats) -> String {
 fn check_path_fuzz_seeded() {
     match fuzz_check_path(1500, 0xb9d5_0003) {
         Ok(stats) => {
-            assert!(stats.compiled > 0 && stats.refused > 0, "{}", report(&stats));
+            assert!(
+                stats.compiled > 0 && stats.refused > 0,
+                "{}",
+                report(&stats)
+            );
             println!("{}", report(&stats));
         }
         Err(e) => panic!("{e}"),

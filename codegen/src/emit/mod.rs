@@ -501,7 +501,13 @@ fn body(dag: &Dag, roots: &[Id], targets: &[TokenStream]) -> TokenStream {
         let node = dag.node(id as Id);
         depth[id] = 1 + node
             .children()
-            .map(|c| if bound[c as usize] { 1 } else { depth[c as usize] })
+            .map(|c| {
+                if bound[c as usize] {
+                    1
+                } else {
+                    depth[c as usize]
+                }
+            })
             .max()
             .unwrap_or(0);
         let deep = depth[id] > MAX_INLINE_DEPTH && uses[id] > 0;

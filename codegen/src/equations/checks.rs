@@ -30,11 +30,7 @@ const PROBE_BUDGET: usize = 20_000_000;
 /// The first quantity of `eq` that is not finite, as an error at the element with the most
 /// extreme value (or at the scene), with a key that is the same for every scene blaming that
 /// element (one error per culprit is enough).
-pub fn overflow(
-    model: &Model,
-    scene: &Scene,
-    eq: &SceneEquations,
-) -> Option<(String, Diagnostic)> {
+pub fn overflow(model: &Model, scene: &Scene, eq: &SceneEquations) -> Option<(String, Diagnostic)> {
     let (found, at) = non_finite(eq)?;
     let what = match found {
         Quantity::Derivative(i) => format!("the rate of `{}`", eq.states[i].name),
@@ -229,7 +225,14 @@ pub fn energy_warnings(model: &Model, causality: &Causality, scene: &Scene) -> V
             _ => 0.0,
         });
         if let Some(why) = no_minimum(&vals, var, x0) {
-            out.push(energy_warning(h.span, el.kind.keyword(), &el.name, var, x0, &why));
+            out.push(energy_warning(
+                h.span,
+                el.kind.keyword(),
+                &el.name,
+                var,
+                x0,
+                &why,
+            ));
         }
     }
     out

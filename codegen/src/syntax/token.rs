@@ -413,8 +413,17 @@ fn flatten(stream: TokenStream, toks: &mut Vec<Tok>, diags: &mut Diagnostics) {
                         Err(BadNumber::Invalid)
                     };
                     match parsed {
-                        Ok(v) => toks.push(Tok { kind: TokKind::Number(v), span }),
-                        Err(bad) => diags.error(span, bad.message(&s, ": write a plain number, separated from names by a space")),
+                        Ok(v) => toks.push(Tok {
+                            kind: TokKind::Number(v),
+                            span,
+                        }),
+                        Err(bad) => diags.error(
+                            span,
+                            bad.message(
+                                &s,
+                                ": write a plain number, separated from names by a space",
+                            ),
+                        ),
                     }
                 } else {
                     diags.error(span, format!("unexpected literal `{s}`"));
