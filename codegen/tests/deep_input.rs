@@ -160,7 +160,7 @@ fn a_hundred_thousand_minus_signs_are_one_sign_or_none() {
 #[test]
 fn a_law_with_twenty_thousand_terms_compiles() {
     // e(f) = tanh(f) + tanh(f/2) + ...: distinct terms, so nothing folds away.
-    for n in [20_000] {
+    for n in [2_000, 20_000] {
         let law: Vec<String> = (0..n).map(|k| format!("tanh(f / {})", k + 1)).collect();
         let text = with_law(&law.join(" + "));
         let (checked, emitted) = both_paths(text);

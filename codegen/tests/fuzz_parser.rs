@@ -481,7 +481,7 @@ fn fuzz_case(rng: &mut ChaCha8Rng) -> String {
             }
             2 => p.swap(i, rng.random_range(0..n)),
             3 => p.insert(i, format!(" {} ", VOCAB[rng.random_range(0..VOCAB.len())])),
-            4 | 5 | 6 => p[number] = EXTREMES[rng.random_range(0..EXTREMES.len())].to_string(),
+            4..=6 => p[number] = EXTREMES[rng.random_range(0..EXTREMES.len())].to_string(),
             7 => p[number] = deep_piece(rng),
             8 => {
                 // Duplicate a whole line: repeated declarations and bonds.
