@@ -60,6 +60,9 @@ struct Scap<'m> {
     effort_by: Vec<Option<End>>,
     /// The element whose choice led to each bond's causality.
     origin: Vec<ElemId>,
+    /// Elements whose bonds changed since their rule last ran: only these can change
+    /// anything when [`Scap::propagate`] next sweeps, so only these are visited.
+    dirty: std::collections::BTreeSet<ElemId>,
 }
 
 impl Scap<'_> {
@@ -70,6 +73,8 @@ impl Scap<'_> {
             None => {
                 self.effort_by[b] = Some(end);
                 self.origin[b] = origin;
+                let bond = &self.model.bonds[b];
+                self.dirty.extend([bond.from, bond.to]);
                 Ok(true)
             }
         }
@@ -149,20 +154,27 @@ impl Scap<'_> {
         d
     }
 
-    /// Applies every junction, TF and GY rule until nothing changes.
+    /// Applies every junction, TF and GY rule until nothing changes: sweeps over the elements
+    /// in order, as many times as something changed, but visits only the dirty elements (a
+    /// rule whose bonds did not change since it last ran changes nothing), so the result and
+    /// the first error are those of full sweeps at a cost linear in the changes, not
+    /// quadratic in the model's size.
     fn propagate(&mut self) -> Result<(), Diagnostic> {
+        let mut pos = 0;
         loop {
-            let mut changed = false;
-            for j in 0..self.model.elements.len() {
-                changed |= self.rule(j)?;
-            }
-            if !changed {
+            let next = self.dirty.range(pos..).next().copied();
+            let Some(j) = next.or_else(|| self.dirty.first().copied()) else {
                 return Ok(());
-            }
+            };
+            self.dirty.remove(&j);
+            self.rule(j)?;
+            pos = j + 1;
         }
     }
 
     fn rule(&mut self, j: ElemId) -> Result<bool, Diagnostic> {
+        #[cfg(test)]
+        tests::RULES.with(|n| n.set(n.get() + 1));
         let el = &self.model.elements[j];
         let bonds = el.bonds.clone();
         match el.kind {
@@ -227,6 +239,7 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
         model,
         effort_by: vec![None; nb],
         origin: vec![0; nb],
+        dirty: (0..model.elements.len()).collect(),
     };
     let run = |s: &mut Scap| -> Result<(), Diagnostic> {
         let els = &model.elements;
@@ -269,7 +282,11 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
             }
         }
         // 4. Arbitrary choices for what is left (bonds between junctions and two-ports).
-        while let Some(b) = s.effort_by.iter().position(Option::is_none) {
+        // Bonds are only ever set, so the first open bond moves forward.
+        let mut first_open = 0;
+        while let Some(k) = s.effort_by[first_open..].iter().position(Option::is_none) {
+            let b = first_open + k;
+            first_open = b;
             let from = model.bonds[b].from;
             s.set(b, End::From, from)?;
             s.propagate()?;
@@ -444,4 +461,40 @@ fn held_by_zero_flow(model: &Model, c: &Causality, b: BondId, elem: ElemId) -> b
             && x != b
             && model.elements[model.bonds[x].other(j)].kind == ElementKind::Sf
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::Cell;
+
+    thread_local! {
+        /// Junction and two-port rules applied on this thread.
+        pub static RULES: Cell<usize> = const { Cell::new(0) };
+    }
+
+    #[test]
+    fn propagation_is_linear_in_a_long_mesh() {
+        // A 400 x 1 grid: 802 nodes, about 6,400 elements. Full sweeps after every assignment
+        // applied about 10^7 rules (1.8 s); visiting only what changed applies a few per
+        // element.
+        let text = "model pad {
+            material m = elastic { E: 1000.0, nu: 0.3, plane: stress, thickness: 0.005 };
+            mesh pad = grid { x: 0.0..0.4, y: 0.0..0.001, cells: 400 x 1, split: diagonal, material: m };
+            fix pad.bottom;
+            1 v = pad.dofs; C K = pad.stiffness; I M = pad.point_mass(0.01); R D = pad.dashpot(1.0);
+            Se load = pad.dofs;
+            bond load -> v; bond v -> K; bond v -> M; bond v -> D;
+        }";
+        let model = crate::sema::analyse(&crate::syntax::parse_text(text).unwrap()).unwrap();
+        RULES.with(|n| n.set(0));
+        let c = super::assign(&model).unwrap();
+        let rules = RULES.with(Cell::get);
+        let n = model.elements.len();
+        assert!(
+            rules <= 4 * (n + model.bonds.len()),
+            "{rules} rules for {n} elements"
+        );
+        // Same causality as before: every mass of a free DOF integral, every fixed one not.
+        assert_eq!(c.derivative.len(), 2 * 401);
+    }
 }

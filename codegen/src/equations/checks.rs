@@ -110,7 +110,13 @@ fn non_finite(eq: &SceneEquations) -> Option<(Quantity, Probe)> {
         (Quantity::Dissipation, eq.dissipation),
     ]);
     let dag = &eq.dag;
-    roots.retain(|&(_, r)| !dag.depends_on(r, |n| matches!(n, Node::Input(_))));
+    // Which nodes depend on an input, in one pass (ids are a topological order).
+    let mut on_input = vec![false; dag.len()];
+    for (id, node) in dag.nodes().iter().enumerate() {
+        on_input[id] =
+            matches!(node, Node::Input(_)) || node.children().any(|c| on_input[c as usize]);
+    }
+    roots.retain(|&(_, r)| !on_input[r as usize]);
     let ids: Vec<Id> = roots.iter().map(|r| r.1).collect();
     let x0: Vec<f64> = eq.states.iter().map(|s| s.initial).collect();
     let at = |x: &[f64]| {
