@@ -350,18 +350,18 @@ fn errors_to_tokens(
 
 fn errors_to_tokens_at(d: &Diagnostics, file: &SourceFile, span: proc_macro2::Span) -> TokenStream {
     let mut out = TokenStream::new();
-    if let (Some(more), Some(first)) = (
-        diagnostic::more_line(&d.errors),
-        d.errors.get(diagnostic::MAX_SHOWN),
-    ) {
-        let msg = format!("{}: {more}", file.location(first.span));
-        out.extend(quote::quote_spanned!(span=> compile_error!(#msg);));
-    }
     for e in d.errors.iter().take(diagnostic::MAX_SHOWN) {
         let mut msg = format!("{}: {}", file.location(e.span), e.message);
         for (s, note) in &e.related {
             msg.push_str(&format!("\n{}: note: {note}", file.location(*s)));
         }
+        out.extend(quote::quote_spanned!(span=> compile_error!(#msg);));
+    }
+    if let (Some(more), Some(first)) = (
+        diagnostic::more_line(&d.errors),
+        d.errors.get(diagnostic::MAX_SHOWN),
+    ) {
+        let msg = format!("{}: {more}", file.location(first.span));
         out.extend(quote::quote_spanned!(span=> compile_error!(#msg);));
     }
     out

@@ -208,3 +208,14 @@ fn rendering_is_capped() {
     );
     assert!(last.contains(&format!("only the first {MAX_SHOWN} are shown")));
 }
+
+#[test]
+fn the_macro_emits_at_most_the_cap_plus_a_count() {
+    use std::str::FromStr;
+    // 500 unknown element kinds: one error each, inside a model the macro parses.
+    let items = "Q x = 1; ".repeat(500);
+    let tokens = proc_macro2::TokenStream::from_str(&format!("model junk {{ {items} }}")).unwrap();
+    let out = bgdsl_codegen::expand(tokens, None).to_string();
+    assert_eq!(out.matches("compile_error").count(), MAX_SHOWN + 1, "{out}");
+    assert!(out.contains("and 450 more errors from here on"), "{out}");
+}
