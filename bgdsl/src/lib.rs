@@ -6,7 +6,8 @@
 //! integrators in [`integrate`] drive; the run-time twin (`bgdsl-runtime`) implements the same
 //! trait, so one integrator code serves both engines and comparisons between them are fair.
 //!
-//! This crate is `#![no_std]` and never allocates.
+//! This crate is `#![no_std]` and never allocates (the `alloc` feature adds a heap-backed
+//! workspace, [`integrate::WorkspaceBuf`]).
 //!
 //! # Example
 //!
@@ -37,10 +38,13 @@
 //! ```
 #![no_std]
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
 #[cfg(feature = "macros")]
 pub use bgdsl_macro::model;
 
-pub mod fixed;
+mod fixed;
 pub mod integrate;
 pub mod math;
 mod real;

@@ -100,10 +100,27 @@ pub trait Real:
     fn max(self, y: Self) -> Self;
     /// The smaller of the two (the other when one is NaN).
     fn min(self, y: Self) -> Self;
+    /// The largest value of this type below `self` (`self` itself for NaN and `-inf`): the
+    /// left limit at a breakpoint, where a time function has already switched at `self`.
+    fn next_down(self) -> Self;
+
+    /// `s` itself when `Self` is `f64` (the integrators' bridge to their `f64` methods),
+    /// else `None`. Not for use outside `bgdsl`.
+    #[doc(hidden)]
+    fn as_f64_slice(s: &[Self]) -> Option<&[f64]>;
+    /// `s` itself when `Self` is `f64`, else `None`. Not for use outside `bgdsl`.
+    #[doc(hidden)]
+    fn as_f64_slice_mut(s: &mut [Self]) -> Option<&mut [f64]>;
+    /// `s` itself when `Self` is `f64`, else `None`. Not for use outside `bgdsl`.
+    #[doc(hidden)]
+    fn from_f64_slice(s: &[f64]) -> Option<&[Self]>;
+    /// `s` itself when `Self` is `f64`, else `None`. Not for use outside `bgdsl`.
+    #[doc(hidden)]
+    fn from_f64_slice_mut(s: &mut [f64]) -> Option<&mut [Self]>;
 }
 
 macro_rules! real_impl {
-    ($t:ty, $name:literal, $($f:ident => $libm:ident),* ; pow => $pow:ident, max => $max:ident, min => $min:ident) => {
+    ($t:ty, $name:literal, $($f:ident => $libm:ident),* ; pow => $pow:ident, max => $max:ident, min => $min:ident, bridge => $bridge:ident) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -147,6 +164,55 @@ macro_rules! real_impl {
             fn min(self, y: Self) -> Self {
                 libm::$min(self, y)
             }
+            #[inline]
+            fn next_down(self) -> Self {
+                <$t>::next_down(self)
+            }
+            $bridge!();
+        }
+    };
+}
+
+/// The `f64` bridge of `f64`: the identity.
+macro_rules! bridge_f64 {
+    () => {
+        #[inline]
+        fn as_f64_slice(s: &[Self]) -> Option<&[f64]> {
+            Some(s)
+        }
+        #[inline]
+        fn as_f64_slice_mut(s: &mut [Self]) -> Option<&mut [f64]> {
+            Some(s)
+        }
+        #[inline]
+        fn from_f64_slice(s: &[f64]) -> Option<&[Self]> {
+            Some(s)
+        }
+        #[inline]
+        fn from_f64_slice_mut(s: &mut [f64]) -> Option<&mut [Self]> {
+            Some(s)
+        }
+    };
+}
+
+/// The `f64` bridge of `f32`: none (the `f64`-only methods are refused before they run).
+macro_rules! bridge_none {
+    () => {
+        #[inline]
+        fn as_f64_slice(_: &[Self]) -> Option<&[f64]> {
+            None
+        }
+        #[inline]
+        fn as_f64_slice_mut(_: &mut [Self]) -> Option<&mut [f64]> {
+            None
+        }
+        #[inline]
+        fn from_f64_slice(_: &[f64]) -> Option<&[Self]> {
+            None
+        }
+        #[inline]
+        fn from_f64_slice_mut(_: &mut [f64]) -> Option<&mut [Self]> {
+            None
         }
     };
 }
@@ -154,11 +220,11 @@ macro_rules! real_impl {
 real_impl!(f64, "f64",
     sqrt => sqrt, sin => sin, cos => cos, tan => tan, exp => exp, ln => log, tanh => tanh,
     sinh => sinh, cosh => cosh, atan => atan, abs => fabs;
-    pow => pow, max => fmax, min => fmin);
+    pow => pow, max => fmax, min => fmin, bridge => bridge_f64);
 real_impl!(f32, "f32",
     sqrt => sqrtf, sin => sinf, cos => cosf, tan => tanf, exp => expf, ln => logf, tanh => tanhf,
     sinh => sinhf, cosh => coshf, atan => atanf, abs => fabsf;
-    pow => powf, max => fmaxf, min => fminf);
+    pow => powf, max => fmaxf, min => fminf, bridge => bridge_none);
 
 #[cfg(test)]
 mod tests {

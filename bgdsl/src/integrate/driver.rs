@@ -1,16 +1,11 @@
-//! The output-grid drivers shared by all methods.
+//! What every method's step shares: the evaluation context [`Ctx`] (system, inputs,
+//! tolerances, counters, the breakpoint ceiling), the workspace carver, the two step
+//! interfaces ([`FixedStep`], [`Adaptive`]) and the step size controller's constants.
 //!
-//! A method only knows how to take one step; the drivers here own the loop over the output
-//! grid, so the grid convention (samples at `t0 + k dt` computed by multiplication, the first
-//! sample the initial state, the last exactly at the end) lives in one place.
-//!
-//! * [`run_fixed`] takes `m` steps per output interval: `m - 1` of the requested size `h` and
-//!   one shorter (or equal) final step, so every output time is hit exactly and the final step
-//!   has the same length in every interval (implicit methods reuse its factorization too).
-//! * [`run_adaptive`] lets the method choose its steps with the standard PI controller and
-//!   fills the output times it passes with the method's dense output.
+//! A method only knows how to take one step; the loop over steps, breakpoints and output
+//! times lives in the stepper (`stepper.rs`), so those conventions live in one place.
 
-use super::{Error, Grid, Options, Stats};
+use super::{Error, Options, Stats};
 use crate::System;
 
 /// What every step needs besides its own workspace: the system, its inputs, the tolerances and
@@ -22,6 +17,10 @@ pub(crate) struct Ctx<'a, S: System + ?Sized> {
     pub atol: f64,
     pub atol_per_state: Option<&'a [f64]>,
     pub stats: Stats,
+    /// The latest time `f` may be evaluated at: the left limit of the next breakpoint, so
+    /// that the stages of a step that ends on a breakpoint see the piece before it (a time
+    /// function has already switched at the breakpoint itself). Infinite without one.
+    pub t_ceil: f64,
 }
 
 impl<'a, S: System + ?Sized> Ctx<'a, S> {
@@ -33,13 +32,25 @@ impl<'a, S: System + ?Sized> Ctx<'a, S> {
             atol: opts.atol,
             atol_per_state: opts.atol_per_state,
             stats: Stats::default(),
+            t_ceil: f64::INFINITY,
         }
+    }
+
+    /// `t`, held below the next breakpoint ([`Ctx::t_ceil`]).
+    #[inline]
+    pub fn clamp(&self, t: f64) -> f64 {
+        if t > self.t_ceil { self.t_ceil } else { t }
     }
 
     /// `dx = f(t, x, u)`.
     pub fn f(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.stats.f_evals += 1;
-        self.sys.derivative(t, x, self.u, dx);
+        self.sys.derivative(self.clamp(t), x, self.u, dx);
+    }
+
+    /// `dfdt = ∂f/∂t (t, x, u)` when the system provides it ([`System::time_derivative`]).
+    pub fn time_derivative(&mut self, t: f64, x: &[f64], dfdt: &mut [f64]) -> bool {
+        self.sys.time_derivative(self.clamp(t), x, self.u, dfdt)
     }
 
     /// The error of a step with its derivative at the new point: for a step that will be
@@ -59,7 +70,7 @@ impl<'a, S: System + ?Sized> Ctx<'a, S> {
     /// Evaluates the sparse Jacobian into `vals` and scatters it into the dense `jac`.
     pub fn jacobian(&mut self, t: f64, x: &[f64], vals: &mut [f64], jac: &mut [f64]) {
         self.stats.jac_evals += 1;
-        self.sys.jacobian(t, x, self.u, vals);
+        self.sys.jacobian(self.clamp(t), x, self.u, vals);
         let n = x.len();
         super::linalg::scatter(
             n,
@@ -74,7 +85,7 @@ impl<'a, S: System + ?Sized> Ctx<'a, S> {
     /// that assembles its matrix from them.
     pub fn jacobian_values(&mut self, t: f64, x: &[f64], vals: &mut [f64]) {
         self.stats.jac_evals += 1;
-        self.sys.jacobian(t, x, self.u, vals);
+        self.sys.jacobian(self.clamp(t), x, self.u, vals);
     }
 
     /// Absolute tolerance of state `i`.
@@ -146,38 +157,6 @@ pub(crate) fn split_interval(dt: f64, h: f64) -> (usize, f64) {
     }
 }
 
-/// Runs a fixed-step method over the grid, calling `on_sample` at every output time.
-pub(crate) fn run_fixed<S, M, F>(
-    cx: &mut Ctx<'_, S>,
-    stepper: &mut M,
-    grid: &Grid,
-    h: f64,
-    x: &mut [f64],
-    on_sample: &mut F,
-) -> Result<(), Error>
-where
-    S: System + ?Sized,
-    M: FixedStep<S>,
-    F: FnMut(f64, &[f64]),
-{
-    on_sample(grid.time(0), x);
-    let (m, h_last) = split_interval(grid.dt, h);
-    for k in 0..grid.n {
-        let tk = grid.time(k);
-        for j in 0..m {
-            let t = tk + j as f64 * h;
-            let hj = if j + 1 == m { h_last } else { h };
-            stepper.step(cx, t, hj, x)?;
-            cx.stats.accepted += 1;
-            if !super::linalg::all_finite(x) {
-                return Err(Error::NonFinite { t });
-            }
-        }
-        on_sample(grid.time(k + 1), x);
-    }
-    Ok(())
-}
-
 /// An embedded-error method whose step size the driver controls.
 pub(crate) trait Adaptive<S: System + ?Sized> {
     /// Order `q` of the local error estimate (`err ~ h^q`), for the step size controller.
@@ -220,137 +199,24 @@ pub(crate) trait Adaptive<S: System + ?Sized> {
 
 /// The step size controller's constants (Hairer, Norsett and Wanner, "Solving ODEs I",
 /// section II.4, as in DOPRI5): safety factor and bounds of the step ratio.
-const SAFETY: f64 = 0.9;
-const RATIO_MIN: f64 = 0.2;
-const RATIO_MAX: f64 = 10.0;
+pub(crate) const SAFETY: f64 = 0.9;
+pub(crate) const RATIO_MIN: f64 = 0.2;
+pub(crate) const RATIO_MAX: f64 = 10.0;
 
 /// A method that [`Adaptive::keeps_steady_h`] keeps its step when the controller proposes a
 /// growth of at most this factor: one more step now and then instead of a new factorization
 /// at every step. On a decaying transient the controller proposes about 1.3 step after step
 /// (rodas5 on the pad at rtol 3e-5, atol 3e-9: 22 steps and 22 LUs with a bound of 1.2; 26
 /// steps and 15 LUs, at a lower error, with 1.6).
-const STEADY_RATIO_MAX: f64 = 1.6;
+pub(crate) const STEADY_RATIO_MAX: f64 = 1.6;
 
 /// Consecutive non-finite trial steps after which the driver gives up with
 /// [`Error::NonFinite`] rather than shrinking the step further.
-const MAX_NONFINITE_TRIALS: usize = 40;
-
-/// Runs an adaptive method over the grid. `scratch` holds two state vectors for the initial
-/// step size estimate.
-pub(crate) fn run_adaptive<S, M, F>(
-    cx: &mut Ctx<'_, S>,
-    stepper: &mut M,
-    grid: &Grid,
-    opts: &Options<'_>,
-    x: &mut [f64],
-    scratch: &mut [f64],
-    on_sample: &mut F,
-) -> Result<(), Error>
-where
-    S: System + ?Sized,
-    M: Adaptive<S>,
-    F: FnMut(f64, &[f64]),
-{
-    let mut t = grid.time(0);
-    on_sample(t, x);
-    if grid.n == 0 {
-        return Ok(());
-    }
-    let t_end = grid.time(grid.n);
-    let h_max = opts.h_max.unwrap_or(f64::INFINITY).min(t_end - t);
-    let order = stepper.err_order();
-    stepper.start(cx, t, x)?;
-    let mut h = match opts.h0 {
-        Some(h0) => h0,
-        None => initial_step(cx, stepper.f0(), t, x, scratch, order),
-    }
-    .min(h_max);
-
-    // PI controller exponents: with q = 5 these are DOPRI5's alpha = 0.17, beta = 0.04.
-    let beta = 0.2 / order;
-    let alpha = 1.0 / order - 0.75 * beta;
-    let mut err_old = 1e-4_f64;
-    let mut last_rejected = false;
-    let mut nonfinite_trials = 0;
-    let mut steps = 0;
-    let mut k = 1;
-    while k <= grid.n {
-        if steps >= opts.max_steps {
-            return Err(Error::MaxSteps { t, steps });
-        }
-        // Stretch the step to the end rather than leave a sliver of a last step.
-        let remaining = t_end - t;
-        let last = h >= remaining * (1.0 - 1e-3);
-        if last {
-            h = remaining;
-        }
-        if !(h > 16.0 * f64::EPSILON * t.abs().max(t_end.abs()) && h > f64::MIN_POSITIVE) {
-            // Shrinking because every trial went non-finite means the solution leaves the
-            // domain where f is finite: report that, not the symptom.
-            if nonfinite_trials > 0 {
-                return Err(Error::NonFinite { t });
-            }
-            return Err(Error::StepSizeTooSmall { t, h });
-        }
-        steps += 1;
-        let err = stepper.attempt(cx, t, h, x)?;
-        if err <= 1.0 {
-            let t_new = if last { t_end } else { t + h };
-            stepper.accept(cx, t, h, x, t_new);
-            while k <= grid.n {
-                let tk = grid.time(k);
-                if tk >= t_new {
-                    // The last step ends exactly on t_end, so the final sample is never
-                    // interpolated.
-                    if tk == t_new {
-                        on_sample(tk, stepper.x_new());
-                        k += 1;
-                    }
-                    break;
-                }
-                let theta = (tk - t) / h;
-                on_sample(tk, stepper.dense(theta, h, x));
-                k += 1;
-            }
-            x.copy_from_slice(stepper.x_new());
-            stepper.commit();
-            t = t_new;
-            cx.stats.accepted += 1;
-            stepper.check_accepted(t)?;
-            nonfinite_trials = 0;
-
-            let mut ratio = SAFETY * libm::pow(err, -alpha) * libm::pow(err_old, beta);
-            ratio = ratio.clamp(RATIO_MIN, RATIO_MAX);
-            if last_rejected {
-                ratio = ratio.min(1.0);
-            }
-            if stepper.keeps_steady_h() && (1.0..=STEADY_RATIO_MAX).contains(&ratio) {
-                ratio = 1.0;
-            }
-            err_old = err.max(1e-4);
-            last_rejected = false;
-            h = (h * ratio).min(h_max);
-        } else {
-            cx.stats.rejected += 1;
-            last_rejected = true;
-            if err.is_finite() {
-                let ratio = (SAFETY * libm::pow(err, -alpha)).max(RATIO_MIN);
-                h *= ratio;
-            } else {
-                nonfinite_trials += 1;
-                if nonfinite_trials > MAX_NONFINITE_TRIALS {
-                    return Err(Error::NonFinite { t });
-                }
-                h *= 0.25;
-            }
-        }
-    }
-    Ok(())
-}
+pub(crate) const MAX_NONFINITE_TRIALS: usize = 40;
 
 /// Initial step size, after Hairer's `HINIT`: a step for which an explicit Euler step would be
 /// about 1 % accurate, refined with an estimate of the second derivative. Costs one `f`.
-fn initial_step<S: System + ?Sized>(
+pub(crate) fn initial_step<S: System + ?Sized>(
     cx: &mut Ctx<'_, S>,
     f0: &[f64],
     t: f64,

@@ -329,11 +329,13 @@ fn discretize_counted<S: System + ?Sized>(
 }
 
 /// The `exact` stepper: `x <- Phi x + Gamma`, with `Phi` and `Gamma` computed once for the
-/// output step.
+/// step (and again by [`Exact::refresh`] when the inputs change).
 pub(crate) struct Exact<'w> {
     phi: &'w mut [f64],
     gamma: &'w mut [f64],
     tmp: &'w mut [f64],
+    rest: &'w mut [f64],
+    iwork: &'w mut [usize],
     h: f64,
 }
 
@@ -352,12 +354,24 @@ impl<'w> Exact<'w> {
         n: usize,
         h: f64,
         work: &mut Carve<'w, f64>,
-        iwork: &mut [usize],
+        iwork: &'w mut [usize],
     ) -> Result<Self, Error> {
-        let phi = work.take(n * n);
-        let gamma = work.take(n);
-        let tmp = work.take(n);
-        let rest = work.take(system_workspace_len(n, cx.sys.jacobian_nnz()));
+        let mut e = Exact {
+            phi: work.take(n * n),
+            gamma: work.take(n),
+            tmp: work.take(n),
+            rest: work.take(system_workspace_len(n, cx.sys.jacobian_nnz())),
+            iwork,
+            h,
+        };
+        e.refresh(cx)?;
+        Ok(e)
+    }
+
+    /// Recomputes the step map for the inputs in `cx`.
+    pub fn refresh<S: System + ?Sized>(&mut self, cx: &mut Ctx<'_, S>) -> Result<(), Error> {
+        let (n, h) = (self.gamma.len(), self.h);
+        let (phi, gamma) = (&mut *self.phi, &mut *self.gamma);
         // A step map the compiler computed for this very step saves the matrix exponential.
         let nu = cx.u.len();
         match cx.sys.exact_map() {
@@ -372,10 +386,10 @@ impl<'w> Exact<'w> {
                     let row = &map.gamma_u[i * nu..(i + 1) * nu];
                     gamma[i] = map.gamma[i] + row.iter().zip(cx.u).map(|(g, u)| g * u).sum::<f64>();
                 }
+                Ok(())
             }
-            _ => discretize_counted(cx, h, phi, gamma, rest, iwork)?,
+            _ => discretize_counted(cx, h, phi, gamma, self.rest, self.iwork),
         }
-        Ok(Exact { phi, gamma, tmp, h })
     }
 }
 

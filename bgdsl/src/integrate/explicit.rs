@@ -1,51 +1,13 @@
-//! Explicit Runge-Kutta methods: classical `rk4` (fixed step) and `dopri5` (Dormand-Prince
-//! 5(4), adaptive, with its 4th-order continuous extension).
+//! Explicit Runge-Kutta methods: `dopri5` (Dormand-Prince 5(4), adaptive, with its
+//! 4th-order continuous extension); classical `rk4`'s step is in `crate::fixed`, in any
+//! precision.
 //!
 //! Both are cheap per step and fine for non-stiff scenes; on the damped pad (stiffness ratio
 //! 2.3e4) their stability limit forces steps of about 3e-3 s, which is what `rodas4` is for.
 
 use super::Error;
-use super::driver::{Adaptive, Carve, Ctx, FixedStep};
+use super::driver::{Adaptive, Carve, Ctx};
 use crate::System;
-
-/// The classical 4th-order Runge-Kutta method.
-pub(crate) struct Rk4<'w> {
-    k1: &'w mut [f64],
-    k2: &'w mut [f64],
-    k3: &'w mut [f64],
-    k4: &'w mut [f64],
-    tmp: &'w mut [f64],
-}
-
-impl<'w> Rk4<'w> {
-    pub const fn workspace_len(n: usize) -> usize {
-        5 * n
-    }
-
-    pub fn new(n: usize, work: &mut Carve<'w, f64>) -> Self {
-        Rk4 {
-            k1: work.take(n),
-            k2: work.take(n),
-            k3: work.take(n),
-            k4: work.take(n),
-            tmp: work.take(n),
-        }
-    }
-}
-
-impl<S: System + ?Sized> FixedStep<S> for Rk4<'_> {
-    fn step(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &mut [f64]) -> Result<(), Error> {
-        let mut k = [
-            &mut *self.k1,
-            &mut *self.k2,
-            &mut *self.k3,
-            &mut *self.k4,
-            &mut *self.tmp,
-        ];
-        crate::fixed::rk4_step(|t, x, dx| cx.f(t, x, dx), t, h, x, &mut k);
-        Ok(())
-    }
-}
 
 // Dormand-Prince 5(4) coefficients (Hairer, Norsett, Wanner, "Solving ODEs I", table II.5.2)
 // and the dense output coefficients of Hairer's DOPRI5 code (CONTD5).

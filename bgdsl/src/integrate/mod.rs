@@ -1,11 +1,13 @@
 //! Integrators on slices with caller-provided workspace.
 //!
-//! One entry point, [`integrate`], drives any [`System`] with any [`Method`] over an output
-//! [`Grid`] and hands every sample to a callback. Nothing allocates: the caller provides an
-//! `f64` workspace of [`Method::workspace_len`] entries and an index workspace of
-//! [`Method::index_workspace_len`] entries, as a fixed-size array (generated simulators know
-//! `N` at compile time), a `static`, or a `Vec` (the run-time engine), so one integrator code
-//! serves both engines.
+//! The stepper, [`Integrator`], drives any [`System`] with any [`Method`]: set the inputs,
+//! advance to a time, read the state, as a controller or a co-simulation master does sample
+//! by sample; [`integrate`] is the whole-horizon loop over it, handing every sample of a
+//! [`Grid`] to a callback. Nothing allocates: the caller provides a [`Workspace`] of
+//! [`Method::workspace_len`] floating-point and [`Method::index_workspace_len`] index
+//! entries, as a fixed-size [`Storage`] (generated simulators know `N` at compile time), a
+//! `static`, or (feature `alloc`) a [`WorkspaceBuf`], so one integrator code serves both
+//! engines. The same code runs `f32` scenes (`rk4`, `verlet`, `exact`).
 //!
 //! | method | kind | use |
 //! | --- | --- | --- |
@@ -20,17 +22,21 @@
 //! | `verlet` | symplectic, fixed step, order 2 | undamped mechanical scenes |
 //! | `exact` | zero-order-hold step map `e^{A h}` | linear, autonomous scenes |
 //!
+//! Breakpoints ([`System::breakpoints`], [`Options::breakpoints`]) are where a time function
+//! jumps or kinks: every method ends a step exactly on each and restarts there, so a step or
+//! pulse input costs neither accuracy nor order. Rosenbrock methods take `∂f/∂t` from
+//! [`System::time_derivative`] when the system provides it.
+//!
 //! The output grid: samples at `t = t0 + k dt` for `k = 0 ..= n`, with `t` computed as a
 //! product (never accumulated) and the first sample the initial state. Fixed-step methods step
-//! at [`Options::h`] (default `dt`) and shorten the last step before each output time so that
-//! they land on it exactly; adaptive methods choose their steps and interpolate with their
-//! dense output. Failures are [`Error`] values, never panics; only programmer errors (slices
-//! of the wrong length) panic, with a message.
+//! at [`Options::h`] (default `dt`) and shorten the last step before each output time and
+//! breakpoint so that they land on it exactly; adaptive methods choose their steps and
+//! interpolate with their dense output. Failures are [`Error`] values, never panics.
 //!
 //! # Example
 //!
 //! ```
-//! use bgdsl::integrate::{integrate, Grid, Method, Options};
+//! use bgdsl::integrate::{integrate, Grid, Method, Options, Storage};
 //! # use bgdsl::{StateKind, System};
 //! # /// A unit harmonic oscillator q' = p, p' = -q.
 //! # struct Oscillator;
@@ -58,19 +64,16 @@
 //! #     fn is_linear(&self) -> bool { true }
 //! #     fn is_autonomous(&self) -> bool { true }
 //! # }
-//! let sys = Oscillator; // q' = p, p' = -q
-//! let method = Method::Rodas4;
 //! const N: usize = 2;
-//! let mut work = [0.0; 256];
-//! let mut iwork = [0usize; Method::Rodas4.index_workspace_len(N)];
-//! assert!(method.workspace_len(N, 2) <= work.len());
+//! let mut storage: Storage<f64, { Method::Rodas4.workspace_len(N, 2, 0) },
+//!     { Method::Rodas4.index_workspace_len(N) }> = Storage::new();
 //!
 //! let mut x = [1.0, 0.0];
 //! let grid = Grid::new(0.0, 0.1, 10); // t = 0, 0.1, ..., 1.0
 //! let opts = Options { rtol: 1e-8, atol: 1e-10, ..Options::default() };
 //! let mut last = (0.0, 0.0);
-//! let stats = integrate(&sys, method, &mut x, &[], &grid, &opts, &mut work, &mut iwork,
-//!     |t, x| last = (t, x[0]))
+//! let stats = integrate(&Oscillator, Method::Rodas4, &grid, &opts, &[], &mut x,
+//!     storage.workspace(), |t, x| last = (t, x[0]))
 //!     .unwrap();
 //! assert_eq!(last.0, 1.0);
 //! assert!((x[0] - 1.0f64.cos()).abs() < 1e-7);
@@ -88,6 +91,7 @@ mod newton;
 mod radau;
 mod rosenbrock;
 mod stability;
+mod stepper;
 mod tolerance;
 mod verlet;
 
@@ -95,16 +99,15 @@ use core::fmt;
 use core::str::FromStr;
 
 pub use error::Error;
+#[cfg(feature = "alloc")]
+pub use stepper::WorkspaceBuf;
+pub use stepper::{Integrator, Storage, Workspace, integrate};
 pub use exact::{
     discretize, discretize_index_workspace_len, discretize_system, discretize_workspace_len,
 };
 pub use tolerance::{scaled_atol, scaled_atol_index_workspace_len, scaled_atol_workspace_len};
-// For the any-precision steppers of `crate::fixed`.
-pub(crate) use stability::check as stability_check;
-pub(crate) use verlet::check as verlet_separable;
-
+#[cfg(doc)]
 use crate::System;
-use driver::{Carve, Ctx};
 
 /// An integration method. The names are those of the CLI's `--method` (DESIGN §5).
 ///
@@ -225,8 +228,11 @@ impl Method {
         )
     }
 
-    /// The number of `f64` workspace entries [`integrate`] needs for `n` states and a
-    /// Jacobian with `nnz` structural nonzeros ([`System::jacobian_nnz`]).
+    /// The number of floating-point workspace entries ([`Workspace::real`]) an
+    /// [`Integrator`] (and [`integrate`]) needs for `n` states, a Jacobian with `nnz`
+    /// structural nonzeros ([`System::jacobian_nnz`]) and `nu` inputs: the stepper's state,
+    /// inputs and last output, and the method's vectors and matrices. `exact` on a scene's
+    /// compile-time step map needs only [`Method::exact_map_workspace_len`].
     ///
     /// # Example
     ///
@@ -234,13 +240,28 @@ impl Method {
     /// use bgdsl::integrate::Method;
     ///
     /// // The paper's pad: 56 states; a workspace for any method fits in a static array.
-    /// let most = Method::ALL.iter().map(|m| m.workspace_len(56, 56 * 56)).max().unwrap();
+    /// let most = Method::ALL.iter().map(|m| m.workspace_len(56, 56 * 56, 0)).max().unwrap();
     /// assert!(most < 40_000);
     /// ```
-    pub const fn workspace_len(self, n: usize, nnz: usize) -> usize {
-        // Adaptive methods also need two vectors for the initial step size estimate.
+    pub const fn workspace_len(self, n: usize, nnz: usize, nu: usize) -> usize {
+        let engine = match self {
+            Method::Rk4 | Method::Verlet => stepper::generic_len(self, n, nnz),
+            _ => self.engine_len(n, nnz),
+        };
+        stepper::own_len(n, nu) + engine
+    }
+
+    /// The workspace of `exact` on a scene's compile-time step map ([`System::exact_map`]):
+    /// no matrix, no index workspace.
+    pub const fn exact_map_workspace_len(n: usize, nu: usize) -> usize {
+        stepper::own_len(n, nu) + stepper::generic_len(Method::Exact, n, 0)
+    }
+
+    /// The `f64` entries of the method's own engine (`driver.rs`); adaptive methods also
+    /// need two vectors for the initial step size estimate.
+    pub(crate) const fn engine_len(self, n: usize, nnz: usize) -> usize {
         match self {
-            Method::Rk4 => explicit::Rk4::workspace_len(n) + stability::workspace_len(n, nnz),
+            Method::Rk4 | Method::Verlet => stepper::generic_len(self, n, nnz),
             Method::Dopri5 => 2 * n + explicit::Dopri5::workspace_len(n),
             Method::Radau5 => 2 * n + radau::Radau5::workspace_len(n, nnz),
             Method::Rodas4 => {
@@ -252,12 +273,12 @@ impl Method {
             Method::Trbdf2 => 2 * n + esdirk::Esdirk::workspace_len(&esdirk::TRBDF2, n, nnz),
             Method::Esdirk34 => 2 * n + esdirk::Esdirk::workspace_len(&esdirk::ESDIRK34, n, nnz),
             Method::Trapezoid | Method::Midpoint => implicit::Implicit::workspace_len(n, nnz),
-            Method::Verlet => verlet::Verlet::workspace_len(n) + stability::workspace_len(n, nnz),
             Method::Exact => exact::Exact::workspace_len(n, nnz),
         }
     }
 
-    /// The number of `usize` workspace entries (LU pivots) [`integrate`] needs for `n` states.
+    /// The number of `usize` workspace entries ([`Workspace::index`], LU pivots) an
+    /// [`Integrator`] needs for `n` states.
     pub const fn index_workspace_len(self, n: usize) -> usize {
         match self {
             Method::Rk4 | Method::Dopri5 | Method::Verlet => 0,
@@ -304,7 +325,8 @@ impl FromStr for Method {
     }
 }
 
-/// Tolerances and step controls. Fixed-step methods read only `h`; adaptive ones all but `h`.
+/// Tolerances, step controls and breakpoints: one struct for every method, in `f64` and
+/// `f32`. Fixed-step methods read `h`, `h_max` and `breakpoints`; adaptive ones all but `h`.
 ///
 /// # Example
 ///
@@ -328,10 +350,17 @@ pub struct Options<'a> {
     pub h: Option<f64>,
     /// Initial step of adaptive methods; `None` estimates one.
     pub h0: Option<f64>,
-    /// Largest step of adaptive methods; `None` for no limit but the horizon.
+    /// Largest step of every method: adaptive ones never try a longer step, fixed-step ones
+    /// take `min(h, h_max)`, and `exact` refuses a map step beyond it. `None`: no limit.
     pub h_max: Option<f64>,
-    /// Most steps (accepted and rejected) an adaptive method may attempt.
+    /// Most steps (accepted and rejected) an adaptive method may attempt in one call of
+    /// [`Integrator::advance_to`] or [`Integrator::step`], or in one whole [`integrate`] run.
     pub max_steps: usize,
+    /// Breakpoints besides the system's own ([`System::breakpoints`]): sorted, distinct times
+    /// at which the caller knows the problem changes (an input-driven scene's switching
+    /// times, the rows of an input table). Every method ends a step exactly on each and
+    /// restarts there.
+    pub breakpoints: &'a [f64],
 }
 
 impl Options<'_> {
@@ -345,6 +374,7 @@ impl Options<'_> {
         h0: None,
         h_max: None,
         max_steps: 100_000,
+        breakpoints: &[],
     };
 }
 
@@ -354,7 +384,7 @@ impl Default for Options<'_> {
     }
 }
 
-/// Work done by one call of [`integrate`].
+/// Work done by an [`Integrator`] so far, or by one call of [`integrate`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
     /// Steps taken (fixed-step methods) or accepted (adaptive ones).
@@ -414,210 +444,4 @@ impl Grid {
     pub fn time(&self, k: usize) -> f64 {
         self.t0 + k as f64 * self.dt
     }
-}
-
-/// Integrates `sys` with `method` from the state in `x` over `grid`, calling
-/// `on_sample(t, x)` at every output time (the first call is the initial state), and leaves
-/// the final state in `x`.
-///
-/// `u` holds the constant inputs ([`System::n_inputs`] entries). `work` needs
-/// [`Method::workspace_len`] entries and `iwork` [`Method::index_workspace_len`]; longer is
-/// fine. Returns the work done, or an [`Error`] (the samples already delivered stay valid, and
-/// `x` holds the last state reached on the grid or by an accepted step).
-///
-/// # Panics
-///
-/// When `x`, `u` or `opts.atol_per_state` has the wrong length (a programmer error).
-///
-/// # Example
-///
-/// ```
-/// use bgdsl::integrate::{integrate, Grid, Method, Options};
-/// # use bgdsl::{StateKind, System};
-/// # struct Decay;
-/// # impl System for Decay {
-/// #     fn n_states(&self) -> usize { 1 }
-/// #     fn n_inputs(&self) -> usize { 0 }
-/// #     fn n_outputs(&self) -> usize { 0 }
-/// #     fn state_name(&self, _i: usize) -> &str { "x" }
-/// #     fn state_kind(&self, _i: usize) -> StateKind { StateKind::Displacement }
-/// #     fn output_name(&self, _i: usize) -> &str { "" }
-/// #     fn initial_state(&self, x0: &mut [f64]) { x0[0] = 1.0; }
-/// #     fn derivative(&self, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) { dx[0] = -x[0]; }
-/// #     fn outputs(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64]) {}
-/// #     fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 { 0.0 }
-/// #     fn jacobian_rows(&self) -> &[usize] { &[0] }
-/// #     fn jacobian_cols(&self) -> &[usize] { &[0] }
-/// #     fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], v: &mut [f64]) { v[0] = -1.0; }
-/// #     fn is_linear(&self) -> bool { true }
-/// #     fn is_autonomous(&self) -> bool { true }
-/// # }
-/// // dx/dt = -x with classical RK4 at h = 0.01, samples every 0.5 s up to 2 s.
-/// let mut x = [1.0];
-/// let mut work = [0.0; Method::Rk4.workspace_len(1, 1)];
-/// let opts = Options { h: Some(0.01), ..Options::default() };
-/// let mut samples = 0;
-/// let stats = integrate(&Decay, Method::Rk4, &mut x, &[], &Grid::new(0.0, 0.5, 4), &opts,
-///     &mut work, &mut [], |_, _| samples += 1)
-///     .unwrap();
-/// assert_eq!(samples, 5);
-/// assert_eq!(stats.accepted, 200);
-/// assert!((x[0] - (-2.0f64).exp()).abs() < 1e-9);
-/// ```
-pub fn integrate<S, F>(
-    sys: &S,
-    method: Method,
-    x: &mut [f64],
-    u: &[f64],
-    grid: &Grid,
-    opts: &Options<'_>,
-    work: &mut [f64],
-    iwork: &mut [usize],
-    mut on_sample: F,
-) -> Result<Stats, Error>
-where
-    S: System + ?Sized,
-    F: FnMut(f64, &[f64]),
-{
-    let n = sys.n_states();
-    assert_eq!(x.len(), n, "integrate: x must have n_states entries");
-    assert_eq!(
-        u.len(),
-        sys.n_inputs(),
-        "integrate: u must have n_inputs entries"
-    );
-    if let Some(a) = opts.atol_per_state {
-        assert_eq!(
-            a.len(),
-            n,
-            "integrate: atol_per_state must have n_states entries"
-        );
-    }
-    check_arguments(method, grid, opts)?;
-    let nnz = sys.jacobian_nnz();
-    let needed = method.workspace_len(n, nnz);
-    if work.len() < needed {
-        return Err(Error::WorkspaceTooSmall {
-            needed,
-            got: work.len(),
-        });
-    }
-    let ineeded = method.index_workspace_len(n);
-    if iwork.len() < ineeded {
-        return Err(Error::IndexWorkspaceTooSmall {
-            needed: ineeded,
-            got: iwork.len(),
-        });
-    }
-    if !linalg::all_finite(x) {
-        return Err(Error::NonFinite { t: grid.t0 });
-    }
-
-    let mut cx = Ctx::new(sys, u, opts);
-    let mut w = Carve::new(work);
-    let mut iw = Carve::new(iwork);
-    let h = opts.h.unwrap_or(grid.dt);
-    let on = &mut on_sample;
-    match method {
-        Method::Rk4 => {
-            stability::check(
-                sys,
-                method,
-                h,
-                u,
-                w.take(stability::workspace_len(n, sys.jacobian_nnz())),
-            )?;
-            let mut s = explicit::Rk4::new(n, &mut w);
-            driver::run_fixed(&mut cx, &mut s, grid, h, x, on)?;
-        }
-        Method::Dopri5 => {
-            let scratch = w.take(2 * n);
-            let mut s = explicit::Dopri5::new(n, &mut w);
-            driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
-        }
-        Method::Radau5 => {
-            let scratch = w.take(2 * n);
-            let mut s = radau::Radau5::new(sys, n, &mut w, &mut iw);
-            driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
-        }
-        Method::Rodas4 => {
-            let scratch = w.take(2 * n);
-            let mut s = rosenbrock::Rosenbrock::new(&rosenbrock::RODAS4, sys, n, &mut w, &mut iw);
-            driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
-        }
-        Method::Rodas5 => {
-            let scratch = w.take(2 * n);
-            let mut s = rosenbrock::Rosenbrock::new(&rosenbrock::RODAS5, sys, n, &mut w, &mut iw);
-            driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
-        }
-        Method::Trbdf2 | Method::Esdirk34 => {
-            let tab = if method == Method::Trbdf2 {
-                &esdirk::TRBDF2
-            } else {
-                &esdirk::ESDIRK34
-            };
-            let scratch = w.take(2 * n);
-            let mut s = esdirk::Esdirk::new(tab, sys, n, &mut w, &mut iw);
-            driver::run_adaptive(&mut cx, &mut s, grid, opts, x, scratch, on)?;
-        }
-        Method::Trapezoid | Method::Midpoint => {
-            let rule = if method == Method::Trapezoid {
-                implicit::Rule::Trapezoid
-            } else {
-                implicit::Rule::Midpoint
-            };
-            let mut s = implicit::Implicit::new(rule, sys, n, &mut w, &mut iw);
-            driver::run_fixed(&mut cx, &mut s, grid, h, x, on)?;
-        }
-        Method::Verlet => {
-            verlet::check(sys)?;
-            stability::check(
-                sys,
-                method,
-                h,
-                u,
-                w.take(stability::workspace_len(n, sys.jacobian_nnz())),
-            )?;
-            let mut s = verlet::Verlet::new(n, &mut w);
-            driver::run_fixed(&mut cx, &mut s, grid, h, x, on)?;
-        }
-        Method::Exact => {
-            exact::check(sys)?;
-            let ipart = iw.take(ineeded);
-            let mut s = exact::Exact::new(&mut cx, n, grid.dt, &mut w, ipart)?;
-            driver::run_fixed(&mut cx, &mut s, grid, grid.dt, x, on)?;
-        }
-    }
-    Ok(cx.stats)
-}
-
-/// Rejects grids and options that no method can honour.
-fn check_arguments(method: Method, grid: &Grid, opts: &Options<'_>) -> Result<(), Error> {
-    let bad = |reason| Err(Error::InvalidArgument { reason });
-    if !(grid.dt > 0.0 && grid.dt.is_finite() && grid.t0.is_finite()) {
-        return bad("the output interval must be positive and finite");
-    }
-    if !grid.time(grid.n).is_finite() {
-        return bad("the end time must be finite");
-    }
-    let positive = |v: Option<f64>| v.is_none_or(|v| v > 0.0 && v.is_finite());
-    if !positive(opts.h) {
-        return bad("the step h must be positive and finite");
-    }
-    if method.is_adaptive() {
-        if !(opts.rtol >= 0.0 && opts.atol >= 0.0 && opts.rtol.is_finite() && opts.atol.is_finite())
-        {
-            return bad("tolerances must be finite and non-negative");
-        }
-        if opts.rtol == 0.0 && opts.atol == 0.0 && opts.atol_per_state.is_none() {
-            return bad("rtol and atol cannot both be zero");
-        }
-        if !opts.h_max.is_none_or(|h| h > 0.0) {
-            return bad("h_max must be positive");
-        }
-        if !positive(opts.h0) {
-            return bad("h0 must be positive and finite");
-        }
-    }
-    Ok(())
 }

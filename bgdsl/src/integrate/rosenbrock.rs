@@ -409,19 +409,34 @@ impl<'w, const S: usize> Rosenbrock<'w, S> {
         }
     }
 
-    /// Evaluates `df/dt` at `(t, x)` by a forward difference (non-autonomous systems only).
+    /// `df/dt` at `(t, x)` (non-autonomous systems only): the system's own
+    /// ([`System::time_derivative`]) when it provides one, else a forward difference whose
+    /// increment is RODAS's `sqrt(eps max(1e-5, |t|))`, shortened so that it stays before the
+    /// next breakpoint ([`Ctx::t_ceil`]): a difference across a jump of a time function
+    /// would be of the order of the jump over the increment, not a derivative.
     fn refresh_time_derivative<Y: System + ?Sized>(
         &mut self,
         cx: &mut Ctx<'_, Y>,
         t: f64,
         x: &[f64],
     ) {
-        let dt = libm::sqrt(f64::EPSILON) * t.abs().max(1e-5);
+        self.ft_current = true;
+        if cx.time_derivative(t, x, self.ft) {
+            return;
+        }
+        let mut dt = libm::sqrt(f64::EPSILON * t.abs().max(1e-5));
+        if t + dt > cx.t_ceil {
+            dt = cx.t_ceil - t;
+        }
+        if !(dt > 0.0) {
+            // The step starts on the breakpoint's left limit: it has no length to speak of.
+            self.ft.fill(0.0);
+            return;
+        }
         cx.f(t + dt, x, self.ft);
         for (ft, f0) in self.ft.iter_mut().zip(self.f0.iter()) {
             *ft = (*ft - f0) / dt;
         }
-        self.ft_current = true;
     }
 }
 

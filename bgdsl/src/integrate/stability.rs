@@ -4,7 +4,6 @@
 //! radius of the constant Jacobian is estimated by power iteration and a step with
 //! `h rho > limit` is refused.
 
-use super::{Error, Method};
 use crate::{Real, System};
 
 /// `f64` workspace the guard needs.
@@ -57,35 +56,27 @@ fn spectral_radius<T: Real>(
     libm::exp(log_sum / counted as f64)
 }
 
-/// Refuses `h` for `method` when the system is linear and `h rho(J)` exceeds the method's
-/// stability interval (with a 2 % margin for the estimate). Any precision: the `f64`
-/// integrators and the steppers of `crate::fixed` share it.
-pub(crate) fn check<T: Real, S: System<T> + ?Sized>(
+/// The spectral radius of the constant Jacobian of a linear system with inputs `u`, by
+/// power iteration; `work` needs [`workspace_len`] entries (a shorter one gives infinity,
+/// which refuses every step: it is checked before). Any precision: the stepper's guard for
+/// `rk4` and `verlet` in `f64` and `f32`.
+pub(crate) fn spectral_radius_of<T: Real, S: System<T> + ?Sized>(
     sys: &S,
-    method: Method,
-    h: f64,
     u: &[T],
     work: &mut [T],
-) -> Result<(), Error> {
-    let Some(limit) = method.stability_limit() else {
-        return Ok(());
-    };
-    if !sys.is_linear() {
-        return Ok(());
-    }
+) -> f64 {
     let (n, nnz) = (sys.n_states(), sys.jacobian_nnz());
-    let (vals, rest) = work.split_at_mut(nnz);
-    let (v, rest) = rest.split_at_mut(n);
-    let w = &mut rest[..n];
+    let Some((vals, rest)) = work.split_at_mut_checked(nnz) else {
+        return f64::INFINITY;
+    };
+    let Some((v, rest)) = rest.split_at_mut_checked(n) else {
+        return f64::INFINITY;
+    };
+    let Some((w, _)) = rest.split_at_mut_checked(n) else {
+        return f64::INFINITY;
+    };
     // The Jacobian of a linear system is the same everywhere: evaluate it at the origin.
     w.fill(T::ZERO);
     sys.jacobian(T::ZERO, w, u, vals);
-    let rho = spectral_radius(sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w);
-    if h * rho > limit * 1.02 {
-        return Err(Error::UnstableStep {
-            h,
-            limit: limit / rho,
-        });
-    }
-    Ok(())
+    spectral_radius(sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w)
 }

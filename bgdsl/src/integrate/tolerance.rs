@@ -9,12 +9,13 @@
 //! `atol_i = max(rtol, 1e-12) * max(m_i, 1e-3 M_kind, 1e-12)`. When the pilot fails, `m_i =
 //! |x0_i|`.
 
-use super::{Grid, Method, Options, integrate};
+use super::{Grid, Method, Options, Workspace, integrate};
 use crate::{StateKind, System};
 
-/// `f64` workspace that [`scaled_atol`] needs for `n` states and `nnz` Jacobian nonzeros.
-pub const fn scaled_atol_workspace_len(n: usize, nnz: usize) -> usize {
-    Method::Rodas4.workspace_len(n, nnz) + n
+/// `f64` workspace that [`scaled_atol`] needs for `n` states, `nnz` Jacobian nonzeros and
+/// `nu` inputs.
+pub const fn scaled_atol_workspace_len(n: usize, nnz: usize, nu: usize) -> usize {
+    Method::Rodas4.workspace_len(n, nnz, nu) + n
 }
 
 /// Index workspace that [`scaled_atol`] needs for `n` states.
@@ -58,12 +59,11 @@ pub fn scaled_atol<S: System + ?Sized>(
     let ok = integrate(
         sys,
         Method::Rodas4,
-        x,
-        u,
         grid,
         &pilot,
-        work,
-        iwork,
+        u,
+        x,
+        Workspace::new(work, iwork),
         |_, xs| {
             for (m, v) in atol.iter_mut().zip(xs) {
                 *m = m.max(v.abs());

@@ -11,11 +11,11 @@
 //!
 //! The System offers only the full derivative, so `g(p+)` is read from the q-rows of
 //! `f(q_n, p+)` and `F(q_{n+1})` from the p-rows of `f(q_{n+1}, p+)`; the latter is kept for
-//! the next step's first kick, so a step costs two evaluations. This is only correct when the
+//! the next step's first kick, so a step costs two evaluations (the step itself is
+//! `crate::fixed::verlet_step`, in any precision). This is only correct when the
 //! q-rows do not depend on q and the p-rows do not depend on p, which [`check`] verifies on
 //! the Jacobian pattern: damping (p depending on p) or a gyrator-like coupling is refused.
 
-use super::driver::{Carve, Ctx, FixedStep};
 use super::{Error, Method};
 use crate::{Real, StateKind, System};
 
@@ -41,39 +41,4 @@ pub(crate) fn check<T: Real, S: System<T> + ?Sized>(sys: &S) -> Result<(), Error
         }
     }
     Ok(())
-}
-
-pub(crate) struct Verlet<'w> {
-    /// `f` at the current point; its p-rows are `F(q_n)` when `cached`.
-    f: &'w mut [f64],
-    cached: bool,
-}
-
-impl<'w> Verlet<'w> {
-    pub const fn workspace_len(n: usize) -> usize {
-        n
-    }
-
-    pub fn new(n: usize, work: &mut Carve<'w, f64>) -> Self {
-        Verlet {
-            f: work.take(n),
-            cached: false,
-        }
-    }
-}
-
-impl<S: System + ?Sized> FixedStep<S> for Verlet<'_> {
-    fn step(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &mut [f64]) -> Result<(), Error> {
-        let sys = cx.sys;
-        crate::fixed::verlet_step(
-            |t, x, dx| cx.f(t, x, dx),
-            |i| sys.state_kind(i),
-            t,
-            h,
-            x,
-            self.f,
-            &mut self.cached,
-        );
-        Ok(())
-    }
 }

@@ -1,0 +1,1363 @@
+//! The resumable stepper, [`Integrator`], and the whole-horizon loop over it, [`integrate`].
+//!
+//! A method only knows how to take one step (`driver.rs`); the stepper owns everything
+//! between steps, so that one code serves a whole-horizon run and a controller that calls it
+//! sample by sample with new inputs:
+//!
+//! * the state, the inputs and the time reached, in caller-provided storage ([`Workspace`]);
+//! * the step size controller, the Jacobian and the factorization, kept from call to call;
+//! * breakpoints ([`System::breakpoints`] and [`Options::breakpoints`]): every method ends a
+//!   step exactly on each and restarts there (a new first step for adaptive methods, a split
+//!   step for fixed-step ones), and no stage of a step that ends on a breakpoint looks past
+//!   it: `f` is evaluated at the breakpoint's left limit there, as a time function has
+//!   already switched at the breakpoint itself;
+//! * output: adaptive methods may step past a requested time and interpolate back with their
+//!   dense output; fixed-step methods always land on it.
+//!
+//! Time is `f64` whatever the scene's precision `T`: a step's times are computed in `f64` and
+//! rounded once when `f` is called, so sample times stay exact products in long runs.
+//!
+//! The adaptive and implicit methods run in `f64` only; with `T = f32` the stepper offers
+//! `rk4`, `verlet` and `exact` (the scene's compile-time step map), and the others are
+//! [`Error::NotApplicable`]. Those three are also written without panic paths on valid
+//! input: the `f32` firmware loop links with an undefined panic handler (`probe/`).
+
+use core::marker::PhantomData;
+
+use super::driver::{self, Adaptive, Carve, Ctx, FixedStep};
+use super::{
+    Error, Grid, Method, Options, Stats, esdirk, exact, explicit, implicit, radau, rosenbrock,
+    stability, verlet,
+};
+use crate::{ExactMap, Real, StateKind, System};
+
+/// Caller-provided storage for an [`Integrator`]: `real` holds the state, the inputs and the
+/// method's vectors and matrices ([`Method::workspace_len`] entries), `index` the pivots of
+/// its LU factorizations ([`Method::index_workspace_len`]). Longer slices are fine.
+///
+/// Any storage works: a local or `static` [`Storage`] array of a size known at compile time
+/// (generated scenes know `N`, `NU` and `JAC_NNZ` as constants), or, with the `alloc` feature,
+/// a [`WorkspaceBuf`].
+///
+/// # Example
+///
+/// ```
+/// use bgdsl::integrate::{Method, Workspace};
+///
+/// let mut real = [0.0; Method::Rk4.workspace_len(2, 3, 0)];
+/// let ws = Workspace::new(&mut real, &mut []);
+/// assert_eq!(ws.real.len(), 14);
+/// ```
+#[derive(Debug)]
+pub struct Workspace<'w, T = f64> {
+    /// The floating-point part.
+    pub real: &'w mut [T],
+    /// The index part (LU pivots).
+    pub index: &'w mut [usize],
+}
+
+impl<'w, T> Workspace<'w, T> {
+    /// A workspace on the two slices.
+    pub fn new(real: &'w mut [T], index: &'w mut [usize]) -> Self {
+        Workspace { real, index }
+    }
+}
+
+/// Storage of a size fixed at compile time: `R` floating-point and `I` index entries, with a
+/// `const` constructor, so that it can live on the stack, in a `static` cell or in a struct
+/// of the firmware.
+///
+/// # Example
+///
+/// ```
+/// use bgdsl::integrate::{Method, Storage};
+///
+/// // A 2-state scene with 3 Jacobian nonzeros and one input, stepped with rodas4.
+/// const R: usize = Method::Rodas4.workspace_len(2, 3, 1);
+/// const I: usize = Method::Rodas4.index_workspace_len(2);
+/// let mut storage: Storage<f64, R, I> = Storage::new();
+/// let ws = storage.workspace();
+/// assert_eq!((ws.real.len(), ws.index.len()), (R, I));
+/// ```
+#[derive(Clone, Debug)]
+pub struct Storage<T, const R: usize, const I: usize> {
+    real: [T; R],
+    index: [usize; I],
+}
+
+impl<T: Real, const R: usize, const I: usize> Storage<T, R, I> {
+    /// Zeroed storage.
+    pub const fn new() -> Self {
+        Storage {
+            real: [T::ZERO; R],
+            index: [0; I],
+        }
+    }
+
+    /// The storage as a [`Workspace`].
+    pub fn workspace(&mut self) -> Workspace<'_, T> {
+        Workspace {
+            real: &mut self.real,
+            index: &mut self.index,
+        }
+    }
+}
+
+impl<T: Real, const R: usize, const I: usize> Default for Storage<T, R, I> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Heap storage sized for a method and a system (feature `alloc`).
+///
+/// # Example
+///
+/// ```
+/// # #[cfg(feature = "alloc")] {
+/// use bgdsl::integrate::{Method, WorkspaceBuf};
+///
+/// let mut buf = WorkspaceBuf::<f64>::new(Method::Rodas5, 56, 286, 0);
+/// assert_eq!(buf.workspace().real.len(), Method::Rodas5.workspace_len(56, 286, 0));
+/// # }
+/// ```
+#[cfg(feature = "alloc")]
+#[derive(Clone, Debug)]
+pub struct WorkspaceBuf<T = f64> {
+    real: alloc::vec::Vec<T>,
+    index: alloc::vec::Vec<usize>,
+}
+
+#[cfg(feature = "alloc")]
+impl<T: Real> WorkspaceBuf<T> {
+    /// Storage for `method` on `n` states, `nnz` Jacobian nonzeros and `nu` inputs.
+    pub fn new(method: Method, n: usize, nnz: usize, nu: usize) -> Self {
+        WorkspaceBuf {
+            real: alloc::vec![T::ZERO; method.workspace_len(n, nnz, nu)],
+            index: alloc::vec![0; method.index_workspace_len(n)],
+        }
+    }
+
+    /// Storage for `method` on `sys`.
+    pub fn for_system<S: System<T> + ?Sized>(method: Method, sys: &S) -> Self {
+        Self::new(method, sys.n_states(), sys.jacobian_nnz(), sys.n_inputs())
+    }
+
+    /// The storage as a [`Workspace`].
+    pub fn workspace(&mut self) -> Workspace<'_, T> {
+        Workspace {
+            real: &mut self.real,
+            index: &mut self.index,
+        }
+    }
+}
+
+/// The `T` entries the stepper keeps for itself: the inputs `u`, the state `x` at the time
+/// reached, and the last output (the state a change of inputs restarts from).
+pub(crate) const fn own_len(n: usize, nu: usize) -> usize {
+    nu + 2 * n
+}
+
+/// The `T` entries of the three methods that run in any precision.
+pub(crate) const fn generic_len(method: Method, n: usize, nnz: usize) -> usize {
+    let guard = stability::workspace_len(n, nnz);
+    match method {
+        Method::Rk4 => max(5 * n, guard),
+        Method::Verlet => max(n, guard),
+        // gamma (with the inputs folded in) and a product.
+        _ => 2 * n,
+    }
+}
+
+const fn max(a: usize, b: usize) -> usize {
+    if a > b { a } else { b }
+}
+
+/// The method's engine in any precision (its vectors are carved from the stepper's own
+/// storage at every step, so that their lengths are the scene's constants) or in `f64`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Rk4,
+    Verlet,
+    /// `exact` on the scene's compile-time step map.
+    ExactMap,
+    /// Any method on the `f64` engines of `driver.rs`.
+    Wide,
+}
+
+/// The `f64` engines.
+enum WideEngine<'w> {
+    Dopri5(explicit::Dopri5<'w>),
+    Radau5(radau::Radau5<'w>),
+    Rodas4(rosenbrock::Rosenbrock<'w, 6>),
+    Rodas5(rosenbrock::Rosenbrock<'w, 8>),
+    Esdirk(esdirk::Esdirk<'w>),
+    Implicit(implicit::Implicit<'w>),
+    Exact(exact::Exact<'w>),
+}
+
+impl WideEngine<'_> {
+    fn adaptive<Y: System + ?Sized>(&mut self) -> Option<&mut dyn Adaptive<Y>> {
+        Some(match self {
+            WideEngine::Dopri5(e) => e,
+            WideEngine::Radau5(e) => e,
+            WideEngine::Rodas4(e) => e,
+            WideEngine::Rodas5(e) => e,
+            WideEngine::Esdirk(e) => e,
+            WideEngine::Implicit(_) | WideEngine::Exact(_) => return None,
+        })
+    }
+}
+
+/// A system of any precision seen as `System<f64>`, for the `f64` engines. Only ever built
+/// with `T = f64`, where every conversion below is the identity; with another `T` the slices
+/// do not convert and `f` reads NaN (unreachable: the stepper refuses the `f64` engines
+/// first).
+struct Wide<'s, S: ?Sized, T> {
+    sys: &'s S,
+    _t: PhantomData<T>,
+}
+
+impl<'s, S: System<T> + ?Sized, T: Real> Wide<'s, S, T> {
+    fn new(sys: &'s S) -> Self {
+        Wide {
+            sys,
+            _t: PhantomData,
+        }
+    }
+}
+
+impl<S: System<T> + ?Sized, T: Real> System<f64> for Wide<'_, S, T> {
+    fn n_states(&self) -> usize {
+        self.sys.n_states()
+    }
+    fn n_inputs(&self) -> usize {
+        self.sys.n_inputs()
+    }
+    fn n_outputs(&self) -> usize {
+        self.sys.n_outputs()
+    }
+    fn state_name(&self, i: usize) -> &str {
+        self.sys.state_name(i)
+    }
+    fn state_kind(&self, i: usize) -> StateKind {
+        self.sys.state_kind(i)
+    }
+    fn output_name(&self, i: usize) -> &str {
+        self.sys.output_name(i)
+    }
+    fn initial_state(&self, x0: &mut [f64]) {
+        match T::from_f64_slice_mut(x0) {
+            Some(x0) => self.sys.initial_state(x0),
+            None => x0.fill(f64::NAN),
+        }
+    }
+    fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u)) {
+            if let Some(d) = T::from_f64_slice_mut(dx) {
+                self.sys.derivative(T::from_f64(t), x, u, d);
+                return;
+            }
+        }
+        dx.fill(f64::NAN);
+    }
+    fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u)) {
+            if let Some(y1) = T::from_f64_slice_mut(y) {
+                self.sys.outputs(T::from_f64(t), x, u, y1);
+                return;
+            }
+        }
+        y.fill(f64::NAN);
+    }
+    fn energy(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+        match (T::from_f64_slice(x), T::from_f64_slice(u)) {
+            (Some(x), Some(u)) => self.sys.energy(T::from_f64(t), x, u).to_f64(),
+            _ => f64::NAN,
+        }
+    }
+    fn jacobian_rows(&self) -> &[usize] {
+        self.sys.jacobian_rows()
+    }
+    fn jacobian_cols(&self) -> &[usize] {
+        self.sys.jacobian_cols()
+    }
+    fn jacobian_nnz(&self) -> usize {
+        self.sys.jacobian_nnz()
+    }
+    fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
+        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u)) {
+            if let Some(v) = T::from_f64_slice_mut(values) {
+                self.sys.jacobian(T::from_f64(t), x, u, v);
+                return;
+            }
+        }
+        values.fill(f64::NAN);
+    }
+    fn is_linear(&self) -> bool {
+        self.sys.is_linear()
+    }
+    fn is_autonomous(&self) -> bool {
+        self.sys.is_autonomous()
+    }
+    fn breakpoints(&self) -> &[f64] {
+        self.sys.breakpoints()
+    }
+    fn time_derivative(&self, t: f64, x: &[f64], u: &[f64], dfdt: &mut [f64]) -> bool {
+        match (
+            T::from_f64_slice(x),
+            T::from_f64_slice(u),
+            T::from_f64_slice_mut(dfdt),
+        ) {
+            (Some(x), Some(u), Some(d)) => self.sys.time_derivative(T::from_f64(t), x, u, d),
+            _ => false,
+        }
+    }
+    fn spectral_radius_bound(&self) -> Option<f64> {
+        self.sys.spectral_radius_bound()
+    }
+    fn exact_map(&self) -> Option<ExactMap<'_, f64>> {
+        let map = self.sys.exact_map()?;
+        Some(ExactMap {
+            h: map.h.to_f64(),
+            phi: T::as_f64_slice(map.phi)?,
+            gamma: T::as_f64_slice(map.gamma)?,
+            gamma_u: T::as_f64_slice(map.gamma_u)?,
+        })
+    }
+}
+
+/// The `f64` engine and, for adaptive methods, two vectors for the initial step estimate.
+struct WideParts<'w> {
+    engine: WideEngine<'w>,
+    scratch: &'w mut [f64],
+}
+
+/// The state of the step size controller of adaptive methods.
+#[derive(Clone, Copy, Debug)]
+struct Control {
+    /// The next step to try.
+    h: f64,
+    /// The previous accepted error (PI controller).
+    err_old: f64,
+    last_rejected: bool,
+    nonfinite_trials: usize,
+    /// `start` and a new first step are due (at the start, a breakpoint, a change of inputs).
+    restart: bool,
+    /// An accepted step from `t_prev` to `t` whose end point the engine still holds (not yet
+    /// committed), so that dense output can serve any time inside it.
+    pending: bool,
+    t_prev: f64,
+    h_step: f64,
+}
+
+/// A resumable integration of a [`System`]: set the inputs, advance to a time, read the
+/// state; repeat. It keeps the step size, the Jacobian and its factorization from call to
+/// call, and restarts its step control only where the problem changes: at a breakpoint, when
+/// the inputs change ([`Integrator::set_inputs`]), or when asked ([`Integrator::restart`]).
+///
+/// It starts at `t = 0` from [`System::initial_state`] with zero inputs;
+/// [`Integrator::set_state`] sets another start.
+///
+/// # Example
+///
+/// A first-order lag `x' = u - x` driven by a proportional controller every 10 ms:
+///
+/// ```
+/// use bgdsl::integrate::{Integrator, Method, Options, Storage};
+/// # use bgdsl::{StateKind, System};
+/// # struct Lag;
+/// # impl System for Lag {
+/// #     fn n_states(&self) -> usize { 1 }
+/// #     fn n_inputs(&self) -> usize { 1 }
+/// #     fn n_outputs(&self) -> usize { 0 }
+/// #     fn state_name(&self, _i: usize) -> &str { "x" }
+/// #     fn state_kind(&self, _i: usize) -> StateKind { StateKind::Displacement }
+/// #     fn output_name(&self, _i: usize) -> &str { "" }
+/// #     fn initial_state(&self, x0: &mut [f64]) { x0[0] = 0.0; }
+/// #     fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) { dx[0] = u[0] - x[0]; }
+/// #     fn outputs(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64]) {}
+/// #     fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 { 0.0 }
+/// #     fn jacobian_rows(&self) -> &[usize] { &[0] }
+/// #     fn jacobian_cols(&self) -> &[usize] { &[0] }
+/// #     fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], v: &mut [f64]) { v[0] = -1.0; }
+/// #     fn is_linear(&self) -> bool { true }
+/// #     fn is_autonomous(&self) -> bool { true }
+/// # }
+/// let mut storage: Storage<f64, { Method::Rodas4.workspace_len(1, 1, 1) }, 8> = Storage::new();
+/// let opts = Options { rtol: 1e-8, atol: 1e-10, ..Options::DEFAULT };
+/// let mut sim = Integrator::new(&Lag, Method::Rodas4, &opts, storage.workspace()).unwrap();
+/// let mut x = [0.0];
+/// for k in 1..=500 {
+///     let u = 4.0 * (1.0 - x[0]); // hold x at 1 (with the offset of a P controller)
+///     sim.set_inputs(&[u]).unwrap();
+///     sim.advance_to(k as f64 * 0.01, &mut x).unwrap();
+/// }
+/// assert!((x[0] - 0.8).abs() < 1e-6, "{}", x[0]); // 4 (1 - x) = x
+/// ```
+pub struct Integrator<'a, S: System<T> + ?Sized, T: Real = f64> {
+    sys: &'a S,
+    method: Method,
+    opts: Options<'a>,
+    kind: Kind,
+    /// `u | x | last output | the generic engine's vectors`.
+    own: &'a mut [T],
+    wide: Option<WideParts<'a>>,
+    n: usize,
+    nu: usize,
+    /// The time the state `x` is at (for adaptive methods with a pending step: the end of
+    /// that step, while `x` still holds its start).
+    t: f64,
+    /// The time of the last output (`advance_to`, `step`, `set_state`).
+    t_out: f64,
+    stop: Option<f64>,
+    stats: Stats,
+    /// Steps attempted since the last public call (for [`Options::max_steps`]).
+    steps: usize,
+    /// The spectral radius of a linear system, for the stability guard of `rk4`, `verlet`.
+    rho: Option<f64>,
+    /// The step of `exact`.
+    h_exact: f64,
+    verlet_cached: bool,
+    ctl: Control,
+}
+
+/// The next breakpoint strictly after `t`, of the system's and the caller's.
+fn next_breakpoint(sys_bp: &[f64], user_bp: &[f64], t: f64) -> Option<f64> {
+    let after = |l: &[f64]| {
+        let i = l.partition_point(|&b| !(b > t));
+        l.get(i).copied()
+    };
+    match (after(sys_bp), after(user_bp)) {
+        (Some(a), Some(b)) => Some(if a < b { a } else { b }),
+        (a, b) => a.or(b),
+    }
+}
+
+/// `u | x | last output | rest` of the stepper's own storage; `None` only when the storage
+/// is shorter than checked at construction (it is not).
+#[allow(clippy::type_complexity)]
+#[inline]
+fn split_own<T>(
+    own: &mut [T],
+    n: usize,
+    nu: usize,
+) -> Option<(&mut [T], &mut [T], &mut [T], &mut [T])> {
+    let (u, rest) = own.split_at_mut_checked(nu)?;
+    let (x, rest) = rest.split_at_mut_checked(n)?;
+    let (xo, rest) = rest.split_at_mut_checked(n)?;
+    Some((u, x, xo, rest))
+}
+
+/// `dst = src`, without the panic path of `copy_from_slice` (the lengths are equal).
+#[inline]
+fn copy<T: Copy>(dst: &mut [T], src: &[T]) {
+    for (d, s) in dst.iter_mut().zip(src) {
+        *d = *s;
+    }
+}
+
+const BROKEN: Error = Error::InvalidArgument {
+    reason: "the integrator's storage is inconsistent",
+};
+
+/// Rejects options that no method can honour.
+fn check_options(method: Method, opts: &Options<'_>, n: usize) -> Result<(), Error> {
+    let bad = |reason| Err(Error::InvalidArgument { reason });
+    let positive = |v: Option<f64>| v.is_none_or(|v| v > 0.0 && v.is_finite());
+    if !positive(opts.h) {
+        return bad("the step h must be positive and finite");
+    }
+    if !opts.h_max.is_none_or(|h| h > 0.0) {
+        return bad("h_max must be positive");
+    }
+    if opts.atol_per_state.is_some_and(|a| a.len() != n) {
+        return bad("atol_per_state must have n_states entries");
+    }
+    if !opts
+        .breakpoints
+        .windows(2)
+        .all(|w| w[0] < w[1] && w[1].is_finite())
+        || opts.breakpoints.first().is_some_and(|b| !b.is_finite())
+    {
+        return bad("breakpoints must be finite and strictly increasing");
+    }
+    if method.is_adaptive() {
+        if !(opts.rtol >= 0.0 && opts.atol >= 0.0 && opts.rtol.is_finite() && opts.atol.is_finite())
+        {
+            return bad("tolerances must be finite and non-negative");
+        }
+        if opts.rtol == 0.0 && opts.atol == 0.0 && opts.atol_per_state.is_none() {
+            return bad("rtol and atol cannot both be zero");
+        }
+        if !positive(opts.h0) {
+            return bad("h0 must be positive and finite");
+        }
+    }
+    Ok(())
+}
+
+impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
+    /// An integrator of `sys` with `method` on the storage `work`, at `t = 0` from the
+    /// scene's initial state, with zero inputs.
+    ///
+    /// `opts.h` is the step of fixed-step methods (`None`: each call of
+    /// [`advance_to`](Integrator::advance_to) takes one step, split at breakpoints) and of
+    /// `exact` (`None`: the step of the scene's compile-time map). `opts.h_max` bounds the
+    /// step of every method (`exact` refuses a map step beyond it).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::WorkspaceTooSmall`] / [`Error::IndexWorkspaceTooSmall`] for short storage,
+    /// [`Error::InvalidArgument`] for options out of range, [`Error::NotApplicable`] when
+    /// the method cannot run the system (`verlet` on a damped scene, `exact` on a nonlinear
+    /// one, an implicit or adaptive method in `f32`), [`Error::UnstableStep`] for an explicit
+    /// fixed step beyond the stability limit of a linear system.
+    pub fn new(
+        sys: &'a S,
+        method: Method,
+        opts: &Options<'a>,
+        work: Workspace<'a, T>,
+    ) -> Result<Self, Error> {
+        let (n, nu, nnz) = (sys.n_states(), sys.n_inputs(), sys.jacobian_nnz());
+        check_options(method, opts, n)?;
+        let map = if method == Method::Exact {
+            sys.exact_map()
+        } else {
+            None
+        };
+        let map_h = map
+            .filter(|m| m.phi.len() == n * n && m.gamma.len() == n && m.gamma_u.len() == n * nu)
+            .map(|m| m.h.to_f64());
+        let mut h_exact = 0.0;
+        let kind = match method {
+            Method::Rk4 => Kind::Rk4,
+            Method::Verlet => Kind::Verlet,
+            Method::Exact => {
+                if !(sys.is_linear() && sys.is_autonomous()) {
+                    return Err(Error::NotApplicable {
+                        method,
+                        reason: if sys.is_linear() {
+                            "the system is not autonomous"
+                        } else {
+                            "the system is not linear"
+                        },
+                    });
+                }
+                // A map for this very step saves the matrix exponential; `f32` has no other.
+                let tol = if T::EPSILON.to_f64() > 1e-10 {
+                    64.0 * T::EPSILON.to_f64()
+                } else {
+                    1e-12
+                };
+                match (opts.h, map_h) {
+                    (None, Some(mh)) => {
+                        h_exact = mh;
+                        Kind::ExactMap
+                    }
+                    (Some(h), Some(mh)) if (h - mh).abs() <= tol * h => {
+                        h_exact = mh;
+                        Kind::ExactMap
+                    }
+                    (Some(h), _) => {
+                        h_exact = h;
+                        Kind::Wide
+                    }
+                    (None, None) => {
+                        return Err(Error::InvalidArgument {
+                            reason: "exact needs a step: Options::h, or a scene with a \
+                                     compile-time step map (`sample`)",
+                        });
+                    }
+                }
+            }
+            _ => Kind::Wide,
+        };
+        if kind == Kind::Wide && T::from_f64_slice(&[]).is_none() {
+            return Err(Error::NotApplicable {
+                method,
+                reason: if method == Method::Exact {
+                    "in f32, exact steps by the scene's compile-time map: the step (the \
+                     output interval) must equal its `sample`"
+                } else {
+                    "runs in f64 only: integrate the scene through its System<f64> \
+                     implementation, or generate it in f64"
+                },
+            });
+        }
+        if method == Method::Exact && opts.h_max.is_some_and(|hm| h_exact > hm) {
+            return Err(Error::InvalidArgument {
+                reason: "exact steps by its map's step, which exceeds h_max",
+            });
+        }
+        if method == Method::Verlet {
+            verlet::check(sys)?;
+        }
+        let own_needed = own_len(n, nu)
+            + match kind {
+                Kind::Wide => 0,
+                _ => generic_len(method, n, nnz),
+            };
+        let (needed, ineeded) = match kind {
+            Kind::Wide => (
+                own_needed + method.engine_len(n, nnz),
+                method.index_workspace_len(n),
+            ),
+            _ => (own_needed, 0),
+        };
+        let Workspace { real, index } = work;
+        if real.len() < needed {
+            return Err(Error::WorkspaceTooSmall {
+                needed,
+                got: real.len(),
+            });
+        }
+        if index.len() < ineeded {
+            return Err(Error::IndexWorkspaceTooSmall {
+                needed: ineeded,
+                got: index.len(),
+            });
+        }
+        let (own, rest) = real.split_at_mut(own_needed);
+        let mut it = Integrator {
+            sys,
+            method,
+            opts: *opts,
+            kind,
+            own,
+            wide: None,
+            n,
+            nu,
+            t: 0.0,
+            t_out: 0.0,
+            stop: None,
+            stats: Stats::default(),
+            steps: 0,
+            rho: None,
+            h_exact,
+            verlet_cached: false,
+            ctl: Control {
+                h: 0.0,
+                err_old: 1e-4,
+                last_rejected: false,
+                nonfinite_trials: 0,
+                restart: true,
+                pending: false,
+                t_prev: 0.0,
+                h_step: 0.0,
+            },
+        };
+        let (u, x, xo, scratch) = split_own(it.own, n, nu).ok_or(BROKEN)?;
+        u.fill(T::ZERO);
+        sys.initial_state(x);
+        copy(xo, x);
+        if method.stability_limit().is_some() && kind != Kind::Wide && sys.is_linear() {
+            it.rho = Some(stability::spectral_radius_of(sys, u, scratch));
+        }
+        if kind == Kind::Wide {
+            let rest = T::as_f64_slice_mut(rest).ok_or(BROKEN)?;
+            it.wide = Some(it.build_wide(rest, index)?);
+        } else if kind == Kind::ExactMap {
+            it.fold_inputs();
+        }
+        Ok(it)
+    }
+
+    /// Builds the `f64` engine on `rest` and `index`.
+    fn build_wide(&mut self, rest: &'a mut [f64], index: &'a mut [usize]) -> Result<WideParts<'a>, Error> {
+        let (n, method) = (self.n, self.method);
+        let wsys = Wide::new(self.sys);
+        let mut w = Carve::new(rest);
+        let mut iw = Carve::new(index);
+        let scratch = w.take(if method.is_adaptive() { 2 * n } else { 0 });
+        let engine = match method {
+            Method::Dopri5 => WideEngine::Dopri5(explicit::Dopri5::new(n, &mut w)),
+            Method::Radau5 => WideEngine::Radau5(radau::Radau5::new(&wsys, n, &mut w, &mut iw)),
+            Method::Rodas4 => WideEngine::Rodas4(rosenbrock::Rosenbrock::new(
+                &rosenbrock::RODAS4,
+                &wsys,
+                n,
+                &mut w,
+                &mut iw,
+            )),
+            Method::Rodas5 => WideEngine::Rodas5(rosenbrock::Rosenbrock::new(
+                &rosenbrock::RODAS5,
+                &wsys,
+                n,
+                &mut w,
+                &mut iw,
+            )),
+            Method::Trbdf2 | Method::Esdirk34 => {
+                let tab = if method == Method::Trbdf2 {
+                    &esdirk::TRBDF2
+                } else {
+                    &esdirk::ESDIRK34
+                };
+                WideEngine::Esdirk(esdirk::Esdirk::new(tab, &wsys, n, &mut w, &mut iw))
+            }
+            Method::Trapezoid | Method::Midpoint => {
+                let rule = if method == Method::Trapezoid {
+                    implicit::Rule::Trapezoid
+                } else {
+                    implicit::Rule::Midpoint
+                };
+                WideEngine::Implicit(implicit::Implicit::new(rule, &wsys, n, &mut w, &mut iw))
+            }
+            Method::Exact => {
+                let (u, _, _, _) = split_own(self.own, n, self.nu).ok_or(BROKEN)?;
+                let u = T::as_f64_slice(u).ok_or(BROKEN)?;
+                let mut cx = Ctx::new(&wsys, u, &self.opts);
+                let e = exact::Exact::new(
+                    &mut cx,
+                    n,
+                    self.h_exact,
+                    &mut w,
+                    iw.take(exact::Exact::index_workspace_len(n)),
+                );
+                self.stats.jac_evals += cx.stats.jac_evals;
+                self.stats.f_evals += cx.stats.f_evals;
+                self.stats.lu_decomps += cx.stats.lu_decomps;
+                WideEngine::Exact(e?)
+            }
+            Method::Rk4 | Method::Verlet => return Err(BROKEN),
+        };
+        Ok(WideParts { engine, scratch })
+    }
+
+    /// `gamma + Gamma_u u` of the compile-time map, into the generic engine's first vector.
+    fn fold_inputs(&mut self) {
+        let (n, nu) = (self.n, self.nu);
+        let Some(map) = self.sys.exact_map() else {
+            return;
+        };
+        let Some((u, _, _, rest)) = split_own(self.own, n, nu) else {
+            return;
+        };
+        let Some((gamma, _)) = rest.split_at_mut_checked(n) else {
+            return;
+        };
+        copy(gamma, map.gamma);
+        if nu > 0 {
+            for (g, row) in gamma.iter_mut().zip(map.gamma_u.chunks_exact(nu)) {
+                for (gu, uk) in row.iter().zip(u.iter()) {
+                    *g += *gu * *uk;
+                }
+            }
+        }
+    }
+
+    /// The method.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// The work done so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// The time the integration has reached: the last output time, or (adaptive methods)
+    /// the end of the last step, which may lie past it.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The inputs in use.
+    pub fn inputs(&self) -> &[T] {
+        self.own.get(..self.nu).unwrap_or(&[])
+    }
+
+    /// Sets the time and the state, and restarts the step control there.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidArgument`] when `x` does not have `n_states` entries or `t` is not
+    /// finite, [`Error::NonFinite`] when `x` is not finite.
+    pub fn set_state(&mut self, t: f64, x: &[T]) -> Result<(), Error> {
+        if x.len() != self.n || !t.is_finite() {
+            return Err(Error::InvalidArgument {
+                reason: "set_state: x must have n_states entries and t be finite",
+            });
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite { t });
+        }
+        let (_, xs, xo, _) = split_own(self.own, self.n, self.nu).ok_or(BROKEN)?;
+        copy(xs, x);
+        copy(xo, x);
+        self.t = t;
+        self.t_out = t;
+        self.ctl.pending = false;
+        self.restart();
+        Ok(())
+    }
+
+    /// Sets the inputs (held constant until the next call). When they differ from those in
+    /// use, the step control restarts at the last output time: an adaptive method that had
+    /// stepped past it goes back to the state it returned there.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidArgument`] when `u` does not have `n_inputs` entries.
+    pub fn set_inputs(&mut self, u: &[T]) -> Result<(), Error> {
+        if u.len() != self.nu {
+            return Err(Error::InvalidArgument {
+                reason: "set_inputs: u must have n_inputs entries",
+            });
+        }
+        let (us, xs, xo, _) = split_own(self.own, self.n, self.nu).ok_or(BROKEN)?;
+        if us.iter().zip(u).all(|(a, b)| a == b) {
+            return Ok(());
+        }
+        copy(us, u);
+        if self.ctl.pending && self.t > self.t_out {
+            // The pending step used the old inputs past the last output: start again there.
+            copy(xs, xo);
+            self.t = self.t_out;
+            self.ctl.pending = false;
+        }
+        self.restart();
+        if self.kind == Kind::ExactMap {
+            self.fold_inputs();
+        }
+        if let Some(WideParts {
+            engine: WideEngine::Exact(e),
+            ..
+        }) = &mut self.wide
+        {
+            let (u, _, _, _) = split_own(self.own, self.n, self.nu).ok_or(BROKEN)?;
+            let u = T::as_f64_slice(u).ok_or(BROKEN)?;
+            let wsys = Wide::new(self.sys);
+            let mut cx = Ctx::new(&wsys, u, &self.opts);
+            cx.stats = self.stats;
+            let r = e.refresh(&mut cx);
+            self.stats = cx.stats;
+            r?;
+        }
+        Ok(())
+    }
+
+    /// Restarts the step control at the time reached: adaptive methods take a new first step
+    /// (the state is kept); `verlet` re-evaluates `f`.
+    pub fn restart(&mut self) {
+        self.ctl.restart = true;
+        self.verlet_cached = false;
+    }
+
+    /// Makes the integration end a step exactly at `t` (once, without a restart), so that
+    /// an adaptive method does not step past it: the end of a horizon, or the next sample of
+    /// a controller whose inputs will change there. `None` clears it.
+    pub fn set_stop_time(&mut self, t: Option<f64>) {
+        self.stop = t.filter(|t| t.is_finite());
+    }
+
+    /// Advances to `t` and writes the state there into `x`. Adaptive methods may step past
+    /// `t` (never past a breakpoint or the stop time) and interpolate; fixed-step methods
+    /// land on it, splitting their steps at breakpoints.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidArgument`] when `x` has the wrong length or `t` lies before the last
+    /// output, and any failure of the method ([`Error::StepSizeTooSmall`],
+    /// [`Error::NonFinite`], [`Error::MaxSteps`], ...). After an error the integrator stays
+    /// at the last step it completed.
+    pub fn advance_to(&mut self, t: f64, x: &mut [T]) -> Result<(), Error> {
+        self.steps = 0;
+        self.advance(t, x)
+    }
+
+    /// [`advance_to`](Integrator::advance_to) without resetting the step budget.
+    fn advance(&mut self, t: f64, x: &mut [T]) -> Result<(), Error> {
+        if x.len() != self.n || !t.is_finite() {
+            return Err(Error::InvalidArgument {
+                reason: "advance_to: x must have n_states entries and t be finite",
+            });
+        }
+        let earliest = if self.ctl.pending {
+            self.ctl.t_prev
+        } else {
+            self.t
+        };
+        if t < earliest.min(self.t_out) || t < self.t_out {
+            return Err(Error::InvalidArgument {
+                reason: "advance_to: t lies before the last output",
+            });
+        }
+        if self.method.is_adaptive() {
+            while self.t < t {
+                self.adaptive_step()?;
+            }
+        } else {
+            self.advance_fixed(t)?;
+        }
+        self.output(t, x)?;
+        self.t_out = t;
+        let (_, _, xo, _) = split_own(self.own, self.n, self.nu).ok_or(BROKEN)?;
+        copy(xo, x);
+        Ok(())
+    }
+
+    /// Takes one step (adaptive methods: one accepted step; fixed-step ones: a step of
+    /// `Options::h`, shortened at a breakpoint or the stop time), writes the new state into
+    /// `x` and returns the new time.
+    ///
+    /// # Errors
+    ///
+    /// As [`advance_to`](Integrator::advance_to); [`Error::InvalidArgument`] for a fixed-step
+    /// method without `Options::h`.
+    pub fn step(&mut self, x: &mut [T]) -> Result<f64, Error> {
+        self.steps = 0;
+        if self.method.is_adaptive() {
+            if x.len() != self.n {
+                return Err(Error::InvalidArgument {
+                    reason: "step: x must have n_states entries",
+                });
+            }
+            self.adaptive_step()?;
+            let t = self.t;
+            self.advance(t, x)?;
+        } else {
+            let h = match self.kind {
+                Kind::ExactMap => self.h_exact,
+                _ if self.method == Method::Exact => self.h_exact,
+                _ => self.opts.h.ok_or(Error::InvalidArgument {
+                    reason: "step: a fixed-step method needs Options::h (or use advance_to)",
+                })?,
+            };
+            let h = h.min(self.opts.h_max.unwrap_or(f64::INFINITY));
+            let mut target = self.t + h;
+            if let Some(b) = next_breakpoint(self.sys.breakpoints(), self.opts.breakpoints, self.t)
+            {
+                target = target.min(b);
+            }
+            if let Some(s) = self.stop.filter(|&s| s > self.t) {
+                target = target.min(s);
+            }
+            self.advance(target, x)?;
+        }
+        Ok(self.t)
+    }
+
+    /// Writes the solution at `t` into `x` from the dense output of the last accepted step
+    /// of an adaptive method, without stepping (`t` in that step, `[t_prev, t_reached]`).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NotApplicable`] for fixed-step methods (they have no dense output),
+    /// [`Error::InvalidArgument`] for `t` outside the last step or a wrong-length `x`.
+    pub fn interpolate(&mut self, t: f64, x: &mut [T]) -> Result<(), Error> {
+        if !self.method.is_adaptive() {
+            return Err(Error::NotApplicable {
+                method: self.method,
+                reason: "a fixed-step method has no dense output",
+            });
+        }
+        let inside = t == self.t || (self.ctl.pending && t >= self.ctl.t_prev && t <= self.t);
+        if x.len() != self.n || !inside {
+            return Err(Error::InvalidArgument {
+                reason: "interpolate: t must lie in the last step, x have n_states entries",
+            });
+        }
+        self.output(t, x)
+    }
+
+    /// Integrates over `grid` from the state and time reached (which should be `grid.t0`),
+    /// calling `on_sample(t, x)` at every grid time, the first (the current state) included;
+    /// leaves the final state in `x`. The whole-horizon form: the step budget
+    /// (`Options::max_steps`) holds for the run, and every step ends on the grid's end.
+    ///
+    /// # Errors
+    ///
+    /// As [`advance_to`](Integrator::advance_to); the samples already delivered stay valid.
+    pub fn run<F: FnMut(f64, &[T])>(
+        &mut self,
+        grid: &Grid,
+        x: &mut [T],
+        mut on_sample: F,
+    ) -> Result<Stats, Error> {
+        self.steps = 0;
+        self.set_stop_time(Some(grid.time(grid.n)));
+        self.advance(grid.t0, x)?;
+        on_sample(grid.t0, x);
+        for k in 1..=grid.n {
+            let t = grid.time(k);
+            self.advance(t, x)?;
+            on_sample(t, x);
+        }
+        Ok(self.stats)
+    }
+
+    /// The solution at `t` (reached: `t` at or before the time reached) into `x`.
+    fn output(&mut self, t: f64, x: &mut [T]) -> Result<(), Error> {
+        let (n, nu) = (self.n, self.nu);
+        let (_, xs, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+        if !self.ctl.pending {
+            copy(x, xs);
+            return Ok(());
+        }
+        // An adaptive method's accepted step from (t_prev, xs) to self.t.
+        let wide = self.wide.as_mut().ok_or(BROKEN)?;
+        let eng = wide.engine.adaptive::<Wide<'a, S, T>>().ok_or(BROKEN)?;
+        let xs64 = T::as_f64_slice(xs).ok_or(BROKEN)?;
+        let x64 = T::as_f64_slice_mut(x).ok_or(BROKEN)?;
+        if t == self.t {
+            copy(x64, eng.x_new());
+        } else {
+            let theta = (t - self.ctl.t_prev) / self.ctl.h_step;
+            copy(x64, eng.dense(theta, self.ctl.h_step, xs64));
+        }
+        Ok(())
+    }
+
+    /// Fixed-step methods: segments from the time reached to `target`, each ending on a
+    /// breakpoint or on `target`, of `m` steps (`m - 1` of `h` and one shorter or equal).
+    fn advance_fixed(&mut self, target: f64) -> Result<(), Error> {
+        while self.t < target {
+            let bp = next_breakpoint(self.sys.breakpoints(), self.opts.breakpoints, self.t);
+            let (end, at_bp) = match bp {
+                Some(b) if b < target => (b, true),
+                Some(b) => (target, b == target),
+                None => (target, false),
+            };
+            let seg = end - self.t;
+            let t0 = self.t;
+            let ceil = bp.unwrap_or(f64::INFINITY);
+            if self.method == Method::Exact {
+                let m = libm::round(seg / self.h_exact);
+                if !(m >= 1.0 && (m * self.h_exact - seg).abs() <= 1e-9 * seg) {
+                    return Err(Error::InvalidArgument {
+                        reason: "exact steps by its step: the time asked for must lie a \
+                                 whole number of steps ahead",
+                    });
+                }
+                for j in 0..m as usize {
+                    self.fixed_step(t0 + j as f64 * self.h_exact, self.h_exact, ceil)?;
+                }
+            } else {
+                let h = self
+                    .opts
+                    .h
+                    .unwrap_or(seg)
+                    .min(self.opts.h_max.unwrap_or(f64::INFINITY));
+                if let (Some(rho), Some(limit)) = (self.rho, self.method.stability_limit()) {
+                    if h.min(seg) * rho > limit * 1.02 {
+                        return Err(Error::UnstableStep {
+                            h: h.min(seg),
+                            limit: limit / rho,
+                        });
+                    }
+                }
+                let (m, h_last) = driver::split_interval(seg, h);
+                for j in 0..m {
+                    let hj = if j + 1 == m { h_last } else { h };
+                    self.fixed_step(t0 + j as f64 * h, hj, ceil)?;
+                }
+            }
+            self.t = end;
+            if at_bp {
+                self.restart();
+            }
+        }
+        Ok(())
+    }
+
+    /// One fixed step from `t` of `h`, with `f` held below `ceil` (a breakpoint).
+    fn fixed_step(&mut self, t: f64, h: f64, ceil: f64) -> Result<(), Error> {
+        let (n, nu, sys) = (self.n, self.nu, self.sys);
+        let (u, x, _, rest) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+        let ceil_t = if ceil.is_finite() {
+            T::from_f64(ceil).next_down()
+        } else {
+            T::INFINITY
+        };
+        let f = |tau: T, x: &[T], dx: &mut [T]| {
+            sys.derivative(if tau > ceil_t { ceil_t } else { tau }, x, u, dx)
+        };
+        match self.kind {
+            Kind::Rk4 => {
+                let (k1, r) = rest.split_at_mut_checked(n).ok_or(BROKEN)?;
+                let (k2, r) = r.split_at_mut_checked(n).ok_or(BROKEN)?;
+                let (k3, r) = r.split_at_mut_checked(n).ok_or(BROKEN)?;
+                let (k4, r) = r.split_at_mut_checked(n).ok_or(BROKEN)?;
+                let (tmp, _) = r.split_at_mut_checked(n).ok_or(BROKEN)?;
+                let mut k = [k1, k2, k3, k4, tmp];
+                crate::fixed::rk4_step(f, T::from_f64(t), T::from_f64(h), x, &mut k);
+                self.stats.f_evals += 4;
+            }
+            Kind::Verlet => {
+                let (fbuf, _) = rest.split_at_mut_checked(n).ok_or(BROKEN)?;
+                self.stats.f_evals += if self.verlet_cached { 2 } else { 3 };
+                crate::fixed::verlet_step(
+                    f,
+                    |i| sys.state_kind(i),
+                    T::from_f64(t),
+                    T::from_f64(h),
+                    x,
+                    fbuf,
+                    &mut self.verlet_cached,
+                );
+            }
+            Kind::ExactMap => {
+                let map = sys.exact_map().ok_or(BROKEN)?;
+                let (gamma, r) = rest.split_at_mut_checked(n).ok_or(BROKEN)?;
+                let (tmp, _) = r.split_at_mut_checked(n).ok_or(BROKEN)?;
+                if n > 0 {
+                    for ((o, g), row) in tmp.iter_mut().zip(gamma.iter()).zip(map.phi.chunks_exact(n)) {
+                        let mut acc = *g;
+                        for (p, xj) in row.iter().zip(x.iter()) {
+                            acc += *p * *xj;
+                        }
+                        *o = acc;
+                    }
+                }
+                copy(x, tmp);
+            }
+            Kind::Wide => {
+                let u = T::as_f64_slice(u).ok_or(BROKEN)?;
+                let x = T::as_f64_slice_mut(x).ok_or(BROKEN)?;
+                let wsys = Wide::new(sys);
+                let mut cx = Ctx::new(&wsys, u, &self.opts);
+                cx.stats = self.stats;
+                cx.t_ceil = if ceil.is_finite() {
+                    ceil.next_down()
+                } else {
+                    f64::INFINITY
+                };
+                let r = match self.wide.as_mut().map(|w| &mut w.engine) {
+                    Some(WideEngine::Implicit(e)) => e.step(&mut cx, t, h, x),
+                    Some(WideEngine::Exact(e)) => e.step(&mut cx, t, h, x),
+                    _ => Err(BROKEN),
+                };
+                self.stats = cx.stats;
+                r?;
+            }
+        }
+        self.stats.accepted += 1;
+        let (_, x, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite { t });
+        }
+        Ok(())
+    }
+
+    /// Adaptive methods: one accepted step from the time reached, ending exactly on the next
+    /// breakpoint or stop time when it would reach them.
+    fn adaptive_step(&mut self) -> Result<(), Error> {
+        let (n, nu, sys) = (self.n, self.nu, self.sys);
+        let opts = self.opts;
+        let (u, xs, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+        let u = T::as_f64_slice(u).ok_or(BROKEN)?;
+        let x = T::as_f64_slice_mut(xs).ok_or(BROKEN)?;
+        let wide = self.wide.as_mut().ok_or(BROKEN)?;
+        let scratch = &mut *wide.scratch;
+        let eng = wide.engine.adaptive::<Wide<'a, S, T>>().ok_or(BROKEN)?;
+        let wsys = Wide::new(sys);
+        let mut cx = Ctx::new(&wsys, u, &opts);
+        cx.stats = self.stats;
+        let ctl = &mut self.ctl;
+        let result = (|| {
+            if ctl.pending {
+                copy(x, eng.x_new());
+                eng.commit();
+                ctl.pending = false;
+            }
+            let h_max = opts.h_max.unwrap_or(f64::INFINITY);
+            let order = eng.err_order();
+            // PI controller exponents: with q = 5 these are DOPRI5's alpha = 0.17, beta = 0.04.
+            let beta = 0.2 / order;
+            let alpha = 1.0 / order - 0.75 * beta;
+            loop {
+                let t = self.t;
+                let bp = next_breakpoint(sys.breakpoints(), opts.breakpoints, t);
+                if self.stop.is_some_and(|s| s <= t) {
+                    self.stop = None;
+                }
+                let stop = match (bp, self.stop) {
+                    (Some(b), Some(s)) => Some(b.min(s)),
+                    (b, s) => b.or(s),
+                };
+                cx.t_ceil = bp.map_or(f64::INFINITY, f64::next_down);
+                if let Some(s) = stop {
+                    // A stop closer than the resolution of t is reached already.
+                    if s - t <= 16.0 * f64::EPSILON * t.abs().max(s.abs()) {
+                        self.t = s;
+                        if bp == Some(s) {
+                            ctl.restart = true;
+                        }
+                        continue;
+                    }
+                }
+                if ctl.restart {
+                    eng.start(&mut cx, t, x)?;
+                    ctl.h = match opts.h0 {
+                        Some(h0) => h0,
+                        None => driver::initial_step(&mut cx, eng.f0(), t, x, scratch, order),
+                    }
+                    .min(h_max);
+                    ctl.err_old = 1e-4;
+                    ctl.last_rejected = false;
+                    ctl.nonfinite_trials = 0;
+                    ctl.restart = false;
+                }
+                if self.steps >= opts.max_steps {
+                    return Err(Error::MaxSteps {
+                        t,
+                        steps: self.steps,
+                    });
+                }
+                let mut h = ctl.h;
+                // Stretch the step to the stop rather than leave a sliver of a step.
+                let remaining = stop.map_or(f64::INFINITY, |s| s - t);
+                let last = h >= remaining * (1.0 - 1e-3);
+                if last {
+                    h = remaining;
+                }
+                let scale = t.abs().max((t + h).abs());
+                if !(h > 16.0 * f64::EPSILON * scale && h > f64::MIN_POSITIVE) {
+                    // Shrinking because every trial went non-finite means the solution leaves
+                    // the domain where f is finite: report that, not the symptom.
+                    if ctl.nonfinite_trials > 0 {
+                        return Err(Error::NonFinite { t });
+                    }
+                    return Err(Error::StepSizeTooSmall { t, h });
+                }
+                self.steps += 1;
+                let err = eng.attempt(&mut cx, t, h, x)?;
+                if err <= 1.0 {
+                    let t_new = match (last, stop) {
+                        (true, Some(s)) => s,
+                        _ => t + h,
+                    };
+                    eng.accept(&mut cx, t, h, x, t_new);
+                    ctl.pending = true;
+                    ctl.t_prev = t;
+                    ctl.h_step = h;
+                    self.t = t_new;
+                    cx.stats.accepted += 1;
+                    eng.check_accepted(t_new)?;
+                    ctl.nonfinite_trials = 0;
+                    let mut ratio =
+                        driver::SAFETY * libm::pow(err, -alpha) * libm::pow(ctl.err_old, beta);
+                    ratio = ratio.clamp(driver::RATIO_MIN, driver::RATIO_MAX);
+                    if ctl.last_rejected {
+                        ratio = ratio.min(1.0);
+                    }
+                    if eng.keeps_steady_h() && (1.0..=driver::STEADY_RATIO_MAX).contains(&ratio) {
+                        ratio = 1.0;
+                    }
+                    ctl.err_old = err.max(1e-4);
+                    ctl.last_rejected = false;
+                    ctl.h = (h * ratio).min(h_max);
+                    if last {
+                        if bp == Some(t_new) {
+                            ctl.restart = true;
+                        }
+                        if self.stop == Some(t_new) {
+                            self.stop = None;
+                        }
+                    }
+                    return Ok(());
+                }
+                cx.stats.rejected += 1;
+                ctl.last_rejected = true;
+                if err.is_finite() {
+                    ctl.h = h * (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN);
+                } else {
+                    ctl.nonfinite_trials += 1;
+                    if ctl.nonfinite_trials > driver::MAX_NONFINITE_TRIALS {
+                        return Err(Error::NonFinite { t });
+                    }
+                    ctl.h = h * 0.25;
+                }
+            }
+        })();
+        self.stats = cx.stats;
+        result
+    }
+}
+
+/// Integrates `sys` with `method` over `grid` from the state in `x`, with the inputs `u`
+/// held constant, calling `on_sample(t, x)` at every grid time (the first call is the
+/// initial state), and leaves the final state in `x`: a thin loop over [`Integrator`], the
+/// same for `f64` and `f32` scenes.
+///
+/// Fixed-step methods step at `opts.h` (default: the output interval) and shorten the last
+/// step before each output time and breakpoint; `exact` steps at the output interval.
+/// Adaptive methods choose their steps and interpolate with their dense output. Returns
+/// the work done, or an [`Error`] (the samples already delivered stay valid, and `x` holds
+/// the last sample).
+///
+/// # Example
+///
+/// ```
+/// use bgdsl::integrate::{integrate, Grid, Method, Options, Workspace};
+/// # use bgdsl::{StateKind, System};
+/// # struct Decay;
+/// # impl System for Decay {
+/// #     fn n_states(&self) -> usize { 1 }
+/// #     fn n_inputs(&self) -> usize { 0 }
+/// #     fn n_outputs(&self) -> usize { 0 }
+/// #     fn state_name(&self, _i: usize) -> &str { "x" }
+/// #     fn state_kind(&self, _i: usize) -> StateKind { StateKind::Displacement }
+/// #     fn output_name(&self, _i: usize) -> &str { "" }
+/// #     fn initial_state(&self, x0: &mut [f64]) { x0[0] = 1.0; }
+/// #     fn derivative(&self, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) { dx[0] = -x[0]; }
+/// #     fn outputs(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64]) {}
+/// #     fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 { 0.0 }
+/// #     fn jacobian_rows(&self) -> &[usize] { &[0] }
+/// #     fn jacobian_cols(&self) -> &[usize] { &[0] }
+/// #     fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], v: &mut [f64]) { v[0] = -1.0; }
+/// #     fn is_linear(&self) -> bool { true }
+/// #     fn is_autonomous(&self) -> bool { true }
+/// # }
+/// // dx/dt = -x with classical RK4 at h = 0.01, samples every 0.5 s up to 2 s.
+/// let mut x = [1.0];
+/// let mut real = [0.0; Method::Rk4.workspace_len(1, 1, 0)];
+/// let opts = Options { h: Some(0.01), ..Options::default() };
+/// let mut samples = 0;
+/// let stats = integrate(&Decay, Method::Rk4, &Grid::new(0.0, 0.5, 4), &opts, &[], &mut x,
+///     Workspace::new(&mut real, &mut []), |_, _| samples += 1)
+///     .unwrap();
+/// assert_eq!(samples, 5);
+/// assert_eq!(stats.accepted, 200);
+/// assert!((x[0] - (-2.0f64).exp()).abs() < 1e-9);
+/// ```
+pub fn integrate<T, S, F>(
+    sys: &S,
+    method: Method,
+    grid: &Grid,
+    opts: &Options<'_>,
+    u: &[T],
+    x: &mut [T],
+    work: Workspace<'_, T>,
+    on_sample: F,
+) -> Result<Stats, Error>
+where
+    T: Real,
+    S: System<T> + ?Sized,
+    F: FnMut(f64, &[T]),
+{
+    let bad = |reason| Err(Error::InvalidArgument { reason });
+    if !(grid.dt > 0.0 && grid.dt.is_finite() && grid.t0.is_finite()) {
+        return bad("the output interval must be positive and finite");
+    }
+    if !grid.time(grid.n).is_finite() {
+        return bad("the end time must be finite");
+    }
+    if x.len() != sys.n_states() || u.len() != sys.n_inputs() {
+        return bad("x must have n_states entries and u n_inputs");
+    }
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFinite { t: grid.t0 });
+    }
+    let mut o = *opts;
+    if method == Method::Exact {
+        o.h = Some(grid.dt);
+    } else if !method.is_adaptive() && o.h.is_none() {
+        o.h = Some(grid.dt);
+    }
+    let mut it = Integrator::new(sys, method, &o, work)?;
+    it.set_state(grid.t0, x)?;
+    it.set_inputs(u)?;
+    it.run(grid, x, on_sample)
+}
