@@ -5,7 +5,7 @@
 mod common;
 
 use bgdsl::StateKind;
-use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 use common::{TestSystem, oscillator, run, van_der_pol};
 
 /// `q' = p`, `p' = 1` (q = t^2 / 2), except that the derivative is NaN once `q > threshold`.
@@ -197,7 +197,7 @@ fn short_workspaces_are_reported() {
     let sys = oscillator(1.0, 4.0, 0.5, 1.0);
     let nnz = 3;
     for method in Method::ALL {
-        let needed = method.workspace_len(2, nnz);
+        let needed = method.workspace_len(2, nnz, 0);
         let ineeded = method.index_workspace_len(2);
         let mut x = [1.0, 0.0];
         let mut work = vec![0.0; needed - 1];
@@ -207,12 +207,11 @@ fn short_workspaces_are_reported() {
         let r = integrate(
             &sys,
             method,
-            &mut x,
-            &[],
             &grid,
             &opts,
-            &mut work,
-            &mut iwork,
+            &[],
+            &mut x,
+            Workspace::new(&mut work, &mut iwork),
             |_, _| {},
         );
         assert_eq!(
@@ -229,12 +228,11 @@ fn short_workspaces_are_reported() {
             let r = integrate(
                 &sys,
                 method,
-                &mut x,
-                &[],
                 &grid,
                 &opts,
-                &mut work,
-                &mut iwork,
+                &[],
+                &mut x,
+                Workspace::new(&mut work, &mut iwork),
                 |_, _| {},
             );
             assert_eq!(

@@ -38,7 +38,7 @@ fn discretize_system_gives_the_step_map() {
     let sys = oscillator(m, k, c, f);
     let h = 0.3;
     let (mut phi, mut gamma) = ([0.0; 4], [0.0; 2]);
-    let mut work = vec![0.0; Method::Exact.workspace_len(2, sys.jacobian_nnz())];
+    let mut work = vec![0.0; Method::Exact.workspace_len(2, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; Method::Exact.index_workspace_len(2)];
     discretize_system(&sys, &[], h, &mut phi, &mut gamma, &mut work, &mut iwork).unwrap();
     // From x0 = (1, 0) one step must land on the closed form.

@@ -10,7 +10,7 @@
 
 mod common;
 
-use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 use common::{oscillator, oscillator_exact, relative_error, run};
 
 /// The pad's fastest undamped mode (docs/STABILITY.md, scene `r_0`): 61.6 rad/s.
@@ -60,18 +60,17 @@ fn trbdf2_stops_on_a_long_undamped_oscillation_before_it_is_far_off() {
         let grid = Grid::new(0.0, 0.01, 1000); // 10 s, 98 periods
         let mut x = vec![1.0, 0.0];
         let method = Method::Trbdf2;
-        let mut work = vec![0.0; method.workspace_len(2, 2)];
+        let mut work = vec![0.0; method.workspace_len(2, 2, 0)];
         let mut iwork = vec![0; method.index_workspace_len(2)];
         let mut samples = Vec::new();
         let result = integrate(
             &sys,
             method,
-            &mut x,
-            &[],
             &grid,
             &opts(rtol, &atol),
-            &mut work,
-            &mut iwork,
+            &[],
+            &mut x,
+            Workspace::new(&mut work, &mut iwork),
             |t, x| samples.push((t, x.to_vec())),
         );
         let dev = deviation(&samples, 1.0, k, 0.0);

@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use bgdsl::System;
-use bgdsl::integrate::{Grid, Method, Options, Stats, integrate};
+use bgdsl::integrate::{Grid, Method, Options, Stats, Workspace, integrate};
 
 use crate::Failure;
 use crate::engines;
@@ -529,12 +529,11 @@ fn run_once(
     let stats = integrate(
         sys,
         method,
-        &mut x,
-        black_box(&u),
         black_box(grid),
         &opts,
-        &mut work,
-        &mut iwork,
+        black_box(&u),
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |_, xs| states.extend_from_slice(xs),
     )?;
     Ok((stats, black_box(states)))

@@ -10,7 +10,7 @@ use std::io::{BufWriter, IsTerminal, Write};
 use std::path::Path;
 
 use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 
 use crate::engines::{self, CompiledModel};
 use crate::{Engine, Failure, SimulateArgs, choose_scene};
@@ -226,12 +226,11 @@ pub fn simulate_to_csv(
     let result = integrate(
         sys,
         plan.method,
-        &mut x,
-        &u,
         &grid,
         &opts,
-        &mut work,
-        &mut iwork,
+        &u,
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |_, xs| {
             // t as k * H exactly, as DESIGN §5 prescribes (the integrator's t is the same).
             let t = grid.time(k);
@@ -279,7 +278,7 @@ fn integration_failure(file: &str, method: Method, e: &Error, csv: &Path, rows: 
 pub fn workspace(sys: &dyn System, method: Method) -> (Vec<f64>, Vec<usize>) {
     let n = sys.n_states();
     (
-        vec![0.0; method.workspace_len(n, sys.jacobian_nnz())],
+        vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), sys.n_inputs())],
         vec![0; method.index_workspace_len(n)],
     )
 }
@@ -289,7 +288,11 @@ pub fn workspace(sys: &dyn System, method: Method) -> (Vec<f64>, Vec<usize>) {
 /// `m_i` the largest `|x_i|` of a coarse pilot run.
 pub fn default_atol(sys: &dyn System, x0: &[f64], u: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
     let n = x0.len();
-    let mut work = vec![0.0; bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+    let mut work =
+        vec![
+            0.0;
+            bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz(), sys.n_inputs())
+        ];
     let mut iwork = vec![0; bgdsl::integrate::scaled_atol_index_workspace_len(n)];
     let mut atol = vec![0.0; n];
     bgdsl::integrate::scaled_atol(sys, x0, u, grid, rtol, &mut work, &mut iwork, &mut atol);

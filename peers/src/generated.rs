@@ -6,7 +6,7 @@
 use crate::{Candidate, Entry, Problem, RunResult, STEPS, tune};
 use bgdsl::System;
 use bgdsl::integrate::{
-    Grid, Method, Options, integrate, scaled_atol, scaled_atol_index_workspace_len,
+    Grid, Method, Options, Workspace, integrate, scaled_atol, scaled_atol_index_workspace_len,
     scaled_atol_workspace_len,
 };
 use bgdsl_generated::fingertip::case1::Model;
@@ -31,7 +31,7 @@ pub fn default_atol(rtol: f64) -> Vec<f64> {
     let n = sys.n_states();
     let mut x0 = vec![0.0; n];
     sys.initial_state(&mut x0);
-    let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; scaled_atol_index_workspace_len(n)];
     let mut atol = vec![0.0; n];
     scaled_atol(
@@ -60,7 +60,7 @@ pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> Run
     };
     match atol {
         Atol::Scaled => {
-            let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+            let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz(), 0)];
             let mut iwork = vec![0; scaled_atol_index_workspace_len(n)];
             scaled_atol(
                 &sys,
@@ -77,19 +77,18 @@ pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> Run
         Atol::PerState => opts.atol_per_state = Some(per_state),
         Atol::Scalar(a) => opts.atol = a,
     }
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; method.index_workspace_len(n)];
     let mut y = [0.0; bgdsl_generated::fingertip::case1::NY];
     let mut r4 = Vec::with_capacity(STEPS + 1);
     let s = integrate(
         &sys,
         method,
-        &mut x,
-        &[],
         &GRID,
         &opts,
-        &mut work,
-        &mut iwork,
+        &[],
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |t, xk| {
             sys.outputs(t, xk, &[], &mut y);
             r4.push([y[0], y[1]]);
@@ -188,7 +187,7 @@ pub fn exact_setup_time(budget: Duration) -> Duration {
     let n = sys.n_states();
     let mut phi = vec![0.0; n * n];
     let mut gamma = vec![0.0; n];
-    let mut work = vec![0.0; Method::Exact.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; Method::Exact.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; Method::Exact.index_workspace_len(n)];
     crate::time(budget, 20, || {
         discretize_system(

@@ -19,8 +19,8 @@
 //!   |reference|).
 
 use bgdsl::integrate::{
-    Error, Grid, Method, Options, Stats, integrate, scaled_atol, scaled_atol_index_workspace_len,
-    scaled_atol_workspace_len,
+    Error, Grid, Method, Options, Stats, Workspace, integrate, scaled_atol,
+    scaled_atol_index_workspace_len, scaled_atol_workspace_len,
 };
 use bgdsl::{StateKind, System};
 use nalgebra::{Complex, DMatrix, DVector, SymmetricEigen};
@@ -257,12 +257,11 @@ pub fn stable_at<S: System + ?Sized>(
     let r = integrate(
         sys,
         method,
-        &mut x,
-        &[],
         &grid,
         &opts,
-        work,
-        &mut [],
+        &[],
+        &mut x,
+        Workspace::new(work, &mut []),
         |_, xs| {
             // NaN counts as growth.
             grew |= dev(xs).partial_cmp(&(1e12 * e0)) != Some(core::cmp::Ordering::Less);
@@ -281,7 +280,7 @@ pub fn observed_step_limit<S: System + ?Sized>(
     guess: f64,
 ) -> Option<f64> {
     let n = sys.n_states();
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let steps = 4000;
     let (mut lo, mut hi) = (guess / 8.0, guess * 8.0);
     if !stable_at(sys, method, x_star, lo, steps, &mut work)
@@ -457,7 +456,7 @@ pub fn run_method<S: System + ?Sized>(
     reference_outputs: &[Vec<f64>],
 ) -> Run {
     let n = sys.n_states();
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0usize; method.index_workspace_len(n)];
     let opts = Options {
         rtol,
@@ -474,12 +473,11 @@ pub fn run_method<S: System + ?Sized>(
         let result = integrate(
             sys,
             method,
-            &mut x,
-            &[],
             grid,
             &opts,
-            &mut work,
-            &mut iwork,
+            &[],
+            &mut x,
+            Workspace::new(&mut work, &mut iwork),
             |_, xs| states.push(xs.to_vec()),
         );
         let s = t.elapsed().as_secs_f64();
@@ -533,7 +531,7 @@ pub fn one_step_local_error<S: System + ?Sized>(
     atol: &[f64],
 ) -> Option<LocalError> {
     let n = sys.n_states();
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0usize; method.index_workspace_len(n)];
     let grid = Grid::new(t0, h, 1);
     let mut step = |s: f64| -> Option<Vec<f64>> {
@@ -550,12 +548,11 @@ pub fn one_step_local_error<S: System + ?Sized>(
         integrate(
             sys,
             method,
-            &mut x,
-            &[],
             &grid,
             &opts,
-            &mut work,
-            &mut iwork,
+            &[],
+            &mut x,
+            Workspace::new(&mut work, &mut iwork),
             |_, _| {},
         )
         .ok()
@@ -598,7 +595,7 @@ pub fn one_step_local_error<S: System + ?Sized>(
 /// The default per-state absolute tolerances for `rtol` ([`scaled_atol`]).
 pub fn default_atol<S: System + ?Sized>(sys: &S, x0: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
     let n = sys.n_states();
-    let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0usize; scaled_atol_index_workspace_len(n)];
     let mut atol = vec![0.0; n];
     scaled_atol(sys, x0, &[], grid, rtol, &mut work, &mut iwork, &mut atol);

@@ -3,7 +3,7 @@
 //! of DESIGN.md §1, the run-time twin (interpreted, dense and CSR), and exact solutions.
 
 use bgdsl::System;
-use bgdsl::integrate::{Grid, Method, Options, integrate};
+use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
 use bgdsl_runtime::{LinearScene, RuntimeModel, Scene};
 use bgdsl_tests::{random_vec, rel_err, rng};
 use nalgebra::DVector;
@@ -165,17 +165,16 @@ fn exact_solution_at_1000_s_is_the_static_deflection() {
         let mut x = vec![0.0; n];
         g.initial_state(&mut x);
         let m = Method::Exact;
-        let mut work = vec![0.0; m.workspace_len(n, g.jacobian_nnz())];
+        let mut work = vec![0.0; m.workspace_len(n, g.jacobian_nnz(), 0)];
         let mut iwork = vec![0; m.index_workspace_len(n)];
         integrate(
             g,
             m,
-            &mut x,
-            &[],
             &Grid::new(0.0, 1000.0, 1),
             &Options::default(),
-            &mut work,
-            &mut iwork,
+            &[],
+            &mut x,
+            Workspace::new(&mut work, &mut iwork),
             |_, _| {},
         )
         .unwrap();
@@ -192,7 +191,7 @@ fn r4_trajectory(sys: &dyn System) -> Vec<f64> {
     let mut x = vec![0.0; n];
     sys.initial_state(&mut x);
     let m = Method::Rodas4;
-    let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; m.index_workspace_len(n)];
     let opts = Options {
         rtol: 1e-10,
@@ -204,12 +203,11 @@ fn r4_trajectory(sys: &dyn System) -> Vec<f64> {
     integrate(
         sys,
         m,
-        &mut x,
-        &[],
         &Grid::new(0.0, 0.1, 100),
         &opts,
-        &mut work,
-        &mut iwork,
+        &[],
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |t, x| {
             sys.outputs(t, x, &[], &mut y);
             out.extend_from_slice(&y[..2]);
@@ -376,18 +374,17 @@ fn compile_time_step_map_equals_the_run_time_exponential() {
             let mut x = vec![0.0; n];
             sys.initial_state(&mut x);
             let m = Method::Exact;
-            let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz())];
+            let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz(), 0)];
             let mut iwork = vec![0; m.index_workspace_len(n)];
             let mut out = Vec::new();
             let stats = integrate(
                 sys,
                 m,
-                &mut x,
-                &[],
                 &Grid::new(0.0, 0.1, 100),
                 &Options::default(),
-                &mut work,
-                &mut iwork,
+                &[],
+                &mut x,
+                Workspace::new(&mut work, &mut iwork),
                 |_, x| out.extend_from_slice(x),
             )
             .unwrap();
@@ -408,7 +405,7 @@ fn explicit_steps_beyond_the_stability_limit_are_refused() {
         let n = g.n_states();
         let mut x = vec![0.0; n];
         g.initial_state(&mut x);
-        let mut work = vec![0.0; method.workspace_len(n, g.jacobian_nnz())];
+        let mut work = vec![0.0; method.workspace_len(n, g.jacobian_nnz(), 0)];
         let mut iwork = vec![0; method.index_workspace_len(n)];
         let opts = Options {
             h: Some(h),
@@ -417,12 +414,11 @@ fn explicit_steps_beyond_the_stability_limit_are_refused() {
         integrate(
             g,
             method,
-            &mut x,
-            &[],
             &Grid::new(0.0, 0.1, 10),
             &opts,
-            &mut work,
-            &mut iwork,
+            &[],
+            &mut x,
+            Workspace::new(&mut work, &mut iwork),
             |_, _| {},
         )
     };

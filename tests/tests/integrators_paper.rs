@@ -12,7 +12,7 @@
 //! `cargo test -p bgdsl-tests --release --test integrators_paper -- --nocapture`.
 
 use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options, Stats, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate};
 use bgdsl_tests::linalg::expm;
 use bgdsl_tests::modal::{self, Fingertip, MASS, step_response};
 use bgdsl_tests::{ColumnErr, rel_err};
@@ -48,19 +48,18 @@ fn simulate(
     let n = sys.n_states();
     let mut x = vec![0.0; n];
     sys.initial_state(&mut x);
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; method.index_workspace_len(n)];
     let mut y = vec![0.0; sys.n_outputs()];
     let (mut t, mut r4, mut energy) = (Vec::new(), Vec::new(), Vec::new());
     let stats = integrate(
         sys,
         method,
-        &mut x,
-        &[],
         grid,
         opts,
-        &mut work,
-        &mut iwork,
+        &[],
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |tk, xk| {
             sys.outputs(tk, xk, &[], &mut y);
             t.push(tk);
@@ -303,7 +302,7 @@ fn atol_scale(sys: &dyn System) -> Vec<f64> {
     let mut x = vec![0.0; n];
     sys.initial_state(&mut x);
     let method = Method::Rodas4;
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; method.index_workspace_len(n)];
     let mut seen = vec![0.0f64; n];
     let opts = Options {
@@ -314,12 +313,11 @@ fn atol_scale(sys: &dyn System) -> Vec<f64> {
     integrate(
         sys,
         method,
-        &mut x,
-        &[],
         &PAPER_GRID,
         &opts,
-        &mut work,
-        &mut iwork,
+        &[],
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |_, xs| {
             for (s, v) in seen.iter_mut().zip(xs) {
                 *s = s.max(v.abs());
@@ -390,7 +388,7 @@ fn adaptive_methods_at_the_default_options() {
     let n = sys.n_states();
     let mut x0 = vec![0.0; n];
     sys.initial_state(&mut x0);
-    let mut work = vec![0.0; bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; bgdsl::integrate::scaled_atol_index_workspace_len(n)];
     let mut atol = vec![0.0; n];
     bgdsl::integrate::scaled_atol(

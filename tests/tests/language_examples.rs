@@ -5,7 +5,7 @@
 //! solution of `m x'' + c x' + k x = F`, and the tutorial's Rust code runs here.
 
 use bgdsl::System;
-use bgdsl::integrate::{Grid, Method, Options, integrate};
+use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
 use bgdsl_codegen::diagnostic::SourceFile;
 
 const DOC: &str = "../docs/LANGUAGE.md";
@@ -142,7 +142,7 @@ fn the_tutorial_model_oscillates_as_the_textbook_says() {
     let mut x = vec![0.0; sc.n_states()];
     sc.initial_state(&mut x);
     let method = Method::Rk4;
-    let mut work = vec![0.0; method.workspace_len(sc.n_states(), sc.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(sc.n_states(), sc.jacobian_nnz(), sc.n_inputs())];
     let mut iwork = vec![0; method.index_workspace_len(sc.n_states())];
     let opts = Options {
         h: Some(1e-3),
@@ -152,12 +152,11 @@ fn the_tutorial_model_oscillates_as_the_textbook_says() {
     integrate(
         &sc,
         method,
-        &mut x,
-        &[],
         &Grid::up_to(0.0, 10.0, 0.01),
         &opts,
-        &mut work,
-        &mut iwork,
+        &[],
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |t, x| err.push(&[x[1]], &[exact(t)]),
     )
     .unwrap();
@@ -174,7 +173,7 @@ fn the_tutorial_rust_code_runs() {
     let mut x = msd::X0;
     let method = Method::Rk4;
     let grid = Grid::up_to(0.0, 10.0, 0.01);
-    let mut work = vec![0.0; method.workspace_len(msd::N, msd::JAC_NNZ)];
+    let mut work = vec![0.0; method.workspace_len(msd::N, msd::JAC_NNZ, 0)];
     let mut iwork = vec![0; method.index_workspace_len(msd::N)];
     let mut y = [0.0; msd::NY];
     let mut energies = Vec::new();
@@ -185,12 +184,11 @@ fn the_tutorial_rust_code_runs() {
     integrate(
         &sys,
         method,
-        &mut x,
-        &[],
         &grid,
         &Options::default(),
-        &mut work,
-        &mut iwork,
+        &[],
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |t, x| {
             msd::outputs(t, x.try_into().unwrap(), &[], &mut y);
             energies.push(y[k_energy]);

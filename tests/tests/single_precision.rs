@@ -9,7 +9,7 @@
 
 use bgdsl::System;
 use bgdsl::fixed;
-use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 use bgdsl_generated::fingertip as f64_scenes;
 use bgdsl_generated::single::fingertip as f32_scenes;
 use bgdsl_tests::modal;
@@ -241,19 +241,18 @@ fn f64_integrators_drive_the_f32_scene() {
     ] {
         let mut x = vec![0.0; n];
         sys.initial_state(&mut x);
-        let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz())];
+        let mut work = vec![0.0; m.workspace_len(n, sys.jacobian_nnz(), 0)];
         let mut iwork = vec![0usize; m.index_workspace_len(n)];
         let mut y = vec![0.0; sys.n_outputs()];
         let mut r4 = Vec::new();
         integrate(
             sys,
             m,
-            &mut x,
-            &[],
             &Grid::new(0.0, 0.1, 100),
             &Options::default(),
-            &mut work,
-            &mut iwork,
+            &[],
+            &mut x,
+            Workspace::new(&mut work, &mut iwork),
             |t, x| {
                 sys.outputs(t, x, &[], &mut y);
                 r4.push([y[0], y[1]]);

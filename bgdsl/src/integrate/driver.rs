@@ -139,24 +139,6 @@ pub(crate) trait FixedStep<S: System + ?Sized> {
     fn step(&mut self, cx: &mut Ctx<'_, S>, t: f64, h: f64, x: &mut [f64]) -> Result<(), Error>;
 }
 
-/// Number of steps per output interval of length `dt` for a requested step `h`, and the length
-/// of the last one. A tolerance of a few ulps keeps `dt / h` that is an integer up to rounding
-/// from adding a step of length ~1e-16.
-pub(crate) fn split_interval(dt: f64, h: f64) -> (usize, f64) {
-    let ratio = dt / h;
-    let m = libm::ceil(ratio * (1.0 - 4.0 * f64::EPSILON)).max(1.0);
-    // Beyond this many steps per sample the user asked for something unreasonable; the cast
-    // below saturates, and max_steps style limits belong to the caller.
-    let m = m as usize;
-    let last = dt - (m - 1) as f64 * h;
-    // When h divides dt up to rounding, use h itself, so that one factorization serves all.
-    if (last - h).abs() <= 8.0 * f64::EPSILON * dt {
-        (m, h)
-    } else {
-        (m, last)
-    }
-}
-
 /// An embedded-error method whose step size the driver controls.
 pub(crate) trait Adaptive<S: System + ?Sized> {
     /// Order `q` of the local error estimate (`err ~ h^q`), for the step size controller.
@@ -270,21 +252,5 @@ pub(crate) fn hermite(
         out[i] = (1.0 - s) * x0[i]
             + s * x1[i]
             + s * (s - 1.0) * ((1.0 - 2.0 * s) * d + (s - 1.0) * h * f0[i] + s * h * f1[i]);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::split_interval;
-
-    #[test]
-    fn intervals_split_into_regular_steps_and_one_short_step() {
-        assert_eq!(split_interval(0.1, 0.1), (1, 0.1));
-        assert_eq!(split_interval(0.1, 0.5), (1, 0.1));
-        // 0.1 / 0.01 is 10 up to rounding: ten equal steps, not eleven.
-        assert_eq!(split_interval(0.1, 0.01), (10, 0.01));
-        let (m, last) = split_interval(0.1, 0.03);
-        assert_eq!(m, 4);
-        assert!((last - 0.01).abs() < 1e-15);
     }
 }

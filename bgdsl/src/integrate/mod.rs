@@ -98,16 +98,16 @@ mod verlet;
 use core::fmt;
 use core::str::FromStr;
 
+#[cfg(doc)]
+use crate::System;
 pub use error::Error;
-#[cfg(feature = "alloc")]
-pub use stepper::WorkspaceBuf;
-pub use stepper::{Integrator, Storage, Workspace, integrate};
 pub use exact::{
     discretize, discretize_index_workspace_len, discretize_system, discretize_workspace_len,
 };
+#[cfg(feature = "alloc")]
+pub use stepper::WorkspaceBuf;
+pub use stepper::{Integrator, Storage, Workspace, integrate};
 pub use tolerance::{scaled_atol, scaled_atol_index_workspace_len, scaled_atol_workspace_len};
-#[cfg(doc)]
-use crate::System;
 
 /// An integration method. The names are those of the CLI's `--method` (DESIGN §5).
 ///

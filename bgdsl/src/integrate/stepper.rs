@@ -449,6 +449,26 @@ fn split_own<T>(
     Some((u, x, xo, rest))
 }
 
+/// The steps of a fixed-step segment from `t0` to `end` for a requested step `h`: `m`
+/// steps, `m - 1` of `h` and a last one of the returned length (`h` itself when `h` divides
+/// the segment up to the rounding of the times, so that one factorization serves all).
+/// The segment's length carries the rounding of `t0` and `end`, a few ulps of their
+/// magnitude, which must not add a sliver of a step.
+pub(crate) fn split_segment(t0: f64, end: f64, h: f64) -> (usize, f64) {
+    let seg = end - t0;
+    let fuzz = 16.0 * f64::EPSILON * t0.abs().max(end.abs()).max(seg);
+    let m = libm::ceil((seg - fuzz) / h).max(1.0);
+    // Beyond this many steps per segment the caller asked for something unreasonable; the
+    // cast saturates.
+    let m = m as usize;
+    let last = seg - (m - 1) as f64 * h;
+    if (last - h).abs() <= fuzz {
+        (m, h)
+    } else {
+        (m, last)
+    }
+}
+
 /// `dst = src`, without the panic path of `copy_from_slice` (the lengths are equal).
 #[inline]
 fn copy<T: Copy>(dst: &mut [T], src: &[T]) {
@@ -529,21 +549,13 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         let map_h = map
             .filter(|m| m.phi.len() == n * n && m.gamma.len() == n && m.gamma_u.len() == n * nu)
             .map(|m| m.h.to_f64());
+        // Which engine; an inapplicable method is reported after the storage checks.
         let mut h_exact = 0.0;
+        let mut refusal = None;
         let kind = match method {
             Method::Rk4 => Kind::Rk4,
             Method::Verlet => Kind::Verlet,
             Method::Exact => {
-                if !(sys.is_linear() && sys.is_autonomous()) {
-                    return Err(Error::NotApplicable {
-                        method,
-                        reason: if sys.is_linear() {
-                            "the system is not autonomous"
-                        } else {
-                            "the system is not linear"
-                        },
-                    });
-                }
                 // A map for this very step saves the matrix exponential; `f32` has no other.
                 let tol = if T::EPSILON.to_f64() > 1e-10 {
                     64.0 * T::EPSILON.to_f64()
@@ -564,35 +576,16 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                         Kind::Wide
                     }
                     (None, None) => {
-                        return Err(Error::InvalidArgument {
+                        refusal = Some(Error::InvalidArgument {
                             reason: "exact needs a step: Options::h, or a scene with a \
                                      compile-time step map (`sample`)",
                         });
+                        Kind::Wide
                     }
                 }
             }
             _ => Kind::Wide,
         };
-        if kind == Kind::Wide && T::from_f64_slice(&[]).is_none() {
-            return Err(Error::NotApplicable {
-                method,
-                reason: if method == Method::Exact {
-                    "in f32, exact steps by the scene's compile-time map: the step (the \
-                     output interval) must equal its `sample`"
-                } else {
-                    "runs in f64 only: integrate the scene through its System<f64> \
-                     implementation, or generate it in f64"
-                },
-            });
-        }
-        if method == Method::Exact && opts.h_max.is_some_and(|hm| h_exact > hm) {
-            return Err(Error::InvalidArgument {
-                reason: "exact steps by its map's step, which exceeds h_max",
-            });
-        }
-        if method == Method::Verlet {
-            verlet::check(sys)?;
-        }
         let own_needed = own_len(n, nu)
             + match kind {
                 Kind::Wide => 0,
@@ -617,6 +610,39 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 needed: ineeded,
                 got: index.len(),
             });
+        }
+        if let Some(e) = refusal {
+            return Err(e);
+        }
+        if method == Method::Exact && !(sys.is_linear() && sys.is_autonomous()) {
+            return Err(Error::NotApplicable {
+                method,
+                reason: if sys.is_linear() {
+                    "the system is not autonomous"
+                } else {
+                    "the system is not linear"
+                },
+            });
+        }
+        if kind == Kind::Wide && T::from_f64_slice(&[]).is_none() {
+            return Err(Error::NotApplicable {
+                method,
+                reason: if method == Method::Exact {
+                    "in f32, exact steps by the scene's compile-time map: the step (the \
+                     output interval) must equal its `sample`"
+                } else {
+                    "runs in f64 only: integrate the scene through its System<f64> \
+                     implementation, or generate it in f64"
+                },
+            });
+        }
+        if method == Method::Exact && opts.h_max.is_some_and(|hm| h_exact > hm) {
+            return Err(Error::InvalidArgument {
+                reason: "exact steps by its map's step, which exceeds h_max",
+            });
+        }
+        if method == Method::Verlet {
+            verlet::check(sys)?;
         }
         let (own, rest) = real.split_at_mut(own_needed);
         let mut it = Integrator {
@@ -664,7 +690,11 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
     }
 
     /// Builds the `f64` engine on `rest` and `index`.
-    fn build_wide(&mut self, rest: &'a mut [f64], index: &'a mut [usize]) -> Result<WideParts<'a>, Error> {
+    fn build_wide(
+        &mut self,
+        rest: &'a mut [f64],
+        index: &'a mut [usize],
+    ) -> Result<WideParts<'a>, Error> {
         let (n, method) = (self.n, self.method);
         let wsys = Wide::new(self.sys);
         let mut w = Carve::new(rest);
@@ -1047,7 +1077,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                         });
                     }
                 }
-                let (m, h_last) = driver::split_interval(seg, h);
+                let (m, h_last) = split_segment(t0, end, h);
                 for j in 0..m {
                     let hj = if j + 1 == m { h_last } else { h };
                     self.fixed_step(t0 + j as f64 * h, hj, ceil)?;
@@ -1102,7 +1132,11 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 let (gamma, r) = rest.split_at_mut_checked(n).ok_or(BROKEN)?;
                 let (tmp, _) = r.split_at_mut_checked(n).ok_or(BROKEN)?;
                 if n > 0 {
-                    for ((o, g), row) in tmp.iter_mut().zip(gamma.iter()).zip(map.phi.chunks_exact(n)) {
+                    for ((o, g), row) in tmp
+                        .iter_mut()
+                        .zip(gamma.iter())
+                        .zip(map.phi.chunks_exact(n))
+                    {
                         let mut acc = *g;
                         for (p, xj) in row.iter().zip(x.iter()) {
                             acc += *p * *xj;
@@ -1350,6 +1384,8 @@ where
     if !x.iter().all(|v| v.is_finite()) {
         return Err(Error::NonFinite { t: grid.t0 });
     }
+    // The caller's options as given (exact's step is overridden below).
+    check_options(method, opts, sys.n_states())?;
     let mut o = *opts;
     if method == Method::Exact {
         o.h = Some(grid.dt);
@@ -1360,4 +1396,24 @@ where
     it.set_state(grid.t0, x)?;
     it.set_inputs(u)?;
     it.run(grid, x, on_sample)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_segment;
+
+    #[test]
+    fn segments_split_into_regular_steps_and_one_short_step() {
+        assert_eq!(split_segment(0.0, 0.1, 0.1), (1, 0.1));
+        assert_eq!(split_segment(0.0, 0.1, 0.5), (1, 0.1));
+        // 0.1 / 0.01 is 10 up to rounding: ten equal steps, not eleven.
+        assert_eq!(split_segment(0.0, 0.1, 0.01), (10, 0.01));
+        let (m, last) = split_segment(0.0, 0.1, 0.03);
+        assert_eq!(m, 4);
+        assert!((last - 0.01).abs() < 1e-15);
+        // Late in a long run the interval between two grid times is 0.05 only up to the
+        // rounding of t: still ten steps of 0.005.
+        let (t0, t1) = (39_999.0 * 0.05, 40_000.0 * 0.05);
+        assert_eq!(split_segment(t0, t1, 0.005), (10, 0.005));
+    }
 }

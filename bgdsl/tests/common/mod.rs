@@ -2,7 +2,7 @@
 //! integrators on them with exactly the documented workspace.
 #![allow(dead_code)]
 
-use bgdsl::integrate::{Error, Grid, Method, Options, Stats, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate};
 use bgdsl::{StateKind, System};
 
 type Rhs = Box<dyn Fn(f64, &[f64], &mut [f64])>;
@@ -192,18 +192,17 @@ pub fn run<S: System>(
     let n = sys.n_states();
     let mut x = vec![0.0; n];
     sys.initial_state(&mut x);
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; method.index_workspace_len(n)];
     let mut samples = Vec::new();
     let stats = integrate(
         sys,
         method,
-        &mut x,
-        &[],
         &grid,
         opts,
-        &mut work,
-        &mut iwork,
+        &[],
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |t, x| samples.push((t, x.to_vec())),
     )?;
     assert_eq!(samples.len(), grid.n + 1, "one sample per output time");

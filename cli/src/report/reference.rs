@@ -15,7 +15,7 @@
 //! which the sweep's errors mean nothing.
 
 use bgdsl::System;
-use bgdsl::integrate::{Grid, Method, Options, integrate};
+use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
 use nalgebra::{DMatrix, DVector};
 
 use crate::simulate::{default_atol, workspace};
@@ -93,12 +93,11 @@ fn tight_run(sys: &dyn System, method: Method, grid: &Grid, rtol: f64) -> Result
     integrate(
         sys,
         method,
-        &mut x,
-        &u,
         grid,
         &opts,
-        &mut work,
-        &mut iwork,
+        &u,
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |_, xs| states.extend_from_slice(xs),
     )
     .map_err(|e| format!("{method} at rtol {rtol:e}: {e}"))?;
@@ -179,12 +178,11 @@ fn tight_run_exact(sys: &dyn System, grid: &Grid) -> Result<Vec<f64>, String> {
     integrate(
         sys,
         Method::Exact,
-        &mut x,
-        &u,
         grid,
         &Options::DEFAULT,
-        &mut work,
-        &mut iwork,
+        &u,
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |_, xs| states.extend_from_slice(xs),
     )
     .map_err(|e| format!("exact: {e}"))?;
