@@ -246,7 +246,7 @@ pub(crate) const fn system_workspace_len(n: usize, nnz: usize) -> usize {
 
 /// The exact discretization of a linear, autonomous [`System`] with constant inputs `u` over a
 /// step `h`: `A` is its Jacobian, `c = f(0, 0, u)`. Writes `phi` (`n x n`, row-major) and
-/// `gamma` (`n`). `work` needs `Method::Exact.workspace_len(n, nnz)` entries and `iwork`
+/// `gamma` (`n`). `work` needs `Method::Exact.workspace_len(n, nnz, 0)` entries and `iwork`
 /// `Method::Exact.index_workspace_len(n)`.
 ///
 /// # Example
@@ -276,7 +276,7 @@ pub(crate) const fn system_workspace_len(n: usize, nnz: usize) -> usize {
 /// let (mut phi, mut gamma) = ([0.0], [0.0]);
 /// let mut work = [0.0; 64];
 /// let mut iwork = [0; 8];
-/// assert!(Method::Exact.workspace_len(1, 1) <= 64);
+/// assert!(Method::Exact.workspace_len(1, 1, 0) <= 64);
 /// discretize_system(&Decay, &[], 1.0, &mut phi, &mut gamma, &mut work, &mut iwork).unwrap();
 /// assert!((phi[0] - (-1.0f64).exp()).abs() < 1e-15);
 /// assert!((gamma[0] - (1.0 - (-1.0f64).exp())).abs() < 1e-15);
