@@ -558,3 +558,55 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
         self.linear
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{RODAS4, RODAS5, Tableau};
+
+    /// Undoes the transformation of the tableau: with `Gamma^{-1} = diag(1 / gamma) - C`
+    /// (`C` strictly lower), the original coefficients are `Gamma` and `alpha_ij = (A
+    /// Gamma)_ij`; a Rosenbrock method applied to the autonomised system `t' = 1` needs
+    /// `gamma_i = sum_j gamma_ij` and `alpha_i = sum_j alpha_ij`. This checks the tabulated
+    /// time coefficients against the rest of the tableau (the rodas5 error after a
+    /// step input was not in them: see bgdsl/tests/discontinuities.rs).
+    fn check<const S: usize>(tab: &Tableau<S>) {
+        let mut gi = [[0.0; S]; S];
+        for i in 0..S {
+            gi[i][i] = 1.0 / tab.gamma;
+            for j in 0..i {
+                gi[i][j] = -tab.c[i][j];
+            }
+        }
+        // Invert the lower-triangular Gamma^{-1} by forward substitution.
+        let mut g = [[0.0; S]; S];
+        for i in 0..S {
+            g[i][i] = 1.0 / gi[i][i];
+            for j in (0..i).rev() {
+                let acc: f64 = (j..i).map(|k| gi[i][k] * g[k][j]).sum();
+                g[i][j] = -acc / gi[i][i];
+            }
+        }
+        for i in 0..S {
+            let gamma_i: f64 = g[i].iter().sum();
+            let alpha_i: f64 = (0..S)
+                .map(|j| (0..S).map(|k| tab.a[i][k] * g[k][j]).sum::<f64>())
+                .sum();
+            assert!(
+                (gamma_i - tab.gamma_t[i]).abs() < 1e-12,
+                "gamma_{i}: {gamma_i} vs {}",
+                tab.gamma_t[i]
+            );
+            assert!(
+                (alpha_i - tab.alpha[i]).abs() < 1e-12,
+                "alpha_{i}: {alpha_i} vs {}",
+                tab.alpha[i]
+            );
+        }
+    }
+
+    #[test]
+    fn time_coefficients_match_the_transformed_tableau() {
+        check(&RODAS4);
+        check(&RODAS5);
+    }
+}
