@@ -250,7 +250,10 @@ fn the_late_pulse_is_not_stepped_over() {
         let (samples, _) = run(&Rc::new(input), method, grid, &tolerances(1e-6)).unwrap();
         let peak = samples.iter().map(|s| s.1[0]).fold(0.0, f64::max);
         let exact = -(-1.0f64).exp_m1();
-        assert!((peak - exact).abs() < 1e-5, "{method}: peak {peak} vs {exact}");
+        assert!(
+            (peak - exact).abs() < 1e-5,
+            "{method}: peak {peak} vs {exact}"
+        );
     }
 }
 
@@ -293,7 +296,12 @@ fn rodas5_on_the_rc_step_at_rtol_1e_9() {
 
 /// Fixed steps `0.1 / m`, so that the output grid (0.1) is hit; the step at 0.537 splits the
 /// interval [0.5, 0.6] into two segments.
-fn fixed_orders<S: System>(sys: &S, method: Method, ms: &[usize], reference: impl Fn(f64) -> Vec<f64>) -> (f64, Vec<f64>) {
+fn fixed_orders<S: System>(
+    sys: &S,
+    method: Method,
+    ms: &[usize],
+    reference: impl Fn(f64) -> Vec<f64>,
+) -> (f64, Vec<f64>) {
     let grid = Grid::up_to(0.0, 3.0, 0.1);
     let mut hs = Vec::new();
     let mut errs = Vec::new();
@@ -624,7 +632,9 @@ fn msd_exact(t: f64) -> Vec<f64> {
     }
     let c = solve(m, MSD_BW.map(|v| -W * v));
     let s = matvec(&a, &c).map(|v| v / W);
-    let xp = |t: f64| -> [f64; 4] { core::array::from_fn(|i| s[i] * (W * t).sin() + c[i] * (W * t).cos()) };
+    let xp = |t: f64| -> [f64; 4] {
+        core::array::from_fn(|i| s[i] * (W * t).sin() + c[i] * (W * t).cos())
+    };
     let mut x = [0.0; 4];
     let mut ta = 0.0;
     let mut cuts = vec![STEP_AT, PULSE.0, PULSE.1];
@@ -655,11 +665,18 @@ fn the_two_mass_reference_satisfies_its_equation() {
     for t in [0.1, 0.6, 1.3, 2.2] {
         let d = 1e-5;
         let (x0, x1) = (msd_exact(t - d), msd_exact(t + d));
-        let rate: Vec<f64> = x0.iter().zip(&x1).map(|(a, b)| (b - a) / (2.0 * d)).collect();
+        let rate: Vec<f64> = x0
+            .iter()
+            .zip(&x1)
+            .map(|(a, b)| (b - a) / (2.0 * d))
+            .collect();
         let mut f = [0.0; 4];
         sys.derivative(t, &msd_exact(t), &[], &mut f);
         for (r, f) in rate.iter().zip(&f) {
-            assert!((r - f).abs() < 1e-6 * (1.0 + f.abs()), "t {t}: {rate:?} vs {f:?}");
+            assert!(
+                (r - f).abs() < 1e-6 * (1.0 + f.abs()),
+                "t {t}: {rate:?} vs {f:?}"
+            );
         }
     }
 }
@@ -672,7 +689,12 @@ fn two_masses_under_step_pulse_and_sine() {
     let grid = Grid::up_to(0.0, 3.0, 0.01);
     for rtol in [1e-6, 1e-9] {
         // The states' scales differ (q ~ 0.05, p ~ 0.3): a per-state atol at rtol of each.
-        let atol = [1e-2 * rtol * 0.05, 1e-2 * rtol * 0.05, 1e-2 * rtol * 0.3, 1e-2 * rtol * 0.3];
+        let atol = [
+            1e-2 * rtol * 0.05,
+            1e-2 * rtol * 0.05,
+            1e-2 * rtol * 0.3,
+            1e-2 * rtol * 0.3,
+        ];
         let opts = Options {
             rtol,
             atol_per_state: Some(&atol),
@@ -693,4 +715,3 @@ fn two_masses_under_step_pulse_and_sine() {
         }
     }
 }
-

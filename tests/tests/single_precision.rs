@@ -1,6 +1,6 @@
 //! Scenes generated in `f32` (`--precision f32`, `precision = f32` in the macro) against the
 //! `f64` scenes and the exact modal reference of [`bgdsl_tests::modal`]: the derivative, the
-//! any-precision fixed-step steppers of `bgdsl::fixed` (rk4, verlet, exact), and the `f64`
+//! any-precision fixed-step methods of `bgdsl::integrate` (rk4, verlet, exact), and the `f64`
 //! integrators driving the `f32` arithmetic through `System<f64>`.
 //!
 //! The error measure is DESIGN.md §6's on r4 (per column, max |error| over the 101 samples over
@@ -8,7 +8,6 @@
 //! few hundred roundoffs, what 100 to 10 000 steps of rounding accumulate.
 
 use bgdsl::System;
-use bgdsl::fixed;
 use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 use bgdsl_generated::fingertip as f64_scenes;
 use bgdsl_generated::single::fingertip as f32_scenes;
@@ -43,27 +42,29 @@ fn r4_error(scene: &str, r4: &[[f64; 2]]) -> f64 {
     e.worst()
 }
 
-/// Runs an `f32` scene with `bgdsl::fixed` over the paper's grid; r4 from its outputs.
+/// Runs an `f32` scene in `f32` over the paper's grid; r4 from its outputs.
 fn run_fixed(scene: &str, method: Method, h: Option<f32>) -> Result<Vec<[f64; 2]>, Error> {
     let sys = f32_scene(scene);
     let n = sys.n_states();
     let mut x = vec![0.0f32; n];
     sys.initial_state(&mut x);
-    let mut work = vec![0.0f32; fixed::workspace_len(method, n, sys.jacobian_nnz())];
+    let mut work = vec![0.0f32; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut y = vec![0.0f32; sys.n_outputs()];
     let mut r4 = Vec::new();
-    fixed::simulate(
+    let opts = Options {
+        h: h.map(f64::from),
+        ..Options::default()
+    };
+    integrate(
         sys,
         method,
-        &mut x,
+        &Grid::new(0.0, 0.1, 100),
+        &opts,
         &[],
-        0.0,
-        0.1,
-        100,
-        h,
-        &mut work,
+        &mut x,
+        Workspace::new(&mut work, &mut []),
         |t, x| {
-            sys.outputs(t, x, &[], &mut y);
+            sys.outputs(t as f32, x, &[], &mut y);
             r4.push([y[0] as f64, y[1] as f64]);
         },
     )?;
@@ -209,17 +210,15 @@ fn f32_fixed_steppers_keep_their_guards() {
     // exact steps only by the scene's sample.
     let sys = f32_scene("case1");
     let mut x = vec![0.0f32; sys.n_states()];
-    let mut work = vec![0.0f32; fixed::workspace_len(Method::Exact, x.len(), 0)];
-    let r = fixed::simulate(
+    let mut work = vec![0.0f32; Method::Exact.workspace_len(x.len(), 0, 0)];
+    let r = integrate(
         sys,
         Method::Exact,
-        &mut x,
+        &Grid::new(0.0, 0.05, 10),
+        &Options::default(),
         &[],
-        0.0,
-        0.05,
-        10,
-        None,
-        &mut work,
+        &mut x,
+        Workspace::new(&mut work, &mut []),
         |_, _| {},
     );
     assert!(matches!(r, Err(Error::InvalidArgument { .. })), "{r:?}");
@@ -288,18 +287,20 @@ mod from_the_macro {
         // Verlet in f32 over one period 2 pi sqrt(m / k): back to the start.
         let period = core::f64::consts::TAU * (2.0f64 / 50.0).sqrt();
         let mut x = x0;
-        let mut work = [0.0f32; bgdsl::fixed::workspace_len(super::Method::Verlet, 2, 2)];
+        let mut work = [0.0f32; super::Method::Verlet.workspace_len(2, 2, 0)];
         let steps = 1000;
-        bgdsl::fixed::simulate(
+        let opts = super::Options {
+            h: Some(period / steps as f64),
+            ..super::Options::default()
+        };
+        super::integrate(
             &osc::free::Model,
             super::Method::Verlet,
-            &mut x,
+            &super::Grid::new(0.0, period, 1),
+            &opts,
             &[],
-            0.0,
-            period as f32,
-            1,
-            Some(period as f32 / steps as f32),
-            &mut work,
+            &mut x,
+            super::Workspace::new(&mut work, &mut []),
             |_, _| {},
         )
         .unwrap();

@@ -625,15 +625,16 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             });
         }
         if kind == Kind::Wide && T::from_f64_slice(&[]).is_none() {
+            if method == Method::Exact {
+                return Err(Error::InvalidArgument {
+                    reason: "in f32, exact steps by the scene's compile-time map: the step \
+                             (the output interval) must equal its `sample`",
+                });
+            }
             return Err(Error::NotApplicable {
                 method,
-                reason: if method == Method::Exact {
-                    "in f32, exact steps by the scene's compile-time map: the step (the \
-                     output interval) must equal its `sample`"
-                } else {
-                    "runs in f64 only: integrate the scene through its System<f64> \
-                     implementation, or generate it in f64"
-                },
+                reason: "runs in f64 only: integrate the scene through its System<f64> \
+                         implementation, or generate it in f64",
             });
         }
         if method == Method::Exact && opts.h_max.is_some_and(|hm| h_exact > hm) {

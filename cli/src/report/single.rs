@@ -3,15 +3,15 @@
 //! the `f64` rows, each method at the parameter its `f64` table row shows.
 //!
 //! Two ways an `f32` scene runs: `rk4`, `verlet` and `exact` step the `f32` state in `f32`
-//! arithmetic (`bgdsl::fixed`, what a target without a double-precision FPU runs); every other
+//! arithmetic (`bgdsl::integrate` in `f32`, what a target without a double-precision FPU runs); every other
 //! method is an `f64` integrator driving the scene's `f32` derivative through its
 //! `System<f64>` (the arguments rounded to `f32`). A method "stays usable" in `f32` when its
 //! error is at most [`USABLE`].
 
 use std::fmt::Write as _;
 
+use bgdsl::System;
 use bgdsl::integrate::{Grid, Method};
-use bgdsl::{System, fixed};
 
 use super::{Param, Row, reference, render};
 
@@ -62,7 +62,7 @@ pub fn measure(scene: &str, rows: &[Row], reference: &[Vec<f64>], grid: &Grid) -
     out
 }
 
-/// An `f32` run with `bgdsl::fixed`; the outputs at every sample, widened.
+/// An `f32` run in `f32` arithmetic; the outputs at every sample, widened.
 fn run_f32(
     sys: &dyn System<f32>,
     method: Method,
@@ -72,7 +72,7 @@ fn run_f32(
     let n = sys.n_states();
     let mut x = vec![0.0f32; n];
     sys.initial_state(&mut x);
-    let mut work = vec![0.0f32; fixed::workspace_len(method, n, sys.jacobian_nnz())];
+    let mut work = vec![0.0f32; method.workspace_len(n, sys.jacobian_nnz(), sys.n_inputs())];
     let h = match param {
         Param::Step(h) if method != Method::Exact => Some(h as f32),
         _ => None,
@@ -80,18 +80,20 @@ fn run_f32(
     let u = vec![0.0f32; sys.n_inputs()];
     let mut y = vec![0.0f32; sys.n_outputs()];
     let mut outputs = Vec::with_capacity(grid.n + 1);
-    fixed::simulate(
+    let opts = bgdsl::integrate::Options {
+        h: h.map(f64::from),
+        ..bgdsl::integrate::Options::default()
+    };
+    bgdsl::integrate::integrate(
         sys,
         method,
-        &mut x,
+        grid,
+        &opts,
         &u,
-        grid.t0 as f32,
-        grid.dt as f32,
-        grid.n,
-        h,
-        &mut work,
+        &mut x,
+        bgdsl::integrate::Workspace::new(&mut work, &mut []),
         |t, x| {
-            sys.outputs(t, x, &u, &mut y);
+            sys.outputs(t as f32, x, &u, &mut y);
             outputs.push(y.iter().map(|&v| f64::from(v)).collect());
         },
     )
