@@ -586,6 +586,19 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             }
             _ => Kind::Wide,
         };
+        if kind == Kind::Wide && T::from_f64_slice(&[]).is_none() {
+            if method == Method::Exact {
+                return Err(Error::InvalidArgument {
+                    reason: "in f32, exact steps by the scene's compile-time map: the step \
+                             (the output interval) must equal its `sample`",
+                });
+            }
+            return Err(Error::NotApplicable {
+                method,
+                reason: "runs in f64 only: integrate the scene through its System<f64> \
+                         implementation, or generate it in f64",
+            });
+        }
         let own_needed = own_len(n, nu)
             + match kind {
                 Kind::Wide => 0,
@@ -622,19 +635,6 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 } else {
                     "the system is not linear"
                 },
-            });
-        }
-        if kind == Kind::Wide && T::from_f64_slice(&[]).is_none() {
-            if method == Method::Exact {
-                return Err(Error::InvalidArgument {
-                    reason: "in f32, exact steps by the scene's compile-time map: the step \
-                             (the output interval) must equal its `sample`",
-                });
-            }
-            return Err(Error::NotApplicable {
-                method,
-                reason: "runs in f64 only: integrate the scene through its System<f64> \
-                         implementation, or generate it in f64",
             });
         }
         if method == Method::Exact && opts.h_max.is_some_and(|hm| h_exact > hm) {
@@ -1054,8 +1054,10 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             let t0 = self.t;
             let ceil = bp.unwrap_or(f64::INFINITY);
             if self.method == Method::Exact {
+                // An f32 map's step is the output interval rounded to f32.
+                let tol = (64.0 * T::EPSILON.to_f64()).max(1e-9);
                 let m = libm::round(seg / self.h_exact);
-                if !(m >= 1.0 && (m * self.h_exact - seg).abs() <= 1e-9 * seg) {
+                if !(m >= 1.0 && (m * self.h_exact - seg).abs() <= tol * seg) {
                     return Err(Error::InvalidArgument {
                         reason: "exact steps by its step: the time asked for must lie a \
                                  whole number of steps ahead",
