@@ -25,6 +25,7 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
     if scale == 0.0 { diff } else { diff / scale }
 }
 
+pub mod controller;
 pub mod linalg;
 pub mod modal;
 pub mod textbook;
