@@ -10,6 +10,7 @@ double probe_tables_case1_energy(const double *x);
 void probe_case1_exact_step(double *x);
 void probe_f32_case1_derivative(float t, const float *x, float *dx);
 void probe_f32_case1_exact_step(float *x);
+float probe_controller_run(unsigned samples);
 
 
 int main(void) {
@@ -37,5 +38,9 @@ int main(void) {
     for (int i = 0; i < 56; i++) sumf += dxf[i];
     probe_f32_case1_exact_step(xf);
     printf("no_std probe: sum of f32 case1 dx at rest = %g\n", sumf);
+    /* The PI controller in the loop: r4.uy at its set-point, -0.2 mm, after 3 s at 1 kHz. */
+    float held = probe_controller_run(3000);
+    printf("no_std probe: controller loop holds r4.uy at %g m\n", held);
+    if (!(held > -2.02e-4f && held < -1.98e-4f)) return 1;
     return (sumf > -0.0100001f && sumf < -0.0099999f && xf[55] + xf[27] < 0.0f) ? 0 : 1;
 }

@@ -3,6 +3,12 @@
 
 use bgdsl_generated::fingertip;
 
+/// The PI controller loop of tests/src/controller.rs, compiled here in `no_std`: its plant
+/// comes from `bgdsl::model!(file = "../models/fingertip_driven.bg", precision = f32)`.
+#[path = "../../tests/src/controller.rs"]
+#[allow(dead_code)]
+mod controller;
+
 unsafe extern "C" {
     /// Deliberately undefined: if any exported function can reach a panic, the final link
     /// needs this symbol and fails.
@@ -78,4 +84,20 @@ pub unsafe extern "C" fn probe_f32_case1_derivative(t: f32, x: *const [f32; 56],
 pub unsafe extern "C" fn probe_f32_case1_exact_step(x: *mut [f32; 56]) {
     let x = unsafe { &mut *x };
     bgdsl_generated::single::fingertip::case1::exact_step(x, &[]);
+}
+
+/// The controller in the loop: `samples` samples of the PI controller on the `f32` pad with
+/// the stepper's `exact` method on its stack storage; r4.uy at the end (NaN on an error).
+#[unsafe(no_mangle)]
+pub extern "C" fn probe_controller_run(samples: u32) -> f32 {
+    let mut storage = controller::PlantStorage::new();
+    match controller::run(
+        bgdsl::integrate::Method::Exact,
+        &mut storage,
+        samples as usize,
+        &mut [],
+    ) {
+        Ok(y) => y,
+        Err(_) => f32::NAN,
+    }
 }
