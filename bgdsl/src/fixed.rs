@@ -11,8 +11,9 @@
 use crate::{Real, StateKind};
 
 /// One classical Runge-Kutta step of `f` from `(t, x)`; `k` holds `k1 .. k4` and a scratch
-/// state.
-#[inline]
+/// state. Inlined, so that the slice lengths of a generated scene are constants to the
+/// compiler where `f` converts them to arrays (no panic path).
+#[inline(always)]
 pub(crate) fn rk4_step<T: Real>(
     mut f: impl FnMut(T, &[T], &mut [T]),
     t: T,
@@ -35,14 +36,14 @@ pub(crate) fn rk4_step<T: Real>(
     axpy(tmp, x, h, k3);
     f(t + h, tmp, k4);
     let (two, sixth) = (T::from_f64(2.0), h / T::from_f64(6.0));
-    for i in 0..x.len() {
-        x[i] += sixth * (k1[i] + two * (k2[i] + k3[i]) + k4[i]);
+    for ((((x, a), b), c), d) in x.iter_mut().zip(&**k1).zip(&**k2).zip(&**k3).zip(&**k4) {
+        *x += sixth * (*a + two * (*b + *c) + *d);
     }
 }
 
 /// One velocity-Verlet step (half kick, drift, half kick) of `f` from `(t, x)`; `fbuf` holds
-/// `f` at the current point when `cached`.
-#[inline]
+/// `f` at the current point when `cached`. Inlined, as [`rk4_step`].
+#[inline(always)]
 pub(crate) fn verlet_step<T: Real>(
     mut f: impl FnMut(T, &[T], &mut [T]),
     kind: impl Fn(usize) -> StateKind,
@@ -54,9 +55,9 @@ pub(crate) fn verlet_step<T: Real>(
 ) {
     let half = T::from_f64(0.5) * h;
     let kick = |x: &mut [T], f: &[T]| {
-        for i in 0..x.len() {
+        for (i, (x, f)) in x.iter_mut().zip(f).enumerate() {
             if kind(i) == StateKind::Momentum {
-                x[i] += half * f[i];
+                *x += half * *f;
             }
         }
     };
@@ -65,9 +66,9 @@ pub(crate) fn verlet_step<T: Real>(
     }
     kick(x, fbuf);
     f(t + half, x, fbuf);
-    for i in 0..x.len() {
+    for (i, (x, f)) in x.iter_mut().zip(&*fbuf).enumerate() {
         if kind(i) == StateKind::Displacement {
-            x[i] += h * fbuf[i];
+            *x += h * *f;
         }
     }
     f(t + h, x, fbuf);

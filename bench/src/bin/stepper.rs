@@ -30,13 +30,18 @@ macro_rules! timed_loop {
     ($t:ty, $m:path, $method:expr) => {{
         use $m as plant;
         let method: Method = $method;
-        let mut real = vec![<$t>::default(); method.workspace_len(plant::N, plant::JAC_NNZ, plant::NU)];
+        let mut real =
+            vec![<$t>::default(); method.workspace_len(plant::N, plant::JAC_NNZ, plant::NU)];
         let mut index = vec![0usize; method.index_workspace_len(plant::N)];
         let mut best = f64::INFINITY;
         let mut stats = Stats::default();
         for _ in 0..REPEATS {
             let opts = Options {
-                h: if method.is_adaptive() { None } else { Some(PERIOD) },
+                h: if method.is_adaptive() {
+                    None
+                } else {
+                    Some(PERIOD)
+                },
                 ..Options::DEFAULT
             };
             let ws = Workspace::new(&mut real, &mut index);
@@ -52,11 +57,16 @@ macro_rules! timed_loop {
                 integral += e * PERIOD as $t;
                 u[1] = black_box(kp * e + ki * integral);
                 sim.set_inputs(&u).unwrap();
-                sim.advance_to((k + 1) as f64 * PERIOD, black_box(&mut x)).unwrap();
+                sim.advance_to((k + 1) as f64 * PERIOD, black_box(&mut x))
+                    .unwrap();
             }
             best = best.min(start.elapsed().as_secs_f64() / SAMPLES as f64);
             stats = sim.stats();
-            assert!((y[1] as f64 - SET_POINT).abs() < 0.01 * SET_POINT.abs(), "{method}: {}", y[1]);
+            assert!(
+                (y[1] as f64 - SET_POINT).abs() < 0.01 * SET_POINT.abs(),
+                "{method}: {}",
+                y[1]
+            );
         }
         (best, stats)
     }};
@@ -73,10 +83,16 @@ fn row(precision: &str, method: Method, (secs, stats): (f64, Stats)) {
 }
 
 fn main() {
-    println!("| precision | method | µs per 1 kHz step | f-evals per step | steps per sample | LU per step |");
+    println!(
+        "| precision | method | µs per 1 kHz step | f-evals per step | steps per sample | LU per step |"
+    );
     println!("| --- | --- | --- | --- | --- | --- |");
     for method in [Method::Exact, Method::Rk4] {
-        row("f32", method, timed_loop!(f32, single::fingertip_driven::driven, method));
+        row(
+            "f32",
+            method,
+            timed_loop!(f32, single::fingertip_driven::driven, method),
+        );
     }
     for method in [
         Method::Exact,
@@ -87,6 +103,10 @@ fn main() {
         Method::Esdirk34,
         Method::Radau5,
     ] {
-        row("f64", method, timed_loop!(f64, double::fingertip_driven::driven, method));
+        row(
+            "f64",
+            method,
+            timed_loop!(f64, double::fingertip_driven::driven, method),
+        );
     }
 }

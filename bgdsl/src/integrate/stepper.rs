@@ -757,7 +757,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
 
     /// `gamma + Gamma_u u` of the compile-time map, into the generic engine's first vector.
     fn fold_inputs(&mut self) {
-        let (n, nu) = (self.n, self.nu);
+        let (n, nu) = (self.sys.n_states(), self.sys.n_inputs());
         let Some(map) = self.sys.exact_map() else {
             return;
         };
@@ -805,7 +805,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
     /// [`Error::InvalidArgument`] when `x` does not have `n_states` entries or `t` is not
     /// finite, [`Error::NonFinite`] when `x` is not finite.
     pub fn set_state(&mut self, t: f64, x: &[T]) -> Result<(), Error> {
-        if x.len() != self.n || !t.is_finite() {
+        if x.len() != self.sys.n_states() || !t.is_finite() {
             return Err(Error::InvalidArgument {
                 reason: "set_state: x must have n_states entries and t be finite",
             });
@@ -813,7 +813,8 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         if !x.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFinite { t });
         }
-        let (_, xs, xo, _) = split_own(self.own, self.n, self.nu).ok_or(BROKEN)?;
+        let (_, xs, xo, _) =
+            split_own(self.own, self.sys.n_states(), self.sys.n_inputs()).ok_or(BROKEN)?;
         copy(xs, x);
         copy(xo, x);
         self.t = t;
@@ -831,12 +832,13 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
     ///
     /// [`Error::InvalidArgument`] when `u` does not have `n_inputs` entries.
     pub fn set_inputs(&mut self, u: &[T]) -> Result<(), Error> {
-        if u.len() != self.nu {
+        if u.len() != self.sys.n_inputs() {
             return Err(Error::InvalidArgument {
                 reason: "set_inputs: u must have n_inputs entries",
             });
         }
-        let (us, xs, xo, _) = split_own(self.own, self.n, self.nu).ok_or(BROKEN)?;
+        let (us, xs, xo, _) =
+            split_own(self.own, self.sys.n_states(), self.sys.n_inputs()).ok_or(BROKEN)?;
         if us.iter().zip(u).all(|(a, b)| a == b) {
             return Ok(());
         }
@@ -856,7 +858,8 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             ..
         }) = &mut self.wide
         {
-            let (u, _, _, _) = split_own(self.own, self.n, self.nu).ok_or(BROKEN)?;
+            let (u, _, _, _) =
+                split_own(self.own, self.sys.n_states(), self.sys.n_inputs()).ok_or(BROKEN)?;
             let u = T::as_f64_slice(u).ok_or(BROKEN)?;
             let wsys = Wide::new(self.sys);
             let mut cx = Ctx::new(&wsys, u, &self.opts);
@@ -899,7 +902,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
 
     /// [`advance_to`](Integrator::advance_to) without resetting the step budget.
     fn advance(&mut self, t: f64, x: &mut [T]) -> Result<(), Error> {
-        if x.len() != self.n || !t.is_finite() {
+        if x.len() != self.sys.n_states() || !t.is_finite() {
             return Err(Error::InvalidArgument {
                 reason: "advance_to: x must have n_states entries and t be finite",
             });
@@ -923,7 +926,8 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         }
         self.output(t, x)?;
         self.t_out = t;
-        let (_, _, xo, _) = split_own(self.own, self.n, self.nu).ok_or(BROKEN)?;
+        let (_, _, xo, _) =
+            split_own(self.own, self.sys.n_states(), self.sys.n_inputs()).ok_or(BROKEN)?;
         copy(xo, x);
         Ok(())
     }
@@ -939,7 +943,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
     pub fn step(&mut self, x: &mut [T]) -> Result<f64, Error> {
         self.steps = 0;
         if self.method.is_adaptive() {
-            if x.len() != self.n {
+            if x.len() != self.sys.n_states() {
                 return Err(Error::InvalidArgument {
                     reason: "step: x must have n_states entries",
                 });
@@ -984,7 +988,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             });
         }
         let inside = t == self.t || (self.ctl.pending && t >= self.ctl.t_prev && t <= self.t);
-        if x.len() != self.n || !inside {
+        if x.len() != self.sys.n_states() || !inside {
             return Err(Error::InvalidArgument {
                 reason: "interpolate: t must lie in the last step, x have n_states entries",
             });
@@ -1020,7 +1024,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
 
     /// The solution at `t` (reached: `t` at or before the time reached) into `x`.
     fn output(&mut self, t: f64, x: &mut [T]) -> Result<(), Error> {
-        let (n, nu) = (self.n, self.nu);
+        let (n, nu) = (self.sys.n_states(), self.sys.n_inputs());
         let (_, xs, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
         if !self.ctl.pending {
             copy(x, xs);
@@ -1096,7 +1100,11 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
 
     /// One fixed step from `t` of `h`, with `f` held below `ceil` (a breakpoint).
     fn fixed_step(&mut self, t: f64, h: f64, ceil: f64) -> Result<(), Error> {
-        let (n, nu, sys) = (self.n, self.nu, self.sys);
+        // The sizes from the system, not from fields: for a generated scene they are
+        // constants, so every length below is known to the compiler (no bounds checks, no
+        // panic path in the scene's slice-to-array conversions).
+        let sys = self.sys;
+        let (n, nu) = (sys.n_states(), sys.n_inputs());
         let (u, x, _, rest) = split_own(self.own, n, nu).ok_or(BROKEN)?;
         let ceil_t = if ceil.is_finite() {
             T::from_f64(ceil).next_down()
@@ -1104,7 +1112,15 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             T::INFINITY
         };
         let f = |tau: T, x: &[T], dx: &mut [T]| {
-            sys.derivative(if tau > ceil_t { ceil_t } else { tau }, x, u, dx)
+            // The lengths are the scene's (checked at construction); saying so here, where
+            // the optimiser may not see the carving, keeps the scene's slice-to-array
+            // conversions free of a panic path.
+            let (n, nu) = (sys.n_states(), sys.n_inputs());
+            if x.len() == n && dx.len() == n && u.len() == nu {
+                sys.derivative(if tau > ceil_t { ceil_t } else { tau }, x, u, dx);
+            } else {
+                dx.fill(T::NAN);
+            }
         };
         match self.kind {
             Kind::Rk4 => {
@@ -1191,125 +1207,144 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         let wsys = Wide::new(sys);
         let mut cx = Ctx::new(&wsys, u, &opts);
         cx.stats = self.stats;
-        let ctl = &mut self.ctl;
-        let result = (|| {
-            if ctl.pending {
-                copy(x, eng.x_new());
-                eng.commit();
-                ctl.pending = false;
-            }
-            let h_max = opts.h_max.unwrap_or(f64::INFINITY);
-            let order = eng.err_order();
-            // PI controller exponents: with q = 5 these are DOPRI5's alpha = 0.17, beta = 0.04.
-            let beta = 0.2 / order;
-            let alpha = 1.0 / order - 0.75 * beta;
-            loop {
-                let t = self.t;
-                let bp = next_breakpoint(sys.breakpoints(), opts.breakpoints, t);
-                if self.stop.is_some_and(|s| s <= t) {
-                    self.stop = None;
-                }
-                let stop = match (bp, self.stop) {
-                    (Some(b), Some(s)) => Some(b.min(s)),
-                    (b, s) => b.or(s),
-                };
-                cx.t_ceil = bp.map_or(f64::INFINITY, f64::next_down);
-                if let Some(s) = stop {
-                    // A stop closer than the resolution of t is reached already.
-                    if s - t <= 16.0 * f64::EPSILON * t.abs().max(s.abs()) {
-                        self.t = s;
-                        if bp == Some(s) {
-                            ctl.restart = true;
-                        }
-                        continue;
-                    }
-                }
-                if ctl.restart {
-                    eng.start(&mut cx, t, x)?;
-                    ctl.h = match opts.h0 {
-                        Some(h0) => h0,
-                        None => driver::initial_step(&mut cx, eng.f0(), t, x, scratch, order),
-                    }
-                    .min(h_max);
-                    ctl.err_old = 1e-4;
-                    ctl.last_rejected = false;
-                    ctl.nonfinite_trials = 0;
-                    ctl.restart = false;
-                }
-                if self.steps >= opts.max_steps {
-                    return Err(Error::MaxSteps {
-                        t,
-                        steps: self.steps,
-                    });
-                }
-                let mut h = ctl.h;
-                // Stretch the step to the stop rather than leave a sliver of a step.
-                let remaining = stop.map_or(f64::INFINITY, |s| s - t);
-                let last = h >= remaining * (1.0 - 1e-3);
-                if last {
-                    h = remaining;
-                }
-                let scale = t.abs().max((t + h).abs());
-                if !(h > 16.0 * f64::EPSILON * scale && h > f64::MIN_POSITIVE) {
-                    // Shrinking because every trial went non-finite means the solution leaves
-                    // the domain where f is finite: report that, not the symptom.
-                    if ctl.nonfinite_trials > 0 {
-                        return Err(Error::NonFinite { t });
-                    }
-                    return Err(Error::StepSizeTooSmall { t, h });
-                }
-                self.steps += 1;
-                let err = eng.attempt(&mut cx, t, h, x)?;
-                if err <= 1.0 {
-                    let t_new = match (last, stop) {
-                        (true, Some(s)) => s,
-                        _ => t + h,
-                    };
-                    eng.accept(&mut cx, t, h, x, t_new);
-                    ctl.pending = true;
-                    ctl.t_prev = t;
-                    ctl.h_step = h;
-                    self.t = t_new;
-                    cx.stats.accepted += 1;
-                    eng.check_accepted(t_new)?;
-                    ctl.nonfinite_trials = 0;
-                    let mut ratio =
-                        driver::SAFETY * libm::pow(err, -alpha) * libm::pow(ctl.err_old, beta);
-                    ratio = ratio.clamp(driver::RATIO_MIN, driver::RATIO_MAX);
-                    if ctl.last_rejected {
-                        ratio = ratio.min(1.0);
-                    }
-                    if eng.keeps_steady_h() && (1.0..=driver::STEADY_RATIO_MAX).contains(&ratio) {
-                        ratio = 1.0;
-                    }
-                    ctl.err_old = err.max(1e-4);
-                    ctl.last_rejected = false;
-                    ctl.h = (h * ratio).min(h_max);
-                    if last {
-                        if bp == Some(t_new) {
-                            ctl.restart = true;
-                        }
-                        if self.stop == Some(t_new) {
-                            self.stop = None;
-                        }
-                    }
-                    return Ok(());
-                }
-                cx.stats.rejected += 1;
-                ctl.last_rejected = true;
-                if err.is_finite() {
-                    ctl.h = h * (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN);
-                } else {
-                    ctl.nonfinite_trials += 1;
-                    if ctl.nonfinite_trials > driver::MAX_NONFINITE_TRIALS {
-                        return Err(Error::NonFinite { t });
-                    }
-                    ctl.h = h * 0.25;
-                }
-            }
-        })();
+        let result = adaptive_attempts(
+            eng,
+            &mut cx,
+            x,
+            scratch,
+            &mut self.ctl,
+            (&mut self.t, &mut self.stop, &mut self.steps),
+            sys.breakpoints(),
+            &opts,
+        );
         self.stats = cx.stats;
         result
+    }
+}
+
+/// The attempts of one accepted adaptive step from `clock.0` (see
+/// `Integrator::adaptive_step`); `clock` is the time reached, the stop time and the step
+/// budget used.
+fn adaptive_attempts<Y: System + ?Sized>(
+    eng: &mut dyn Adaptive<Y>,
+    cx: &mut Ctx<'_, Y>,
+    x: &mut [f64],
+    scratch: &mut [f64],
+    ctl: &mut Control,
+    clock: (&mut f64, &mut Option<f64>, &mut usize),
+    sys_bp: &[f64],
+    opts: &Options<'_>,
+) -> Result<(), Error> {
+    let (now, stop_time, steps) = clock;
+    if ctl.pending {
+        copy(x, eng.x_new());
+        eng.commit();
+        ctl.pending = false;
+    }
+    let h_max = opts.h_max.unwrap_or(f64::INFINITY);
+    let order = eng.err_order();
+    // PI controller exponents: with q = 5 these are DOPRI5's alpha = 0.17, beta = 0.04.
+    let beta = 0.2 / order;
+    let alpha = 1.0 / order - 0.75 * beta;
+    loop {
+        let t = *now;
+        let bp = next_breakpoint(sys_bp, opts.breakpoints, t);
+        if stop_time.is_some_and(|s| s <= t) {
+            *stop_time = None;
+        }
+        let stop = match (bp, *stop_time) {
+            (Some(b), Some(s)) => Some(b.min(s)),
+            (b, s) => b.or(s),
+        };
+        cx.t_ceil = bp.map_or(f64::INFINITY, f64::next_down);
+        if let Some(s) = stop {
+            // A stop closer than the resolution of t is reached already.
+            if s - t <= 16.0 * f64::EPSILON * t.abs().max(s.abs()) {
+                *now = s;
+                if bp == Some(s) {
+                    ctl.restart = true;
+                }
+                continue;
+            }
+        }
+        if ctl.restart {
+            eng.start(cx, t, x)?;
+            ctl.h = match opts.h0 {
+                Some(h0) => h0,
+                None => driver::initial_step(cx, eng.f0(), t, x, scratch, order),
+            }
+            .min(h_max);
+            ctl.err_old = 1e-4;
+            ctl.last_rejected = false;
+            ctl.nonfinite_trials = 0;
+            ctl.restart = false;
+        }
+        if *steps >= opts.max_steps {
+            return Err(Error::MaxSteps { t, steps: *steps });
+        }
+        let mut h = ctl.h;
+        // Stretch the step to the stop rather than leave a sliver of a step.
+        let remaining = stop.map_or(f64::INFINITY, |s| s - t);
+        let last = h >= remaining * (1.0 - 1e-3);
+        if last {
+            h = remaining;
+        }
+        let scale = t.abs().max((t + h).abs());
+        if !(h > 16.0 * f64::EPSILON * scale && h > f64::MIN_POSITIVE) {
+            // Shrinking because every trial went non-finite means the solution leaves
+            // the domain where f is finite: report that, not the symptom.
+            if ctl.nonfinite_trials > 0 {
+                return Err(Error::NonFinite { t });
+            }
+            return Err(Error::StepSizeTooSmall { t, h });
+        }
+        *steps += 1;
+        let err = eng.attempt(cx, t, h, x)?;
+        if err <= 1.0 {
+            let t_new = match (last, stop) {
+                (true, Some(s)) => s,
+                _ => t + h,
+            };
+            eng.accept(cx, t, h, x, t_new);
+            ctl.pending = true;
+            ctl.t_prev = t;
+            ctl.h_step = h;
+            *now = t_new;
+            cx.stats.accepted += 1;
+            eng.check_accepted(t_new)?;
+            ctl.nonfinite_trials = 0;
+            let mut ratio = driver::SAFETY * libm::pow(err, -alpha) * libm::pow(ctl.err_old, beta);
+            ratio = ratio.clamp(driver::RATIO_MIN, driver::RATIO_MAX);
+            if ctl.last_rejected {
+                ratio = ratio.min(1.0);
+            }
+            if eng.keeps_steady_h() && (1.0..=driver::STEADY_RATIO_MAX).contains(&ratio) {
+                ratio = 1.0;
+            }
+            ctl.err_old = err.max(1e-4);
+            ctl.last_rejected = false;
+            ctl.h = (h * ratio).min(h_max);
+            if last {
+                if bp == Some(t_new) {
+                    ctl.restart = true;
+                }
+                if *stop_time == Some(t_new) {
+                    *stop_time = None;
+                }
+            }
+            return Ok(());
+        }
+        cx.stats.rejected += 1;
+        ctl.last_rejected = true;
+        if err.is_finite() {
+            ctl.h = h * (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN);
+        } else {
+            ctl.nonfinite_trials += 1;
+            if ctl.nonfinite_trials > driver::MAX_NONFINITE_TRIALS {
+                return Err(Error::NonFinite { t });
+            }
+            ctl.h = h * 0.25;
+        }
     }
 }
 
