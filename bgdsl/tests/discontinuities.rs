@@ -143,7 +143,7 @@ fn run<S: System>(
     method: Method,
     grid: Grid,
     opts: &Options<'_>,
-) -> Result<(Vec<(f64, Vec<f64>)>, Stats), bgdsl::integrate::Error> {
+) -> Result<(common::Samples, Stats), bgdsl::integrate::Error> {
     let n = sys.n_states();
     let mut x = vec![0.0; n];
     sys.initial_state(&mut x);

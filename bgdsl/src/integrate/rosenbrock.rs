@@ -428,7 +428,7 @@ impl<'w, const S: usize> Rosenbrock<'w, S> {
         if t + dt > cx.t_ceil {
             dt = cx.t_ceil - t;
         }
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             // The step starts on the breakpoint's left limit: it has no length to speak of.
             self.ft.fill(0.0);
             return;

@@ -253,20 +253,20 @@ impl<S: System<T> + ?Sized, T: Real> System<f64> for Wide<'_, S, T> {
         }
     }
     fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u)) {
-            if let Some(d) = T::from_f64_slice_mut(dx) {
-                self.sys.derivative(T::from_f64(t), x, u, d);
-                return;
-            }
+        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u))
+            && let Some(d) = T::from_f64_slice_mut(dx)
+        {
+            self.sys.derivative(T::from_f64(t), x, u, d);
+            return;
         }
         dx.fill(f64::NAN);
     }
     fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
-        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u)) {
-            if let Some(y1) = T::from_f64_slice_mut(y) {
-                self.sys.outputs(T::from_f64(t), x, u, y1);
-                return;
-            }
+        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u))
+            && let Some(y1) = T::from_f64_slice_mut(y)
+        {
+            self.sys.outputs(T::from_f64(t), x, u, y1);
+            return;
         }
         y.fill(f64::NAN);
     }
@@ -286,11 +286,11 @@ impl<S: System<T> + ?Sized, T: Real> System<f64> for Wide<'_, S, T> {
         self.sys.jacobian_nnz()
     }
     fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
-        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u)) {
-            if let Some(v) = T::from_f64_slice_mut(values) {
-                self.sys.jacobian(T::from_f64(t), x, u, v);
-                return;
-            }
+        if let (Some(x), Some(u)) = (T::from_f64_slice(x), T::from_f64_slice(u))
+            && let Some(v) = T::from_f64_slice_mut(values)
+        {
+            self.sys.jacobian(T::from_f64(t), x, u, v);
+            return;
         }
         values.fill(f64::NAN);
     }
@@ -425,7 +425,7 @@ pub struct Integrator<'a, S: System<T> + ?Sized, T: Real = f64> {
 /// The next breakpoint strictly after `t`, of the system's and the caller's.
 fn next_breakpoint(sys_bp: &[f64], user_bp: &[f64], t: f64) -> Option<f64> {
     let after = |l: &[f64]| {
-        let i = l.partition_point(|&b| !(b > t));
+        let i = l.partition_point(|&b| b <= t || b.is_nan());
         l.get(i).copied()
     };
     match (after(sys_bp), after(user_bp)) {
@@ -1076,13 +1076,13 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                     .h
                     .unwrap_or(seg)
                     .min(self.opts.h_max.unwrap_or(f64::INFINITY));
-                if let (Some(rho), Some(limit)) = (self.rho, self.method.stability_limit()) {
-                    if h.min(seg) * rho > limit * 1.02 {
-                        return Err(Error::UnstableStep {
-                            h: h.min(seg),
-                            limit: limit / rho,
-                        });
-                    }
+                if let (Some(rho), Some(limit)) = (self.rho, self.method.stability_limit())
+                    && h.min(seg) * rho > limit * 1.02
+                {
+                    return Err(Error::UnstableStep {
+                        h: h.min(seg),
+                        limit: limit / rho,
+                    });
                 }
                 let (m, h_last) = split_segment(t0, end, h);
                 for j in 0..m {
@@ -1425,9 +1425,8 @@ where
     // The caller's options as given (exact's step is overridden below).
     check_options(method, opts, sys.n_states())?;
     let mut o = *opts;
-    if method == Method::Exact {
-        o.h = Some(grid.dt);
-    } else if !method.is_adaptive() && o.h.is_none() {
+    // exact steps at the output interval; other fixed-step methods by default.
+    if method == Method::Exact || (!method.is_adaptive() && o.h.is_none()) {
         o.h = Some(grid.dt);
     }
     let mut it = Integrator::new(sys, method, &o, work)?;
