@@ -292,6 +292,15 @@ fn rodas5_on_the_rc_step_at_rtol_1e_9() {
     let (samples, _) = run(&blind, Method::Rodas5, grid, &tolerances(1e-9)).unwrap();
     let err = relative_error(&samples, |t| vec![input.rc_charge(t)]);
     println!("rodas5, RC step, rtol 1e-9, breakpoint withheld: error {err:.3e}");
+    // The caller can give the breakpoint at run time instead (an input-driven scene).
+    let given = Options {
+        breakpoints: &[0.5],
+        ..tolerances(1e-9)
+    };
+    let (samples, _) = run(&blind, Method::Rodas5, grid, &given).unwrap();
+    let err = relative_error(&samples, |t| vec![input.rc_charge(t)]);
+    println!("rodas5, RC step, rtol 1e-9, breakpoint from Options: error {err:.3e}");
+    assert!(err <= 1e-8, "{err:e}");
 }
 
 /// Fixed steps `0.1 / m`, so that the output grid (0.1) is hit; the step at 0.537 splits the
