@@ -7,7 +7,7 @@
 //! trait, so one integrator code serves both engines and comparisons between them are fair.
 //!
 //! This crate is `#![no_std]` and never allocates (the `alloc` feature adds a heap-backed
-//! workspace, [`integrate::WorkspaceBuf`]).
+//! workspace, `integrate::WorkspaceBuf`).
 //!
 //! # Example
 //!

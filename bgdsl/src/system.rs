@@ -7,9 +7,9 @@
 //! other lengths is a programmer error and panics with a message.
 //!
 //! The trait is generic over the scene's floating-point type `T` ([`Real`], `f64` by
-//! default): the integrators of [`crate::integrate`] drive `System<f64>`, the fixed-step
-//! steppers of [`crate::fixed`] any `System<T>`. A scene generated in `f32` implements both,
-//! `System<f64>` by rounding its arguments to `f32` and widening its results.
+//! default): the integrators of [`crate::integrate`] drive `System<f64>` with every method
+//! and any `System<T>` with `rk4`, `verlet` and `exact`. A scene generated in `f32`
+//! implements both, `System<f64>` by rounding its arguments to `f32` and widening its results.
 
 use crate::Real;
 

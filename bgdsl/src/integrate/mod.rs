@@ -6,7 +6,7 @@
 //! [`Grid`] to a callback. Nothing allocates: the caller provides a [`Workspace`] of
 //! [`Method::workspace_len`] floating-point and [`Method::index_workspace_len`] index
 //! entries, as a fixed-size [`Storage`] (generated simulators know `N` at compile time), a
-//! `static`, or (feature `alloc`) a [`WorkspaceBuf`], so one integrator code serves both
+//! `static`, or (feature `alloc`) a `WorkspaceBuf`, so one integrator code serves both
 //! engines. The same code runs `f32` scenes (`rk4`, `verlet`, `exact`).
 //!
 //! | method | kind | use |

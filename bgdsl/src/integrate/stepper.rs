@@ -37,7 +37,7 @@ use crate::{ExactMap, Real, StateKind, System};
 ///
 /// Any storage works: a local or `static` [`Storage`] array of a size known at compile time
 /// (generated scenes know `N`, `NU` and `JAC_NNZ` as constants), or, with the `alloc` feature,
-/// a [`WorkspaceBuf`].
+/// a `WorkspaceBuf`.
 ///
 /// # Example
 ///
