@@ -1,6 +1,6 @@
 //! The floating-point types a scene can be generated in: `f64` (the default, what every
 //! integrator in [`crate::integrate`] runs in) and `f32` (for small targets whose FPU has no
-//! double precision; see [`crate::fixed`]).
+//! double precision; see [`crate::integrate`]).
 //!
 //! Generated code is `no_std`, where `f64::sin` and friends do not exist, so the elementary
 //! functions here forward to `libm` (its `f32` variants for `f32`).
