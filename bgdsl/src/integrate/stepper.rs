@@ -517,6 +517,54 @@ fn check_options(method: Method, opts: &Options<'_>, n: usize) -> Result<(), Err
     Ok(())
 }
 
+/// The engine for `method`: `exact` runs on the scene's compile-time map when its step
+/// `map_h` is the one asked for (`f32` has no other), else on the `f64` engine; `rk4` and
+/// `verlet` in any precision. Also the step of `exact`, and an error to report after the
+/// storage checks.
+fn choose_kind<T: Real>(
+    method: Method,
+    opts: &Options<'_>,
+    map_h: Option<f64>,
+) -> (Kind, f64, Option<Error>) {
+    let mut h_exact = 0.0;
+    let mut refusal = None;
+    let kind = match method {
+        Method::Rk4 => Kind::Rk4,
+        Method::Verlet => Kind::Verlet,
+        Method::Exact => {
+            // A map for this very step saves the matrix exponential; `f32` has no other.
+            let tol = if T::EPSILON.to_f64() > 1e-10 {
+                64.0 * T::EPSILON.to_f64()
+            } else {
+                1e-12
+            };
+            match (opts.h, map_h) {
+                (None, Some(mh)) => {
+                    h_exact = mh;
+                    Kind::ExactMap
+                }
+                (Some(h), Some(mh)) if (h - mh).abs() <= tol * h => {
+                    h_exact = mh;
+                    Kind::ExactMap
+                }
+                (Some(h), _) => {
+                    h_exact = h;
+                    Kind::Wide
+                }
+                (None, None) => {
+                    refusal = Some(Error::InvalidArgument {
+                        reason: "exact needs a step: Options::h, or a scene with a \
+                                 compile-time step map (`sample`)",
+                    });
+                    Kind::Wide
+                }
+            }
+        }
+        _ => Kind::Wide,
+    };
+    (kind, h_exact, refusal)
+}
+
 impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
     /// An integrator of `sys` with `method` on the storage `work`, at `t = 0` from the
     /// scene's initial state, with zero inputs.
@@ -550,42 +598,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             .filter(|m| m.phi.len() == n * n && m.gamma.len() == n && m.gamma_u.len() == n * nu)
             .map(|m| m.h.to_f64());
         // Which engine; an inapplicable method is reported after the storage checks.
-        let mut h_exact = 0.0;
-        let mut refusal = None;
-        let kind = match method {
-            Method::Rk4 => Kind::Rk4,
-            Method::Verlet => Kind::Verlet,
-            Method::Exact => {
-                // A map for this very step saves the matrix exponential; `f32` has no other.
-                let tol = if T::EPSILON.to_f64() > 1e-10 {
-                    64.0 * T::EPSILON.to_f64()
-                } else {
-                    1e-12
-                };
-                match (opts.h, map_h) {
-                    (None, Some(mh)) => {
-                        h_exact = mh;
-                        Kind::ExactMap
-                    }
-                    (Some(h), Some(mh)) if (h - mh).abs() <= tol * h => {
-                        h_exact = mh;
-                        Kind::ExactMap
-                    }
-                    (Some(h), _) => {
-                        h_exact = h;
-                        Kind::Wide
-                    }
-                    (None, None) => {
-                        refusal = Some(Error::InvalidArgument {
-                            reason: "exact needs a step: Options::h, or a scene with a \
-                                     compile-time step map (`sample`)",
-                        });
-                        Kind::Wide
-                    }
-                }
-            }
-            _ => Kind::Wide,
-        };
+        let (kind, h_exact, refusal) = choose_kind::<T>(method, opts, map_h);
         if kind == Kind::Wide && T::from_f64_slice(&[]).is_none() {
             if method == Method::Exact {
                 return Err(Error::InvalidArgument {
