@@ -17,7 +17,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options, Stats, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate};
 use bgdsl_codegen::Compiled;
 use bgdsl_codegen::equations::SceneEquations;
 
@@ -380,7 +380,14 @@ pub fn integrate_grid(
     let (mut work, mut iwork) = workspace(sys, method);
     let u = vec![0.0; sys.n_inputs()];
     integrate(
-        sys, method, x, &u, grid, opts, &mut work, &mut iwork, on_sample,
+        sys,
+        method,
+        grid,
+        opts,
+        &u,
+        x,
+        Workspace::new(&mut work, &mut iwork),
+        on_sample,
     )
 }
 
@@ -669,7 +676,7 @@ fn rows_word(n: usize) -> String {
 pub fn workspace(sys: &dyn System, method: Method) -> (Vec<f64>, Vec<usize>) {
     let n = sys.n_states();
     (
-        vec![0.0; method.workspace_len(n, sys.jacobian_nnz())],
+        vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), sys.n_inputs())],
         vec![0; method.index_workspace_len(n)],
     )
 }
@@ -696,7 +703,11 @@ fn pilot_grid(grid: &Grid) -> Grid {
 /// `m_i` the largest `|x_i|` of a coarse pilot run.
 pub fn default_atol(sys: &dyn System, x0: &[f64], u: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
     let n = x0.len();
-    let mut work = vec![0.0; bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz())];
+    let mut work =
+        vec![
+            0.0;
+            bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz(), sys.n_inputs())
+        ];
     let mut iwork = vec![0; bgdsl::integrate::scaled_atol_index_workspace_len(n)];
     let mut atol = vec![0.0; n];
     bgdsl::integrate::scaled_atol(sys, x0, u, grid, rtol, &mut work, &mut iwork, &mut atol);
