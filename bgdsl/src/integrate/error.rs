@@ -102,6 +102,19 @@ pub enum Error {
         /// Which argument and why.
         reason: &'static str,
     },
+    /// `exact`'s step map for the step `h` failed its a-posteriori check: `Phi` and `Gamma`
+    /// must satisfy `A Gamma = (Phi - I) c` and, when `A` is invertible, keep the static
+    /// solution `-A^-1 c` fixed; the worst residual, relative to the magnitude of the terms of
+    /// its row, exceeded `bound`. The map cannot be trusted to that accuracy (see
+    /// docs/INTEGRATORS.md, "How `exact` bounds its error").
+    InaccurateStepMap {
+        /// The step the map was computed for.
+        h: f64,
+        /// The worst relative residual.
+        residual: f64,
+        /// The largest residual accepted.
+        bound: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -154,6 +167,11 @@ impl fmt::Display for Error {
                 )
             }
             Error::InvalidArgument { reason } => write!(f, "invalid argument: {reason}"),
+            Error::InaccurateStepMap { h, residual, bound } => write!(
+                f,
+                "exact: the step map e^(A h) for h = {h} is not accurate: its relative residual \
+                 {residual:e} exceeds {bound:e} (use an adaptive method, or a smaller output step)"
+            ),
         }
     }
 }

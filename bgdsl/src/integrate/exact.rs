@@ -11,8 +11,28 @@
 //! `[[A h, c h], [0, 0]]`, whose exponential is `[[Phi, Gamma], [0, 1]]` (Van Loan, 1978), so
 //! no inverse of `A` is needed and a singular `A` (free rigid-body modes) is fine. The
 //! exponential uses scaling and squaring with the degree-13 Padé approximant (Higham, "The
-//! scaling and squaring method for the matrix exponential revisited", 2005), accurate to
-//! working precision. Stepping is then one matrix-vector product per output interval.
+//! scaling and squaring method for the matrix exponential revisited", 2005), whose backward
+//! error is below the unit roundoff at the scaled norm. Stepping is then one matrix-vector
+//! product per output interval.
+//!
+//! Stiff dissipation is where the textbook form loses everything: with `R = 1e9` on the pad
+//! the fast rates are `1e11 1/s` and the slow ones `4e-10 1/s`, so at the scaled matrix
+//! `A h / 2^s` (norm about 5) the slow modes move the exponential by `1e-20`, below the
+//! rounding of `1`: `e^{A h / 2^s}` rounds them away and `2^s` squarings can only return a
+//! map whose slow modes never decay (or, rounded the other way, grow). So the squarings run
+//! on `X = e^{A h / 2^k} - I` instead (`(I + X)^2 = I + (2 X + X^2)`), an `expm1` for
+//! matrices, which keeps the small decay rates to relative precision, and the Padé step gives
+//! `X` directly as `(V - U)^{-1} 2 U`. `Phi = I + X` is formed at the end.
+//!
+//! The result is then checked a posteriori, row by row, against two identities of the exact
+//! map, with the residual relative to the magnitude of the row's terms:
+//!
+//! * `A Gamma = (Phi - I) c`: `Gamma` is consistent with `Phi` (the stiffness term is there);
+//! * `(Phi - I) x* + Gamma = 0` with the static solution `x* = -A^{-1} c`, when `A` is
+//!   invertible: the map keeps the equilibrium fixed, so a damped run reaches it.
+//!
+//! A residual above [`RESIDUAL_BOUND`] is [`Error::InaccurateStepMap`]: `exact` refuses
+//! rather than step with a map it cannot vouch for.
 
 use super::driver::{Carve, Ctx, FixedStep};
 use super::{Error, Method, linalg};
@@ -37,6 +57,10 @@ const PADE13: [f64; 14] = [
 ];
 /// Largest 1-norm for which the [13/13] approximant is accurate to double precision.
 const THETA13: f64 = 5.371_920_351_148_152;
+/// The largest relative residual of the a-posteriori checks that `exact` accepts. The
+/// fingertip's scenes give 1e-16 to 1e-13 (R from 0 to 1e9, h from 1e-3 to 1e9); the textbook
+/// squaring on `Phi`, which loses the stiffness term at `R = 1e9`, gives order 1.
+pub const RESIDUAL_BOUND: f64 = 1e-10;
 
 /// `f64` workspace that [`discretize`] needs for `n` states.
 ///
@@ -110,13 +134,173 @@ pub fn discretize(
         }
         aug[i * m + n] = c[i] * h;
     }
-    let e = carve.take(m * m);
-    expm(m, aug, e, &mut carve, &mut iwork[..m])?;
+    let x = carve.take(m * m);
+    let scratch = [
+        carve.take(m * m),
+        carve.take(m * m),
+        carve.take(m * m),
+        carve.take(m * m),
+    ];
+    let col = carve.take(m);
+    let [s0, s1, s2, _] = expm1(m, aug, x, scratch, col, &mut iwork[..m])?;
     for i in 0..n {
-        phi[i * n..(i + 1) * n].copy_from_slice(&e[i * m..i * m + n]);
-        gamma[i] = e[i * m + n];
+        phi[i * n..(i + 1) * n].copy_from_slice(&x[i * m..i * m + n]);
+        phi[i * n + i] += 1.0;
+        gamma[i] = x[i * m + n];
+    }
+    let residual = residual(
+        n,
+        a,
+        c,
+        x,
+        m,
+        gamma,
+        &mut aug[..n * n],
+        &mut s0[..n],
+        &mut s1[..n],
+        &mut s2[..n],
+        iwork,
+    );
+    if !(residual <= RESIDUAL_BOUND) {
+        return Err(Error::InaccurateStepMap {
+            h,
+            residual,
+            bound: RESIDUAL_BOUND,
+        });
     }
     Ok(())
+}
+
+/// The worst relative residual of the identities the exact map satisfies, with `X = Phi - I`
+/// the first `n` columns of `x` (leading dimension `m`) and `gamma`: `A gamma = X c` and, when
+/// `A` is invertible, `X x* + gamma = 0` for `x* = -A^{-1} c`. `lu` (`n^2`), `d`, `xs`, `sc`
+/// (`n` each) are scratch.
+///
+/// The states have different units (metres, newton seconds), so the rows are first made
+/// commensurate by balancing `A` (a diagonal similarity `D^{-1} A D` with equal off-diagonal
+/// row and column sums, as LAPACK's `gebal`; [`balance`]). Row `i`'s residual is then
+/// relative to the sum of the magnitudes of its terms, or to [`ROW_FLOOR`] times the largest
+/// such sum, whichever is larger: a row whose terms are all far below the largest (the
+/// momenta of a pad at rest in its equilibrium, exactly zero) holds rounding noise of the
+/// larger rows and can only be judged against them.
+#[allow(clippy::too_many_arguments)]
+fn residual(
+    n: usize,
+    a: &[f64],
+    c: &[f64],
+    x: &[f64],
+    m: usize,
+    gamma: &[f64],
+    lu: &mut [f64],
+    d: &mut [f64],
+    xs: &mut [f64],
+    sc: &mut [f64],
+    piv: &mut [usize],
+) -> f64 {
+    balance(n, a, d);
+    // A gamma - X c, row by row: the residual into `xs`, the scale into `sc`.
+    for i in 0..n {
+        let (mut r, mut s) = (0.0, 0.0);
+        for j in 0..n {
+            let (p, q) = (a[i * n + j] * gamma[j], x[i * m + j] * c[j]);
+            r += p - q;
+            s += p.abs() + q.abs();
+        }
+        xs[i] = r / d[i];
+        sc[i] = s / d[i];
+    }
+    let mut worst = worst_row(&xs[..n], &sc[..n]);
+    lu.copy_from_slice(&a[..n * n]);
+    if !linalg::lu_factor(n, lu, &mut piv[..n]) {
+        return worst;
+    }
+    for (x, &c) in xs[..n].iter_mut().zip(c) {
+        *x = -c;
+    }
+    linalg::lu_solve(n, lu, &piv[..n], &mut xs[..n]);
+    if !linalg::all_finite(&xs[..n]) {
+        return worst;
+    }
+    // X x* + gamma, row by row: the residual into `lu`'s first row.
+    let res = &mut lu[..n];
+    for i in 0..n {
+        let (mut r, mut s) = (gamma[i], gamma[i].abs());
+        for j in 0..n {
+            let p = x[i * m + j] * xs[j];
+            r += p;
+            s += p.abs();
+        }
+        res[i] = r / d[i];
+        sc[i] = s / d[i];
+    }
+    let e = worst_row(res, &sc[..n]);
+    if !(e <= worst) {
+        worst = e;
+    }
+    worst
+}
+
+/// Rows whose terms sum to less than this fraction of the largest row's are judged against
+/// that fraction of it (see [`residual`]).
+const ROW_FLOOR: f64 = 1e-3;
+
+/// `max_i |r_i| / max(s_i, ROW_FLOOR max_k s_k)`; NaN wins, and all-zero rows count 0.
+fn worst_row(r: &[f64], s: &[f64]) -> f64 {
+    let floor = ROW_FLOOR * s.iter().fold(0.0_f64, |m, &v| m.max(v));
+    let mut worst = 0.0_f64;
+    for (&r, &s) in r.iter().zip(s) {
+        let scale = s.max(floor);
+        let e = if scale > 0.0 {
+            r.abs() / scale
+        } else {
+            r.abs()
+        };
+        if !(e <= worst) {
+            worst = e;
+        }
+    }
+    worst
+}
+
+/// Powers of two `d` such that `D^{-1} A D` has about equal off-diagonal row and column sums
+/// (Parlett and Reinsch's balancing, as LAPACK's `gebal` without the permutation).
+pub(crate) fn balance(n: usize, a: &[f64], d: &mut [f64]) {
+    let d = &mut d[..n];
+    d.fill(1.0);
+    for _ in 0..64 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut col, mut row) = (0.0, 0.0);
+            for j in 0..n {
+                if j != i {
+                    col += libm::fabs(a[j * n + i]) * d[i] / d[j];
+                    row += libm::fabs(a[i * n + j]) * d[j] / d[i];
+                }
+            }
+            if !(col > 0.0 && row > 0.0) || !(col + row).is_finite() {
+                continue;
+            }
+            let (mut f, s) = (1.0, col + row);
+            let (mut c, mut r) = (col, row);
+            while c < r / 2.0 {
+                c *= 2.0;
+                r /= 2.0;
+                f *= 2.0;
+            }
+            while c >= r * 2.0 {
+                c /= 2.0;
+                r *= 2.0;
+                f /= 2.0;
+            }
+            if c + r < 0.95 * s {
+                d[i] *= f;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
 }
 
 fn check_len(got: usize, needed: usize, igot: usize, ineeded: usize) -> Result<(), Error> {
@@ -132,14 +316,16 @@ fn check_len(got: usize, needed: usize, igot: usize, ineeded: usize) -> Result<(
     Ok(())
 }
 
-/// `e = exp(a)` for an `m x m` matrix; `a` is destroyed. Needs `4 m^2 + m` more from `carve`.
-fn expm(
+/// `x = exp(a) - I` for an `m x m` matrix; `a` is destroyed. Returns the scratch matrices
+/// for reuse.
+fn expm1<'s>(
     m: usize,
     a: &mut [f64],
-    e: &mut [f64],
-    carve: &mut Carve<'_, f64>,
+    x: &mut [f64],
+    scratch: [&'s mut [f64]; 4],
+    col: &mut [f64],
     piv: &mut [usize],
-) -> Result<(), Error> {
+) -> Result<[&'s mut [f64]; 4], Error> {
     let norm = linalg::norm1(m, a);
     if !norm.is_finite() {
         return Err(Error::NonFinite { t: 0.0 });
@@ -156,48 +342,51 @@ fn expm(
         *v *= scale;
     }
     let b = &PADE13;
-    let a2 = carve.take(m * m);
-    let a4 = carve.take(m * m);
-    let a6 = carve.take(m * m);
-    let w = carve.take(m * m);
-    let col = carve.take(m);
+    let [a2, a4, a6, w] = scratch;
     linalg::matmul(m, a, a, a2);
     linalg::matmul(m, a2, a2, a4);
     linalg::matmul(m, a4, a2, a6);
-    // U = A [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I], into `e`.
+    // U = A [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I], into `w`.
     combine(m, [b[13], b[11], b[9]], 0.0, a6, a4, a2, w);
-    linalg::matmul(m, a6, w, e);
-    add_combination(m, [b[7], b[5], b[3]], b[1], a6, a4, a2, e);
-    linalg::matmul(m, a, e, w);
+    linalg::matmul(m, a6, w, x);
+    add_combination(m, [b[7], b[5], b[3]], b[1], a6, a4, a2, x);
+    linalg::matmul(m, a, x, w);
     let u = w;
-    // V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I, into `e` (`a` is free).
+    // V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I, into `x` (`a` is free).
     combine(m, [b[12], b[10], b[8]], 0.0, a6, a4, a2, a);
-    linalg::matmul(m, a6, a, e);
-    add_combination(m, [b[6], b[4], b[2]], b[0], a6, a4, a2, e);
-    let v = e;
-    // Solve (V - U) R = (V + U): denominator into `a`, numerator into `a6`.
+    linalg::matmul(m, a6, a, x);
+    add_combination(m, [b[6], b[4], b[2]], b[0], a6, a4, a2, x);
+    let v = x;
+    // r(A) - I = (V - U)^{-1} (V + U) - I = (V - U)^{-1} 2 U: the denominator into `a`, the
+    // numerator into `a6`. No `I + small` is ever formed.
     for i in 0..m * m {
         a[i] = v[i] - u[i];
-        a6[i] = v[i] + u[i];
+        a6[i] = 2.0 * u[i];
     }
     if !linalg::lu_factor(m, a, piv) {
         return Err(Error::SingularMatrix { t: 0.0 });
     }
+    let x = v;
     for j in 0..m {
         for i in 0..m {
             col[i] = a6[i * m + j];
         }
         linalg::lu_solve(m, a, piv, col);
         for i in 0..m {
-            v[i * m + j] = col[i];
+            x[i * m + j] = col[i];
         }
     }
-    // Undo the scaling: e^A = (e^{A / 2^s})^{2^s}.
+    // Undo the scaling: e^A = (e^{A / 2^s})^{2^s}, squared as I + X -> I + (2 X + X^2).
     for _ in 0..s {
-        linalg::matmul(m, v, v, a2);
-        v.copy_from_slice(a2);
+        linalg::matmul(m, x, x, a2);
+        for (xi, qi) in x.iter_mut().zip(a2.iter()) {
+            *xi = 2.0 * *xi + qi;
+        }
     }
-    Ok(())
+    if !linalg::all_finite(x) {
+        return Err(Error::NonFinite { t: 0.0 });
+    }
+    Ok([a2, a4, a6, u])
 }
 
 /// `out = c0 X6 + c1 X4 + c2 X2 + d I`.

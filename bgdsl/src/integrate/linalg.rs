@@ -697,6 +697,203 @@ impl<'w> Factorization<'w> {
     }
 }
 
+/// The LU factorization of a block iteration matrix `D (x) I - S (x) J` of size `b n`, for
+/// `b x b` coefficient matrices `D`, `S` and a Jacobian `J` with a fixed sparse pattern: the
+/// `3n x 3n` system `I - h (A (x) J)` of the Radau IIA method, for one.
+///
+/// As [`Factorization`], it is banded when that pays: the states are renumbered by RCM on
+/// `J`'s pattern and the `b` unknowns of each state interleaved (unknown `(i, p)`, block `i`
+/// of state `p`, goes to `b iperm[p] + i`), so bandwidths `kl, ku` of `J` become
+/// `b kl + b - 1` and `b ku + b - 1`, and the work `O(b^3 n kl (kl + ku))` instead of
+/// `O(b^3 n^3)`. Dense storage keeps the caller's block-major order (`i n + p`), so it needs no
+/// scratch for permuting right-hand sides.
+pub(crate) struct KronFactorization<'w> {
+    n: usize,
+    b: usize,
+    layout: Layout,
+    /// `(b n)^2` entries: the dense matrix, or the band followed by `U`'s reciprocal diagonal
+    /// and the permuted right-hand side.
+    a: &'w mut [f64],
+    /// `b n` pivots.
+    piv: &'w mut [usize],
+    /// `perm[new] = old` and `iperm[old] = new` over the `n` states (banded only).
+    perm: &'w mut [usize],
+    iperm: &'w mut [usize],
+    /// `b n` extents of `L`'s and `U`'s columns (banded only).
+    lext: &'w mut [usize],
+    uext: &'w mut [usize],
+}
+
+impl<'w> KronFactorization<'w> {
+    /// `f64` entries [`KronFactorization::new`] takes.
+    pub const fn workspace_len(n: usize, b: usize) -> usize {
+        (b * n) * (b * n)
+    }
+
+    /// `usize` entries [`KronFactorization::new`] takes.
+    pub const fn index_workspace_len(n: usize, b: usize) -> usize {
+        3 * b * n + 2 * n
+    }
+
+    /// Chooses the storage for `b` blocks over the pattern `(rows, cols)` of `J` (the
+    /// diagonal blocks `D (x) I` are implied).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        n: usize,
+        b: usize,
+        rows: &[usize],
+        cols: &[usize],
+        choice: Choice,
+        a: &'w mut [f64],
+        iwork: &'w mut [usize],
+    ) -> Self {
+        let nb = b * n;
+        let (piv, rest) = iwork[..Self::index_workspace_len(n, b)].split_at_mut(nb);
+        let (perm, rest) = rest.split_at_mut(n);
+        let (iperm, rest) = rest.split_at_mut(n);
+        let (lext, uext) = rest.split_at_mut(nb);
+        let mut f = KronFactorization {
+            n,
+            b,
+            layout: Layout::Dense,
+            a: &mut a[..nb * nb],
+            piv,
+            perm,
+            iperm,
+            lext,
+            uext,
+        };
+        if choice == Choice::Dense || nb < 4 {
+            return f;
+        }
+        for (i, p) in f.perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        let (kl0, ku0) = bandwidths(rows, cols, f.perm);
+        let (mut kl, mut ku) = (n, n);
+        if rcm_adjacency_len(n, rows, cols) <= f.a.len() {
+            rcm(n, rows, cols, f.perm, f.piv, f.iperm, f.lext, f.a);
+            for (new, &old) in f.perm.iter().enumerate() {
+                f.iperm[old] = new;
+            }
+            (kl, ku) = bandwidths(rows, cols, f.iperm);
+        }
+        if kl0 * (kl0 + ku0) <= kl * (kl + ku) {
+            (kl, ku) = (kl0, ku0);
+            for i in 0..n {
+                f.perm[i] = i;
+                f.iperm[i] = i;
+            }
+        }
+        let (kl, ku) = (b * kl + b - 1, b * ku + b - 1);
+        let pays = 6 * kl * (kl + ku) < nb * nb;
+        let fits = (band_rows(kl, ku) + 1) * nb + band_solve_len(nb) <= nb * nb;
+        if pays && fits {
+            f.layout = Layout::Banded { kl, ku };
+        }
+        f
+    }
+
+    /// The storage chosen.
+    #[cfg(test)]
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// Assembles `D (x) I - S (x) J` (`D`, `S` row-major `b x b`) from the sparse values
+    /// `vals` of `J` and factors it. Returns `false` when it is singular to working precision
+    /// or not finite.
+    pub fn factor(
+        &mut self,
+        d: &[f64],
+        s: &[f64],
+        rows: &[usize],
+        cols: &[usize],
+        vals: &[f64],
+    ) -> bool {
+        let (n, b) = (self.n, self.b);
+        let nb = n * b;
+        match self.layout {
+            Layout::Dense => {
+                let a = &mut *self.a;
+                a.fill(0.0);
+                for ((&r, &c), &v) in rows.iter().zip(cols).zip(vals) {
+                    for i in 0..b {
+                        for j in 0..b {
+                            a[(i * n + r) * nb + j * n + c] -= s[i * b + j] * v;
+                        }
+                    }
+                }
+                for p in 0..n {
+                    for i in 0..b {
+                        for j in 0..b {
+                            a[(i * n + p) * nb + j * n + p] += d[i * b + j];
+                        }
+                    }
+                }
+                lu_factor(nb, a, self.piv)
+            }
+            Layout::Banded { kl, ku } => {
+                let ldab = band_rows(kl, ku);
+                let kv = kl + ku;
+                let (ab, rest) = self.a.split_at_mut(ldab * nb);
+                ab.fill(0.0);
+                for ((&r, &c), &v) in rows.iter().zip(cols).zip(vals) {
+                    let (pr, pc) = (b * self.iperm[r], b * self.iperm[c]);
+                    for i in 0..b {
+                        for j in 0..b {
+                            ab[band_index(ldab, kv, pr + i, pc + j)] -= s[i * b + j] * v;
+                        }
+                    }
+                }
+                for p in 0..n {
+                    for i in 0..b {
+                        for j in 0..b {
+                            ab[band_index(ldab, kv, b * p + i, b * p + j)] += d[i * b + j];
+                        }
+                    }
+                }
+                band_factor(
+                    nb,
+                    kl,
+                    ku,
+                    ab,
+                    self.piv,
+                    self.lext,
+                    self.uext,
+                    &mut rest[..nb],
+                )
+            }
+        }
+    }
+
+    /// Solves the system in place for `x` in block-major order (entry `i n + p`: block `i`,
+    /// state `p`), with the last successful [`KronFactorization::factor`].
+    pub fn solve(&mut self, x: &mut [f64]) {
+        let (n, b) = (self.n, self.b);
+        let nb = n * b;
+        match self.layout {
+            Layout::Dense => lu_solve(nb, self.a, self.piv, x),
+            Layout::Banded { kl, ku } => {
+                let (ab, rest) = self.a.split_at_mut(band_rows(kl, ku) * nb);
+                let (dinv, tmp) = rest.split_at_mut(nb);
+                let tmp = &mut tmp[..band_solve_len(nb)];
+                for (new, &old) in self.perm.iter().enumerate() {
+                    for i in 0..b {
+                        tmp[b * new + i] = x[i * n + old];
+                    }
+                }
+                band_solve(nb, kl, ku, ab, self.piv, self.lext, self.uext, dinv, tmp);
+                for (new, &old) in self.perm.iter().enumerate() {
+                    for i in 0..b {
+                        x[i * n + old] = tmp[b * new + i];
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -929,5 +1126,52 @@ mod tests {
         let mut f = Factorization::new(n, &rows, &cols, Choice::Auto, &mut a, &mut iw);
         let zeros = vec![0.0; rows.len()];
         assert!(!f.factor(0.0, 1.0, &rows, &cols, &zeros));
+    }
+    #[test]
+    fn kron_factorization_is_banded_and_solves_in_block_major_order() {
+        let mut rng = Lcg(11);
+        let (n, b) = (40, 3);
+        let sigma = scramble(n, &mut rng);
+        let (rows, cols) = grid(n, 1, &sigma);
+        let vals: Vec<f64> = rows.iter().map(|_| rng.next()).collect();
+        let d = [1.0, 0.1, 0.0, -0.2, 1.0, 0.3, 0.0, 0.1, 1.0];
+        let s: Vec<f64> = (0..9).map(|_| 0.4 * rng.next()).collect();
+        let rhs: Vec<f64> = (0..b * n).map(|_| rng.next()).collect();
+        let mut sol = [vec![0.0; b * n], vec![0.0; b * n]];
+        for (k, choice) in [Choice::Auto, Choice::Dense].into_iter().enumerate() {
+            let mut a = vec![0.0; KronFactorization::workspace_len(n, b)];
+            let mut iw = vec![0; KronFactorization::index_workspace_len(n, b)];
+            let mut f = KronFactorization::new(n, b, &rows, &cols, choice, &mut a, &mut iw);
+            let expect = if k == 0 {
+                Layout::Banded { kl: 5, ku: 5 }
+            } else {
+                Layout::Dense
+            };
+            assert_eq!(f.layout(), expect);
+            assert!(f.factor(&d, &s, &rows, &cols, &vals));
+            sol[k].copy_from_slice(&rhs);
+            f.solve(&mut sol[k]);
+        }
+        // The residual of (D (x) I - S (x) J) x = rhs, block-major, computed directly.
+        let x = &sol[0];
+        for i in 0..b {
+            for p in 0..n {
+                let mut r = 0.0;
+                for j in 0..b {
+                    r += d[i * b + j] * x[j * n + p];
+                }
+                for ((&rr, &c), &v) in rows.iter().zip(&cols).zip(&vals) {
+                    if rr == p {
+                        for j in 0..b {
+                            r -= s[i * b + j] * v * x[j * n + c];
+                        }
+                    }
+                }
+                assert!((r - rhs[i * n + p]).abs() < 1e-12, "row ({i}, {p})");
+            }
+        }
+        for (u, v) in sol[0].iter().zip(&sol[1]) {
+            assert!((u - v).abs() <= 1e-12 * v.abs().max(1.0));
+        }
     }
 }

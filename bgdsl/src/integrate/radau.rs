@@ -3,10 +3,14 @@
 //!
 //! The stage increments `Z_i = Y_i - x` solve `Z_i = h sum_j a_ij f(t + c_i h, x + Z_j)` by a
 //! simplified Newton iteration with the matrix `I - h (A (x) J)`. RADAU5 transforms it into
-//! one real and one complex `n x n` system; the scenes here are small, so this implementation
-//! factors the real `3n x 3n` matrix directly (9 n^2 entries of workspace, 28 224 for the
-//! paper's 56 states), once per step size and Jacobian, and reuses it across Newton
-//! iterations and steps. The Jacobian policy is that of `esdirk34` (see `esdirk.rs`): kept
+//! one real and one complex `n x n` system; this implementation factors the real `3n x 3n`
+//! matrix directly, once per step size and Jacobian, and reuses it across Newton iterations
+//! and steps. It is assembled from the sparse Jacobian values into a
+//! [`linalg::KronFactorization`]: after an RCM renumbering of the states and with the three
+//! stages of each state interleaved, it is banded with bandwidths `3 kl + 2`, `3 ku + 2` for a
+//! Jacobian of bandwidths `kl`, `ku`, so a long mesh (804 states, `thin_200x1`) costs
+//! `O(n kl^2)` per factorization instead of the dense `O(27 n^3)`. Dense storage (9 n^2
+//! entries, as the workspace) remains for patterns whose band does not pay. The Jacobian policy is that of `esdirk34` (see `esdirk.rs`): kept
 //! while Newton contracts fast, refreshed when it contracts slowly, fails, or a step was
 //! rejected.
 //!
@@ -63,13 +67,10 @@ pub(crate) struct Radau5<'w> {
     n: usize,
     linear: bool,
     vals: &'w mut [f64],
-    jac: &'w mut [f64],
     /// LU of `I - h (A (x) J)`, `3n x 3n`.
-    m: &'w mut [f64],
-    mpiv: &'w mut [usize],
+    m: linalg::KronFactorization<'w>,
     /// LU of `u1/h I - J`.
-    e1: &'w mut [f64],
-    epiv: &'w mut [usize],
+    e1: linalg::Factorization<'w>,
     z: &'w mut [f64],
     fz: &'w mut [f64],
     dz: &'w mut [f64],
@@ -86,11 +87,14 @@ pub(crate) struct Radau5<'w> {
 
 impl<'w> Radau5<'w> {
     pub const fn workspace_len(n: usize, nnz: usize) -> usize {
-        nnz + 11 * n * n + 15 * n
+        nnz + linalg::KronFactorization::workspace_len(n, 3)
+            + linalg::Factorization::workspace_len(n)
+            + 15 * n
     }
 
     pub const fn index_workspace_len(n: usize) -> usize {
-        4 * n
+        linalg::KronFactorization::index_workspace_len(n, 3)
+            + linalg::Factorization::index_workspace_len(n)
     }
 
     pub fn new<S: System + ?Sized>(
@@ -103,11 +107,23 @@ impl<'w> Radau5<'w> {
             n,
             linear: sys.is_linear(),
             vals: work.take(sys.jacobian_nnz()),
-            jac: work.take(n * n),
-            m: work.take(9 * n * n),
-            mpiv: iwork.take(3 * n),
-            e1: work.take(n * n),
-            epiv: iwork.take(n),
+            m: linalg::KronFactorization::new(
+                n,
+                3,
+                sys.jacobian_rows(),
+                sys.jacobian_cols(),
+                linalg::Choice::Auto,
+                work.take(linalg::KronFactorization::workspace_len(n, 3)),
+                iwork.take(linalg::KronFactorization::index_workspace_len(n, 3)),
+            ),
+            e1: linalg::Factorization::new(
+                n,
+                sys.jacobian_rows(),
+                sys.jacobian_cols(),
+                linalg::Choice::Auto,
+                work.take(linalg::Factorization::workspace_len(n)),
+                iwork.take(linalg::Factorization::index_workspace_len(n)),
+            ),
             z: work.take(3 * n),
             fz: work.take(3 * n),
             dz: work.take(3 * n),
@@ -123,23 +139,17 @@ impl<'w> Radau5<'w> {
         }
     }
 
-    /// Factors `I - h (A (x) J)` and `u1/h I - J`.
-    fn factor(&mut self, h: f64) -> bool {
-        let n = self.n;
-        let w = 3 * n;
-        for bi in 0..3 {
-            for bj in 0..3 {
-                let s = h * A[bi][bj];
-                for p in 0..n {
-                    for q in 0..n {
-                        let d = if bi == bj && p == q { 1.0 } else { 0.0 };
-                        self.m[(bi * n + p) * w + bj * n + q] = d - s * self.jac[p * n + q];
-                    }
-                }
+    /// Factors `I - h (A (x) J)` and `u1/h I - J` from the Jacobian's values.
+    fn factor(&mut self, h: f64, rows: &[usize], cols: &[usize]) -> bool {
+        const ID: [f64; 9] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let mut s = [0.0; 9];
+        for i in 0..3 {
+            for j in 0..3 {
+                s[i * 3 + j] = h * A[i][j];
             }
         }
-        linalg::shifted(n, U1 / h, 1.0, self.jac, self.e1);
-        linalg::lu_factor(w, self.m, self.mpiv) && linalg::lu_factor(n, self.e1, self.epiv)
+        self.m.factor(&ID, &s, rows, cols, self.vals)
+            && self.e1.factor(U1 / h, 1.0, rows, cols, self.vals)
     }
 
     fn newton<S: System + ?Sized>(
@@ -174,7 +184,7 @@ impl<'w> Radau5<'w> {
                     self.dz[i * n + p] = h * acc - self.z[i * n + p];
                 }
             }
-            linalg::lu_solve(3 * n, self.m, self.mpiv, self.dz);
+            self.m.solve(self.dz);
             for (z, d) in self.z.iter_mut().zip(self.dz.iter()) {
                 *z += d;
             }
@@ -235,13 +245,14 @@ impl<S: System + ?Sized> Adaptive<S> for Radau5<'_> {
         self.age.begin_attempt();
         loop {
             if self.age.needs_evaluation() {
-                cx.jacobian(t, x, self.vals, self.jac);
+                cx.jacobian_values(t, x, self.vals);
                 self.age.evaluated();
                 self.lu_h = f64::NAN;
             }
             if h != self.lu_h {
                 cx.stats.lu_decomps += 2;
-                if !self.factor(h) {
+                let (rows, cols) = (cx.sys.jacobian_rows(), cx.sys.jacobian_cols());
+                if !self.factor(h, rows, cols) {
                     self.lu_h = f64::NAN;
                     return Err(Error::SingularMatrix { t });
                 }
@@ -272,7 +283,7 @@ impl<S: System + ?Sized> Adaptive<S> for Radau5<'_> {
             }
             self.est[p] = self.f0[p] + acc / h;
         }
-        linalg::lu_solve(n, self.e1, self.epiv, self.est);
+        self.e1.solve(self.est);
         let err = cx.err_norm(self.est, x, self.x1);
         Ok(cx.error_with_f_new(err, t + h, self.x1, self.f1))
     }
