@@ -31,7 +31,7 @@ impl End {
 pub struct Causality {
     /// Per bond, the end whose element sets the effort.
     pub effort_by: Vec<End>,
-    /// Storage elements in derivative causality.
+    /// Storage elements in derivative causality, increasing.
     pub derivative: Vec<ElemId>,
 }
 
@@ -43,7 +43,7 @@ impl Causality {
 
     /// Whether the storage element `elem` is in integral causality.
     pub fn is_integral(&self, elem: ElemId) -> bool {
-        !self.derivative.contains(&elem)
+        self.derivative.binary_search(&elem).is_err()
     }
 }
 
@@ -60,6 +60,10 @@ struct Scap<'m> {
     effort_by: Vec<Option<End>>,
     /// The element whose choice led to each bond's causality.
     origin: Vec<ElemId>,
+    /// The elements whose rule may fire: those with a bond assigned since their rule last
+    /// ran (initially all). A rule depends only on its element's bonds, so the others cannot
+    /// change anything and [`Scap::propagate`] skips them.
+    pending: std::collections::BTreeSet<ElemId>,
 }
 
 impl Scap<'_> {
@@ -70,6 +74,9 @@ impl Scap<'_> {
             None => {
                 self.effort_by[b] = Some(end);
                 self.origin[b] = origin;
+                let bond = &self.model.bonds[b];
+                self.pending.insert(bond.from);
+                self.pending.insert(bond.to);
                 Ok(true)
             }
         }
@@ -150,15 +157,27 @@ impl Scap<'_> {
     }
 
     /// Applies every junction, TF and GY rule until nothing changes.
+    ///
+    /// In the order of sweeps over the elements, `0, 1, ...` and again from `0` until a sweep
+    /// changes nothing, but only the rules of pending elements run: the same assignments, in
+    /// the same order, with the same conflicts reported, in time proportional to what changes
+    /// rather than to the model's size per choice (which made SCAP quadratic on long chains
+    /// and meshes).
     fn propagate(&mut self) -> Result<(), Diagnostic> {
+        let mut cursor = 0;
         loop {
-            let mut changed = false;
-            for j in 0..self.model.elements.len() {
-                changed |= self.rule(j)?;
-            }
-            if !changed {
+            let next = self
+                .pending
+                .range(cursor..)
+                .next()
+                .or_else(|| self.pending.first())
+                .copied();
+            let Some(j) = next else {
                 return Ok(());
-            }
+            };
+            self.pending.remove(&j);
+            self.rule(j)?;
+            cursor = j + 1;
         }
     }
 
@@ -227,6 +246,7 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
         model,
         effort_by: vec![None; nb],
         origin: vec![0; nb],
+        pending: (0..model.elements.len()).collect(),
     };
     let run = |s: &mut Scap| -> Result<(), Diagnostic> {
         let els = &model.elements;
@@ -269,10 +289,15 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
             }
         }
         // 4. Arbitrary choices for what is left (bonds between junctions and two-ports).
-        while let Some(b) = s.effort_by.iter().position(Option::is_none) {
-            let from = model.bonds[b].from;
-            s.set(b, End::From, from)?;
-            s.propagate()?;
+        // Assignments only ever fill bonds in, so the first open bond is never before the last.
+        let mut b = 0;
+        while b < nb {
+            if s.effort_by[b].is_none() {
+                let from = model.bonds[b].from;
+                s.set(b, End::From, from)?;
+                s.propagate()?;
+            }
+            b += 1;
         }
         Ok(())
     };

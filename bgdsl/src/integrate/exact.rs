@@ -58,7 +58,9 @@ const PADE13: [f64; 14] = [
 /// Largest 1-norm for which the [13/13] approximant is accurate to double precision.
 const THETA13: f64 = 5.371_920_351_148_152;
 /// The largest relative residual of the a-posteriori checks that `exact` accepts. The
-/// fingertip's scenes give 1e-16 to 1e-13 (R from 0 to 1e9, h from 1e-3 to 1e9); the textbook
+/// fingertip with the case1 load (tests/models/fingertip_stiff.bg) gives 3e-16 to 4e-13 for
+/// R = 1 ... 1e9 N s/m and h = 0.1 ... 1e9 s, 1e-13 undamped at h = 0.1 and 7e-12 undamped at
+/// h = 1e9 (the residual grows with `w h`, as the phase's conditioning does); the textbook
 /// squaring on `Phi`, which loses the stiffness term at `R = 1e9`, gives order 1.
 pub const RESIDUAL_BOUND: f64 = 1e-10;
 
@@ -580,5 +582,134 @@ impl<S: System + ?Sized> FixedStep<S> for Exact<'_> {
             x[i] = self.tmp[i] + self.gamma[i];
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    extern crate std;
+    use std::vec;
+
+    /// One mode of the pad with very stiff damping, as states `(q, p)`: `dq/dt = p / m`,
+    /// `dp/dt = f - k q - r p / m`, with `m = 0.01`, `k = 0.43` (the pad's softest mode) and
+    /// `r = 1e9`: rates `1e11` and `4.3e-10 1/s`.
+    const M: f64 = 0.01;
+    const K: f64 = 0.43;
+    const R: f64 = 1e9;
+    const F: f64 = -0.01;
+    const A: [f64; 4] = [0.0, 1.0 / M, -K, -R / M];
+    const C: [f64; 2] = [0.0, F];
+
+    fn map(h: f64) -> Result<([f64; 4], [f64; 2]), Error> {
+        let (mut phi, mut gamma) = ([0.0; 4], [0.0; 2]);
+        let mut work = vec![0.0; discretize_workspace_len(2)];
+        let mut iwork = vec![0; discretize_index_workspace_len(2)];
+        discretize(2, &A, &C, h, &mut phi, &mut gamma, &mut work, &mut iwork)?;
+        Ok((phi, gamma))
+    }
+
+    /// The exact map of the mode, from its two real roots in cancellation-free form.
+    fn exact(h: f64) -> ([f64; 4], [f64; 2]) {
+        // m s^2 + r s + k = 0: the fast root from the sum, the slow one from the product.
+        let s2 = -(R / M) * (1.0 + libm::sqrt(1.0 - 4.0 * M * K / (R * R))) / 2.0;
+        let s1 = (K / M) / s2;
+        let (e1, e2) = (libm::exp(s1 * h), libm::exp(s2 * h));
+        // Phi = (e1 (A - s2 I) - e2 (A - s1 I)) / (s1 - s2) (Sylvester), q-row and p-row.
+        let d = s1 - s2;
+        let phi = [
+            (e1 * (-s2) - e2 * (-s1)) / d,
+            (e1 - e2) * A[1] / d,
+            (e1 - e2) * A[2] / d,
+            (e1 * (A[3] - s2) - e2 * (A[3] - s1)) / d,
+        ];
+        // Gamma = (I - Phi) x* with the static deflection x* = (f / k, 0), and
+        // 1 - phi_qq = (s2 expm1(s1 h) - s1 expm1(s2 h)) / (s1 - s2) without cancellation.
+        let xs = F / K;
+        let one_minus = (s2 * libm::expm1(s1 * h) - s1 * libm::expm1(s2 * h)) / d;
+        (phi, [xs * one_minus, -phi[2] * xs])
+    }
+
+    #[test]
+    fn stiff_mode_keeps_its_slow_rate() {
+        for h in [0.1, 1e3, 1e9, 1e10] {
+            let (phi, gamma) = map(h).unwrap();
+            let (ephi, egamma) = exact(h);
+            // Phi's q-row and Gamma's q entry carry the slow creep, relative to themselves.
+            for (got, want) in [(phi[0], ephi[0]), (phi[1], ephi[1]), (gamma[0], egamma[0])] {
+                assert!(
+                    (got - want).abs() <= 1e-13 * want.abs(),
+                    "h {h}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    /// `X = e^{B} - I` of the augmented `B = [[A h, c h], [0, 0]]` (3 x 3), scaled by
+    /// `2^-s` first when `s` is given (then not squared back).
+    fn aug_expm1(h: f64, s: Option<i32>) -> [f64; 9] {
+        let m = 3;
+        let mut aug = [0.0; 9];
+        for i in 0..2 {
+            for j in 0..2 {
+                aug[i * m + j] = A[i * 2 + j] * h;
+            }
+            aug[i * m + 2] = C[i] * h;
+        }
+        if let Some(s) = s {
+            for v in aug.iter_mut() {
+                *v *= libm::pow(2.0, -s as f64);
+            }
+        }
+        let mut x = [0.0; 9];
+        let mut work = vec![0.0; 4 * 9];
+        let (w0, rest) = work.split_at_mut(9);
+        let (w1, rest) = rest.split_at_mut(9);
+        let (w2, w3) = rest.split_at_mut(9);
+        let (mut col, mut piv) = ([0.0; 3], [0; 3]);
+        expm1(m, &mut aug, &mut x, [w0, w1, w2, w3], &mut col, &mut piv).unwrap();
+        x
+    }
+
+    fn resid(x: &[f64; 9], gamma: &[f64]) -> f64 {
+        let (mut lu, mut d, mut xs, mut sc) = ([0.0; 4], [0.0; 2], [0.0; 2], [0.0; 2]);
+        let mut piv = [0; 2];
+        residual(
+            2, &A, &C, x, 3, gamma, &mut lu, &mut d, &mut xs, &mut sc, &mut piv,
+        )
+    }
+
+    #[test]
+    fn the_check_refuses_a_map_that_lost_the_stiffness_term() {
+        // A step of 1e8 s: the spring has taken 4 % of the creep (k h / r = 0.043).
+        let h = 1e8;
+        let x = aug_expm1(h, None);
+        let gamma = [x[2], x[5]];
+        let good = resid(&x, &gamma);
+        assert!(good <= 1e-14, "the exact map's residual {good:e}");
+        // The creep without the spring, `Gamma_q = f h / r`: refused.
+        let bad = resid(&x, &[F * h / R, gamma[1]]);
+        assert!(
+            bad > RESIDUAL_BOUND,
+            "a map without the stiffness term passes: {bad:e}"
+        );
+        // The textbook squaring on `Phi = I + X` itself (its slow rate rounds to 1): refused.
+        let m = 3;
+        let norm = (A[3].abs() + A[1].abs()) * h;
+        let s = libm::ceil(libm::log2(norm / THETA13)) as i32;
+        let mut e = aug_expm1(h, Some(s));
+        for i in 0..m {
+            e[i * m + i] += 1.0;
+        }
+        let mut tmp = [0.0; 9];
+        for _ in 0..s {
+            linalg::matmul(m, &e, &e, &mut tmp);
+            e = tmp;
+        }
+        for i in 0..m {
+            e[i * m + i] -= 1.0;
+        }
+        let bad = resid(&e, &[e[2], e[5]]);
+        assert!(bad > RESIDUAL_BOUND, "textbook squaring passes: {bad:e}");
     }
 }

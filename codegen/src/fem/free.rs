@@ -13,14 +13,31 @@ use super::ldl::EnvelopeLdl;
 use super::supports::Supports;
 
 /// Kf and its factorisation for one body under one support set.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct FreeSystem {
     free: Vec<usize>,
     /// `index[dof]` = position of a free global DOF in `free`.
     index: Vec<Option<usize>>,
-    kf: DMatrix<f64>,
+    /// Kf as sorted triplets over free indices: what the compiler needs, `O(nnz)`.
+    kf: Vec<(usize, usize, f64)>,
+    /// Kf dense, built on first use only (`n^2`: 740 MB for a 1600 x 2 pad).
+    dense: std::cell::OnceCell<DMatrix<f64>>,
     ldl: EnvelopeLdl,
     nodes: usize,
+}
+
+/// Equal when the free DOFs, Kf and the factor are (whether the dense Kf was built or not).
+impl PartialEq for FreeSystem {
+    fn eq(&self, other: &Self) -> bool {
+        (&self.free, &self.index, &self.kf, &self.ldl, self.nodes)
+            == (
+                &other.free,
+                &other.index,
+                &other.kf,
+                &other.ldl,
+                other.nodes,
+            )
+    }
 }
 
 impl FreeSystem {
@@ -62,13 +79,13 @@ impl FreeSystem {
         for (k, &d) in free.iter().enumerate() {
             index[d] = Some(k);
         }
-        let mut kf = DMatrix::zeros(free.len(), free.len());
-        for (r, c, v) in body.assemble_triplets() {
-            if let (Some(r), Some(c)) = (index[r], index[c]) {
-                kf[(r, c)] = v;
-            }
-        }
-        let ldl = EnvelopeLdl::new(&kf);
+        // Free indices increase with the global DOF, so the triplets stay sorted.
+        let kf: Vec<(usize, usize, f64)> = body
+            .assemble_triplets()
+            .into_iter()
+            .filter_map(|(r, c, v)| Some((index[r]?, index[c]?, v)))
+            .collect();
+        let ldl = EnvelopeLdl::from_triplets(free.len(), &kf);
         if ldl.zero_modes() > 0 {
             return Err(FemError::SingularStiffness {
                 zero_modes: ldl.zero_modes(),
@@ -79,6 +96,7 @@ impl FreeSystem {
             free,
             index,
             kf,
+            dense: std::cell::OnceCell::new(),
             ldl,
             nodes: body.mesh().node_count(),
         })
@@ -104,25 +122,23 @@ impl FreeSystem {
         self.index.get(dof).copied().flatten()
     }
 
-    /// The reduced stiffness Kf (free DOFs only), symmetric positive definite.
+    /// The reduced stiffness Kf (free DOFs only), symmetric positive definite, dense (built
+    /// on the first call).
     pub fn stiffness(&self) -> &DMatrix<f64> {
-        &self.kf
+        self.dense.get_or_init(|| {
+            let n = self.free.len();
+            let mut k = DMatrix::zeros(n, n);
+            for &(r, c, v) in &self.kf {
+                k[(r, c)] = v;
+            }
+            k
+        })
     }
 
     /// Kf as sorted triplets over free indices, zeros left out: the structural nonzeros the
     /// compiler emits.
     pub fn stiffness_triplets(&self) -> Vec<(usize, usize, f64)> {
-        let n = self.free.len();
-        let mut t = Vec::new();
-        for r in 0..n {
-            for c in 0..n {
-                let v = self.kf[(r, c)];
-                if v != 0.0 {
-                    t.push((r, c, v));
-                }
-            }
-        }
-        t
+        self.kf.clone()
     }
 
     /// The static displacement `u = Kf^-1 f` of the free DOFs under the free-DOF load `f`.
@@ -189,7 +205,7 @@ impl FreeSystem {
         self.check_len(mass.len())?;
         check_damping("alpha", alpha)?;
         check_damping("beta", beta)?;
-        let mut c = &self.kf * beta;
+        let mut c = self.stiffness() * beta;
         for (k, m) in mass.iter().enumerate() {
             c[(k, k)] += alpha * m;
         }

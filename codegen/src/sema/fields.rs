@@ -808,8 +808,9 @@ impl<'a> Fem<'a> {
                 diags.error(span, format!("`fix` on mesh `{}` needs a 1-junction over its DOFs to attach the supports to, e.g. `1 v = {}.dofs;`", self.meshes[m].name, self.meshes[m].name));
                 continue;
             };
+            let pos_of = dof_positions(&self.groups[j].dofs);
             for d in fixed {
-                let Some(pos) = self.groups[j].dofs.iter().position(|&x| x == d) else {
+                let Some(&pos) = pos_of.get(&d) else {
                     continue;
                 };
                 let junction = self.groups[j].elems[pos];
@@ -866,8 +867,9 @@ impl<'a> Fem<'a> {
         }
         let labels = &self.meshes[ga.mesh].labels;
         let mut any = false;
+        let pos_b = dof_positions(&gb.dofs);
         for (ia, &d) in ga.dofs.iter().enumerate() {
-            let Some(ib) = gb.dofs.iter().position(|&x| x == d) else {
+            let Some(&ib) = pos_b.get(&d) else {
                 continue;
             };
             any = true;
@@ -1165,11 +1167,20 @@ impl<'a> Fem<'a> {
                                 .iter()
                                 .filter_map(|&(r, c, v)| Some((port(r)?, port(c)?, scale * v)))
                                 .collect();
+                            let mut diag: HashMap<usize, usize> = t
+                                .iter()
+                                .enumerate()
+                                .filter(|(_, x)| x.0 == x.1)
+                                .map(|(i, x)| (x.0, i))
+                                .collect();
                             for &(d, v) in extra {
                                 if let Some(p) = port(d) {
-                                    match t.iter_mut().find(|x| x.0 == p && x.1 == p) {
-                                        Some(x) => x.2 += v,
-                                        None => t.push((p, p, v)),
+                                    match diag.get(&p) {
+                                        Some(&i) => t[i].2 += v,
+                                        None => {
+                                            diag.insert(p, t.len());
+                                            t.push((p, p, v));
+                                        }
                                     }
                                 }
                             }
@@ -1331,4 +1342,14 @@ fn is_multiport(groups: &[Group], e: ElemId) -> bool {
 
 fn e_span(args: Option<&Vec<Expr>>, path: &ast::Path) -> Span {
     args.and_then(|a| a.first()).map_or(path.span, |a| a.span)
+}
+
+/// The position of each DOF in a group's list (the first, for a repeated one): `O(1)` lookups
+/// where a scan per DOF would make long meshes quadratic.
+fn dof_positions(dofs: &[usize]) -> HashMap<usize, usize> {
+    let mut m = HashMap::with_capacity(dofs.len());
+    for (i, &d) in dofs.iter().enumerate() {
+        m.entry(d).or_insert(i);
+    }
+    m
 }
