@@ -47,6 +47,15 @@ impl Causality {
     }
 }
 
+/// Whether SCAP propagates through elements of this kind (junctions and two-ports); the
+/// rest (sources, storage, resistors, fields of any size) have no rule.
+fn has_rule(kind: ElementKind) -> bool {
+    matches!(
+        kind,
+        ElementKind::Zero | ElementKind::One | ElementKind::Tf | ElementKind::Gy
+    )
+}
+
 fn end_of(bond: &Bond, elem: ElemId) -> End {
     if bond.from == elem {
         End::From
@@ -75,8 +84,11 @@ impl Scap<'_> {
                 self.effort_by[b] = Some(end);
                 self.origin[b] = origin;
                 let bond = &self.model.bonds[b];
-                self.pending.insert(bond.from);
-                self.pending.insert(bond.to);
+                for e in [bond.from, bond.to] {
+                    if has_rule(self.model.elements[e].kind) {
+                        self.pending.insert(e);
+                    }
+                }
                 Ok(true)
             }
         }
@@ -183,6 +195,9 @@ impl Scap<'_> {
 
     fn rule(&mut self, j: ElemId) -> Result<bool, Diagnostic> {
         let el = &self.model.elements[j];
+        if !has_rule(el.kind) {
+            return Ok(false);
+        }
         let bonds = el.bonds.clone();
         match el.kind {
             ElementKind::Zero | ElementKind::One => {
@@ -246,7 +261,9 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
         model,
         effort_by: vec![None; nb],
         origin: vec![0; nb],
-        pending: (0..model.elements.len()).collect(),
+        pending: (0..model.elements.len())
+            .filter(|&e| has_rule(model.elements[e].kind))
+            .collect(),
     };
     let run = |s: &mut Scap| -> Result<(), Diagnostic> {
         let els = &model.elements;

@@ -327,7 +327,8 @@ mod tests {
     #[test]
     fn rcm_order_gives_the_same_solution_and_a_small_envelope() {
         // A long grid Laplacian (100 x 3 nodes, x fastest) plus the identity: in its own order
-        // the envelope spans 100 columns a row; in RCM order about 3.
+        // the envelope spans 100 columns in each row past the first row of nodes (67 a row on
+        // average); in RCM order about 3.
         let (nx, ny) = (100, 3);
         let n = nx * ny;
         let mut t = Vec::new();
@@ -349,7 +350,7 @@ mod tests {
         let natural = EnvelopeLdl::new(&dense);
         let ordered = EnvelopeLdl::from_triplets(n, &t);
         assert!(
-            natural.envelope_len() > 90 * n,
+            natural.envelope_len() > 60 * n,
             "{}",
             natural.envelope_len()
         );

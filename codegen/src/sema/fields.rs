@@ -1155,7 +1155,11 @@ impl<'a> Fem<'a> {
                         .enumerate()
                         .map(|(i, l)| (l.clone(), i))
                         .collect();
-                    let port = |d: usize| port_of.get(&dof_label(&mesh.labels, d)).copied();
+                    // One label per DOF, not one per stiffness entry.
+                    let port_vec: Vec<Option<usize>> = (0..mesh.mesh.dof_count())
+                        .map(|d| port_of.get(&dof_label(&mesh.labels, d)).copied())
+                        .collect();
+                    let port = |d: usize| port_vec.get(d).copied().flatten();
                     if let Some(&missing) = group.dofs.iter().find(|&&d| port(d).is_none()) {
                         diags.error(group.span, format!("`{}` has no bond at DOF {}: bond it to a junction over all the mesh's DOFs, e.g. `bond v -> {};`", group.name, dof_label(&mesh.labels, missing), group.name));
                         continue;
