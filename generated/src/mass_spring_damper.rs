@@ -80,13 +80,13 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
         pub const PHI: [[Scalar; N]; N] = [
-            [0.9838746276340142, -0.49606192790235304],
+            [0.9838746276340145, -0.49606192790235304],
             [0.004960619279023529, 0.998756485471085],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
         pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [Scalar; N] = [0.009921238558047059, 0.000024870290578300104];
+        pub const GAMMA: [Scalar; N] = [0.009921238558047059, 0.000024870290578300094];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
         #[inline]
         pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
@@ -308,7 +308,7 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
         pub const PHI: [[Scalar; N]; N] = [
-            [0.9987502603949663, -0.49979169270678325],
+            [0.9987502603949663, -0.4997916927067833],
             [0.004997916927067833, 0.9987502603949663],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
@@ -533,13 +533,13 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
         pub const PHI: [[Scalar; N]; N] = [
-            [0.9838746276340142, -0.49606192790235304],
+            [0.9838746276340145, -0.49606192790235304],
             [0.004960619279023529, 0.998756485471085],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
         pub const GAMMA_U: [[Scalar; NU]; N] = [
             [0.009921238558047059],
-            [0.000024870290578300104],
+            [0.000024870290578300094],
         ];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
@@ -764,13 +764,13 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
         pub const PHI: [[Scalar; N]; N] = [
-            [0.9915332066921947, -0.7967418436112612],
-            [0.0024898182612851914, 0.9990026614760502],
+            [0.9915332066921947, -0.7967418436112613],
+            [0.002489818261285192, 0.9990026614760502],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
         pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [Scalar; N] = [0.009959273045140767, 0.000012466731549372112];
+        pub const GAMMA: [Scalar; N] = [0.009959273045140766, 0.000012466731549372114];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
         #[inline]
         pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {

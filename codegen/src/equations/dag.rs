@@ -487,25 +487,41 @@ impl Dag {
             .collect()
     }
 
+    /// Post-order over an explicit stack: a sum of 600 000 terms (the energy of a long mesh)
+    /// is a chain that deep, too deep for recursion.
     fn subst_rec(&mut self, id: Id, map: &HashMap<Id, Id>, memo: &mut HashMap<Id, Id>) -> Id {
-        if let Some(&r) = map.get(&id) {
-            return r;
-        }
-        if let Some(&r) = memo.get(&id) {
-            return r;
-        }
-        let n = self.node(id);
-        let r = if n.is_leaf() {
-            id
-        } else {
+        let done = |memo: &HashMap<Id, Id>, id: Id| map.get(&id).or_else(|| memo.get(&id)).copied();
+        // (node, whether its children have been pushed)
+        let mut stack = vec![(id, false)];
+        while let Some((cur, expanded)) = stack.pop() {
+            if done(memo, cur).is_some() {
+                continue;
+            }
+            let n = self.node(cur);
+            if n.is_leaf() {
+                memo.insert(cur, cur);
+                continue;
+            }
+            if !expanded {
+                stack.push((cur, true));
+                // The first child on top: rebuilt in the order recursion would rebuild them,
+                // so new nodes get the same ids.
+                let kids: Vec<Id> = n.children().collect();
+                for &c in kids.iter().rev() {
+                    if done(memo, c).is_none() {
+                        stack.push((c, false));
+                    }
+                }
+                continue;
+            }
             let mut kids = [0; 2];
             for (k, c) in n.children().enumerate() {
-                kids[k] = self.subst_rec(c, map, memo);
+                kids[k] = done(memo, c).expect("children are substituted first");
             }
-            self.rebuild(n, kids)
-        };
-        memo.insert(id, r);
-        r
+            let r = self.rebuild(n, kids);
+            memo.insert(cur, r);
+        }
+        done(memo, id).expect("the root is substituted")
     }
 
     /// The same operation as `n` on new children, through the simplifying constructors.
