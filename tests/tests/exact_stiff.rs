@@ -125,7 +125,7 @@ fn check(
         "{engine:9} {name:10} R {r:7.0e} h {:7.1e}: vs modal {err:.2e} (tol {modal_tol:.1e})",
         grid.dt
     );
-    if !(err <= modal_tol) {
+    if err > modal_tol || err.is_nan() {
         failures.push(format!(
             "{engine} {name}: {err:e} off the modal solution (tol {modal_tol:e})"
         ));
@@ -140,7 +140,7 @@ fn check(
             .fold(0.0, f64::max)
             / max_abs(&exact);
         println!("{engine:9} {name:10} static limit at t = {t_end:.0e}: {e:.2e}");
-        if !(e <= 1e-9) {
+        if e > 1e-9 || e.is_nan() {
             failures.push(format!("{engine} {name}: static limit off by {e:e}"));
         }
     }

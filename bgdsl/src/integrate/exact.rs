@@ -163,7 +163,7 @@ pub fn discretize(
         &mut s2[..n],
         iwork,
     );
-    if !(residual <= RESIDUAL_BOUND) {
+    if residual > RESIDUAL_BOUND || residual.is_nan() {
         return Err(Error::InaccurateStepMap {
             h,
             residual,
@@ -236,7 +236,7 @@ fn residual(
         sc[i] = s / d[i];
     }
     let e = worst_row(res, &sc[..n]);
-    if !(e <= worst) {
+    if e > worst || e.is_nan() {
         worst = e;
     }
     worst
@@ -257,7 +257,7 @@ fn worst_row(r: &[f64], s: &[f64]) -> f64 {
         } else {
             r.abs()
         };
-        if !(e <= worst) {
+        if e > worst || e.is_nan() {
             worst = e;
         }
     }
@@ -279,7 +279,7 @@ pub(crate) fn balance(n: usize, a: &[f64], d: &mut [f64]) {
                     row += libm::fabs(a[i * n + j]) * d[j] / d[i];
                 }
             }
-            if !(col > 0.0 && row > 0.0) || !(col + row).is_finite() {
+            if col <= 0.0 || row <= 0.0 || !(col + row).is_finite() {
                 continue;
             }
             let (mut f, s) = (1.0, col + row);

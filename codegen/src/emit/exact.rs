@@ -165,7 +165,7 @@ fn residual(n: usize, aug: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
             } else {
                 r.abs()
             };
-            if !(e <= worst) {
+            if e > worst || e.is_nan() {
                 worst = e;
             }
         }
@@ -218,7 +218,7 @@ fn balance(n: usize, a: &DMatrix<f64>) -> Vec<f64> {
                 col += a[(j, i)].abs() * d[i] / d[j];
                 row += a[(i, j)].abs() * d[j] / d[i];
             }
-            if !(col > 0.0 && row > 0.0) || !(col + row).is_finite() {
+            if col <= 0.0 || row <= 0.0 || !(col + row).is_finite() {
                 continue;
             }
             let (mut f, s, mut c, mut r) = (1.0, col + row, col, row);
