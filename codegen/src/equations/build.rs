@@ -683,11 +683,15 @@ fn build_inner(
         if dead.is_empty() {
             break;
         }
+        let mut is_dead = vec![false; states.len()];
+        for &i in &dead {
+            is_dead[i] = true;
+        }
         let mut map = HashMap::new();
         let mut keep = Vec::new();
         for i in 0..states.len() {
             let leaf = b.dag.state(i);
-            if dead.contains(&i) {
+            if is_dead[i] {
                 map.insert(leaf, b.dag.constant(states[i].initial));
             } else {
                 let j = keep.len();

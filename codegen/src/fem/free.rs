@@ -20,7 +20,7 @@ pub struct FreeSystem {
     index: Vec<Option<usize>>,
     /// Kf as sorted triplets over free indices: what the compiler needs, `O(nnz)`.
     kf: Vec<(usize, usize, f64)>,
-    /// Kf dense, built on first use only (`n^2`: 740 MB for a 1600 x 2 pad).
+    /// Kf dense, built on first use only (`n^2`: 330 MB for a 1600 x 2 pad).
     dense: std::cell::OnceCell<DMatrix<f64>>,
     ldl: EnvelopeLdl,
     nodes: usize,
