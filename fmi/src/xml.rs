@@ -1,0 +1,284 @@
+//! `modelDescription.xml` for FMI 2.0, written as text (the schema is small and fixed).
+//!
+//! Variables in the order of [`Layout`](crate::Layout): states (`local`, `continuous`,
+//! `initial="exact"` with their start values), derivatives (`<Real derivative="i"/>`,
+//! `calculated`), inputs (`input`, `continuous`, start 0), outputs (`output`,
+//! `calculated`), then the model's constants (`local`, `constant`: the generated code folds
+//! every parameter into its arithmetic, so none is tunable). `ModelStructure` lists the
+//! outputs, the derivatives and, as initial unknowns, both again (all are calculated from
+//! the exact start values and the inputs); dependencies are left out, which FMI reads as
+//! "may depend on every known".
+
+use std::fmt::Write;
+
+/// One variable's name, unit (when known) and start value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Var {
+    pub name: String,
+    pub unit: Option<&'static str>,
+    pub start: f64,
+    pub description: Option<String>,
+}
+
+/// Co-simulation capabilities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CsCaps {
+    /// False for `exact`, which steps by a fixed step (a communication step must be a whole
+    /// multiple of it).
+    pub variable_step: bool,
+}
+
+/// What the XML describes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Description {
+    pub model_name: String,
+    pub model_identifier: String,
+    pub guid: String,
+    pub description: String,
+    pub states: Vec<Var>,
+    pub inputs: Vec<Var>,
+    pub outputs: Vec<Var>,
+    /// Model constants: named, folded into the generated code.
+    pub constants: Vec<Var>,
+    pub co_simulation: Option<CsCaps>,
+    pub model_exchange: bool,
+    /// `(start, stop, step, tolerance)` of the DefaultExperiment.
+    pub default_experiment: Option<(f64, f64, Option<f64>, Option<f64>)>,
+}
+
+/// SI base-unit exponents of the units this exporter names: `(kg, m, s)`.
+fn base_unit(unit: &str) -> Option<(i32, i32, i32)> {
+    Some(match unit {
+        "m" => (0, 1, 0),
+        "N" => (1, 1, -2),
+        "N.s" => (1, 1, -1),
+        "J" => (1, 2, -2),
+        "W" => (1, 2, -3),
+        "m/s" => (0, 1, -1),
+        _ => return None,
+    })
+}
+
+fn esc(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            c if (c as u32) < 0x20 && c != '\t' && c != '\n' && c != '\r' => o.push(' '),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+/// A double as xs:double (the shortest round-trip form).
+fn num(v: f64) -> String {
+    if v.is_nan() {
+        "NaN".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "INF".into() } else { "-INF".into() }
+    } else {
+        format!("{v:?}")
+    }
+}
+
+impl Description {
+    /// The whole `modelDescription.xml`.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use bgdsl_fmi::xml::{Description, Var};
+    /// let v = |name: &str| Var { name: name.into(), unit: Some("m"), start: 0.0, description: None };
+    /// let d = Description {
+    ///     model_name: "m".into(), model_identifier: "m_s".into(), guid: "{0}".into(),
+    ///     description: String::new(), states: vec![v("q")], inputs: vec![], outputs: vec![v("y")],
+    ///     constants: vec![], co_simulation: None, model_exchange: true, default_experiment: None,
+    /// };
+    /// let xml = d.to_xml();
+    /// assert!(xml.contains(r#"<Real derivative="1"/>"#));
+    /// assert!(xml.contains(r#"<Unknown index="3"/>"#)); // the output, third in file order
+    /// ```
+    pub fn to_xml(&self) -> String {
+        let mut x = String::new();
+        let w = &mut x;
+        let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+        let n_ev = 0;
+        let _ = writeln!(
+            w,
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" generationTool="bgsim (bgdsl)" variableNamingConvention="flat" numberOfEventIndicators="{n_ev}">"#,
+            esc(&self.model_name),
+            esc(&self.guid),
+            esc(&self.description)
+        );
+        let id = esc(&self.model_identifier);
+        if self.model_exchange {
+            let _ = writeln!(
+                w,
+                r#"  <ModelExchange modelIdentifier="{id}" completedIntegratorStepNotNeeded="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="true"/>"#
+            );
+        }
+        if let Some(cs) = self.co_simulation {
+            let _ = writeln!(
+                w,
+                r#"  <CoSimulation modelIdentifier="{id}" canHandleVariableCommunicationStepSize="{}" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="true"/>"#,
+                cs.variable_step
+            );
+        }
+        let all = || {
+            self.states
+                .iter()
+                .chain(&self.inputs)
+                .chain(&self.outputs)
+                .chain(&self.constants)
+        };
+        let mut units: Vec<&'static str> = all().filter_map(|v| v.unit).collect();
+        units.sort_unstable();
+        units.dedup();
+        let units: Vec<_> = units
+            .into_iter()
+            .filter_map(|u| base_unit(u).map(|b| (u, b)))
+            .collect();
+        if !units.is_empty() {
+            let _ = writeln!(w, "  <UnitDefinitions>");
+            for (u, (kg, m, s)) in &units {
+                let mut attrs = String::new();
+                for (name, e) in [("kg", kg), ("m", m), ("s", s)] {
+                    if *e != 0 {
+                        let _ = write!(attrs, r#" {name}="{e}""#);
+                    }
+                }
+                let _ = writeln!(
+                    w,
+                    r#"    <Unit name="{}"><BaseUnit{attrs}/></Unit>"#,
+                    esc(u)
+                );
+            }
+            let _ = writeln!(w, "  </UnitDefinitions>");
+        }
+        let unit_attr = |v: &Var| match v.unit {
+            Some(u) if base_unit(u).is_some() => format!(r#" unit="{}""#, esc(u)),
+            _ => String::new(),
+        };
+        let desc_attr = |v: &Var| match &v.description {
+            Some(d) => format!(r#" description="{}""#, esc(d)),
+            None => String::new(),
+        };
+        if let Some((start, stop, step, tol)) = self.default_experiment {
+            let mut a = format!(r#"startTime="{}" stopTime="{}""#, num(start), num(stop));
+            if let Some(t) = tol {
+                let _ = write!(a, r#" tolerance="{}""#, num(t));
+            }
+            if let Some(h) = step {
+                let _ = write!(a, r#" stepSize="{}""#, num(h));
+            }
+            let _ = writeln!(w, "  <DefaultExperiment {a}/>");
+        }
+        let _ = writeln!(w, "  <ModelVariables>");
+        let (n, nu, ny) = (self.states.len(), self.inputs.len(), self.outputs.len());
+        let mut vr = 0usize;
+        let mut index = 0usize;
+        let mut push = |w: &mut String, text: String| {
+            index += 1;
+            let _ = writeln!(w, "    <!-- index {index} -->");
+            let _ = writeln!(w, "{text}");
+        };
+        for v in &self.states {
+            push(
+                w,
+                format!(
+                    r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="local" variability="continuous" initial="exact"><Real start="{}"{}/></ScalarVariable>"#,
+                    esc(&v.name),
+                    desc_attr(v),
+                    num(v.start),
+                    unit_attr(v)
+                ),
+            );
+            vr += 1;
+        }
+        for (i, v) in self.states.iter().enumerate() {
+            let unit = match v.unit {
+                Some("m") => Some("m/s"),
+                Some("N.s") => Some("N"),
+                _ => None,
+            };
+            let ua = match unit {
+                Some(u) if units.iter().any(|(d, _)| *d == u) => format!(r#" unit="{u}""#),
+                _ => String::new(),
+            };
+            push(
+                w,
+                format!(
+                    r#"    <ScalarVariable name="der({})" valueReference="{vr}" causality="local" variability="continuous" initial="calculated"><Real derivative="{}"{ua}/></ScalarVariable>"#,
+                    esc(&v.name),
+                    i + 1
+                ),
+            );
+            vr += 1;
+        }
+        for v in &self.inputs {
+            push(
+                w,
+                format!(
+                    r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="input" variability="continuous"><Real start="{}"{}/></ScalarVariable>"#,
+                    esc(&v.name),
+                    desc_attr(v),
+                    num(v.start),
+                    unit_attr(v)
+                ),
+            );
+            vr += 1;
+        }
+        for v in &self.outputs {
+            push(
+                w,
+                format!(
+                    r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="output" variability="continuous" initial="calculated"><Real{}/></ScalarVariable>"#,
+                    esc(&v.name),
+                    desc_attr(v),
+                    unit_attr(v)
+                ),
+            );
+            vr += 1;
+        }
+        for v in &self.constants {
+            push(
+                w,
+                format!(
+                    r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="local" variability="constant" initial="exact"><Real start="{}"{}/></ScalarVariable>"#,
+                    esc(&v.name),
+                    desc_attr(v),
+                    num(v.start),
+                    unit_attr(v)
+                ),
+            );
+            vr += 1;
+        }
+        let _ = writeln!(w, "  </ModelVariables>");
+        let _ = writeln!(w, "  <ModelStructure>");
+        let outputs: Vec<usize> = (0..ny).map(|j| 2 * n + nu + j + 1).collect();
+        let derivs: Vec<usize> = (0..n).map(|i| n + i + 1).collect();
+        let list = |w: &mut String, tag: &str, idx: &[usize]| {
+            if idx.is_empty() {
+                return;
+            }
+            let _ = writeln!(w, "    <{tag}>");
+            for i in idx {
+                let _ = writeln!(w, r#"      <Unknown index="{i}"/>"#);
+            }
+            let _ = writeln!(w, "    </{tag}>");
+        };
+        list(w, "Outputs", &outputs);
+        list(w, "Derivatives", &derivs);
+        let mut initial: Vec<usize> = derivs.iter().chain(&outputs).copied().collect();
+        initial.sort_unstable();
+        list(w, "InitialUnknowns", &initial);
+        let _ = writeln!(w, "  </ModelStructure>");
+        let _ = writeln!(w, "</fmiModelDescription>");
+        x
+    }
+}
