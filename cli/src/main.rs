@@ -7,7 +7,9 @@
 
 mod dot;
 mod engines;
+mod fmu;
 mod generate;
+mod linearize;
 mod paper;
 mod plot;
 mod report;
@@ -67,6 +69,10 @@ enum Command {
         #[arg(long)]
         scene: Option<String>,
     },
+    /// State-space model A, B, C, D of a scene at a point, with poles, ranks and DC gain.
+    Linearize(linearize::Args),
+    /// Export a scene as an FMI 2.0 FMU (co-simulation and/or model exchange).
+    Fmu(fmu::Args),
     /// Simulate the paper's five fingertip cases into CSV files.
     Paper {
         /// Directory for the CSV files (created when missing).
@@ -208,6 +214,8 @@ fn main() -> ExitCode {
         Command::Check { file } => generate::check(&file),
         Command::Generate(args) => generate::run(&args),
         Command::Dot { file, scene } => dot::run(&file, scene.as_deref()),
+        Command::Linearize(args) => linearize::run(&args),
+        Command::Fmu(args) => fmu::run(&args),
         Command::Paper { out } => paper::run(&out),
         Command::Report { out, check, quick } => report::run(&out, check, quick),
     };

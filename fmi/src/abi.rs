@@ -206,7 +206,12 @@ pub fn free_instance(c: Component) {
     let _ = catch_unwind(AssertUnwindSafe(move || drop(inst)));
 }
 
-pub fn set_debug_logging(c: Component, on: c_int, _n: usize, _cats: *const *const c_char) -> Status {
+pub fn set_debug_logging(
+    c: Component,
+    on: c_int,
+    _n: usize,
+    _cats: *const *const c_char,
+) -> Status {
     with(c, "fmi2SetDebugLogging", |i| i.set_logging(on != 0))
 }
 
@@ -228,11 +233,19 @@ pub fn setup_experiment(
 }
 
 pub fn enter_initialization_mode(c: Component) -> Status {
-    with(c, "fmi2EnterInitializationMode", Instance::enter_initialization_mode)
+    with(
+        c,
+        "fmi2EnterInitializationMode",
+        Instance::enter_initialization_mode,
+    )
 }
 
 pub fn exit_initialization_mode(c: Component) -> Status {
-    with(c, "fmi2ExitInitializationMode", Instance::exit_initialization_mode)
+    with(
+        c,
+        "fmi2ExitInitializationMode",
+        Instance::exit_initialization_mode,
+    )
 }
 
 pub fn terminate(c: Component) -> Status {
@@ -244,9 +257,11 @@ pub fn reset(c: Component) -> Status {
 }
 
 pub fn get_real(c: Component, vr: *const c_uint, n: usize, v: *mut f64) -> Status {
-    with(c, "fmi2GetReal", |i| match (slice(vr, n), slice_mut(v, n)) {
-        (Some(vr), Some(v)) => i.get_real(vr, v),
-        _ => i.fail("fmi2GetReal: null array for a non-empty request"),
+    with(c, "fmi2GetReal", |i| {
+        match (slice(vr, n), slice_mut(v, n)) {
+            (Some(vr), Some(v)) => i.get_real(vr, v),
+            _ => i.fail("fmi2GetReal: null array for a non-empty request"),
+        }
     })
 }
 
@@ -310,7 +325,9 @@ pub fn get_directional_derivative(
 }
 
 pub fn enter_event_mode(c: Component) -> Status {
-    with(c, "fmi2EnterEventMode", |i| i.require_kind(Kind::Me, "fmi2EnterEventMode"))
+    with(c, "fmi2EnterEventMode", |i| {
+        i.require_kind(Kind::Me, "fmi2EnterEventMode")
+    })
 }
 
 pub fn new_discrete_states(c: Component, info: *mut EventInfo) -> Status {
@@ -391,10 +408,14 @@ pub fn get_continuous_states(c: Component, x: *mut f64, n: usize) -> Status {
 }
 
 pub fn get_nominals(c: Component, x: *mut f64, n: usize) -> Status {
-    with(c, "fmi2GetNominalsOfContinuousStates", |i| match slice_mut(x, n) {
-        Some(x) => i.get_nominals(x),
-        None => i.fail("fmi2GetNominalsOfContinuousStates: null array"),
-    })
+    with(
+        c,
+        "fmi2GetNominalsOfContinuousStates",
+        |i| match slice_mut(x, n) {
+            Some(x) => i.get_nominals(x),
+            None => i.fail("fmi2GetNominalsOfContinuousStates: null array"),
+        },
+    )
 }
 
 pub fn do_step(c: Component, t: f64, h: f64, _no_set_prior: c_int) -> Status {

@@ -208,8 +208,7 @@ impl Instance {
 
     pub fn exit_initialization_mode(&mut self) -> Status {
         if self.mode != Mode::Initialization {
-            return self
-                .fail("fmi2ExitInitializationMode: only allowed in initialization mode");
+            return self.fail("fmi2ExitInitializationMode: only allowed in initialization mode");
         }
         self.mode = Mode::Running;
         self.debug("initialized");
