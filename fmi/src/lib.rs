@@ -142,13 +142,13 @@ impl Layout {
 /// Gives the FMI 2.0 entry points their C names in the crate that invokes it (the generated
 /// FMU crate, a `cdylib`), each forwarding to [`abi`] with the [`Fmu`] `static` named.
 ///
-/// ```ignore
+/// ```text
 /// static FMU: bgdsl_fmi::Fmu = bgdsl_fmi::Fmu { /* ... */ };
 /// bgdsl_fmi::export_fmi2!(FMU);
 /// ```
 #[macro_export]
 macro_rules! export_fmi2 {
-    ($fmu:path) => {
+    ($fmu:ident) => {
         #[doc(hidden)]
         pub mod __bgdsl_fmi2_exports {
             use ::core::ffi::{c_char, c_int, c_uint, c_void};
