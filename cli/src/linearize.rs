@@ -749,3 +749,304 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bgdsl_runtime::{LinearScene, Scene};
+
+    fn root() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    /// Every model file of models/ and the driven fingertip, compiled.
+    fn models() -> Vec<(String, bgdsl_codegen::Compiled)> {
+        let mut paths: Vec<PathBuf> = std::fs::read_dir(root().join("models"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "bg"))
+            .collect();
+        paths.push(root().join("tests/models/fingertip_driven.bg"));
+        paths.sort();
+        paths
+            .into_iter()
+            .map(|p| {
+                let text = std::fs::read_to_string(&p).unwrap();
+                let c = bgdsl_codegen::compile_text(&text).unwrap();
+                (p.display().to_string(), c)
+            })
+            .collect()
+    }
+
+    fn max_abs(m: &DMatrix<f64>) -> f64 {
+        m.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    }
+
+    /// max |got - want| / max |want| (DESIGN §6), or the absolute difference when want is 0.
+    fn rel(got: &DMatrix<f64>, want: &DMatrix<f64>) -> f64 {
+        assert_eq!(got.shape(), want.shape());
+        max_abs(&(got - want)) / max_abs(want).max(f64::MIN_POSITIVE)
+    }
+
+    /// A deterministic, non-trivial point of a scene.
+    fn point(eq: &SceneEquations) -> (Vec<f64>, Vec<f64>) {
+        let x: Vec<f64> = eq
+            .states
+            .iter()
+            .enumerate()
+            .map(|(i, s)| s.initial + 0.3 * ((i + 1) as f64).sin())
+            .collect();
+        let u: Vec<f64> = (0..eq.inputs.len())
+            .map(|k| 0.5 * ((k + 1) as f64).cos())
+            .collect();
+        (x, u)
+    }
+
+    #[test]
+    fn linear_scenes_a_and_b_equal_the_twins_assembled_matrices() {
+        let mut checked = 0;
+        for (path, c) in models() {
+            for eq in c.scenes.iter().filter(|s| s.linear && s.autonomous) {
+                let twin = LinearScene::dense(Scene::new(eq.clone())).unwrap();
+                let (n, nu) = (eq.states.len(), eq.inputs.len());
+                // At a random point: the coefficients of a linear scene do not depend on it.
+                let (x, u) = point(eq);
+                let ss = state_space(eq, 0.7, &x, &u);
+                let ea = rel(&ss.a, &twin.a_dense());
+                assert!(ea <= 1e-12, "{path} {}: A differs by {ea:e}", eq.scene);
+                if nu > 0 {
+                    let eb = rel(&ss.b, twin.b());
+                    assert!(eb <= 1e-12, "{path} {}: B differs by {eb:e}", eq.scene);
+                }
+                // The affine term: f(x, u) = A x + B u + c with the twin's c.
+                let f = &twin.a_dense() * DVector::from_column_slice(&x)
+                    + twin.b() * DVector::from_column_slice(&u)
+                    + twin.c();
+                let scale = f.amax().max(f64::MIN_POSITIVE);
+                assert!((&ss.f0 - &f).amax() <= 1e-12 * scale.max(1.0), "{path}");
+                assert_eq!(ss.a.shape(), (n, n));
+                checked += 1;
+            }
+        }
+        assert!(checked >= 20, "only {checked} linear scenes checked");
+    }
+
+    /// Central differences of the twin's derivative and outputs at the point.
+    fn central(
+        scene: &Scene,
+        x: &[f64],
+        u: &[f64],
+        t: f64,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let (n, nu, ny) = (scene.n_states(), scene.n_inputs(), scene.n_outputs());
+        let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, nu));
+        let (mut c, mut d) = (DMatrix::zeros(ny, n), DMatrix::zeros(ny, nu));
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        let (mut yp, mut ym) = (vec![0.0; ny], vec![0.0; ny]);
+        for j in 0..n + nu {
+            let (mut xp, mut xm, mut up, mut um) = (x.to_vec(), x.to_vec(), u.to_vec(), u.to_vec());
+            let h = if j < n {
+                let h = 1e-6 * x[j].abs().max(1.0);
+                xp[j] += h;
+                xm[j] -= h;
+                h
+            } else {
+                let h = 1e-6 * u[j - n].abs().max(1.0);
+                up[j - n] += h;
+                um[j - n] -= h;
+                h
+            };
+            scene.derivative(t, &xp, &up, &mut fp);
+            scene.derivative(t, &xm, &um, &mut fm);
+            scene.outputs(t, &xp, &up, &mut yp);
+            scene.outputs(t, &xm, &um, &mut ym);
+            for i in 0..n {
+                let v = (fp[i] - fm[i]) / (2.0 * h);
+                if j < n {
+                    a[(i, j)] = v
+                } else {
+                    b[(i, j - n)] = v
+                }
+            }
+            for i in 0..ny {
+                let v = (yp[i] - ym[i]) / (2.0 * h);
+                if j < n {
+                    c[(i, j)] = v
+                } else {
+                    d[(i, j - n)] = v
+                }
+            }
+        }
+        (a, b, c, d)
+    }
+
+    #[test]
+    fn nonlinear_scenes_jacobians_equal_central_differences() {
+        let mut checked = 0;
+        for (path, c) in models() {
+            for eq in c.scenes.iter().filter(|s| !s.linear) {
+                let scene = Scene::new(eq.clone());
+                let (x, u) = point(eq);
+                let ss = state_space(eq, 0.3, &x, &u);
+                let (a, b, cm, d) = central(&scene, &x, &u, 0.3);
+                for (name, got, want) in [
+                    ("A", &ss.a, &a),
+                    ("B", &ss.b, &b),
+                    ("C", &ss.c, &cm),
+                    ("D", &ss.d, &d),
+                ] {
+                    if want.is_empty() || max_abs(want) == 0.0 {
+                        assert!(max_abs(got) <= 1e-9, "{path} {} {name}", eq.scene);
+                        continue;
+                    }
+                    let e = rel(got, want);
+                    assert!(
+                        e <= 1e-6,
+                        "{path} {}: {name} differs from central differences by {e:e}",
+                        eq.scene
+                    );
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 3, "only {checked} nonlinear scenes checked");
+    }
+
+    #[test]
+    fn affine_outputs_c_and_d_equal_differences_of_the_outputs() {
+        // For an affine output y = C x + D u + e, y(e_j) - y(0) is column j exactly (up to
+        // rounding): an independent evaluation by the twin's interpreter.
+        let text =
+            std::fs::read_to_string(root().join("tests/models/fingertip_driven.bg")).unwrap();
+        let c = bgdsl_codegen::compile_text(&text).unwrap();
+        let eq = c.scene("driven").unwrap();
+        let scene = Scene::new(eq.clone());
+        let (n, nu, ny) = (scene.n_states(), scene.n_inputs(), scene.n_outputs());
+        let ss = state_space(eq, 0.0, &vec![0.0; n], &vec![0.0; nu]);
+        let mut y0 = vec![0.0; ny];
+        scene.outputs(0.0, &vec![0.0; n], &vec![0.0; nu], &mut y0);
+        let mut y = vec![0.0; ny];
+        let mut affine_rows = 0;
+        for (r, name) in ss.outputs.iter().enumerate() {
+            if !ss.affine_outputs[r] {
+                assert_eq!(name, "energy");
+                continue;
+            }
+            affine_rows += 1;
+            for j in 0..n + nu {
+                let (mut x, mut u) = (vec![0.0; n], vec![0.0; nu]);
+                if j < n {
+                    x[j] = 1.0
+                } else {
+                    u[j - n] = 1.0
+                }
+                scene.outputs(0.0, &x, &u, &mut y);
+                let want = y[r] - y0[r];
+                let got = if j < n {
+                    ss.c[(r, j)]
+                } else {
+                    ss.d[(r, j - n)]
+                };
+                assert!(
+                    (got - want).abs() <= 1e-14,
+                    "{name} column {j}: {got} vs {want}"
+                );
+            }
+        }
+        assert_eq!(affine_rows, ny - 1);
+    }
+
+    #[test]
+    fn damped_pad_poles_and_the_mass_spring_damper_analysis() {
+        let text = std::fs::read_to_string(root().join("models/fingertip.bg")).unwrap();
+        let c = bgdsl_codegen::compile_text(&text).unwrap();
+        let eq = c.scene("case3_damped").unwrap();
+        let ss = state_space(eq, 0.0, &vec![0.0; 56], &[]);
+        let an = analyse(&ss);
+        // docs/STABILITY.md: real, from -999.957 to -0.0432629 1/s.
+        let (fast, slow) = (an.poles[0], an.poles[55]);
+        assert!((fast.0 + 999.957).abs() <= 1e-6 * 999.957, "{fast:?}");
+        assert!((slow.0 + 0.0432629).abs() <= 1e-6 * 0.0432629, "{slow:?}");
+        assert!(an.poles.iter().all(|p| p.1 == 0.0));
+        assert_eq!(an.controllability_rank, 0); // no inputs
+        // m q'' + c q' + k q = F with m = 2, k = 50, c = 3: poles (-3 ± sqrt(9 - 400)) / 4,
+        // controllable and observable from the force to spring.q, DC gain 1 / k.
+        let text = std::fs::read_to_string(root().join("models/mass_spring_damper.bg")).unwrap();
+        let c = bgdsl_codegen::compile_text(&text).unwrap();
+        let eq = c.scene("driven").unwrap();
+        let ss = state_space(eq, 0.0, &[0.0, 0.0], &[0.0]);
+        let an = analyse(&ss);
+        let im = (400.0f64 - 9.0).sqrt() / 4.0;
+        for p in &an.poles {
+            assert!(
+                (p.0 + 0.75).abs() < 1e-12 && (p.1.abs() - im).abs() < 1e-12,
+                "{p:?}"
+            );
+        }
+        assert_eq!((an.controllability_rank, an.observability_rank), (2, 2));
+        let q = ss.outputs.iter().position(|o| o == "spring.q").unwrap();
+        let g = an.dc_gain.unwrap()[(q, 0)];
+        assert!((g - 1.0 / 50.0).abs() < 1e-15, "{g}");
+        assert!(an.stiffness_ratio.is_some_and(|r| (r - 1.0).abs() < 1e-12));
+    }
+
+    #[test]
+    fn npy_files_follow_the_documented_layout() {
+        let bytes = npy_f64(&[2, 3], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.5]);
+        assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+        let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+        assert_eq!((10 + hlen) % 64, 0);
+        let header = std::str::from_utf8(&bytes[10..10 + hlen]).unwrap();
+        assert!(header.starts_with("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3), }"));
+        assert!(header.ends_with('\n'));
+        let data: Vec<f64> = bytes[10 + hlen..]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        assert_eq!(data, [1.0, 2.0, 3.0, 4.0, 5.0, 6.5]);
+        let s = npy_str(&["ab".into(), "K[r4.y]".into()]);
+        let hlen = u16::from_le_bytes([s[8], s[9]]) as usize;
+        assert!(
+            std::str::from_utf8(&s[10..10 + hlen])
+                .unwrap()
+                .contains("'<U7'")
+        );
+        assert_eq!(s.len() - 10 - hlen, 2 * 7 * 4);
+    }
+
+    #[test]
+    fn bad_input_and_state_files_are_located_errors() {
+        let names = vec!["force".to_string()];
+        let e = parse_inputs("m.bg", &["forse=1".into()], &names).unwrap_err();
+        assert!(
+            e.0.contains("no input `forse`") && e.0.contains("force"),
+            "{}",
+            e.0
+        );
+        let e = parse_inputs("m.bg", &["force=abc".into()], &names).unwrap_err();
+        assert!(e.0.contains("not a finite number"), "{}", e.0);
+        assert_eq!(
+            parse_inputs("m.bg", &["force=2.5".into()], &names).unwrap(),
+            [2.5]
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.csv");
+        std::fs::write(&p, "state,value\nmass.p,1.0\nmass.p,2.0\n").unwrap();
+        let states = vec!["mass.p".to_string(), "spring.q".to_string()];
+        let e = read_state_csv(&p, &states).unwrap_err();
+        assert!(
+            e.0.contains(":3: error: state `mass.p` is given twice"),
+            "{}",
+            e.0
+        );
+        std::fs::write(&p, "mass.p,1.0\n").unwrap();
+        let e = read_state_csv(&p, &states).unwrap_err();
+        assert!(
+            e.0.contains("missing states") && e.0.contains("spring.q"),
+            "{}",
+            e.0
+        );
+        std::fs::write(&p, "spring.q,0.25\nmass.p,-1\n").unwrap();
+        assert_eq!(read_state_csv(&p, &states).unwrap(), [-1.0, 0.25]);
+    }
+}

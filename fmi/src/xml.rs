@@ -59,6 +59,15 @@ fn base_unit(unit: &str) -> Option<(i32, i32, i32)> {
     })
 }
 
+/// The unit of a state's time derivative.
+fn derivative_unit(u: Option<&str>) -> Option<&'static str> {
+    match u {
+        Some("m") => Some("m/s"),
+        Some("N.s") => Some("N"),
+        _ => None,
+    }
+}
+
 fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for c in s.chars() {
@@ -100,7 +109,7 @@ impl Description {
     ///     constants: vec![], co_simulation: None, model_exchange: true, default_experiment: None,
     /// };
     /// let xml = d.to_xml();
-    /// assert!(xml.contains(r#"<Real derivative="1"/>"#));
+    /// assert!(xml.contains(r#"<Real derivative="1" unit="m/s"/>"#));
     /// assert!(xml.contains(r#"<Unknown index="3"/>"#)); // the output, third in file order
     /// ```
     pub fn to_xml(&self) -> String {
@@ -137,6 +146,7 @@ impl Description {
                 .chain(&self.constants)
         };
         let mut units: Vec<&'static str> = all().filter_map(|v| v.unit).collect();
+        units.extend(self.states.iter().filter_map(|v| derivative_unit(v.unit)));
         units.sort_unstable();
         units.dedup();
         let units: Vec<_> = units
@@ -179,20 +189,32 @@ impl Description {
             let _ = writeln!(w, "  <DefaultExperiment {a}/>");
         }
         let _ = writeln!(w, "  <ModelVariables>");
-        let (n, nu, ny) = (self.states.len(), self.inputs.len(), self.outputs.len());
+        let (n, ny) = (self.states.len(), self.outputs.len());
         let mut vr = 0usize;
         let mut index = 0usize;
-        let mut push = |w: &mut String, text: String| {
-            index += 1;
-            let _ = writeln!(w, "    <!-- index {index} -->");
+        let push = |w: &mut String, index: &mut usize, text: String| {
+            *index += 1;
+            let _ = writeln!(w, "    <!-- index {} -->", *index);
             let _ = writeln!(w, "{text}");
+        };
+        // FMI names are unique: a state that an output of the same name repeats (`spring.q`
+        // declared as an output) is listed as `NAME (state)`.
+        let output_names: std::collections::HashSet<&str> =
+            self.outputs.iter().map(|o| o.name.as_str()).collect();
+        let state_name = |v: &Var| {
+            if output_names.contains(v.name.as_str()) {
+                format!("{} (state)", v.name)
+            } else {
+                v.name.clone()
+            }
         };
         for v in &self.states {
             push(
                 w,
+                &mut index,
                 format!(
                     r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="local" variability="continuous" initial="exact"><Real start="{}"{}/></ScalarVariable>"#,
-                    esc(&v.name),
+                    esc(&state_name(v)),
                     desc_attr(v),
                     num(v.start),
                     unit_attr(v)
@@ -201,17 +223,14 @@ impl Description {
             vr += 1;
         }
         for (i, v) in self.states.iter().enumerate() {
-            let unit = match v.unit {
-                Some("m") => Some("m/s"),
-                Some("N.s") => Some("N"),
-                _ => None,
-            };
+            let unit = derivative_unit(v.unit);
             let ua = match unit {
                 Some(u) if units.iter().any(|(d, _)| *d == u) => format!(r#" unit="{u}""#),
                 _ => String::new(),
             };
             push(
                 w,
+                &mut index,
                 format!(
                     r#"    <ScalarVariable name="der({})" valueReference="{vr}" causality="local" variability="continuous" initial="calculated"><Real derivative="{}"{ua}/></ScalarVariable>"#,
                     esc(&v.name),
@@ -223,6 +242,7 @@ impl Description {
         for v in &self.inputs {
             push(
                 w,
+                &mut index,
                 format!(
                     r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="input" variability="continuous"><Real start="{}"{}/></ScalarVariable>"#,
                     esc(&v.name),
@@ -233,9 +253,19 @@ impl Description {
             );
             vr += 1;
         }
+        let mut seen = std::collections::HashSet::new();
+        let mut output_index = Vec::with_capacity(ny);
         for v in &self.outputs {
+            // FMI names are unique: an output declared twice (`r4.ux` and again inside
+            // `pad.u`) is listed once; its value reference stays reserved.
+            if !seen.insert(v.name.as_str()) {
+                vr += 1;
+                continue;
+            }
+            output_index.push(index + 1);
             push(
                 w,
+                &mut index,
                 format!(
                     r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="output" variability="continuous" initial="calculated"><Real{}/></ScalarVariable>"#,
                     esc(&v.name),
@@ -248,6 +278,7 @@ impl Description {
         for v in &self.constants {
             push(
                 w,
+                &mut index,
                 format!(
                     r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="local" variability="constant" initial="exact"><Real start="{}"{}/></ScalarVariable>"#,
                     esc(&v.name),
@@ -260,7 +291,7 @@ impl Description {
         }
         let _ = writeln!(w, "  </ModelVariables>");
         let _ = writeln!(w, "  <ModelStructure>");
-        let outputs: Vec<usize> = (0..ny).map(|j| 2 * n + nu + j + 1).collect();
+        let outputs = output_index;
         let derivs: Vec<usize> = (0..n).map(|i| n + i + 1).collect();
         let list = |w: &mut String, tag: &str, idx: &[usize]| {
             if idx.is_empty() {
