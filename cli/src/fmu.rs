@@ -461,3 +461,64 @@ fn build(dir: &Path, target_dir: &Path, id: &str) -> Result<PathBuf, Failure> {
     }
     Ok(so)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guid_is_stable_well_formed_and_follows_content_and_settings() {
+        let g = guid(0x0123_4567_89ab_cdef, "case1\0Both\0exact");
+        assert_eq!(g, guid(0x0123_4567_89ab_cdef, "case1\0Both\0exact"));
+        assert_ne!(g, guid(0x0123_4567_89ab_cdee, "case1\0Both\0exact"));
+        assert_ne!(g, guid(0x0123_4567_89ab_cdef, "case1\0Cs\0exact"));
+        let inner = g
+            .strip_prefix('{')
+            .and_then(|s| s.strip_suffix('}'))
+            .unwrap();
+        let parts: Vec<usize> = inner.split('-').map(str::len).collect();
+        assert_eq!(parts, [8, 4, 4, 4, 12]);
+        assert!(inner.chars().all(|c| c == '-' || c.is_ascii_hexdigit()));
+        assert!(g.starts_with("{01234567-89ab-cdef-"));
+    }
+
+    #[test]
+    fn description_of_the_driven_pad_names_units_and_inputs() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let text = std::fs::read_to_string(root.join("tests/models/fingertip_driven.bg")).unwrap();
+        let c = bgdsl_codegen::compile_text(&text).unwrap();
+        let eq = c.scene("driven").unwrap();
+        let d = description(
+            &c,
+            eq,
+            "fingertip_driven_driven",
+            "{g}",
+            Some((Method::Exact, Some(0.1), 1e-8)),
+            true,
+        );
+        let inputs: Vec<(&str, Option<&str>)> =
+            d.inputs.iter().map(|v| (v.name.as_str(), v.unit)).collect();
+        assert_eq!(
+            inputs,
+            [("load[r4.x]", Some("N")), ("load[r4.y]", Some("N"))]
+        );
+        assert!(
+            d.states
+                .iter()
+                .all(|s| s.unit == Some(if s.name.ends_with(".p") { "N.s" } else { "m" }))
+        );
+        assert_eq!(d.outputs[1].name, "r4.uy");
+        assert_eq!(d.outputs[1].unit, Some("m"));
+        assert_eq!(
+            d.default_experiment,
+            Some((0.0, 10.0, Some(0.1), Some(1e-8)))
+        );
+        assert_eq!(
+            d.co_simulation,
+            Some(CsCaps {
+                variable_step: false
+            })
+        );
+        assert_eq!(model_identifier("a-b", "c d"), "a_b_c_d");
+    }
+}

@@ -595,14 +595,14 @@ pub fn find_point(
         let ss = state_space(eq, 0.0, &zx, u);
         let rhs = -&ss.f0;
         let lu = ss.a.clone().lu();
-        if let Some(x) = lu.solve(&rhs).filter(|x| x.iter().all(|v| v.is_finite())) {
-            if lu.is_invertible() {
-                return Ok((
-                    0.0,
-                    x.as_slice().to_vec(),
-                    "equilibrium by a static solve A x = -(B u + c) (linear scene)".into(),
-                ));
-            }
+        if let Some(x) = lu.solve(&rhs).filter(|x| x.iter().all(|v| v.is_finite()))
+            && lu.is_invertible()
+        {
+            return Ok((
+                0.0,
+                x.as_slice().to_vec(),
+                "equilibrium by a static solve A x = -(B u + c) (linear scene)".into(),
+            ));
         }
         return Err(
             "--at equilibrium: A is singular (a free mode or an undamped rigid motion), so the \

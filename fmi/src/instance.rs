@@ -494,6 +494,11 @@ impl Instance {
         if self.kind != Kind::Cs {
             return self.fail("fmi2DoStep: this instance is model exchange");
         }
+        if self.mode == Mode::Failed {
+            return self.fail(
+                "fmi2DoStep: an earlier step failed (see its message); fmi2Reset the instance",
+            );
+        }
         if self.mode != Mode::Running {
             return self.fail("fmi2DoStep: only allowed after fmi2ExitInitializationMode");
         }
