@@ -123,6 +123,19 @@ fn output_unit(name: &str) -> Option<&'static str> {
 }
 
 /// The modelDescription.xml contents for a scene.
+/// The model's parameters with their values in this scene, sorted by name.
+pub fn constants(compiled: &bgdsl_codegen::Compiled, eq: &SceneEquations) -> Vec<(String, f64)> {
+    let mut v: Vec<(String, f64)> = compiled
+        .model
+        .scenes
+        .iter()
+        .find(|s| s.name == eq.scene)
+        .map(|s| s.params.iter().map(|(k, v)| (k.clone(), *v)).collect())
+        .unwrap_or_default();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
+}
+
 pub fn description(
     compiled: &bgdsl_codegen::Compiled,
     eq: &SceneEquations,
@@ -190,7 +203,15 @@ pub fn description(
         states,
         inputs,
         outputs,
-        constants: Vec::new(),
+        constants: constants(compiled, eq)
+            .into_iter()
+            .map(|(name, value)| Var {
+                name,
+                unit: None,
+                start: value,
+                description: Some("parameter (folded into the generated code)".into()),
+            })
+            .collect(),
         co_simulation: cs.map(|(m, _, _)| CsCaps {
             variable_step: m != Method::Exact,
         }),
@@ -343,6 +364,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     } else {
         "None".into()
     };
+    let consts = constants(&compiled, eq)
+        .iter()
+        .map(|(k, v)| format!("({k:?}, {})", rust_f64(*v)))
+        .collect::<Vec<_>>()
+        .join(", ");
     let lib = format!(
         "//! FMI 2.0 FMU of scene `{scene}` of model `{model_mod}`, written by `bgsim fmu`.\n\
          //! `scene.rs` is the generated simulator; the C entry points come from bgdsl-fmi.\n\
@@ -352,6 +378,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
              guid: \"{guid}\",\n    \
              system: &scene::{model_mod}::{scene}::Model,\n    \
              input_names: &scene::{model_mod}::{scene}::INPUT_NAMES,\n    \
+             constants: &[{consts}],\n    \
              co_simulation: {cs_src},\n    \
              model_exchange: {me},\n}};\n\n\
          ::bgdsl_fmi::export_fmi2!(FMU);\n"

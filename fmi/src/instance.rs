@@ -257,6 +257,7 @@ impl Instance {
                 Some(Variable::Derivative(i)) => dx[i],
                 Some(Variable::Input(k)) => self.u[k],
                 Some(Variable::Output(j)) => y[j],
+                Some(Variable::Constant(c)) => self.fmu.constants.get(c).map_or(f64::NAN, |p| p.1),
                 None => {
                     return self.fail(&format!(
                         "fmi2GetReal: no variable has value reference {vr} (0..{})",
@@ -300,6 +301,14 @@ impl Instance {
                             self.fmu.system.state_name(i)
                         ));
                     }
+                }
+                Some(Variable::Constant(c)) => {
+                    let name = self.fmu.constants.get(c).map_or("?", |p| p.0);
+                    return self.fail(&format!(
+                        "fmi2SetReal: `{name}` (value reference {vr}) is a constant: the \
+                         generated code folds every parameter into its arithmetic; change \
+                         it in the model's scene and export again"
+                    ));
                 }
                 Some(_) => {
                     return self.fail(&format!(

@@ -50,6 +50,9 @@ pub struct Fmu {
     pub system: &'static (dyn System + Sync),
     /// The names of its inputs (the generated module's `INPUT_NAMES`), for messages.
     pub input_names: &'static [&'static str],
+    /// The model's parameters in this scene, `(name, value)`: constants, folded into the
+    /// generated code (readable, never settable).
+    pub constants: &'static [(&'static str, f64)],
     /// Co-simulation, when exported.
     pub co_simulation: Option<CoSimulation>,
     /// Whether model exchange is exported.
@@ -63,6 +66,7 @@ impl Fmu {
             n: self.system.n_states(),
             nu: self.system.n_inputs(),
             ny: self.system.n_outputs(),
+            nc: self.constants.len(),
         }
     }
 }
@@ -78,32 +82,36 @@ pub enum Variable {
     Input(usize),
     /// Output `j`.
     Output(usize),
+    /// Constant (parameter) `c`.
+    Constant(usize),
 }
 
 /// Value references: `0..n` the states, `n..2n` their derivatives, `2n..2n+nu` the inputs,
-/// then the `ny` outputs.
+/// then the `ny` outputs, then the `nc` constants.
 ///
 /// # Example
 ///
 /// ```
 /// use bgdsl_fmi::{Layout, Variable};
-/// let l = Layout { n: 2, nu: 1, ny: 3 };
+/// let l = Layout { n: 2, nu: 1, ny: 3, nc: 1 };
 /// assert_eq!(l.variable(3), Some(Variable::Derivative(1)));
 /// assert_eq!(l.reference(Variable::Output(0)), 5);
-/// assert_eq!(l.variable(8), None);
+/// assert_eq!(l.variable(8), Some(Variable::Constant(0)));
+/// assert_eq!(l.variable(9), None);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Layout {
     pub n: usize,
     pub nu: usize,
     pub ny: usize,
+    pub nc: usize,
 }
 
 impl Layout {
     /// The variable a value reference names, or `None` when it names none.
     pub fn variable(&self, vr: u32) -> Option<Variable> {
         let v = vr as usize;
-        let (n, nu, ny) = (self.n, self.nu, self.ny);
+        let (n, nu, ny, nc) = (self.n, self.nu, self.ny, self.nc);
         if v < n {
             Some(Variable::State(v))
         } else if v < 2 * n {
@@ -112,6 +120,8 @@ impl Layout {
             Some(Variable::Input(v - 2 * n))
         } else if v < 2 * n + nu + ny {
             Some(Variable::Output(v - 2 * n - nu))
+        } else if v < 2 * n + nu + ny + nc {
+            Some(Variable::Constant(v - 2 * n - nu - ny))
         } else {
             None
         }
@@ -124,13 +134,14 @@ impl Layout {
             Variable::Derivative(i) => self.n + i,
             Variable::Input(k) => 2 * self.n + k,
             Variable::Output(j) => 2 * self.n + self.nu + j,
+            Variable::Constant(c) => 2 * self.n + self.nu + self.ny + c,
         };
         v as u32
     }
 
     /// The number of value references.
     pub fn len(&self) -> usize {
-        2 * self.n + self.nu + self.ny
+        2 * self.n + self.nu + self.ny + self.nc
     }
 
     /// True when the scene has no variables at all.

@@ -276,6 +276,20 @@ impl Description {
             vr += 1;
         }
         for v in &self.constants {
+            // A parameter named like another variable is left out (its reference reserved).
+            let taken = self
+                .inputs
+                .iter()
+                .chain(&self.outputs)
+                .any(|o| o.name == v.name)
+                || self
+                    .states
+                    .iter()
+                    .any(|s| s.name == v.name || format!("der({})", s.name) == v.name);
+            if taken {
+                vr += 1;
+                continue;
+            }
             push(
                 w,
                 &mut index,

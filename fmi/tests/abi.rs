@@ -65,6 +65,7 @@ static EXACT: Fmu = Fmu {
     guid: GUID,
     system: &Lag,
     input_names: &["u"],
+    constants: &[("k", 2.0)],
     co_simulation: Some(CoSimulation {
         method: Method::Exact,
         step: Some(0.1),
@@ -78,6 +79,7 @@ static ADAPTIVE: Fmu = Fmu {
     guid: GUID,
     system: &Lag,
     input_names: &["u"],
+    constants: &[],
     co_simulation: Some(CoSimulation {
         method: Method::Rodas5,
         step: None,
@@ -87,7 +89,12 @@ static ADAPTIVE: Fmu = Fmu {
     model_exchange: false,
 };
 
-const L: Layout = Layout { n: 1, nu: 1, ny: 1 };
+const L: Layout = Layout {
+    n: 1,
+    nu: 1,
+    ny: 1,
+    nc: 1,
+};
 
 fn vr(v: Variable) -> u32 {
     L.reference(v)
@@ -239,4 +246,14 @@ fn instantiation_checks_guid_and_type_and_null_components_are_errors() {
     assert!(instantiate(&EXACT, 7, GUID).is_null());
     assert_eq!(abi::do_step(ptr::null_mut(), 0.0, 0.1, 1), Status::Error);
     abi::free_instance(ptr::null_mut());
+}
+
+#[test]
+fn constants_are_readable_and_never_settable() {
+    let c = instantiate(&EXACT, 1, GUID);
+    init(c);
+    assert_eq!(get(c, Variable::Constant(0)), 2.0);
+    assert_eq!(set(c, Variable::Constant(0), 3.0), Status::Error);
+    assert_eq!(get(c, Variable::Constant(0)), 2.0);
+    abi::free_instance(c);
 }
