@@ -614,12 +614,19 @@ pub fn find_point(
     let mut f = vec![0.0; n];
     scene.derivative(settle, &x, u, &mut f);
     let res = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let xmax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let warning = if res > 1e-6 * xmax.max(1e-12) {
+        "; WARNING: the run has not settled (an undamped or unstable scene?), so this is no \
+         equilibrium: give the point with --state CSV, or a longer --settle"
+    } else {
+        ""
+    };
     Ok((
         settle,
         x,
         format!(
             "equilibrium as the final state of a damped run (nonlinear scene; rodas4, rtol \
-             1e-10, to t = {settle} s): max |f| there = {res:.3e}"
+             1e-10, to t = {settle} s): max |f| there = {res:.3e}{warning}"
         ),
     ))
 }
