@@ -5,7 +5,7 @@
 //!
 //! # Design
 //!
-//! No crate on crates.io exports FMI 2.0 from Rust (`fmi` and `fmi-sim` import FMUs;
+//! No published Rust crate exports FMI 2.0 (`fmi` and `fmi-sim` import FMUs;
 //! `fmi-export` targets FMI 3.0; `fmi-schema` reads the XML schema), so the minimal C ABI is
 //! written here by hand after the standard's `fmi2FunctionTypes.h` and
 //! `fmi2TypesPlatform.h` (the `"default"` platform: `fmi2Real = double`, `fmi2Integer = int`,
