@@ -13,7 +13,7 @@
 //!   exponential by a Taylor series with scaling and squaring, written here, independent of
 //!   the library's Padé approximant).
 //!
-//! Errors are DESIGN's metric: per state, max |error| over the samples over max |reference|;
+//! Errors are the CONVENTIONS §6 metric: per state, max |error| over the samples over max |reference|;
 //! the worst state.
 
 mod common;

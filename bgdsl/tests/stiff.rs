@@ -46,7 +46,7 @@ const ROBER_REF: [f64; 3] = [
     0.284_163_745_745_841_3,
 ];
 
-/// Max-norm relative distance (DESIGN §6: relative to the reference's max-norm would let y2 of
+/// Max-norm relative distance (CONVENTIONS §6: relative to the reference's max-norm would let y2 of
 /// Robertson, 1e-5, go unchecked, so each component is compared on its own scale).
 fn componentwise(x: &[f64], reference: &[f64]) -> f64 {
     x.iter()

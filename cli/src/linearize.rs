@@ -789,7 +789,7 @@ mod tests {
         m.iter().fold(0.0f64, |a, v| a.max(v.abs()))
     }
 
-    /// max |got - want| / max |want| (DESIGN §6), or the absolute difference when want is 0.
+    /// max |got - want| / max |want| (CONVENTIONS §6), or the absolute difference when want is 0.
     fn rel(got: &DMatrix<f64>, want: &DMatrix<f64>) -> f64 {
         assert_eq!(got.shape(), want.shape());
         max_abs(&(got - want)) / max_abs(want).max(f64::MIN_POSITIVE)

@@ -1,4 +1,4 @@
-//! `bgsim`: the command-line front end of bgdsl (DESIGN.md §5).
+//! `bgsim`: the command-line front end of bgdsl (CONVENTIONS §5).
 //!
 //! Each subcommand lives in its own module; this file holds only the argument definitions
 //! (clap derive) and the dispatch. Every failure is a [`Failure`]: a message that already
@@ -147,6 +147,10 @@ pub struct SimulateArgs {
     /// Step of fixed-step methods in seconds [default: the output interval].
     #[arg(long, value_name = "STEP", allow_hyphen_values = true, value_parser = positive)]
     pub dt: Option<f64>,
+    /// Largest step in seconds, for every method: adaptive methods never step further,
+    /// fixed-step methods take min(--dt, H_MAX) [default: no limit but the horizon].
+    #[arg(long, value_name = "H_MAX", allow_hyphen_values = true, value_parser = positive)]
+    pub h_max: Option<f64>,
     /// Relative tolerance of adaptive methods, 1e-14 <= R < 1 [default: 1e-6].
     #[arg(long, value_name = "R", allow_hyphen_values = true, value_parser = rtol)]
     pub rtol: Option<f64>,

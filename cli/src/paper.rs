@@ -1,4 +1,4 @@
-//! `bgsim paper`: the paper's five fingertip cases (DESIGN.md §1) as CSVs, figures and a
+//! `bgsim paper`: the paper's five fingertip cases (CONVENTIONS §1) as CSVs, figures and a
 //! summary table.
 //!
 //! Each case is a scene of the compiled-in model `fingertip`, simulated by the generated

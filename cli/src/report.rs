@@ -1,4 +1,4 @@
-//! `bgsim report`: the work-precision part of DESIGN.md §5's report (issue "Error against run
+//! `bgsim report`: the work-precision part of CONVENTIONS §5's report (issue "Error against run
 //! time"), written to DIR; with `--check`, regenerated into a temporary directory and compared
 //! against the `## Work-precision` section of docs/PERFORMANCE.md.
 //!
@@ -6,7 +6,7 @@
 //! parameter (adaptive methods: `rtol` with the library's per-state atol rule; fixed-step
 //! methods: steps `dt_out / 2^k` within their stability limit) on both engines: the generated
 //! simulator compiled into bgsim and the run-time twin loaded from the model file. Each run is
-//! measured against a reference computed another way ([`reference`]) and timed as DESIGN §6
+//! measured against a reference computed another way ([`reference`]) and timed as CONVENTIONS §6
 //! asks: one warm-up run, then the median of enough runs to fill a time budget (at least a
 //! minimum count), `black_box` on inputs and outputs, set-up (workspace allocation, atol rule)
 //! included. The results go to `work_precision.csv`, one log-log figure per scene and

@@ -53,6 +53,8 @@ pub struct Plan {
     pub t_end: Option<f64>,
     pub dt_out: Option<f64>,
     pub dt: Option<f64>,
+    /// `--h-max`: the largest step of any method.
+    pub h_max: Option<f64>,
     pub rtol: f64,
     pub atol: Option<f64>,
     pub max_rows: u64,
@@ -69,6 +71,7 @@ impl Plan {
             t_end: None,
             dt_out: None,
             dt: None,
+            h_max: None,
             rtol: 1e-6,
             atol: None,
             max_rows: MAX_ROWS,
@@ -123,6 +126,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         t_end: args.t_end,
         dt_out: args.dt_out,
         dt: args.dt,
+        h_max: args.h_max,
         rtol: args.rtol.unwrap_or(1e-6),
         atol: args.atol,
         max_rows: args.max_rows,
@@ -472,6 +476,7 @@ pub fn simulate_to_csv(
         atol: plan.atol.unwrap_or(Options::DEFAULT.atol),
         atol_per_state: atol_per_state.as_deref(),
         h: plan.dt,
+        h_max: plan.h_max,
         ..Options::DEFAULT
     };
     if let Some(note) = &grid_note {

@@ -2,7 +2,7 @@
 //! that holds only for small strains, so a run whose elements strain by more than [`LIMIT`]
 //! (5 %) gets a note, and one beyond [`GROSS`] (100 %: displacements as large as the element)
 //! a warning, each naming the element and the time. The paper's own cases strain the pad by
-//! up to 45 % (case1, 0.01 N), which DESIGN's "small-strain theory is stretched" already says:
+//! up to 45 % (case1, 0.01 N), which docs/CONVENTIONS.md §1 ("small-strain theory is stretched") already says:
 //! they get the note, a 1e6 N load the warning.
 //!
 //! The strain of a constant-strain triangle is `B u_e` (engineering shear), from its corners'

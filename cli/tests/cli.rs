@@ -1,5 +1,5 @@
 //! End-to-end tests of the `bgsim` binary: its output formats and exit codes are a contract
-//! (DESIGN.md §5) that scripts and benchmarks rely on.
+//! (CONVENTIONS §5) that scripts and benchmarks rely on.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -274,7 +274,7 @@ fn both_engines_agree_on_mass_spring_damper() {
         assert_eq!(runs[0].0, runs[1].0);
         let (a, b) = (numbers(&runs[0].1), numbers(&runs[1].1));
         assert_eq!(a.len(), b.len());
-        // Column-wise, relative to the column's max-norm (DESIGN §6).
+        // Column-wise, relative to the column's max-norm (CONVENTIONS §6).
         for col in 1..a[0].len() {
             let scale = b.iter().fold(0.0f64, |m, r| m.max(r[col].abs()));
             let diff = a

@@ -47,7 +47,7 @@ fn table(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 }
 
 /// Runs two simulations and requires the same header, times, and every column within `tol`
-/// of the other relative to that column's max-norm (DESIGN §6).
+/// of the other relative to that column's max-norm (CONVENTIONS §6).
 fn same_output(dir: &Path, a: &[&str], b: &[&str], tol: f64) {
     let mut runs = Vec::new();
     for (k, args) in [a, b].iter().enumerate() {

@@ -1,5 +1,5 @@
 //! `bgsim paper --out DIR`: the five CSVs, the figures (PNG and SVG) and the summary, checked
-//! against figures computed another way: DESIGN.md §1's static deflection, the run-time twin
+//! against figures computed another way: CONVENTIONS §1's static deflection, the run-time twin
 //! with the exact (matrix-exponential) method, and linearity between cases.
 
 use std::collections::HashMap;
@@ -116,7 +116,7 @@ fn paper_writes_csvs_figures_and_a_summary_that_agrees_with_independent_figures(
     );
     assert!(stdout.contains(&md), "the summary is printed");
 
-    // Static deflection of case 1: DESIGN.md §1's independent figures (6 digits).
+    // Static deflection of case 1: CONVENTIONS §1's independent figures (6 digits).
     let c1 = &s["case1"];
     assert!(rel(num(c1, "static.r4.ux"), -3.25201e-4) < 1e-5);
     assert!(rel(num(c1, "static.r4.uy"), -2.19573e-3) < 1e-5);

@@ -70,7 +70,7 @@ fn quick_report_writes_the_files_and_the_errors_make_sense() {
         assert!(rodas4[1].1 < 0.1 * rodas4[0].1, "{engine}: {rodas4:?}");
 
         // exact on a linear autonomous scene: the reference to round-off. The floor is
-        // DESIGN §6's relative error of two double-precision exponentials at ||A|| t ~ 1e4.
+        // CONVENTIONS §6's relative error of two double-precision exponentials at ||A|| t ~ 1e4.
         let exact: Vec<f64> = rows
             .iter()
             .filter(|r| r["method"] == "exact" && r["engine"] == engine)

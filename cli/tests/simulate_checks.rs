@@ -781,3 +781,38 @@ fn each_quantity_has_one_column_and_named_nodes_keep_their_names() {
     assert_eq!(header.len(), 2 + 42);
     assert!(header.contains(&"r7.uy") && header.contains(&"pad.n0.ux"));
 }
+
+/// `--h-max` bounds the step of every method: rk4 at the default step (the output interval,
+/// 0.1 s) is refused as unstable on the undamped pad (h w_max = 6.2 > 2.785), and runs once
+/// `--h-max 0.01` caps the step; a non-positive value is refused naming the option.
+#[test]
+fn h_max_caps_the_step_of_every_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("out.csv");
+    let base = [
+        "simulate",
+        FINGERTIP,
+        "--scene",
+        "case3_undamped",
+        "--method",
+        "rk4",
+        "--t-end",
+        "1",
+        "--csv",
+        s(&csv),
+    ];
+    let unstable = bgsim(&base);
+    assert_ne!(unstable.status.code(), Some(0), "{}", stderr(&unstable));
+    assert!(!csv.exists());
+    let mut capped = base.to_vec();
+    capped.extend(["--h-max", "0.01"]);
+    let o = bgsim(&capped);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+    assert_eq!(rows, 1 + 101, "header and 101 rows");
+    let mut bad = base.to_vec();
+    bad.extend(["--h-max", "-1"]);
+    let o = bgsim(&bad);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--h-max"), "{}", stderr(&o));
+}

@@ -1,4 +1,4 @@
-//! The paper's fingertip pad against the independent figures of DESIGN.md §1.
+//! The paper's fingertip pad against the independent figures of CONVENTIONS §1.
 //!
 //! 6 x 2 squares of 5 mm split along bottom-left -> top-right, E = 1000 N/m^2, nu = 0.5,
 //! plane stress, t = 5 mm, bottom row fixed: Kf is 28 x 28.

@@ -1,5 +1,5 @@
 //! The checked-in derivatives are straight-line code that leaves out what a scene does not
-//! need (DESIGN.md §4): no loops, no multiplication by 0 or 1, no constant arrays, and no
+//! need (CONVENTIONS §4): no loops, no multiplication by 0 or 1, no constant arrays, and no
 //! damping terms in the undamped scene.
 
 fn derivative_bodies(src: &str) -> Vec<(String, String)> {

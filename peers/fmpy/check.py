@@ -38,7 +38,7 @@ def read_csv(path):
 
 
 def rel_error(got, ref):
-    """DESIGN's metric: max |error| over the samples / max |reference| of the column."""
+    """the CONVENTIONS §6 metric: max |error| over the samples / max |reference| of the column."""
     return float(np.max(np.abs(got - ref)) / np.max(np.abs(ref)))
 
 

@@ -3,7 +3,7 @@
 Reads the export the Rust driver writes (target/peers/case1.json: A, c, x0, the output map of
 r4, the output times and the exact modal reference), tunes Radau, BDF and LSODA (rtol and atol
 over a grid; the analytic Jacobian, the constant A, given dense and for Radau and BDF also
-sparse), and times the fastest setting that meets the target error (DESIGN.md section 6: per
+sparse), and times the fastest setting that meets the target error (docs/CONVENTIONS.md §6: per
 output column r4.ux, r4.uy, max |error| over the samples / max |reference|; the worst column)
 with time.perf_counter: warm-up, then the median of many runs of the whole solve_ivp call.
 

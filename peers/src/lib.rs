@@ -1,9 +1,9 @@
 //! Benchmarks of the generated fingertip simulator against peers (issue "benchmarks against
 //! run-time assembly and peers", item 3).
 //!
-//! Every contender simulates the paper's `case1` (DESIGN.md §1: 56 states, F = (0, -0.01) N at
+//! Every contender simulates the paper's `case1` (CONVENTIONS §1: 56 states, F = (0, -0.01) N at
 //! r4, R = 10) over 10 s with 101 output samples at `t = k 0.1 s`, and is scored against the
-//! exact modal reference of [`bgdsl_tests::modal`] with the error of DESIGN.md §6 (per output
+//! exact modal reference of [`bgdsl_tests::modal`] with the error of CONVENTIONS §6 (per output
 //! column r4.ux, r4.uy, the largest |error| over the samples divided by the largest |reference|;
 //! the worst column). A contender counts only at a worst error of at most [`TARGET`].
 //!
@@ -30,7 +30,7 @@ use nalgebra::DMatrix;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-/// The accuracy every contender must meet: worst DESIGN §6 error at most 1e-6.
+/// The accuracy every contender must meet: worst CONVENTIONS §6 error at most 1e-6.
 pub const TARGET: f64 = 1e-6;
 
 /// The scene under test.
@@ -169,7 +169,7 @@ impl Problem {
     }
 }
 
-/// DESIGN §6 error of r4 samples against the reference: the worst column's largest |error|
+/// CONVENTIONS §6 error of r4 samples against the reference: the worst column's largest |error|
 /// over the samples relative to the column's largest |reference|.
 pub fn error(got: &[[f64; 2]], reference: &[[f64; 2]]) -> f64 {
     if got.len() != reference.len() {

@@ -827,7 +827,7 @@ pub fn write_stability_doc(root: &Path) -> Result<(), String> {
 }
 
 const INTRO: &str = "\
-The scenes are the paper's fingertip (DESIGN.md §1) varied one thing at a time from the \
+The scenes are the paper's fingertip (CONVENTIONS §1) varied one thing at a time from the \
 baseline `base`, the paper's case3_damped (0.001 N down at r4, plane stress E = 1000 N/m^2, \
 nu = 0.5, 0.01 kg per node and direction, R = 10 N s/m per DOF): damping, Young's modulus \
 and node mass in `models/stability.bg` (parameters overridden per scene, `D = ...`), plane \

@@ -15,7 +15,7 @@
 //!   from the method's stability function; [`observed_step_limit`] finds it by bisection on
 //!   actual runs.
 //! - [`run_method`]: one run of a method at its default tolerance with per-state `atol`,
-//!   compared with the reference (DESIGN §6: worst output column of max |error| over max
+//!   compared with the reference (CONVENTIONS §6: worst output column of max |error| over max
 //!   |reference|).
 
 use bgdsl::integrate::{
@@ -348,7 +348,7 @@ pub fn outputs_of<S: System + ?Sized>(sys: &S, grid: &Grid, states: &[Vec<f64>])
 }
 
 /// Output columns grouped into outputs: a vector output (`pad.u`, one column `pad.NODE.ux`
-/// or `pad.NODE.uy` per entry, or entries named `NAME[...]`) is one group, compared in the max-norm of its reference (DESIGN §6), so entries near zero
+/// or `pad.NODE.uy` per entry, or entries named `NAME[...]`) is one group, compared in the max-norm of its reference (CONVENTIONS §6), so entries near zero
 /// do not fail spuriously; a scalar output is a group of its own.
 pub fn output_groups<S: System + ?Sized>(sys: &S) -> Vec<(String, Vec<usize>)> {
     let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
@@ -370,7 +370,7 @@ pub fn output_groups<S: System + ?Sized>(sys: &S) -> Vec<(String, Vec<usize>)> {
     groups
 }
 
-/// The error of a run against the reference (DESIGN §6).
+/// The error of a run against the reference (CONVENTIONS §6).
 #[derive(Clone, Debug, Default)]
 pub struct RelError {
     /// Worst over the outputs of max over the samples of |error| over max over the samples of

@@ -1,5 +1,5 @@
 //! Shared helpers for the workspace-level tests: seeded random states and comparisons
-//! relative to the max-norm (DESIGN.md §6).
+//! relative to the max-norm (CONVENTIONS §6).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -33,7 +33,7 @@ pub mod time_loads;
 
 use bgdsl::System;
 
-/// Per-column relative errors over many samples (DESIGN.md §6): for column `j`,
+/// Per-column relative errors over many samples (CONVENTIONS §6): for column `j`,
 /// `max_k |a_kj - b_kj| / max_k |b_kj|`, so a column that is small at some samples does not
 /// fail spuriously and a small column is not hidden by a large one.
 #[derive(Clone, Debug)]

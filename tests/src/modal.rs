@@ -1,5 +1,5 @@
 //! The exact response of the paper's linear fingertip scenes by modal decomposition
-//! (DESIGN.md §6), built from the FEM library directly, so it shares nothing with the bond
+//! (CONVENTIONS §6), built from the FEM library directly, so it shares nothing with the bond
 //! graph, the compiler, the generated code or the integrators.
 //!
 //! In every scene the masses are `M = m I` and the dashpots `R = r I`, so with the
@@ -156,7 +156,7 @@ pub struct Fingertip {
 }
 
 impl Fingertip {
-    /// The pad of DESIGN.md §1 with nodal forces `loads` (`(node, [fx, fy])`, nodes as in
+    /// The pad of CONVENTIONS §1 with nodal forces `loads` (`(node, [fx, fy])`, nodes as in
     /// [`Mesh::grid`]) and dashpots `r` (N s/m) on every free DOF.
     pub fn new(loads: &[(usize, [f64; 2])], r: f64) -> Fingertip {
         let mesh = Mesh::grid((0.0, 0.03), (0.0, 0.01), (6, 2), Split::Diagonal)

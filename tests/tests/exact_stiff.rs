@@ -64,7 +64,7 @@ fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
-/// DESIGN §6: the largest max-norm error over the samples over the largest max-norm of the
+/// CONVENTIONS §6: the largest max-norm error over the samples over the largest max-norm of the
 /// reference.
 fn rel_err(run: &[Vec<f64>], reference: &[Vec<f64>]) -> f64 {
     let scale = reference.iter().map(|r| max_abs(r)).fold(0.0, f64::max);

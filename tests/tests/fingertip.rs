@@ -1,6 +1,6 @@
 //! The paper's fingertip through the whole pipeline: FEM at compile time, SCAP over
 //! multibonds, one specialized simulator per scene; checked against the independent figures
-//! of DESIGN.md §1, the run-time twin (interpreted, dense and CSR), and exact solutions.
+//! of CONVENTIONS §1, the run-time twin (interpreted, dense and CSR), and exact solutions.
 
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
@@ -51,7 +51,7 @@ fn state_has_the_free_dofs_only() {
         "the paper's loads are constants folded in"
     );
     assert_eq!(fingertip::SCENES, SCENES);
-    // Kf has 230 nonzeros (DESIGN.md §1); dq/dp adds 28 and the dashpots another 28.
+    // Kf has 230 nonzeros (CONVENTIONS §1); dq/dp adds 28 and the dashpots another 28.
     assert_eq!(fingertip::case1::JAC_NNZ, 230 + 28 + 28);
     assert_eq!(fingertip::case3_undamped::JAC_NNZ, 230 + 28);
 }

@@ -3,7 +3,7 @@
 //! [`bgdsl_tests::modal`], which is built from the FEM library directly and shares nothing
 //! with the compiler or the integrators.
 //!
-//! Errors follow DESIGN.md §6: per output column (r4.ux, r4.uy) the largest |error| over the
+//! Errors follow CONVENTIONS §6: per output column (r4.ux, r4.uy) the largest |error| over the
 //! output samples divided by the largest |reference|, the worst column reported; "final" is the
 //! same with the error at the last sample only. Every test prints its figures (run with
 //! `--nocapture`); `docs/INTEGRATORS.md` quotes them.
@@ -75,7 +75,7 @@ fn simulate(
     })
 }
 
-/// DESIGN §6 errors against the reference at the same samples: (worst column over all
+/// CONVENTIONS §6 errors against the reference at the same samples: (worst column over all
 /// samples, worst column at the final sample).
 fn errors(run: &Run, reference: &[[f64; 2]]) -> (f64, f64) {
     assert_eq!(run.r4.len(), reference.len(), "one reference per sample");
@@ -163,7 +163,7 @@ fn step_response_matches_the_matrix_exponential() {
 
 /// At t = 1000 s every damped mode has settled (the slowest decays like e^{-0.0433 t}), so the
 /// modal sum must equal the static deflection from the FEM library's own LDL^T solve; and the
-/// figures of DESIGN.md §1.
+/// figures of CONVENTIONS §1.
 #[test]
 fn modal_reference_settles_to_the_static_deflection() {
     for name in ["case1", "case3_damped", "case4", "case5"] {

@@ -3,7 +3,7 @@
 //! any-precision fixed-step methods of `bgdsl::integrate` (rk4, verlet, exact), and the `f64`
 //! integrators driving the `f32` arithmetic through `System<f64>`.
 //!
-//! The error measure is DESIGN.md §6's on r4 (per column, max |error| over the 101 samples over
+//! The error measure is CONVENTIONS §6's on r4 (per column, max |error| over the 101 samples over
 //! max |reference|, worst column). `f32` has a unit roundoff of 6e-8; the bounds below are a
 //! few hundred roundoffs, what 100 to 10 000 steps of rounding accumulate.
 
@@ -32,7 +32,7 @@ fn paper_times() -> Vec<f64> {
     (0..=100).map(|k| k as f64 * 0.1).collect()
 }
 
-/// DESIGN §6 error of r4 samples against the modal reference.
+/// CONVENTIONS §6 error of r4 samples against the modal reference.
 fn r4_error(scene: &str, r4: &[[f64; 2]]) -> f64 {
     let reference = modal::reference(scene, &paper_times());
     let mut e = ColumnErr::new(2);

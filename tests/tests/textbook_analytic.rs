@@ -7,7 +7,7 @@
 //! the periodic particular solution plus the homogeneous part. `exp(A t)` is in closed form
 //! for the 2-state models and by balanced scaling and squaring for the 3- and 4-state ones
 //! (`bgdsl_tests::linalg`). Errors are per state, relative to the state's largest value over
-//! the samples (DESIGN.md §6); RK4's global error at these steps is about 1e-10 or below.
+//! the samples (CONVENTIONS §6); RK4's global error at these steps is about 1e-10 or below.
 
 use bgdsl::System;
 use bgdsl_tests::linalg::{constant_forcing_response, expm, expm2, sine_forcing_response};

@@ -146,7 +146,7 @@ fn storage(kind: &str, name: &str, var: &str, nonlinear: bool, modulus: f64) -> 
     }
 }
 
-/// max |a - b| over max |b|, the DESIGN.md relative comparison of vectors.
+/// max |a - b| over max |b|, the docs/CONVENTIONS.md relative comparison of vectors.
 fn rel_err(a: &[f64], b: &[f64]) -> f64 {
     let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
     a.iter()

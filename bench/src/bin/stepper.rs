@@ -2,7 +2,7 @@
 //! fingertip pad with its force as an input (`models/fingertip_driven.bg`), in `f32` and in
 //! `f64`, for each method that runs there. Each sample sets a new force and advances the
 //! stepper by 1 ms; the time per sample is the minimum over repeats of a 2000-sample run,
-//! divided by 2000 (DESIGN §6: warm-up, minimum of many runs, `black_box` on the inputs and
+//! divided by 2000 (CONVENTIONS §6: warm-up, minimum of many runs, `black_box` on the inputs and
 //! the state).
 //!
 //! `cargo run --release -p bgdsl-bench --bin stepper` prints the table docs/EMBEDDING.md

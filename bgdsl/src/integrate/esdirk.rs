@@ -44,7 +44,7 @@
 //! [`Esdirk::propagate_global_error`]) and stops with [`Error::GlobalErrorTooLarge`] when
 //! `|g|` exceeds [`GLOBAL_ERROR_LIMIT`] (scaled with the tolerance as a second-order method's
 //! error scales), `|g|` in the weighted RMS norm with the scale `max(atol_i, rtol max_t |x_i|)` (the largest value each state has reached, as
-//! the relative output errors of DESIGN §6 are measured). While it was being developed (before
+//! the relative output errors of CONVENTIONS §6 are measured). While it was being developed (before
 //! the estimate was capped by the sum of the local errors, see below) the propagated estimate
 //! agreed with the true weighted global error to 2 % where that error is large (undamped pad:
 //! 3457 against 3410 at the output samples) and overestimated it on very stiff oscillatory

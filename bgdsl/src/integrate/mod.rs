@@ -109,7 +109,7 @@ pub use stepper::WorkspaceBuf;
 pub use stepper::{Integrator, Storage, Workspace, integrate};
 pub use tolerance::{scaled_atol, scaled_atol_index_workspace_len, scaled_atol_workspace_len};
 
-/// An integration method. The names are those of the CLI's `--method` (DESIGN §5).
+/// An integration method. The names are those of the CLI's `--method` (CONVENTIONS §5).
 ///
 /// # Example
 ///
@@ -429,7 +429,7 @@ impl Grid {
     }
 
     /// The grid from `t0` to about `t_end` with interval `dt`: `n = round((t_end - t0) / dt)`,
-    /// as the CLI's rows (DESIGN §5).
+    /// as the CLI's rows (CONVENTIONS §5).
     pub fn up_to(t0: f64, t_end: f64, dt: f64) -> Self {
         let n = libm::round((t_end - t0) / dt);
         let n = if n.is_finite() && n > 0.0 {

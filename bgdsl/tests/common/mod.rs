@@ -214,7 +214,7 @@ pub fn run<S: System>(
     Ok((samples, stats))
 }
 
-/// DESIGN §6: per state, the max over the samples of |error| divided by the max over the
+/// CONVENTIONS §6: per state, the max over the samples of |error| divided by the max over the
 /// samples of |reference|; the worst state.
 pub fn relative_error(samples: &Samples, reference: impl Fn(f64) -> Vec<f64>) -> f64 {
     let n = samples[0].1.len();

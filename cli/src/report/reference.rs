@@ -1,4 +1,4 @@
-//! Reference solutions for the work-precision sweep (DESIGN.md §6), computed independently of
+//! Reference solutions for the work-precision sweep (CONVENTIONS §6), computed independently of
 //! the methods under test where the scene allows it.
 //!
 //! A linear autonomous scene `x' = A x + c` is solved exactly through the augmented matrix
@@ -46,7 +46,7 @@ pub fn outputs_of(sys: &dyn System, grid: &Grid, states: &[f64]) -> Vec<Vec<f64>
         .collect()
 }
 
-/// DESIGN §6's error of `y` against `r`: per output column, the largest `|y - r|` over the
+/// CONVENTIONS §6's error of `y` against `r`: per output column, the largest `|y - r|` over the
 /// samples divided by the largest `|r|` of that column; returns the worst column over all
 /// samples and at the final sample (same denominators). Columns whose reference is zero
 /// throughout are left out (nothing to be relative to).

@@ -223,7 +223,7 @@ fn description(cfg: &Config) -> String {
          Output grid: the scene's horizon with 101 samples. Adaptive methods run at rtol {} \
          with the library's per-state atol rule at that rtol (`scaled_atol`); fixed-step \
          methods at h = dt_out / 2^k, k = {}, within their stability limit. The error is \
-         DESIGN.md §6's: per output column, max over samples of |error| over max over samples \
+         CONVENTIONS §6's: per output column, max over samples of |error| over max over samples \
          of |reference|, worst column (\"final error\": the same at the last sample). Time: one \
          warm-up run, then the median of at least {} runs filling about {} ms, set-up \
          (workspace, atol rule) included.\n\n\

@@ -25,7 +25,7 @@ pub struct SingleRow {
     /// How it ran: in `f32` (fixed) or as an `f64` integrator on the `f32` derivative.
     pub native: bool,
     pub param: Param,
-    /// DESIGN §6 error against the reference, or why the run stopped.
+    /// CONVENTIONS §6 error against the reference, or why the run stopped.
     pub error: Result<f64, String>,
     /// The `f64` generated engine's error at the same parameter.
     pub error_f64: f64,
