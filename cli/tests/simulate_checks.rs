@@ -809,7 +809,7 @@ fn h_max_caps_the_step_of_every_method() {
     let o = bgsim(&capped);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
-    assert_eq!(rows, 1 + 101, "header and 101 rows");
+    assert_eq!(rows, 1 + 11, "header and the scene sample's 11 rows");
     let mut bad = base.to_vec();
     bad.extend(["--h-max", "-1"]);
     let o = bgsim(&bad);
