@@ -7,7 +7,7 @@
 //! the FEM library's own factorization.
 
 use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 use bgdsl_codegen::fem::{Mesh, Split};
 use bgdsl_runtime::RuntimeModel;
 use bgdsl_tests::modal::Fingertip;
@@ -43,18 +43,17 @@ fn run(sys: &dyn System, grid: &Grid) -> Result<Vec<Vec<f64>>, Error> {
     let mut x = vec![0.0; n];
     sys.initial_state(&mut x);
     let method = Method::Exact;
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz())];
+    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; method.index_workspace_len(n)];
     let mut q = Vec::new();
     integrate(
         sys,
         method,
-        &mut x,
-        &[],
         grid,
         &Options::default(),
-        &mut work,
-        &mut iwork,
+        &[],
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
         |_, x| q.push(x[..28].to_vec()),
     )?;
     Ok(q)
