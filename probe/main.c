@@ -8,6 +8,7 @@ void probe_case5_derivative(double t, const double *x, double *dx);
 void probe_tables_case1_derivative(double t, const double *x, double *dx);
 double probe_tables_case1_energy(const double *x);
 void probe_case1_exact_step(double *x);
+double probe_case1_modal(double *x, double *z, unsigned long i);
 void probe_two_mass_time_derivative(double t, const double *x, double *dfdt);
 void probe_f32_case1_derivative(float t, const float *x, float *dx);
 void probe_f32_case1_exact_step(float *x);
@@ -25,6 +26,11 @@ int main(void) {
     probe_case1_exact_step(y);
     if (y[55] >= 0.0 && y[27] >= 0.0) return 1; /* the load pushes r4 down */
     if (probe_tables_case1_energy(x) != 0.0) return 1;
+    /* The modal step from rest reaches the same state as the exact step. */
+    double xm[56] = {0}, zm[56];
+    double s55 = probe_case1_modal(xm, zm, 55);
+    double d55 = s55 - y[55];
+    if (!(d55 * d55 <= 1e-24 * y[55] * y[55]) || probe_case1_modal(xm, zm, 56) != -1e300) return 1;
     /* At rest, case 1's only nonzero rate is r4's vertical momentum: the load, -0.01 N. */
     probe_case1_derivative(0.0, x, dx);
     double sum = 0.0;

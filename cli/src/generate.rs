@@ -110,7 +110,7 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
 
 /// Per scene: states, inputs, Jacobian nonzeros, the derivative's form (straight-line or
 /// tables) and its operation counts, as an aligned table with a header line; then, after a
-/// blank line, the breakpoints of the scenes that have any (the table's rows stay the lines
+/// blank line, the form of each scene's `exact_step`; then the breakpoints of the scenes that have any (the table's rows stay the lines
 /// up to the first blank one).
 pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
     let w = c
@@ -143,6 +143,17 @@ pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
             ops.mul,
             ops.div
         ));
+    }
+    let exact: Vec<_> = c
+        .scenes
+        .iter()
+        .filter_map(|s| Some((s, bgdsl_codegen::emit::exact_form(s)?)))
+        .collect();
+    if !exact.is_empty() {
+        t.push_str("\nexact_step (x <- Phi x + Gamma_u u + gamma), the form emitted:\n");
+        for (s, form) in exact {
+            t.push_str(&format!("  {}: {form}\n", s.scene));
+        }
     }
     let timed: Vec<_> = c
         .scenes

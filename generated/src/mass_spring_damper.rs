@@ -91,24 +91,29 @@ pub mod mass_spring_damper {
         pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.009921238558047059, 0.000024870290578300104];
-        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
+        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
+        pub const PHI_COLS: [[Scalar; N]; N] = [
+            [0.9838746276340142, 0.004960619279023529],
+            [-0.49606192790235304, 0.998756485471085],
+        ];
+        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
+        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
+        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
+        /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
         #[inline]
         pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
-            let x0 = *x;
-            for ((xi, (prow, grow)), g) in x
-                .iter_mut()
-                .zip(PHI.iter().zip(GAMMA_U.iter()))
-                .zip(GAMMA.iter())
-            {
-                let mut acc = *g;
-                for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += *p * *xj;
+            let mut acc = GAMMA;
+            for (col, xj) in PHI_COLS.iter().zip(x.iter()) {
+                for (a, p) in acc.iter_mut().zip(col.iter()) {
+                    *a += *p * *xj;
                 }
-                for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += *gu * *uk;
-                }
-                *xi = acc;
             }
+            for (col, uk) in GAMMA_U_COLS.iter().zip(u.iter()) {
+                for (a, g) in acc.iter_mut().zip(col.iter()) {
+                    *a += *g * *uk;
+                }
+            }
+            *x = acc;
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
@@ -326,24 +331,29 @@ pub mod mass_spring_damper {
         pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
-        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
+        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
+        pub const PHI_COLS: [[Scalar; N]; N] = [
+            [0.9987502603949663, 0.004997916927067833],
+            [-0.49979169270678325, 0.9987502603949663],
+        ];
+        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
+        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
+        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
+        /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
         #[inline]
         pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
-            let x0 = *x;
-            for ((xi, (prow, grow)), g) in x
-                .iter_mut()
-                .zip(PHI.iter().zip(GAMMA_U.iter()))
-                .zip(GAMMA.iter())
-            {
-                let mut acc = *g;
-                for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += *p * *xj;
+            let mut acc = GAMMA;
+            for (col, xj) in PHI_COLS.iter().zip(x.iter()) {
+                for (a, p) in acc.iter_mut().zip(col.iter()) {
+                    *a += *p * *xj;
                 }
-                for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += *gu * *uk;
-                }
-                *xi = acc;
             }
+            for (col, uk) in GAMMA_U_COLS.iter().zip(u.iter()) {
+                for (a, g) in acc.iter_mut().zip(col.iter()) {
+                    *a += *g * *uk;
+                }
+            }
+            *x = acc;
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
@@ -561,24 +571,31 @@ pub mod mass_spring_damper {
         ];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
-        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
+        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
+        pub const PHI_COLS: [[Scalar; N]; N] = [
+            [0.9838746276340142, 0.004960619279023529],
+            [-0.49606192790235304, 0.998756485471085],
+        ];
+        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
+        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [
+            [0.009921238558047059, 0.000024870290578300104],
+        ];
+        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
+        /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
         #[inline]
         pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
-            let x0 = *x;
-            for ((xi, (prow, grow)), g) in x
-                .iter_mut()
-                .zip(PHI.iter().zip(GAMMA_U.iter()))
-                .zip(GAMMA.iter())
-            {
-                let mut acc = *g;
-                for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += *p * *xj;
+            let mut acc = GAMMA;
+            for (col, xj) in PHI_COLS.iter().zip(x.iter()) {
+                for (a, p) in acc.iter_mut().zip(col.iter()) {
+                    *a += *p * *xj;
                 }
-                for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += *gu * *uk;
-                }
-                *xi = acc;
             }
+            for (col, uk) in GAMMA_U_COLS.iter().zip(u.iter()) {
+                for (a, g) in acc.iter_mut().zip(col.iter()) {
+                    *a += *g * *uk;
+                }
+            }
+            *x = acc;
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
@@ -796,24 +813,29 @@ pub mod mass_spring_damper {
         pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.009959273045140767, 0.000012466731549372112];
-        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`.
+        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
+        pub const PHI_COLS: [[Scalar; N]; N] = [
+            [0.9915332066921947, 0.0024898182612851914],
+            [-0.7967418436112612, 0.9990026614760502],
+        ];
+        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
+        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
+        /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
+        /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
         #[inline]
         pub fn exact_step(x: &mut [Scalar; N], u: &[Scalar; NU]) {
-            let x0 = *x;
-            for ((xi, (prow, grow)), g) in x
-                .iter_mut()
-                .zip(PHI.iter().zip(GAMMA_U.iter()))
-                .zip(GAMMA.iter())
-            {
-                let mut acc = *g;
-                for (p, xj) in prow.iter().zip(x0.iter()) {
-                    acc += *p * *xj;
+            let mut acc = GAMMA;
+            for (col, xj) in PHI_COLS.iter().zip(x.iter()) {
+                for (a, p) in acc.iter_mut().zip(col.iter()) {
+                    *a += *p * *xj;
                 }
-                for (gu, uk) in grow.iter().zip(u.iter()) {
-                    acc += *gu * *uk;
-                }
-                *xi = acc;
             }
+            for (col, uk) in GAMMA_U_COLS.iter().zip(u.iter()) {
+                for (a, g) in acc.iter_mut().zip(col.iter()) {
+                    *a += *g * *uk;
+                }
+            }
+            *x = acc;
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]

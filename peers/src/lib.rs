@@ -18,11 +18,14 @@
 //! * diffsol, module [`diffsol_peer`]: the `diffsol` crate's BDF, TR-BDF2 and ESDIRK34 on
 //!   `dx = A x + c`, dense (nalgebra and faer) and sparse (faer), the Jacobian given as the
 //!   product `A v`.
+//! * CasADi's generated C of the right-hand side and Jacobian, per call (module [`per_call`],
+//!   `peers/casadi/`), beside the generated code and the twin.
 //! * SciPy's `solve_ivp` (Radau, BDF, LSODA) runs in Python (`peers/scipy/bench.py`) on the
 //!   export that [`Problem::export_json`] writes.
 
 pub mod diffsol_peer;
 pub mod generated;
+pub mod per_call;
 
 use ::bgdsl::System;
 use bgdsl_runtime::{LinearScene, RuntimeModel};
@@ -164,6 +167,7 @@ impl Problem {
             "t": self.t,
             "reference": self.reference,
             "atol_scale": self.atol_scale,
+            "x_probe": crate::per_call::probe_state(self.n),
         })
         .to_string()
     }

@@ -52,6 +52,21 @@ pub unsafe extern "C" fn probe_case1_exact_step(x: *mut [f64; 56]) {
     fingertip::case1::exact_step(x, &[]);
 }
 
+/// The modal form of the exact step: to modal coordinates, one step, one state back, all
+/// states back (`modal_state` returns -1e300 for an index past the last state).
+///
+/// # Safety
+/// `x` and `z` point to 56 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_case1_modal(x: *mut [f64; 56], z: *mut [f64; 56], i: usize) -> f64 {
+    let (x, z) = unsafe { (&mut *x, &mut *z) };
+    let m = fingertip::case1::modal_step;
+    fingertip::case1::to_modal(x, z);
+    m(z, &[]);
+    fingertip::case1::from_modal(z, x);
+    fingertip::case1::modal_state(i, z).unwrap_or(-1e300)
+}
+
 /// The table-form energy loop.
 ///
 /// # Safety

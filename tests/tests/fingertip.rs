@@ -442,3 +442,149 @@ fn explicit_steps_beyond_the_stability_limit_are_refused() {
     }
     assert!(run("case3_undamped", Method::Verlet, 0.01).is_ok());
 }
+
+/// The twin's step map (its own e^{A h} at run time, `discretize_system`) applied row by row
+/// 100 times from rest: every state at every sample.
+fn twin_exact_run(name: &str) -> Vec<f64> {
+    let t = twin().scene(name).unwrap();
+    let n = t.n_states();
+    let (mut phi, mut gamma) = (vec![0.0; n * n], vec![0.0; n]);
+    let m = Method::Exact;
+    let mut work = vec![0.0; m.workspace_len(n, t.jacobian_nnz())];
+    let mut iwork = vec![0; m.index_workspace_len(n)];
+    bgdsl::integrate::discretize_system(&t, &[], 0.1, &mut phi, &mut gamma, &mut work, &mut iwork)
+        .unwrap();
+    let mut x = vec![0.0; n];
+    t.initial_state(&mut x);
+    let mut out = x.clone();
+    for _ in 0..100 {
+        x = (0..n)
+            .map(|i| gamma[i] + (0..n).map(|j| phi[i * n + j] * x[j]).sum::<f64>())
+            .collect();
+        out.extend_from_slice(&x);
+    }
+    out
+}
+
+/// Steps an emitted `exact_step` 100 times from rest, recording every state at every sample.
+macro_rules! emitted_exact_run {
+    ($($m:ident)::+) => {{
+        use $($m)::+ as s;
+        let mut x = [0.0; s::N];
+        <s::Model as System>::initial_state(&s::Model, &mut x);
+        let mut out = x.to_vec();
+        for _ in 0..100 {
+            s::exact_step(&mut x, &[]);
+            out.extend_from_slice(&x);
+        }
+        out
+    }};
+}
+
+#[test]
+fn emitted_exact_step_forms_match_the_twin_on_every_scene() {
+    // Every emitted form of `exact_step` (the macro's, the checked-in default and table
+    // variants) against the twin's run-time exponential, on all five scenes.
+    let runs: [(&str, Vec<f64>, Vec<f64>, Vec<f64>); 5] = [
+        (
+            "case1",
+            emitted_exact_run!(fingertip::case1),
+            emitted_exact_run!(bgdsl_generated::fingertip::case1),
+            emitted_exact_run!(bgdsl_generated::tables::fingertip::case1),
+        ),
+        (
+            "case3_undamped",
+            emitted_exact_run!(fingertip::case3_undamped),
+            emitted_exact_run!(bgdsl_generated::fingertip::case3_undamped),
+            emitted_exact_run!(bgdsl_generated::tables::fingertip::case3_undamped),
+        ),
+        (
+            "case3_damped",
+            emitted_exact_run!(fingertip::case3_damped),
+            emitted_exact_run!(bgdsl_generated::fingertip::case3_damped),
+            emitted_exact_run!(bgdsl_generated::tables::fingertip::case3_damped),
+        ),
+        (
+            "case4",
+            emitted_exact_run!(fingertip::case4),
+            emitted_exact_run!(bgdsl_generated::fingertip::case4),
+            emitted_exact_run!(bgdsl_generated::tables::fingertip::case4),
+        ),
+        (
+            "case5",
+            emitted_exact_run!(fingertip::case5),
+            emitted_exact_run!(bgdsl_generated::fingertip::case5),
+            emitted_exact_run!(bgdsl_generated::tables::fingertip::case5),
+        ),
+    ];
+    for (name, macro_run, checked_in, tables) in &runs {
+        let want = twin_exact_run(name);
+        for (form, got) in [
+            ("macro", macro_run),
+            ("checked in", checked_in),
+            ("tables", tables),
+        ] {
+            let e = rel_err(got, &want);
+            assert!(e <= 1e-12, "{name}, {form}: exact_step vs twin {e:e}");
+        }
+    }
+}
+
+/// Steps an emitted modal form 100 times from rest (`to_modal`, `modal_step`, `from_modal`),
+/// recording every state at every sample; and r4's two states through `modal_state` alone.
+macro_rules! emitted_modal_run {
+    ($($m:ident)::+) => {{
+        use $($m)::+ as s;
+        let mut x = [0.0; s::N];
+        <s::Model as System>::initial_state(&s::Model, &mut x);
+        let mut z = [0.0; s::N];
+        s::to_modal(&x, &mut z);
+        let mut out = x.to_vec();
+        let mut rows = Vec::new();
+        for _ in 0..100 {
+            s::modal_step(&mut z, &[]);
+            s::from_modal(&z, &mut x);
+            out.extend_from_slice(&x);
+            rows.extend((0..s::N).map(|i| s::modal_state(i, &z).unwrap()));
+        }
+        assert!(s::modal_state(s::N, &z).is_none());
+        (out, rows)
+    }};
+}
+
+#[test]
+fn emitted_modal_forms_match_the_twin_on_every_damped_scene() {
+    // The damped scenes have real eigenvalues and a well-conditioned basis, so the compiler
+    // emits the modal form (the undamped one's complex pairs are left to the column form).
+    let runs = [
+        (
+            "case1",
+            emitted_modal_run!(fingertip::case1),
+            emitted_modal_run!(bgdsl_generated::fingertip::case1),
+        ),
+        (
+            "case3_damped",
+            emitted_modal_run!(fingertip::case3_damped),
+            emitted_modal_run!(bgdsl_generated::fingertip::case3_damped),
+        ),
+        (
+            "case4",
+            emitted_modal_run!(fingertip::case4),
+            emitted_modal_run!(bgdsl_generated::fingertip::case4),
+        ),
+        (
+            "case5",
+            emitted_modal_run!(fingertip::case5),
+            emitted_modal_run!(bgdsl_generated::fingertip::case5),
+        ),
+    ];
+    for (name, macro_run, checked_in) in &runs {
+        let want = twin_exact_run(name);
+        for (form, (all, rows)) in [("macro", macro_run), ("checked in", checked_in)] {
+            let e = rel_err(all, &want);
+            assert!(e <= 1e-12, "{name}, {form}: modal form vs twin {e:e}");
+            let e = rel_err(rows, &want[want.len() / 101..]);
+            assert!(e <= 1e-12, "{name}, {form}: modal_state vs twin {e:e}");
+        }
+    }
+}

@@ -329,7 +329,8 @@ fn discretize_counted<S: System + ?Sized>(
 }
 
 /// The `exact` stepper: `x <- Phi x + Gamma`, with `Phi` and `Gamma` computed once for the
-/// output step.
+/// output step; `phi` is held column-major (transposed once after it is computed) for the
+/// vectorized column form of the step.
 pub(crate) struct Exact<'w> {
     phi: &'w mut [f64],
     gamma: &'w mut [f64],
@@ -375,6 +376,7 @@ impl<'w> Exact<'w> {
             }
             _ => discretize_counted(cx, h, phi, gamma, rest, iwork)?,
         }
+        transpose_in_place(n, phi);
         Ok(Exact { phi, gamma, tmp, h })
     }
 }
@@ -385,11 +387,34 @@ impl<S: System + ?Sized> FixedStep<S> for Exact<'_> {
             h == self.h,
             "exact steps only at the step it was discretized for"
         );
-        let n = x.len();
-        linalg::matvec(n, self.phi, x, self.tmp);
-        for i in 0..n {
-            x[i] = self.tmp[i] + self.gamma[i];
-        }
+        step_columns(self.phi, self.gamma, x, self.tmp);
         Ok(())
+    }
+}
+
+/// Transposes an `n x n` row-major matrix in place: the stepper keeps `Phi` column-major.
+fn transpose_in_place(n: usize, a: &mut [f64]) {
+    for i in 0..n {
+        for j in i + 1..n {
+            a.swap(i * n + j, j * n + i);
+        }
+    }
+}
+
+/// `x <- Phi x + gamma` with `phi_cols` holding `Phi` column-major: `x_j Phi[:, j]` accumulated
+/// column by column, an axpy whose lanes are independent, so it vectorizes (a row-wise dot
+/// product is one dependent chain of additions per row, as floating-point addition is not
+/// reassociated). Each row sums its terms in the same order as the row-wise product did, so
+/// the result is bitwise the same.
+fn step_columns(phi_cols: &[f64], gamma: &[f64], x: &mut [f64], tmp: &mut [f64]) {
+    let n = x.len();
+    tmp.fill(0.0);
+    for (col, xj) in phi_cols.chunks_exact(n).zip(x.iter()) {
+        for (t, p) in tmp.iter_mut().zip(col) {
+            *t += p * xj;
+        }
+    }
+    for ((xi, t), g) in x.iter_mut().zip(tmp.iter()).zip(gamma) {
+        *xi = t + g;
     }
 }

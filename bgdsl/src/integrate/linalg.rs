@@ -97,7 +97,8 @@ pub(crate) fn matmul(n: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
     }
 }
 
-/// `y = a x` for an `n x n` row-major matrix.
+/// `y = a x` for an `n x n` row-major matrix (the reference the tests hold other products to).
+#[cfg(test)]
 pub(crate) fn matvec(n: usize, a: &[f64], x: &[f64], y: &mut [f64]) {
     for i in 0..n {
         y[i] = a[i * n..(i + 1) * n]

@@ -33,6 +33,11 @@ impl OpCount {
     }
 }
 
+/// How a scene's `exact_step` is emitted (`None`: the scene has none), for `generate --stats`.
+pub fn exact_form(s: &SceneEquations) -> Option<String> {
+    exact::form(s)
+}
+
 /// Scenes with more states than this get no dense `A` and `B` constants.
 pub const DENSE_LIMIT: usize = 64;
 

@@ -3,7 +3,9 @@
 //! Tunes and times every contender on case1 (see the crate documentation), writes the export
 //! for the Python peers to `target/peers/case1.json`, runs `peers/scipy/bench.py` with the
 //! virtual environment `target/peers-venv` when it exists, and prints one markdown table with
-//! the ratios to bgdsl's fastest entry and the two targets.
+//! the ratios to bgdsl's fastest entry and the two targets; then the per-call table of
+//! the derivative and Jacobian: generated, twin and CasADi (`target/casadi-venv`, made by
+//! peers/casadi/setup.sh).
 
 use bgdsl_peers::{Entry, Problem, TARGET, fmt_duration};
 use std::path::{Path, PathBuf};
@@ -53,7 +55,16 @@ fn main() {
     if python {
         entries.extend(scipy(&root, &export, budget, &mut misses));
     }
+    // Per call: the generated code, the twin and CasADi's C, at the same state, in this run.
+    let (samples, calls) = (200, 2000);
+    let mut rows = bgdsl_peers::per_call::rust_rows(samples, calls);
+    if python {
+        rows.extend(bgdsl_peers::per_call::casadi_row(
+            &root, &export, samples, calls,
+        ));
+    }
     print_table(&entries, &misses);
+    bgdsl_peers::per_call::print(&rows);
     if let Some(e) = entries.iter().find(|e| e.method == "exact") {
         let setup = bgdsl_peers::generated::exact_setup_time(budget);
         println!(
