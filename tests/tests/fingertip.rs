@@ -485,7 +485,7 @@ macro_rules! emitted_exact_run {
 fn emitted_exact_step_forms_match_the_twin_on_every_scene() {
     // Every emitted form of `exact_step` (the macro's, the checked-in default and table
     // variants) against the twin's run-time exponential, on all five scenes.
-    let runs: [(&str, Vec<f64>, Vec<f64>, Vec<f64>); 5] = [
+    let runs = [
         (
             "case1",
             emitted_exact_run!(fingertip::case1),

@@ -204,7 +204,7 @@ fn modal(ah: &DMatrix<f64>, phi: &DMatrix<f64>, gamma: &[f64]) -> ModalChoice {
         return ModalChoice::Rejected("singular eigenvector basis".into());
     };
     let cond = norm1(&v) * norm1(&w);
-    if !(cond <= MODAL_COND_LIMIT) {
+    if cond.is_nan() || cond > MODAL_COND_LIMIT {
         return ModalChoice::Rejected(format!(
             "eigenvector basis condition number {cond:.1e} > {MODAL_COND_LIMIT:.0e}"
         ));
@@ -216,7 +216,7 @@ fn modal(ah: &DMatrix<f64>, phi: &DMatrix<f64>, gamma: &[f64]) -> ModalChoice {
         col *= d[k];
     }
     let err = norm1(&(&vd * &w - phi)) / norm1(phi);
-    if !(err <= 1e-13 * cond.max(1.0)) {
+    if err.is_nan() || err > 1e-13 * cond.max(1.0) {
         return ModalChoice::Rejected(format!("V diag(d) V^-1 misses Phi by {err:.1e}"));
     }
     let g = (&w * nalgebra::DVector::from_column_slice(gamma))
