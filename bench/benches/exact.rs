@@ -68,7 +68,7 @@ fn exact(c: &mut Criterion) {
     // r4 alone (two states) at every sample: the state form steps all 56 states (N^2
     // multiply-adds), the modal form steps N modal coordinates and reads two rows of V.
     let pos = |name: &str| s::STATE_NAMES.iter().position(|&n| n == name).unwrap();
-    let (ix, iy) = (pos("K[n17.x]"), pos("K[n17.y]"));
+    let (ix, iy) = (pos("K[r4.x]"), pos("K[r4.y]"));
     let mut r4 = [[0.0; 2]; 101];
     g.bench_function("columns, r4 only", |b| {
         b.iter(|| {

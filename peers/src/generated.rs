@@ -177,7 +177,103 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
         Some(e) => out.push(e),
         None => misses.extend(miss),
     }
+    // The embedded API the scene emits for the same map, no integrator around it: the column
+    // form `exact_step` with every output at every sample, and the modal form with r4 alone
+    // (its two states through two rows of V).
+    let embedded: [(&str, Candidate<'_>); 3] = [
+        (
+            "exact_step loop",
+            Candidate {
+                tolerances: "- (all outputs)".into(),
+                run: Box::new(exact_step_run),
+            },
+        ),
+        (
+            "exact_step loop",
+            Candidate {
+                tolerances: "- (r4 only)".into(),
+                run: Box::new(exact_step_r4_run),
+            },
+        ),
+        (
+            "exact modal",
+            Candidate {
+                tolerances: "- (r4 only)".into(),
+                run: Box::new(modal_r4_run),
+            },
+        ),
+    ];
+    for (method, cand) in embedded {
+        let mut miss = None;
+        match tune(
+            "bgdsl (generated)",
+            method,
+            vec![cand],
+            &p.reference,
+            budget,
+            &mut miss,
+        ) {
+            Some(e) => out.push(e),
+            None => misses.extend(miss),
+        }
+    }
     out
+}
+
+/// The whole case1 run through the emitted `exact_step` (column form): 100 steps, every output
+/// at each of the 101 samples, r4 kept.
+fn exact_step_run() -> RunResult {
+    use bgdsl_generated::fingertip::case1 as s;
+    let mut x = [0.0; s::N];
+    s::Model.initial_state(&mut x);
+    let mut y = [0.0; s::NY];
+    let mut r4 = Vec::with_capacity(STEPS + 1);
+    for k in 0..=STEPS {
+        if k > 0 {
+            s::exact_step(&mut x, &[]);
+        }
+        s::outputs(k as f64 * crate::DT, &x, &[], &mut y);
+        r4.push([y[0], y[1]]);
+    }
+    Some((r4, format!("{STEPS} steps, 0 rejected, 0 LU")))
+}
+
+/// The whole case1 run through the emitted `exact_step` with r4 alone: its two states read at
+/// each of the 101 samples.
+fn exact_step_r4_run() -> RunResult {
+    use bgdsl_generated::fingertip::case1 as s;
+    let pos = |name: &str| s::STATE_NAMES.iter().position(|&n| n == name);
+    let (ix, iy) = (pos("K[r4.x]")?, pos("K[r4.y]")?);
+    let mut x = [0.0; s::N];
+    s::Model.initial_state(&mut x);
+    let mut r4 = Vec::with_capacity(STEPS + 1);
+    for k in 0..=STEPS {
+        if k > 0 {
+            s::exact_step(&mut x, &[]);
+        }
+        r4.push([x[ix], x[iy]]);
+    }
+    Some((r4, format!("{STEPS} steps, 0 rejected, 0 LU")))
+}
+
+/// The whole case1 run in the emitted modal form: `modal_step` 100 times, r4's two states
+/// through two rows of V at each of the 101 samples.
+fn modal_r4_run() -> RunResult {
+    use bgdsl_generated::fingertip::case1 as s;
+    let pos = |name: &str| s::STATE_NAMES.iter().position(|&n| n == name);
+    let (ix, iy) = (pos("K[r4.x]")?, pos("K[r4.y]")?);
+    let mut x = [0.0; s::N];
+    s::Model.initial_state(&mut x);
+    let mut z = [0.0; s::N];
+    s::to_modal(&x, &mut z);
+    let mut r4 = Vec::with_capacity(STEPS + 1);
+    for k in 0..=STEPS {
+        if k > 0 {
+            s::modal_step(&mut z, &[]);
+        }
+        r4.push([s::modal_state(ix, &z)?, s::modal_state(iy, &z)?]);
+    }
+    Some((r4, format!("{STEPS} steps, 0 rejected, 0 LU")))
 }
 
 /// The set-up share of `exact`: the time of `discretize_system` alone (the Padé `e^{A h}` of

@@ -159,7 +159,7 @@ fn print_table(entries: &[Entry], misses: &[Entry]) {
         );
     }
     println!();
-    let adaptive = fastest(entries, |e| is_bgdsl(e) && e.method != "exact");
+    let adaptive = fastest(entries, |e| is_bgdsl(e) && !e.method.starts_with("exact"));
     let diffsol = fastest(entries, |e| e.contender.starts_with("diffsol"));
     let scipy = fastest(entries, |e| e.contender.starts_with("SciPy"));
     println!(
@@ -172,27 +172,27 @@ fn print_table(entries: &[Entry], misses: &[Entry]) {
         Some(s) => {
             let r = s.median.as_secs_f64() / base;
             println!(
-                "target bgdsl best >= 20x faster than SciPy's best ({} {}): {r:.0}x, {}",
+                "target bgdsl best >= 200x faster than SciPy's best ({} {}): {r:.0}x, {}",
                 s.method,
                 fmt_duration(s.median),
-                if r >= 20.0 { "met" } else { "NOT met" }
+                if r >= 200.0 { "met" } else { "NOT met" }
             );
         }
-        None => println!("target bgdsl best >= 20x faster than SciPy's best: not measured"),
+        None => println!("target bgdsl best >= 200x faster than SciPy's best: not measured"),
     }
     match (adaptive, diffsol) {
         (Some(a), Some(d)) => {
             let r = d.median.as_secs_f64() / a.median.as_secs_f64();
             println!(
-                "target bgdsl best adaptive ({} {}) >= 3x faster than diffsol's best ({} {} {}): {r:.1}x, {}",
+                "target bgdsl best adaptive ({} {}) >= 4x faster than diffsol's best ({} {} {}): {r:.1}x, {}",
                 a.method,
                 fmt_duration(a.median),
                 d.contender,
                 d.method,
                 fmt_duration(d.median),
-                if r >= 3.0 { "met" } else { "NOT met" }
+                if r >= 4.0 { "met" } else { "NOT met" }
             );
         }
-        _ => println!("target bgdsl adaptive >= 3x faster than diffsol: not measured"),
+        _ => println!("target bgdsl adaptive >= 4x faster than diffsol: not measured"),
     }
 }
