@@ -26,11 +26,17 @@ int main(void) {
     probe_case1_exact_step(y);
     if (y[55] >= 0.0 && y[27] >= 0.0) return 1; /* the load pushes r4 down */
     if (probe_tables_case1_energy(x) != 0.0) return 1;
-    /* The modal step from rest reaches the same state as the exact step. */
+    /* The modal step from rest reaches the same state as the exact step (max-norm relative). */
     double xm[56] = {0}, zm[56];
-    double s55 = probe_case1_modal(xm, zm, 55);
-    double d55 = s55 - y[55];
-    if (!(d55 * d55 <= 1e-24 * y[55] * y[55]) || probe_case1_modal(xm, zm, 56) != -1e300) return 1;
+    double s21 = probe_case1_modal(xm, zm, 21);
+    double scale = 0.0, diff = 0.0;
+    for (int i = 0; i < 56; i++) {
+        double a = y[i] < 0.0 ? -y[i] : y[i], d = xm[i] - y[i];
+        if (a > scale) scale = a;
+        if (d < 0.0) d = -d;
+        if (d > diff) diff = d;
+    }
+    if (!(diff <= 1e-12 * scale) || s21 != xm[21] || probe_case1_modal(xm, zm, 56) != -1e300) return 1;
     /* At rest, case 1's only nonzero rate is r4's vertical momentum: the load, -0.01 N. */
     probe_case1_derivative(0.0, x, dx);
     double sum = 0.0;
