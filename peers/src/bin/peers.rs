@@ -3,7 +3,9 @@
 //! Tunes and times every contender on case1 (see the crate documentation), writes the export
 //! for the Python peers to `target/peers/case1.json`, runs `peers/scipy/bench.py` with the
 //! virtual environment `target/peers-venv` when it exists, and prints one markdown table with
-//! the ratios to bgdsl's fastest entry and the two targets.
+//! the ratios to bgdsl's fastest entry and the two targets; then the per-call table of
+//! the derivative and Jacobian: generated, twin and CasADi (`target/casadi-venv`, made by
+//! peers/casadi/setup.sh).
 
 use bgdsl_peers::{Entry, Problem, TARGET, fmt_duration};
 use std::path::{Path, PathBuf};
@@ -53,7 +55,16 @@ fn main() {
     if python {
         entries.extend(scipy(&root, &export, budget, &mut misses));
     }
+    // Per call: the generated code, the twin and CasADi's C, at the same state, in this run.
+    let (samples, calls) = (200, 2000);
+    let mut rows = bgdsl_peers::per_call::rust_rows(samples, calls);
+    if python {
+        rows.extend(bgdsl_peers::per_call::casadi_row(
+            &root, &export, samples, calls,
+        ));
+    }
     print_table(&entries, &misses);
+    bgdsl_peers::per_call::print(&rows);
     if let Some(e) = entries.iter().find(|e| e.method == "exact") {
         let setup = bgdsl_peers::generated::exact_setup_time(budget);
         println!(
@@ -148,7 +159,7 @@ fn print_table(entries: &[Entry], misses: &[Entry]) {
         );
     }
     println!();
-    let adaptive = fastest(entries, |e| is_bgdsl(e) && e.method != "exact");
+    let adaptive = fastest(entries, |e| is_bgdsl(e) && !e.method.starts_with("exact"));
     let diffsol = fastest(entries, |e| e.contender.starts_with("diffsol"));
     let scipy = fastest(entries, |e| e.contender.starts_with("SciPy"));
     println!(
@@ -161,27 +172,27 @@ fn print_table(entries: &[Entry], misses: &[Entry]) {
         Some(s) => {
             let r = s.median.as_secs_f64() / base;
             println!(
-                "target bgdsl best >= 20x faster than SciPy's best ({} {}): {r:.0}x, {}",
+                "target bgdsl best >= 200x faster than SciPy's best ({} {}): {r:.0}x, {}",
                 s.method,
                 fmt_duration(s.median),
-                if r >= 20.0 { "met" } else { "NOT met" }
+                if r >= 200.0 { "met" } else { "NOT met" }
             );
         }
-        None => println!("target bgdsl best >= 20x faster than SciPy's best: not measured"),
+        None => println!("target bgdsl best >= 200x faster than SciPy's best: not measured"),
     }
     match (adaptive, diffsol) {
         (Some(a), Some(d)) => {
             let r = d.median.as_secs_f64() / a.median.as_secs_f64();
             println!(
-                "target bgdsl best adaptive ({} {}) >= 3x faster than diffsol's best ({} {} {}): {r:.1}x, {}",
+                "target bgdsl best adaptive ({} {}) >= 4x faster than diffsol's best ({} {} {}): {r:.1}x, {}",
                 a.method,
                 fmt_duration(a.median),
                 d.contender,
                 d.method,
                 fmt_duration(d.median),
-                if r >= 3.0 { "met" } else { "NOT met" }
+                if r >= 4.0 { "met" } else { "NOT met" }
             );
         }
-        _ => println!("target bgdsl adaptive >= 3x faster than diffsol: not measured"),
+        _ => println!("target bgdsl adaptive >= 4x faster than diffsol: not measured"),
     }
 }
