@@ -84,16 +84,16 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
         pub const PHI: [[Scalar; N]; N] = [
-            [0.9838746276340142, -0.49606192790235304],
+            [0.9838746276340145, -0.49606192790235304],
             [0.004960619279023529, 0.998756485471085],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
         pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [Scalar; N] = [0.009921238558047059, 0.000024870290578300104];
+        pub const GAMMA: [Scalar; N] = [0.009921238558047059, 0.000024870290578300094];
         /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
-            [0.9838746276340142, 0.004960619279023529],
+            [0.9838746276340145, 0.004960619279023529],
             [-0.49606192790235304, 0.998756485471085],
         ];
         /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
@@ -324,7 +324,7 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
         pub const PHI: [[Scalar; N]; N] = [
-            [0.9987502603949663, -0.49979169270678325],
+            [0.9987502603949663, -0.4997916927067833],
             [0.004997916927067833, 0.9987502603949663],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
@@ -334,7 +334,7 @@ pub mod mass_spring_damper {
         /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [0.9987502603949663, 0.004997916927067833],
-            [-0.49979169270678325, 0.9987502603949663],
+            [-0.4997916927067833, 0.9987502603949663],
         ];
         /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
@@ -561,24 +561,24 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
         pub const PHI: [[Scalar; N]; N] = [
-            [0.9838746276340142, -0.49606192790235304],
+            [0.9838746276340145, -0.49606192790235304],
             [0.004960619279023529, 0.998756485471085],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
         pub const GAMMA_U: [[Scalar; NU]; N] = [
             [0.009921238558047059],
-            [0.000024870290578300104],
+            [0.000024870290578300094],
         ];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
         /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
-            [0.9838746276340142, 0.004960619279023529],
+            [0.9838746276340145, 0.004960619279023529],
             [-0.49606192790235304, 0.998756485471085],
         ];
         /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [
-            [0.009921238558047059, 0.000024870290578300104],
+            [0.009921238558047059, 0.000024870290578300094],
         ];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
@@ -806,17 +806,17 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `Phi = e^{A h}` for `h = EXACT_STEP`.
         pub const PHI: [[Scalar; N]; N] = [
-            [0.9915332066921947, -0.7967418436112612],
-            [0.0024898182612851914, 0.9990026614760502],
+            [0.9915332066921947, -0.7967418436112613],
+            [0.002489818261285192, 0.9990026614760502],
         ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
         pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
-        pub const GAMMA: [Scalar; N] = [0.009959273045140767, 0.000012466731549372112];
+        pub const GAMMA: [Scalar; N] = [0.009959273045140766, 0.000012466731549372114];
         /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
-            [0.9915332066921947, 0.0024898182612851914],
-            [-0.7967418436112612, 0.9990026614760502],
+            [0.9915332066921947, 0.002489818261285192],
+            [-0.7967418436112613, 0.9990026614760502],
         ];
         /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
