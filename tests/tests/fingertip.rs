@@ -446,7 +446,7 @@ fn twin_exact_run(name: &str) -> Vec<f64> {
     let n = t.n_states();
     let (mut phi, mut gamma) = (vec![0.0; n * n], vec![0.0; n]);
     let m = Method::Exact;
-    let mut work = vec![0.0; m.workspace_len(n, t.jacobian_nnz())];
+    let mut work = vec![0.0; m.workspace_len(n, t.jacobian_nnz(), t.n_inputs())];
     let mut iwork = vec![0; m.index_workspace_len(n)];
     bgdsl::integrate::discretize_system(&t, &[], 0.1, &mut phi, &mut gamma, &mut work, &mut iwork)
         .unwrap();
