@@ -111,6 +111,11 @@ enum Command {
         /// only DIR.
         #[arg(long, hide = true)]
         quick: bool,
+        /// Only run the extreme cases of issue 15 and rewrite the `## 8. Extreme cases`
+        /// section of docs/STABILITY.md (with --check: exit with status 1 when it differs);
+        /// deterministic and under a second. DIR is not written.
+        #[arg(long)]
+        extremes: bool,
     },
 }
 
@@ -246,7 +251,12 @@ fn main() -> ExitCode {
         Command::Linearize(args) => linearize::run(&args),
         Command::Fmu(args) => fmu::run(&args),
         Command::Paper { out } => paper::run(&out),
-        Command::Report { out, check, quick } => report::run(&out, check, quick),
+        Command::Report {
+            out,
+            check,
+            quick,
+            extremes,
+        } => report::run(&out, check, quick, extremes),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

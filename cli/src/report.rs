@@ -13,6 +13,7 @@
 //! `work_precision.md` ([`render`]); a full run also rewrites the docs section and figure, and
 //! runs the stability study of docs/STABILITY.md (`bgdsl_studies::report`).
 
+pub mod extremes;
 mod reference;
 mod render;
 mod single;
@@ -161,13 +162,17 @@ pub struct SceneReport {
     pub single: Vec<single::SingleRow>,
 }
 
-pub fn run(out: &Path, check: bool, quick: bool) -> Result<(), Failure> {
+pub fn run(out: &Path, check: bool, quick: bool, extremes: bool) -> Result<(), Failure> {
+    let root = workspace_root();
+    if extremes {
+        // Only the extreme-cases section of docs/STABILITY.md: deterministic, under a second.
+        return extremes::update(&root, check).map_err(|e| Failure(format!("bgsim: error: {e}")));
+    }
     let cfg = if quick {
         Config::quick()
     } else {
         Config::full()
     };
-    let root = workspace_root();
     if check {
         let tmp = std::env::temp_dir().join(format!("bgsim-report-check-{}", std::process::id()));
         let reports = write_report(&tmp, &cfg)?;
@@ -183,6 +188,9 @@ pub fn run(out: &Path, check: bool, quick: bool) -> Result<(), Failure> {
             "{}: the Work-precision section is up to date (methods, parameters, errors)",
             doc.display()
         );
+        if !quick {
+            extremes::update(&root, true).map_err(|e| Failure(format!("bgsim: error: {e}")))?;
+        }
         let _ = out;
         return Ok(());
     }
@@ -214,7 +222,7 @@ pub fn run(out: &Path, check: bool, quick: bool) -> Result<(), Failure> {
             "report: stability study in {:.1} s",
             t.elapsed().as_secs_f64()
         );
-        println!("{}", root.join("docs/STABILITY.md").display());
+        extremes::update(&root, false).map_err(|e| Failure(format!("bgsim: error: {e}")))?;
     }
     Ok(())
 }
