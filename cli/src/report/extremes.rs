@@ -581,6 +581,11 @@ mod tests {
     }
 
     #[test]
+    fn the_section_in_docs_stability_is_up_to_date() {
+        update(root(), true).unwrap();
+    }
+
+    #[test]
     fn splice_replaces_the_section_and_keeps_the_rest() {
         let doc = format!("# T\n\n## 7. Figures\n\nf\n\n{HEADING}\n\nold\n\n## 9. Later\n\nz\n");
         let out = splice(&doc, &format!("{HEADING}\n\nnew\n"));
