@@ -94,6 +94,13 @@ fn shorten(msg: &str) -> String {
     const MAX: usize = 160;
     if line.chars().count() > MAX {
         let cut: String = line.chars().take(MAX).collect();
+        // At a word boundary, and never inside a code span.
+        let mut cut = cut
+            .rsplit_once(' ')
+            .map_or(cut.clone(), |(a, _)| a.to_string());
+        if cut.matches('`').count() % 2 == 1 {
+            cut.push('`');
+        }
         format!("{cut} ...")
     } else {
         line
