@@ -633,11 +633,16 @@ fn build_inner(
     if nd > 0 {
         let dx_leaf: Vec<Id> = (0..nx).map(|i| b.dag.var(2 * nb + nd + i)).collect();
         let mut ddt_map = HashMap::new();
+        // One traversal for all targets, not one each: the fixed DOFs of a long mesh are
+        // hundreds of thousands of them (issue 15, item 10).
+        let targets = &roots[nx..nx + nd];
+        let on_input = b.dag.depends_on_each(targets, |n| matches!(n, Node::Input(_)));
+        let on_var = b.dag.depends_on_each(targets, |n| matches!(n, Node::Var(_)));
         for d in 0..nd {
             let target = roots[nx + d];
             let (elem, _) = b.ddt_targets[d];
             let el = &model.elements[elem];
-            if b.dag.depends_on(target, |n| matches!(n, Node::Input(_))) {
+            if on_input[d] {
                 return Err(Diagnostic::new(
                     el.span,
                     format!(
@@ -647,7 +652,7 @@ fn build_inner(
                     ),
                 ));
             }
-            if b.dag.depends_on(target, |n| matches!(n, Node::Var(_))) {
+            if on_var[d] {
                 return Err(Diagnostic::new(
                     el.span,
                     format!(

@@ -178,6 +178,24 @@ pub fn powi(x: f64, n: i32) -> f64 {
     if n < 0 { 1.0 / acc } else { acc }
 }
 
+thread_local! {
+    static STEPS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// Adds `n` to this thread's count of dependency-query work.
+fn count_steps(n: u64) {
+    STEPS.with(|c| c.set(c.get() + n));
+}
+
+/// The work done so far on this thread by [`Dag::depends_on`], [`Dag::depends_on_any`] and
+/// [`Dag::depends_on_each`]: per query, one step per mark it clears (a node of the DAG) and one
+/// per node it visits. For tests that a compile does work linear in its size (issue 15,
+/// item 10) without timing it.
+#[doc(hidden)]
+pub fn dependency_steps() -> u64 {
+    STEPS.with(|c| c.get())
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Dag {
     nodes: Vec<Node>,
@@ -827,34 +845,58 @@ impl Dag {
     pub fn depends_on_any(&self, roots: &[Id], pred: impl Fn(&Node) -> bool) -> bool {
         let mut seen = vec![false; self.nodes.len()];
         let mut stack = roots.to_vec();
+        let mut steps = self.nodes.len() as u64;
+        let mut found = false;
         while let Some(n) = stack.pop() {
             if std::mem::replace(&mut seen[n as usize], true) {
                 continue;
             }
+            steps += 1;
             let node = self.node(n);
             if pred(&node) {
-                return true;
+                found = true;
+                break;
             }
             stack.extend(node.children());
         }
-        false
+        count_steps(steps);
+        found
     }
 
-    /// Whether `leaf` occurs in the expression `id`.
-    pub fn depends_on(&self, id: Id, pred: impl Fn(&Node) -> bool) -> bool {
+    /// For each of `roots`, whether it reaches a node satisfying `pred`: [`Dag::depends_on`]
+    /// for many roots at once, visiting each node of their union once (issue 15, item 10:
+    /// one `depends_on` per root, each clearing a mark per node of the DAG, was quadratic on
+    /// long meshes).
+    pub fn depends_on_each(&self, roots: &[Id], pred: impl Fn(&Node) -> bool) -> Vec<bool> {
+        // Mark the union of the roots' expressions, then settle it in increasing id order:
+        // a node is interned after its children, so their ids are smaller and settled first.
         let mut seen = vec![false; self.nodes.len()];
-        let mut stack = vec![id];
+        let mut stack = roots.to_vec();
+        let mut top = 0usize;
+        let mut steps = self.nodes.len() as u64;
         while let Some(n) = stack.pop() {
             if std::mem::replace(&mut seen[n as usize], true) {
                 continue;
             }
-            let node = self.node(n);
-            if pred(&node) {
-                return true;
-            }
-            stack.extend(node.children());
+            steps += 1;
+            top = top.max(n as usize + 1);
+            stack.extend(self.node(n).children());
         }
-        false
+        let mut hit = vec![false; top];
+        for n in 0..top {
+            if seen[n] {
+                let node = self.nodes[n];
+                hit[n] = pred(&node) || node.children().any(|c| hit[c as usize]);
+            }
+        }
+        count_steps(steps);
+        roots.iter().map(|&r| hit[r as usize]).collect()
+    }
+
+    /// Whether the expression `id` reaches a node satisfying `pred`. Its marks span the
+    /// whole DAG: for many roots use [`Dag::depends_on_each`].
+    pub fn depends_on(&self, id: Id, pred: impl Fn(&Node) -> bool) -> bool {
+        self.depends_on_any(&[id], pred)
     }
 
     /// The `Var` leaves an expression refers to, sorted.
