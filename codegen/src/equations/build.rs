@@ -636,8 +636,12 @@ fn build_inner(
         // One traversal for all targets, not one each: the fixed DOFs of a long mesh are
         // hundreds of thousands of them (issue 15, item 10).
         let targets = &roots[nx..nx + nd];
-        let on_input = b.dag.depends_on_each(targets, |n| matches!(n, Node::Input(_)));
-        let on_var = b.dag.depends_on_each(targets, |n| matches!(n, Node::Var(_)));
+        let on_input = b
+            .dag
+            .depends_on_each(targets, |n| matches!(n, Node::Input(_)));
+        let on_var = b
+            .dag
+            .depends_on_each(targets, |n| matches!(n, Node::Var(_)));
         for d in 0..nd {
             let target = roots[nx + d];
             let (elem, _) = b.ddt_targets[d];
