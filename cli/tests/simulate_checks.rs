@@ -49,46 +49,43 @@ fn refused(o: &Output, needles: &[&str]) {
     }
 }
 
+/// A model that passes `check` (every value is finite at the initial state) but whose energy
+/// overflows during the run: a unit mass pushed by `1e300 t` has `p = 5e299 t^2`, so the
+/// energy `p^2 / 2` is inf from the first sample after t = 0 while the state stays finite.
+/// (The issue's own examples, m = 1e-300 and the like, are now refused when the model is
+/// checked: codegen/tests/check_values.rs and cli/tests/check_input.rs.)
+fn overflowing_model(dir: &Path) -> PathBuf {
+    let p = dir.join("overflow.bg");
+    std::fs::write(
+        &p,
+        "model overflow { Se push = 1e300 * t; 1 j; I mass = 1.0; bond push -> j; \
+         bond j -> mass; output mass.p, energy; horizon 1; sample 0.1; }",
+    )
+    .unwrap();
+    p
+}
+
 #[test]
 fn non_finite_outputs_stop_the_run_naming_the_column_and_the_time() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("out.csv");
-    for (rel, from, to, scene) in [
-        (
-            "../models/hydraulic_piston.bg",
-            "param m = 5.0;",
-            "param m = 1e-300;",
-            "nominal",
-        ),
-        (
-            "../models/dc_motor.bg",
-            "param Jr = 2.0e-4;",
-            "param Jr = 1e-308;",
-            "nominal",
-        ),
-        (
-            "../models/series_rlc.bg",
-            "init inductor.p = 0.0;",
-            "init inductor.p = 1e308;",
-            "nominal",
-        ),
-    ] {
-        let sub = dir
-            .path()
-            .join(scene)
-            .join(Path::new(rel).file_stem().unwrap());
-        std::fs::create_dir_all(&sub).unwrap();
-        let model = variant(&sub, rel, from, to);
+    let model = overflowing_model(dir.path());
+    for method in ["rodas4", "rk4"] {
         std::fs::write(&csv, "an earlier good file\n").unwrap();
-        let o = bgsim(&["simulate", s(&model), "--scene", scene, "--csv", s(&csv)]);
+        let o = bgsim(&["simulate", s(&model), "--method", method, "--csv", s(&csv)]);
         refused(
             &o,
-            &["error: output `", " at t = ", "unusable", "left untouched"],
+            &[
+                "error: output `energy`",
+                " at t = ",
+                "unusable",
+                "left untouched",
+            ],
         );
         assert_eq!(
             std::fs::read_to_string(&csv).unwrap(),
             "an earlier good file\n",
-            "{rel}"
+            "{method}"
         );
         // Whatever rows were kept hold only finite numbers.
         let partial = dir.path().join("out.csv.partial");
@@ -96,7 +93,7 @@ fn non_finite_outputs_stop_the_run_naming_the_column_and_the_time() {
             let text = std::fs::read_to_string(&partial).unwrap();
             for line in text.lines().skip(1) {
                 for f in line.split(',') {
-                    assert!(f.parse::<f64>().unwrap().is_finite(), "{rel}: {line}");
+                    assert!(f.parse::<f64>().unwrap().is_finite(), "{method}: {line}");
                 }
             }
             std::fs::remove_file(&partial).unwrap();
@@ -277,33 +274,35 @@ fn failed_runs_leave_the_earlier_csv_untouched() {
         let o = bgsim(&args);
         refused(&o, &["error: ", "left untouched"]);
         assert_eq!(std::fs::read_to_string(&csv).unwrap(), good, "{model}");
-        // Nothing else is left in the folder: no temporary file, no empty partial.
-        let names: Vec<String> = std::fs::read_dir(dir.path())
+        // Nothing else is left in the folder but, where the run delivered its t = 0 row
+        // before failing, a partial file of whole rows: no temporary file.
+        let mut names: Vec<String> = std::fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
-        assert_eq!(names, ["out.csv"], "{model}");
+        names.sort();
+        let partial = dir.path().join("out.csv.partial");
+        if names.len() == 2 {
+            assert_eq!(names, ["out.csv", "out.csv.partial"], "{model}");
+            let text = std::fs::read_to_string(&partial).unwrap();
+            let header = text.lines().next().unwrap().split(',').count();
+            assert!(
+                text.lines().all(|l| l.split(',').count() == header),
+                "{model}"
+            );
+            std::fs::remove_file(&partial).unwrap();
+        } else {
+            assert_eq!(names, ["out.csv"], "{model}");
+        }
     }
 }
 
 #[test]
 fn a_run_that_fails_midway_keeps_its_whole_rows_in_a_partial_file() {
     let dir = tempfile::tempdir().unwrap();
-    let model = variant(
-        dir.path(),
-        "../models/hydraulic_piston.bg",
-        "param m = 5.0;",
-        "param m = 1e-300;",
-    );
+    let model = overflowing_model(dir.path());
     let csv = dir.path().join("out.csv");
-    let o = bgsim(&[
-        "simulate",
-        s(&model),
-        "--scene",
-        "nominal",
-        "--csv",
-        s(&csv),
-    ]);
+    let o = bgsim(&["simulate", s(&model), "--csv", s(&csv)]);
     refused(
         &o,
         &["out.csv.partial: note: holds the 1 row computed before the failure"],
@@ -648,7 +647,7 @@ fn csv_numbers_are_shortest_round_trip_with_exponents_at_the_extremes() {
     // A subnormal, a huge and an ordinary charge decaying slowly: three columns of extremes.
     for (init, expect) in [
         ("1e-310", "1e-310"),
-        ("1.5e300", "1.5e300"),
+        ("1.5e150", "1.5e150"),
         ("0.25", "0.25"),
     ] {
         std::fs::write(
