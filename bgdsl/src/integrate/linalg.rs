@@ -329,6 +329,44 @@ fn bfs(
     }
 }
 
+/// The row order of a band factorization of the `n x n` pattern `(rows, cols)`: the System's
+/// own order, or RCM's when its adjacency list fits in `a` (when it does not, the pattern is
+/// far too dense for a band to pay anyway), whichever gives the smaller band `kl (kl + ku)`
+/// (RCM minimises the symmetrised profile; the own order can still be better). Writes the
+/// order to `perm` (new -> old) and `iperm` (old -> new) and returns its bandwidths; `piv`,
+/// `lext` (at least `n` each) and `a` are RCM's scratch.
+fn band_order(
+    n: usize,
+    rows: &[usize],
+    cols: &[usize],
+    perm: &mut [usize],
+    iperm: &mut [usize],
+    piv: &mut [usize],
+    lext: &mut [usize],
+    a: &mut [f64],
+) -> (usize, usize) {
+    for (i, p) in perm[..n].iter_mut().enumerate() {
+        *p = i;
+    }
+    let (kl0, ku0) = bandwidths(rows, cols, perm);
+    let (mut kl, mut ku) = (n, n);
+    if rcm_adjacency_len(n, rows, cols) <= a.len() {
+        rcm(n, rows, cols, perm, piv, iperm, lext, a);
+        for (new, &old) in perm[..n].iter().enumerate() {
+            iperm[old] = new;
+        }
+        (kl, ku) = bandwidths(rows, cols, iperm);
+    }
+    if kl0 * (kl0 + ku0) <= kl * (kl + ku) {
+        (kl, ku) = (kl0, ku0);
+        for i in 0..n {
+            perm[i] = i;
+            iperm[i] = i;
+        }
+    }
+    (kl, ku)
+}
+
 /// The lower and upper bandwidths `(kl, ku)` of the pattern `(rows, cols)` after the
 /// renumbering `iperm[old] = new`.
 pub(crate) fn bandwidths(rows: &[usize], cols: &[usize], iperm: &[usize]) -> (usize, usize) {
@@ -596,30 +634,7 @@ impl<'w> Factorization<'w> {
         if choice == Choice::Dense || n < 4 {
             return f;
         }
-        // The System's own order, and RCM's when its adjacency list fits in the matrix's space
-        // (when it does not, the pattern is far too dense for a band to pay anyway).
-        for (i, p) in f.piv.iter_mut().enumerate() {
-            *p = i;
-        }
-        let (kl0, ku0) = bandwidths(rows, cols, f.piv);
-        let (mut kl, mut ku) = (n, n);
-        if rcm_adjacency_len(n, rows, cols) <= f.a.len() {
-            // RCM's scratch: the pivots, the inverse permutation and one more vector, all free
-            // now, and the matrix's space for the adjacency list.
-            rcm(n, rows, cols, f.perm, f.piv, f.iperm, f.lext, f.a);
-            for (new, &old) in f.perm.iter().enumerate() {
-                f.iperm[old] = new;
-            }
-            (kl, ku) = bandwidths(rows, cols, f.iperm);
-        }
-        // RCM minimises the symmetrised profile; the System's own order can still be better.
-        if kl0 * (kl0 + ku0) <= kl * (kl + ku) {
-            (kl, ku) = (kl0, ku0);
-            for i in 0..n {
-                f.perm[i] = i;
-                f.iperm[i] = i;
-            }
-        }
+        let (kl, ku) = band_order(n, rows, cols, f.perm, f.iperm, f.piv, f.lext, f.a);
         let pays = 6 * kl * (kl + ku) < n * n;
         let fits = (band_rows(kl, ku) + 1) * n + band_solve_len(n) <= n * n;
         if pays && fits {
@@ -767,25 +782,7 @@ impl<'w> KronFactorization<'w> {
         if choice == Choice::Dense || nb < 4 {
             return f;
         }
-        for (i, p) in f.perm.iter_mut().enumerate() {
-            *p = i;
-        }
-        let (kl0, ku0) = bandwidths(rows, cols, f.perm);
-        let (mut kl, mut ku) = (n, n);
-        if rcm_adjacency_len(n, rows, cols) <= f.a.len() {
-            rcm(n, rows, cols, f.perm, f.piv, f.iperm, f.lext, f.a);
-            for (new, &old) in f.perm.iter().enumerate() {
-                f.iperm[old] = new;
-            }
-            (kl, ku) = bandwidths(rows, cols, f.iperm);
-        }
-        if kl0 * (kl0 + ku0) <= kl * (kl + ku) {
-            (kl, ku) = (kl0, ku0);
-            for i in 0..n {
-                f.perm[i] = i;
-                f.iperm[i] = i;
-            }
-        }
+        let (kl, ku) = band_order(n, rows, cols, f.perm, f.iperm, f.piv, f.lext, f.a);
         let (kl, ku) = (b * kl + b - 1, b * ku + b - 1);
         let pays = 6 * kl * (kl + ku) < nb * nb;
         let fits = (band_rows(kl, ku) + 1) * nb + band_solve_len(nb) <= nb * nb;
