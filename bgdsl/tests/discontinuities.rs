@@ -18,9 +18,9 @@
 
 mod common;
 
-use bgdsl::integrate::{Grid, Method, Options, Stats, Workspace, integrate};
+use bgdsl::integrate::{Grid, Method, Options};
 use bgdsl::{StateKind, System};
-use common::{relative_error, slope};
+use common::{relative_error, run, slope};
 
 /// A piecewise time function of amplitude 1.
 #[derive(Clone, Copy, Debug)]
@@ -137,31 +137,6 @@ impl System for Rc {
     }
 }
 
-/// Runs `method` over `grid` with exactly the documented workspace.
-fn run<S: System>(
-    sys: &S,
-    method: Method,
-    grid: Grid,
-    opts: &Options<'_>,
-) -> Result<(common::Samples, Stats), bgdsl::integrate::Error> {
-    let n = sys.n_states();
-    let mut x = vec![0.0; n];
-    sys.initial_state(&mut x);
-    let mut real = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
-    let mut index = vec![0; method.index_workspace_len(n)];
-    let mut samples = Vec::new();
-    let stats = integrate(
-        sys,
-        method,
-        &grid,
-        opts,
-        &[],
-        &mut x,
-        Workspace::new(&mut real, &mut index),
-        |t, x| samples.push((t, x.to_vec())),
-    )?;
-    Ok((samples, stats))
-}
 
 /// The bound each adaptive method is held to, in units of rtol. The four higher-order
 /// methods carry their higher-order solution and meet 10 rtol everywhere. `esdirk34` meets
