@@ -137,7 +137,6 @@ impl System for Rc {
     }
 }
 
-
 /// The bound each adaptive method is held to, in units of rtol. The four higher-order
 /// methods carry their higher-order solution and meet 10 rtol everywhere. `esdirk34` meets
 /// it on the RC scenes; on the lightly damped 2-DOF oscillator its error is tolerance
