@@ -17,7 +17,7 @@ use std::rc::Rc;
 use bgdsl::{StateKind, System};
 use bgdsl_codegen::diagnostic::{SourceFile, Span};
 use bgdsl_codegen::equations::SceneEquations;
-use bgdsl_codegen::equations::dag::{Dag, Func, Id, Node};
+use bgdsl_codegen::equations::dag::{Dag, Id, Node};
 
 use crate::Failure;
 
@@ -233,38 +233,10 @@ impl TimeExpr {
         self.dag.as_const(self.value).is_some()
     }
 
-    /// Times after 0 where the expression jumps or has a kink: the zeros of the arguments of
-    /// `step` (so of `pulse`), `sign` and `abs`, and where the two sides of `min` and `max`
-    /// (so of `ramp`) cross, for arguments affine in `t`. (The compiler's own breakpoint
-    /// finder, `equations::time::breakpoints`, which also handles piecewise-affine arguments,
-    /// can replace this once this branch meets it.)
-    pub fn breakpoints(&mut self) -> Vec<f64> {
-        let mut out = Vec::new();
-        let time = self.dag.time();
-        let nodes: Vec<Node> = self.dag.nodes().to_vec();
-        for n in nodes {
-            let arg = match n {
-                Node::Func(Func::Step | Func::Sign | Func::Abs, a) => a,
-                Node::Max(a, b) | Node::Min(a, b) => self.dag.sub(a, b),
-                _ => continue,
-            };
-            let d = self.dag.diff(arg, time);
-            let Some(s) = self.dag.as_const(d) else {
-                continue;
-            };
-            if s == 0.0 || !s.is_finite() {
-                continue;
-            }
-            let g0 = self.dag.eval(&[arg], |n| match n {
-                Node::Time => 0.0,
-                _ => f64::NAN,
-            })[0];
-            let root = -g0 / s;
-            if root.is_finite() && root > 0.0 {
-                out.push(root);
-            }
-        }
-        out
+    /// Times after 0 where the expression jumps or has a kink, found by the compiler's own
+    /// breakpoint finder (the same rule as a scene's `BREAKPOINTS`, docs/LANGUAGE.md §1.11).
+    pub fn breakpoints(&self) -> Vec<f64> {
+        bgdsl_codegen::equations::time::breakpoints(&self.dag, &[self.value])
     }
 }
 
@@ -350,7 +322,7 @@ pub fn bind(
                     "--input {a}: error: input `{name}` is already given by {from}"
                 )));
             }
-            let mut ex = TimeExpr::new(name, e, params)?;
+            let ex = TimeExpr::new(name, e, params)?;
             breakpoints.extend(ex.breakpoints());
             given[k] = Some((Signal::Expr(Rc::new(ex)), format!("--input {a}")));
             continue;
@@ -750,7 +722,7 @@ mod tests {
     #[test]
     fn expressions_give_values_slopes_and_breakpoints() {
         let params = HashMap::from([("a".to_string(), 3.0)]);
-        let mut e = TimeExpr::new("src", "a * ramp(0.5) + pulse(1, 2)", &params).unwrap();
+        let e = TimeExpr::new("src", "a * ramp(0.5) + pulse(1, 2)", &params).unwrap();
         let mut bp = e.breakpoints();
         bp.sort_by(f64::total_cmp);
         bp.dedup();
