@@ -93,6 +93,9 @@ fn adaptive_errors(method: Method, params: (f64, f64, f64, f64)) -> Vec<f64> {
         let opts = Options {
             rtol,
             atol: rtol * 1e-3,
+            // trbdf2 at rtol 1e-9 takes more than the default 100 000 steps (its tolerance
+            // map, `Method::tolerance_scale`, makes it as accurate as asked).
+            max_steps: 2_000_000,
             ..Options::default()
         };
         let (samples, stats) = run(&sys, method, Grid::new(0.0, 0.05, 100), &opts).unwrap();

@@ -137,24 +137,16 @@ impl System for Rc {
     }
 }
 
-/// The bound each adaptive method is held to, in units of rtol. The four higher-order
-/// methods carry their higher-order solution and meet 10 rtol everywhere. `esdirk34` meets
-/// it on the RC scenes; on the lightly damped 2-DOF oscillator its error is tolerance
-/// proportional but about 15 to 19 rtol (rtol 1e-5 ... 1e-9: the phase error of a third-order
-/// method accumulating over four periods), so it is held to 25 there. `trbdf2` is of
-/// order 2 with a local error control, so its global error goes like `rtol^(2/3)`
-/// (`esdirk.rs`): it meets 10 rtol on the RC scenes at rtol 1e-6 only, and is held to the
-/// `10 (1e-6 / rtol)^(1/3)` rtol of that law on the RC and to its own global-error guard's
-/// `1e3 (1e-6 / rtol)^(1/3)` on the oscillator.
-fn bound(method: Method, rtol: f64, oscillator: bool) -> f64 {
-    let law = (1e-6 / rtol).cbrt();
-    match (method, oscillator) {
-        (Method::Trbdf2, false) => 10.0 * law,
-        (Method::Trbdf2, true) => 1e3 * law,
-        (Method::Esdirk34, true) => 25.0,
-        _ => 10.0,
-    }
-}
+/// The bound every adaptive method is held to, in units of rtol: 10, the issue's. `trbdf2`
+/// and `esdirk34` meet it through their tolerance map ([`Method::tolerance_scale`]): without
+/// it `trbdf2`'s global error went like `rtol^(2/3)` (45 rtol on the RC steps and 1332 rtol on
+/// the oscillator at rtol 1e-9) and `esdirk34`'s phase error on the oscillator was 15 to 19
+/// rtol.
+const BOUND: f64 = 10.0;
+
+/// The step limit of these runs: `trbdf2` at rtol 1e-9 takes about 250 000 steps on the
+/// oscillator, as a second-order method must to be that accurate.
+const MAX_STEPS: usize = 2_000_000;
 
 const ADAPTIVE: [Method; 6] = [
     Method::Dopri5,
@@ -185,6 +177,7 @@ fn tolerances(rtol: f64) -> Options<'static> {
     Options {
         rtol,
         atol: 1e-2 * rtol,
+        max_steps: MAX_STEPS,
         ..Options::default()
     }
 }
@@ -206,7 +199,7 @@ fn adaptive_methods_meet_the_tolerance_across_steps_pulses_and_ramps() {
                     stats.rejected
                 );
                 assert!(
-                    err <= bound(method, rtol, false) * rtol,
+                    err <= BOUND * rtol,
                     "{method} on the RC {name} at rtol {rtol:e}: {err:e}"
                 );
                 worst = worst.max(err / rtol);
@@ -681,6 +674,7 @@ fn two_masses_under_step_pulse_and_sine() {
         let opts = Options {
             rtol,
             atol_per_state: Some(&atol),
+            max_steps: MAX_STEPS,
             ..Options::default()
         };
         for method in ADAPTIVE {
@@ -691,10 +685,7 @@ fn two_masses_under_step_pulse_and_sine() {
                 err / rtol,
                 stats.accepted
             );
-            assert!(
-                err <= bound(method, rtol, true) * rtol,
-                "{method} at rtol {rtol:e}: {err:e}"
-            );
+            assert!(err <= BOUND * rtol, "{method} at rtol {rtol:e}: {err:e}");
         }
     }
 }

@@ -75,10 +75,12 @@ fn adaptive_methods_report_step_size_underflow() {
     // rtol = 1e-6 (the second-order trbdf2 blows up 4e-5 early), within 1e-6 of it at
     // rtol = 1e-10.
     let sys = blow_up();
+    // trbdf2 works to 4e-15 at rtol 1e-10 (`Method::tolerance_scale`) and needs just over
+    // a million steps to reach the singularity.
     let tight = Options {
         rtol: 1e-10,
         atol: 1e-10,
-        max_steps: 1_000_000,
+        max_steps: 3_000_000,
         ..Options::default()
     };
     for (opts, distance) in [(Options::default(), 1e-3), (tight, 1e-6)] {

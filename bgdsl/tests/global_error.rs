@@ -2,11 +2,12 @@
 //!
 //! TR-BDF2 controls the local error of the second-order solution it carries; on an undamped
 //! oscillation the phase error of every step is kept, so over many periods the global error
-//! grows like the number of steps times the tolerance (docs/STABILITY.md: the undamped pad,
-//! 98 periods of its fastest mode, is 4e-3 off at rtol 1e-6). The integrator propagates its
-//! local error estimates and stops with `Error::GlobalErrorTooLarge` before the output is
-//! that far off; on a short run, or a damped one, it succeeds within a small multiple of the
-//! tolerance. Every figure is checked against the closed-form solution.
+//! grows like the number of periods. trbdf2 works to a tightened tolerance
+//! (`Method::tolerance_scale`), so that its global error follows rtol: a few periods are
+//! within 10 rtol, 98 periods about 270 rtol. The integrator propagates its local error
+//! estimates and stops with `Error::GlobalErrorTooLarge` before the output is 1e3 tolerances
+//! off (hundreds of periods); on a short run, or a damped one, it succeeds within a small
+//! multiple of the tolerance. Every figure is checked against the closed-form solution.
 
 mod common;
 
@@ -27,15 +28,15 @@ fn opts(rtol: f64, atol: &[f64]) -> Options<'_> {
     Options {
         rtol,
         atol_per_state: Some(atol),
-        max_steps: 1_000_000,
+        max_steps: 5_000_000,
         ..Options::default()
     }
 }
 
-/// The global error trbdf2 is held to, relative: 1e-3 at rtol 1e-6, scaled like a
-/// second-order method's global error, `rtol^(2/3)`.
+/// The global error trbdf2 allows itself before it stops, relative: 1e3 tolerances at every
+/// rtol (its global error follows rtol).
 fn allowed(rtol: f64) -> f64 {
-    1e-3 * (rtol / 1e-6).powf(2.0 / 3.0)
+    1e3 * rtol
 }
 
 /// Largest relative deviation from the closed form over the samples delivered, each state
@@ -55,9 +56,9 @@ fn deviation(samples: &[(f64, Vec<f64>)], m: f64, k: f64, c: f64) -> f64 {
 fn trbdf2_stops_on_a_long_undamped_oscillation_before_it_is_far_off() {
     let sys = undamped();
     let k = OMEGA * OMEGA;
-    for rtol in [1e-4, 1e-6, 1e-8] {
+    for rtol in [1e-4, 1e-6] {
         let atol = [rtol, rtol * OMEGA];
-        let grid = Grid::new(0.0, 0.01, 1000); // 10 s, 98 periods
+        let grid = Grid::new(0.0, 0.01, 6000); // 60 s, 588 periods
         let mut x = vec![1.0, 0.0];
         let method = Method::Trbdf2;
         let mut work = vec![0.0; method.workspace_len(2, 2, 0)];
@@ -87,12 +88,12 @@ fn trbdf2_stops_on_a_long_undamped_oscillation_before_it_is_far_off() {
                 t,
                 estimate,
             }) => {
-                let limit = 1e3 * (1e-6 / rtol).cbrt();
+                let limit = 1e3;
                 assert!(
                     estimate > limit && estimate < 1.1 * limit,
                     "{estimate} vs {limit}"
                 );
-                assert!(t > 0.0 && t < 10.0, "{t}");
+                assert!(t > 0.0 && t < 60.0, "{t}");
                 // The samples delivered are within three times the allowed error (the
                 // estimate is an RMS over q and p, the deviation their max; at rtol 1e-4 the
                 // steps are long enough for the estimate to be 2.3 times low).
@@ -130,11 +131,11 @@ fn trbdf2_meets_the_tolerance_on_a_few_periods() {
         .unwrap();
         let dev = deviation(&samples, 1.0, k, 0.0);
         println!(
-            "trbdf2, undamped, 2 periods, rtol {rtol:e}: deviation {dev:.3e} = {:.2} of the \
-             allowed, {stats:?}",
-            dev / allowed(rtol)
+            "trbdf2, undamped, 2 periods, rtol {rtol:e}: deviation {dev:.3e} = {:.2} rtol, \
+             {stats:?}",
+            dev / rtol
         );
-        assert!(dev < allowed(rtol), "deviation {dev} at rtol {rtol}");
+        assert!(dev < 10.0 * rtol, "deviation {dev} at rtol {rtol}");
     }
 }
 

@@ -13,9 +13,16 @@ use crate::System;
 pub(crate) struct Ctx<'a, S: System + ?Sized> {
     pub sys: &'a S,
     pub u: &'a [f64],
+    /// The relative tolerance the method works to: the caller's times `tol_scale`.
     pub rtol: f64,
+    /// The absolute tolerance the method works to: the caller's times `tol_scale`.
     pub atol: f64,
+    /// The caller's per-state absolute tolerances (scaled by `tol_scale` in [`Ctx::atol_of`]).
     pub atol_per_state: Option<&'a [f64]>,
+    /// The factor by which the method tightens the caller's tolerances
+    /// ([`Method::tolerance_scale`](super::Method::tolerance_scale)); error norms are in units
+    /// of the tightened tolerances, and an error norm times `tol_scale` is in the caller's.
+    pub tol_scale: f64,
     pub stats: Stats,
     /// The latest time `f` may be evaluated at: the left limit of the next breakpoint, so
     /// that the stages of a step that ends on a breakpoint see the piece before it (a time
@@ -24,13 +31,17 @@ pub(crate) struct Ctx<'a, S: System + ?Sized> {
 }
 
 impl<'a, S: System + ?Sized> Ctx<'a, S> {
-    pub fn new(sys: &'a S, u: &'a [f64], opts: &Options<'a>) -> Self {
+    /// The context for `method` (whose [`Method::tolerance_scale`](super::Method::tolerance_scale)
+    /// tightens the tolerances of `opts`).
+    pub fn new(sys: &'a S, u: &'a [f64], opts: &Options<'a>, method: super::Method) -> Self {
+        let tol_scale = method.tolerance_scale(opts.rtol, opts.atol);
         Ctx {
             sys,
             u,
-            rtol: opts.rtol,
-            atol: opts.atol,
+            rtol: tol_scale * opts.rtol,
+            atol: tol_scale * opts.atol,
             atol_per_state: opts.atol_per_state,
+            tol_scale,
             stats: Stats::default(),
             t_ceil: f64::INFINITY,
         }
@@ -88,10 +99,10 @@ impl<'a, S: System + ?Sized> Ctx<'a, S> {
         self.sys.jacobian(self.clamp(t), x, self.u, vals);
     }
 
-    /// Absolute tolerance of state `i`.
-    fn atol_of(&self, i: usize) -> f64 {
+    /// Absolute tolerance of state `i` (tightened by `tol_scale`).
+    pub fn atol_of(&self, i: usize) -> f64 {
         match self.atol_per_state {
-            Some(a) => a[i],
+            Some(a) => self.tol_scale * a[i],
             None => self.atol,
         }
     }

@@ -37,13 +37,19 @@
 //! A local error control, however, bounds each step's error, not their sum. On a dissipative
 //! scene early errors decay; on an undamped oscillation each step's phase error is kept, so
 //! the global error grows like the number of steps times the tolerance (the undamped pad at
-//! rtol 1e-6: 8762 steps, 4e-3 off, falling only like `rtol^(2/3)`). So `trbdf2` also
-//! estimates its global error: once the sum of its accepted local error norms exceeds
-//! [`TRACK_FROM`] (the errors before add at most that much), it propagates
-//! `g <- Phi g + est` with the step's linearization `Phi` (see
-//! [`Esdirk::propagate_global_error`]) and stops with [`Error::GlobalErrorTooLarge`] when
-//! `|g|` exceeds [`GLOBAL_ERROR_LIMIT`] (scaled with the tolerance as a second-order method's
-//! error scales), `|g|` in the weighted RMS norm with the scale `max(atol_i, rtol max_t |x_i|)` (the largest value each state has reached, as
+//! rtol 1e-6, before the tolerance map below: 8762 steps, 4e-3 off, falling only like
+//! `rtol^(2/3)`). Two remedies:
+//!
+//! * **Tolerance proportionality.** Both methods work to tolerances tightened by
+//!   [`Method::tolerance_scale`] (`trbdf2`: `4 rtol^(3/2)`), so that their global errors
+//!   follow the rtol asked for rather than `rtol^(2/3)`.
+//! * **A global error estimate.** Where local errors still accumulate past the tolerance (many
+//!   periods of an undamped oscillation), `trbdf2` says so: once the sum of its accepted
+//!   local error norms exceeds [`TRACK_FROM`] (the errors before add at most that much), it
+//!   propagates `g <- Phi g + est` with the step's linearization `Phi` (see
+//!   [`Esdirk::propagate_global_error`]) and stops with [`Error::GlobalErrorTooLarge`] when
+//!   `|g|` exceeds [`GLOBAL_ERROR_LIMIT`] caller's tolerances, `|g|` in the weighted RMS norm
+//!   with the scale `max(atol_i, rtol max_t |x_i|)` (the largest value each state has reached, as
 //! the relative output errors of CONVENTIONS §6 are measured). While it was being developed (before
 //! the estimate was capped by the sum of the local errors, see below) the propagated estimate
 //! agreed with the true weighted global error to 2 % where that error is large (undamped pad:
@@ -144,23 +150,19 @@ pub(crate) const TRBDF2: Tableau = Tableau {
     estimates_propagated: true,
 };
 
-/// The largest global error estimate of `trbdf2` at rtol [`GLOBAL_ERROR_RTOL`] (in units of
-/// the tolerance: the weighted RMS norm of the module documentation) before the run stops
-/// with [`Error::GlobalErrorTooLarge`]: 1e3, the ratio of error to rtol at which
-/// docs/STABILITY.md calls a run at the default rtol 1e-6 silently wrong. A second-order
-/// method cannot be tolerance proportional: over a fixed stretch of oscillation it takes
-/// `~ rtol^(-1/3)` steps, so its global error goes like `rtol^(2/3)` and the ratio to rtol
-/// like `rtol^(-1/3)`; the limit at another rtol scales the same way, `1e3 (1e-6 /
-/// rtol)^(1/3)`, so whether a run stops does not depend on the tolerance asked for, only on
-/// how the scene accumulates errors (the blow-up of tests/errors.rs at rtol 1e-10 is a few
-/// thousand tolerances off before its singularity, which is the problem to report). On the
-/// stability scenes (docs/STABILITY.md) the undamped pad passes the limit at every rtol from
-/// 1e-6 to 1e-9, and of the damped scenes only the nearly undamped one (R = 1e-3) does.
+/// The largest global error estimate of `trbdf2`, in units of the caller's tolerance (the
+/// weighted RMS norm of the module documentation, times
+/// [`Method::tolerance_scale`](super::Method::tolerance_scale)), before the run stops with
+/// [`Error::GlobalErrorTooLarge`]: 1e3, the ratio of error to rtol at which docs/STABILITY.md
+/// calls a run silently wrong. `trbdf2` works to tolerances tightened so that its global
+/// error follows rtol (`Method::tolerance_scale`), so the limit is the same at every rtol:
+/// whether a run stops depends on how the scene accumulates errors (an undamped oscillation
+/// over many periods), not on the tolerance asked for. (The blow-up of tests/errors.rs at
+/// rtol 1e-10 is a few thousand tolerances off before its singularity, which is the problem
+/// to report.)
 pub(crate) const GLOBAL_ERROR_LIMIT: f64 = 1e3;
-/// The rtol at which [`GLOBAL_ERROR_LIMIT`] applies as it stands.
-pub(crate) const GLOBAL_ERROR_RTOL: f64 = 1e-6;
-/// The sum of the accepted steps' local error norms from which the global error is
-/// propagated. The errors of the steps before add at most this much to the global error
+/// The sum of the accepted steps' local error norms (in units of the caller's tolerance,
+/// like [`GLOBAL_ERROR_LIMIT`]) from which the global error is propagated. The errors of the steps before add at most this much to the global error
 /// (with non-expanding step maps), a tenth of [`GLOBAL_ERROR_LIMIT`]; the propagation costs
 /// one sparse product with `J` and `stages - 1` solves per step, so short or damped runs
 /// skip it (the paper's damped pad sums to 86 over 10 s at rtol 1e-6).
@@ -219,8 +221,10 @@ pub(crate) struct Esdirk<'w> {
     last_err: f64,
     /// The sum of the weighted norms of the local errors propagated into `global`.
     est_sum: f64,
-    /// [`GLOBAL_ERROR_LIMIT`] at this run's rtol.
-    global_limit: f64,
+    /// The caller's tolerance over the one the method works to
+    /// ([`Method::tolerance_scale`](super::Method::tolerance_scale)): a weighted norm times
+    /// this is in units of the caller's tolerance.
+    tol_scale: f64,
     /// The largest `|x_i|` of the accepted points so far, the scale of the global error.
     scale: &'w mut [f64],
     /// The step size `lu` was factored for (NaN: none).
@@ -272,7 +276,7 @@ impl<'w> Esdirk<'w> {
             err_sum: 0.0,
             last_err: 0.0,
             est_sum: 0.0,
-            global_limit: f64::INFINITY,
+            tol_scale: 1.0,
             scale: work.take(n),
             lu_h: f64::NAN,
             age: JacobianAge::new(sys.is_linear()),
@@ -375,8 +379,7 @@ impl Esdirk<'_> {
         }
         let mut sum = 0.0;
         for i in 0..n {
-            let atol = cx.atol_per_state.map_or(cx.atol, |a| a[i]);
-            let r = e[i] / atol.max(cx.rtol * self.scale[i]);
+            let r = e[i] / cx.atol_of(i).max(cx.rtol * self.scale[i]);
             sum += r * r;
         }
         libm::sqrt(sum / n as f64)
@@ -453,9 +456,7 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
         self.global_norm = 0.0;
         self.err_sum = 0.0;
         self.est_sum = 0.0;
-        // A second-order method's global error goes like rtol^(2/3) at best.
-        self.global_limit =
-            GLOBAL_ERROR_LIMIT * libm::cbrt(GLOBAL_ERROR_RTOL / cx.rtol.max(f64::MIN_POSITIVE));
+        self.tol_scale = cx.tol_scale;
         for (s, v) in self.scale.iter_mut().zip(x) {
             *s = v.abs();
         }
@@ -544,18 +545,18 @@ impl<S: System + ?Sized> Adaptive<S> for Esdirk<'_> {
                 *s = s.max(v.abs());
             }
             // `global` is propagated once the local errors sum past TRACK_FROM.
-            if self.err_sum > TRACK_FROM {
+            if self.err_sum * self.tol_scale > TRACK_FROM {
                 self.propagate_global_error(cx, h);
             }
         }
     }
 
     fn check_accepted(&self, t: f64) -> Result<(), Error> {
-        if self.global_norm > self.global_limit {
+        if self.global_norm * self.tol_scale > GLOBAL_ERROR_LIMIT {
             return Err(Error::GlobalErrorTooLarge {
                 method: self.tab.method,
                 t,
-                estimate: self.global_norm,
+                estimate: self.global_norm * self.tol_scale,
             });
         }
         Ok(())

@@ -200,6 +200,46 @@ impl Method {
         }
     }
 
+    /// The factor by which an adaptive method tightens the tolerances it is given before it
+    /// controls its local errors, so that its **global** error follows the rtol asked for
+    /// (tolerance proportionality: within 10 rtol on the smooth, piecewise and oscillating
+    /// scenes of `bgdsl/tests/discontinuities.rs`, at every rtol). RADAU5 does the same
+    /// (Hairer's code works to `0.1 rtol^(2/3)`, here its estimate already follows rtol).
+    ///
+    /// * `trbdf2` is of order 2 and controls the local error of the solution it carries, so
+    ///   its global error goes like `tol^(2/3)` (over a fixed stretch of time it takes `~
+    ///   tol^(-1/3)` steps, each off by `~ tol`). It works to `tol = 4 rtol^(3/2)` (factor
+    ///   `4 sqrt(rtol)`, at most 1), whose `tol^(2/3)` is `2.5 rtol`; the constant 4 puts
+    ///   the lightly damped 2-DOF oscillator over four periods, its worst scene, at about 3.5
+    ///   rtol (it was 153 rtol at rtol 1e-6 and 1332 rtol at 1e-9 without the map), and the
+    ///   RC scenes at about 0.1 rtol. The price is steps: `~ rtol^(-1/2)` of them instead of
+    ///   `rtol^(-1/3)` (the oscillator at rtol 1e-9: about 250 000, against 12 799 that were
+    ///   1332 rtol off), which is what a second-order method needs to be that accurate; for
+    ///   rtol below 1e-6 a higher-order method is far cheaper.
+    /// * `esdirk34` carries its third-order solution with a second-order estimate, so its
+    ///   error already follows rtol; its phase error over four periods of the oscillator was
+    ///   15 to 19 rtol, so it works to `rtol / 4`.
+    /// * The others: 1.
+    ///
+    /// `rtol` and `atol` scale together (their ratio, which decides where the relative
+    /// control takes over, is the caller's). With `rtol = 0` the absolute tolerance sets the
+    /// scale. The tightened rtol is kept at or above `1e-15`, below which no step in `f64`
+    /// can resolve it. Errors reported in units of the tolerance
+    /// ([`Error::GlobalErrorTooLarge`]) are in the caller's.
+    pub fn tolerance_scale(self, rtol: f64, atol: f64) -> f64 {
+        let r = if rtol > 0.0 { rtol } else { atol };
+        let s = match self {
+            Method::Trbdf2 => (4.0 * libm::sqrt(r)).min(1.0),
+            Method::Esdirk34 => 0.25,
+            _ => return 1.0,
+        };
+        if r > 0.0 && r.is_finite() {
+            s.max((1e-15 / r).min(1.0))
+        } else {
+            1.0
+        }
+    }
+
     /// Whether the method chooses its own steps from `rtol` and `atol`.
     pub const fn is_adaptive(self) -> bool {
         matches!(

@@ -750,7 +750,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             Method::Exact => {
                 let (u, _, _, _) = split_own(self.own, n, self.nu).ok_or(BROKEN)?;
                 let u = T::as_f64_slice(u).ok_or(BROKEN)?;
-                let mut cx = Ctx::new(&wsys, u, &self.opts);
+                let mut cx = Ctx::new(&wsys, u, &self.opts, self.method);
                 let e = exact::Exact::new(
                     &mut cx,
                     n,
@@ -875,7 +875,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 split_own(self.own, self.sys.n_states(), self.sys.n_inputs()).ok_or(BROKEN)?;
             let u = T::as_f64_slice(u).ok_or(BROKEN)?;
             let wsys = Wide::new(self.sys);
-            let mut cx = Ctx::new(&wsys, u, &self.opts);
+            let mut cx = Ctx::new(&wsys, u, &self.opts, self.method);
             cx.stats = self.stats;
             let r = e.refresh(&mut cx);
             self.stats = cx.stats;
@@ -1182,7 +1182,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 let u = T::as_f64_slice(u).ok_or(BROKEN)?;
                 let x = T::as_f64_slice_mut(x).ok_or(BROKEN)?;
                 let wsys = Wide::new(sys);
-                let mut cx = Ctx::new(&wsys, u, &self.opts);
+                let mut cx = Ctx::new(&wsys, u, &self.opts, self.method);
                 cx.stats = self.stats;
                 cx.t_ceil = if ceil.is_finite() {
                     ceil.next_down()
@@ -1218,7 +1218,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         let scratch = &mut *wide.scratch;
         let eng = wide.engine.adaptive::<Wide<'a, S, T>>().ok_or(BROKEN)?;
         let wsys = Wide::new(sys);
-        let mut cx = Ctx::new(&wsys, u, &opts);
+        let mut cx = Ctx::new(&wsys, u, &opts, self.method);
         cx.stats = self.stats;
         let result = adaptive_attempts(
             eng,
