@@ -513,9 +513,10 @@ fn tables(results: &[SceneResult]) -> String {
         "Each silently wrong adaptive run, and each that stopped with `GlobalErrorTooLarge`, \
          again at rtol 1e-7, 1e-8 and 1e-9 (atol rescaled by `scaled_atol`): an error that \
          falls with the tolerance is the global error of a local error control accumulating \
-         over many steps, not a broken step. trbdf2's limit on its global error estimate \
-         scales like a second-order method's error to rtol ratio, `1e3 (1e-6 / rtol)^(1/3)` \
-         tolerances, so a scene that accumulates stops at every rtol.\n"
+         over many steps, not a broken step. trbdf2 works to tightened tolerances \
+         (`Method::tolerance_scale`) so that its global error follows rtol, and its limit on \
+         its global error estimate is 1e3 tolerances at every rtol, so a scene that \
+         accumulates stops at every rtol.\n"
     );
     let _ = writeln!(
         w,
