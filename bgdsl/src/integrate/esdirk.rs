@@ -53,7 +53,10 @@
 //! one, so its estimate bounds rather than tracks the error; it is not checked.
 
 use super::driver::{Adaptive, Carve, Ctx, hermite};
-use super::newton::JacobianAge;
+use super::newton::{
+    FIRST_CORRECTION_OK, JacobianAge, KAPPA_MAX, MAX_NEWTON_FAILURES, NEWTON_MAX, Newton,
+    THETA_DIVERGE,
+};
 use super::{Error, Method, linalg};
 use crate::System;
 
@@ -166,31 +169,9 @@ pub(crate) const GLOBAL_ERROR_RTOL: f64 = 1e-6;
 /// skip it (the paper's damped pad sums to 86 over 10 s at rtol 1e-6).
 pub(crate) const TRACK_FROM: f64 = 100.0;
 
-/// Most Newton iterations per stage.
-const NEWTON_MAX: usize = 10;
-/// Newton has converged when the predicted remaining error `eta |delta|` is at most
-/// `min(KAPPA_MAX, sqrt(rtol))` in the weighted norm of the tolerances (Hairer's `FNEWT` of
-/// RADAU5), so that the iteration error stays well below the local error the estimate sees.
-const KAPPA_MAX: f64 = 0.03;
-/// A first Newton correction this small (in the weighted norm) ends the iteration without a
-/// second one; otherwise at least two iterations measure the contraction factor, which is
-/// what decides when a kept Jacobian has gone stale.
-const FIRST_CORRECTION_OK: f64 = 1e-5;
-/// A contraction factor at or above this is divergence.
-const THETA_DIVERGE: f64 = 0.99;
-/// Consecutive Newton failures (each with a fresh Jacobian and half the step of the last)
-/// after which the integration stops with [`Error::NewtonFailed`].
-const MAX_NEWTON_FAILURES: usize = 20;
 /// The error norm reported to the controller for a Newton failure: about halves the step
 /// for an error order of 3.
 const NEWTON_REJECT: f64 = 8.0;
-
-/// How a stage's Newton iteration ended.
-enum Newton {
-    Converged,
-    Diverged,
-    NonFinite,
-}
 
 /// The ESDIRK stepper and its workspace.
 pub(crate) struct Esdirk<'w> {

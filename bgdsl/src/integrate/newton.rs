@@ -1,8 +1,34 @@
-//! When a simplified-Newton stepper (`esdirk34`, `trbdf2`, `radau5`) re-evaluates its
-//! Jacobian. The Jacobian is kept across steps while Newton contracts fast; it is refreshed at
+//! The simplified-Newton iteration's settings, shared by the implicit Runge-Kutta steppers
+//! (`esdirk34`, `trbdf2`, `radau5`): how many iterations, when it has converged or diverged,
+//! how a stage's iteration ended, and when the stepper re-evaluates its Jacobian.
+//!
+//! The Jacobian is kept across steps while Newton contracts fast; it is refreshed at
 //! the current point after slow convergence (contraction above [`THETA_REFRESH`]), after a
 //! Newton failure with an old Jacobian, and before the retry of a rejected step. A linear
 //! system's Jacobian is the same everywhere, so it never ages.
+
+/// Most Newton iterations per stage.
+pub(crate) const NEWTON_MAX: usize = 10;
+/// Newton has converged when the predicted remaining error `eta |delta|` is at most
+/// `min(KAPPA_MAX, sqrt(rtol))` in the weighted norm of the tolerances (Hairer's `FNEWT` of
+/// RADAU5), so that the iteration error stays well below the local error the estimate sees.
+pub(crate) const KAPPA_MAX: f64 = 0.03;
+/// A first Newton correction this small (in the weighted norm) ends the iteration without a
+/// second one; otherwise at least two iterations measure the contraction factor, which is
+/// what decides when a kept Jacobian has gone stale.
+pub(crate) const FIRST_CORRECTION_OK: f64 = 1e-5;
+/// A contraction factor at or above this is divergence.
+pub(crate) const THETA_DIVERGE: f64 = 0.99;
+/// Consecutive Newton failures (each with a fresh Jacobian and half the step of the last)
+/// after which the integration stops with [`Error::NewtonFailed`](super::Error::NewtonFailed).
+pub(crate) const MAX_NEWTON_FAILURES: usize = 20;
+
+/// How a stage's Newton iteration ended.
+pub(crate) enum Newton {
+    Converged,
+    Diverged,
+    NonFinite,
+}
 
 /// Contraction factor above which the next step refreshes the Jacobian.
 pub(crate) const THETA_REFRESH: f64 = 0.1;

@@ -19,7 +19,10 @@
 //! order `h^4`; its matrix is factored alongside. Dense output is cubic Hermite.
 
 use super::driver::{Adaptive, Carve, Ctx, hermite};
-use super::newton::JacobianAge;
+use super::newton::{
+    FIRST_CORRECTION_OK, JacobianAge, KAPPA_MAX, MAX_NEWTON_FAILURES, NEWTON_MAX, Newton,
+    THETA_DIVERGE,
+};
 use super::{Error, linalg};
 use crate::System;
 
@@ -49,19 +52,8 @@ const DD: [f64; 3] = [
 /// `u1 = 1 / lambda` for the real eigenvalue `lambda = (6 + 81^(1/3) - 9^(1/3)) / 30` of `A`.
 const U1: f64 = 3.637_834_252_744_496;
 
-const NEWTON_MAX: usize = 10;
-const KAPPA_MAX: f64 = 0.03;
-const FIRST_CORRECTION_OK: f64 = 1e-5;
-const THETA_DIVERGE: f64 = 0.99;
-const MAX_NEWTON_FAILURES: usize = 20;
 /// The error norm reported for a Newton failure: about halves the step for order 4.
 const NEWTON_REJECT: f64 = 10.0;
-
-enum Newton {
-    Converged,
-    Diverged,
-    NonFinite,
-}
 
 pub(crate) struct Radau5<'w> {
     n: usize,
