@@ -115,6 +115,17 @@ impl Description {
     pub fn to_xml(&self) -> String {
         let mut x = String::new();
         let w = &mut x;
+        self.write_header(w);
+        let units = self.write_unit_definitions(w);
+        self.write_default_experiment(w);
+        let output_index = self.write_model_variables(w, &units);
+        self.write_model_structure(w, &output_index);
+        let _ = writeln!(w, "</fmiModelDescription>");
+        x
+    }
+
+    /// The XML declaration, `<fmiModelDescription ...>` and the interfaces offered.
+    fn write_header(&self, w: &mut String) {
         let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
         let n_ev = 0;
         let _ = writeln!(
@@ -138,14 +149,18 @@ impl Description {
                 cs.variable_step
             );
         }
-        let all = || {
-            self.states
-                .iter()
-                .chain(&self.inputs)
-                .chain(&self.outputs)
-                .chain(&self.constants)
-        };
-        let mut units: Vec<&'static str> = all().filter_map(|v| v.unit).collect();
+    }
+
+    /// `<UnitDefinitions>` for every unit a variable or a state's derivative names that has
+    /// SI base-unit exponents; returns those units (sorted, once each) with their exponents.
+    fn write_unit_definitions(&self, w: &mut String) -> Vec<(&'static str, (i32, i32, i32))> {
+        let all = self
+            .states
+            .iter()
+            .chain(&self.inputs)
+            .chain(&self.outputs)
+            .chain(&self.constants);
+        let mut units: Vec<&'static str> = all.filter_map(|v| v.unit).collect();
         units.extend(self.states.iter().filter_map(|v| derivative_unit(v.unit)));
         units.sort_unstable();
         units.dedup();
@@ -170,14 +185,11 @@ impl Description {
             }
             let _ = writeln!(w, "  </UnitDefinitions>");
         }
-        let unit_attr = |v: &Var| match v.unit {
-            Some(u) if base_unit(u).is_some() => format!(r#" unit="{}""#, esc(u)),
-            _ => String::new(),
-        };
-        let desc_attr = |v: &Var| match &v.description {
-            Some(d) => format!(r#" description="{}""#, esc(d)),
-            None => String::new(),
-        };
+        units
+    }
+
+    /// `<DefaultExperiment>`, when there is one.
+    fn write_default_experiment(&self, w: &mut String) {
         if let Some((start, stop, step, tol)) = self.default_experiment {
             let mut a = format!(r#"startTime="{}" stopTime="{}""#, num(start), num(stop));
             if let Some(t) = tol {
@@ -188,15 +200,37 @@ impl Description {
             }
             let _ = writeln!(w, "  <DefaultExperiment {a}/>");
         }
+    }
+
+    /// `<ModelVariables>` in the order of the value references; returns the (1-based) indices
+    /// of the outputs listed.
+    fn write_model_variables(
+        &self,
+        w: &mut String,
+        units: &[(&'static str, (i32, i32, i32))],
+    ) -> Vec<usize> {
         let _ = writeln!(w, "  <ModelVariables>");
-        let (n, ny) = (self.states.len(), self.outputs.len());
-        let mut vr = 0usize;
-        let mut index = 0usize;
-        let push = |w: &mut String, index: &mut usize, text: String| {
-            *index += 1;
-            let _ = writeln!(w, "    <!-- index {} -->", *index);
-            let _ = writeln!(w, "{text}");
-        };
+        let mut list = VarList { w, vr: 0, index: 0 };
+        self.list_states(&mut list, units);
+        for v in &self.inputs {
+            list.push(|vr| {
+                format!(
+                    r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="input" variability="continuous"><Real start="{}"{}/></ScalarVariable>"#,
+                    esc(&v.name),
+                    desc_attr(v),
+                    num(v.start),
+                    unit_attr(v)
+                )
+            });
+        }
+        let output_index = self.list_outputs(&mut list);
+        self.list_constants(&mut list);
+        let _ = writeln!(list.w, "  </ModelVariables>");
+        output_index
+    }
+
+    /// The states, then their derivatives.
+    fn list_states(&self, list: &mut VarList, units: &[(&'static str, (i32, i32, i32))]) {
         // FMI names are unique: a state that an output of the same name repeats (`spring.q`
         // declared as an output) is listed as `NAME (state)`.
         let output_names: std::collections::HashSet<&str> =
@@ -209,18 +243,15 @@ impl Description {
             }
         };
         for v in &self.states {
-            push(
-                w,
-                &mut index,
+            list.push(|vr| {
                 format!(
                     r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="local" variability="continuous" initial="exact"><Real start="{}"{}/></ScalarVariable>"#,
                     esc(&state_name(v)),
                     desc_attr(v),
                     num(v.start),
                     unit_attr(v)
-                ),
-            );
-            vr += 1;
+                )
+            });
         }
         for (i, v) in self.states.iter().enumerate() {
             let unit = derivative_unit(v.unit);
@@ -228,53 +259,42 @@ impl Description {
                 Some(u) if units.iter().any(|(d, _)| *d == u) => format!(r#" unit="{u}""#),
                 _ => String::new(),
             };
-            push(
-                w,
-                &mut index,
+            list.push(|vr| {
                 format!(
                     r#"    <ScalarVariable name="der({})" valueReference="{vr}" causality="local" variability="continuous" initial="calculated"><Real derivative="{}"{ua}/></ScalarVariable>"#,
                     esc(&v.name),
                     i + 1
-                ),
-            );
-            vr += 1;
+                )
+            });
         }
-        for v in &self.inputs {
-            push(
-                w,
-                &mut index,
-                format!(
-                    r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="input" variability="continuous"><Real start="{}"{}/></ScalarVariable>"#,
-                    esc(&v.name),
-                    desc_attr(v),
-                    num(v.start),
-                    unit_attr(v)
-                ),
-            );
-            vr += 1;
-        }
+    }
+
+    /// The outputs, each name once; returns their indices.
+    fn list_outputs(&self, list: &mut VarList) -> Vec<usize> {
         let mut seen = std::collections::HashSet::new();
-        let mut output_index = Vec::with_capacity(ny);
+        let mut output_index = Vec::with_capacity(self.outputs.len());
         for v in &self.outputs {
             // FMI names are unique: an output declared twice (`r4.ux` and again inside
             // `pad.u`) is listed once; its value reference stays reserved.
             if !seen.insert(v.name.as_str()) {
-                vr += 1;
+                list.skip();
                 continue;
             }
-            output_index.push(index + 1);
-            push(
-                w,
-                &mut index,
+            output_index.push(list.index + 1);
+            list.push(|vr| {
                 format!(
                     r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="output" variability="continuous" initial="calculated"><Real{}/></ScalarVariable>"#,
                     esc(&v.name),
                     desc_attr(v),
                     unit_attr(v)
-                ),
-            );
-            vr += 1;
+                )
+            });
         }
+        output_index
+    }
+
+    /// The model's constants (parameters as the scene sets them).
+    fn list_constants(&self, list: &mut VarList) {
         for v in &self.constants {
             // A parameter named like another variable is left out (its reference reserved).
             let taken = self
@@ -287,25 +307,25 @@ impl Description {
                     .iter()
                     .any(|s| s.name == v.name || format!("der({})", s.name) == v.name);
             if taken {
-                vr += 1;
+                list.skip();
                 continue;
             }
-            push(
-                w,
-                &mut index,
+            list.push(|vr| {
                 format!(
                     r#"    <ScalarVariable name="{}" valueReference="{vr}"{} causality="local" variability="constant" initial="exact"><Real start="{}"{}/></ScalarVariable>"#,
                     esc(&v.name),
                     desc_attr(v),
                     num(v.start),
                     unit_attr(v)
-                ),
-            );
-            vr += 1;
+                )
+            });
         }
-        let _ = writeln!(w, "  </ModelVariables>");
+    }
+
+    /// `<ModelStructure>`: the outputs, the derivatives and both again as initial unknowns.
+    fn write_model_structure(&self, w: &mut String, outputs: &[usize]) {
         let _ = writeln!(w, "  <ModelStructure>");
-        let outputs = output_index;
+        let n = self.states.len();
         let derivs: Vec<usize> = (0..n).map(|i| n + i + 1).collect();
         let list = |w: &mut String, tag: &str, idx: &[usize]| {
             if idx.is_empty() {
@@ -317,13 +337,50 @@ impl Description {
             }
             let _ = writeln!(w, "    </{tag}>");
         };
-        list(w, "Outputs", &outputs);
+        list(w, "Outputs", outputs);
         list(w, "Derivatives", &derivs);
-        let mut initial: Vec<usize> = derivs.iter().chain(&outputs).copied().collect();
+        let mut initial: Vec<usize> = derivs.iter().chain(outputs).copied().collect();
         initial.sort_unstable();
         list(w, "InitialUnknowns", &initial);
         let _ = writeln!(w, "  </ModelStructure>");
-        let _ = writeln!(w, "</fmiModelDescription>");
-        x
+    }
+}
+
+/// ` unit="U"` for a unit with SI base-unit exponents, else nothing.
+fn unit_attr(v: &Var) -> String {
+    match v.unit {
+        Some(u) if base_unit(u).is_some() => format!(r#" unit="{}""#, esc(u)),
+        _ => String::new(),
+    }
+}
+
+/// ` description="D"` when the variable has one.
+fn desc_attr(v: &Var) -> String {
+    match &v.description {
+        Some(d) => format!(r#" description="{}""#, esc(d)),
+        None => String::new(),
+    }
+}
+
+/// The `<ModelVariables>` list being written: the next value reference and the index (FMI's,
+/// 1-based in file order) of the last variable listed.
+struct VarList<'a> {
+    w: &'a mut String,
+    vr: usize,
+    index: usize,
+}
+
+impl VarList<'_> {
+    /// Lists one variable, `text(value reference)`, with the next value reference.
+    fn push(&mut self, text: impl FnOnce(usize) -> String) {
+        self.index += 1;
+        let _ = writeln!(self.w, "    <!-- index {} -->", self.index);
+        let _ = writeln!(self.w, "{}", text(self.vr));
+        self.vr += 1;
+    }
+
+    /// Reserves the next value reference without listing a variable.
+    fn skip(&mut self) {
+        self.vr += 1;
     }
 }
