@@ -246,6 +246,90 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let Some(eq) = compiled.scene(scene) else {
         return Err(Failure(format!("{file}: error: no scene `{scene}`")));
     };
+    let (method, step) = co_simulation_method(args, eq)?;
+    let cs = matches!(args.kind, FmuKind::Cs | FmuKind::Both);
+    let me = matches!(args.kind, FmuKind::Me | FmuKind::Both);
+    let id = model_identifier(&compiled.model.name, scene);
+    let hash = bgdsl_codegen::content_hash(&text);
+    let settings = format!(
+        "{scene}\0{:?}\0{}\0{step:?}\0{}\0{}",
+        args.kind,
+        method.name(),
+        args.rtol,
+        args.atol
+    );
+    let guid = guid(hash, &settings);
+    let desc = description(
+        &compiled,
+        eq,
+        &id,
+        &guid,
+        cs.then_some((method, step, args.rtol)),
+        me,
+    );
+    let scene_src = scene_source(file, &compiled, eq, hash)?;
+    let root = workspace_root();
+    if !root.join("fmi").join("Cargo.toml").is_file() {
+        return Err(Failure(format!(
+            "{file}: error: the bgdsl workspace this bgsim was built from ({}) is not there; \
+             `bgsim fmu` builds the FMU against its bgdsl and bgdsl-fmi crates: run bgsim \
+             from a checkout of the workspace",
+            root.display()
+        )));
+    }
+    let dir = args
+        .build_dir
+        .clone()
+        .unwrap_or_else(|| root.join("target").join("fmu").join(&id));
+    let mk = |p: &Path| {
+        std::fs::create_dir_all(p).map_err(|e| {
+            Failure(format!(
+                "{}: error: cannot create the FMU crate directory: {e}",
+                p.display()
+            ))
+        })
+    };
+    mk(&dir.join("src"))?;
+    let cs_src = cs.then(|| co_simulation_source(method, step, args));
+    let lib = lib_source(&compiled, eq, &guid, cs_src, me);
+    write_whole(
+        &dir.join("Cargo.toml"),
+        manifest(file, scene, &id, &root).as_bytes(),
+    )?;
+    write_whole(&dir.join("src").join("scene.rs"), scene_src.as_bytes())?;
+    write_whole(&dir.join("src").join("lib.rs"), lib.as_bytes())?;
+    let xml = desc.to_xml();
+    write_whole(&dir.join("modelDescription.xml"), xml.as_bytes())?;
+
+    let target_dir = root.join("target").join("fmu").join("target");
+    let so = build(&dir, &target_dir, &id)?;
+    package(&args.out, &so, &id, xml)?;
+    eprintln!(
+        "wrote {} (model identifier {id}, GUID {guid}; {}{}{})",
+        args.out.display(),
+        if cs {
+            format!(
+                "co-simulation with {}{}",
+                method.name(),
+                step.map_or(String::new(), |h| format!(" by {h} s"))
+            )
+        } else {
+            String::new()
+        },
+        if cs && me { ", " } else { "" },
+        if me { "model exchange" } else { "" }
+    );
+    Ok(())
+}
+
+/// The co-simulation method (`--method`, else `exact` for a linear, autonomous scene and
+/// `rodas4` otherwise) and its step (`--step`, else for `exact` and fixed-step methods the
+/// scene's `sample`, else horizon/100); errors for a method or settings that cannot work.
+fn co_simulation_method(
+    args: &Args,
+    eq: &SceneEquations,
+) -> Result<(Method, Option<f64>), Failure> {
+    let (file, scene) = (args.file.as_str(), eq.scene.as_str());
     let linear_autonomous = eq.linear && eq.autonomous;
     let method = args.method.unwrap_or(if linear_autonomous {
         Method::Exact
@@ -274,28 +358,16 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     } else {
         Some(args.step.or(eq.sample).unwrap_or(horizon / 100.0))
     };
-    let cs = matches!(args.kind, FmuKind::Cs | FmuKind::Both);
-    let me = matches!(args.kind, FmuKind::Me | FmuKind::Both);
-    let id = model_identifier(&compiled.model.name, scene);
-    let hash = bgdsl_codegen::content_hash(&text);
-    let settings = format!(
-        "{scene}\0{:?}\0{}\0{step:?}\0{}\0{}",
-        args.kind,
-        method.name(),
-        args.rtol,
-        args.atol
-    );
-    let guid = guid(hash, &settings);
-    let desc = description(
-        &compiled,
-        eq,
-        &id,
-        &guid,
-        cs.then_some((method, step, args.rtol)),
-        me,
-    );
+    Ok((method, step))
+}
 
-    // The scene's generated module, this scene only.
+/// The scene's generated module (this scene only), as `bgsim generate` writes it.
+fn scene_source(
+    file: &str,
+    compiled: &bgdsl_codegen::Compiled,
+    eq: &SceneEquations,
+    hash: u64,
+) -> Result<String, Failure> {
     let opts = EmitOptions {
         precision: Precision::F64,
         ..EmitOptions::default()
@@ -307,38 +379,18 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         extra,
         &opts,
     );
-    let scene_src = match syn::parse2::<syn::File>(tokens) {
-        Ok(f) => prettyplease::unparse(&f),
-        Err(e) => {
-            return Err(Failure(format!(
-                "{file}: error: internal error: the emitted scene does not parse: {e}"
-            )));
-        }
-    };
-    let root = workspace_root();
-    if !root.join("fmi").join("Cargo.toml").is_file() {
-        return Err(Failure(format!(
-            "{file}: error: the bgdsl workspace this bgsim was built from ({}) is not there; \
-             `bgsim fmu` builds the FMU against its bgdsl and bgdsl-fmi crates: run bgsim \
-             from a checkout of the workspace",
-            root.display()
-        )));
+    match syn::parse2::<syn::File>(tokens) {
+        Ok(f) => Ok(prettyplease::unparse(&f)),
+        Err(e) => Err(Failure(format!(
+            "{file}: error: internal error: the emitted scene does not parse: {e}"
+        ))),
     }
-    let dir = args
-        .build_dir
-        .clone()
-        .unwrap_or_else(|| root.join("target").join("fmu").join(&id));
-    let mk = |p: &Path| {
-        std::fs::create_dir_all(p).map_err(|e| {
-            Failure(format!(
-                "{}: error: cannot create the FMU crate directory: {e}",
-                p.display()
-            ))
-        })
-    };
-    mk(&dir.join("src"))?;
+}
+
+/// The FMU crate's `Cargo.toml`: `bgdsl` and `bgdsl-fmi` by path, a workspace of its own.
+fn manifest(file: &str, scene: &str, id: &str, root: &Path) -> String {
     let path_dep = |p: &Path| p.display().to_string().replace('\\', "/");
-    let manifest = format!(
+    format!(
         "# Written by `bgsim fmu {file} --scene {scene}`; rewritten on every export.\n\
          [package]\nname = \"{id}\"\nversion = \"0.1.0\"\nedition = \"2024\"\npublish = false\n\n\
          [lib]\ncrate-type = [\"cdylib\"]\npath = \"src/lib.rs\"\n\n\
@@ -348,28 +400,40 @@ pub fn run(args: &Args) -> Result<(), Failure> {
          # Not a member of the bgdsl workspace above it.\n[workspace]\n",
         path_dep(&root.join("bgdsl")),
         path_dep(&root.join("fmi")),
-    );
-    let model_mod = &compiled.model.name;
-    let cs_src = if cs {
-        format!(
-            "Some(::bgdsl_fmi::CoSimulation {{ method: ::bgdsl::integrate::Method::{:?}, step: {}, rtol: {}, atol: {} }})",
-            method,
-            match step {
-                Some(h) => format!("Some({})", rust_f64(h)),
-                None => "None".into(),
-            },
-            rust_f64(args.rtol),
-            rust_f64(args.atol)
-        )
-    } else {
-        "None".into()
-    };
-    let consts = constants(&compiled, eq)
+    )
+}
+
+/// The `bgdsl_fmi::CoSimulation` of the FMU, as Rust source.
+fn co_simulation_source(method: Method, step: Option<f64>, args: &Args) -> String {
+    format!(
+        "Some(::bgdsl_fmi::CoSimulation {{ method: ::bgdsl::integrate::Method::{:?}, step: {}, rtol: {}, atol: {} }})",
+        method,
+        match step {
+            Some(h) => format!("Some({})", rust_f64(h)),
+            None => "None".into(),
+        },
+        rust_f64(args.rtol),
+        rust_f64(args.atol)
+    )
+}
+
+/// The FMU crate's `src/lib.rs`: one `static bgdsl_fmi::Fmu` and its C entry points.
+/// `cs_src` is the co-simulation as [`co_simulation_source`] writes it, `None` without one.
+fn lib_source(
+    compiled: &bgdsl_codegen::Compiled,
+    eq: &SceneEquations,
+    guid: &str,
+    cs_src: Option<String>,
+    me: bool,
+) -> String {
+    let (model_mod, scene) = (&compiled.model.name, &eq.scene);
+    let cs_src = cs_src.unwrap_or_else(|| "None".into());
+    let consts = constants(compiled, eq)
         .iter()
         .map(|(k, v)| format!("({k:?}, {})", rust_f64(*v)))
         .collect::<Vec<_>>()
         .join(", ");
-    let lib = format!(
+    format!(
         "//! FMI 2.0 FMU of scene `{scene}` of model `{model_mod}`, written by `bgsim fmu`.\n\
          //! `scene.rs` is the generated simulator; the C entry points come from bgdsl-fmi.\n\
          #![allow(dead_code)]\n\n\
@@ -382,16 +446,12 @@ pub fn run(args: &Args) -> Result<(), Failure> {
              co_simulation: {cs_src},\n    \
              model_exchange: {me},\n}};\n\n\
          ::bgdsl_fmi::export_fmi2!(FMU);\n"
-    );
-    write_whole(&dir.join("Cargo.toml"), manifest.as_bytes())?;
-    write_whole(&dir.join("src").join("scene.rs"), scene_src.as_bytes())?;
-    write_whole(&dir.join("src").join("lib.rs"), lib.as_bytes())?;
-    let xml = desc.to_xml();
-    write_whole(&dir.join("modelDescription.xml"), xml.as_bytes())?;
+    )
+}
 
-    let target_dir = root.join("target").join("fmu").join("target");
-    let so = build(&dir, &target_dir, &id)?;
-    let binary = std::fs::read(&so).map_err(|e| {
+/// Zips `modelDescription.xml` and the built library `so` into the FMU at `out`.
+fn package(out: &Path, so: &Path, id: &str, xml: String) -> Result<(), Failure> {
+    let binary = std::fs::read(so).map_err(|e| {
         Failure(format!(
             "{}: error: cannot read the built library: {e}",
             so.display()
@@ -401,29 +461,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         ("modelDescription.xml".into(), xml.into_bytes()),
         (format!("binaries/linux64/{id}.so"), binary),
     ])
-    .map_err(|e| {
-        Failure(format!(
-            "{}: error: cannot zip the FMU: {e}",
-            args.out.display()
-        ))
-    })?;
-    write_whole(&args.out, &fmu)?;
-    eprintln!(
-        "wrote {} (model identifier {id}, GUID {guid}; {}{}{})",
-        args.out.display(),
-        if cs {
-            format!(
-                "co-simulation with {}{}",
-                method.name(),
-                step.map_or(String::new(), |h| format!(" by {h} s"))
-            )
-        } else {
-            String::new()
-        },
-        if cs && me { ", " } else { "" },
-        if me { "model exchange" } else { "" }
-    );
-    Ok(())
+    .map_err(|e| Failure(format!("{}: error: cannot zip the FMU: {e}", out.display())))?;
+    write_whole(out, &fmu)
 }
 
 fn quote_extra(file: &str, hash: u64) -> proc_macro2::TokenStream {
@@ -512,7 +551,7 @@ mod tests {
     #[test]
     fn description_of_the_driven_pad_names_units_and_inputs() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let text = std::fs::read_to_string(root.join("tests/models/fingertip_driven.bg")).unwrap();
+        let text = std::fs::read_to_string(root.join("models/fingertip_driven.bg")).unwrap();
         let c = bgdsl_codegen::compile_text(&text).unwrap();
         let eq = c.scene("driven").unwrap();
         let d = description(
@@ -538,7 +577,7 @@ mod tests {
         assert_eq!(d.outputs[1].unit, Some("m"));
         assert_eq!(
             d.default_experiment,
-            Some((0.0, 10.0, Some(0.1), Some(1e-8)))
+            Some((0.0, 3.0, Some(0.1), Some(1e-8)))
         );
         assert_eq!(
             d.co_simulation,

@@ -766,14 +766,13 @@ mod tests {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
     }
 
-    /// Every model file of models/ and the driven fingertip, compiled.
+    /// Every model file of models/, compiled.
     fn models() -> Vec<(String, bgdsl_codegen::Compiled)> {
         let mut paths: Vec<PathBuf> = std::fs::read_dir(root().join("models"))
             .unwrap()
             .map(|e| e.unwrap().path())
             .filter(|p| p.extension().is_some_and(|e| e == "bg"))
             .collect();
-        paths.push(root().join("tests/models/fingertip_driven.bg"));
         paths.sort();
         paths
             .into_iter()
@@ -922,11 +921,21 @@ mod tests {
     #[test]
     fn affine_outputs_c_and_d_equal_differences_of_the_outputs() {
         // For an affine output y = C x + D u + e, y(e_j) - y(0) is column j exactly (up to
-        // rounding): an independent evaluation by the twin's interpreter.
-        let text =
-            std::fs::read_to_string(root().join("tests/models/fingertip_driven.bg")).unwrap();
+        // rounding): an independent evaluation by the twin's interpreter. The driven pad's
+        // outputs (r4.ux, r4.uy) are all affine, with inputs (so D too); case3_damped's are
+        // the pad's displacements and `energy`, its one quadratic output.
+        for (file, scene, quadratic) in [
+            ("models/fingertip_driven.bg", "driven", 0),
+            ("models/fingertip.bg", "case3_damped", 1),
+        ] {
+            affine_outputs_match_differences(file, scene, quadratic);
+        }
+    }
+
+    fn affine_outputs_match_differences(file: &str, scene: &str, quadratic: usize) {
+        let text = std::fs::read_to_string(root().join(file)).unwrap();
         let c = bgdsl_codegen::compile_text(&text).unwrap();
-        let eq = c.scene("driven").unwrap();
+        let eq = c.scene(scene).unwrap();
         let scene = Scene::new(eq.clone());
         let (n, nu, ny) = (scene.n_states(), scene.n_inputs(), scene.n_outputs());
         let ss = state_space(eq, 0.0, &vec![0.0; n], &vec![0.0; nu]);
@@ -960,7 +969,7 @@ mod tests {
                 );
             }
         }
-        assert_eq!(affine_rows, ny - 1);
+        assert_eq!(affine_rows, ny - quadratic, "{file} {scene}");
     }
 
     #[test]
