@@ -932,10 +932,10 @@ mod tests {
         }
     }
 
-    fn affine_outputs_match_differences(file: &str, scene: &str, quadratic: usize) {
+    fn affine_outputs_match_differences(file: &str, scene_name: &str, quadratic: usize) {
         let text = std::fs::read_to_string(root().join(file)).unwrap();
         let c = bgdsl_codegen::compile_text(&text).unwrap();
-        let eq = c.scene(scene).unwrap();
+        let eq = c.scene(scene_name).unwrap();
         let scene = Scene::new(eq.clone());
         let (n, nu, ny) = (scene.n_states(), scene.n_inputs(), scene.n_outputs());
         let ss = state_space(eq, 0.0, &vec![0.0; n], &vec![0.0; nu]);
@@ -969,7 +969,7 @@ mod tests {
                 );
             }
         }
-        assert_eq!(affine_rows, ny - quadratic, "{file} {scene}");
+        assert_eq!(affine_rows, ny - quadratic, "{file} {scene_name}");
     }
 
     #[test]

@@ -412,54 +412,13 @@ pub fn simulate_to_csv(
     let t_end = plan.t_end.or(p.horizon).unwrap_or(10.0);
     let dt_out = plan.dt_out.or(p.sample).unwrap_or(t_end / 100.0);
     let (grid, grid_note) = output_grid(t_end, dt_out, plan.max_rows, file)?;
-    check_rtol(plan.rtol).map_err(|e| Failure(format!("--rtol {}: error: {e}", plan.rtol)))?;
-    if p.system.n_outputs() == 0 {
-        return Err(Failure(format!(
-            "{file}: error: the scene has no outputs, so the CSV would hold only the time: \
-             declare some with `output ...;` (e.g. `output energy;`)"
-        )));
-    }
-    let h = plan.dt.unwrap_or(dt_out);
-    if !plan.method.is_adaptive() && plan.method != Method::Exact {
-        let steps = t_end / h;
-        if steps.is_nan() || steps > MAX_FIXED_STEPS {
-            return Err(Failure(format!(
-                "{file}: error: --dt {} over {} s is {steps:e} steps of `{}`, more than any run \
-                 can take ({MAX_FIXED_STEPS:e}): use a larger --dt",
-                fmt_f64(h),
-                fmt_f64(t_end),
-                plan.method
-            )));
-        }
-    }
+    let h = check_run(p, plan, t_end, dt_out, file)?;
 
     // The scene with its inputs.
-    let inner = p.system;
-    let input_names: Vec<String> = match p.analysed {
-        Some((_, eq)) => eq.inputs.iter().map(|i| i.name.clone()).collect(),
-        None => (0..inner.n_inputs()).map(|k| format!("u{k}")).collect(),
-    };
-    let scene_name = p.analysed.map_or("?", |(_, eq)| eq.scene.as_str());
-    let params = p
-        .analysed
-        .and_then(|(c, eq)| c.model.scenes.iter().find(|s| s.name == eq.scene))
-        .map(|s| s.params.clone())
-        .unwrap_or_default();
-    let bound = input::bind(
-        file,
-        scene_name,
-        &input_names,
-        &plan.inputs,
-        plan.input_hold,
-        t_end,
-        &params,
-    )?;
-    for w in &bound.warnings {
-        eprintln!("{w}");
-    }
+    let bound = bind_inputs(p, plan, t_end, file)?;
     let stop = Stop::default();
     let jac_u = p.analysed.map(|(_, eq)| InputJacobian { eq });
-    let sys = Driven::new(inner, bound, jac_u, &stop);
+    let sys = Driven::new(p.system, bound, jac_u, &stop);
     let sys: &dyn System = &sys;
 
     let n = sys.n_states();
@@ -487,7 +446,104 @@ pub fn simulate_to_csv(
         return Err(interrupted(csv, None, 0));
     }
 
-    // One column per quantity: an output named twice (a named node in `pad.u`) is written once.
+    let columns = distinct_columns(sys);
+    let mut out = AtomicFile::create(csv)?;
+    let mut header = String::from("t");
+    for &i in &columns {
+        header.push(',');
+        header.push_str(sys.output_name(i));
+    }
+    writeln!(out.writer(), "{header}").map_err(|e| write_error(csv, e))?;
+
+    let mut rec = Recorder {
+        sys,
+        grid: &grid,
+        columns,
+        progress: progress_bar(grid.n as u64 + 1),
+        start: Instant::now(),
+        monitor: p.analysed.and_then(|(c, eq)| strain::Monitor::new(c, eq)),
+        y: vec![0.0; sys.n_outputs()],
+        line: String::new(),
+        halt: None,
+        rows: 0,
+        last_t: None,
+    };
+    let mut x = x0;
+    let result = {
+        let w = out.writer();
+        integrate_grid(sys, plan.method, &mut x, &grid, &opts, |_, xs| {
+            rec.sample(w, xs, &stop)
+        })
+    };
+    finish(rec, result, out, plan.method, csv, file)
+}
+
+/// The checks of a run's settings before anything runs: the tolerance, the outputs and the
+/// number of fixed steps. Returns the step of fixed-step methods (`--dt`, else dt-out).
+fn check_run(
+    p: &Prepared<'_>,
+    plan: &Plan,
+    t_end: f64,
+    dt_out: f64,
+    file: &str,
+) -> Result<f64, Failure> {
+    check_rtol(plan.rtol).map_err(|e| Failure(format!("--rtol {}: error: {e}", plan.rtol)))?;
+    if p.system.n_outputs() == 0 {
+        return Err(Failure(format!(
+            "{file}: error: the scene has no outputs, so the CSV would hold only the time: \
+             declare some with `output ...;` (e.g. `output energy;`)"
+        )));
+    }
+    let h = plan.dt.unwrap_or(dt_out);
+    if !plan.method.is_adaptive() && plan.method != Method::Exact {
+        let steps = t_end / h;
+        if steps.is_nan() || steps > MAX_FIXED_STEPS {
+            return Err(Failure(format!(
+                "{file}: error: --dt {} over {} s is {steps:e} steps of `{}`, more than any run \
+                 can take ({MAX_FIXED_STEPS:e}): use a larger --dt",
+                fmt_f64(h),
+                fmt_f64(t_end),
+                plan.method
+            )));
+        }
+    }
+    Ok(h)
+}
+
+/// The `--input` arguments bound to the scene's inputs (warnings printed).
+fn bind_inputs(
+    p: &Prepared<'_>,
+    plan: &Plan,
+    t_end: f64,
+    file: &str,
+) -> Result<input::Bound, Failure> {
+    let input_names: Vec<String> = match p.analysed {
+        Some((_, eq)) => eq.inputs.iter().map(|i| i.name.clone()).collect(),
+        None => (0..p.system.n_inputs()).map(|k| format!("u{k}")).collect(),
+    };
+    let scene_name = p.analysed.map_or("?", |(_, eq)| eq.scene.as_str());
+    let params = p
+        .analysed
+        .and_then(|(c, eq)| c.model.scenes.iter().find(|s| s.name == eq.scene))
+        .map(|s| s.params.clone())
+        .unwrap_or_default();
+    let bound = input::bind(
+        file,
+        scene_name,
+        &input_names,
+        &plan.inputs,
+        plan.input_hold,
+        t_end,
+        &params,
+    )?;
+    for w in &bound.warnings {
+        eprintln!("{w}");
+    }
+    Ok(bound)
+}
+
+/// One column per quantity: an output named twice (a named node in `pad.u`) is written once.
+fn distinct_columns(sys: &dyn System) -> Vec<usize> {
     let mut columns: Vec<usize> = Vec::new();
     for i in 0..sys.n_outputs() {
         if !columns
@@ -497,81 +553,101 @@ pub fn simulate_to_csv(
             columns.push(i);
         }
     }
-    let mut out = AtomicFile::create(csv)?;
-    let mut header = String::from("t");
-    for &i in &columns {
-        header.push(',');
-        header.push_str(sys.output_name(i));
-    }
-    let io_err =
-        |e: std::io::Error| Failure(format!("{}: error: cannot write: {e}", csv.display()));
-    writeln!(out.writer(), "{header}").map_err(io_err)?;
+    columns
+}
 
-    let progress = progress_bar(grid.n as u64 + 1);
-    let start = Instant::now();
-    let mut monitor = p.analysed.and_then(|(c, eq)| strain::Monitor::new(c, eq));
-    let mut y = vec![0.0; sys.n_outputs()];
-    let mut line = String::new();
-    let mut halt: Option<Halt> = None;
-    let mut rows = 0usize;
-    let mut last_t = None;
-    let mut x = x0;
-    let result = {
-        let w = out.writer();
-        integrate_grid(sys, plan.method, &mut x, &grid, &opts, |_, xs| {
-            if halt.is_some() || crate::interrupt::requested() {
-                stop.requested.set(true);
-                return;
-            }
-            // t as k * H exactly, as docs/CLI.md prescribes (the integrator's t is the same).
-            let t = grid.time(rows);
-            sys.outputs(t, xs, &[], &mut y);
-            if let Some(i) = (0..y.len()).find(|&i| !y[i].is_finite()) {
-                halt = Some(Halt::NonFinite {
-                    column: sys.output_name(i).to_string(),
-                    value: y[i],
-                    t,
-                });
-                stop.requested.set(true);
-                return;
-            }
-            line.clear();
-            line.push_str(&fmt_f64(t));
-            for &i in &columns {
-                line.push(',');
-                line.push_str(&fmt_f64(y[i]));
-            }
-            line.push('\n');
-            if let Err(e) = w.write_all(line.as_bytes()) {
-                halt = Some(Halt::Write(e));
-                stop.requested.set(true);
-                return;
-            }
-            rows += 1;
-            last_t = Some(t);
-            if let Some(m) = &mut monitor {
-                m.observe(t, xs);
-            }
-            if let Some(b) = &progress {
-                // Drawn once the run is expected to take more than about a second: projected
-                // from the rows done after a quarter of a second.
-                if b.is_hidden() {
-                    let spent = start.elapsed();
-                    let projected = spent.as_secs_f64() * (grid.n + 1) as f64 / rows as f64;
-                    if spent > Duration::from_millis(250) && projected > 1.0 {
-                        b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-                    }
+fn write_error(csv: &Path, e: std::io::Error) -> Failure {
+    Failure(format!("{}: error: cannot write: {e}", csv.display()))
+}
+
+/// The sample callback's state: the rows written so far, the strain monitor, the progress
+/// bar, and why it stopped the run, if it did.
+struct Recorder<'a> {
+    sys: &'a dyn System,
+    grid: &'a Grid,
+    columns: Vec<usize>,
+    progress: Option<indicatif::ProgressBar>,
+    start: Instant,
+    monitor: Option<strain::Monitor>,
+    y: Vec<f64>,
+    line: String,
+    halt: Option<Halt>,
+    rows: usize,
+    last_t: Option<f64>,
+}
+
+impl Recorder<'_> {
+    /// One output time: its CSV row to `w`, or a request to `stop` on a non-finite output, a
+    /// write error or Ctrl-C.
+    fn sample(&mut self, w: &mut impl Write, xs: &[f64], stop: &Stop) {
+        if self.halt.is_some() || crate::interrupt::requested() {
+            stop.requested.set(true);
+            return;
+        }
+        let (sys, y) = (self.sys, &mut self.y);
+        // t as k * H exactly, as docs/CLI.md prescribes (the integrator's t is the same).
+        let t = self.grid.time(self.rows);
+        sys.outputs(t, xs, &[], y);
+        if let Some(i) = (0..y.len()).find(|&i| !y[i].is_finite()) {
+            self.halt = Some(Halt::NonFinite {
+                column: sys.output_name(i).to_string(),
+                value: y[i],
+                t,
+            });
+            stop.requested.set(true);
+            return;
+        }
+        let line = &mut self.line;
+        line.clear();
+        line.push_str(&fmt_f64(t));
+        for &i in &self.columns {
+            line.push(',');
+            line.push_str(&fmt_f64(y[i]));
+        }
+        line.push('\n');
+        if let Err(e) = w.write_all(line.as_bytes()) {
+            self.halt = Some(Halt::Write(e));
+            stop.requested.set(true);
+            return;
+        }
+        self.rows += 1;
+        self.last_t = Some(t);
+        if let Some(m) = &mut self.monitor {
+            m.observe(t, xs);
+        }
+        if let Some(b) = &self.progress {
+            // Drawn once the run is expected to take more than about a second: projected
+            // from the rows done after a quarter of a second.
+            if b.is_hidden() {
+                let spent = self.start.elapsed();
+                let projected = spent.as_secs_f64() * (self.grid.n + 1) as f64 / self.rows as f64;
+                if spent > Duration::from_millis(250) && projected > 1.0 {
+                    b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
                 }
-                b.inc(1);
             }
-        })
-    };
-    if let Some(b) = &progress {
+            b.inc(1);
+        }
+    }
+}
+
+/// After the run: the CSV committed, or the error (a non-finite output, a write error,
+/// Ctrl-C, a failed integration) with the rows kept in `OUT.partial`; the strain warning
+/// either way.
+fn finish(
+    rec: Recorder<'_>,
+    result: Result<Stats, Error>,
+    out: AtomicFile,
+    method: Method,
+    csv: &Path,
+    file: &str,
+) -> Result<(), Failure> {
+    if let Some(b) = &rec.progress {
         b.finish_and_clear();
     }
-    let strain_warning = monitor.as_ref().and_then(|m| m.message(file));
-    match halt {
-        Some(Halt::Write(e)) => return Err(io_err(e)),
+    let (rows, last_t) = (rec.rows, rec.last_t);
+    let strain_warning = rec.monitor.as_ref().and_then(|m| m.message(file));
+    match rec.halt {
+        Some(Halt::Write(e)) => return Err(write_error(csv, e)),
         Some(Halt::NonFinite { column, value, t }) => {
             let kept = keep(out, rows)?;
             let mut msg = format!(
@@ -605,7 +681,7 @@ pub fn simulate_to_csv(
             let kept = keep(out, rows)?;
             let mut msg = format!(
                 "{file}: error: integration with `{}` failed: {e}; {} was left untouched",
-                plan.method,
+                method,
                 csv.display()
             );
             push_partial_note(&mut msg, kept.as_deref(), rows, last_t);
@@ -614,8 +690,6 @@ pub fn simulate_to_csv(
     }
 }
 
-/// A progress bar for a terminal, hidden until the run is expected to take more than about a
-/// second, so short runs print nothing.
 fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
     std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::with_draw_target(

@@ -277,8 +277,11 @@ fn every_bad_input_file_gets_an_error_with_its_file_and_line() {
         );
         assert!(!dir.path().join("out.csv.partial").exists(), "{name}");
     }
-    // A file that does not exist, an input given twice, a broken expression, and --csv over the
-    // input file.
+}
+
+#[test]
+fn a_missing_file_an_input_given_twice_or_a_broken_expression_is_an_error() {
+    let dir = setup();
     std::fs::write(dir.path().join("ok.csv"), "t,src\n0,0\n3,1\n").unwrap();
     for (args, expect) in [
         (
@@ -310,7 +313,11 @@ fn every_bad_input_file_gets_an_error_with_its_file_and_line() {
             stderr(&o)
         );
     }
-    // A table without a column for an input names the table, its header line and the input.
+}
+
+#[test]
+fn a_table_without_a_column_for_an_input_names_the_table_its_header_and_the_input() {
+    let dir = setup();
     let two = "model two { Se a = input; Se b = input; 1 j; R r = 1.0; C c = 1.0; \
                bond a -> j; bond b -> j; bond j -> r; bond j -> c; output c.q; }";
     std::fs::write(dir.path().join("two.bg"), two).unwrap();
@@ -346,6 +353,12 @@ fn every_bad_input_file_gets_an_error_with_its_file_and_line() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn csv_over_the_input_file_is_an_error_that_leaves_it_untouched() {
+    let dir = setup();
+    std::fs::write(dir.path().join("ok.csv"), "t,src\n0,0\n3,1\n").unwrap();
     let o = bgsim(
         dir.path(),
         &[
