@@ -13,7 +13,6 @@ import math
 import sys
 
 import numpy as np
-import scipy.linalg
 
 import fmpy
 import fmpy.validation
@@ -77,61 +76,61 @@ def case1(out):
         )
 
 
-def zoh_reference(npz, table_t, table_u, t, outputs):
-    """x_{k+1} = e^{A h} x_k + (int_0^h e^{A s} ds)(B u(t_k) + c), outputs C x + D u + e,
-    from the exported affine model (exact for a linear scene), with u held over each step at
-    the table's value at t_k (linear interpolation), as an FMI master sets it."""
-    A, B, C, D = npz["A"], npz["B"], npz["C"], npz["D"]
-    x0, u0, f0, y0 = npz["x0"], npz["u0"], npz["f0"], npz["y0"]
-    c = f0 - A @ x0 - B @ u0
-    e = y0 - C @ x0 - D @ u0
-    n = A.shape[0]
-    h = t[1] - t[0]
-    # Van Loan: expm([[A, I], [0, 0]] h) = [[Phi, Gamma], [0, I]].
-    big = np.zeros((2 * n, 2 * n))
-    big[:n, :n] = A
-    big[:n, n:] = np.eye(n)
-    ex = scipy.linalg.expm(big * h)
-    phi, gam = ex[:n, :n], ex[:n, n:]
-    names = list(npz["outputs"])
-    rows = [names.index(o) for o in outputs]
-    x = np.zeros(n)
-    ys = []
-    for k, tk in enumerate(t):
-        u = np.array([np.interp(tk, table_t, col) for col in table_u])
-        ys.append((C @ x + D @ u + e)[rows])
-        x = phi @ x + gam @ (B @ u + c)
-    return np.array(ys)
+def held_signals(table, names):
+    """FMPy's input signals for a held (zero-order-hold) table: FMPy interpolates linearly
+    between rows and, at a time given twice, sets the value of the later row (`after_event`),
+    so every row after the first is preceded by the previous row's values at its own time.
+    Between rows the signal is then constant, and at a row's time it has that row's value
+    (right-continuous), as `bgsim simulate --input-hold` reads the same table."""
+    rows = [table[0]]
+    for prev, row in zip(table, table[1:]):
+        rows.append((row[0],) + tuple(prev[1:]))
+        rows.append(tuple(row))
+    signals = np.zeros(len(rows), dtype=[("time", np.float64)] + [(n, np.float64) for n in names])
+    for k, row in enumerate(rows):
+        signals[k] = row
+    return signals
 
 
 def driven(out):
-    npz = np.load(f"{out}/driven.npz")
-    inputs = list(npz["inputs"])
-    table_t = np.array([0.0, 2.0, 4.0, 6.0, 10.0])
-    uy = np.array([0.0, -1e-3, -1e-3, 5e-4, 5e-4])
-    ux = np.array([0.0, 0.0, 2e-4, 2e-4, 0.0])
-    cols = {"load[r4.x]": ux, "load[r4.y]": uy}
-    signals = np.zeros(
-        len(table_t), dtype=[("time", np.float64)] + [(name, np.float64) for name in inputs]
-    )
-    signals["time"] = table_t
-    for name in inputs:
-        signals[name] = cols[name]
+    with open(f"{out}/driven_input.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, table = rows[0], [tuple(float(v) for v in r) for r in rows[1:]]
+    assert header[0] == "t", header
+    md = read_model_description(f"{out}/driven.fmu")
+    inputs = sorted(v.name for v in md.modelVariables if v.causality == "input")
+    assert sorted(header[1:]) == inputs, (header, inputs)
     res = fmpy.simulate_fmu(
         f"{out}/driven.fmu",
         fmi_type="CoSimulation",
         stop_time=10.0,
         output_interval=0.1,
-        input=signals,
+        input=held_signals(table, header[1:]),
         output=["r4.ux", "r4.uy"],
     )
-    ref = zoh_reference(npz, table_t, [cols[name] for name in inputs], res["time"], ["r4.ux", "r4.uy"])
-    err = max(rel_error(res[c], ref[:, i]) for i, c in enumerate(["r4.ux", "r4.uy"]))
+    ref = read_csv(f"{out}/driven_input_rodas4.csv")
+    t = ref["t"]
+    same_grid = len(res) == len(t) and np.max(np.abs(res["time"] - t)) < 1e-9
+    if not same_grid:
+        check("driven fingertip CS grid", False, f"{len(res)} rows vs {len(t)}")
+        return
+    errs = {c: rel_error(res[c], ref[c]) for c in ["r4.ux", "r4.uy"]}
+    err = max(errs.values())
     check(
-        "driven fingertip CS with an input table vs the exact ZOH discretization of the .npz",
-        err <= 1e-8,
-        f"worst column error {err:.3e} (tolerance 1e-8)",
+        "driven fingertip CS with a held input table vs bgsim simulate --input TABLE --input-hold",
+        err <= DRIVEN_TOL,
+        f"worst column error {err:.3e} (r4.ux {errs['r4.ux']:.2e}, r4.uy {errs['r4.uy']:.2e}; "
+        f"tolerance {DRIVEN_TOL:g}: the FMU's exact steps vs rodas4 at rtol 1e-10)",
     )
+
+
+# The FMU steps `exact` (the zero-order-hold map, exact up to rounding with the input held
+# over each communication step); the reference is rodas4 at rtol 1e-10 with the default
+# per-state absolute tolerances, so the difference is rodas4's global error over the 10 s
+# run (9e-12 measured, 2026-12-20). 1e-9 allows that global error ten times rtol, and is
+# eight orders below what a wrong input semantics gives (the table's jumps one
+# communication step late: 9e-2; the table interpolated linearly by FMPy: 0.6).
+DRIVEN_TOL = 1e-9
 
 
 def nan_input(out):
