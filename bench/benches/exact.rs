@@ -1,6 +1,6 @@
 //! The exact step of case1 (56 states) in its two forms, side by side in one run: the emitted
 //! column form (`exact_step`, axpys over `PHI_COLS`, vectorized) and the row form the emitter
-//! wrote before (a dependent dot product per row over `PHI`, reproduced here as the
+//! wrote before (a dependent dot product per row over `Phi` row-major, reproduced here as the
 //! reference); and the whole embedded run, 100 steps of 0.1 s with the outputs at each of the
 //! 101 samples, in each form; and r4 alone at every sample, in the column form and in the modal
 //! form (`modal_step` and two rows of `V`).
@@ -11,11 +11,27 @@ use bgdsl_generated::fingertip::case1 as s;
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
+/// `Phi` row-major, transposed from the emitted column-major `PHI_COLS` (the scene emits the
+/// map in the one layout its step uses).
+const PHI: [[f64; s::N]; s::N] = {
+    let mut rows = [[0.0; s::N]; s::N];
+    let mut j = 0;
+    while j < s::N {
+        let mut i = 0;
+        while i < s::N {
+            rows[i][j] = s::PHI_COLS[j][i];
+            i += 1;
+        }
+        j += 1;
+    }
+    rows
+};
+
 /// The row form: `x <- Phi x + gamma`, one dot product per row.
 #[inline]
 fn step_rows(x: &mut [f64; s::N]) {
     let x0 = *x;
-    for ((xi, prow), g) in x.iter_mut().zip(s::PHI.iter()).zip(s::GAMMA.iter()) {
+    for ((xi, prow), g) in x.iter_mut().zip(PHI.iter()).zip(s::GAMMA.iter()) {
         let mut acc = *g;
         for (p, xj) in prow.iter().zip(x0.iter()) {
             acc += *p * *xj;

@@ -2,8 +2,9 @@
 //!
 //! The [`model!`] macro reads a model description, performs causality analysis and FEM assembly
 //! at compile time and emits, for each scene, a module of straight-line Rust on fixed-size
-//! arrays. Every emitted scene also implements [`System`], the slice-based interface that the
-//! integrators in [`integrate`] drive; the run-time twin (`bgdsl-runtime`) implements the same
+//! arrays. Every emitted scene's `Scene` implements [`GeneratedScene`] and so, through one
+//! blanket impl, [`System`], the slice-based interface that the integrators in [`integrate`]
+//! drive; the run-time twin (`bgdsl-runtime`) implements the same
 //! trait, so one integrator code serves both engines and comparisons between them are fair.
 //!
 //! This crate is `#![no_std]` and never allocates (the `alloc` feature adds a heap-backed
@@ -25,7 +26,7 @@
 //!     }
 //! }
 //!
-//! // One module per scene: constants, straight-line functions, a `bgdsl::System`.
+//! // One module per scene: constants, straight-line functions, a `Scene` (a `bgdsl::System`).
 //! let mut dx = [0.0; msd::nominal::N];
 //! msd::nominal::derivative(0.0, &[0.0, 0.01], &[], &mut dx);
 //! // States in declaration order: mass.p, spring.q. dp/dt = F - k q - c p / m.
@@ -48,7 +49,11 @@ mod fixed;
 pub mod integrate;
 pub mod math;
 mod real;
+mod scene;
 pub mod system;
 
 pub use real::Real;
+#[doc(hidden)]
+pub use scene::__private;
+pub use scene::{GeneratedScene, SceneInfo, dense};
 pub use system::{ExactMap, StateKind, System};

@@ -119,77 +119,18 @@ pub trait System<T: Real = f64> {
 }
 
 /// The step map `x(t + h) = Phi x(t) + Gamma_u u + gamma` of a linear, autonomous scene with
-/// inputs held over the step (zero-order hold).
+/// inputs held over the step (zero-order hold). The matrices are column-major, the layout of
+/// the vectorized column form of the step (`x <- gamma + sum_j x_j Phi[:, j]`), which sums each
+/// row in the same order as a row-by-row dot product.
 #[derive(Clone, Copy, Debug)]
 pub struct ExactMap<'a, T = f64> {
     /// The step `h` the map is for.
     pub h: T,
-    /// `Phi = e^{A h}`, row-major, `n * n`.
-    pub phi: &'a [T],
+    /// `Phi = e^{A h}`, column-major (`phi_cols[j * n + i] = Phi[i][j]`), `n * n`.
+    pub phi_cols: &'a [T],
     /// `gamma = (integral_0^h e^{A s} ds) c`, `n`.
     pub gamma: &'a [T],
-    /// `Gamma_u = (integral_0^h e^{A s} ds) B`, row-major, `n * nu`.
-    pub gamma_u: &'a [T],
-}
-
-/// Views a slice as a fixed-size array: the bridge from [`System`]'s slices to a generated
-/// scene's arrays.
-///
-/// # Panics
-/// When the length is not `N` (a programmer error: the caller passed a wrong-sized buffer).
-#[inline]
-#[track_caller]
-pub fn array<T, const N: usize>(s: &[T]) -> &[T; N] {
-    match s.try_into() {
-        Ok(a) => a,
-        Err(_) => panic!(
-            "bgdsl: slice of length {} where the scene needs {}",
-            s.len(),
-            N
-        ),
-    }
-}
-
-/// Views a mutable slice as a fixed-size array; see [`array`].
-#[inline]
-#[track_caller]
-pub fn array_mut<T, const N: usize>(s: &mut [T]) -> &mut [T; N] {
-    let len = s.len();
-    match s.try_into() {
-        Ok(a) => a,
-        Err(_) => panic!("bgdsl: slice of length {} where the scene needs {}", len, N),
-    }
-}
-
-/// A state or input of an `f32` scene from the `f64` integrators: each entry rounded to the
-/// nearest `f32`.
-///
-/// # Panics
-/// When the length is not `N` (a programmer error, as for [`array`]).
-#[inline]
-#[track_caller]
-pub fn narrow<const N: usize>(s: &[f64]) -> [f32; N] {
-    let a: &[f64; N] = array(s);
-    let mut out = [0.0f32; N];
-    for (o, v) in out.iter_mut().zip(a) {
-        *o = *v as f32;
-    }
-    out
-}
-
-/// The results of an `f32` scene for the `f64` integrators: `dst[i] = src[i]` (exact).
-///
-/// # Panics
-/// When the lengths differ (a programmer error).
-#[inline]
-#[track_caller]
-pub fn widen(src: &[f32], dst: &mut [f64]) {
-    assert_eq!(
-        src.len(),
-        dst.len(),
-        "bgdsl: widening slices of different lengths"
-    );
-    for (d, s) in dst.iter_mut().zip(src) {
-        *d = *s as f64;
-    }
+    /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major (`gamma_u_cols[k * n + i]`),
+    /// `n * nu`.
+    pub gamma_u_cols: &'a [T],
 }

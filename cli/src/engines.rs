@@ -54,7 +54,7 @@ macro_rules! compiled_models {
             scene_names: generated::$model::SCENES,
             scenes: &[$(CompiledScene {
                 name: stringify!($scene),
-                system: &generated::$model::$scene::Model,
+                system: &generated::$model::$scene::Scene,
                 horizon: generated::$model::$scene::HORIZON,
                 sample: generated::$model::$scene::SAMPLE,
             }),*],

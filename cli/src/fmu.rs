@@ -376,7 +376,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
          #[allow(clippy::all)]\nmod scene;\n\n\
          static FMU: ::bgdsl_fmi::Fmu = ::bgdsl_fmi::Fmu {{\n    \
              guid: \"{guid}\",\n    \
-             system: &scene::{model_mod}::{scene}::Model,\n    \
+             system: &scene::{model_mod}::{scene}::Scene,\n    \
              input_names: &scene::{model_mod}::{scene}::INPUT_NAMES,\n    \
              constants: &[{consts}],\n    \
              co_simulation: {cs_src},\n    \

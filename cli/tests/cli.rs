@@ -412,7 +412,7 @@ fn generate_f32_writes_single_precision_and_refuses_out_of_range_constants() {
         "the header names the flag"
     );
     assert!(text.contains("pub type Scalar = f32;"));
-    assert!(text.contains("impl ::bgdsl::System<f64> for Model"));
+    assert!(text.contains("impl ::bgdsl::GeneratedScene<f64> for Scene"));
 
     // 1e40 N/m does not fit f32: an error at the scene, not code that fails to compile.
     let model = dir.path().join("stiff.bg");

@@ -13,10 +13,10 @@ pub mod mass_spring_damper {
     /// The scene named `name`, as a [`::bgdsl::System`].
     pub fn scene(name: &str) -> ::core::option::Option<&'static dyn ::bgdsl::System> {
         match name {
-            "nominal" => ::core::option::Option::Some(&nominal::Model),
-            "undamped" => ::core::option::Option::Some(&undamped::Model),
-            "driven" => ::core::option::Option::Some(&driven::Model),
-            "heavy" => ::core::option::Option::Some(&heavy::Model),
+            "nominal" => ::core::option::Option::Some(&nominal::Scene),
+            "undamped" => ::core::option::Option::Some(&undamped::Scene),
+            "driven" => ::core::option::Option::Some(&driven::Scene),
+            "heavy" => ::core::option::Option::Some(&heavy::Scene),
             _ => ::core::option::Option::None,
         }
     }
@@ -34,18 +34,11 @@ pub mod mass_spring_damper {
         pub const JAC_NNZ: usize = 3;
         pub const STATE_NAMES: [&str; N] = ["mass.p", "spring.q"];
         pub const STATE_KINDS: [::bgdsl::StateKind; N] = [
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
         ];
         pub const INPUT_NAMES: [&str; NU] = [];
         pub const OUTPUT_NAMES: [&str; NY] = [
-            "spring.q",
-            "mass.f",
-            "spring.e",
-            "damper.power",
-            "energy",
-            "power",
-            "dissipation",
+            "spring.q", "mass.f", "spring.e", "damper.power", "energy", "power", "dissipation",
         ];
         /// The initial state.
         pub const X0: [Scalar; N] = [0.0, 0.05];
@@ -74,29 +67,20 @@ pub mod mass_spring_damper {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-1.5, -50.0, 0.5];
-        /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[Scalar; N]; N] = [[-1.5, -50.0], [0.5, 0.0]];
-        /// The constant input matrix.
-        pub const B: [[Scalar; NU]; N] = [[], []];
+        /// The constant input matrix (the scene has no inputs).
+        pub const B: [[Scalar; NU]; N] = [[]; N];
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.01;
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[Scalar; N]; N] = [
-            [0.9838746276340145, -0.49606192790235304],
-            [0.004960619279023529, 0.998756485471085],
-        ];
-        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.009921238558047059, 0.000024870290578300094];
-        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [0.9838746276340145, 0.004960619279023529],
             [-0.49606192790235304, 0.998756485471085],
         ];
-        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major: `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
@@ -124,8 +108,8 @@ pub mod mass_spring_damper {
             dx: &mut [Scalar; N],
         ) {
             let _ = (t, &x, &u);
-            dx[0] = 1.0 - 50.0 * x[1] - 1.5 * x[0];
-            dx[1] = 0.5 * x[0];
+            dx[0] = 1.0 - 50.0 * x[1] - 1.5 * x[0]; // mass.p
+            dx[1] = 0.5 * x[0]; // spring.q
         }
         /// The declared outputs.
         #[inline]
@@ -166,96 +150,48 @@ pub mod mass_spring_damper {
             jac[1] = -50.0;
             jac[2] = 0.5;
         }
-        /// This scene as a [`::bgdsl::System`] for the integrators.
+        /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
+        pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
+            state_names: &STATE_NAMES,
+            state_kinds: &STATE_KINDS,
+            input_names: &INPUT_NAMES,
+            output_names: &OUTPUT_NAMES,
+            jac_rows: &JAC_ROWS,
+            jac_cols: &JAC_COLS,
+            linear: LINEAR,
+            autonomous: AUTONOMOUS,
+            spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
+            breakpoints: &BREAKPOINTS,
+        };
+        /// This scene as a [`::bgdsl::System`] for the integrators (through
+        /// [`::bgdsl::GeneratedScene`]).
         #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-        impl ::bgdsl::System<Scalar> for Model {
-            fn n_states(&self) -> usize {
-                N
-            }
-            fn n_inputs(&self) -> usize {
-                NU
-            }
-            fn n_outputs(&self) -> usize {
-                NY
-            }
-            fn state_name(&self, i: usize) -> &str {
-                STATE_NAMES[i]
-            }
-            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind {
-                STATE_KINDS[i]
-            }
-            fn output_name(&self, i: usize) -> &str {
-                OUTPUT_NAMES[i]
-            }
-            fn initial_state(&self, x0: &mut [Scalar]) {
+        pub struct Scene;
+        impl ::bgdsl::GeneratedScene<Scalar> for Scene {
+            const INFO: ::bgdsl::SceneInfo = INFO;
+            fn initial_state(x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                dx: &mut [Scalar],
-            ) {
-                derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dx),
-                )
+            fn derivative(t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
+                ::bgdsl::__private::apply(derivative, t, x, u, dx)
             }
-            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
-                outputs(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(y),
-                )
+            fn outputs(t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
+                ::bgdsl::__private::apply(outputs, t, x, u, y)
             }
-            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
-                energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
+            fn energy(t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
+                ::bgdsl::__private::apply_scalar(energy, t, x, u)
             }
-            fn jacobian_rows(&self) -> &[usize] {
-                &JAC_ROWS
+            fn jacobian(t: Scalar, x: &[Scalar], u: &[Scalar], jac: &mut [Scalar]) {
+                ::bgdsl::__private::apply(jacobian, t, x, u, jac)
             }
-            fn jacobian_cols(&self) -> &[usize] {
-                &JAC_COLS
-            }
-            fn jacobian(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                values: &mut [Scalar],
-            ) {
-                jacobian(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(values),
-                )
-            }
-            fn is_linear(&self) -> bool {
-                LINEAR
-            }
-            fn is_autonomous(&self) -> bool {
-                AUTONOMOUS
-            }
-            fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
-                SPECTRAL_RADIUS_BOUND
-            }
-            fn breakpoints(&self) -> &[f64] {
-                &BREAKPOINTS
-            }
-            fn exact_map(
-                &self,
-            ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
+            fn exact_map() -> ::core::option::Option<
+                ::bgdsl::ExactMap<'static, Scalar>,
+            > {
                 ::core::option::Option::Some(::bgdsl::ExactMap {
                     h: EXACT_STEP,
-                    phi: PHI.as_flattened(),
+                    phi_cols: PHI_COLS.as_flattened(),
                     gamma: &GAMMA,
-                    gamma_u: GAMMA_U.as_flattened(),
+                    gamma_u_cols: GAMMA_U_COLS.as_flattened(),
                 })
             }
         }
@@ -274,18 +210,11 @@ pub mod mass_spring_damper {
         pub const JAC_NNZ: usize = 2;
         pub const STATE_NAMES: [&str; N] = ["mass.p", "spring.q"];
         pub const STATE_KINDS: [::bgdsl::StateKind; N] = [
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
         ];
         pub const INPUT_NAMES: [&str; NU] = [];
         pub const OUTPUT_NAMES: [&str; NY] = [
-            "spring.q",
-            "mass.f",
-            "spring.e",
-            "damper.power",
-            "energy",
-            "power",
-            "dissipation",
+            "spring.q", "mass.f", "spring.e", "damper.power", "energy", "power", "dissipation",
         ];
         /// The initial state.
         pub const X0: [Scalar; N] = [0.0, 0.05];
@@ -314,30 +243,20 @@ pub mod mass_spring_damper {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-50.0, 0.5];
-        /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[Scalar; N]; N] = [[0.0, -50.0], [0.5, 0.0]];
-        /// The constant input matrix.
-        pub const B: [[Scalar; NU]; N] = [[], []];
+        /// The constant input matrix (the scene has no inputs).
+        pub const B: [[Scalar; NU]; N] = [[]; N];
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.01;
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[Scalar; N]; N] = [
-            [0.9987502603949663, -0.4997916927067833],
-            [0.004997916927067833, 0.9987502603949663],
-        ];
-        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
-        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [0.9987502603949663, 0.004997916927067833],
             [-0.4997916927067833, 0.9987502603949663],
         ];
-        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
-        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
+        pub use super::nominal::GAMMA_U_COLS;
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
         #[inline]
@@ -364,8 +283,8 @@ pub mod mass_spring_damper {
             dx: &mut [Scalar; N],
         ) {
             let _ = (t, &x, &u);
-            dx[0] = -(50.0 * x[1]);
-            dx[1] = 0.5 * x[0];
+            dx[0] = -(50.0 * x[1]); // mass.p
+            dx[1] = 0.5 * x[0]; // spring.q
         }
         /// The declared outputs.
         #[inline]
@@ -403,96 +322,48 @@ pub mod mass_spring_damper {
             jac[0] = -50.0;
             jac[1] = 0.5;
         }
-        /// This scene as a [`::bgdsl::System`] for the integrators.
+        /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
+        pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
+            state_names: &STATE_NAMES,
+            state_kinds: &STATE_KINDS,
+            input_names: &INPUT_NAMES,
+            output_names: &OUTPUT_NAMES,
+            jac_rows: &JAC_ROWS,
+            jac_cols: &JAC_COLS,
+            linear: LINEAR,
+            autonomous: AUTONOMOUS,
+            spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
+            breakpoints: &BREAKPOINTS,
+        };
+        /// This scene as a [`::bgdsl::System`] for the integrators (through
+        /// [`::bgdsl::GeneratedScene`]).
         #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-        impl ::bgdsl::System<Scalar> for Model {
-            fn n_states(&self) -> usize {
-                N
-            }
-            fn n_inputs(&self) -> usize {
-                NU
-            }
-            fn n_outputs(&self) -> usize {
-                NY
-            }
-            fn state_name(&self, i: usize) -> &str {
-                STATE_NAMES[i]
-            }
-            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind {
-                STATE_KINDS[i]
-            }
-            fn output_name(&self, i: usize) -> &str {
-                OUTPUT_NAMES[i]
-            }
-            fn initial_state(&self, x0: &mut [Scalar]) {
+        pub struct Scene;
+        impl ::bgdsl::GeneratedScene<Scalar> for Scene {
+            const INFO: ::bgdsl::SceneInfo = INFO;
+            fn initial_state(x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                dx: &mut [Scalar],
-            ) {
-                derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dx),
-                )
+            fn derivative(t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
+                ::bgdsl::__private::apply(derivative, t, x, u, dx)
             }
-            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
-                outputs(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(y),
-                )
+            fn outputs(t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
+                ::bgdsl::__private::apply(outputs, t, x, u, y)
             }
-            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
-                energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
+            fn energy(t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
+                ::bgdsl::__private::apply_scalar(energy, t, x, u)
             }
-            fn jacobian_rows(&self) -> &[usize] {
-                &JAC_ROWS
+            fn jacobian(t: Scalar, x: &[Scalar], u: &[Scalar], jac: &mut [Scalar]) {
+                ::bgdsl::__private::apply(jacobian, t, x, u, jac)
             }
-            fn jacobian_cols(&self) -> &[usize] {
-                &JAC_COLS
-            }
-            fn jacobian(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                values: &mut [Scalar],
-            ) {
-                jacobian(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(values),
-                )
-            }
-            fn is_linear(&self) -> bool {
-                LINEAR
-            }
-            fn is_autonomous(&self) -> bool {
-                AUTONOMOUS
-            }
-            fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
-                SPECTRAL_RADIUS_BOUND
-            }
-            fn breakpoints(&self) -> &[f64] {
-                &BREAKPOINTS
-            }
-            fn exact_map(
-                &self,
-            ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
+            fn exact_map() -> ::core::option::Option<
+                ::bgdsl::ExactMap<'static, Scalar>,
+            > {
                 ::core::option::Option::Some(::bgdsl::ExactMap {
                     h: EXACT_STEP,
-                    phi: PHI.as_flattened(),
+                    phi_cols: PHI_COLS.as_flattened(),
                     gamma: &GAMMA,
-                    gamma_u: GAMMA_U.as_flattened(),
+                    gamma_u_cols: GAMMA_U_COLS.as_flattened(),
                 })
             }
         }
@@ -511,25 +382,16 @@ pub mod mass_spring_damper {
         pub const JAC_NNZ: usize = 3;
         pub const STATE_NAMES: [&str; N] = ["mass.p", "spring.q"];
         pub const STATE_KINDS: [::bgdsl::StateKind; N] = [
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
         ];
         pub const INPUT_NAMES: [&str; NU] = ["force"];
         pub const OUTPUT_NAMES: [&str; NY] = [
-            "spring.q",
-            "mass.f",
-            "spring.e",
-            "damper.power",
-            "energy",
-            "power",
-            "dissipation",
+            "spring.q", "mass.f", "spring.e", "damper.power", "energy", "power", "dissipation",
         ];
         /// The initial state.
         pub const X0: [Scalar; N] = [0.0, 0.05];
-        /// Rows of the Jacobian's nonzeros, row-major.
-        pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 0, 1];
-        /// Columns of the Jacobian's nonzeros.
-        pub const JAC_COLS: [usize; JAC_NNZ] = [0, 1, 0];
+        pub use super::nominal::JAC_ROWS;
+        pub use super::nominal::JAC_COLS;
         /// `dx` is affine in `x` and `u` with constant coefficients.
         pub const LINEAR: bool = true;
         /// `dx` does not depend on `t`.
@@ -551,32 +413,15 @@ pub mod mass_spring_damper {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
-        pub const A_VALUES: [Scalar; JAC_NNZ] = [-1.5, -50.0, 0.5];
-        /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[Scalar; N]; N] = [[-1.5, -50.0], [0.5, 0.0]];
+        pub use super::nominal::A_VALUES;
         /// The constant input matrix.
         pub const B: [[Scalar; NU]; N] = [[1.0], [0.0]];
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.01;
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[Scalar; N]; N] = [
-            [0.9838746276340145, -0.49606192790235304],
-            [0.004960619279023529, 0.998756485471085],
-        ];
-        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[Scalar; NU]; N] = [
-            [0.009921238558047059],
-            [0.000024870290578300094],
-        ];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
-        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
-        pub const PHI_COLS: [[Scalar; N]; N] = [
-            [0.9838746276340145, 0.004960619279023529],
-            [-0.49606192790235304, 0.998756485471085],
-        ];
-        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
+        pub use super::nominal::PHI_COLS;
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major: `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [
             [0.009921238558047059, 0.000024870290578300094],
         ];
@@ -606,8 +451,8 @@ pub mod mass_spring_damper {
             dx: &mut [Scalar; N],
         ) {
             let _ = (t, &x, &u);
-            dx[0] = u[0] - 50.0 * x[1] - 1.5 * x[0];
-            dx[1] = 0.5 * x[0];
+            dx[0] = u[0] - 50.0 * x[1] - 1.5 * x[0]; // mass.p
+            dx[1] = 0.5 * x[0]; // spring.q
         }
         /// The declared outputs.
         #[inline]
@@ -648,96 +493,48 @@ pub mod mass_spring_damper {
             jac[1] = -50.0;
             jac[2] = 0.5;
         }
-        /// This scene as a [`::bgdsl::System`] for the integrators.
+        /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
+        pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
+            state_names: &STATE_NAMES,
+            state_kinds: &STATE_KINDS,
+            input_names: &INPUT_NAMES,
+            output_names: &OUTPUT_NAMES,
+            jac_rows: &JAC_ROWS,
+            jac_cols: &JAC_COLS,
+            linear: LINEAR,
+            autonomous: AUTONOMOUS,
+            spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
+            breakpoints: &BREAKPOINTS,
+        };
+        /// This scene as a [`::bgdsl::System`] for the integrators (through
+        /// [`::bgdsl::GeneratedScene`]).
         #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-        impl ::bgdsl::System<Scalar> for Model {
-            fn n_states(&self) -> usize {
-                N
-            }
-            fn n_inputs(&self) -> usize {
-                NU
-            }
-            fn n_outputs(&self) -> usize {
-                NY
-            }
-            fn state_name(&self, i: usize) -> &str {
-                STATE_NAMES[i]
-            }
-            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind {
-                STATE_KINDS[i]
-            }
-            fn output_name(&self, i: usize) -> &str {
-                OUTPUT_NAMES[i]
-            }
-            fn initial_state(&self, x0: &mut [Scalar]) {
+        pub struct Scene;
+        impl ::bgdsl::GeneratedScene<Scalar> for Scene {
+            const INFO: ::bgdsl::SceneInfo = INFO;
+            fn initial_state(x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                dx: &mut [Scalar],
-            ) {
-                derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dx),
-                )
+            fn derivative(t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
+                ::bgdsl::__private::apply(derivative, t, x, u, dx)
             }
-            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
-                outputs(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(y),
-                )
+            fn outputs(t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
+                ::bgdsl::__private::apply(outputs, t, x, u, y)
             }
-            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
-                energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
+            fn energy(t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
+                ::bgdsl::__private::apply_scalar(energy, t, x, u)
             }
-            fn jacobian_rows(&self) -> &[usize] {
-                &JAC_ROWS
+            fn jacobian(t: Scalar, x: &[Scalar], u: &[Scalar], jac: &mut [Scalar]) {
+                ::bgdsl::__private::apply(jacobian, t, x, u, jac)
             }
-            fn jacobian_cols(&self) -> &[usize] {
-                &JAC_COLS
-            }
-            fn jacobian(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                values: &mut [Scalar],
-            ) {
-                jacobian(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(values),
-                )
-            }
-            fn is_linear(&self) -> bool {
-                LINEAR
-            }
-            fn is_autonomous(&self) -> bool {
-                AUTONOMOUS
-            }
-            fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
-                SPECTRAL_RADIUS_BOUND
-            }
-            fn breakpoints(&self) -> &[f64] {
-                &BREAKPOINTS
-            }
-            fn exact_map(
-                &self,
-            ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
+            fn exact_map() -> ::core::option::Option<
+                ::bgdsl::ExactMap<'static, Scalar>,
+            > {
                 ::core::option::Option::Some(::bgdsl::ExactMap {
                     h: EXACT_STEP,
-                    phi: PHI.as_flattened(),
+                    phi_cols: PHI_COLS.as_flattened(),
                     gamma: &GAMMA,
-                    gamma_u: GAMMA_U.as_flattened(),
+                    gamma_u_cols: GAMMA_U_COLS.as_flattened(),
                 })
             }
         }
@@ -756,25 +553,16 @@ pub mod mass_spring_damper {
         pub const JAC_NNZ: usize = 3;
         pub const STATE_NAMES: [&str; N] = ["mass.p", "spring.q"];
         pub const STATE_KINDS: [::bgdsl::StateKind; N] = [
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
         ];
         pub const INPUT_NAMES: [&str; NU] = [];
         pub const OUTPUT_NAMES: [&str; NY] = [
-            "spring.q",
-            "mass.f",
-            "spring.e",
-            "damper.power",
-            "energy",
-            "power",
-            "dissipation",
+            "spring.q", "mass.f", "spring.e", "damper.power", "energy", "power", "dissipation",
         ];
         /// The initial state.
         pub const X0: [Scalar; N] = [0.5, 0.05];
-        /// Rows of the Jacobian's nonzeros, row-major.
-        pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 0, 1];
-        /// Columns of the Jacobian's nonzeros.
-        pub const JAC_COLS: [usize; JAC_NNZ] = [0, 1, 0];
+        pub use super::nominal::JAC_ROWS;
+        pub use super::nominal::JAC_COLS;
         /// `dx` is affine in `x` and `u` with constant coefficients.
         pub const LINEAR: bool = true;
         /// `dx` does not depend on `t`.
@@ -796,30 +584,20 @@ pub mod mass_spring_damper {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-0.75, -80.0, 0.25];
-        /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[Scalar; N]; N] = [[-0.75, -80.0], [0.25, 0.0]];
-        /// The constant input matrix.
-        pub const B: [[Scalar; NU]; N] = [[], []];
+        /// The constant input matrix (the scene has no inputs).
+        pub const B: [[Scalar; NU]; N] = [[]; N];
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.01;
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[Scalar; N]; N] = [
-            [0.9915332066921947, -0.7967418436112613],
-            [0.002489818261285192, 0.9990026614760502],
-        ];
-        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[Scalar; NU]; N] = [[], []];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.009959273045140766, 0.000012466731549372114];
-        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [0.9915332066921947, 0.002489818261285192],
             [-0.7967418436112613, 0.9990026614760502],
         ];
-        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
-        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
+        pub use super::nominal::GAMMA_U_COLS;
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
         #[inline]
@@ -846,8 +624,8 @@ pub mod mass_spring_damper {
             dx: &mut [Scalar; N],
         ) {
             let _ = (t, &x, &u);
-            dx[0] = 1.0 - 80.0 * x[1] - 0.75 * x[0];
-            dx[1] = 0.25 * x[0];
+            dx[0] = 1.0 - 80.0 * x[1] - 0.75 * x[0]; // mass.p
+            dx[1] = 0.25 * x[0]; // spring.q
         }
         /// The declared outputs.
         #[inline]
@@ -888,96 +666,48 @@ pub mod mass_spring_damper {
             jac[1] = -80.0;
             jac[2] = 0.25;
         }
-        /// This scene as a [`::bgdsl::System`] for the integrators.
+        /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
+        pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
+            state_names: &STATE_NAMES,
+            state_kinds: &STATE_KINDS,
+            input_names: &INPUT_NAMES,
+            output_names: &OUTPUT_NAMES,
+            jac_rows: &JAC_ROWS,
+            jac_cols: &JAC_COLS,
+            linear: LINEAR,
+            autonomous: AUTONOMOUS,
+            spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
+            breakpoints: &BREAKPOINTS,
+        };
+        /// This scene as a [`::bgdsl::System`] for the integrators (through
+        /// [`::bgdsl::GeneratedScene`]).
         #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-        impl ::bgdsl::System<Scalar> for Model {
-            fn n_states(&self) -> usize {
-                N
-            }
-            fn n_inputs(&self) -> usize {
-                NU
-            }
-            fn n_outputs(&self) -> usize {
-                NY
-            }
-            fn state_name(&self, i: usize) -> &str {
-                STATE_NAMES[i]
-            }
-            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind {
-                STATE_KINDS[i]
-            }
-            fn output_name(&self, i: usize) -> &str {
-                OUTPUT_NAMES[i]
-            }
-            fn initial_state(&self, x0: &mut [Scalar]) {
+        pub struct Scene;
+        impl ::bgdsl::GeneratedScene<Scalar> for Scene {
+            const INFO: ::bgdsl::SceneInfo = INFO;
+            fn initial_state(x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                dx: &mut [Scalar],
-            ) {
-                derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dx),
-                )
+            fn derivative(t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
+                ::bgdsl::__private::apply(derivative, t, x, u, dx)
             }
-            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
-                outputs(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(y),
-                )
+            fn outputs(t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
+                ::bgdsl::__private::apply(outputs, t, x, u, y)
             }
-            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
-                energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
+            fn energy(t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
+                ::bgdsl::__private::apply_scalar(energy, t, x, u)
             }
-            fn jacobian_rows(&self) -> &[usize] {
-                &JAC_ROWS
+            fn jacobian(t: Scalar, x: &[Scalar], u: &[Scalar], jac: &mut [Scalar]) {
+                ::bgdsl::__private::apply(jacobian, t, x, u, jac)
             }
-            fn jacobian_cols(&self) -> &[usize] {
-                &JAC_COLS
-            }
-            fn jacobian(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                values: &mut [Scalar],
-            ) {
-                jacobian(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(values),
-                )
-            }
-            fn is_linear(&self) -> bool {
-                LINEAR
-            }
-            fn is_autonomous(&self) -> bool {
-                AUTONOMOUS
-            }
-            fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
-                SPECTRAL_RADIUS_BOUND
-            }
-            fn breakpoints(&self) -> &[f64] {
-                &BREAKPOINTS
-            }
-            fn exact_map(
-                &self,
-            ) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
+            fn exact_map() -> ::core::option::Option<
+                ::bgdsl::ExactMap<'static, Scalar>,
+            > {
                 ::core::option::Option::Some(::bgdsl::ExactMap {
                     h: EXACT_STEP,
-                    phi: PHI.as_flattened(),
+                    phi_cols: PHI_COLS.as_flattened(),
                     gamma: &GAMMA,
-                    gamma_u: GAMMA_U.as_flattened(),
+                    gamma_u_cols: GAMMA_U_COLS.as_flattened(),
                 })
             }
         }

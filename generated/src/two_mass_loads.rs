@@ -13,9 +13,9 @@ pub mod two_mass_loads {
     /// The scene named `name`, as a [`::bgdsl::System`].
     pub fn scene(name: &str) -> ::core::option::Option<&'static dyn ::bgdsl::System> {
         match name {
-            "mixed" => ::core::option::Option::Some(&mixed::Model),
-            "piecewise" => ::core::option::Option::Some(&piecewise::Model),
-            "smooth" => ::core::option::Option::Some(&smooth::Model),
+            "mixed" => ::core::option::Option::Some(&mixed::Scene),
+            "piecewise" => ::core::option::Option::Some(&piecewise::Scene),
+            "smooth" => ::core::option::Option::Some(&smooth::Scene),
             _ => ::core::option::Option::None,
         }
     }
@@ -32,26 +32,15 @@ pub mod two_mass_loads {
         /// Structural nonzeros of the Jacobian.
         pub const JAC_NNZ: usize = 10;
         pub const STATE_NAMES: [&str; N] = [
-            "mass1.p",
-            "spring1.q",
-            "mass2.p",
-            "spring2.q",
+            "mass1.p", "spring1.q", "mass2.p", "spring2.q",
         ];
         pub const STATE_KINDS: [::bgdsl::StateKind; N] = [
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
         ];
         pub const INPUT_NAMES: [&str; NU] = [];
         pub const OUTPUT_NAMES: [&str; NY] = [
-            "spring1.q",
-            "spring2.q",
-            "mass1.f",
-            "mass2.f",
-            "energy",
-            "power",
-            "dissipation",
+            "spring1.q", "spring2.q", "mass1.f", "mass2.f", "energy", "power", "dissipation",
         ];
         /// The initial state.
         pub const X0: [Scalar; N] = [0.0, 0.0, 0.0, 0.0];
@@ -80,28 +69,12 @@ pub mod two_mass_loads {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 3] = [0.5, 1.0, 1.3];
-        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
-            -1.2000000000000002,
-            -40.0,
-            0.8,
-            -20.0,
-            1.0,
-            0.4,
-            -0.8,
-            20.0,
-            1.0,
-            -2.0,
+            -1.2000000000000002, -40.0, 0.8, -20.0, 1.0, 0.4, -0.8, 20.0, 1.0, -2.0,
         ];
-        /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[Scalar; N]; N] = [
-            [-1.2000000000000002, -40.0, 0.8, -20.0],
-            [1.0, 0.0, 0.0, 0.0],
-            [0.4, 0.0, -0.8, 20.0],
-            [1.0, 0.0, -2.0, 0.0],
-        ];
-        /// The constant input matrix.
-        pub const B: [[Scalar; NU]; N] = [[], [], [], []];
+        /// The constant input matrix (the scene has no inputs).
+        pub const B: [[Scalar; NU]; N] = [[]; N];
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(
@@ -113,14 +86,14 @@ pub mod two_mass_loads {
             let _ = (t, &x, &u);
             let v73 = x[0] - 2.0 * x[2];
             let v75 = 20.0 * x[3] + 0.4 * v73;
-            dx[0] = ::bgdsl::math::heaviside(t - 0.5)
+            dx[0] = ::bgdsl::math::heaviside(t - 0.5) // mass1.p
                 + 2.0
                     * (::bgdsl::math::heaviside(t - 1.0)
                         - ::bgdsl::math::heaviside(t - 1.3)) - 40.0 * x[1] - 0.8 * x[0]
                 - v75;
-            dx[1] = x[0];
-            dx[2] = v75 + 0.5 * ::bgdsl::math::sin(5.0 * t);
-            dx[3] = v73;
+            dx[1] = x[0]; // spring1.q
+            dx[2] = v75 + 0.5 * ::bgdsl::math::sin(5.0 * t); // mass2.p
+            dx[3] = v73; // spring2.q
         }
         /// The declared outputs.
         #[inline]
@@ -189,101 +162,47 @@ pub mod two_mass_loads {
             dfdt[2] = 2.5 * ::bgdsl::math::cos(5.0 * t);
             dfdt[3] = 0.0;
         }
-        /// This scene as a [`::bgdsl::System`] for the integrators.
+        /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
+        pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
+            state_names: &STATE_NAMES,
+            state_kinds: &STATE_KINDS,
+            input_names: &INPUT_NAMES,
+            output_names: &OUTPUT_NAMES,
+            jac_rows: &JAC_ROWS,
+            jac_cols: &JAC_COLS,
+            linear: LINEAR,
+            autonomous: AUTONOMOUS,
+            spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
+            breakpoints: &BREAKPOINTS,
+        };
+        /// This scene as a [`::bgdsl::System`] for the integrators (through
+        /// [`::bgdsl::GeneratedScene`]).
         #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-        impl ::bgdsl::System<Scalar> for Model {
-            fn n_states(&self) -> usize {
-                N
-            }
-            fn n_inputs(&self) -> usize {
-                NU
-            }
-            fn n_outputs(&self) -> usize {
-                NY
-            }
-            fn state_name(&self, i: usize) -> &str {
-                STATE_NAMES[i]
-            }
-            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind {
-                STATE_KINDS[i]
-            }
-            fn output_name(&self, i: usize) -> &str {
-                OUTPUT_NAMES[i]
-            }
-            fn initial_state(&self, x0: &mut [Scalar]) {
+        pub struct Scene;
+        impl ::bgdsl::GeneratedScene<Scalar> for Scene {
+            const INFO: ::bgdsl::SceneInfo = INFO;
+            fn initial_state(x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                dx: &mut [Scalar],
-            ) {
-                derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dx),
-                )
+            fn derivative(t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
+                ::bgdsl::__private::apply(derivative, t, x, u, dx)
             }
-            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
-                outputs(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(y),
-                )
+            fn outputs(t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
+                ::bgdsl::__private::apply(outputs, t, x, u, y)
             }
-            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
-                energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
+            fn energy(t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
+                ::bgdsl::__private::apply_scalar(energy, t, x, u)
             }
-            fn jacobian_rows(&self) -> &[usize] {
-                &JAC_ROWS
-            }
-            fn jacobian_cols(&self) -> &[usize] {
-                &JAC_COLS
-            }
-            fn jacobian(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                values: &mut [Scalar],
-            ) {
-                jacobian(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(values),
-                )
-            }
-            fn is_linear(&self) -> bool {
-                LINEAR
-            }
-            fn is_autonomous(&self) -> bool {
-                AUTONOMOUS
-            }
-            fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
-                SPECTRAL_RADIUS_BOUND
-            }
-            fn breakpoints(&self) -> &[f64] {
-                &BREAKPOINTS
+            fn jacobian(t: Scalar, x: &[Scalar], u: &[Scalar], jac: &mut [Scalar]) {
+                ::bgdsl::__private::apply(jacobian, t, x, u, jac)
             }
             fn time_derivative(
-                &self,
                 t: Scalar,
                 x: &[Scalar],
                 u: &[Scalar],
                 dfdt: &mut [Scalar],
             ) -> bool {
-                time_derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dfdt),
-                );
+                ::bgdsl::__private::apply(time_derivative, t, x, u, dfdt);
                 true
             }
         }
@@ -301,33 +220,20 @@ pub mod two_mass_loads {
         /// Structural nonzeros of the Jacobian.
         pub const JAC_NNZ: usize = 10;
         pub const STATE_NAMES: [&str; N] = [
-            "mass1.p",
-            "spring1.q",
-            "mass2.p",
-            "spring2.q",
+            "mass1.p", "spring1.q", "mass2.p", "spring2.q",
         ];
         pub const STATE_KINDS: [::bgdsl::StateKind; N] = [
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
         ];
         pub const INPUT_NAMES: [&str; NU] = [];
         pub const OUTPUT_NAMES: [&str; NY] = [
-            "spring1.q",
-            "spring2.q",
-            "mass1.f",
-            "mass2.f",
-            "energy",
-            "power",
-            "dissipation",
+            "spring1.q", "spring2.q", "mass1.f", "mass2.f", "energy", "power", "dissipation",
         ];
         /// The initial state.
         pub const X0: [Scalar; N] = [0.0, 0.0, 0.0, 0.0];
-        /// Rows of the Jacobian's nonzeros, row-major.
-        pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 0, 0, 0, 1, 2, 2, 2, 3, 3];
-        /// Columns of the Jacobian's nonzeros.
-        pub const JAC_COLS: [usize; JAC_NNZ] = [0, 1, 2, 3, 0, 0, 2, 3, 0, 2];
+        pub use super::mixed::JAC_ROWS;
+        pub use super::mixed::JAC_COLS;
         /// `dx` is affine in `x` and `u` with constant coefficients.
         pub const LINEAR: bool = true;
         /// `dx` does not depend on `t`.
@@ -349,28 +255,9 @@ pub mod two_mass_loads {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 3] = [0.5, 1.0, 1.3];
-        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
-        pub const A_VALUES: [Scalar; JAC_NNZ] = [
-            -1.2000000000000002,
-            -40.0,
-            0.8,
-            -20.0,
-            1.0,
-            0.4,
-            -0.8,
-            20.0,
-            1.0,
-            -2.0,
-        ];
-        /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[Scalar; N]; N] = [
-            [-1.2000000000000002, -40.0, 0.8, -20.0],
-            [1.0, 0.0, 0.0, 0.0],
-            [0.4, 0.0, -0.8, 20.0],
-            [1.0, 0.0, -2.0, 0.0],
-        ];
-        /// The constant input matrix.
-        pub const B: [[Scalar; NU]; N] = [[], [], [], []];
+        pub use super::mixed::A_VALUES;
+        /// The constant input matrix (the scene has no inputs).
+        pub const B: [[Scalar; NU]; N] = [[]; N];
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(
@@ -382,14 +269,14 @@ pub mod two_mass_loads {
             let _ = (t, &x, &u);
             let v70 = x[0] - 2.0 * x[2];
             let v72 = 20.0 * x[3] + 0.4 * v70;
-            dx[0] = ::bgdsl::math::heaviside(t - 0.5)
+            dx[0] = ::bgdsl::math::heaviside(t - 0.5) // mass1.p
                 + 2.0
                     * (::bgdsl::math::heaviside(t - 1.0)
                         - ::bgdsl::math::heaviside(t - 1.3)) - 40.0 * x[1] - 0.8 * x[0]
                 - v72;
-            dx[1] = x[0];
-            dx[2] = v72;
-            dx[3] = v70;
+            dx[1] = x[0]; // spring1.q
+            dx[2] = v72; // mass2.p
+            dx[3] = v70; // spring2.q
         }
         /// The declared outputs.
         #[inline]
@@ -457,101 +344,47 @@ pub mod two_mass_loads {
             dfdt[2] = 0.0;
             dfdt[3] = 0.0;
         }
-        /// This scene as a [`::bgdsl::System`] for the integrators.
+        /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
+        pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
+            state_names: &STATE_NAMES,
+            state_kinds: &STATE_KINDS,
+            input_names: &INPUT_NAMES,
+            output_names: &OUTPUT_NAMES,
+            jac_rows: &JAC_ROWS,
+            jac_cols: &JAC_COLS,
+            linear: LINEAR,
+            autonomous: AUTONOMOUS,
+            spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
+            breakpoints: &BREAKPOINTS,
+        };
+        /// This scene as a [`::bgdsl::System`] for the integrators (through
+        /// [`::bgdsl::GeneratedScene`]).
         #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-        impl ::bgdsl::System<Scalar> for Model {
-            fn n_states(&self) -> usize {
-                N
-            }
-            fn n_inputs(&self) -> usize {
-                NU
-            }
-            fn n_outputs(&self) -> usize {
-                NY
-            }
-            fn state_name(&self, i: usize) -> &str {
-                STATE_NAMES[i]
-            }
-            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind {
-                STATE_KINDS[i]
-            }
-            fn output_name(&self, i: usize) -> &str {
-                OUTPUT_NAMES[i]
-            }
-            fn initial_state(&self, x0: &mut [Scalar]) {
+        pub struct Scene;
+        impl ::bgdsl::GeneratedScene<Scalar> for Scene {
+            const INFO: ::bgdsl::SceneInfo = INFO;
+            fn initial_state(x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                dx: &mut [Scalar],
-            ) {
-                derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dx),
-                )
+            fn derivative(t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
+                ::bgdsl::__private::apply(derivative, t, x, u, dx)
             }
-            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
-                outputs(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(y),
-                )
+            fn outputs(t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
+                ::bgdsl::__private::apply(outputs, t, x, u, y)
             }
-            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
-                energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
+            fn energy(t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
+                ::bgdsl::__private::apply_scalar(energy, t, x, u)
             }
-            fn jacobian_rows(&self) -> &[usize] {
-                &JAC_ROWS
-            }
-            fn jacobian_cols(&self) -> &[usize] {
-                &JAC_COLS
-            }
-            fn jacobian(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                values: &mut [Scalar],
-            ) {
-                jacobian(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(values),
-                )
-            }
-            fn is_linear(&self) -> bool {
-                LINEAR
-            }
-            fn is_autonomous(&self) -> bool {
-                AUTONOMOUS
-            }
-            fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
-                SPECTRAL_RADIUS_BOUND
-            }
-            fn breakpoints(&self) -> &[f64] {
-                &BREAKPOINTS
+            fn jacobian(t: Scalar, x: &[Scalar], u: &[Scalar], jac: &mut [Scalar]) {
+                ::bgdsl::__private::apply(jacobian, t, x, u, jac)
             }
             fn time_derivative(
-                &self,
                 t: Scalar,
                 x: &[Scalar],
                 u: &[Scalar],
                 dfdt: &mut [Scalar],
             ) -> bool {
-                time_derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dfdt),
-                );
+                ::bgdsl::__private::apply(time_derivative, t, x, u, dfdt);
                 true
             }
         }
@@ -569,33 +402,20 @@ pub mod two_mass_loads {
         /// Structural nonzeros of the Jacobian.
         pub const JAC_NNZ: usize = 10;
         pub const STATE_NAMES: [&str; N] = [
-            "mass1.p",
-            "spring1.q",
-            "mass2.p",
-            "spring2.q",
+            "mass1.p", "spring1.q", "mass2.p", "spring2.q",
         ];
         pub const STATE_KINDS: [::bgdsl::StateKind; N] = [
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
-            ::bgdsl::StateKind::Momentum,
-            ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
+            ::bgdsl::StateKind::Momentum, ::bgdsl::StateKind::Displacement,
         ];
         pub const INPUT_NAMES: [&str; NU] = [];
         pub const OUTPUT_NAMES: [&str; NY] = [
-            "spring1.q",
-            "spring2.q",
-            "mass1.f",
-            "mass2.f",
-            "energy",
-            "power",
-            "dissipation",
+            "spring1.q", "spring2.q", "mass1.f", "mass2.f", "energy", "power", "dissipation",
         ];
         /// The initial state.
         pub const X0: [Scalar; N] = [0.0, 0.0, 0.0, 0.0];
-        /// Rows of the Jacobian's nonzeros, row-major.
-        pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 0, 0, 0, 1, 2, 2, 2, 3, 3];
-        /// Columns of the Jacobian's nonzeros.
-        pub const JAC_COLS: [usize; JAC_NNZ] = [0, 1, 2, 3, 0, 0, 2, 3, 0, 2];
+        pub use super::mixed::JAC_ROWS;
+        pub use super::mixed::JAC_COLS;
         /// `dx` is affine in `x` and `u` with constant coefficients.
         pub const LINEAR: bool = true;
         /// `dx` does not depend on `t`.
@@ -617,28 +437,9 @@ pub mod two_mass_loads {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A`, in the order of `JAC_ROWS`/`JAC_COLS`.
-        pub const A_VALUES: [Scalar; JAC_NNZ] = [
-            -1.2000000000000002,
-            -40.0,
-            0.8,
-            -20.0,
-            1.0,
-            0.4,
-            -0.8,
-            20.0,
-            1.0,
-            -2.0,
-        ];
-        /// The constant state matrix: `dx = A x + B u + c(t)`.
-        pub const A: [[Scalar; N]; N] = [
-            [-1.2000000000000002, -40.0, 0.8, -20.0],
-            [1.0, 0.0, 0.0, 0.0],
-            [0.4, 0.0, -0.8, 20.0],
-            [1.0, 0.0, -2.0, 0.0],
-        ];
-        /// The constant input matrix.
-        pub const B: [[Scalar; NU]; N] = [[], [], [], []];
+        pub use super::mixed::A_VALUES;
+        /// The constant input matrix (the scene has no inputs).
+        pub const B: [[Scalar; NU]; N] = [[]; N];
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(
@@ -650,10 +451,10 @@ pub mod two_mass_loads {
             let _ = (t, &x, &u);
             let v64 = x[0] - 2.0 * x[2];
             let v66 = 20.0 * x[3] + 0.4 * v64;
-            dx[0] = -(40.0 * x[1] + 0.8 * x[0] + v66);
-            dx[1] = x[0];
-            dx[2] = v66 + 0.5 * ::bgdsl::math::sin(5.0 * t);
-            dx[3] = v64;
+            dx[0] = -(40.0 * x[1] + 0.8 * x[0] + v66); // mass1.p
+            dx[1] = x[0]; // spring1.q
+            dx[2] = v66 + 0.5 * ::bgdsl::math::sin(5.0 * t); // mass2.p
+            dx[3] = v64; // spring2.q
         }
         /// The declared outputs.
         #[inline]
@@ -718,101 +519,47 @@ pub mod two_mass_loads {
             dfdt[2] = 2.5 * ::bgdsl::math::cos(5.0 * t);
             dfdt[3] = 0.0;
         }
-        /// This scene as a [`::bgdsl::System`] for the integrators.
+        /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
+        pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
+            state_names: &STATE_NAMES,
+            state_kinds: &STATE_KINDS,
+            input_names: &INPUT_NAMES,
+            output_names: &OUTPUT_NAMES,
+            jac_rows: &JAC_ROWS,
+            jac_cols: &JAC_COLS,
+            linear: LINEAR,
+            autonomous: AUTONOMOUS,
+            spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
+            breakpoints: &BREAKPOINTS,
+        };
+        /// This scene as a [`::bgdsl::System`] for the integrators (through
+        /// [`::bgdsl::GeneratedScene`]).
         #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-        impl ::bgdsl::System<Scalar> for Model {
-            fn n_states(&self) -> usize {
-                N
-            }
-            fn n_inputs(&self) -> usize {
-                NU
-            }
-            fn n_outputs(&self) -> usize {
-                NY
-            }
-            fn state_name(&self, i: usize) -> &str {
-                STATE_NAMES[i]
-            }
-            fn state_kind(&self, i: usize) -> ::bgdsl::StateKind {
-                STATE_KINDS[i]
-            }
-            fn output_name(&self, i: usize) -> &str {
-                OUTPUT_NAMES[i]
-            }
-            fn initial_state(&self, x0: &mut [Scalar]) {
+        pub struct Scene;
+        impl ::bgdsl::GeneratedScene<Scalar> for Scene {
+            const INFO: ::bgdsl::SceneInfo = INFO;
+            fn initial_state(x0: &mut [Scalar]) {
                 x0.copy_from_slice(&X0)
             }
-            fn derivative(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                dx: &mut [Scalar],
-            ) {
-                derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dx),
-                )
+            fn derivative(t: Scalar, x: &[Scalar], u: &[Scalar], dx: &mut [Scalar]) {
+                ::bgdsl::__private::apply(derivative, t, x, u, dx)
             }
-            fn outputs(&self, t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
-                outputs(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(y),
-                )
+            fn outputs(t: Scalar, x: &[Scalar], u: &[Scalar], y: &mut [Scalar]) {
+                ::bgdsl::__private::apply(outputs, t, x, u, y)
             }
-            fn energy(&self, t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
-                energy(t, ::bgdsl::system::array(x), ::bgdsl::system::array(u))
+            fn energy(t: Scalar, x: &[Scalar], u: &[Scalar]) -> Scalar {
+                ::bgdsl::__private::apply_scalar(energy, t, x, u)
             }
-            fn jacobian_rows(&self) -> &[usize] {
-                &JAC_ROWS
-            }
-            fn jacobian_cols(&self) -> &[usize] {
-                &JAC_COLS
-            }
-            fn jacobian(
-                &self,
-                t: Scalar,
-                x: &[Scalar],
-                u: &[Scalar],
-                values: &mut [Scalar],
-            ) {
-                jacobian(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(values),
-                )
-            }
-            fn is_linear(&self) -> bool {
-                LINEAR
-            }
-            fn is_autonomous(&self) -> bool {
-                AUTONOMOUS
-            }
-            fn spectral_radius_bound(&self) -> ::core::option::Option<f64> {
-                SPECTRAL_RADIUS_BOUND
-            }
-            fn breakpoints(&self) -> &[f64] {
-                &BREAKPOINTS
+            fn jacobian(t: Scalar, x: &[Scalar], u: &[Scalar], jac: &mut [Scalar]) {
+                ::bgdsl::__private::apply(jacobian, t, x, u, jac)
             }
             fn time_derivative(
-                &self,
                 t: Scalar,
                 x: &[Scalar],
                 u: &[Scalar],
                 dfdt: &mut [Scalar],
             ) -> bool {
-                time_derivative(
-                    t,
-                    ::bgdsl::system::array(x),
-                    ::bgdsl::system::array(u),
-                    ::bgdsl::system::array_mut(dfdt),
-                );
+                ::bgdsl::__private::apply(time_derivative, t, x, u, dfdt);
                 true
             }
         }

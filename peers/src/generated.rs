@@ -1,4 +1,4 @@
-//! The generated engine: `bgdsl_generated::fingertip::case1::Model` with the library's
+//! The generated engine: `bgdsl_generated::fingertip::case1::Scene` with the library's
 //! integrators. A run allocates its workspaces, (optionally) derives the default per-state
 //! absolute tolerances with `scaled_atol`, integrates and records r4 at every sample: all of it
 //! is what a user's simulation does, so all of it is timed.
@@ -9,7 +9,7 @@ use bgdsl::integrate::{
     Grid, Method, Options, Workspace, integrate, scaled_atol, scaled_atol_index_workspace_len,
     scaled_atol_workspace_len,
 };
-use bgdsl_generated::fingertip::case1::Model;
+use bgdsl_generated::fingertip::case1::Scene;
 use std::time::Duration;
 
 /// How the absolute tolerances are chosen.
@@ -27,7 +27,7 @@ const GRID: Grid = Grid::new(0.0, crate::DT, STEPS);
 
 /// The default per-state absolute tolerances of the generated model at `rtol`.
 pub fn default_atol(rtol: f64) -> Vec<f64> {
-    let sys = Model;
+    let sys = Scene;
     let n = sys.n_states();
     let mut x0 = vec![0.0; n];
     sys.initial_state(&mut x0);
@@ -49,7 +49,7 @@ pub fn default_atol(rtol: f64) -> Vec<f64> {
 
 /// One whole simulation; `None` when the integrator fails.
 pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> RunResult {
-    let sys = Model;
+    let sys = Scene;
     let n = sys.n_states();
     let mut x = vec![0.0; n];
     sys.initial_state(&mut x);
@@ -120,12 +120,12 @@ pub const RTOLS: [f64; 11] = [
 /// `exact`. Methods that never meet the target come back in `misses`.
 pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<Entry> {
     assert_eq!(
-        Model.n_states(),
+        Scene.n_states(),
         p.n,
         "the generated model and the twin agree on n"
     );
     assert_eq!(
-        (Model.output_name(0), Model.output_name(1)),
+        (Scene.output_name(0), Scene.output_name(1)),
         ("r4.ux", "r4.uy")
     );
     let mut out = Vec::new();
@@ -224,7 +224,7 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
 fn exact_step_run() -> RunResult {
     use bgdsl_generated::fingertip::case1 as s;
     let mut x = [0.0; s::N];
-    s::Model.initial_state(&mut x);
+    s::Scene.initial_state(&mut x);
     let mut y = [0.0; s::NY];
     let mut r4 = Vec::with_capacity(STEPS + 1);
     for k in 0..=STEPS {
@@ -244,7 +244,7 @@ fn exact_step_r4_run() -> RunResult {
     let pos = |name: &str| s::STATE_NAMES.iter().position(|&n| n == name);
     let (ix, iy) = (pos("K[r4.x]")?, pos("K[r4.y]")?);
     let mut x = [0.0; s::N];
-    s::Model.initial_state(&mut x);
+    s::Scene.initial_state(&mut x);
     let mut r4 = Vec::with_capacity(STEPS + 1);
     for k in 0..=STEPS {
         if k > 0 {
@@ -262,7 +262,7 @@ fn modal_r4_run() -> RunResult {
     let pos = |name: &str| s::STATE_NAMES.iter().position(|&n| n == name);
     let (ix, iy) = (pos("K[r4.x]")?, pos("K[r4.y]")?);
     let mut x = [0.0; s::N];
-    s::Model.initial_state(&mut x);
+    s::Scene.initial_state(&mut x);
     let mut z = [0.0; s::N];
     s::to_modal(&x, &mut z);
     let mut r4 = Vec::with_capacity(STEPS + 1);
@@ -279,7 +279,7 @@ fn modal_r4_run() -> RunResult {
 /// the 56 x 56 matrix and `Gamma`), median as [`crate::time`] takes it.
 pub fn exact_setup_time(budget: Duration) -> Duration {
     use bgdsl::integrate::discretize_system;
-    let sys = Model;
+    let sys = Scene;
     let n = sys.n_states();
     let mut phi = vec![0.0; n * n];
     let mut gamma = vec![0.0; n];

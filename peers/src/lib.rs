@@ -13,7 +13,7 @@
 //! run-time assembly of `A` and `c` from the model text ([`Problem::assemble`]), which they
 //! receive as plain matrices.
 //!
-//! * bgdsl, module [`generated`]: the generated `bgdsl_generated::fingertip::case1::Model` with the library's
+//! * bgdsl, module [`generated`]: the generated `bgdsl_generated::fingertip::case1::Scene` with the library's
 //!   integrators, adaptive stiff methods at several tolerances and `exact`.
 //! * diffsol, module [`diffsol_peer`]: the `diffsol` crate's BDF, TR-BDF2 and ESDIRK34 on
 //!   `dx = A x + c`, dense (nalgebra and faer) and sparse (faer), the Jacobian given as the

@@ -74,7 +74,7 @@ pub fn run(
         h: Some(PERIOD),
         ..Options::DEFAULT
     };
-    let mut sim = Integrator::new(&plant::Model, method, &opts, storage.workspace())?;
+    let mut sim = Integrator::new(&plant::Scene, method, &opts, storage.workspace())?;
     let mut pi = Pi {
         kp: KP,
         ki: KI,

@@ -508,17 +508,20 @@ macro_rules! textbook_models {
         fn generated_scenes() -> Vec<(&'static str, &'static str, Box<dyn bgdsl::System>)> {
             vec![
                 $($((stringify!($lm), stringify!($ls),
-                    Box::new($lm::$ls::Model) as Box<dyn bgdsl::System>),)*)*
+                    Box::new($lm::$ls::Scene) as Box<dyn bgdsl::System>),)*)*
                 $($((stringify!($nm), stringify!($ns),
-                    Box::new($nm::$ns::Model) as Box<dyn bgdsl::System>),)*)*
+                    Box::new($nm::$ns::Scene) as Box<dyn bgdsl::System>),)*)*
             ]
         }
-        /// `(model, scene, LINEAR, A, B)` of the linear textbook scenes, as row vectors.
+        /// `(model, scene, LINEAR, A, B)` of the linear textbook scenes, as row vectors (`A`
+        /// densified from its sparse `A_VALUES`).
         #[allow(dead_code)]
         fn generated_linear() -> Vec<(&'static str, &'static str, bool, Vec<Vec<f64>>, Vec<Vec<f64>>)> {
             vec![
                 $($((stringify!($lm), stringify!($ls), $lm::$ls::LINEAR,
-                    $lm::$ls::A.iter().map(|r| r.to_vec()).collect(),
+                    bgdsl::dense::<f64, { $lm::$ls::N }>(
+                        &$lm::$ls::JAC_ROWS, &$lm::$ls::JAC_COLS, &$lm::$ls::A_VALUES,
+                    ).iter().map(|r| r.to_vec()).collect(),
                     $lm::$ls::B.iter().map(|r| r.to_vec()).collect()),)*)*
             ]
         }

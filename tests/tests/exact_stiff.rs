@@ -171,6 +171,6 @@ fn compile_time_map_is_emitted_for_stiff_scenes() {
         let map = sys
             .exact_map()
             .unwrap_or_else(|| panic!("{name}: no compile-time map"));
-        assert!(map.phi.iter().chain(map.gamma).all(|v| v.is_finite()));
+        assert!(map.phi_cols.iter().chain(map.gamma).all(|v| v.is_finite()));
     }
 }

@@ -467,7 +467,7 @@ macro_rules! emitted_exact_run {
     ($($m:ident)::+) => {{
         use $($m)::+ as s;
         let mut x = [0.0; s::N];
-        <s::Model as System>::initial_state(&s::Model, &mut x);
+        <s::Scene as System>::initial_state(&s::Scene, &mut x);
         let mut out = x.to_vec();
         for _ in 0..100 {
             s::exact_step(&mut x, &[]);
@@ -532,7 +532,7 @@ macro_rules! emitted_modal_run {
     ($($m:ident)::+) => {{
         use $($m)::+ as s;
         let mut x = [0.0; s::N];
-        <s::Model as System>::initial_state(&s::Model, &mut x);
+        <s::Scene as System>::initial_state(&s::Scene, &mut x);
         let mut z = [0.0; s::N];
         s::to_modal(&x, &mut z);
         let mut out = x.to_vec();

@@ -190,7 +190,7 @@ bgdsl::model!(file = "../models/mass_spring_damper.bg");
 #[test]
 fn the_tutorial_rust_code_runs() {
     use mass_spring_damper::nominal as msd;
-    let sys = msd::Model;
+    let sys = msd::Scene;
     let mut x = msd::X0;
     let method = Method::Rk4;
     let grid = Grid::up_to(0.0, 10.0, 0.01);

@@ -18,11 +18,11 @@ const SCENES: [&str; 5] = ["case1", "case3_undamped", "case3_damped", "case4", "
 
 fn f32_scene(name: &str) -> &'static dyn System<f32> {
     match name {
-        "case1" => &f32_scenes::case1::Model,
-        "case3_undamped" => &f32_scenes::case3_undamped::Model,
-        "case3_damped" => &f32_scenes::case3_damped::Model,
-        "case4" => &f32_scenes::case4::Model,
-        "case5" => &f32_scenes::case5::Model,
+        "case1" => &f32_scenes::case1::Scene,
+        "case3_undamped" => &f32_scenes::case3_undamped::Scene,
+        "case3_damped" => &f32_scenes::case3_damped::Scene,
+        "case4" => &f32_scenes::case4::Scene,
+        "case5" => &f32_scenes::case5::Scene,
         _ => panic!("unknown scene {name}"),
     }
 }
@@ -114,11 +114,11 @@ fn f32_derivative_matches_f64_to_single_precision() {
 
 fn s32_as_f64(scene: &str) -> &'static dyn System<f64> {
     match scene {
-        "case1" => &f32_scenes::case1::Model,
-        "case3_undamped" => &f32_scenes::case3_undamped::Model,
-        "case3_damped" => &f32_scenes::case3_damped::Model,
-        "case4" => &f32_scenes::case4::Model,
-        "case5" => &f32_scenes::case5::Model,
+        "case1" => &f32_scenes::case1::Scene,
+        "case3_undamped" => &f32_scenes::case3_undamped::Scene,
+        "case3_damped" => &f32_scenes::case3_damped::Scene,
+        "case4" => &f32_scenes::case4::Scene,
+        "case5" => &f32_scenes::case5::Scene,
         _ => panic!("unknown scene {scene}"),
     }
 }
@@ -294,7 +294,7 @@ mod from_the_macro {
             ..super::Options::default()
         };
         super::integrate(
-            &osc::free::Model,
+            &osc::free::Scene,
             super::Method::Verlet,
             &super::Grid::new(0.0, period, 1),
             &opts,

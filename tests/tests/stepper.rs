@@ -22,7 +22,7 @@ fn whole(method: Method, opts: &Options<'_>) -> (Vec<Vec<f64>>, Stats) {
     let mut x = case1::X0.to_vec();
     let mut samples = Vec::new();
     let stats = integrate(
-        &case1::Model,
+        &case1::Scene,
         method,
         &GRID,
         opts,
@@ -39,7 +39,7 @@ fn whole(method: Method, opts: &Options<'_>) -> (Vec<Vec<f64>>, Stats) {
 fn sample_by_sample(method: Method, opts: &Options<'_>) -> (Vec<Vec<f64>>, Stats) {
     let (mut real, mut index) = storage(method);
     let ws = Workspace::new(&mut real, &mut index);
-    let mut sim = Integrator::new(&case1::Model, method, opts, ws).unwrap();
+    let mut sim = Integrator::new(&case1::Scene, method, opts, ws).unwrap();
     // The horizon is known: the last step ends on it, as in the whole-horizon run.
     sim.set_stop_time(Some(GRID.time(GRID.n)));
     let mut x = case1::X0.to_vec();

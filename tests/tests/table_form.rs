@@ -11,7 +11,7 @@ bgdsl::model!(file = "models/shuffled_24x8.bg");
 
 #[test]
 fn csr_fallback_matches_the_twin() {
-    let generated = &shuffled::case1::Model;
+    let generated = &shuffled::case1::Scene;
     // Emitted in table form (5880 nonzeros > 4096), with the fallback tables present.
     assert_eq!(shuffled::case1::JAC_NNZ, 5880);
     assert!(shuffled::case1::REST_VALUES.len() > 5000);

@@ -291,7 +291,7 @@ fn single_precision_time_derivative() {
     let mut d = [0.0f32];
     single::rc_loads::sine::time_derivative(0.3, &[0.2], &[], &mut d);
     assert!((f64::from(d[0]) - s.dfdt(0.3)).abs() < 1e-6, "{d:?}");
-    let native: &dyn System<f32> = &single::rc_loads::ramp::Model;
+    let native: &dyn System<f32> = &single::rc_loads::ramp::Scene;
     let mut d = [0.0f32];
     assert!(native.time_derivative(0.5, &[0.0], &[], &mut d));
     assert_eq!(d, [1.0]);
@@ -342,7 +342,7 @@ bgdsl::model!(file = "models/every_function.bg");
 /// the switching times of `abs`, `sign`, `min`, `max`, `step`, `ramp` and `pulse`.
 #[test]
 fn every_function_of_t_works_in_a_source() {
-    let g = &every_function::nominal::Model;
+    let g = &every_function::nominal::Scene;
     let tw = twin("models/every_function.bg", "nominal");
     let want = [0.7, 1.1, 1.2, 1.5, 2.0, 2.5, 3.0, 3.5];
     assert_eq!(every_function::nominal::BREAKPOINTS, want);

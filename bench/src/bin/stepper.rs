@@ -45,7 +45,7 @@ macro_rules! timed_loop {
                 ..Options::DEFAULT
             };
             let ws = Workspace::new(&mut real, &mut index);
-            let mut sim = Integrator::new(&plant::Model, method, &opts, ws).unwrap();
+            let mut sim = Integrator::new(&plant::Scene, method, &opts, ws).unwrap();
             let mut x = plant::X0;
             let mut u = [0.0 as $t; plant::NU];
             let mut y = [0.0 as $t; 2];

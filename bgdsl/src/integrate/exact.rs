@@ -570,19 +570,22 @@ impl<'w> Exact<'w> {
         match cx.sys.exact_map() {
             Some(map)
                 if (map.h - h).abs() <= 1e-12 * h
-                    && map.phi.len() == n * n
+                    && map.phi_cols.len() == n * n
                     && map.gamma.len() == n
-                    && map.gamma_u.len() == n * nu =>
+                    && map.gamma_u_cols.len() == n * nu =>
             {
-                phi.copy_from_slice(map.phi);
+                // The compile-time map is column-major already.
+                phi.copy_from_slice(map.phi_cols);
                 for i in 0..n {
-                    let row = &map.gamma_u[i * nu..(i + 1) * nu];
-                    gamma[i] = map.gamma[i] + row.iter().zip(cx.u).map(|(g, u)| g * u).sum::<f64>();
+                    let row = (0..nu).map(|k| map.gamma_u_cols[k * n + i]);
+                    gamma[i] = map.gamma[i] + row.zip(cx.u).map(|(g, u)| g * u).sum::<f64>();
                 }
             }
-            _ => discretize_counted(cx, h, phi, gamma, self.rest, self.iwork)?,
+            _ => {
+                discretize_counted(cx, h, phi, gamma, self.rest, self.iwork)?;
+                transpose_in_place(n, phi);
+            }
         }
-        transpose_in_place(n, phi);
         Ok(())
     }
 }

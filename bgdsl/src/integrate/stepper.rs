@@ -320,9 +320,9 @@ impl<S: System<T> + ?Sized, T: Real> System<f64> for Wide<'_, S, T> {
         let map = self.sys.exact_map()?;
         Some(ExactMap {
             h: map.h.to_f64(),
-            phi: T::as_f64_slice(map.phi)?,
+            phi_cols: T::as_f64_slice(map.phi_cols)?,
             gamma: T::as_f64_slice(map.gamma)?,
-            gamma_u: T::as_f64_slice(map.gamma_u)?,
+            gamma_u_cols: T::as_f64_slice(map.gamma_u_cols)?,
         })
     }
 }
@@ -595,7 +595,9 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             None
         };
         let map_h = map
-            .filter(|m| m.phi.len() == n * n && m.gamma.len() == n && m.gamma_u.len() == n * nu)
+            .filter(|m| {
+                m.phi_cols.len() == n * n && m.gamma.len() == n && m.gamma_u_cols.len() == n * nu
+            })
             .map(|m| m.h.to_f64());
         // Which engine; an inapplicable method is reported after the storage checks.
         let (kind, h_exact, refusal) = choose_kind::<T>(method, opts, map_h);
@@ -781,9 +783,10 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             return;
         };
         copy(gamma, map.gamma);
-        if nu > 0 {
-            for (g, row) in gamma.iter_mut().zip(map.gamma_u.chunks_exact(nu)) {
-                for (gu, uk) in row.iter().zip(u.iter()) {
+        // Column by column: each `gamma_i` still sums `Gamma_u[i][k] u_k` in the order of `k`.
+        if n > 0 {
+            for (col, uk) in map.gamma_u_cols.chunks_exact(n).zip(u.iter()) {
+                for (g, gu) in gamma.iter_mut().zip(col.iter()) {
                     *g += *gu * *uk;
                 }
             }
@@ -1163,17 +1166,14 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 let map = sys.exact_map().ok_or(BROKEN)?;
                 let (gamma, r) = rest.split_at_mut_checked(n).ok_or(BROKEN)?;
                 let (tmp, _) = r.split_at_mut_checked(n).ok_or(BROKEN)?;
+                // Column axpys: each row sums `gamma_i + Phi_i0 x_0 + Phi_i1 x_1 + ...` in
+                // the order of a row-by-row dot product.
+                copy(tmp, gamma);
                 if n > 0 {
-                    for ((o, g), row) in tmp
-                        .iter_mut()
-                        .zip(gamma.iter())
-                        .zip(map.phi.chunks_exact(n))
-                    {
-                        let mut acc = *g;
-                        for (p, xj) in row.iter().zip(x.iter()) {
-                            acc += *p * *xj;
+                    for (col, xj) in map.phi_cols.chunks_exact(n).zip(x.iter()) {
+                        for (o, p) in tmp.iter_mut().zip(col.iter()) {
+                            *o += *p * *xj;
                         }
-                        *o = acc;
                     }
                 }
                 copy(x, tmp);

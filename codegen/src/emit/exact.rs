@@ -9,7 +9,7 @@
 //! the `Gamma` columns, `C = [B, c]`) and the static fixed point. A map that fails the check
 //! is not emitted; the run-time `exact` then recomputes it and refuses with the reason.
 
-use super::{DENSE_LIMIT, lit, tables};
+use super::{DENSE_LIMIT, Shared, lit, tables};
 use crate::equations::SceneEquations;
 use nalgebra::DMatrix;
 use proc_macro2::TokenStream;
@@ -42,33 +42,23 @@ fn modal_of(aug: &DMatrix<f64>, e: &DMatrix<f64>, n: usize, nu: usize) -> ModalC
     modal(&ah, &phi, &gamma)
 }
 
-/// The items (constants, `exact_step`) and the `System::exact_map` body, when they apply.
-pub fn items(s: &SceneEquations) -> Option<(TokenStream, TokenStream)> {
+/// The items (constants, `exact_step`, the modal form) and the `GeneratedScene::exact_map`
+/// body, when they apply. The step map is emitted once, column-major (`PHI_COLS`,
+/// `GAMMA_U_COLS`): the layout `exact_step` streams and `bgdsl`'s `exact` steps with.
+pub fn items(s: &SceneEquations, shared: &mut Shared) -> Option<(TokenStream, TokenStream)> {
     let (aug, e) = step_map(s)?;
     let (n, nu) = (s.states.len(), s.inputs.len());
     let h = s.sample?;
-    let phi = (0..n).map(|i| {
-        let r = (0..n).map(|j| lit(e[(i, j)]));
-        quote!([#(#r),*])
-    });
-    let gamma_u = (0..n).map(|i| {
-        let r = (0..nu).map(|k| lit(e[(i, n + k)]));
-        quote!([#(#r),*])
-    });
     let gamma = (0..n).map(|i| lit(e[(i, n + nu)]));
     let step = lit(h);
-    let step_fn = column_step(&e, n, nu);
+    let step_fn = column_step(s, shared, &e, n, nu);
     let modal_fn = match modal_of(&aug, &e, n, nu) {
-        ModalChoice::Chosen(m) => modal_items(&m, &e.view((0, n), (n, nu)).into_owned()),
+        ModalChoice::Chosen(m) => modal_items(s, shared, &m, &e.view((0, n), (n, nu)).into_owned()),
         ModalChoice::Rejected(_) => TokenStream::new(),
     };
     let items = quote! {
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = #step;
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`.
-        pub const PHI: [[Scalar; N]; N] = [#(#phi),*];
-        /// `Gamma_u = (integral_0^h e^{A s} ds) B`.
-        pub const GAMMA_U: [[Scalar; NU]; N] = [#(#gamma_u),*];
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [#(#gamma),*];
 
@@ -76,8 +66,13 @@ pub fn items(s: &SceneEquations) -> Option<(TokenStream, TokenStream)> {
         #modal_fn
     };
     let map = quote! {
-        fn exact_map(&self) -> ::core::option::Option<::bgdsl::ExactMap<'_, Scalar>> {
-            ::core::option::Option::Some(::bgdsl::ExactMap { h: EXACT_STEP, phi: PHI.as_flattened(), gamma: &GAMMA, gamma_u: GAMMA_U.as_flattened() })
+        fn exact_map() -> ::core::option::Option<::bgdsl::ExactMap<'static, Scalar>> {
+            ::core::option::Option::Some(::bgdsl::ExactMap {
+                h: EXACT_STEP,
+                phi_cols: PHI_COLS.as_flattened(),
+                gamma: &GAMMA,
+                gamma_u_cols: GAMMA_U_COLS.as_flattened(),
+            })
         }
     };
     Some((items, map))
@@ -121,8 +116,13 @@ fn step_map(s: &SceneEquations) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
 /// the result is bitwise the row form's; but the inner loop is a fixed-length axpy with
 /// independent lanes, which LLVM vectorizes, where the row form is one dependent chain of
 /// `n` additions per row (latency-bound, since floating-point addition is not reassociated).
-/// `PHI` (row-major) stays for `System::exact_map`.
-fn column_step(e: &DMatrix<f64>, n: usize, nu: usize) -> TokenStream {
+fn column_step(
+    s: &SceneEquations,
+    shared: &mut Shared,
+    e: &DMatrix<f64>,
+    n: usize,
+    nu: usize,
+) -> TokenStream {
     let cols = (0..n).map(|j| {
         let c = (0..n).map(|i| lit(e[(i, j)]));
         quote!([#(#c),*])
@@ -131,11 +131,25 @@ fn column_step(e: &DMatrix<f64>, n: usize, nu: usize) -> TokenStream {
         let c = (0..n).map(|i| lit(e[(i, n + k)]));
         quote!([#(#c),*])
     });
+    let phi = shared.constant(
+        &s.scene,
+        "PHI_COLS",
+        quote!([[Scalar; N]; N]),
+        quote!([#(#cols),*]),
+        "`Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the \
+         layout `exact_step` streams).",
+    );
+    let gamma_u = shared.constant(
+        &s.scene,
+        "GAMMA_U_COLS",
+        quote!([[Scalar; N]; NU]),
+        quote!([#(#ucols),*]),
+        "`Gamma_u = (integral_0^h e^{A s} ds) B`, column-major: `GAMMA_U_COLS[k][i] = \
+         Gamma_u[i][k]`.",
+    );
     quote! {
-        /// `Phi` column-major: `PHI_COLS[j][i] = PHI[i][j]` (the layout `exact_step` streams).
-        pub const PHI_COLS: [[Scalar; N]; N] = [#(#cols),*];
-        /// `Gamma_u` column-major: `GAMMA_U_COLS[k][i] = GAMMA_U[i][k]`.
-        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [#(#ucols),*];
+        #phi
+        #gamma_u
 
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
@@ -244,7 +258,12 @@ fn norm1(a: &DMatrix<f64>) -> f64 {
 
 /// The modal items, when [`modal`] chose the form: constants and four functions beside
 /// `exact_step` (which stays the state-space form `System::exact_map` and the integrators use).
-fn modal_items(m: &Modal, gamma_u: &DMatrix<f64>) -> TokenStream {
+fn modal_items(
+    s: &SceneEquations,
+    shared: &mut Shared,
+    m: &Modal,
+    gamma_u: &DMatrix<f64>,
+) -> TokenStream {
     let n = m.d.len();
     let d = m.d.iter().map(|&v| lit(v));
     let g = m.g.iter().map(|&v| lit(v));
@@ -262,21 +281,34 @@ fn modal_items(m: &Modal, gamma_u: &DMatrix<f64>) -> TokenStream {
         quote!([#(#c),*])
     });
     let doc = format!(
-        " The modal form of the step map: `Phi = V diag(MODAL_D) V^-1` with real eigenvalues; \
+        "The modal form of the step map: `Phi = V diag(MODAL_D) V^-1` with real eigenvalues; \
          `||V||_1 ||V^-1||_1 = {:.3e}`.",
         m.cond
     );
+    let mut constant = |name: &str, ty: TokenStream, value: TokenStream, doc: &str| {
+        shared.constant(&s.scene, name, ty, value, doc)
+    };
+    let d = constant("MODAL_D", quote!([Scalar; N]), quote!([#(#d),*]), &doc);
+    let v = constant(
+        "MODAL_V",
+        quote!([[Scalar; N]; N]),
+        quote!([#(#v_rows),*]),
+        "The rows of `V`: state `i` is `MODAL_V[i] · z`.",
+    );
+    let w = constant(
+        "MODAL_W_COLS",
+        quote!([[Scalar; N]; N]),
+        quote!([#(#w_cols),*]),
+        "`V^-1`, column-major: `z = V^-1 x`.",
+    );
     quote! {
-        #[doc = #doc]
-        pub const MODAL_D: [Scalar; N] = [#(#d),*];
+        #d
         /// `V^-1 gamma`: the constant loads over one step in modal coordinates.
         pub const MODAL_G: [Scalar; N] = [#(#g),*];
         /// `V^-1 Gamma_u`, column-major.
         pub const MODAL_GU_COLS: [[Scalar; N]; NU] = [#(#gu_cols),*];
-        /// The rows of `V`: state `i` is `MODAL_V[i] · z`.
-        pub const MODAL_V: [[Scalar; N]; N] = [#(#v_rows),*];
-        /// `V^-1`, column-major: `z = V^-1 x`.
-        pub const MODAL_W_COLS: [[Scalar; N]; N] = [#(#w_cols),*];
+        #v
+        #w
 
         /// Modal coordinates of a state: `z = V^-1 x`.
         #[inline]
