@@ -172,8 +172,9 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
 
 /// Per scene: states, inputs, Jacobian nonzeros, the derivative's form (straight-line or
 /// tables) and its operation counts, as an aligned table with a header line; then, after a
-/// blank line, the form of each scene's `exact_step`; then the breakpoints of the scenes that have any (the table's rows stay the lines
-/// up to the first blank one).
+/// blank line, the form of each scene's `exact_step`; then the constants a scene re-exports
+/// from an earlier one; then the breakpoints of the scenes that have any (the table's rows stay
+/// the lines up to the first blank one).
 pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
     let w = c
         .scenes
@@ -215,6 +216,23 @@ pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
         t.push_str("\nexact_step (x <- Phi x + Gamma_u u + gamma), the form emitted:\n");
         for (s, form) in exact {
             t.push_str(&format!("  {}: {form}\n", s.scene));
+        }
+    }
+    let shared = bgdsl_codegen::emit::shared_constants(&c.scenes, opts);
+    if !shared.is_empty() {
+        t.push_str(
+            "\nconstants emitted once and re-exported (same value as an earlier scene's):\n",
+        );
+        let mut i = 0;
+        while i < shared.len() {
+            let (scene, _, first) = &shared[i];
+            let names: Vec<&str> = shared[i..]
+                .iter()
+                .take_while(|(s, _, f)| s == scene && f == first)
+                .map(|(_, name, _)| name.as_str())
+                .collect();
+            t.push_str(&format!("  {scene}: {} (from {first})\n", names.join(", ")));
+            i += names.len();
         }
     }
     let timed: Vec<_> = c

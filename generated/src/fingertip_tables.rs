@@ -149,7 +149,8 @@ pub mod fingertip {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the
+        /// order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0,
             100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0,
@@ -432,7 +433,8 @@ pub mod fingertip {
             0.000000002790159136031463, -0.0000000007268219773268936, 0.00000000003298452849287202,
             -0.000000000007125409473126702,
         ];
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the layout `exact_step` streams).
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]`
+        /// (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [
                 0.923496881179802, 0.021798886362229854, 0.05757840950322439, -0.019729511804694573,
@@ -1676,7 +1678,8 @@ pub mod fingertip {
                 -0.00038165587276783874,
             ],
         ];
-        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major: `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major:
+        /// `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
@@ -1695,7 +1698,8 @@ pub mod fingertip {
             }
             *x = acc;
         }
-        /// The modal form of the step map: `Phi = V diag(MODAL_D) V^-1` with real eigenvalues; `||V||_1 ||V^-1||_1 = 3.380e1`.
+        /// The modal form of the step map: `Phi = V diag(MODAL_D) V^-1` with
+        /// real eigenvalues; `||V||_1 ||V^-1||_1 = 3.380e1`.
         pub const MODAL_D: [Scalar; N] = [
             0.6829904097658841, 0.00000000000000000000000000000000000000000005446747015503376,
             0.0000000000000000000000000000000000000000000521469426926914, 0.7133833325452245,
@@ -4581,7 +4585,8 @@ pub mod fingertip {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the
+        /// order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0,
             100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0,
@@ -4858,7 +4863,8 @@ pub mod fingertip {
             -0.000004958435451152736, 0.00000174051311028347, -0.000000019980680381631,
             0.0000001855857175308979, 0.00000003683501601137409,
         ];
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the layout `exact_step` streams).
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]`
+        /// (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [
                 -0.32561111374872476, 0.012118577758909732, 0.0029679655150175455,

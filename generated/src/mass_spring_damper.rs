@@ -67,7 +67,8 @@ pub mod mass_spring_damper {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the
+        /// order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-1.5, -50.0, 0.5];
         /// The constant input matrix (the scene has no inputs).
         pub const B: [[Scalar; NU]; N] = [[]; N];
@@ -75,12 +76,14 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.009921238558047059, 0.000024870290578300094];
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the layout `exact_step` streams).
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]`
+        /// (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [0.9838746276340145, 0.004960619279023529],
             [-0.49606192790235304, 0.998756485471085],
         ];
-        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major: `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major:
+        /// `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
@@ -243,7 +246,8 @@ pub mod mass_spring_damper {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the
+        /// order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-50.0, 0.5];
         /// The constant input matrix (the scene has no inputs).
         pub const B: [[Scalar; NU]; N] = [[]; N];
@@ -251,7 +255,8 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the layout `exact_step` streams).
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]`
+        /// (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [0.9987502603949663, 0.004997916927067833],
             [-0.4997916927067833, 0.9987502603949663],
@@ -421,7 +426,8 @@ pub mod mass_spring_damper {
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
         pub use super::nominal::PHI_COLS;
-        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major: `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major:
+        /// `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [
             [0.009921238558047059, 0.000024870290578300094],
         ];
@@ -584,7 +590,8 @@ pub mod mass_spring_damper {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the
+        /// order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [-0.75, -80.0, 0.25];
         /// The constant input matrix (the scene has no inputs).
         pub const B: [[Scalar; NU]; N] = [[]; N];
@@ -592,7 +599,8 @@ pub mod mass_spring_damper {
         pub const EXACT_STEP: Scalar = 0.01;
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.009959273045140766, 0.000012466731549372114];
-        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the layout `exact_step` streams).
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]`
+        /// (the layout `exact_step` streams).
         pub const PHI_COLS: [[Scalar; N]; N] = [
             [0.9915332066921947, 0.002489818261285192],
             [-0.7967418436112613, 0.9990026614760502],

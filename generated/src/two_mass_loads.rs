@@ -69,7 +69,8 @@ pub mod two_mass_loads {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 3] = [0.5, 1.0, 1.3];
-        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order of `JAC_ROWS`/`JAC_COLS`.
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the
+        /// order of `JAC_ROWS`/`JAC_COLS`.
         pub const A_VALUES: [Scalar; JAC_NNZ] = [
             -1.2000000000000002, -40.0, 0.8, -20.0, 1.0, 0.4, -0.8, 20.0, 1.0, -2.0,
         ];

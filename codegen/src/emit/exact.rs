@@ -136,16 +136,20 @@ fn column_step(
         "PHI_COLS",
         quote!([[Scalar; N]; N]),
         quote!([#(#cols),*]),
-        "`Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]` (the \
-         layout `exact_step` streams).",
+        &[
+            "`Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]`",
+            "(the layout `exact_step` streams).",
+        ],
     );
     let gamma_u = shared.constant(
         &s.scene,
         "GAMMA_U_COLS",
         quote!([[Scalar; N]; NU]),
         quote!([#(#ucols),*]),
-        "`Gamma_u = (integral_0^h e^{A s} ds) B`, column-major: `GAMMA_U_COLS[k][i] = \
-         Gamma_u[i][k]`.",
+        &[
+            "`Gamma_u = (integral_0^h e^{A s} ds) B`, column-major:",
+            "`GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.",
+        ],
     );
     quote! {
         #phi
@@ -280,26 +284,26 @@ fn modal_items(
         let c = (0..n).map(|k| lit(m.w[(k, j)]));
         quote!([#(#c),*])
     });
-    let doc = format!(
-        "The modal form of the step map: `Phi = V diag(MODAL_D) V^-1` with real eigenvalues; \
-         `||V||_1 ||V^-1||_1 = {:.3e}`.",
-        m.cond
-    );
-    let mut constant = |name: &str, ty: TokenStream, value: TokenStream, doc: &str| {
+    let cond = format!("real eigenvalues; `||V||_1 ||V^-1||_1 = {:.3e}`.", m.cond);
+    let mut constant = |name: &str, ty: TokenStream, value: TokenStream, doc: &[&str]| {
         shared.constant(&s.scene, name, ty, value, doc)
     };
+    let doc = [
+        "The modal form of the step map: `Phi = V diag(MODAL_D) V^-1` with",
+        &cond,
+    ];
     let d = constant("MODAL_D", quote!([Scalar; N]), quote!([#(#d),*]), &doc);
     let v = constant(
         "MODAL_V",
         quote!([[Scalar; N]; N]),
         quote!([#(#v_rows),*]),
-        "The rows of `V`: state `i` is `MODAL_V[i] · z`.",
+        &["The rows of `V`: state `i` is `MODAL_V[i] · z`."],
     );
     let w = constant(
         "MODAL_W_COLS",
         quote!([[Scalar; N]; N]),
         quote!([#(#w_cols),*]),
-        "`V^-1`, column-major: `z = V^-1 x`.",
+        &["`V^-1`, column-major: `z = V^-1 x`."],
     );
     quote! {
         #d

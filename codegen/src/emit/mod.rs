@@ -177,6 +177,8 @@ pub fn emit_model(
 #[derive(Default)]
 pub(crate) struct Shared {
     first: HashMap<(String, String), Ident>,
+    /// `(scene, constant, earlier scene)` for each re-export, in emission order.
+    reused: Vec<(String, String, String)>,
 }
 
 impl Shared {
@@ -188,22 +190,39 @@ impl Shared {
         name: &str,
         ty: TokenStream,
         value: TokenStream,
-        doc: &str,
+        doc: &[&str],
     ) -> TokenStream {
         let ident = format_ident!("{}", name);
         let key = (name.to_string(), format!("{ty} = {value}"));
         match self.first.get(&key) {
-            Some(first) => quote!(pub use super::#first::#ident;),
+            Some(first) => {
+                let r = (scene.to_string(), name.to_string(), first.to_string());
+                self.reused.push(r);
+                quote!(pub use super::#first::#ident;)
+            }
             None => {
                 self.first.insert(key, format_ident!("{}", scene));
-                let doc = format!(" {doc}");
+                let doc = doc.iter().map(|l| format!(" {l}"));
                 quote! {
-                    #[doc = #doc]
+                    #(#[doc = #doc])*
                     pub const #ident: #ty = #value;
                 }
             }
         }
     }
+}
+
+/// The constants that scenes re-export from an earlier scene of the model instead of repeating
+/// them (same name and value), as `(scene, constant, earlier scene)`: for `generate --stats`.
+pub fn shared_constants(
+    scenes: &[SceneEquations],
+    opts: &EmitOptions,
+) -> Vec<(String, String, String)> {
+    let mut shared = Shared::default();
+    for s in scenes {
+        emit_scene_shared(s, opts, &mut shared);
+    }
+    shared.reused
 }
 
 /// Emits a scene module on its own (sharing no constant with another scene).
@@ -339,14 +358,14 @@ fn header_items(s: &SceneEquations, precision: Precision, shared: &mut Shared) -
         "JAC_ROWS",
         quote!([usize; JAC_NNZ]),
         quote!([#(#rows),*]),
-        "Rows of the Jacobian's nonzeros, row-major.",
+        &["Rows of the Jacobian's nonzeros, row-major."],
     );
     let cols = shared.constant(
         &s.scene,
         "JAC_COLS",
         quote!([usize; JAC_NNZ]),
         quote!([#(#cols),*]),
-        "Columns of the Jacobian's nonzeros.",
+        &["Columns of the Jacobian's nonzeros."],
     );
     let (linear, autonomous) = (s.linear, s.autonomous);
     let opt = |v: Option<f64>| match v {
@@ -413,8 +432,10 @@ fn linear_items(s: &SceneEquations, shared: &mut Shared) -> TokenStream {
         "A_VALUES",
         quote!([Scalar; JAC_NNZ]),
         quote!([#(#a_vals),*]),
-        "The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the order \
-         of `JAC_ROWS`/`JAC_COLS`.",
+        &[
+            "The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the",
+            "order of `JAC_ROWS`/`JAC_COLS`.",
+        ],
     );
     let b = if n > DENSE_LIMIT {
         quote!()
