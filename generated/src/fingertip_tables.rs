@@ -5976,7 +5976,9 @@ pub mod fingertip {
                 -0.11938557166790581, -0.07326379587086551,
             ],
         ];
-        pub use super::case1::GAMMA_U_COLS;
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major:
+        /// `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
+        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
         #[inline]

@@ -261,7 +261,9 @@ pub mod mass_spring_damper {
             [0.9987502603949663, 0.004997916927067833],
             [-0.4997916927067833, 0.9987502603949663],
         ];
-        pub use super::nominal::GAMMA_U_COLS;
+        /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major:
+        /// `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
+        pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [];
         /// One exact step of `EXACT_STEP` with the inputs held: `x <- Phi x + Gamma_u u + gamma`,
         /// as column axpys (vectorized; the same sums in the same order as a row-wise product).
         #[inline]
@@ -395,8 +397,10 @@ pub mod mass_spring_damper {
         ];
         /// The initial state.
         pub const X0: [Scalar; N] = [0.0, 0.05];
-        pub use super::nominal::JAC_ROWS;
-        pub use super::nominal::JAC_COLS;
+        /// Rows of the Jacobian's nonzeros, row-major.
+        pub const JAC_ROWS: [usize; JAC_NNZ] = [0, 0, 1];
+        /// Columns of the Jacobian's nonzeros.
+        pub const JAC_COLS: [usize; JAC_NNZ] = [0, 1, 0];
         /// `dx` is affine in `x` and `u` with constant coefficients.
         pub const LINEAR: bool = true;
         /// `dx` does not depend on `t`.
@@ -418,14 +422,21 @@ pub mod mass_spring_damper {
         /// (`step`, `pulse`, `ramp`, ...) jumps or has a kink, in `f64` whatever `Scalar`
         /// is (times must not lose digits); integrators end a step on each.
         pub const BREAKPOINTS: [f64; 0] = [];
-        pub use super::nominal::A_VALUES;
+        /// The nonzeros of the constant state matrix `A` (`dx = A x + B u + c(t)`), in the
+        /// order of `JAC_ROWS`/`JAC_COLS`.
+        pub const A_VALUES: [Scalar; JAC_NNZ] = [-1.5, -50.0, 0.5];
         /// The constant input matrix.
         pub const B: [[Scalar; NU]; N] = [[1.0], [0.0]];
         /// The output step the exact step map is for (the scene's `sample`).
         pub const EXACT_STEP: Scalar = 0.01;
         /// `gamma = (integral_0^h e^{A s} ds) c`: the constant loads over one step.
         pub const GAMMA: [Scalar; N] = [0.0, 0.0];
-        pub use super::nominal::PHI_COLS;
+        /// `Phi = e^{A h}` for `h = EXACT_STEP`, column-major: `PHI_COLS[j][i] = Phi[i][j]`
+        /// (the layout `exact_step` streams).
+        pub const PHI_COLS: [[Scalar; N]; N] = [
+            [0.9838746276340145, 0.004960619279023529],
+            [-0.49606192790235304, 0.998756485471085],
+        ];
         /// `Gamma_u = (integral_0^h e^{A s} ds) B`, column-major:
         /// `GAMMA_U_COLS[k][i] = Gamma_u[i][k]`.
         pub const GAMMA_U_COLS: [[Scalar; N]; NU] = [

@@ -132,7 +132,7 @@ fn column_step(
         quote!([#(#c),*])
     });
     let phi = shared.constant(
-        &s.scene,
+        s,
         "PHI_COLS",
         quote!([[Scalar; N]; N]),
         quote!([#(#cols),*]),
@@ -142,7 +142,7 @@ fn column_step(
         ],
     );
     let gamma_u = shared.constant(
-        &s.scene,
+        s,
         "GAMMA_U_COLS",
         quote!([[Scalar; N]; NU]),
         quote!([#(#ucols),*]),
@@ -286,7 +286,7 @@ fn modal_items(
     });
     let cond = format!("real eigenvalues; `||V||_1 ||V^-1||_1 = {:.3e}`.", m.cond);
     let mut constant = |name: &str, ty: TokenStream, value: TokenStream, doc: &[&str]| {
-        shared.constant(&s.scene, name, ty, value, doc)
+        shared.constant(s, name, ty, value, doc)
     };
     let doc = [
         "The modal form of the step map: `Phi = V diag(MODAL_D) V^-1` with",

@@ -186,14 +186,18 @@ impl Shared {
     /// `FIRST` of this model emitted the same constant.
     pub(crate) fn constant(
         &mut self,
-        scene: &str,
+        s: &SceneEquations,
         name: &str,
         ty: TokenStream,
         value: TokenStream,
         doc: &[&str],
     ) -> TokenStream {
         let ident = format_ident!("{}", name);
-        let key = (name.to_string(), format!("{ty} = {value}"));
+        // `N`, `NU` and `JAC_NNZ` in the key: `[[Scalar; N]; NU]` holds no value when `NU` is
+        // 0, whatever `N` is.
+        let (n, nu, nnz) = (s.states.len(), s.inputs.len(), s.jacobian.len());
+        let key = (name.to_string(), format!("{n} {nu} {nnz} {ty} = {value}"));
+        let scene = s.scene.as_str();
         match self.first.get(&key) {
             Some(first) => {
                 let r = (scene.to_string(), name.to_string(), first.to_string());
@@ -354,14 +358,14 @@ fn header_items(s: &SceneEquations, precision: Precision, shared: &mut Shared) -
     let rows = s.jacobian.iter().map(|x| usize_lit(x.0));
     let cols = s.jacobian.iter().map(|x| usize_lit(x.1));
     let rows = shared.constant(
-        &s.scene,
+        s,
         "JAC_ROWS",
         quote!([usize; JAC_NNZ]),
         quote!([#(#rows),*]),
         &["Rows of the Jacobian's nonzeros, row-major."],
     );
     let cols = shared.constant(
-        &s.scene,
+        s,
         "JAC_COLS",
         quote!([usize; JAC_NNZ]),
         quote!([#(#cols),*]),
@@ -428,7 +432,7 @@ fn linear_items(s: &SceneEquations, shared: &mut Shared) -> TokenStream {
     let value = |id| s.dag.as_const(id).unwrap_or(0.0);
     let a_vals = s.jacobian.iter().map(|&(_, _, id)| lit(value(id)));
     let a = shared.constant(
-        &s.scene,
+        s,
         "A_VALUES",
         quote!([Scalar; JAC_NNZ]),
         quote!([#(#a_vals),*]),
