@@ -34,13 +34,11 @@ fn state_comments(text: &str, names: &HashMap<&str, Vec<&str>>) -> String {
     for line in text.lines() {
         let t = line.trim_start();
         let indent = line.len() - t.len();
-        if let Some(name) = t
+        let module = t
             .strip_prefix("pub mod ")
-            .and_then(|r| r.strip_suffix(" {"))
-        {
-            if let Some(states) = names.get(name) {
-                scene = Some(states);
-            }
+            .and_then(|r| r.strip_suffix(" {"));
+        if let Some(states) = module.and_then(|name| names.get(name)) {
+            scene = Some(states);
         }
         if t.starts_with("pub fn derivative(") {
             in_derivative = Some(indent);
