@@ -13,7 +13,7 @@ use std::hint::black_box;
 
 /// `Phi` row-major, transposed from the emitted column-major `PHI_COLS` (the scene emits the
 /// map in the one layout its step uses).
-const PHI: [[f64; s::N]; s::N] = {
+static PHI: [[f64; s::N]; s::N] = {
     let mut rows = [[0.0; s::N]; s::N];
     let mut j = 0;
     while j < s::N {
