@@ -13,6 +13,7 @@ pub mod diagnostic;
 pub mod emit;
 pub mod equations;
 pub mod fem;
+pub mod ir;
 pub mod sema;
 pub mod syntax;
 

@@ -9,10 +9,10 @@
 //! value. The result is explicit: `dx = f(t, x, u)` with outputs, energy, powers and the
 //! sparse Jacobian, all nodes of one DAG.
 
-use super::dag::{Dag, Id, Node};
 use super::solve::{SolveError, solve_system};
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::ir::dag::{Dag, Id, Node};
 use crate::sema::expr::{Scope, lower};
 use crate::sema::model::*;
 use crate::syntax::ast::{ElementKind, Expr};

@@ -16,9 +16,9 @@
 //! from the first four derivatives of `H` at the initial state, and reported as a warning.
 
 use super::SceneEquations;
-use super::dag::{Dag, Id, Node};
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Span};
+use crate::ir::dag::{Dag, Id, Node};
 use crate::sema::expr::{Scope, lower};
 use crate::sema::model::{Law, Model, Resistor, Scene, Storage};
 use crate::syntax::ast::ElementKind;

@@ -2,7 +2,8 @@
 
 mod build;
 pub mod checks;
-pub mod dag;
+/// The expression DAG, which lives in [`crate::ir`]; re-exported here for existing users.
+pub use crate::ir::dag;
 pub mod solve;
 pub mod time;
 

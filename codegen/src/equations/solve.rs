@@ -6,7 +6,7 @@
 //! compile time (Gauss-Jordan with partial pivoting) and each unknown becomes an explicit
 //! expression; otherwise the loop is nonlinear and reported.
 
-use super::dag::{Dag, Id};
+use crate::ir::dag::{Dag, Id};
 use std::collections::HashMap;
 
 #[derive(Debug)]
@@ -60,7 +60,7 @@ pub fn solve_system(
     let deps: Vec<Vec<usize>> = defs
         .iter()
         .map(|&d| {
-            dag.leaves(d, |n| matches!(n, super::dag::Node::Var(_)))
+            dag.leaves(d, |n| matches!(n, crate::ir::dag::Node::Var(_)))
                 .into_iter()
                 .filter_map(|l| index.get(&l).copied())
                 .collect()

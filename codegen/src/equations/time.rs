@@ -22,7 +22,7 @@
 //! `d/dt |a| = s a'` and `d/dt max(a, b) = a'` or `b'`, chosen by the side that is active
 //! just after `t` (the sign of `a - b`, or on a tie the sign of `a' - b'`).
 
-use super::dag::{Dag, Func, Id, Node};
+use crate::ir::dag::{Dag, Func, Id, Node};
 
 /// The nodes reachable from `roots`, as a mask over ids `0..=max(roots)`.
 fn reachable(dag: &Dag, roots: &[Id]) -> Vec<bool> {
@@ -131,7 +131,7 @@ fn piecewise(node: Node, pw: &[Option<Piecewise>]) -> Option<Piecewise> {
 }
 
 /// The value at `t` of `root`, a node of `t` alone, computed as the emitted code and the twin
-/// compute it (the one definition of each operation, [`super::dag::apply`]). `t_ids` lists the
+/// compute it (the one definition of each operation, [`crate::ir::dag::apply`]). `t_ids` lists the
 /// nodes of `t` alone in increasing id order, so only those up to `root` are evaluated (in a
 /// large scene, the loads' few nodes), into `vals`, a scratch indexed by id.
 fn eval_at(dag: &Dag, t_ids: &[Id], root: Id, t: f64, vals: &mut [f64]) -> f64 {
@@ -139,7 +139,7 @@ fn eval_at(dag: &Dag, t_ids: &[Id], root: Id, t: f64, vals: &mut [f64]) -> f64 {
         let node = dag.node(id);
         vals[id as usize] = match node {
             Node::Time => t,
-            _ => super::dag::apply(&node, |c| vals[c as usize]),
+            _ => crate::ir::dag::apply(&node, |c| vals[c as usize]),
         };
     }
     vals[root as usize]

@@ -4,7 +4,7 @@
 //! and an element's constitutive expression may name its own port or state variable.
 
 use crate::diagnostic::Diagnostic;
-use crate::equations::dag::{Dag, Func, Id};
+use crate::ir::dag::{Dag, Func, Id};
 use crate::syntax::ast::{BinOp, Expr, ExprKind};
 use std::collections::HashMap;
 

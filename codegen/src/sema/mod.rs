@@ -7,7 +7,7 @@ mod fields;
 pub mod model;
 
 use crate::diagnostic::{Diagnostic, Diagnostics, Span};
-use crate::equations::dag::Dag;
+use crate::ir::dag::Dag;
 use crate::syntax::ast::{self, ElementKind, Item, Segment, Value};
 use expr::{Scope, lower};
 use model::*;
