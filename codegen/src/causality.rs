@@ -485,7 +485,10 @@ mod tests {
             Se load = pad.dofs;
             bond load -> v; bond v -> K; bond v -> M; bond v -> D;
         }";
-        let model = crate::sema::analyse(&crate::syntax::parse_text(text).unwrap()).unwrap();
+        let model = crate::lower::lower(crate::sema::analyse(
+            &crate::syntax::parse_text(text).unwrap(),
+        ))
+        .unwrap();
         RULES.with(|n| n.set(0));
         let c = super::assign(&model).unwrap();
         let rules = RULES.with(Cell::get);

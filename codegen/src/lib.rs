@@ -14,6 +14,7 @@ pub mod emit;
 pub mod equations;
 pub mod fem;
 pub mod ir;
+pub mod lower;
 pub mod sema;
 pub mod syntax;
 
@@ -46,7 +47,7 @@ impl Compiled {
 
 /// Runs semantic analysis, causality and equation derivation on a parsed model.
 pub fn compile(ast: &syntax::ast::Model) -> Result<Compiled, Diagnostics> {
-    let model = sema::analyse(ast)?;
+    let model = lower::lower(sema::analyse(ast))?;
     let causality = causality::assign(&model)?;
     let mut diags = Diagnostics::default();
     let mut scenes = Vec::new();
