@@ -13,115 +13,132 @@ impl<'a> Fem<'a> {
         diags: &mut Diagnostics,
     ) {
         for el in self.field_decls.clone() {
-            let Some(Value::Expr(e)) = &el.value else {
-                continue;
-            };
-            let (path, args) = match &e.kind {
-                ExprKind::Path(p) => (p, &[][..]),
-                ExprKind::Call(p, a) => (p, &a[..]),
-                _ => continue,
-            };
-            let Some(m) = self.mesh_index(&path.head().name) else {
-                self.failed.push(el.name.name.clone());
-                continue;
-            };
-            let member = match path.segments.get(1) {
-                Some(Segment::Name(id)) => id,
-                _ => continue,
-            };
-            let arg = |k: usize| args.get(k).cloned();
-            let (field, node_expr) = match (el.kind, member.name.as_str(), args.len()) {
-                (ElementKind::Zero | ElementKind::One, _, 0) => {
-                    (FieldKind::Junction, Some(e.clone()))
-                }
-                (ElementKind::C, "stiffness", 0) => (FieldKind::Stiffness, None),
-                (ElementKind::I, "point_mass", 1) => (
-                    FieldKind::PointMass(arg(0).unwrap_or_else(|| e.clone())),
-                    None,
+            self.expand_field(el, elements, params, diags);
+        }
+        self.expand_supports(elements, bonds, diags);
+    }
+
+    /// One vector element: a multiport element, or one scalar element per DOF of its nodes.
+    fn expand_field(
+        &mut self,
+        el: &ast::ElementDecl,
+        elements: &mut Vec<Element>,
+        params: &HashMap<String, f64>,
+        diags: &mut Diagnostics,
+    ) {
+        let Some(Value::Expr(e)) = &el.value else {
+            return;
+        };
+        let (path, args) = match &e.kind {
+            ExprKind::Path(p) => (p, &[][..]),
+            ExprKind::Call(p, a) => (p, &a[..]),
+            _ => return,
+        };
+        let Some(m) = self.mesh_index(&path.head().name) else {
+            self.failed.push(el.name.name.clone());
+            return;
+        };
+        let member = match path.segments.get(1) {
+            Some(Segment::Name(id)) => id,
+            _ => return,
+        };
+        let arg = |k: usize| args.get(k).cloned();
+        let (field, node_expr) = match (el.kind, member.name.as_str(), args.len()) {
+            (ElementKind::Zero | ElementKind::One, _, 0) => (FieldKind::Junction, Some(e.clone())),
+            (ElementKind::C, "stiffness", 0) => (FieldKind::Stiffness, None),
+            (ElementKind::I, "point_mass", 1) => (
+                FieldKind::PointMass(arg(0).unwrap_or_else(|| e.clone())),
+                None,
+            ),
+            (ElementKind::I, "lumped_mass", 0) => (FieldKind::DensityMass, None),
+            (ElementKind::R, "dashpot", 1) => (
+                FieldKind::Dashpot(arg(0).unwrap_or_else(|| e.clone())),
+                None,
+            ),
+            (ElementKind::R, "rayleigh", 2) => (
+                FieldKind::Rayleigh(
+                    arg(0).unwrap_or_else(|| e.clone()),
+                    arg(1).unwrap_or_else(|| e.clone()),
                 ),
-                (ElementKind::I, "lumped_mass", 0) => (FieldKind::DensityMass, None),
-                (ElementKind::R, "dashpot", 1) => (
-                    FieldKind::Dashpot(arg(0).unwrap_or_else(|| e.clone())),
-                    None,
-                ),
-                (ElementKind::R, "rayleigh", 2) => (
-                    FieldKind::Rayleigh(
-                        arg(0).unwrap_or_else(|| e.clone()),
-                        arg(1).unwrap_or_else(|| e.clone()),
-                    ),
-                    None,
-                ),
-                (ElementKind::Se | ElementKind::Sf, _, 0) => (FieldKind::Source, Some(e.clone())),
-                (kind, other, _) => {
-                    let expected = match kind {
-                        ElementKind::C => "`pad.stiffness`",
-                        ElementKind::I => "`pad.point_mass(m)` or `pad.lumped_mass`",
-                        ElementKind::R => "`pad.dashpot(r)` or `pad.rayleigh(alpha, beta)`",
-                        ElementKind::Se
-                        | ElementKind::Sf
-                        | ElementKind::Zero
-                        | ElementKind::One => "a node set such as `pad.top` or `pad.dofs`",
-                        _ => "nothing: TF and GY have no field form",
-                    };
-                    diags.error(
-                        member.span,
-                        format!(
-                            "`{}.{other}` is not a field for {} `{}`: expected {expected}",
-                            path.head().name,
-                            kind.keyword(),
-                            el.name.name
-                        ),
-                    );
-                    continue;
-                }
-            };
-            let nodes: Vec<usize> = match node_expr {
-                Some(ne) => match self.node_set(&ne, params) {
-                    Ok((mm, n, _)) if mm == m => n,
-                    Ok(_) => continue,
-                    Err(d) => {
-                        diags.push(d);
-                        continue;
+                None,
+            ),
+            (ElementKind::Se | ElementKind::Sf, _, 0) => (FieldKind::Source, Some(e.clone())),
+            (kind, other, _) => {
+                let expected = match kind {
+                    ElementKind::C => "`pad.stiffness`",
+                    ElementKind::I => "`pad.point_mass(m)` or `pad.lumped_mass`",
+                    ElementKind::R => "`pad.dashpot(r)` or `pad.rayleigh(alpha, beta)`",
+                    ElementKind::Se | ElementKind::Sf | ElementKind::Zero | ElementKind::One => {
+                        "a node set such as `pad.top` or `pad.dofs`"
                     }
-                },
-                None => (0..self.meshes[m].mesh.node_count()).collect(),
-            };
-            let dofs: Vec<usize> = nodes.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
-            let labels = &self.meshes[m].labels;
-            let multiport = matches!(field, FieldKind::Stiffness | FieldKind::Rayleigh(..));
-            let mut elems = Vec::new();
-            if multiport {
+                    _ => "nothing: TF and GY have no field form",
+                };
+                diags.error(
+                    member.span,
+                    format!(
+                        "`{}.{other}` is not a field for {} `{}`: expected {expected}",
+                        path.head().name,
+                        kind.keyword(),
+                        el.name.name
+                    ),
+                );
+                return;
+            }
+        };
+        let nodes: Vec<usize> = match node_expr {
+            Some(ne) => match self.node_set(&ne, params) {
+                Ok((mm, n, _)) if mm == m => n,
+                Ok(_) => return,
+                Err(f) => {
+                    diags.report(f);
+                    return;
+                }
+            },
+            None => (0..self.meshes[m].mesh.node_count()).collect(),
+        };
+        let dofs: Vec<usize> = nodes.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
+        let labels = &self.meshes[m].labels;
+        let multiport = matches!(field, FieldKind::Stiffness | FieldKind::Rayleigh(..));
+        let mut elems = Vec::new();
+        if multiport {
+            elems.push(elements.len());
+            elements.push(Element {
+                name: el.name.name.clone(),
+                span: el.name.span,
+                kind: el.kind,
+                bonds: Vec::new(),
+                ports: Vec::new(),
+            });
+        } else {
+            for &d in &dofs {
                 elems.push(elements.len());
                 elements.push(Element {
-                    name: el.name.name.clone(),
+                    name: format!("{}[{}]", el.name.name, dof_label(labels, d)),
                     span: el.name.span,
                     kind: el.kind,
                     bonds: Vec::new(),
                     ports: Vec::new(),
                 });
-            } else {
-                for &d in &dofs {
-                    elems.push(elements.len());
-                    elements.push(Element {
-                        name: format!("{}[{}]", el.name.name, dof_label(labels, d)),
-                        span: el.name.span,
-                        kind: el.kind,
-                        bonds: Vec::new(),
-                        ports: Vec::new(),
-                    });
-                }
             }
-            self.groups.push(Group {
-                name: el.name.name.clone(),
-                span: el.name.span,
-                kind: el.kind,
-                field,
-                mesh: m,
-                dofs,
-                elems,
-            });
         }
-        // Supports: a zero-flow source on each fixed DOF, bonded to that DOF's 1-junction.
+        self.groups.push(Group {
+            name: el.name.name.clone(),
+            span: el.name.span,
+            kind: el.kind,
+            field,
+            mesh: m,
+            dofs,
+            elems,
+        });
+    }
+
+    /// Supports: a zero-flow source on each fixed DOF, bonded to that DOF's 1-junction.
+    fn expand_supports(
+        &mut self,
+        elements: &mut Vec<Element>,
+        bonds: &mut Vec<Bond>,
+        diags: &mut Diagnostics,
+    ) {
         for m in 0..self.meshes.len() {
             let fixed: Vec<usize> = (0..self.meshes[m].mesh.dof_count())
                 .filter(|&d| self.meshes[m].supports.is_fixed(d))
@@ -236,16 +253,26 @@ impl<'a> Fem<'a> {
     }
 
     /// Outputs about meshes: `r4.ux`, `r4.uy`, `r4.vx`, `r4.vy` for named nodes, and `pad.u`
-    /// (every node's ux and uy). `None` when the path is not about a mesh.
+    /// (every node's ux and uy). `None` when the path is not about a mesh; an output of a
+    /// mesh or node whose declaration failed is [`Failure::Reported`].
     pub fn output(
+        &self,
+        p: &ast::Path,
+        elements: &[Element],
+    ) -> Option<Result<Vec<Output>, Failure>> {
+        if self.is_failed(&p.head().name) {
+            return Some(Err(Failure::Reported));
+        }
+        self.mesh_output(p, elements)
+            .map(|r| r.map_err(Failure::from))
+    }
+
+    fn mesh_output(
         &self,
         p: &ast::Path,
         elements: &[Element],
     ) -> Option<Result<Vec<Output>, Diagnostic>> {
         let head = p.head();
-        if self.is_failed(&head.name) {
-            return Some(Err(poison(head.span)));
-        }
         fn var_of(id: &ast::Ident) -> &str {
             id.name.as_str()
         }

@@ -20,15 +20,15 @@ impl<'a> Fem<'a> {
                     }
                     self.nodes.insert(id.name.clone(), (m, n, id.span));
                 }
-                Err(d) => {
-                    diags.push(d);
+                Err(f) => {
+                    diags.report(f);
                     self.failed.push(id.name.clone());
                 }
             }
         }
         for p in self.fix_decls.clone() {
-            if let Err(d) = self.fix(p, params) {
-                diags.push(d);
+            if let Err(f) = self.fix(p, params) {
+                diags.report(f);
             }
         }
     }
@@ -40,17 +40,6 @@ impl<'a> Fem<'a> {
         diags: &mut Diagnostics,
     ) -> Option<MeshDecl> {
         let get = |name: &str| c.fields.iter().find(|f| f.name.name == name);
-        let num = |e: &Expr, diags: &mut Diagnostics| match const_value(
-            e,
-            params,
-            &format!("mesh `{}`", c.name.name),
-        ) {
-            Ok(v) => Some(v),
-            Err(d) => {
-                diags.push(d);
-                None
-            }
-        };
         let allowed: &[&str] = match c.constructor.name.as_str() {
             "grid" => &["x", "y", "cells", "split", "material"],
             "triangles" => &["nodes", "triangles", "material"],
@@ -92,173 +81,9 @@ impl<'a> Fem<'a> {
             None => None,
         };
         let mesh = if c.constructor.name == "grid" {
-            let range = |name: &str, diags: &mut Diagnostics| -> Option<(f64, f64)> {
-                let Some(f) = get(name) else {
-                    diags.error(
-                        c.name.span,
-                        format!("grid mesh `{}` needs `{name}: a..b`", c.name.name),
-                    );
-                    return None;
-                };
-                match &f.value.kind {
-                    ExprKind::Range(a, b) => Some((num(a, diags)?, num(b, diags)?)),
-                    _ => {
-                        diags.error(f.value.span, format!("`{name}` must be a range `a..b`"));
-                        None
-                    }
-                }
-            };
-            let (x, y) = (range("x", diags), range("y", diags));
-            let cells = match get("cells") {
-                Some(f) => match &f.value.kind {
-                    ExprKind::Cells(a, b) => {
-                        let (a, b) = (num(a, diags), num(b, diags));
-                        match (a, b) {
-                            (Some(a), Some(b))
-                                if a.fract() == 0.0
-                                    && b.fract() == 0.0
-                                    && a >= 0.0
-                                    && b >= 0.0
-                                    && a < 1e6
-                                    && b < 1e6 =>
-                            {
-                                Some((f.value.span, (a as usize, b as usize)))
-                            }
-                            (Some(_), Some(_)) => {
-                                diags.error(
-                                    f.value.span,
-                                    "`cells` must be whole numbers: `cells: 6 x 2`",
-                                );
-                                None
-                            }
-                            _ => None,
-                        }
-                    }
-                    _ => {
-                        diags.error(
-                            f.value.span,
-                            "`cells` must be written `NX x NY`, e.g. `cells: 6 x 2`",
-                        );
-                        None
-                    }
-                },
-                None => {
-                    diags.error(
-                        c.name.span,
-                        format!("grid mesh `{}` needs `cells: NX x NY`", c.name.name),
-                    );
-                    None
-                }
-            };
-            let split = match get("split") {
-                None => Some(Split::Diagonal),
-                Some(f) => match &f.value.kind {
-                    ExprKind::Path(p) => match p.head().name.as_str() {
-                        "diagonal" => Some(Split::Diagonal),
-                        "anti_diagonal" | "antidiagonal" => Some(Split::AntiDiagonal),
-                        "alternating" => Some(Split::Alternating),
-                        other => {
-                            diags.error(p.span, format!("unknown split `{other}`: expected diagonal, anti_diagonal or alternating"));
-                            None
-                        }
-                    },
-                    _ => {
-                        diags.error(
-                            f.value.span,
-                            "`split` must be diagonal, anti_diagonal or alternating",
-                        );
-                        None
-                    }
-                },
-            };
-            let (x, y, (cspan, cells), split) = (x?, y?, cells?, split?);
-            match Mesh::grid(x, y, cells, split) {
-                Ok(m) => m,
-                Err(e) => {
-                    let span = if matches!(
-                        e,
-                        FemError::ZeroCells { .. } | FemError::TooManyCells { .. }
-                    ) {
-                        cspan
-                    } else {
-                        c.name.span
-                    };
-                    diags.push(fem_error(
-                        span,
-                        &format!("invalid mesh `{}`", c.name.name),
-                        e,
-                    ));
-                    return None;
-                }
-            }
+            grid_mesh(c, params, diags)?
         } else {
-            let list = |name: &str,
-                        width: usize,
-                        diags: &mut Diagnostics|
-             -> Option<(Span, Vec<Vec<f64>>)> {
-                let Some(f) = get(name) else {
-                    diags.error(
-                        c.name.span,
-                        format!("mesh `{}` needs `{name}: [[..], ..]`", c.name.name),
-                    );
-                    return None;
-                };
-                let ExprKind::Vector(rows) = &f.value.kind else {
-                    diags.error(f.value.span, format!("`{name}` must be a list of lists"));
-                    return None;
-                };
-                let mut out = Vec::new();
-                for r in rows {
-                    match &r.kind {
-                        ExprKind::Vector(v) if v.len() == width => out.push(
-                            v.iter()
-                                .map(|e| num(e, diags))
-                                .collect::<Option<Vec<f64>>>()?,
-                        ),
-                        _ => {
-                            diags.error(
-                                r.span,
-                                format!("each entry of `{name}` has {width} numbers"),
-                            );
-                            return None;
-                        }
-                    }
-                }
-                Some((f.value.span, out))
-            };
-            let ((nspan, nodes), (tspan, tris)) =
-                (list("nodes", 2, diags)?, list("triangles", 3, diags)?);
-            let nodes: Vec<[f64; 2]> = nodes.iter().map(|v| [v[0], v[1]]).collect();
-            let mut triangles = Vec::new();
-            for t in &tris {
-                if t.iter().any(|v| v.fract() != 0.0 || *v < 0.0 || *v > 1e9) {
-                    diags.error(
-                        tspan,
-                        "triangle corners are node indices (whole numbers from 0)",
-                    );
-                    return None;
-                }
-                triangles.push([t[0] as usize, t[1] as usize, t[2] as usize]);
-            }
-            match Mesh::explicit(nodes, triangles) {
-                Ok(m) => m,
-                Err(e) => {
-                    let span = if matches!(
-                        e,
-                        FemError::NonFiniteNode { .. } | FemError::UnusedNode { .. }
-                    ) {
-                        nspan
-                    } else {
-                        tspan
-                    };
-                    diags.push(fem_error(
-                        span,
-                        &format!("invalid mesh `{}`", c.name.name),
-                        e,
-                    ));
-                    return None;
-                }
-            }
+            explicit_mesh(c, params, diags)?
         };
         let supports = Supports::new(&mesh);
         let labels = vec![None; mesh.node_count()];
@@ -277,8 +102,22 @@ impl<'a> Fem<'a> {
     }
 
     /// A node set of a mesh: `pad.top`, `pad.top[3]`, `pad.node(3, 2)`, `pad.at(x, y)`, a
-    /// named node, or `pad.dofs` (all nodes).
+    /// named node, or `pad.dofs` (all nodes). A set of a mesh or node whose declaration
+    /// failed is [`Failure::Reported`].
     pub(super) fn node_set(
+        &self,
+        e: &Expr,
+        params: &HashMap<String, f64>,
+    ) -> Result<(usize, Vec<usize>, Span), Failure> {
+        if let ExprKind::Path(p) | ExprKind::Call(p, _) = &e.kind
+            && self.is_failed(&p.head().name)
+        {
+            return Err(Failure::Reported);
+        }
+        self.resolve_node_set(e, params).map_err(Failure::from)
+    }
+
+    fn resolve_node_set(
         &self,
         e: &Expr,
         params: &HashMap<String, f64>,
@@ -294,9 +133,6 @@ impl<'a> Fem<'a> {
             }
         };
         let head = path.head();
-        if self.is_failed(&head.name) {
-            return Err(poison(head.span));
-        }
         if path.segments.len() == 1
             && args.is_none()
             && let Some(&(m, n, _)) = self.nodes.get(&head.name)
@@ -403,7 +239,7 @@ impl<'a> Fem<'a> {
         &self,
         e: &Expr,
         params: &HashMap<String, f64>,
-    ) -> Result<(usize, usize), Diagnostic> {
+    ) -> Result<(usize, usize), Failure> {
         let (m, nodes, span) = self.node_set(e, params)?;
         let text = match &e.kind {
             ExprKind::Path(p) | ExprKind::Call(p, _) => p.text(),
@@ -417,11 +253,12 @@ impl<'a> Fem<'a> {
                     "`{text}` is a set of {} nodes: a named node needs one, e.g. `{text}[3]`",
                     nodes.len()
                 ),
-            )),
+            )
+            .into()),
         }
     }
 
-    fn fix(&mut self, p: &ast::Path, params: &HashMap<String, f64>) -> Result<(), Diagnostic> {
+    fn fix(&mut self, p: &ast::Path, params: &HashMap<String, f64>) -> Result<(), Failure> {
         // A trailing `.x` / `.y` fixes one direction.
         let (base, which) = match p.segments.last() {
             Some(Segment::Name(id))
@@ -443,5 +280,204 @@ impl<'a> Fem<'a> {
             .fix(&nodes, which)
             .map_err(|e| fem_error(span, "cannot fix", e))?;
         Ok(())
+    }
+}
+
+/// A number of mesh `c`, evaluated with the base parameters.
+fn mesh_number(
+    c: &ast::Construct,
+    params: &HashMap<String, f64>,
+    e: &Expr,
+    diags: &mut Diagnostics,
+) -> Option<f64> {
+    match const_value(e, params, &format!("mesh `{}`", c.name.name)) {
+        Ok(v) => Some(v),
+        Err(d) => {
+            diags.push(d);
+            None
+        }
+    }
+}
+
+/// A `grid { x: a..b, y: c..d, cells: N x M, split: .. }` mesh.
+fn grid_mesh(
+    c: &ast::Construct,
+    params: &HashMap<String, f64>,
+    diags: &mut Diagnostics,
+) -> Option<Mesh> {
+    let get = |name: &str| c.fields.iter().find(|f| f.name.name == name);
+    let num = |e: &Expr, diags: &mut Diagnostics| mesh_number(c, params, e, diags);
+    let range = |name: &str, diags: &mut Diagnostics| -> Option<(f64, f64)> {
+        let Some(f) = get(name) else {
+            diags.error(
+                c.name.span,
+                format!("grid mesh `{}` needs `{name}: a..b`", c.name.name),
+            );
+            return None;
+        };
+        match &f.value.kind {
+            ExprKind::Range(a, b) => Some((num(a, diags)?, num(b, diags)?)),
+            _ => {
+                diags.error(f.value.span, format!("`{name}` must be a range `a..b`"));
+                None
+            }
+        }
+    };
+    let (x, y) = (range("x", diags), range("y", diags));
+    let cells = match get("cells") {
+        Some(f) => match &f.value.kind {
+            ExprKind::Cells(a, b) => {
+                let (a, b) = (num(a, diags), num(b, diags));
+                match (a, b) {
+                    (Some(a), Some(b))
+                        if a.fract() == 0.0
+                            && b.fract() == 0.0
+                            && a >= 0.0
+                            && b >= 0.0
+                            && a < 1e6
+                            && b < 1e6 =>
+                    {
+                        Some((f.value.span, (a as usize, b as usize)))
+                    }
+                    (Some(_), Some(_)) => {
+                        diags.error(
+                            f.value.span,
+                            "`cells` must be whole numbers: `cells: 6 x 2`",
+                        );
+                        None
+                    }
+                    _ => None,
+                }
+            }
+            _ => {
+                diags.error(
+                    f.value.span,
+                    "`cells` must be written `NX x NY`, e.g. `cells: 6 x 2`",
+                );
+                None
+            }
+        },
+        None => {
+            diags.error(
+                c.name.span,
+                format!("grid mesh `{}` needs `cells: NX x NY`", c.name.name),
+            );
+            None
+        }
+    };
+    let split = match get("split") {
+        None => Some(Split::Diagonal),
+        Some(f) => match &f.value.kind {
+            ExprKind::Path(p) => match p.head().name.as_str() {
+                "diagonal" => Some(Split::Diagonal),
+                "anti_diagonal" | "antidiagonal" => Some(Split::AntiDiagonal),
+                "alternating" => Some(Split::Alternating),
+                other => {
+                    diags.error(p.span, format!("unknown split `{other}`: expected diagonal, anti_diagonal or alternating"));
+                    None
+                }
+            },
+            _ => {
+                diags.error(
+                    f.value.span,
+                    "`split` must be diagonal, anti_diagonal or alternating",
+                );
+                None
+            }
+        },
+    };
+    let (x, y, (cspan, cells), split) = (x?, y?, cells?, split?);
+    match Mesh::grid(x, y, cells, split) {
+        Ok(m) => Some(m),
+        Err(e) => {
+            let span = if matches!(
+                e,
+                FemError::ZeroCells { .. } | FemError::TooManyCells { .. }
+            ) {
+                cspan
+            } else {
+                c.name.span
+            };
+            diags.push(fem_error(
+                span,
+                &format!("invalid mesh `{}`", c.name.name),
+                e,
+            ));
+            None
+        }
+    }
+}
+
+/// A `triangles { nodes: [[x, y], ..], triangles: [[a, b, c], ..] }` mesh.
+fn explicit_mesh(
+    c: &ast::Construct,
+    params: &HashMap<String, f64>,
+    diags: &mut Diagnostics,
+) -> Option<Mesh> {
+    let get = |name: &str| c.fields.iter().find(|f| f.name.name == name);
+    let num = |e: &Expr, diags: &mut Diagnostics| mesh_number(c, params, e, diags);
+    let list =
+        |name: &str, width: usize, diags: &mut Diagnostics| -> Option<(Span, Vec<Vec<f64>>)> {
+            let Some(f) = get(name) else {
+                diags.error(
+                    c.name.span,
+                    format!("mesh `{}` needs `{name}: [[..], ..]`", c.name.name),
+                );
+                return None;
+            };
+            let ExprKind::Vector(rows) = &f.value.kind else {
+                diags.error(f.value.span, format!("`{name}` must be a list of lists"));
+                return None;
+            };
+            let mut out = Vec::new();
+            for r in rows {
+                match &r.kind {
+                    ExprKind::Vector(v) if v.len() == width => out.push(
+                        v.iter()
+                            .map(|e| num(e, diags))
+                            .collect::<Option<Vec<f64>>>()?,
+                    ),
+                    _ => {
+                        diags.error(
+                            r.span,
+                            format!("each entry of `{name}` has {width} numbers"),
+                        );
+                        return None;
+                    }
+                }
+            }
+            Some((f.value.span, out))
+        };
+    let ((nspan, nodes), (tspan, tris)) = (list("nodes", 2, diags)?, list("triangles", 3, diags)?);
+    let nodes: Vec<[f64; 2]> = nodes.iter().map(|v| [v[0], v[1]]).collect();
+    let mut triangles = Vec::new();
+    for t in &tris {
+        if t.iter().any(|v| v.fract() != 0.0 || *v < 0.0 || *v > 1e9) {
+            diags.error(
+                tspan,
+                "triangle corners are node indices (whole numbers from 0)",
+            );
+            return None;
+        }
+        triangles.push([t[0] as usize, t[1] as usize, t[2] as usize]);
+    }
+    match Mesh::explicit(nodes, triangles) {
+        Ok(m) => Some(m),
+        Err(e) => {
+            let span = if matches!(
+                e,
+                FemError::NonFiniteNode { .. } | FemError::UnusedNode { .. }
+            ) {
+                nspan
+            } else {
+                tspan
+            };
+            diags.push(fem_error(
+                span,
+                &format!("invalid mesh `{}`", c.name.name),
+                e,
+            ));
+            None
+        }
     }
 }

@@ -10,6 +10,8 @@
 //! sparse Jacobian, all nodes of one DAG.
 
 use super::solve::{SolveError, solve_system};
+mod finish;
+
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::ir::dag::{Dag, Id, Node};
@@ -555,70 +557,12 @@ fn build_inner(
     let resolved = b.resolve()?;
 
     // Powers, outputs and energy in terms of the bond unknowns, resolved with them.
-    let mut source_terms = Vec::new();
-    let mut diss_terms = Vec::new();
-    for (i, el) in model.elements.iter().enumerate() {
-        if !matches!(el.kind, ElementKind::Se | ElementKind::Sf | ElementKind::R) {
-            continue;
-        }
-        for &bond in &el.bonds {
-            let s = model.bonds[bond].sign_at(i);
-            let (e, f) = (b.e(bond), b.f(bond));
-            let ef = b.dag.mul(e, f);
-            let sc = b.dag.constant(s);
-            let p_in = b.dag.mul(sc, ef);
-            match el.kind {
-                ElementKind::R => diss_terms.push(p_in),
-                _ => source_terms.push(b.dag.neg(p_in)),
-            }
-        }
-    }
-    let source_power = b.dag.sum(source_terms);
-    let dissipation = b.dag.sum(diss_terms);
+    let (source_power, dissipation) = b.power_terms();
     let energy = {
         let t = std::mem::take(&mut b.energy_terms);
         b.dag.sum(t)
     };
-    let mut out_roots = Vec::new();
-    for o in &model.outputs {
-        let id = match o.kind {
-            OutputKind::Energy => energy,
-            OutputKind::Power => source_power,
-            OutputKind::Dissipation => dissipation,
-            OutputKind::Effort(el) | OutputKind::Flow(el) | OutputKind::ElementPower(el) => {
-                let e = &model.elements[el];
-                let bond = e.bonds[0];
-                let s = model.bonds[bond].sign_at(el);
-                let is_source = matches!(e.kind, ElementKind::Se | ElementKind::Sf);
-                // Flows and powers are reported into the element, out of a source; a
-                // junction's own variable is the same on all its bonds.
-                let dir = if is_source {
-                    -s
-                } else if matches!(e.kind, ElementKind::Zero | ElementKind::One) {
-                    1.0
-                } else {
-                    s
-                };
-                let d = b.dag.constant(dir);
-                let (ev, fv) = (b.e(bond), b.f(bond));
-                let dir_f = b.dag.mul(d, fv);
-                match o.kind {
-                    OutputKind::Effort(_) => ev,
-                    OutputKind::Flow(_) => dir_f,
-                    _ => b.dag.mul(ev, dir_f),
-                }
-            }
-            OutputKind::State(el) => b.state_expr[&el],
-            OutputKind::PortState(el, p) => b.port_state[&(el, p)],
-            OutputKind::PortFlow(el, p) => {
-                let bond = model.elements[el].bonds[p];
-                let s = b.dag.constant(model.bonds[bond].sign_at(el));
-                let f = b.f(bond);
-                b.dag.mul(s, f)
-            }
-        };
-        out_roots.push(id);
-    }
+    let out_roots = b.output_roots(energy, source_power, dissipation);
 
     let mut roots: Vec<Id> = b.dx.clone();
     let nx = roots.len();
@@ -628,101 +572,13 @@ fn build_inner(
     roots.extend(out_roots.iter().copied());
     let mut roots = b.dag.substitute_all(&roots, &resolved);
 
-    // Derivative causality: replace each d/dt(target) by its chain rule in the unknown state
-    // derivatives, then solve dx = f(x, dx) for dx.
     if nd > 0 {
-        let dx_leaf: Vec<Id> = (0..nx).map(|i| b.dag.var(2 * nb + nd + i)).collect();
-        let mut ddt_map = HashMap::new();
-        // One traversal for all targets, not one each: the fixed DOFs of a long mesh are
-        // hundreds of thousands of them (issue 15, item 10).
-        let targets = &roots[nx..nx + nd];
-        let on_input = b
-            .dag
-            .depends_on_each(targets, |n| matches!(n, Node::Input(_)));
-        let on_var = b
-            .dag
-            .depends_on_each(targets, |n| matches!(n, Node::Var(_)));
-        for d in 0..nd {
-            let target = roots[nx + d];
-            let (elem, _) = b.ddt_targets[d];
-            let el = &model.elements[elem];
-            if on_input[d] {
-                return Err(Diagnostic::new(
-                    el.span,
-                    format!(
-                        "{} `{}` is in derivative causality and follows an input, whose time derivative is unknown: drive it through a resistor, or make the input a time function",
-                        el.kind.keyword(),
-                        el.name
-                    ),
-                ));
-            }
-            if on_var[d] {
-                return Err(Diagnostic::new(
-                    el.span,
-                    format!(
-                        "{} `{}` is in derivative causality and depends on another dependent storage element: merge the storage elements by hand",
-                        el.kind.keyword(),
-                        el.name
-                    ),
-                ));
-            }
-            let t = b.dag.time();
-            let mut terms = vec![b.dag.diff(target, t)];
-            for xi in b.dag.leaves(target, |n| matches!(n, Node::State(_))) {
-                let Node::State(i) = b.dag.node(xi) else {
-                    continue;
-                };
-                let g = b.dag.diff(target, xi);
-                terms.push(b.dag.mul(g, dx_leaf[i as usize]));
-            }
-            let rate = b.dag.sum(terms);
-            let leaf = b.dag.var(2 * nb + d);
-            ddt_map.insert(leaf, rate);
-        }
-        roots = b.dag.substitute_all(&roots, &ddt_map);
-        let defs: Vec<Id> = roots[..nx].to_vec();
-        let sol = solve_system(&mut b.dag, &dx_leaf, &defs).map_err(|_| {
-            let el = &model.elements[b.ddt_targets[0].0];
-            Diagnostic::new(el.span, format!("{} `{}` is in derivative causality, and the state equations it makes cannot be solved (a nonlinear or singular dependency): give the dependent storage a resistive path", el.kind.keyword(), el.name))
-        })?;
-        let map: HashMap<Id, Id> = dx_leaf.iter().copied().zip(sol).collect();
-        roots = b.dag.substitute_all(&roots, &map);
+        roots = b.derivative_causality(roots, nx)?;
     }
 
     // States held constant (zero derivative) become constants.
-    let mut states = std::mem::take(&mut b.states);
-    loop {
-        let dead: Vec<usize> = (0..states.len())
-            .filter(|&i| b.dag.as_const(roots[i]) == Some(0.0))
-            .collect();
-        if dead.is_empty() {
-            break;
-        }
-        let mut is_dead = vec![false; states.len()];
-        for &i in &dead {
-            is_dead[i] = true;
-        }
-        let mut map = HashMap::new();
-        let mut keep = Vec::new();
-        for i in 0..states.len() {
-            let leaf = b.dag.state(i);
-            if is_dead[i] {
-                map.insert(leaf, b.dag.constant(states[i].initial));
-            } else {
-                let j = keep.len();
-                keep.push(i);
-                map.insert(leaf, b.dag.state(j));
-            }
-        }
-        // Substitution is simultaneous (the map applies to the original leaves only), so
-        // renumbering states downwards cannot capture a renamed leaf.
-        let r2 = b.dag.substitute_all(&roots, &map);
-        let new_states: Vec<StateInfo> = keep.iter().map(|&i| states[i].clone()).collect();
-        let mut new_roots: Vec<Id> = keep.iter().map(|&i| r2[i]).collect();
-        new_roots.extend_from_slice(&r2[states.len()..]);
-        roots = new_roots;
-        states = new_states;
-    }
+    let (states, roots) =
+        finish::drop_constant_states(&mut b.dag, std::mem::take(&mut b.states), roots);
     let nx = states.len();
     let derivative = roots[..nx].to_vec();
     let rest = &roots[nx + nd..];
@@ -741,24 +597,7 @@ fn build_inner(
     }
 
     let mut dag = b.dag;
-    // Sparse Jacobians row by row: only the leaves a rate refers to can have nonzero partials.
-    let mut jacobian = Vec::new();
-    let mut input_jacobian = Vec::new();
-    for (i, &d) in derivative.iter().enumerate() {
-        for leaf in dag.leaves(d, |n| matches!(n, Node::State(_) | Node::Input(_))) {
-            let p = dag.diff(d, leaf);
-            if dag.as_const(p) == Some(0.0) {
-                continue;
-            }
-            match dag.node(leaf) {
-                Node::State(j) => jacobian.push((i, j as usize, p)),
-                Node::Input(k) => input_jacobian.push((i, k as usize, p)),
-                _ => {}
-            }
-        }
-    }
-    jacobian.sort_by_key(|&(i, j, _)| (i, j));
-    input_jacobian.sort_by_key(|&(i, j, _)| (i, j));
+    let (jacobian, input_jacobian) = finish::jacobians(&mut dag, &derivative);
     let linear = jacobian
         .iter()
         .chain(&input_jacobian)
