@@ -191,7 +191,7 @@ impl TimeExpr {
         let render = |span: Span, msg: &str| {
             let col = match span {
                 Span::Text { lo, .. } => SourceFile::new("", text).line_col(lo).1,
-                Span::Tokens(_) => 1,
+                Span::Tokens(_) | Span::Synthetic => 1,
             };
             let msg = msg.replace("the end of the model", "the end of the expression");
             Failure(format!(

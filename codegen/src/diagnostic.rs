@@ -17,6 +17,9 @@ pub enum Span {
     Tokens(proc_macro2::Span),
     /// A byte range `lo..hi` of a source text.
     Text { lo: usize, hi: usize },
+    /// No place in the source: something the compiler made itself (a support's zero flow,
+    /// an internal error about emitted code). Rendered at the start of the text.
+    Synthetic,
 }
 
 impl Span {
@@ -33,7 +36,7 @@ impl Span {
     pub fn proc_span(self) -> proc_macro2::Span {
         match self {
             Span::Tokens(s) => s,
-            Span::Text { .. } => proc_macro2::Span::call_site(),
+            Span::Text { .. } | Span::Synthetic => proc_macro2::Span::call_site(),
         }
     }
 }
@@ -129,6 +132,56 @@ impl Diagnostics {
     }
 }
 
+impl Diagnostics {
+    /// Adds every error of `other` after this one's (as `syn::Error::combine` does).
+    pub fn combine(&mut self, other: impl Into<Diagnostics>) {
+        self.extend(other.into());
+    }
+
+    /// Records a [`Failure`]: a new error is added; one already reported adds nothing.
+    pub fn report(&mut self, f: Failure) {
+        if let Failure::Error(d) = f {
+            self.push(d);
+        }
+    }
+}
+
+/// Without a source text to place them: one message per line.
+impl fmt::Display for Diagnostics {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, d) in self.errors.iter().enumerate() {
+            if i > 0 {
+                f.write_str("\n")?;
+            }
+            write!(f, "{}: {}", d.severity.label(), d.message)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for Diagnostics {}
+
+impl AsRef<Diagnostics> for Diagnostics {
+    fn as_ref(&self) -> &Diagnostics {
+        self
+    }
+}
+
+/// Why a check failed: a new error, or a use of a name whose own declaration failed and was
+/// already reported. The second stays silent, so the user sees the real error rather than a
+/// cascade.
+#[derive(Clone, Debug)]
+pub enum Failure {
+    Error(Diagnostic),
+    Reported,
+}
+
+impl From<Diagnostic> for Failure {
+    fn from(d: Diagnostic) -> Self {
+        Failure::Error(d)
+    }
+}
+
 impl From<Diagnostic> for Diagnostics {
     fn from(d: Diagnostic) -> Self {
         Diagnostics { errors: vec![d] }
@@ -181,6 +234,7 @@ impl SourceFile {
                 let (l, c) = self.line_col(lo);
                 format!("{}:{}:{}", self.name, l, c)
             }
+            Span::Synthetic => format!("{}:1:1", self.name),
             Span::Tokens(s) => {
                 let lc = s.start();
                 format!("{}:{}:{}", self.name, lc.line, lc.column + 1)
@@ -190,8 +244,8 @@ impl SourceFile {
 
     /// Every error as `FILE:LINE:COL: error: message`, related locations on their own
     /// lines; at most [`MAX_SHOWN`], then a line counting the rest.
-    pub fn render(&self, diags: &Diagnostics) -> String {
-        self.render_list(&diags.errors)
+    pub fn render(&self, diags: &impl AsRef<Diagnostics>) -> String {
+        self.render_list(&diags.as_ref().errors)
     }
 
     /// Diagnostics of either severity as `FILE:LINE:COL: error: message` or
@@ -248,3 +302,5 @@ impl fmt::Display for Diagnostic {
         f.write_str(&self.message)
     }
 }
+
+impl std::error::Error for Diagnostic {}

@@ -192,6 +192,9 @@ fn verify(text: &str) -> Result<Outcome, String> {
                         d.message
                     ));
                 }
+                Span::Synthetic => {
+                    return Err(format!("a synthetic span for `{}` on {text:?}", d.message));
+                }
             }
         }
     }

@@ -47,15 +47,44 @@ impl std::fmt::Display for LoadError {
     }
 }
 
-impl std::error::Error for LoadError {}
+impl std::error::Error for LoadError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        (!self.diagnostics.is_empty()).then_some(&self.diagnostics as _)
+    }
+}
+
+/// The diagnostics behind the rendering, e.g. for `SourceFile::render` under another name.
+impl AsRef<Diagnostics> for LoadError {
+    fn as_ref(&self) -> &Diagnostics {
+        &self.diagnostics
+    }
+}
+
+impl LoadError {
+    /// The errors of a model text, rendered under the name `label`.
+    pub fn from_diagnostics(label: &str, text: &str, diagnostics: Diagnostics) -> Self {
+        LoadError {
+            rendered: SourceFile::new(label, text).render(&diagnostics),
+            diagnostics,
+        }
+    }
+}
 
 impl RuntimeModel {
-    /// Analyses a model text.
-    pub fn from_text(text: &str) -> Result<Self, Diagnostics> {
-        Ok(RuntimeModel {
-            compiled: bgdsl_codegen::compile_text(text)?,
-            hash: bgdsl_codegen::content_hash(text),
-        })
+    /// Analyses a model text; errors are rendered under the name `<text>`.
+    pub fn from_text(text: &str) -> Result<Self, LoadError> {
+        Self::from_named_text("<text>", text)
+    }
+
+    /// Analyses a model text; errors name it as `label`.
+    pub fn from_named_text(label: &str, text: &str) -> Result<Self, LoadError> {
+        match bgdsl_codegen::compile_text(text) {
+            Ok(compiled) => Ok(RuntimeModel {
+                compiled,
+                hash: bgdsl_codegen::content_hash(text),
+            }),
+            Err(d) => Err(LoadError::from_diagnostics(label, text, d)),
+        }
     }
 
     /// Loads a model file; errors name the file as `label`.
@@ -65,10 +94,7 @@ impl RuntimeModel {
             rendered: format!("{label}: error: cannot read the model file: {e}"),
             diagnostics: Diagnostics::default(),
         })?;
-        Self::from_text(&text).map_err(|d| LoadError {
-            rendered: SourceFile::new(label, text).render(&d),
-            diagnostics: d,
-        })
+        Self::from_named_text(&label, &text)
     }
 
     pub fn name(&self) -> &str {

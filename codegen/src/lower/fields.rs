@@ -4,7 +4,7 @@
 use crate::diagnostic::{Diagnostic, Diagnostics, Span};
 use crate::fem::{Body, FreeSystem};
 use crate::sema::eval::const_value;
-use crate::sema::fields::{Fem, FieldKind, dof_label, fem_error};
+use crate::sema::fields::{Fem, FieldKind, Group, MeshDecl, dof_label, fem_error};
 use crate::sema::model::*;
 use crate::syntax::ast::{self, ElementKind, Expr, ExprKind, Segment, Value};
 use std::collections::HashMap;
@@ -73,8 +73,8 @@ impl<'a> Fem<'a> {
         };
         let (m, node) = match self.node_ref(&node_expr, params) {
             Ok(x) => x,
-            Err(d) => {
-                diags.push(d);
+            Err(f) => {
+                diags.report(f);
                 return true;
             }
         };
@@ -145,47 +145,22 @@ impl<'a> Fem<'a> {
     ) {
         let zero = Expr {
             kind: ExprKind::Number(0.0),
-            span: Span::Text { lo: 0, hi: 0 },
+            span: Span::Synthetic,
         };
         for &(e, _, _) in &self.support_elems {
             laws[e] = Law::Flow(Source::Expr(zero.clone()));
         }
         for (g, group) in self.groups.iter().enumerate() {
             let mesh = &self.meshes[group.mesh];
-            let positive =
-                |e: &Expr, what: &str, allow_zero: bool, diags: &mut Diagnostics| -> Option<f64> {
-                    let e = ov.values.get(&g).copied().unwrap_or(e);
-                    match const_value(e, params, &format!("the {what} of `{}`", group.name)) {
-                        Ok(v) if v > 0.0 || (allow_zero && v == 0.0) => Some(v),
-                        Ok(v) => {
-                            diags.error(
-                                e.span,
-                                format!(
-                                    "physically invalid {what} {v} for `{}`: it must be {}",
-                                    group.name,
-                                    if allow_zero { ">= 0" } else { "> 0" }
-                                ),
-                            );
-                            None
-                        }
-                        Err(d) => {
-                            diags.push(d);
-                            None
-                        }
-                    }
-                };
-            let body = || -> Option<Result<Body, Diagnostic>> {
-                let mi = mesh.material?;
-                let mut d = Diagnostics::default();
-                let mat = self.material(self.materials[mi], params, &mut d);
-                Some(match mat {
-                    Some(m) => Ok(Body::new(mesh.mesh.clone(), m)),
-                    None => Err(d
-                        .errors
-                        .into_iter()
-                        .next()
-                        .unwrap_or_else(|| Diagnostic::new(mesh.span, "invalid material"))),
-                })
+            let positive = |e: &Expr, what: &str, allow_zero: bool, diags: &mut Diagnostics| {
+                group_positive(
+                    ov.values.get(&g).copied().unwrap_or(e),
+                    group,
+                    what,
+                    allow_zero,
+                    params,
+                    diags,
+                )
             };
             match &group.field {
                 FieldKind::Junction => {}
@@ -210,7 +185,7 @@ impl<'a> Fem<'a> {
                         }
                     }
                 }
-                FieldKind::DensityMass => match body() {
+                FieldKind::DensityMass => match self.body(mesh, params) {
                     Some(Ok(b)) => match b.nodal_masses_from_density() {
                         Ok(masses) => {
                             for (i, &d) in group.dofs.iter().enumerate() {
@@ -240,102 +215,178 @@ impl<'a> Fem<'a> {
                     }
                 }
                 FieldKind::Stiffness | FieldKind::Rayleigh(..) => {
-                    let b = match body() {
-                        Some(Ok(b)) => b,
-                        Some(Err(d)) => {
-                            diags.push(d);
-                            continue;
-                        }
-                        None => {
-                            diags.error(
-                                group.span,
-                                format!(
-                                    "`{}` needs a material: add `material: NAME` to mesh `{}`",
-                                    group.name, mesh.name
-                                ),
-                            );
-                            continue;
-                        }
-                    };
-                    if let Err(err) = FreeSystem::new(&b, &mesh.supports) {
-                        diags.push(fem_error(mesh.span, &format!("mesh `{}`", mesh.name), err));
-                        continue;
+                    if let Some(law) =
+                        self.multiport_law(group, elements, params, laws, &positive, diags)
+                    {
+                        laws[group.elems[0]] = law;
                     }
-                    let el = &elements[group.elems[0]];
-                    let port_of: HashMap<String, usize> = el
-                        .ports
-                        .iter()
-                        .enumerate()
-                        .map(|(i, l)| (l.clone(), i))
-                        .collect();
-                    // One label per DOF, not one per stiffness entry.
-                    let port_vec: Vec<Option<usize>> = (0..mesh.mesh.dof_count())
-                        .map(|d| port_of.get(&dof_label(&mesh.labels, d)).copied())
-                        .collect();
-                    let port = |d: usize| port_vec.get(d).copied().flatten();
-                    if let Some(&missing) = group.dofs.iter().find(|&&d| port(d).is_none()) {
-                        diags.error(group.span, format!("`{}` has no bond at DOF {}: bond it to a junction over all the mesh's DOFs, e.g. `bond v -> {};`", group.name, dof_label(&mesh.labels, missing), group.name));
-                        continue;
-                    }
-                    let k = b.assemble_triplets();
-                    let triplets =
-                        |scale: f64, extra: &[(usize, f64)]| -> Vec<(usize, usize, f64)> {
-                            let mut t: Vec<(usize, usize, f64)> = k
-                                .iter()
-                                .filter_map(|&(r, c, v)| Some((port(r)?, port(c)?, scale * v)))
-                                .collect();
-                            let mut diag: HashMap<usize, usize> = t
-                                .iter()
-                                .enumerate()
-                                .filter(|(_, x)| x.0 == x.1)
-                                .map(|(i, x)| (x.0, i))
-                                .collect();
-                            for &(d, v) in extra {
-                                if let Some(p) = port(d) {
-                                    match diag.get(&p) {
-                                        Some(&i) => t[i].2 += v,
-                                        None => {
-                                            diag.insert(p, t.len());
-                                            t.push((p, p, v));
-                                        }
-                                    }
-                                }
-                            }
-                            t.retain(|x| x.2 != 0.0);
-                            t
-                        };
-                    let law = match &group.field {
-                        FieldKind::Stiffness => Law::CField(triplets(1.0, &[])),
-                        FieldKind::Rayleigh(alpha, beta) => {
-                            let (Some(alpha), Some(beta)) = (
-                                positive(alpha, "Rayleigh alpha", true, diags),
-                                positive(beta, "Rayleigh beta", true, diags),
-                            ) else {
-                                continue;
-                            };
-                            // alpha M + beta K with M the lumped masses of an I-field over this mesh.
-                            let masses: Vec<(usize, f64)> = self
-                                .groups
-                                .iter()
-                                .filter(|h| h.mesh == group.mesh && h.kind == ElementKind::I)
-                                .flat_map(|h| {
-                                    h.dofs.iter().zip(&h.elems).filter_map(|(&d, &e)| {
-                                        match &laws[e] {
-                                            Law::Storage(Storage::Linear { modulus }) => {
-                                                Some((d, alpha / modulus))
-                                            }
-                                            _ => None,
-                                        }
-                                    })
-                                })
-                                .collect();
-                            Law::RField(triplets(beta, &masses))
-                        }
-                        _ => unreachable!("only the multiport fields reach here"),
-                    };
-                    laws[group.elems[0]] = law;
                 }
             }
         }
     }
+
+    /// The elastic body of a group's mesh: `None` without a material, the material's first
+    /// error when it is invalid.
+    fn body(
+        &self,
+        mesh: &MeshDecl,
+        params: &HashMap<String, f64>,
+    ) -> Option<Result<Body, Diagnostic>> {
+        let mi = mesh.material?;
+        let mut d = Diagnostics::default();
+        let mat = self.material(self.materials[mi], params, &mut d);
+        Some(match mat {
+            Some(m) => Ok(Body::new(mesh.mesh.clone(), m)),
+            None => Err(d
+                .errors
+                .into_iter()
+                .next()
+                .unwrap_or_else(|| Diagnostic::new(mesh.span, "invalid material"))),
+        })
+    }
+
+    /// The one multiport law of a stiffness C-field or Rayleigh R-field: the assembled
+    /// stiffness on the element's ports (plus alpha M for Rayleigh damping).
+    fn multiport_law(
+        &self,
+        group: &Group,
+        elements: &[Element],
+        params: &HashMap<String, f64>,
+        laws: &[Law],
+        positive: &dyn Fn(&Expr, &str, bool, &mut Diagnostics) -> Option<f64>,
+        diags: &mut Diagnostics,
+    ) -> Option<Law> {
+        let mesh = &self.meshes[group.mesh];
+        let b = match self.body(mesh, params) {
+            Some(Ok(b)) => b,
+            Some(Err(d)) => {
+                diags.push(d);
+                return None;
+            }
+            None => {
+                diags.error(
+                    group.span,
+                    format!(
+                        "`{}` needs a material: add `material: NAME` to mesh `{}`",
+                        group.name, mesh.name
+                    ),
+                );
+                return None;
+            }
+        };
+        if let Err(err) = FreeSystem::new(&b, &mesh.supports) {
+            diags.push(fem_error(mesh.span, &format!("mesh `{}`", mesh.name), err));
+            return None;
+        }
+        let el = &elements[group.elems[0]];
+        let port_of: HashMap<String, usize> = el
+            .ports
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.clone(), i))
+            .collect();
+        // One label per DOF, not one per stiffness entry.
+        let port_vec: Vec<Option<usize>> = (0..mesh.mesh.dof_count())
+            .map(|d| port_of.get(&dof_label(&mesh.labels, d)).copied())
+            .collect();
+        let port = |d: usize| port_vec.get(d).copied().flatten();
+        if let Some(&missing) = group.dofs.iter().find(|&&d| port(d).is_none()) {
+            diags.error(group.span, format!("`{}` has no bond at DOF {}: bond it to a junction over all the mesh's DOFs, e.g. `bond v -> {};`", group.name, dof_label(&mesh.labels, missing), group.name));
+            return None;
+        }
+        let k = b.assemble_triplets();
+        let law = match &group.field {
+            FieldKind::Stiffness => Law::CField(port_triplets(&k, port, 1.0, &[])),
+            FieldKind::Rayleigh(alpha, beta) => {
+                let (Some(alpha), Some(beta)) = (
+                    positive(alpha, "Rayleigh alpha", true, diags),
+                    positive(beta, "Rayleigh beta", true, diags),
+                ) else {
+                    return None;
+                };
+                // alpha M + beta K with M the lumped masses of an I-field over this mesh.
+                let masses: Vec<(usize, f64)> = self
+                    .groups
+                    .iter()
+                    .filter(|h| h.mesh == group.mesh && h.kind == ElementKind::I)
+                    .flat_map(|h| {
+                        h.dofs
+                            .iter()
+                            .zip(&h.elems)
+                            .filter_map(|(&d, &e)| match &laws[e] {
+                                Law::Storage(Storage::Linear { modulus }) => {
+                                    Some((d, alpha / modulus))
+                                }
+                                _ => None,
+                            })
+                    })
+                    .collect();
+                Law::RField(port_triplets(&k, port, beta, &masses))
+            }
+            _ => unreachable!("only the multiport fields reach here"),
+        };
+        Some(law)
+    }
+}
+
+/// A group's value that must be positive (or, with `allow_zero`, non-negative).
+fn group_positive(
+    e: &Expr,
+    group: &Group,
+    what: &str,
+    allow_zero: bool,
+    params: &HashMap<String, f64>,
+    diags: &mut Diagnostics,
+) -> Option<f64> {
+    match const_value(e, params, &format!("the {what} of `{}`", group.name)) {
+        Ok(v) if v > 0.0 || (allow_zero && v == 0.0) => Some(v),
+        Ok(v) => {
+            diags.error(
+                e.span,
+                format!(
+                    "physically invalid {what} {v} for `{}`: it must be {}",
+                    group.name,
+                    if allow_zero { ">= 0" } else { "> 0" }
+                ),
+            );
+            None
+        }
+        Err(d) => {
+            diags.push(d);
+            None
+        }
+    }
+}
+
+/// The stiffness triplets `k` on the element's ports, scaled, with `extra` added to the
+/// diagonal at mesh DOFs; exact zeros dropped.
+fn port_triplets(
+    k: &[(usize, usize, f64)],
+    port: impl Fn(usize) -> Option<usize>,
+    scale: f64,
+    extra: &[(usize, f64)],
+) -> Vec<(usize, usize, f64)> {
+    let mut t: Vec<(usize, usize, f64)> = k
+        .iter()
+        .filter_map(|&(r, c, v)| Some((port(r)?, port(c)?, scale * v)))
+        .collect();
+    let mut diag: HashMap<usize, usize> = t
+        .iter()
+        .enumerate()
+        .filter(|(_, x)| x.0 == x.1)
+        .map(|(i, x)| (x.0, i))
+        .collect();
+    for &(d, v) in extra {
+        if let Some(p) = port(d) {
+            match diag.get(&p) {
+                Some(&i) => t[i].2 += v,
+                None => {
+                    diag.insert(p, t.len());
+                    t.push((p, p, v));
+                }
+            }
+        }
+    }
+    t.retain(|x| x.2 != 0.0);
+    t
 }

@@ -144,7 +144,7 @@ fn scene(c: &Checked, base: &Base, s: &ast::SceneDecl, diags: &mut Diagnostics) 
 /// The same error found once per scene is reported once.
 fn dedup(diags: &mut Diagnostics) {
     let mut seen = std::collections::HashSet::new();
-    diags.errors.retain(|d| {
-        !d.message.is_empty() && seen.insert((format!("{:?}", d.span), d.message.clone()))
-    });
+    diags
+        .errors
+        .retain(|d| seen.insert((format!("{:?}", d.span), d.message.clone())));
 }

@@ -120,7 +120,7 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
         let ast::OutputItem::Path(p) = o;
         match fem.output(p, &elements) {
             Some(Ok(outs)) => outputs.extend(outs),
-            Some(Err(d)) => diags.push(d),
+            Some(Err(f)) => diags.report(f),
             None => outputs.extend(resolve::resolve_output(o, &elements, &index, &mut diags)),
         }
     }

@@ -13,7 +13,7 @@ mod mesh;
 
 use super::eval::const_value;
 use super::model::*;
-use crate::diagnostic::{Diagnostic, Diagnostics, Span};
+use crate::diagnostic::{Diagnostic, Diagnostics, Failure, Span};
 use crate::fem::{FemError, Fix, Material, Mesh, Plane, Split, Supports};
 use crate::syntax::ast::{self, ElementKind, Expr, ExprKind, Segment, Value};
 use std::collections::HashMap;
@@ -70,11 +70,6 @@ pub struct Fem<'a> {
     /// Names whose declaration failed (already reported): later uses stay silent, so the user
     /// sees the real error rather than a cascade.
     pub(crate) failed: Vec<String>,
-}
-
-/// A diagnostic that stands for an error already reported; dropped before rendering.
-pub fn poison(span: Span) -> Diagnostic {
-    Diagnostic::new(span, String::new())
 }
 
 pub(crate) fn dof_label(labels: &[Option<String>], d: usize) -> String {
