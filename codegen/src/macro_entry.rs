@@ -236,7 +236,10 @@ fn stub(ast: &syntax::ast::Model) -> TokenStream {
     if syn::parse_str::<syn::Ident>(&ast.name.name).is_err() {
         return TokenStream::new();
     }
-    quote!(pub mod #m { #(#modules)* })
+    quote! {
+        #[allow(dead_code)]
+        pub mod #m { #(#modules)* }
+    }
 }
 
 fn errors_to_tokens(d: &Diagnostics) -> TokenStream {

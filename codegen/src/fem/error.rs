@@ -7,7 +7,7 @@
 
 use std::fmt;
 
-use super::material::Plane;
+use super::plane::Plane;
 
 /// Which coordinate axis a grid extent or a node-set refers to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -45,6 +45,7 @@ mod free;
 mod ldl;
 mod material;
 mod mesh;
+mod plane;
 mod supports;
 
 pub use assembly::{Body, dof};
@@ -52,6 +53,7 @@ pub use cst::Cst;
 pub use error::{Axis, FemError};
 pub use free::FreeSystem;
 pub use ldl::{EnvelopeLdl, ZERO_PIVOT};
-pub use material::{Material, Plane};
+pub use material::Material;
 pub use mesh::{Mesh, Split};
+pub use plane::Plane;
 pub use supports::{Fix, Supports};

@@ -1,7 +1,7 @@
 //! Semantic analysis: resolves names, checks every declaration, and produces a
 //! [`Checked`] model: the bond graph (elements, bonds, outputs, meshes) with each element's
 //! law still the expression it was written as. Evaluating each scene's numbers is the next
-//! phase, [`crate::lower`]. All errors are collected; nothing here panics on bad input.
+//! phase, `lower`. All errors are collected; nothing here panics on bad input.
 //!
 //! The one number evaluated here is the graph's shape: a mesh's size decides how many scalar
 //! elements its vector elements expand to, so meshes are built with the base parameters.
@@ -22,7 +22,7 @@ pub use resolve::suggest;
 use std::collections::HashMap;
 
 /// A model whose names are resolved and checked, with its diagnostics so far; its scenes'
-/// numbers are [`crate::lower::lower`]'s to evaluate.
+/// numbers are the `lower` phase's to evaluate.
 pub struct Checked<'a> {
     pub(crate) ast: &'a ast::Model,
     pub(crate) diags: Diagnostics,
@@ -52,7 +52,7 @@ struct Items<'a> {
 }
 
 /// Checks a parsed model and resolves its names. Errors found here travel in
-/// [`Checked::diags`], so that [`crate::lower::lower`] reports them together with the
+/// [`Checked::diags`], so that the `lower` phase reports them together with the
 /// scenes' own.
 pub fn analyse(m: &ast::Model) -> Checked<'_> {
     let mut diags = Diagnostics::default();
