@@ -1,9 +1,13 @@
 //! The bgdsl compiler as a plain library.
 //!
-//! Phases, one way: [`syntax`] (text or tokens to a spanned AST) -> [`sema`] (names, checks,
-//! diagnostics) -> [`fem`] (meshes, CST elements, assembly) -> [`causality`] (SCAP) ->
-//! [`equations`] (expression DAG with folding and CSE) -> [`emit`] (TokenStream).
-//! Errors are collected, never panicked; emission assumes valid input.
+//! Phases, one way: [`syntax`] (text or tokens to a spanned AST) -> [`sema`] (names, kinds and
+//! checks: a [`sema::Checked`] model whose laws are still expressions) -> [`lower`] (each
+//! scene's numbers: overrides, initial conditions, element laws, the FEM fields' through
+//! [`fem`]) -> [`causality`] (SCAP) -> [`equations`] (each scene's explicit equations,
+//! Jacobians) -> [`emit`] (TokenStream). Below them all, [`ir`] holds the expression DAG
+//! (folding, CSE, derivatives) that sema lowers expressions into and the later phases build
+//! on. No phase imports a later one. Errors are collected, never panicked; emission assumes
+//! valid input.
 //!
 //! The proc macro (`bgdsl-macro`), the CLI (`bgsim`) and the run-time twin (`bgdsl-runtime`)
 //! all enter through [`compile`]; only the macro and the CLI go on to [`emit`].
@@ -48,7 +52,7 @@ impl Compiled {
     }
 }
 
-/// Runs semantic analysis, causality and equation derivation on a parsed model.
+/// Runs semantic analysis, lowering, causality and equation derivation on a parsed model.
 pub fn compile(ast: &syntax::ast::Model) -> Result<Compiled, Diagnostics> {
     let model = lower::lower(sema::analyse(ast))?;
     let causality = causality::assign(&model)?;
