@@ -149,6 +149,9 @@ impl Builder<'_> {
     }
 }
 
+/// Sparse Jacobian entries `(row, column, partial)`, as [`SceneEquations::jacobian`] holds them.
+type Entries = Vec<(usize, usize, Id)>;
+
 /// States held constant (zero derivative) become constants, until none is left.
 pub(super) fn drop_constant_states(
     dag: &mut Dag,
@@ -192,10 +195,7 @@ pub(super) fn drop_constant_states(
 
 /// Sparse Jacobians of `derivative` in the states and in the inputs, row by row (only the
 /// leaves a rate refers to can have nonzero partials), sorted by row and column.
-pub(super) fn jacobians(
-    dag: &mut Dag,
-    derivative: &[Id],
-) -> (Vec<(usize, usize, Id)>, Vec<(usize, usize, Id)>) {
+pub(super) fn jacobians(dag: &mut Dag, derivative: &[Id]) -> (Entries, Entries) {
     let mut jacobian = Vec::new();
     let mut input_jacobian = Vec::new();
     for (i, &d) in derivative.iter().enumerate() {
