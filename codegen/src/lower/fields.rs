@@ -147,8 +147,8 @@ impl<'a> Fem<'a> {
             kind: ExprKind::Number(0.0),
             span: Span::Synthetic,
         };
-        for &(e, _, _) in &self.support_elems {
-            laws[e] = Law::Flow(Source::Expr(zero.clone()));
+        for s in &self.support_elems {
+            laws[s.elem] = Law::Flow(Source::Expr(zero.clone()));
         }
         for (g, group) in self.groups.iter().enumerate() {
             let mesh = &self.meshes[group.mesh];

@@ -183,7 +183,7 @@ impl<'a> Fem<'a> {
                 });
                 elements[id].bonds.push(b);
                 elements[junction].bonds.push(b);
-                self.support_elems.push((id, m, d));
+                self.support_elems.push(SupportElem { elem: id });
             }
         }
     }
@@ -276,7 +276,7 @@ impl<'a> Fem<'a> {
         fn var_of(id: &ast::Ident) -> &str {
             id.name.as_str()
         }
-        if let Some(&(m, n, _)) = self.nodes.get(&head.name) {
+        if let Some(&NamedNode { mesh: m, node: n }) = self.nodes.get(&head.name) {
             let Some((_, var)) = p.pair() else {
                 return Some(Err(Diagnostic::new(
                     p.span,

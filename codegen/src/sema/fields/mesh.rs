@@ -18,7 +18,8 @@ impl<'a> Fem<'a> {
                     if self.meshes[m].labels[n].is_none() {
                         self.meshes[m].labels[n] = Some(id.name.clone());
                     }
-                    self.nodes.insert(id.name.clone(), (m, n, id.span));
+                    self.nodes
+                        .insert(id.name.clone(), NamedNode { mesh: m, node: n });
                 }
                 Err(f) => {
                     diags.report(f);
@@ -135,7 +136,7 @@ impl<'a> Fem<'a> {
         let head = path.head();
         if path.segments.len() == 1
             && args.is_none()
-            && let Some(&(m, n, _)) = self.nodes.get(&head.name)
+            && let Some(&NamedNode { mesh: m, node: n }) = self.nodes.get(&head.name)
         {
             return Ok((m, vec![n], path.span));
         }

@@ -54,6 +54,19 @@ pub(crate) struct MeshDecl {
     pub(crate) labels: Vec<Option<String>>,
 }
 
+/// A `node NAME = pad.top[3];` declaration, resolved: node `node` of mesh `mesh`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct NamedNode {
+    pub(crate) mesh: usize,
+    pub(crate) node: usize,
+}
+
+/// The zero-flow source that holds one fixed DOF of a mesh.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SupportElem {
+    pub(crate) elem: ElemId,
+}
+
 /// Materials, meshes, nodes, supports and vector elements of one model.
 #[derive(Default)]
 pub struct Fem<'a> {
@@ -63,10 +76,10 @@ pub struct Fem<'a> {
     pub(crate) fix_decls: Vec<&'a ast::Path>,
     pub(crate) field_decls: Vec<&'a ast::ElementDecl>,
     pub(crate) meshes: Vec<MeshDecl>,
-    pub(crate) nodes: HashMap<String, (usize, usize, Span)>,
+    pub(crate) nodes: HashMap<String, NamedNode>,
     pub(crate) groups: Vec<Group>,
-    /// Per support source element: its mesh DOF.
-    pub(crate) support_elems: Vec<(ElemId, usize, usize)>,
+    /// The zero-flow source element of every fixed DOF.
+    pub(crate) support_elems: Vec<SupportElem>,
     /// Names whose declaration failed (already reported): later uses stay silent, so the user
     /// sees the real error rather than a cascade.
     pub(crate) failed: Vec<String>,
