@@ -49,14 +49,16 @@
 //!   propagates `g <- Phi g + est` with the step's linearization `Phi` (see
 //!   [`Esdirk::propagate_global_error`]) and stops with [`Error::GlobalErrorTooLarge`] when
 //!   `|g|` exceeds [`GLOBAL_ERROR_LIMIT`] caller's tolerances, `|g|` in the weighted RMS norm
-//!   with the scale `max(atol_i, rtol max_t |x_i|)` (the largest value each state has reached, as
-//! the relative output errors of CONVENTIONS §6 are measured). While it was being developed (before
-//! the estimate was capped by the sum of the local errors, see below) the propagated estimate
-//! agreed with the true weighted global error to 2 % where that error is large (undamped pad:
-//! 3457 against 3410 at the output samples) and overestimated it on very stiff oscillatory
-//! scenes (E = 1e9: 137 against 0.013), which is why the limit has a margin; docs/STABILITY.md
-//! gives the current figures (where the runs stop, and with what estimate). esdirk34 carries its third-order solution and estimates its second-order
-//! one, so its estimate bounds rather than tracks the error; it is not checked.
+//!   with the scale `max(atol_i, rtol max_t |x_i|)` (the largest value each state has
+//!   reached, as the relative output errors of CONVENTIONS §6 are measured).
+//!
+//! While it was being developed (before the estimate was capped by the sum of the local
+//! errors, see below) the propagated estimate agreed with the true weighted global error to
+//! 2 % where that error is large (undamped pad: 3457 against 3410 at the output samples) and
+//! overestimated it on very stiff oscillatory scenes (E = 1e9: 137 against 0.013), which is
+//! why the limit has a margin; docs/STABILITY.md gives the current figures (where the runs
+//! stop, and with what estimate). esdirk34 carries its third-order solution and estimates its
+//! second-order one, so its estimate bounds rather than tracks the error; it is not checked.
 
 use super::driver::{Adaptive, Carve, Ctx, hermite};
 use super::newton::{
