@@ -19,13 +19,9 @@ pub const VARIANTS: [&str; 5] = ["generated", "tables", "dense", "csr", "twin"];
 /// The functions benchmarked, as the first part of a criterion group id.
 pub const FUNCTIONS: [&str; 2] = ["derivative", "jacobian"];
 
-/// The workspace root (the folder holding `models/` and `docs/`).
-pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("bench/ sits in the workspace")
-        .to_path_buf()
-}
+/// The workspace root (the folder holding `models/` and `docs/`) and today's date for the
+/// reports' headers, shared by every study writer.
+pub use bgdsl_studies::common::{today, workspace_root};
 
 /// The criterion group id of one function on one scene, e.g. `derivative-case1`.
 pub fn group_id(function: &str, scene: &str) -> String {
@@ -116,24 +112,6 @@ pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
     let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
     let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
     (sxx > 0.0).then(|| sxy / sxx)
-}
-
-/// Today's date (UTC) as `YYYY-MM-DD`, for the reports' headers.
-pub fn today() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    // Civil from days (H. Hinnant's algorithm).
-    let z = (secs / 86_400) as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}")
 }
 
 #[cfg(test)]

@@ -19,6 +19,8 @@ use bgdsl_codegen::emit::{EmitOptions, Precision};
 use bgdsl_codegen::equations::{SceneEquations, StateKind};
 use bgdsl_codegen::syntax::ast::ElementKind;
 use bgdsl_fmi::xml::{CsCaps, Description, Var};
+// The workspace this bgsim was built from: the FMU crate depends on its bgdsl and bgdsl-fmi.
+use bgdsl_studies::common::workspace_root;
 
 use crate::Failure;
 use crate::linearize::{write_whole, zip_stored};
@@ -68,14 +70,6 @@ pub struct Args {
     /// Directory of the FMU crate [default: target/fmu/<id> in the workspace].
     #[arg(long, value_name = "DIR")]
     pub build_dir: Option<PathBuf>,
-}
-
-/// The workspace this bgsim was built from: the FMU crate depends on its bgdsl and bgdsl-fmi.
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."))
 }
 
 /// A C identifier from the model and scene names.

@@ -14,7 +14,6 @@ mod interrupt;
 mod linearize;
 mod output;
 mod paper;
-mod plot;
 mod report;
 mod simulate;
 mod strain;

@@ -18,8 +18,8 @@ use bgdsl_codegen::sema::model::MeshInfo;
 
 use crate::Failure;
 use crate::engines;
-use crate::plot::{DeformedMesh, Figure, LinePanel, MeshPanel, PALETTE, Panel, Series};
 use crate::simulate::{Plan, prepare_generated, simulate_to_csv};
+use bgdsl_studies::plot::{DeformedMesh, Figure, LinePanel, MeshPanel, PALETTE, Panel, Series};
 
 /// The paper's cases, in its order.
 pub const CASES: [&str; 5] = ["case1", "case3_undamped", "case3_damped", "case4", "case5"];
@@ -422,35 +422,7 @@ fn figures<'a>(
 
     // Fig. 6: case 1's pad at several times.
     let c1 = get("case1");
-    let scale = exaggeration(mesh, c1.max_displacement().0);
-    let panels = FIG6_TIMES
-        .iter()
-        .enumerate()
-        .map(|(i, &t)| {
-            let row = c1.row_at(t);
-            mesh_panel(
-                fmt_t(c1.t[row]),
-                mesh,
-                vec![DeformedMesh {
-                    nodes: c1.deformed(mesh, row, scale),
-                    color: PALETTE[i % PALETTE.len()],
-                }],
-            )
-        })
-        .collect();
-    figs.push((
-        "fig06_case1_deformed",
-        Figure {
-            title: format!(
-                "Fig. 6, case1: pad at four times ({}; grey: undeformed), {}",
-                times_label(scale),
-                load_of("case1")
-            ),
-            columns: 2,
-            panels,
-            size: (1400, 760),
-        },
-    ));
+    figs.push(fig06(mesh, c1));
 
     // Figs. 7-8: case 3 without and with damping.
     let (und, dam) = (get("case3_undamped"), get("case3_damped"));
@@ -479,6 +451,50 @@ fn figures<'a>(
             size: (1100, 900),
         },
     ));
+    figs.push(fig09_10_deformed(mesh, c4, c1));
+
+    // Fig. 11: three forces (case 5) against one (case 3, damped).
+    figs.push(fig11(mesh, get("case5"), dam)?);
+
+    figs.push(energy_figure(get)?);
+    Ok(figs)
+}
+
+/// Fig. 6: case 1's pad at several times.
+fn fig06(mesh: &MeshInfo, c1: &Run) -> (&'static str, Figure) {
+    let scale = exaggeration(mesh, c1.max_displacement().0);
+    let panels = FIG6_TIMES
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| {
+            let row = c1.row_at(t);
+            mesh_panel(
+                fmt_t(c1.t[row]),
+                mesh,
+                vec![DeformedMesh {
+                    nodes: c1.deformed(mesh, row, scale),
+                    color: PALETTE[i % PALETTE.len()],
+                }],
+            )
+        })
+        .collect();
+    (
+        "fig06_case1_deformed",
+        Figure {
+            title: format!(
+                "Fig. 6, case1: pad at four times ({}; grey: undeformed), {}",
+                times_label(scale),
+                load_of("case1")
+            ),
+            columns: 2,
+            panels,
+            size: (1400, 760),
+        },
+    )
+}
+
+/// Figs. 9-10's deformed pads: inclined (case 4) against normal (case 1) force.
+fn fig09_10_deformed(mesh: &MeshInfo, c4: &Run, c1: &Run) -> (&'static str, Figure) {
     let end4 = c4.last();
     let end1 = c1.last();
     let scale = exaggeration(mesh, c4.max_displacement().0.max(c1.max_displacement().0));
@@ -495,22 +511,23 @@ fn figures<'a>(
             )
         })
         .collect();
-    figs.push((
+    (
         "fig09_10_case4_vs_case1_deformed",
         Figure {
             title: format!(
                 "Figs. 9-10: deformed pad, inclined (case4) vs normal (case1) force ({}; grey: \
-                 undeformed)",
+             undeformed)",
                 times_label(scale)
             ),
             columns: 1,
             panels,
             size: (1100, 900),
         },
-    ));
+    )
+}
 
-    // Fig. 11: three forces (case 5) against one (case 3, damped).
-    let c5 = get("case5");
+/// Fig. 11: three forces (case 5) against one (case 3, damped).
+fn fig11(mesh: &MeshInfo, c5: &Run, dam: &Run) -> Result<(&'static str, Figure), Failure> {
     let mut panels = probe_panels(&[(c5, 2), (dam, 0)])?;
     let top = top_row(mesh);
     let shape = |r: &Run| {
@@ -552,7 +569,7 @@ fn figures<'a>(
             color: PALETTE[2],
         }],
     ));
-    figs.push((
+    Ok((
         "fig11_case5_vs_case3_damped",
         Figure {
             title: format!(
@@ -563,10 +580,12 @@ fn figures<'a>(
             panels,
             size: (1400, 900),
         },
-    ));
+    ))
+}
 
-    // The stored energy, in two panels: it grows with the square of the load, so the cases
-    // of 0.001 N would lie flat at the bottom of a chart shared with those of 0.01 N.
+/// The stored energy, in two panels: it grows with the square of the load, so the cases of
+/// 0.001 N would lie flat at the bottom of a chart shared with those of 0.01 N.
+fn energy_figure<'a>(get: &dyn Fn(&str) -> &'a Run) -> Result<(&'static str, Figure), Failure> {
     let energy_panel = |title: &str, cases: &[&str]| -> Result<Panel, Failure> {
         let series = cases
             .iter()
@@ -582,7 +601,7 @@ fn figures<'a>(
             series,
         }))
     };
-    figs.push((
+    Ok((
         "energy_all_cases",
         Figure {
             title: "Stored energy 1/2 qᵀKq + 1/2 pᵀM⁻¹p of the five cases".into(),
@@ -596,8 +615,7 @@ fn figures<'a>(
             ],
             size: (1100, 900),
         },
-    ));
-    Ok(figs)
+    ))
 }
 
 /// One line of the summary: every figure read from the run or computed by the twin.

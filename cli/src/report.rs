@@ -19,7 +19,7 @@ mod render;
 mod single;
 
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use bgdsl::System;
@@ -27,7 +27,8 @@ use bgdsl::integrate::{Grid, Method, Options, Stats, Workspace, integrate};
 
 use crate::Failure;
 use crate::engines;
-use crate::simulate::{default_atol, workspace};
+use crate::simulate::workspace;
+use bgdsl_studies::common::{default_atol, outputs_of, workspace_root};
 use reference::Reference;
 
 /// The scenes of the report: the paper's five cases and two textbook models (one linear, one
@@ -128,6 +129,25 @@ impl Param {
             Param::Rtol(v) | Param::Step(v) => v,
         }
     }
+    /// As the tables show it: `rtol 1e-6`, `h 0.05`.
+    pub fn text(self) -> String {
+        match self {
+            Param::Rtol(r) => format!("rtol {r:.0e}"),
+            Param::Step(h) => format!("h {h}"),
+        }
+    }
+}
+
+/// The generated engine's row a table shows for `method`: the loosest parameter reaching
+/// [`TARGET_ERROR`] (rows are in sweep order, loosest first), else the smallest error.
+pub fn chosen_row(rows: &[Row], method: Method) -> Option<&Row> {
+    let gen_rows = rows
+        .iter()
+        .filter(|row| row.method == method && row.engine == EngineKind::Generated);
+    gen_rows
+        .clone()
+        .find(|row| row.error <= TARGET_ERROR)
+        .or_else(|| gen_rows.min_by(|a, b| a.error.total_cmp(&b.error)))
 }
 
 /// One timed run.
@@ -227,13 +247,6 @@ pub fn run(out: &Path, check: bool, quick: bool, extremes: bool) -> Result<(), F
     Ok(())
 }
 
-/// The repository root (bgsim is built from `cli/` inside it).
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-}
-
 /// Measures every scene and writes DIR's files.
 fn write_report(out: &Path, cfg: &Config) -> Result<Vec<SceneReport>, Failure> {
     std::fs::create_dir_all(out)
@@ -322,27 +335,79 @@ fn measure_scene(
 
     let mut rows = Vec::new();
     let mut skips = Vec::new();
-    let rho = generated.spectral_radius_bound();
+    let sweep = Sweep {
+        model_name,
+        scene,
+        engines: [
+            (EngineKind::Generated, generated),
+            (EngineKind::Runtime, runtime),
+        ],
+        linear,
+        rho: generated.spectral_radius_bound(),
+        grid: &grid,
+        reference: &reference,
+        cfg,
+    };
     for method in Method::ALL {
+        sweep.method(method, &mut rows, &mut skips);
+    }
+    let single = if model_name == "fingertip" {
+        single::measure(scene, &rows, &reference.outputs, &grid)
+    } else {
+        Vec::new()
+    };
+    Ok(SceneReport {
+        model: model_name,
+        scene,
+        n_states: generated.n_states(),
+        reference_note: reference.note,
+        rows,
+        skips,
+        single,
+    })
+}
+
+/// One scene's sweep: both engines, the reference, the configuration.
+struct Sweep<'a> {
+    model_name: &'static str,
+    scene: &'static str,
+    engines: [(EngineKind, &'a dyn System); 2],
+    linear: bool,
+    rho: Option<f64>,
+    grid: &'a Grid,
+    reference: &'a Reference,
+    cfg: &'a Config,
+}
+
+impl Sweep<'_> {
+    /// Every parameter of `method` on both engines: a row per run, a skip per parameter or
+    /// method left out (a parameter one engine cannot do is not kept for the other either).
+    fn method(&self, method: Method, rows: &mut Vec<Row>, skips: &mut Vec<Skip>) {
+        let Sweep {
+            model_name,
+            scene,
+            linear,
+            grid,
+            reference,
+            cfg,
+            ..
+        } = *self;
         if method == Method::Exact && !linear {
             skips.push(Skip {
                 method,
                 reason: "the scene is nonlinear or time-dependent".into(),
             });
-            continue;
+            return;
         }
-        let params = parameters(method, &grid, rho, cfg, &mut skips);
+        let params = parameters(method, grid, self.rho, cfg, skips);
         let before = rows.len();
         let mut first_error = None;
         'sweep: for param in params {
             let mut slow = None;
-            for (engine, sys) in [
-                (EngineKind::Generated, generated),
-                (EngineKind::Runtime, runtime),
-            ] {
-                match measure(sys, method, param, &grid, cfg) {
+            for (engine, sys) in self.engines {
+                match measure(sys, method, param, grid, cfg) {
                     Ok((m, states)) => {
-                        let y = reference::outputs_of(sys, &grid, &states);
+                        let y = outputs_of(sys, grid, states.chunks_exact(sys.n_states()));
                         let (error, final_error) = reference::error(&y, &reference.outputs);
                         eprintln!(
                             "report: {model_name}/{scene} {:<9} {method:<9} {}={:<8.0e} \
@@ -415,20 +480,6 @@ fn measure_scene(
             None => {}
         }
     }
-    let single = if model_name == "fingertip" {
-        single::measure(scene, &rows, &reference.outputs, &grid)
-    } else {
-        Vec::new()
-    };
-    Ok(SceneReport {
-        model: model_name,
-        scene,
-        n_states: generated.n_states(),
-        reference_note: reference.note,
-        rows,
-        skips,
-        single,
-    })
 }
 
 /// The sweep of `method`'s parameter on this scene; steps beyond an explicit method's

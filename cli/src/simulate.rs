@@ -21,6 +21,9 @@ use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate
 use bgdsl_codegen::Compiled;
 use bgdsl_codegen::equations::SceneEquations;
 
+/// Per-state absolute tolerances, the library's default rule ([`bgdsl::integrate::scaled_atol`]).
+pub use bgdsl_studies::common::default_atol;
+
 use crate::engines::{self, CompiledModel};
 use crate::input::{self, Driven, InputJacobian, Stop};
 use crate::output::{AtomicFile, fmt_f64, same_file};
@@ -701,22 +704,6 @@ fn pilot_grid(grid: &Grid) -> Grid {
     } else {
         *grid
     }
-}
-
-/// Per-state absolute tolerances, the library's default rule
-/// ([`bgdsl::integrate::scaled_atol`]): `atol_i = rtol * max(m_i, 1e-3 * M_kind, 1e-12)` with
-/// `m_i` the largest `|x_i|` of a coarse pilot run.
-pub fn default_atol(sys: &dyn System, x0: &[f64], u: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
-    let n = x0.len();
-    let mut work =
-        vec![
-            0.0;
-            bgdsl::integrate::scaled_atol_workspace_len(n, sys.jacobian_nnz(), sys.n_inputs())
-        ];
-    let mut iwork = vec![0; bgdsl::integrate::scaled_atol_index_workspace_len(n)];
-    let mut atol = vec![0.0; n];
-    bgdsl::integrate::scaled_atol(sys, x0, u, grid, rtol, &mut work, &mut iwork, &mut atol);
-    atol
 }
 
 #[cfg(test)]

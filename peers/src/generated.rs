@@ -28,23 +28,9 @@ const GRID: Grid = Grid::new(0.0, crate::DT, STEPS);
 /// The default per-state absolute tolerances of the generated model at `rtol`.
 pub fn default_atol(rtol: f64) -> Vec<f64> {
     let sys = Model;
-    let n = sys.n_states();
-    let mut x0 = vec![0.0; n];
+    let mut x0 = vec![0.0; sys.n_states()];
     sys.initial_state(&mut x0);
-    let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz(), 0)];
-    let mut iwork = vec![0; scaled_atol_index_workspace_len(n)];
-    let mut atol = vec![0.0; n];
-    scaled_atol(
-        &sys,
-        &x0,
-        &[],
-        &GRID,
-        rtol,
-        &mut work,
-        &mut iwork,
-        &mut atol,
-    );
-    atol
+    bgdsl_studies::common::default_atol(&sys, &x0, &[], &GRID, rtol)
 }
 
 /// One whole simulation; `None` when the integrator fails.

@@ -4,17 +4,18 @@
 //! prints markdown tables and writes docs/STABILITY.md and docs/figures/stability_*.{png,svg}.
 //! Every figure in the document comes from this run.
 
-use crate::plot::{LogLog, Series};
+use crate::common::{LinearExact, default_atol, outputs_of, today};
+use crate::plot::loglog::{LogLog, Series};
 use crate::stability::{
-    LocalError, Reference, Run, Spectrum, default_atol, observed_step_limit, one_step_local_error,
-    output_groups, outputs_of, relative_error, run_method, spectral_step_limit,
+    LocalError, Run, Spectrum, observed_step_limit, one_step_local_error, output_groups,
+    relative_error, run_method, spectral_step_limit,
 };
 use bgdsl::System;
 use bgdsl::integrate::{Error, Grid, Method, Options};
 use bgdsl_runtime::{LinearScene, RuntimeModel};
 use std::fmt::Write as _;
 use std::path::Path;
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use std::time::Instant;
 
 /// Error above which a run that returned `Ok` counts as silently wrong.
 const SILENT_TOL: f64 = 1e-3;
@@ -158,19 +159,19 @@ fn study(
     let grid = Grid::up_to(0.0, horizon, 0.1);
     let mut x0 = vec![0.0; n];
     twin.initial_state(&mut x0);
-    let to_vecs = |r: &Reference| {
-        r.states
-            .iter()
-            .map(|x| x.as_slice().to_vec())
-            .collect::<Vec<_>>()
-    };
-    let reference = Reference::new(&a, &c, &x0, grid.dt, grid.n, 1);
-    let ref_states = to_vecs(&reference);
-    let ref_out = outputs_of(twin, &grid, &ref_states);
-    let halves = to_vecs(&Reference::new(&a, &c, &x0, grid.dt, grid.n, 2));
+    let exact = LinearExact::new(&a, &c, &x0);
+    let ref_states = exact.on_grid(&grid);
+    let ref_out = outputs_of(twin, &grid, ref_states.iter().map(Vec::as_slice));
+    let halves: Vec<Vec<f64>> = (0..=grid.n)
+        .map(|k| exact.at_in_halves(grid.time(k)).as_slice().to_vec())
+        .collect();
     let groups = output_groups(twin);
-    let reference_check =
-        relative_error(&groups, &ref_out, &outputs_of(twin, &grid, &halves)).worst;
+    let reference_check = relative_error(
+        &groups,
+        &ref_out,
+        &outputs_of(twin, &grid, halves.iter().map(Vec::as_slice)),
+    )
+    .worst;
 
     // The equilibrium, and how far the slowest mode is from it at the horizon.
     let x_star: Vec<f64> = a
@@ -182,94 +183,32 @@ fn study(
         .to_vec();
     let slowest_left = (-spectrum.min_re * horizon).exp();
     let static_check = (slowest_left < 1e-6).then(|| {
-        let fin = outputs_of(twin, &grid, std::slice::from_ref(&x_star));
+        let fin = outputs_of(twin, &grid, [x_star.as_slice()]);
         let last = vec![ref_out.last().cloned().unwrap_or_default()];
         relative_error(&groups, &last, &fin).worst
     });
 
-    let undamped = spectrum.max_re == 0.0;
-    let mut limits = Vec::new();
-    for method in [Method::Rk4, Method::Dopri5, Method::Verlet] {
-        if method == Method::Verlet && !undamped {
-            continue;
-        }
-        let cst = method.stability_limit().expect("explicit");
-        let spectral = spectral_step_limit(method, &spectrum);
-        let observed = match method {
-            Method::Rk4 | Method::Verlet => observed_step_limit(
-                &lin,
-                method,
-                &x_star,
-                spectral.unwrap_or(cst / spectrum.rho),
-            ),
-            _ => None,
-        };
-        limits.push(Limit {
-            method,
-            over_rho: cst / spectrum.rho,
-            over_bound: gershgorin.map(|b| cst / b),
-            spectral,
-            observed,
-        });
-    }
+    let limits = step_limits(&lin, &spectrum, gershgorin, &x_star);
 
     let rtol = Options::DEFAULT.rtol;
-    let atol = default_atol(twin, &x0, &grid, rtol);
-    let runs: Vec<Run> = Method::ALL
-        .iter()
-        .map(|&m| run_method(twin, m, &x0, &grid, rtol, &atol, &ref_out))
-        .collect();
-    // Adaptive methods that were silently off: do tighter tolerances cure it?
-    let mut sweeps = Vec::new();
-    for run in &runs {
-        let stopped = matches!(run.result, Err(Error::GlobalErrorTooLarge { .. }));
-        if (run.silent_failure(SILENT_TOL) || stopped) && run.method.is_adaptive() {
-            let tighter = [1e-7, 1e-8, 1e-9]
-                .iter()
-                .map(|&rt| {
-                    let atol = default_atol(twin, &x0, &grid, rt);
-                    (
-                        rt,
-                        run_method(twin, run.method, &x0, &grid, rt, &atol, &ref_out),
-                    )
-                })
-                .collect();
-            sweeps.push((run.method, tighter));
-        }
-    }
+    let atol = default_atol(twin, &x0, &[], &grid, rtol);
+    let (runs, sweeps) = runs_and_sweeps(twin, &x0, &grid, &atol, &ref_out);
     let label = if file.contains("scaling") {
         format!("12x4/{scene_name}")
     } else {
         scene_name.to_string()
     };
-    let mut local = Vec::new();
-    if LOCAL_SCENES.contains(&label.as_str()) {
-        for method in [Method::Trbdf2, Method::Esdirk34] {
-            let Some(run) = runs.iter().find(|r| r.method == method) else {
-                continue;
-            };
-            let Ok(st) = &run.result else { continue };
-            // The run's mean step, and a quarter and four times it.
-            let h_run = horizon / st.accepted.max(1) as f64;
-            for &k in LOCAL_TIMES {
-                for h in [h_run / 4.0, h_run, 4.0 * h_run] {
-                    if let Some(le) = one_step_local_error(
-                        twin,
-                        &a,
-                        &c,
-                        method,
-                        grid.time(k),
-                        &ref_states[k],
-                        h,
-                        rtol,
-                        &atol,
-                    ) {
-                        local.push((method, grid.time(k), le));
-                    }
-                }
-            }
-        }
-    }
+    let local = if LOCAL_SCENES.contains(&label.as_str()) {
+        let reference = Reference {
+            a: &a,
+            c: &c,
+            grid: &grid,
+            states: &ref_states,
+        };
+        local_errors(twin, &runs, horizon, &reference, rtol, &atol)
+    } else {
+        Vec::new()
+    };
     Ok(SceneResult {
         label,
         varied,
@@ -286,27 +225,135 @@ fn study(
     })
 }
 
-/// Today's date (UTC) as YYYY-MM-DD, from the days since 1970 (Hinnant's civil_from_days).
-fn today() -> String {
-    let secs = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let z = (secs / 86_400) as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}")
+/// The largest stable steps of the explicit methods on one scene (verlet on undamped ones only).
+fn step_limits(
+    lin: &LinearScene,
+    spectrum: &Spectrum,
+    gershgorin: Option<f64>,
+    x_star: &[f64],
+) -> Vec<Limit> {
+    let undamped = spectrum.max_re == 0.0;
+    let mut limits = Vec::new();
+    for method in [Method::Rk4, Method::Dopri5, Method::Verlet] {
+        if method == Method::Verlet && !undamped {
+            continue;
+        }
+        let cst = method.stability_limit().expect("explicit");
+        let spectral = spectral_step_limit(method, spectrum);
+        let observed = match method {
+            Method::Rk4 | Method::Verlet => {
+                observed_step_limit(lin, method, x_star, spectral.unwrap_or(cst / spectrum.rho))
+            }
+            _ => None,
+        };
+        limits.push(Limit {
+            method,
+            over_rho: cst / spectrum.rho,
+            over_bound: gershgorin.map(|b| cst / b),
+            spectral,
+            observed,
+        });
+    }
+    limits
+}
+
+/// Every method at the default tolerance, and the silently wrong or stopped adaptive ones again
+/// at tighter tolerances.
+fn runs_and_sweeps(
+    twin: &dyn System,
+    x0: &[f64],
+    grid: &Grid,
+    atol: &[f64],
+    ref_out: &[Vec<f64>],
+) -> (Vec<Run>, Vec<(Method, Vec<(f64, Run)>)>) {
+    let rtol = Options::DEFAULT.rtol;
+    let runs: Vec<Run> = Method::ALL
+        .iter()
+        .map(|&m| run_method(twin, m, x0, grid, rtol, atol, ref_out))
+        .collect();
+    // Adaptive methods that were silently off: do tighter tolerances cure it?
+    let mut sweeps = Vec::new();
+    for run in &runs {
+        let stopped = matches!(run.result, Err(Error::GlobalErrorTooLarge { .. }));
+        if (run.silent_failure(SILENT_TOL) || stopped) && run.method.is_adaptive() {
+            let tighter = [1e-7, 1e-8, 1e-9]
+                .iter()
+                .map(|&rt| {
+                    let atol = default_atol(twin, x0, &[], grid, rt);
+                    (
+                        rt,
+                        run_method(twin, run.method, x0, grid, rt, &atol, ref_out),
+                    )
+                })
+                .collect();
+            sweeps.push((run.method, tighter));
+        }
+    }
+    (runs, sweeps)
+}
+
+/// The exact solution of one scene on its grid, and the `A`, `c` it comes from.
+struct Reference<'a> {
+    a: &'a nalgebra::DMatrix<f64>,
+    c: &'a nalgebra::DVector<f64>,
+    grid: &'a Grid,
+    states: &'a [Vec<f64>],
+}
+
+/// One-step local errors of the ESDIRK methods from reference states, at the run's mean step,
+/// a quarter and four times it.
+fn local_errors(
+    twin: &dyn System,
+    runs: &[Run],
+    horizon: f64,
+    reference: &Reference,
+    rtol: f64,
+    atol: &[f64],
+) -> Vec<(Method, f64, LocalError)> {
+    let mut local = Vec::new();
+    for method in [Method::Trbdf2, Method::Esdirk34] {
+        let Some(run) = runs.iter().find(|r| r.method == method) else {
+            continue;
+        };
+        let Ok(st) = &run.result else { continue };
+        // The run's mean step, and a quarter and four times it.
+        let h_run = horizon / st.accepted.max(1) as f64;
+        for &k in LOCAL_TIMES {
+            for h in [h_run / 4.0, h_run, 4.0 * h_run] {
+                if let Some(le) = one_step_local_error(
+                    twin,
+                    reference.a,
+                    reference.c,
+                    method,
+                    reference.grid.time(k),
+                    &reference.states[k],
+                    h,
+                    rtol,
+                    atol,
+                ) {
+                    local.push((method, reference.grid.time(k), le));
+                }
+            }
+        }
+    }
+    local
 }
 
 fn tables(results: &[SceneResult]) -> String {
     let mut s = String::new();
-    let w = &mut s;
+    spectrum_table(&mut s, results);
+    reference_table(&mut s, results);
+    limits_table(&mut s, results);
+    success_table(&mut s, results);
+    cost_table(&mut s, results);
+    silent_table(&mut s, results);
+    sweep_table(&mut s, results);
+    local_table(&mut s, results);
+    s
+}
 
+/// The spectrum of every scene's A.
+fn spectrum_table(w: &mut String, results: &[SceneResult]) {
     let _ = writeln!(w, "## 1. Spectrum of A\n");
     let _ = writeln!(
         w,
@@ -344,16 +391,20 @@ fn tables(results: &[SceneResult]) -> String {
             },
         );
     }
+}
 
+/// How close the reference is to exact.
+fn reference_table(w: &mut String, results: &[SceneResult]) {
     let _ = writeln!(w, "\n## 2. The reference\n");
     let _ = writeln!(
         w,
-        "Exact solution by `exp([[A, c], [0, 0]] dt)` stepped over the 101 samples. `dt vs dt/2`: \
-         the same with two half-interval exponentials per sample (worst output column, relative). \
+        "Exact solution by `exp([[A, c], [0, 0]] t)`, evaluated afresh at each of the 101 samples \
+         (`bgdsl_studies::common::LinearExact`, the work-precision report's too). `t vs t/2`: the same \
+         from two exponentials of half the time per sample (worst output column, relative). \
          `static`: the reference at the horizon against the equilibrium `-A^-1 c`, where the \
          slowest mode has decayed below 1e-6 (`e^(-min Re T)` is the part of it left at T).\n"
     );
-    let _ = writeln!(w, "| scene | dt vs dt/2 | e^(-min Re T) | static at T |");
+    let _ = writeln!(w, "| scene | t vs t/2 | e^(-min Re T) | static at T |");
     let _ = writeln!(w, "|---|---|---|---|");
     for r in results {
         let _ = writeln!(
@@ -365,7 +416,10 @@ fn tables(results: &[SceneResult]) -> String {
             opt(r.static_check)
         );
     }
+}
 
+/// The explicit methods' stability limits, predicted and observed.
+fn limits_table(w: &mut String, results: &[SceneResult]) {
     let _ = writeln!(w, "\n## 3. Largest stable step of the explicit methods\n");
     let _ = writeln!(
         w,
@@ -402,7 +456,10 @@ fn tables(results: &[SceneResult]) -> String {
             );
         }
     }
+}
 
+/// Each method's error or failure on every scene.
+fn success_table(w: &mut String, results: &[SceneResult]) {
     let _ = writeln!(w, "\n## 4. Which methods succeed\n");
     let _ = writeln!(
         w,
@@ -430,7 +487,10 @@ fn tables(results: &[SceneResult]) -> String {
         }
         let _ = writeln!(w);
     }
+}
 
+/// What the successful runs cost.
+fn cost_table(w: &mut String, results: &[SceneResult]) {
     let _ = writeln!(w, "\n## 5. Cost of the successful runs\n");
     let _ = writeln!(
         w,
@@ -463,7 +523,10 @@ fn tables(results: &[SceneResult]) -> String {
             }
         }
     }
+}
 
+/// The runs that returned `Ok` with a large error.
+fn silent_table(w: &mut String, results: &[SceneResult]) {
     let _ = writeln!(w, "\n## 6. Silent failures\n");
     let _ = writeln!(
         w,
@@ -506,7 +569,10 @@ fn tables(results: &[SceneResult]) -> String {
     if !any {
         let _ = writeln!(w, "| none | | | | | | | | |");
     }
+}
 
+/// The silently wrong or stopped adaptive runs at tighter tolerances.
+fn sweep_table(w: &mut String, results: &[SceneResult]) {
     let _ = writeln!(w, "\n### Adaptive methods at tighter tolerances\n");
     let _ = writeln!(
         w,
@@ -551,7 +617,10 @@ fn tables(results: &[SceneResult]) -> String {
     if !swept {
         let _ = writeln!(w, "| none | | | | | | |");
     }
+}
 
+/// The ESDIRK methods' error estimates against their true local errors.
+fn local_table(w: &mut String, results: &[SceneResult]) {
     let _ = writeln!(w, "\n### Local error estimates of the ESDIRK methods\n");
     let _ = writeln!(
         w,
@@ -584,7 +653,6 @@ fn tables(results: &[SceneResult]) -> String {
             );
         }
     }
-    s
 }
 
 /// The study's findings, in words around figures taken from the results.

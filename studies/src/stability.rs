@@ -8,9 +8,9 @@
 //!   come from the symmetric eigenvalues `mu` of `K / m` as the roots of `s^2 + (r/m) s + mu`,
 //!   each root taken in its cancellation-free form, so the slow modes of a very stiff scene
 //!   keep full relative accuracy; a Schur decomposition of `A` cross-checks them.
-//! - [`Reference`]: the exact solution on the output grid by the exponential of the augmented
-//!   matrix `[[A, c], [0, 0]] dt`, which maps `(x_k, 1)` to `(x_{k+1}, 1)`; the same with half
-//!   the interval cross-checks it.
+//! - [`crate::common::LinearExact`]: the exact solution on the output grid by the exponential
+//!   of the augmented matrix `[[A, c], [0, 0]] t` at every sample; the same from two
+//!   exponentials of half the time cross-checks it.
 //! - [`spectral_step_limit`]: the largest `h` with `|R(h lambda)| <= 1` for every eigenvalue,
 //!   from the method's stability function; [`observed_step_limit`] finds it by bisection on
 //!   actual runs.
@@ -18,10 +18,8 @@
 //!   compared with the reference (CONVENTIONS §6: worst output column of max |error| over max
 //!   |reference|).
 
-use bgdsl::integrate::{
-    Error, Grid, Method, Options, Stats, Workspace, integrate, scaled_atol,
-    scaled_atol_index_workspace_len, scaled_atol_workspace_len,
-};
+use crate::common::{GroupError, LinearExact, outputs_of};
+use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate};
 use bgdsl::{StateKind, System};
 use nalgebra::{Complex, DMatrix, DVector, SymmetricEigen};
 use std::time::Instant;
@@ -299,54 +297,6 @@ pub fn observed_step_limit<S: System + ?Sized>(
     Some(lo)
 }
 
-/// The exact solution of `x' = A x + c` on the grid `t_k = k dt`, `k = 0 ..= n`, from `x0`.
-#[derive(Clone, Debug)]
-pub struct Reference {
-    pub states: Vec<DVector<f64>>,
-}
-
-impl Reference {
-    /// Steps the exact map `exp([[A, c], [0, 0]] dt / sub)` `sub` times per output interval.
-    pub fn new(
-        a: &DMatrix<f64>,
-        c: &DVector<f64>,
-        x0: &[f64],
-        dt: f64,
-        n: usize,
-        sub: usize,
-    ) -> Self {
-        let m = a.nrows();
-        let mut aug = DMatrix::zeros(m + 1, m + 1);
-        aug.view_mut((0, 0), (m, m)).copy_from(a);
-        aug.view_mut((0, m), (m, 1)).copy_from(c);
-        let e = (aug * (dt / sub as f64)).exp();
-        let mut y = DVector::zeros(m + 1);
-        y.rows_mut(0, m).copy_from_slice(x0);
-        y[m] = 1.0;
-        let mut states = vec![y.rows(0, m).into_owned()];
-        for _ in 0..n {
-            for _ in 0..sub {
-                y = &e * &y;
-            }
-            states.push(y.rows(0, m).into_owned());
-        }
-        Reference { states }
-    }
-}
-
-/// Outputs of `sys` at every sample of a state trajectory.
-pub fn outputs_of<S: System + ?Sized>(sys: &S, grid: &Grid, states: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    states
-        .iter()
-        .enumerate()
-        .map(|(k, x)| {
-            let mut y = vec![0.0; sys.n_outputs()];
-            sys.outputs(grid.time(k), x, &[], &mut y);
-            y
-        })
-        .collect()
-}
-
 /// Output columns grouped into outputs: a vector output (`pad.u`, one column `pad.NODE.ux`
 /// or `pad.NODE.uy` per entry, or entries named `NAME[...]`) is one group, compared in the max-norm of its reference (CONVENTIONS §6), so entries near zero
 /// do not fail spuriously; a scalar output is a group of its own.
@@ -390,19 +340,12 @@ pub fn relative_error(
     reference: &[Vec<f64>],
     run: &[Vec<f64>],
 ) -> RelError {
-    let compared = run.len().min(reference.len());
     let mut out = RelError::default();
     for (name, cols) in groups {
-        let max_over = |rows: &mut dyn Iterator<Item = usize>, f: &dyn Fn(usize, usize) -> f64| {
-            rows.fold(0.0f64, |m, k| cols.iter().fold(m, |m, &j| m.max(f(k, j))))
-        };
-        let scale = max_over(&mut (0..reference.len()), &|k, j| reference[k][j].abs());
-        let diff = |k: usize, j: usize| {
-            let d = (run[k][j] - reference[k][j]).abs();
-            if d.is_nan() { f64::INFINITY } else { d }
-        };
-        let err = max_over(&mut (0..compared), &diff);
-        let fin = max_over(&mut (compared.saturating_sub(1)..compared), &diff);
+        let e = GroupError::new(reference, run, cols);
+        let scale = e.scale;
+        let nan_is_infinite = |d: f64| if d.is_nan() { f64::INFINITY } else { d };
+        let (err, fin) = (nan_is_infinite(e.max), nan_is_infinite(e.last));
         let rel = |e: f64| {
             if !e.is_finite() {
                 f64::INFINITY
@@ -489,7 +432,7 @@ pub fn run_method<S: System + ?Sized>(
         }
     }
     let (result, states) = outcome.expect("at least one run");
-    let outs = outputs_of(sys, grid, &states);
+    let outs = outputs_of(sys, grid, states.iter().map(Vec::as_slice));
     let error = relative_error(&output_groups(sys), reference_outputs, &outs);
     Run {
         method,
@@ -577,8 +520,8 @@ pub fn one_step_local_error<S: System + ?Sized>(
             }
         }
     }
-    let exact = Reference::new(a, c, x0, h, 1, 1);
-    let xe = exact.states[1].as_slice();
+    let exact = LinearExact::new(a, c, x0).at(h);
+    let xe = exact.as_slice();
     let mut s2 = 0.0;
     for i in 0..n {
         let sc = atol[i] + rtol * x0[i].abs().max(x1[i].abs());
@@ -590,16 +533,6 @@ pub fn one_step_local_error<S: System + ?Sized>(
         estimated: hi,
         actual: (s2 / n as f64).sqrt(),
     })
-}
-
-/// The default per-state absolute tolerances for `rtol` ([`scaled_atol`]).
-pub fn default_atol<S: System + ?Sized>(sys: &S, x0: &[f64], grid: &Grid, rtol: f64) -> Vec<f64> {
-    let n = sys.n_states();
-    let mut work = vec![0.0; scaled_atol_workspace_len(n, sys.jacobian_nnz(), 0)];
-    let mut iwork = vec![0usize; scaled_atol_index_workspace_len(n)];
-    let mut atol = vec![0.0; n];
-    scaled_atol(sys, x0, &[], grid, rtol, &mut work, &mut iwork, &mut atol);
-    atol
 }
 
 #[cfg(test)]
@@ -632,17 +565,5 @@ mod tests {
         assert!(s.structural);
         assert!((s.max_im - 2f64.sqrt()).abs() < 1e-14 && (s.max_re - 2.0).abs() < 1e-14);
         assert!((s.rho - s.schur_rho).abs() < 1e-12);
-    }
-
-    #[test]
-    fn reference_of_a_decay_to_a_constant() {
-        // x' = -x + 1 from 0: x = 1 - e^-t.
-        let a = DMatrix::from_element(1, 1, -1.0);
-        let c = DVector::from_element(1, 1.0);
-        let r = Reference::new(&a, &c, &[0.0], 0.5, 4, 1);
-        for (k, x) in r.states.iter().enumerate() {
-            let t = 0.5 * k as f64;
-            assert!((x[0] - (1.0 - (-t).exp())).abs() < 1e-14);
-        }
     }
 }

@@ -4,8 +4,8 @@
 //! A linear autonomous scene `x' = A x + c` is solved exactly through the augmented matrix
 //! `M = [[A, c], [0, 0]]`: `[x(t); 1] = e^{M t} [x0; 1]`, with `e^{M t}` from nalgebra's
 //! scaling-and-squaring Padé exponential (Higham 2005), evaluated afresh at every output time
-//! (never as powers of one step map, so no error accumulates). An eigen-decomposition would
-//! not do: `A` of a damped mechanical scene is not normal. `A` and `c` come from the run-time
+//! (never as powers of one step map, so no error accumulates; [`LinearExact`], which the
+//! stability study shares). An eigen-decomposition would not do: `A` of a damped mechanical scene is not normal. `A` and `c` come from the run-time
 //! twin's dense assembly ([`bgdsl_runtime::LinearScene`]), not from generated code and not from
 //! the library's `exact` method, against which the result is then checked, as it is against
 //! the static deflection `-A^{-1} c` that a damped scene settles to.
@@ -16,9 +16,9 @@
 
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
-use nalgebra::{DMatrix, DVector};
+use bgdsl_studies::common::{GroupError, LinearExact, default_atol, outputs_of};
 
-use crate::simulate::{default_atol, workspace};
+use crate::simulate::workspace;
 
 /// The reference outputs at every sample, and how they were obtained and checked.
 pub struct Reference {
@@ -31,21 +31,6 @@ pub struct Reference {
 /// Tolerance of the second-opinion reference for nonlinear or time-dependent scenes.
 pub const TIGHT_RTOL: f64 = 1e-13;
 
-/// The outputs of `sys` along a trajectory of states (`n` per sample).
-pub fn outputs_of(sys: &dyn System, grid: &Grid, states: &[f64]) -> Vec<Vec<f64>> {
-    let n = sys.n_states();
-    let u = vec![0.0; sys.n_inputs()];
-    states
-        .chunks_exact(n)
-        .enumerate()
-        .map(|(k, x)| {
-            let mut y = vec![0.0; sys.n_outputs()];
-            sys.outputs(grid.time(k), x, &u, &mut y);
-            y
-        })
-        .collect()
-}
-
 /// CONVENTIONS §6's error of `y` against `r`: per output column, the largest `|y - r|` over the
 /// samples divided by the largest `|r|` of that column; returns the worst column over all
 /// samples and at the final sample (same denominators). Columns whose reference is zero
@@ -55,21 +40,16 @@ pub fn error(y: &[Vec<f64>], r: &[Vec<f64>]) -> (f64, f64) {
     let cols = r.first().map_or(0, Vec::len);
     let (mut worst, mut worst_final) = (0.0f64, 0.0f64);
     for j in 0..cols {
-        let scale = r.iter().fold(0.0f64, |a, row| a.max(row[j].abs()));
-        if scale == 0.0 {
+        let e = GroupError::new(r, y, &[j]);
+        if e.scale == 0.0 {
             continue;
         }
-        let e = y
-            .iter()
-            .zip(r)
-            .fold(0.0f64, |a, (yk, rk)| a.max((yk[j] - rk[j]).abs()));
-        let last = (y[y.len() - 1][j] - r[r.len() - 1][j]).abs();
         // A NaN anywhere makes the run worthless; keep it visible.
-        if e.is_nan() || last.is_nan() {
+        if e.max.is_nan() || e.last.is_nan() {
             return (f64::NAN, f64::NAN);
         }
-        worst = worst.max(e / scale);
-        worst_final = worst_final.max(last / scale);
+        worst = worst.max(e.max / e.scale);
+        worst_final = worst_final.max(e.last / e.scale);
     }
     (worst, worst_final)
 }
@@ -111,30 +91,16 @@ pub fn exact(twin: &bgdsl_runtime::LinearScene, grid: &Grid) -> Result<Reference
     let n = sys.n_states();
     let a = twin.a_dense();
     let c = twin.c();
-    let mut m = DMatrix::zeros(n + 1, n + 1);
-    m.view_mut((0, 0), (n, n)).copy_from(&a);
-    m.view_mut((0, n), (n, 1)).copy_from(c);
-    let mut z0 = DVector::zeros(n + 1);
     let mut x0 = vec![0.0; n];
     sys.initial_state(&mut x0);
-    for i in 0..n {
-        z0[i] = x0[i];
-    }
-    z0[n] = 1.0;
-    let at = |t: f64| -> DVector<f64> {
-        let e = (&m * t).exp();
-        let z = e * &z0;
-        z.rows(0, n).into_owned()
-    };
-    let mut states = Vec::with_capacity(n * (grid.n + 1));
-    for k in 0..=grid.n {
-        states.extend(at(grid.time(k)).iter());
-    }
-    let outputs = outputs_of(sys, grid, &states);
+    let exact = LinearExact::new(&a, c, &x0);
+    let at = |t: f64| exact.at(t);
+    let states = exact.on_grid(grid);
+    let outputs = outputs_of(sys, grid, states.iter().map(Vec::as_slice));
 
     // Check 1: the library's `exact` method (its own Padé step map, stepped k times).
     let lib = tight_run_exact(sys, grid)?;
-    let lib_out = outputs_of(sys, grid, &lib);
+    let lib_out = outputs_of(sys, grid, lib.chunks_exact(n));
     let (dev_exact, _) = error(&lib_out, &outputs);
     // Check 2: a damped scene settles to x = -A^{-1} c; compare e^{M t} at a late time.
     let static_note = match a.clone().lu().solve(c) {
@@ -191,15 +157,16 @@ fn tight_run_exact(sys: &dyn System, grid: &Grid) -> Result<Vec<f64>, String> {
 
 /// `radau5` at [`TIGHT_RTOL`], checked against `rodas5` at the same tolerance.
 pub fn tight(sys: &dyn System, grid: &Grid) -> Result<Reference, String> {
+    let n = sys.n_states();
     let main = outputs_of(
         sys,
         grid,
-        &tight_run(sys, Method::Radau5, grid, TIGHT_RTOL)?,
+        tight_run(sys, Method::Radau5, grid, TIGHT_RTOL)?.chunks_exact(n),
     );
     let second = outputs_of(
         sys,
         grid,
-        &tight_run(sys, Method::Rodas5, grid, TIGHT_RTOL)?,
+        tight_run(sys, Method::Rodas5, grid, TIGHT_RTOL)?.chunks_exact(n),
     );
     let (dev, _) = error(&second, &main);
     if dev.is_nan() || dev > 1e-8 {

@@ -15,7 +15,8 @@ use bgdsl::integrate::Method;
 
 use super::{Config, EngineKind, Param, Row, SceneReport, TARGET_ERROR};
 use crate::Failure;
-use crate::plot::{LinePanel, Series};
+use bgdsl_studies::common::today;
+use bgdsl_studies::plot::{LinePanel, Series};
 
 /// The heading of the docs section this module owns.
 pub const SECTION: &str = "## Work-precision";
@@ -109,29 +110,10 @@ pub fn figure(r: &SceneReport) -> LinePanel {
     }
 }
 
-pub(super) fn param_text(p: Param) -> String {
-    match p {
-        Param::Rtol(r) => format!("rtol {r:.0e}"),
-        Param::Step(h) => format!("h {h}"),
-    }
-}
-
 fn find(r: &SceneReport, m: Method, p: Param, e: EngineKind) -> Option<&Row> {
     r.rows
         .iter()
         .find(|row| row.method == m && row.param == p && row.engine == e)
-}
-
-/// The generated engine's row a table shows for `method`: the loosest parameter reaching
-/// [`TARGET_ERROR`] (rows are in sweep order, loosest first), else the smallest error.
-pub fn chosen_row(rows: &[Row], method: Method) -> Option<&Row> {
-    let gen_rows = rows
-        .iter()
-        .filter(|row| row.method == method && row.engine == EngineKind::Generated);
-    gen_rows
-        .clone()
-        .find(|row| row.error <= TARGET_ERROR)
-        .or_else(|| gen_rows.min_by(|a, b| a.error.total_cmp(&b.error)))
 }
 
 /// The markdown tables of every scene (shared by work_precision.md and the docs section).
@@ -175,7 +157,7 @@ pub fn tables(reports: &[SceneReport], figure_dir: Option<&str>) -> String {
                     let _ = writeln!(
                         s,
                         "| {method} | {} | {:.3e} | {:.1e} | {:.1e} | {rt_s} | {ratio} |",
-                        param_text(g.param),
+                        g.param.text(),
                         g.seconds,
                         g.error,
                         g.final_error
@@ -189,7 +171,7 @@ pub fn tables(reports: &[SceneReport], figure_dir: Option<&str>) -> String {
                     let _ = writeln!(
                         s,
                         "| {method} | not reached (best: {}) | — | {:.1e} | {:.1e} | — | — |",
-                        param_text(best.param),
+                        best.param.text(),
                         best.error,
                         best.final_error
                     );
@@ -386,39 +368,9 @@ pub fn compare_sections(doc_text: &str, fresh: &str) -> Result<(), String> {
     ))
 }
 
-/// Today's date (UTC) as YYYY-MM-DD.
-fn today() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
-    format!("{y:04}-{m:02}-{d:02}")
-}
-
-/// Howard Hinnant's `civil_from_days`: days since 1970-01-01 to (year, month, day).
-fn civil_from_days(z: i64) -> (i64, u32, u32) {
-    let z = z + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let y = yoe + era * 400;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    (if m <= 2 { y + 1 } else { y }, m, d)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn dates() {
-        assert_eq!(civil_from_days(0), (1970, 1, 1));
-        assert_eq!(civil_from_days(19_723), (2024, 1, 1));
-        assert_eq!(civil_from_days(20_148), (2025, 3, 1));
-    }
 
     #[test]
     fn the_section_is_replaced_or_inserted_after_the_title_and_others_are_kept() {

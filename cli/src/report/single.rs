@@ -13,7 +13,9 @@ use std::fmt::Write as _;
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method};
 
-use super::{Param, Row, reference, render};
+use bgdsl_studies::common::outputs_of;
+
+use super::{Param, Row, chosen_row, reference};
 
 /// The error an `f32` run must stay within to count as usable: a hundred times the `f64`
 /// rows' target, about a thousand `f32` roundoffs.
@@ -40,7 +42,7 @@ pub fn measure(scene: &str, rows: &[Row], reference: &[Vec<f64>], grid: &Grid) -
     };
     let mut out = Vec::new();
     for method in Method::ALL {
-        let Some(row) = render::chosen_row(rows, method) else {
+        let Some(row) = chosen_row(rows, method) else {
             continue;
         };
         let fixed_step = matches!(method, Method::Rk4 | Method::Verlet | Method::Exact);
@@ -48,7 +50,9 @@ pub fn measure(scene: &str, rows: &[Row], reference: &[Vec<f64>], grid: &Grid) -
             run_f32(native, method, row.param, grid)
         } else {
             super::run_once(widened, method, row.param, grid)
-                .map(|(_, states)| reference::outputs_of(widened, grid, &states))
+                .map(|(_, states)| {
+                    outputs_of(widened, grid, states.chunks_exact(widened.n_states()))
+                })
                 .map_err(|e| e.to_string())
         };
         out.push(SingleRow {
@@ -117,7 +121,7 @@ pub fn table(rows: &[SingleRow]) -> String {
         } else {
             "f64 state, f32 derivative"
         };
-        let param = render::param_text(r.param);
+        let param = r.param.text();
         match &r.error {
             Ok(e) => {
                 let _ = writeln!(
