@@ -26,6 +26,7 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
 }
 
 pub mod controller;
+pub mod doc_tables;
 pub mod linalg;
 pub mod modal;
 pub mod textbook;

@@ -6,7 +6,8 @@
 //! Errors follow CONVENTIONS §6: per output column (r4.ux, r4.uy) the largest |error| over the
 //! output samples divided by the largest |reference|, the worst column reported; "final" is the
 //! same with the error at the last sample only. Every test prints its figures (run with
-//! `--nocapture`); `docs/INTEGRATORS.md` quotes them.
+//! `--nocapture`) and checks the table of docs/INTEGRATORS.md that shows them
+//! ([`bgdsl_tests::doc_tables`]; `BGDSL_UPDATE_DOCS=1` writes the measured tables in).
 //!
 //! These are long integrations: run them with
 //! `cargo test -p bgdsl-tests --release --test integrators_paper -- --nocapture`.
@@ -15,7 +16,7 @@ use bgdsl::System;
 use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate};
 use bgdsl_tests::linalg::expm;
 use bgdsl_tests::modal::{self, Fingertip, MASS, step_response};
-use bgdsl_tests::{ColumnErr, rel_err};
+use bgdsl_tests::{ColumnErr, doc_tables, rel_err};
 use nalgebra::{DMatrix, DVector};
 
 bgdsl::model!(file = "../models/fingertip.bg");
@@ -96,6 +97,18 @@ fn stats_line(s: &Stats) -> String {
         "accepted {}, rejected {}, f-evals {}, Jacobians {}, LU {}",
         s.accepted, s.rejected, s.f_evals, s.jac_evals, s.lu_decomps
     )
+}
+
+/// Checks table `name` of docs/INTEGRATORS.md against the measured `rows` (header first).
+fn check_doc_table(name: &str, rows: Vec<String>) {
+    if let Err(e) = doc_tables::check("docs/INTEGRATORS.md", name, &rows) {
+        panic!("{e}");
+    }
+}
+
+/// `n` followed by `word`, plural unless `n` is 1.
+fn count(n: usize, word: &str) -> String {
+    format!("{n} {word}{}", if n == 1 { "" } else { "s" })
 }
 
 /// Least-squares slope of `log(err)` against `log(h)`.
@@ -220,6 +233,11 @@ fn modal_reference_matches_the_taylor_expansion_at_small_t() {
 #[test]
 fn exact_meets_the_modal_reference() {
     let mut failures = Vec::new();
+    let mut rows = vec![
+        "| scene | error | final | work |".to_string(),
+        "| --- | --- | --- | --- |".to_string(),
+    ];
+    let mut first_work = None;
     for name in modal::SCENES {
         let run = simulate(
             generated(name),
@@ -237,8 +255,23 @@ fn exact_meets_the_modal_reference() {
         if err > 1e-12 {
             failures.push(format!("{name}: exact vs modal reference: {err}"));
         }
+        let s = &run.stats;
+        let work = format!(
+            "{}, {}, {}, {} LU",
+            count(s.accepted, "step"),
+            count(s.f_evals, "f-eval"),
+            count(s.jac_evals, "Jacobian"),
+            s.lu_decomps
+        );
+        let shown = if first_work.as_ref() == Some(&work) {
+            "same".to_string()
+        } else {
+            first_work.get_or_insert(work).clone()
+        };
+        rows.push(format!("| {name} | {err:.3e} | {last:.3e} | {shown} |"));
     }
     assert!(failures.is_empty(), "{failures:#?}");
+    check_doc_table("exact", rows);
 }
 
 /// A method's error on case3_undamped at the paper's samples, stepping at `h`.
@@ -272,6 +305,11 @@ fn fixed_step_methods_converge_at_their_order() {
         );
     }
     let mut failures = Vec::new();
+    let mut rows = vec![
+        "| method | order | steps h (s) | errors | slope | successive slopes |".to_string(),
+        "| --- | --- | --- | --- | --- | --- |".to_string(),
+    ];
+    let mut before: Option<(Method, String, Vec<String>, String)> = None;
     for (method, order, divisions) in plans {
         let h: Vec<f64> = divisions.iter().map(|&m| 0.1 / m as f64).collect();
         let err: Vec<f64> = h.iter().map(|&h| fixed_error(method, h)).collect();
@@ -279,11 +317,41 @@ fn fixed_step_methods_converge_at_their_order() {
         let pairs: Vec<String> = (1..h.len())
             .map(|i| format!("{:.2}", (err[i] / err[i - 1]).ln() / (h[i] / h[i - 1]).ln()))
             .collect();
+        let steps = format!(
+            "{:.2e} ... {:.2e} (m = {} ... {})",
+            h[0],
+            h[h.len() - 1],
+            divisions[0],
+            divisions[divisions.len() - 1]
+        );
+        let errs: Vec<String> = err.iter().map(|e| format!("{e:.3e}")).collect();
+        let pairs = pairs.join(" ");
+        // A row repeating the one above says so instead of repeating it.
+        let (steps_cell, errs_cell, pairs_cell) = match &before {
+            Some((m, s, e, q)) if *s == steps => (
+                "same".to_string(),
+                if *e == errs {
+                    format!("identical to {m} (linear autonomous scene)")
+                } else {
+                    errs.join(", ")
+                },
+                if *q == pairs {
+                    "same".to_string()
+                } else {
+                    pairs.clone()
+                },
+            ),
+            _ => (steps.clone(), errs.join(", "), pairs.clone()),
+        };
+        rows.push(format!(
+            "| `{method}` | {order} | {steps_cell} | {errs_cell} | **{p:.3}** | {pairs_cell} |"
+        ));
+        before = Some((method, steps, errs.clone(), pairs.clone()));
         println!("{method} on case3_undamped: slope {p:.3} (order {order})");
         for (h, e) in h.iter().zip(&err) {
             println!("    h {h:.4e}  error {e:.3e}");
         }
-        println!("    successive slopes {}", pairs.join(" "));
+        println!("    successive slopes {pairs}");
         if err.iter().any(|&e| e <= 1e-12) {
             failures.push(format!("{method}: an error reached 1e-12: {err:?}"));
         }
@@ -292,6 +360,7 @@ fn fixed_step_methods_converge_at_their_order() {
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+    check_doc_table("fixed-step convergence", rows);
 }
 
 /// The per-state absolute tolerances used for the tolerance sweep: `rtol * max(m_i, 1e-3 M, 1e-12)`
@@ -352,7 +421,13 @@ fn adaptive_methods_error_falls_with_the_tolerance() {
         kind_max(bgdsl::StateKind::Momentum)
     );
     let mut failures = Vec::new();
-    for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
+    let methods: Vec<Method> = Method::ALL
+        .into_iter()
+        .filter(|m| m.is_adaptive())
+        .collect();
+    // cells[k][i]: method i at rtol 1e-(k + 3).
+    let mut cells = vec![Vec::new(); 7];
+    for &method in &methods {
         println!("{method} on case3_damped, atol_i = rtol * scale_i:");
         let mut errs = Vec::new();
         for k in 3..=9 {
@@ -370,12 +445,22 @@ fn adaptive_methods_error_falls_with_the_tolerance() {
                 stats_line(&run.stats)
             );
             errs.push(err);
+            cells[k as usize - 3].push(format!("{err:.3e} ({})", run.stats.accepted));
         }
         if errs.windows(2).any(|w| w[1] >= w[0]) {
             failures.push(format!("{method}: not monotone: {errs:?}"));
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+    let names: Vec<String> = methods.iter().map(|m| format!(" `{m}` |")).collect();
+    let mut rows = vec![
+        format!("| rtol |{}", names.concat()),
+        format!("| --- |{}", " --- |".repeat(methods.len())),
+    ];
+    for (k, row) in cells.iter().enumerate() {
+        rows.push(format!("| 1e-{} | {} |", k + 3, row.join(" | ")));
+    }
+    check_doc_table("tolerance sweep", rows);
 }
 
 /// At the default options (rtol 1e-6, atol 1e-9) every adaptive method meets the reference
@@ -407,9 +492,11 @@ fn adaptive_methods_at_the_default_options() {
     };
     let mut failures = Vec::new();
     let mut best_stiff = usize::MAX;
+    let mut measured = Vec::new();
     for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
         let run = simulate(sys, method, &PAPER_GRID, &defaults).unwrap();
         let (err, last) = errors(&run, &modal::reference("case3_damped", &run.t));
+        measured.push((method, err, last, run.stats));
         println!(
             "{method} on case3_damped at the default tolerance: error {err:.3e}, final {last:.3e}; {}",
             stats_line(&run.stats)
@@ -433,6 +520,23 @@ fn adaptive_methods_at_the_default_options() {
         failures.push(format!("best stiff method took {best_stiff} steps"));
     }
     assert!(failures.is_empty(), "{failures:#?}");
+    let mut rows = vec![
+        "| method | error | final | accepted | rejected | f-evals | Jacobians | LU |".to_string(),
+        "| --- | --- | --- | --- | --- | --- | --- | --- |".to_string(),
+    ];
+    for (method, err, last, s) in measured {
+        // The best stiff method's steps in bold.
+        let accepted = if method.uses_jacobian() && s.accepted + s.rejected == best_stiff {
+            format!("**{}**", s.accepted)
+        } else {
+            s.accepted.to_string()
+        };
+        rows.push(format!(
+            "| `{method}` | {err:.3e} | {last:.3e} | {accepted} | {} | {} | {} | {} |",
+            s.rejected, s.f_evals, s.jac_evals, s.lu_decomps
+        ));
+    }
+    check_doc_table("default tolerance", rows);
 }
 
 /// Velocity Verlet over 1000 s at h = 1e-3 (10^6 steps) on the undamped pad: the total energy
@@ -481,4 +585,21 @@ fn verlet_conserves_energy_over_a_million_steps() {
     assert_eq!(run.stats.accepted, 1_000_000);
     assert!(all <= 1e-4 * e_max, "energy error {all} vs {e_max}");
     assert!(last <= 1.5 * first, "drift: {last} vs {first}");
+    check_doc_table(
+        "verlet energy",
+        vec![
+            "| figure | value |".to_string(),
+            "| --- | --- |".to_string(),
+            format!("| largest stored energy | {e_max:.4e} J |"),
+            format!(
+                "| largest \\|H - H(0)\\| | {all:.3e} J = **{:.3e}** of it (required at most 1e-4) |",
+                all / e_max
+            ),
+            format!(
+                "| largest \\|H - H(0)\\|, first 100 s / last 100 s | {first:.3e} J / {last:.3e} J, \
+                 ratio **{:.3}** (required at most 1.5) |",
+                last / first
+            ),
+        ],
+    );
 }
