@@ -16,7 +16,7 @@ use bgdsl::integrate::Method;
 use super::{Config, EngineKind, Param, Row, SceneReport, TARGET_ERROR};
 use crate::Failure;
 use bgdsl_studies::common::today;
-use bgdsl_studies::plot::{LinePanel, Series};
+use bgdsl_studies::plot::{LinePanel, PALETTE, Series};
 
 /// The heading of the docs section this module owns.
 pub const SECTION: &str = "## Work-precision";
@@ -53,16 +53,16 @@ pub fn csv(reports: &[SceneReport]) -> String {
     s
 }
 
-/// Line colours for up to eleven methods: Okabe-Ito, then darker tones.
+/// Line colours for up to eleven methods: the studies' palette (Okabe-Ito), then darker tones.
 const COLORS: [plotters::style::RGBColor; 11] = {
     use plotters::style::RGBColor as C;
     [
-        C(0, 114, 178),
-        C(213, 94, 0),
-        C(0, 158, 115),
-        C(204, 121, 167),
-        C(230, 159, 0),
-        C(86, 180, 233),
+        PALETTE[0],
+        PALETTE[1],
+        PALETTE[2],
+        PALETTE[3],
+        PALETTE[4],
+        PALETTE[5],
         C(0, 0, 0),
         C(140, 86, 75),
         C(117, 112, 179),
