@@ -30,6 +30,16 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(86, 180, 233),
 ];
 
+/// Colour `i` of a cycle of [`PALETTE`] followed by `more` (for charts with more curves).
+pub fn cycle_color(i: usize, more: &[RGBColor]) -> RGBColor {
+    let k = i % (PALETTE.len() + more.len());
+    if k < PALETTE.len() {
+        PALETTE[k]
+    } else {
+        more[k - PALETTE.len()]
+    }
+}
+
 const LIGHT_GREY: RGBColor = RGBColor(200, 200, 200);
 
 pub(crate) fn register_font() -> Result<(), String> {

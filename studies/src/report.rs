@@ -83,7 +83,7 @@ struct SceneResult {
     limits: Vec<Limit>,
     runs: Vec<Run>,
     /// Reruns of silently wrong adaptive methods at tighter `rtol`.
-    sweeps: Vec<(Method, Vec<(f64, Run)>)>,
+    sweeps: Sweeps,
     /// One-step local errors of the ESDIRK methods from exact states (scenes of
     /// [`LOCAL_SCENES`] only): method, start time, measurement.
     local: Vec<(Method, f64, LocalError)>,
@@ -257,6 +257,9 @@ fn step_limits(
     limits
 }
 
+/// The adaptive methods run again at tighter tolerances: each with its `(rtol, run)` pairs.
+type Sweeps = Vec<(Method, Vec<(f64, Run)>)>;
+
 /// Every method at the default tolerance, and the silently wrong or stopped adaptive ones again
 /// at tighter tolerances.
 fn runs_and_sweeps(
@@ -265,7 +268,7 @@ fn runs_and_sweeps(
     grid: &Grid,
     atol: &[f64],
     ref_out: &[Vec<f64>],
-) -> (Vec<Run>, Vec<(Method, Vec<(f64, Run)>)>) {
+) -> (Vec<Run>, Sweeps) {
     let rtol = Options::DEFAULT.rtol;
     let runs: Vec<Run> = Method::ALL
         .iter()

@@ -16,7 +16,7 @@ use bgdsl::integrate::Method;
 use super::{Config, EngineKind, Param, Row, SceneReport, TARGET_ERROR};
 use crate::Failure;
 use bgdsl_studies::common::today;
-use bgdsl_studies::plot::{LinePanel, PALETTE, Series};
+use bgdsl_studies::plot::{LinePanel, Series, cycle_color};
 
 /// The heading of the docs section this module owns.
 pub const SECTION: &str = "## Work-precision";
@@ -53,16 +53,11 @@ pub fn csv(reports: &[SceneReport]) -> String {
     s
 }
 
-/// Line colours for up to eleven methods: the studies' palette (Okabe-Ito), then darker tones.
-const COLORS: [plotters::style::RGBColor; 11] = {
+/// Line colours after the studies' palette (Okabe-Ito), for up to eleven methods: black, then
+/// darker tones.
+const MORE_COLORS: [plotters::style::RGBColor; 5] = {
     use plotters::style::RGBColor as C;
     [
-        PALETTE[0],
-        PALETTE[1],
-        PALETTE[2],
-        PALETTE[3],
-        PALETTE[4],
-        PALETTE[5],
         C(0, 0, 0),
         C(140, 86, 75),
         C(117, 112, 179),
@@ -93,7 +88,7 @@ pub fn figure(r: &SceneReport) -> LinePanel {
                     String::new()
                 },
                 points,
-                color: COLORS[i % COLORS.len()],
+                color: cycle_color(i, &MORE_COLORS),
                 markers: true,
                 dashed: engine == EngineKind::Runtime,
             });

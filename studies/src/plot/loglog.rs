@@ -5,19 +5,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
-use super::{FAMILY, PALETTE, register_font};
+use super::{FAMILY, cycle_color, register_font};
 
-/// The colours of the series in order: [`PALETTE`], then black and grey.
-const COLORS: [RGBColor; 8] = [
-    PALETTE[0],
-    PALETTE[1],
-    PALETTE[2],
-    PALETTE[3],
-    PALETTE[4],
-    PALETTE[5],
-    RGBColor(0, 0, 0),
-    RGBColor(120, 120, 120),
-];
+/// The colours after [`super::PALETTE`]: black, then grey.
+const MORE: [RGBColor; 2] = [RGBColor(0, 0, 0), RGBColor(120, 120, 120)];
 
 /// One set of points, joined by a line in x order when `line` is set.
 pub struct Series {
@@ -92,7 +83,7 @@ impl LogLog {
             .draw()
             .map_err(err)?;
         for (i, s) in self.series.iter().enumerate() {
-            let color = COLORS[i % COLORS.len()];
+            let color = cycle_color(i, &MORE);
             let mut pts: Vec<(f64, f64)> = s
                 .points
                 .iter()
