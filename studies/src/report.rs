@@ -736,7 +736,7 @@ fn findings(results: &[SceneResult]) -> String {
     let _ = writeln!(
         w,
         "- `exact` agrees with the matrix-exponential reference to {} at worst; the reference \
-         agrees with itself at half the interval to {}.",
+         agrees with itself from exponentials of half the time to {}.",
         g(exact_worst),
         g(ref_worst)
     );
