@@ -11,7 +11,7 @@ use std::ffi::CString;
 
 use bgdsl::integrate::{Integrator, Method, Options, Workspace};
 
-use crate::abi::{Sink, Status};
+use crate::ffi::{Sink, Status};
 use crate::{Fmu, Layout, Variable};
 
 /// Model exchange or co-simulation (`fmi2Type`).

@@ -21,6 +21,7 @@
 //! outputs; the XML and the ABI both take them from it.
 
 pub mod abi;
+mod ffi;
 mod instance;
 pub mod xml;
 

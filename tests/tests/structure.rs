@@ -9,8 +9,7 @@
 //!   `use` items and in code alike). An edge from a module to one of its ancestors is left out
 //!   (a child using its parent's items is the normal pattern); any cycle that remains fails.
 //!
-//! Each failure names the file and the item. `cargo test -p bgdsl-tests --test structure --
-//! --include-ignored` runs the check while it is still ignored.
+//! Each failure names the file and the item.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -434,7 +433,6 @@ fn crate_roots(files: &[PathBuf]) -> Vec<PathBuf> {
 }
 
 #[test]
-#[ignore = "enabled once the codegen, cli and fmi offenders it lists are fixed (issue #12)"]
 fn sources_keep_to_the_size_and_import_rules() {
     let root = workspace_root();
     let mut files = Vec::new();
