@@ -53,7 +53,11 @@ pub fn check(doc: &str, name: &str, rows: &[String]) -> Result<(), String> {
         out.extend(&lines[end..]);
         let mut new = out.join("\n");
         new.push('\n');
-        return std::fs::write(&path, new).map_err(|e| format!("{doc}: {e}"));
+        // Whole or not at all: a temporary file beside the document, then a rename.
+        let tmp = path.with_extension("md.tmp");
+        return std::fs::write(&tmp, new)
+            .and_then(|()| std::fs::rename(&tmp, &path))
+            .map_err(|e| format!("{doc}: {e}"));
     }
     let mut diff = String::new();
     for r in current.iter().filter(|r| !rows.iter().any(|x| x == *r)) {

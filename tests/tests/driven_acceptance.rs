@@ -12,18 +12,19 @@
 //! fixed-step methods keep their order (slope within 0.2) on the step scenes; `exact`, which
 //! needs an autonomous linear scene, refuses the time functions with an error that says so.
 //! The hand-written systems of `bgdsl/tests/discontinuities.rs` test the same laws on the
-//! library alone.
+//! library alone. The adaptive rows are docs/INTEGRATORS.md's table `discontinuities`
+//! (checked here; `BGDSL_UPDATE_DOCS=1` writes the measured rows in).
 
 use std::path::Path;
 
 use bgdsl::System;
 use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 use bgdsl_runtime::RuntimeModel;
-use bgdsl_tests::ColumnErr;
 use bgdsl_tests::time_loads::{
     RC_PATH, RC_SCENES, TWO_MASS, TWO_MASS_HORIZON, TWO_MASS_PATH, TWO_MASS_SAMPLE,
     TWO_MASS_SCENES, rc_scene,
 };
+use bgdsl_tests::{ColumnErr, doc_tables};
 
 bgdsl::model!(file = "../models/rc_loads.bg");
 bgdsl::model!(file = "../models/two_mass_loads.bg");
@@ -136,6 +137,9 @@ fn atol_for(case: &Case, n: usize, rtol: f64) -> Vec<f64> {
 #[test]
 fn adaptive_methods_meet_10_rtol_on_the_model_files() {
     let mut worst: f64 = 0.0;
+    // Per method, the worst error over both engines (in rtol): RC at 1e-6, RC at 1e-9, 2-DOF
+    // at 1e-6, 2-DOF at 1e-9.
+    let mut table = [[0.0f64; 4]; ADAPTIVE.len()];
     for case in cases() {
         let twin = twin(case.model, case.scene);
         let engines: [(&str, &dyn System); 2] = [
@@ -170,11 +174,28 @@ fn adaptive_methods_meet_10_rtol_on_the_model_files() {
                         case.scene
                     );
                     worst = worst.max(err / rtol);
+                    let col =
+                        usize::from(case.model == "two_mass_loads") * 2 + usize::from(rtol < 1e-7);
+                    let row = ADAPTIVE.iter().position(|&m| m == method).unwrap();
+                    table[row][col] = table[row][col].max(err / rtol);
                 }
             }
         }
     }
     println!("worst: {worst:.2} rtol");
+    let mut rows = vec![
+        "| method | RC scenes, rtol 1e-6 | RC scenes, rtol 1e-9 | 2-DOF, rtol 1e-6 | 2-DOF, rtol \
+         1e-9 |"
+            .to_string(),
+        "| --- | --- | --- | --- | --- |".to_string(),
+    ];
+    for (method, cols) in ADAPTIVE.iter().zip(&table) {
+        let cells: Vec<String> = cols.iter().map(|r| format!("{r:.2} rtol")).collect();
+        rows.push(format!("| `{method}` | {} |", cells.join(" | ")));
+    }
+    if let Err(e) = doc_tables::check("docs/INTEGRATORS.md", "discontinuities", &rows) {
+        panic!("{e}");
+    }
 }
 
 /// Least-squares slope of `log err` against `log h`.
