@@ -296,3 +296,14 @@ pub fn compare_time_terms<A: System + ?Sized, B: System + ?Sized>(
     }
     err.worst()
 }
+
+/// Least-squares slope of `log(err)` against `log(h)`: the observed order of convergence.
+pub fn convergence_slope(h: &[f64], err: &[f64]) -> f64 {
+    let xs: Vec<f64> = h.iter().map(|v| v.ln()).collect();
+    let ys: Vec<f64> = err.iter().map(|v| v.ln()).collect();
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
+    sxy / sxx
+}

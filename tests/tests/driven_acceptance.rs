@@ -24,7 +24,7 @@ use bgdsl_tests::time_loads::{
     RC_PATH, RC_SCENES, TWO_MASS, TWO_MASS_HORIZON, TWO_MASS_PATH, TWO_MASS_SAMPLE,
     TWO_MASS_SCENES, rc_scene,
 };
-use bgdsl_tests::{ColumnErr, doc_tables};
+use bgdsl_tests::{ColumnErr, convergence_slope as slope, doc_tables};
 
 bgdsl::model!(file = "../models/rc_loads.bg");
 bgdsl::model!(file = "../models/two_mass_loads.bg");
@@ -85,6 +85,12 @@ fn generated(model: &str, scene: &str) -> &'static dyn System {
     .unwrap_or_else(|| panic!("no generated scene {model}/{scene}"))
 }
 
+/// Calls `f` with the scene's generated code and its twin, each named.
+fn on_both_engines(model: &str, scene: &str, mut f: impl FnMut(&str, &dyn System)) {
+    f("generated", generated(model, scene));
+    f("twin", &twin(model, scene));
+}
+
 fn twin(model: &str, scene: &str) -> bgdsl_runtime::Scene {
     let path = if model == "rc_loads" {
         RC_PATH
@@ -141,12 +147,7 @@ fn adaptive_methods_meet_10_rtol_on_the_model_files() {
     // at 1e-6, 2-DOF at 1e-9.
     let mut table = [[0.0f64; 4]; ADAPTIVE.len()];
     for case in cases() {
-        let twin = twin(case.model, case.scene);
-        let engines: [(&str, &dyn System); 2] = [
-            ("generated", generated(case.model, case.scene)),
-            ("twin", &twin),
-        ];
-        for (engine, sys) in engines {
+        on_both_engines(case.model, case.scene, |engine, sys| {
             for rtol in [1e-6, 1e-9] {
                 let atol = atol_for(&case, sys.n_states(), rtol);
                 let opts = Options {
@@ -180,7 +181,7 @@ fn adaptive_methods_meet_10_rtol_on_the_model_files() {
                     table[row][col] = table[row][col].max(err / rtol);
                 }
             }
-        }
+        });
     }
     println!("worst: {worst:.2} rtol");
     let mut rows = vec![
@@ -198,17 +199,6 @@ fn adaptive_methods_meet_10_rtol_on_the_model_files() {
     }
 }
 
-/// Least-squares slope of `log err` against `log h`.
-fn slope(hs: &[f64], errs: &[f64]) -> f64 {
-    let xs: Vec<f64> = hs.iter().map(|h| h.ln()).collect();
-    let ys: Vec<f64> = errs.iter().map(|e| e.ln()).collect();
-    let k = xs.len() as f64;
-    let (mx, my) = (xs.iter().sum::<f64>() / k, ys.iter().sum::<f64>() / k);
-    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
-    sxy / sxx
-}
-
 #[test]
 fn fixed_step_methods_keep_their_order_on_the_step_scenes() {
     // Steps 0.1 / m on an output grid of 0.1: the step at 0.537 splits [0.5, 0.6].
@@ -216,10 +206,7 @@ fn fixed_step_methods_keep_their_order_on_the_step_scenes() {
     for scene in ["step", "step_off_grid"] {
         let rc = rc_scene(scene);
         let exact = move |t: f64| vec![rc.exact(t)];
-        let twin = twin("rc_loads", scene);
-        let engines: [(&str, &dyn System); 2] =
-            [("generated", generated("rc_loads", scene)), ("twin", &twin)];
-        for (engine, sys) in engines {
+        on_both_engines("rc_loads", scene, |engine, sys| {
             for (method, order, ms) in [
                 (Method::Rk4, 4.0, &[1usize, 2, 4, 8][..]),
                 (Method::Trapezoid, 2.0, &[1, 2, 4, 8, 16][..]),
@@ -245,19 +232,14 @@ fn fixed_step_methods_keep_their_order_on_the_step_scenes() {
                     "{scene} on the {engine}, {method}: slope {p} (order {order})"
                 );
             }
-        }
+        });
     }
 }
 
 #[test]
 fn exact_refuses_time_functions_and_verlet_refuses_damping() {
     for case in cases() {
-        let twin = twin(case.model, case.scene);
-        let engines: [(&str, &dyn System); 2] = [
-            ("generated", generated(case.model, case.scene)),
-            ("twin", &twin),
-        ];
-        for (engine, sys) in engines {
+        on_both_engines(case.model, case.scene, |engine, sys| {
             let opts = Options {
                 h: Some(case.grid.dt / 4.0),
                 ..Options::default()
@@ -275,6 +257,6 @@ fn exact_refuses_time_functions_and_verlet_refuses_damping() {
                     ),
                 }
             }
-        }
+        });
     }
 }

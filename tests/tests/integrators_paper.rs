@@ -16,7 +16,7 @@ use bgdsl::System;
 use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate};
 use bgdsl_tests::linalg::expm;
 use bgdsl_tests::modal::{self, Fingertip, MASS, step_response};
-use bgdsl_tests::{ColumnErr, doc_tables, rel_err};
+use bgdsl_tests::{ColumnErr, convergence_slope as slope, doc_tables, rel_err};
 use nalgebra::{DMatrix, DVector};
 
 bgdsl::model!(file = "../models/fingertip.bg");
@@ -109,17 +109,6 @@ fn check_doc_table(name: &str, rows: Vec<String>) {
 /// `n` followed by `word`, plural unless `n` is 1.
 fn count(n: usize, word: &str) -> String {
     format!("{n} {word}{}", if n == 1 { "" } else { "s" })
-}
-
-/// Least-squares slope of `log(err)` against `log(h)`.
-fn slope(h: &[f64], err: &[f64]) -> f64 {
-    let xs: Vec<f64> = h.iter().map(|v| v.ln()).collect();
-    let ys: Vec<f64> = err.iter().map(|v| v.ln()).collect();
-    let n = xs.len() as f64;
-    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
-    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
-    sxy / sxx
 }
 
 // ---------------------------------------------------------------------------------------------
