@@ -29,14 +29,13 @@ use bgdsl_tests::{ColumnErr, convergence_slope as slope, doc_tables};
 bgdsl::model!(file = "../models/rc_loads.bg");
 bgdsl::model!(file = "../models/two_mass_loads.bg");
 
-const ADAPTIVE: [Method; 6] = [
-    Method::Dopri5,
-    Method::Rodas4,
-    Method::Rodas5,
-    Method::Radau5,
-    Method::Esdirk34,
-    Method::Trbdf2,
-];
+/// The adaptive methods, in `Method::ALL`'s order.
+fn adaptive() -> Vec<Method> {
+    Method::ALL
+        .into_iter()
+        .filter(|m| m.is_adaptive())
+        .collect()
+}
 
 /// The bound for adaptive methods, in units of rtol.
 const BOUND: f64 = 10.0;
@@ -145,7 +144,8 @@ fn adaptive_methods_meet_10_rtol_on_the_model_files() {
     let mut worst: f64 = 0.0;
     // Per method, the worst error over both engines (in rtol): RC at 1e-6, RC at 1e-9, 2-DOF
     // at 1e-6, 2-DOF at 1e-9.
-    let mut table = [[0.0f64; 4]; ADAPTIVE.len()];
+    let methods = adaptive();
+    let mut table = vec![[0.0f64; 4]; methods.len()];
     for case in cases() {
         on_both_engines(case.model, case.scene, |engine, sys| {
             for rtol in [1e-6, 1e-9] {
@@ -156,7 +156,7 @@ fn adaptive_methods_meet_10_rtol_on_the_model_files() {
                     max_steps: MAX_STEPS,
                     ..Options::default()
                 };
-                for method in ADAPTIVE {
+                for &method in &methods {
                     let err =
                         error_of(sys, method, &case.grid, &opts, &case.exact).unwrap_or_else(|e| {
                             panic!("{}/{} {engine} {method}: {e}", case.model, case.scene)
@@ -177,7 +177,7 @@ fn adaptive_methods_meet_10_rtol_on_the_model_files() {
                     worst = worst.max(err / rtol);
                     let col =
                         usize::from(case.model == "two_mass_loads") * 2 + usize::from(rtol < 1e-7);
-                    let row = ADAPTIVE.iter().position(|&m| m == method).unwrap();
+                    let row = methods.iter().position(|&m| m == method).unwrap();
                     table[row][col] = table[row][col].max(err / rtol);
                 }
             }
@@ -190,7 +190,7 @@ fn adaptive_methods_meet_10_rtol_on_the_model_files() {
             .to_string(),
         "| --- | --- | --- | --- | --- |".to_string(),
     ];
-    for (method, cols) in ADAPTIVE.iter().zip(&table) {
+    for (method, cols) in methods.iter().zip(&table) {
         let cells: Vec<String> = cols.iter().map(|r| format!("{r:.2} rtol")).collect();
         rows.push(format!("| `{method}` | {} |", cells.join(" | ")));
     }
