@@ -178,8 +178,8 @@ pub fn description(
         .outputs
         .iter()
         .map(|o| Var {
-            name: o.0.clone(),
-            unit: output_unit(&o.0),
+            name: o.name.clone(),
+            unit: output_unit(&o.name),
             start: 0.0,
             description: None,
         })

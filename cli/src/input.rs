@@ -432,15 +432,15 @@ pub struct InputJacobian<'a> {
 
 impl InputJacobian<'_> {
     fn add_product(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) {
-        let ids: Vec<Id> = self.eq.input_jacobian.iter().map(|e| e.2).collect();
+        let ids: Vec<Id> = self.eq.input_jacobian.iter().map(|e| e.value).collect();
         let vals = self.eq.dag.eval(&ids, |n| match *n {
             Node::Time => t,
             Node::State(i) => x[i as usize],
             Node::Input(k) => u[k as usize],
             _ => f64::NAN,
         });
-        for (&(i, k, _), v) in self.eq.input_jacobian.iter().zip(vals) {
-            out[i] += v * du[k];
+        for (e, v) in self.eq.input_jacobian.iter().zip(vals) {
+            out[e.row] += v * du[e.col];
         }
     }
 }

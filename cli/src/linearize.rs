@@ -100,7 +100,7 @@ fn eval_dag(dag: &Dag, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
 pub fn state_space(eq: &SceneEquations, t: f64, x: &[f64], u: &[f64]) -> StateSpace {
     let (n, nu, ny) = (eq.states.len(), eq.inputs.len(), eq.outputs.len());
     let mut dag = eq.dag.clone();
-    let outs: Vec<Id> = eq.outputs.iter().map(|o| o.1).collect();
+    let outs: Vec<Id> = eq.outputs.iter().map(|o| o.value).collect();
     // dy/dx_j and dy/du_k, one pass over the outputs per leaf.
     let mut c_ids = Vec::with_capacity(n);
     for j in 0..n {
@@ -115,11 +115,13 @@ pub fn state_space(eq: &SceneEquations, t: f64, x: &[f64], u: &[f64]) -> StateSp
     let v = eval_dag(&dag, t, x, u);
     let val = |id: Id| v[id as usize];
     let mut a = DMatrix::zeros(n, n);
-    for &(i, j, id) in &eq.jacobian {
+    for e in &eq.jacobian {
+        let (i, j, id) = (e.row, e.col, e.value);
         a[(i, j)] = val(id);
     }
     let mut b = DMatrix::zeros(n, nu);
-    for &(i, k, id) in &eq.input_jacobian {
+    for e in &eq.input_jacobian {
+        let (i, k, id) = (e.row, e.col, e.value);
         b[(i, k)] = val(id);
     }
     // An output is affine when every entry of its C and D rows is a constant expression.
@@ -136,7 +138,7 @@ pub fn state_space(eq: &SceneEquations, t: f64, x: &[f64], u: &[f64]) -> StateSp
     StateSpace {
         states: eq.states.iter().map(|s| s.name.clone()).collect(),
         inputs: eq.inputs.iter().map(|s| s.name.clone()).collect(),
-        outputs: eq.outputs.iter().map(|o| o.0.clone()).collect(),
+        outputs: eq.outputs.iter().map(|o| o.name.clone()).collect(),
         a,
         b,
         c,

@@ -22,11 +22,12 @@ fn linear_loop_is_solved_exactly() {
     assert_eq!(s.states.len(), 0);
     assert_eq!(s.inputs.len(), 1);
     for i in [2.0, -0.7, 13.0] {
-        let y = s
-            .dag
-            .eval(&s.outputs.iter().map(|o| o.1).collect::<Vec<_>>(), |n| {
+        let y = s.dag.eval(
+            &s.outputs.iter().map(|o| o.value).collect::<Vec<_>>(),
+            |n| {
                 if matches!(n, Node::Input(0)) { i } else { 0.0 }
-            });
+            },
+        );
         // Current divider: R1 carries i * 9 / 12, the series branch i * 3 / 12.
         let (e1, f2) = (3.0 * i * 9.0 / 12.0, i * 3.0 / 12.0);
         assert!(

@@ -142,8 +142,8 @@ pub struct Scene {
 
 impl Scene {
     pub fn new(eq: SceneEquations) -> Self {
-        let outs: Vec<_> = eq.outputs.iter().map(|o| o.1).collect();
-        let jac: Vec<_> = eq.jacobian.iter().map(|j| j.2).collect();
+        let outs: Vec<_> = eq.outputs.iter().map(|o| o.value).collect();
+        let jac: Vec<_> = eq.jacobian.iter().map(|j| j.value).collect();
         Scene {
             derivative: Tape::new(&eq.dag, &eq.derivative),
             outputs: Tape::new(&eq.dag, &outs),
@@ -151,8 +151,8 @@ impl Scene {
             powers: Tape::new(&eq.dag, &[eq.source_power, eq.dissipation]),
             jacobian: Tape::new(&eq.dag, &jac),
             time_derivative: (!eq.autonomous).then(|| Tape::new(&eq.dag, &eq.time_derivative)),
-            rows: eq.jacobian.iter().map(|j| j.0).collect(),
-            cols: eq.jacobian.iter().map(|j| j.1).collect(),
+            rows: eq.jacobian.iter().map(|j| j.row).collect(),
+            cols: eq.jacobian.iter().map(|j| j.col).collect(),
             scratch: RefCell::new(Vec::new()),
             eq,
         }
@@ -207,7 +207,7 @@ impl System for Scene {
         }
     }
     fn output_name(&self, i: usize) -> &str {
-        &self.eq.outputs[i].0
+        &self.eq.outputs[i].name
     }
     fn initial_state(&self, x0: &mut [f64]) {
         for (x, s) in x0.iter_mut().zip(&self.eq.states) {

@@ -192,7 +192,7 @@ proptest! {
             _ => 0.0,
         };
         let dx_dag = eq.dag.eval(&eq.derivative, leaf);
-        let jac_ids: Vec<_> = eq.jacobian.iter().map(|e| e.2).collect();
+        let jac_ids: Vec<_> = eq.jacobian.iter().map(|e| e.value).collect();
         let jac_dag = eq.dag.eval(&jac_ids, leaf);
 
         let twin = bgdsl_runtime::RuntimeModel::from_text(&text).expect("loads");
@@ -202,7 +202,7 @@ proptest! {
         prop_assert!(dx_dag.iter().all(|v| v.is_finite()), "{dx_dag:?}\n{text}");
         prop_assert!(rel_err(&dx_twin, &dx_dag) <= 1e-12, "{dx_twin:?} vs {dx_dag:?}\n{text}");
 
-        let pattern: Vec<(usize, usize)> = eq.jacobian.iter().map(|e| (e.0, e.1)).collect();
+        let pattern: Vec<(usize, usize)> = eq.jacobian.iter().map(|e| (e.row, e.col)).collect();
         let twin_pattern: Vec<(usize, usize)> = scene
             .jacobian_rows()
             .iter()

@@ -89,10 +89,12 @@ fn step_map(s: &SceneEquations) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
     let (dag, c) = tables::constant_part(s);
     let m = n + nu + 1;
     let mut aug = DMatrix::<f64>::zeros(m, m);
-    for &(i, j, id) in &s.jacobian {
+    for e in &s.jacobian {
+        let (i, j, id) = (e.row, e.col, e.value);
         aug[(i, j)] = s.dag.as_const(id)? * h;
     }
-    for &(i, k, id) in &s.input_jacobian {
+    for e in &s.input_jacobian {
+        let (i, k, id) = (e.row, e.col, e.value);
         aug[(i, n + k)] = s.dag.as_const(id)? * h;
     }
     for (i, &id) in c.iter().enumerate() {

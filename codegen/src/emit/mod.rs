@@ -252,13 +252,13 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
         Some(t) => t.derivative.clone(),
         None => body(&s.dag, &s.derivative, &dx_targets),
     };
-    let out_roots: Vec<Id> = s.outputs.iter().map(|o| o.1).collect();
+    let out_roots: Vec<Id> = s.outputs.iter().map(|o| o.value).collect();
     let outputs = body(&s.dag, &out_roots, &targets("y", s.outputs.len()));
     let energy = match tables.as_ref().and_then(|t| t.energy.clone()) {
         Some(e) => e,
         None => body(&s.dag, &[s.energy], &[quote!(let e)]),
     };
-    let jac_roots: Vec<Id> = s.jacobian.iter().map(|x| x.2).collect();
+    let jac_roots: Vec<Id> = s.jacobian.iter().map(|x| x.value).collect();
     let jacobian = match &tables {
         Some(_) => quote!(*jac = A_VALUES;),
         None => body(&s.dag, &jac_roots, &targets("jac", s.jacobian.len())),
@@ -353,10 +353,10 @@ fn header_items(s: &SceneEquations, precision: Precision, shared: &mut Shared) -
         StateKind::Momentum => quote!(::bgdsl::StateKind::Momentum),
     });
     let input_names = s.inputs.iter().map(|x| x.name.as_str());
-    let output_names = s.outputs.iter().map(|x| x.0.as_str());
+    let output_names = s.outputs.iter().map(|x| x.name.as_str());
     let x0 = s.states.iter().map(|x| lit(x.initial));
-    let rows = s.jacobian.iter().map(|x| usize_lit(x.0));
-    let cols = s.jacobian.iter().map(|x| usize_lit(x.1));
+    let rows = s.jacobian.iter().map(|x| usize_lit(x.row));
+    let cols = s.jacobian.iter().map(|x| usize_lit(x.col));
     let rows = shared.constant(
         s,
         "JAC_ROWS",
@@ -430,7 +430,7 @@ fn linear_items(s: &SceneEquations, shared: &mut Shared) -> TokenStream {
     }
     let (n, nu) = (s.states.len(), s.inputs.len());
     let value = |id| s.dag.as_const(id).unwrap_or(0.0);
-    let a_vals = s.jacobian.iter().map(|&(_, _, id)| lit(value(id)));
+    let a_vals = s.jacobian.iter().map(|e| lit(value(e.value)));
     let a = shared.constant(
         s,
         "A_VALUES",
@@ -450,7 +450,8 @@ fn linear_items(s: &SceneEquations, shared: &mut Shared) -> TokenStream {
         }
     } else {
         let mut b = vec![vec![0.0; nu]; n];
-        for &(i, k, id) in &s.input_jacobian {
+        for e in &s.input_jacobian {
+            let (i, k, id) = (e.row, e.col, e.value);
             b[i][k] = value(id);
         }
         let brows = b.iter().map(|r| {

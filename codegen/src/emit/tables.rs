@@ -46,7 +46,8 @@ const REST_LINES_MAX: usize = 2048;
 /// The rows of `A`: `(column, value)` in column order, as in `A_VALUES`.
 fn matrix_rows(dag: &crate::equations::dag::Dag, s: &SceneEquations) -> Vec<Vec<(usize, f64)>> {
     let mut rows = vec![Vec::new(); s.states.len()];
-    for &(i, j, id) in &s.jacobian {
+    for e in &s.jacobian {
+        let (i, j, id) = (e.row, e.col, e.value);
         rows[i].push((j, dag.as_const(id).unwrap_or(0.0)));
     }
     rows
@@ -223,7 +224,8 @@ impl Tables {
             })
             .unzip();
         let (rest_items, rest_body) = rest_rows(&rows, &plan.rest);
-        let b_terms = s.input_jacobian.iter().map(|&(i, k, id)| {
+        let b_terms = s.input_jacobian.iter().map(|e| {
+            let (i, k, id) = (e.row, e.col, e.value);
             let (i, k) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(k));
             let v = lit(dag.as_const(id).unwrap_or(0.0));
             quote!(dx[#i] += #v * u[#k];)

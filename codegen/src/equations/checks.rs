@@ -34,7 +34,7 @@ pub fn overflow(model: &Model, scene: &Scene, eq: &SceneEquations) -> Option<(St
     let (found, at) = non_finite(eq)?;
     let what = match found {
         Quantity::Derivative(i) => format!("the rate of `{}`", eq.states[i].name),
-        Quantity::Output(k) => format!("the output `{}`", eq.outputs[k].0),
+        Quantity::Output(k) => format!("the output `{}`", eq.outputs[k].name),
         Quantity::Energy => "the stored energy".into(),
         Quantity::Power => "the source power".into(),
         Quantity::Dissipation => "the dissipation".into(),
@@ -102,7 +102,7 @@ fn non_finite(eq: &SceneEquations) -> Option<(Quantity, Probe)> {
         eq.outputs
             .iter()
             .enumerate()
-            .map(|(k, o)| (Quantity::Output(k), o.1)),
+            .map(|(k, o)| (Quantity::Output(k), o.value)),
     );
     roots.extend([
         (Quantity::Energy, eq.energy),
@@ -137,7 +137,8 @@ fn non_finite(eq: &SceneEquations) -> Option<(Quantity, Probe)> {
     if !eq.linear {
         return None;
     }
-    for &(i, j, id) in &eq.jacobian {
+    for e in &eq.jacobian {
+        let (i, j, id) = (e.row, e.col, e.value);
         if let Some(v) = dag.as_const(id).filter(|v| !v.is_finite()) {
             return Some((Quantity::Jacobian(i, j), Probe::Coefficient(v)));
         }

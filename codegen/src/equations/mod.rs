@@ -7,4 +7,6 @@ pub use crate::ir::dag;
 pub mod solve;
 pub mod time;
 
-pub use build::{InputInfo, SceneEquations, StateInfo, StateKind, build};
+pub use build::{
+    InputInfo, JacobianEntry, NamedOutput, SceneEquations, StateInfo, StateKind, build,
+};

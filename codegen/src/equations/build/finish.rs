@@ -149,8 +149,8 @@ impl Builder<'_> {
     }
 }
 
-/// Sparse Jacobian entries `(row, column, partial)`, as [`SceneEquations::jacobian`] holds them.
-type Entries = Vec<(usize, usize, Id)>;
+/// Sparse Jacobian entries, as [`SceneEquations::jacobian`] holds them.
+type Entries = Vec<JacobianEntry>;
 
 /// States held constant (zero derivative) become constants, until none is left.
 pub(super) fn drop_constant_states(
@@ -205,13 +205,21 @@ pub(super) fn jacobians(dag: &mut Dag, derivative: &[Id]) -> (Entries, Entries) 
                 continue;
             }
             match dag.node(leaf) {
-                Node::State(j) => jacobian.push((i, j as usize, p)),
-                Node::Input(k) => input_jacobian.push((i, k as usize, p)),
+                Node::State(j) => jacobian.push(JacobianEntry {
+                    row: i,
+                    col: j as usize,
+                    value: p,
+                }),
+                Node::Input(k) => input_jacobian.push(JacobianEntry {
+                    row: i,
+                    col: k as usize,
+                    value: p,
+                }),
                 _ => {}
             }
         }
     }
-    jacobian.sort_by_key(|&(i, j, _)| (i, j));
-    input_jacobian.sort_by_key(|&(i, j, _)| (i, j));
+    jacobian.sort_by_key(|e| (e.row, e.col));
+    input_jacobian.sort_by_key(|e| (e.row, e.col));
     (jacobian, input_jacobian)
 }

@@ -41,6 +41,22 @@ pub struct InputInfo {
     pub element: ElemId,
 }
 
+/// One structural nonzero of a sparse Jacobian: `∂f_row/∂x_col` (or `∂f_row/∂u_col`) as an
+/// expression of the scene's DAG.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct JacobianEntry {
+    pub row: usize,
+    pub col: usize,
+    pub value: Id,
+}
+
+/// A declared output: its name as written (`r4.uy`, `energy`) and its expression.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NamedOutput {
+    pub name: String,
+    pub value: Id,
+}
+
 /// One scene's explicit equations.
 #[derive(Clone, Debug)]
 pub struct SceneEquations {
@@ -52,7 +68,7 @@ pub struct SceneEquations {
     /// `dx_i/dt`, one root per state.
     pub derivative: Vec<Id>,
     /// Declared outputs, in order.
-    pub outputs: Vec<(String, Id)>,
+    pub outputs: Vec<NamedOutput>,
     /// Stored energy.
     pub energy: Id,
     /// Power delivered by all sources.
@@ -60,9 +76,9 @@ pub struct SceneEquations {
     /// Power dissipated by all resistors.
     pub dissipation: Id,
     /// Structural nonzeros of `df_i/dx_j`, sorted by row then column.
-    pub jacobian: Vec<(usize, usize, Id)>,
+    pub jacobian: Vec<JacobianEntry>,
     /// Structural nonzeros of `df_i/du_k`.
-    pub input_jacobian: Vec<(usize, usize, Id)>,
+    pub input_jacobian: Vec<JacobianEntry>,
     /// `f` is affine in `x` and `u` with constant coefficients.
     pub linear: bool,
     /// `f` does not depend on `t`.
@@ -86,8 +102,8 @@ impl SceneEquations {
             return None;
         }
         let mut rows = vec![0.0f64; self.states.len()];
-        for &(i, _, id) in &self.jacobian {
-            rows[i] += self.dag.as_const(id).unwrap_or(0.0).abs();
+        for e in &self.jacobian {
+            rows[e.row] += self.dag.as_const(e.value).unwrap_or(0.0).abs();
         }
         Some(rows.into_iter().fold(0.0, f64::max))
     }
@@ -583,11 +599,14 @@ fn build_inner(
     let derivative = roots[..nx].to_vec();
     let rest = &roots[nx + nd..];
     let (energy, source_power, dissipation) = (rest[0], rest[1], rest[2]);
-    let outputs: Vec<(String, Id)> = model
+    let outputs: Vec<NamedOutput> = model
         .outputs
         .iter()
-        .map(|o| o.name.clone())
         .zip(rest[3..].iter().copied())
+        .map(|(o, value)| NamedOutput {
+            name: o.name.clone(),
+            value,
+        })
         .collect();
     if b.dag.depends_on_any(&roots, |n| matches!(n, Node::Var(_))) {
         return Err(Diagnostic::new(
@@ -601,7 +620,7 @@ fn build_inner(
     let linear = jacobian
         .iter()
         .chain(&input_jacobian)
-        .all(|&(_, _, d)| dag.as_const(d).is_some());
+        .all(|e| dag.as_const(e.value).is_some());
     let autonomous = !dag.depends_on_any(&derivative, |n| matches!(n, Node::Time));
     let (breakpoints, time_derivative) = if autonomous {
         (Vec::new(), Vec::new())
