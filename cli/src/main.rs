@@ -181,6 +181,10 @@ pub struct SimulateArgs {
     /// Most rows the CSV may have; a longer grid is refused before the run.
     #[arg(long, value_name = "N", default_value_t = simulate::MAX_ROWS)]
     pub max_rows: u64,
+    /// Most steps (accepted and rejected) an adaptive method may take before it stops with
+    /// an error; `trbdf2` at a tight rtol needs more than the default (docs/INTEGRATORS.md).
+    #[arg(long, value_name = "N", default_value_t = bgdsl::integrate::Options::DEFAULT.max_steps)]
+    pub max_steps: usize,
 }
 
 #[derive(clap::Args, Debug)]

@@ -61,6 +61,8 @@ pub struct Plan {
     pub rtol: f64,
     pub atol: Option<f64>,
     pub max_rows: u64,
+    /// `--max-steps`: the adaptive methods' step limit.
+    pub max_steps: usize,
     /// The `--input` arguments.
     pub inputs: Vec<String>,
     pub input_hold: bool,
@@ -78,6 +80,7 @@ impl Plan {
             rtol: 1e-6,
             atol: None,
             max_rows: MAX_ROWS,
+            max_steps: Options::DEFAULT.max_steps,
             inputs: Vec::new(),
             input_hold: false,
         }
@@ -133,6 +136,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         rtol: args.rtol.unwrap_or(1e-6),
         atol: args.atol,
         max_rows: args.max_rows,
+        max_steps: args.max_steps,
         inputs: args.input.clone(),
         input_hold: args.input_hold,
     };
@@ -439,6 +443,7 @@ pub fn simulate_to_csv(
         atol_per_state: atol_per_state.as_deref(),
         h: plan.dt,
         h_max: plan.h_max,
+        max_steps: plan.max_steps,
         ..Options::DEFAULT
     };
     if let Some(note) = &grid_note {
@@ -687,6 +692,12 @@ fn finish(
                 method,
                 csv.display()
             );
+            if let Error::MaxSteps { steps, .. } = e {
+                msg.push_str(&format!(
+                    " (raise --max-steps, now {steps}, or choose a higher-order method: \
+                     docs/INTEGRATORS.md)"
+                ));
+            }
             push_partial_note(&mut msg, kept.as_deref(), rows, last_t);
             Err(Failure(msg))
         }

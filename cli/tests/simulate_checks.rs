@@ -815,3 +815,58 @@ fn h_max_caps_the_step_of_every_method() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--h-max"), "{}", stderr(&o));
 }
+
+/// `trbdf2` at rtol 1e-9 (atol 1e-11) on the late pulse of `models/rc_loads.bg` takes about
+/// 110 000 steps,
+/// past the default step limit: the run stops naming `--max-steps` and keeps no CSV; with a
+/// higher limit it runs, every row within 10 rtol of the closed-form charge.
+#[test]
+fn the_step_limit_is_an_option_and_its_error_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("out.csv");
+    let args = |max: Option<&'static str>| {
+        let mut a = vec![
+            "simulate",
+            "../models/rc_loads.bg",
+            "--scene",
+            "late_pulse",
+            "--method",
+            "trbdf2",
+            "--rtol",
+            "1e-9",
+            "--atol",
+            "1e-11",
+            "--csv",
+        ];
+        a.push(s(&csv));
+        if let Some(m) = max {
+            a.extend(["--max-steps", m]);
+        }
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |a: Vec<String>| bgsim(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let o = run(args(None));
+    refused(
+        &o,
+        &[
+            "maximum number of steps (100000)",
+            "raise --max-steps, now 100000",
+        ],
+    );
+    assert!(!csv.exists(), "no CSV after a failed run");
+    let o = run(args(Some("1000000")));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let q = header.iter().position(|&h| h == "cap.q").unwrap();
+    // q(t) = E(t, 50) - E(t, 51), E(t, t0) = 1 - e^-(t - t0) from t0 on.
+    let e = |t: f64, t0: f64| if t >= t0 { -(-(t - t0)).exp_m1() } else { 0.0 };
+    let mut worst: f64 = 0.0;
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        worst = worst.max((v[q] - (e(v[0], 50.0) - e(v[0], 51.0))).abs());
+    }
+    // The peak is 0.632: 10 rtol of it.
+    assert!(worst <= 10.0 * 1e-9 * 0.632, "worst error {worst:e}");
+}
