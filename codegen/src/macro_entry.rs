@@ -201,9 +201,11 @@ fn expand_file(
     }
 }
 
-/// What stands in for a model that failed: its module, and in it one module per scene (the
-/// `nominal` one when it declares none) with the sizes `N`, `NU` and `NY` and the type
-/// `Scalar`, so that code naming them adds no error of its own.
+/// What stands in for a model that failed: its module (`SCENES`, `scene`), and in it one
+/// module per scene (the `nominal` one when it declares none) with the items of a generated
+/// scene, empty (`N = NU = NY = 0`): `Scalar`, the sizes, names, `X0`, the Jacobian pattern
+/// and flags, `derivative`, `outputs`, `energy`, `jacobian`, `INFO` and a `Scene` that is a
+/// `bgdsl::System`, so that code naming them adds no error of its own.
 fn stub(ast: &syntax::ast::Model) -> TokenStream {
     let m = quote::format_ident!("{}", ast.name.name);
     let mut scenes: Vec<&str> = ast
@@ -230,15 +232,79 @@ fn stub(ast: &syntax::ast::Model) -> TokenStream {
                     pub const N: usize = 0;
                     pub const NU: usize = 0;
                     pub const NY: usize = 0;
+                    pub const JAC_NNZ: usize = 0;
+                    pub const STATE_NAMES: [&str; N] = [];
+                    pub const STATE_KINDS: [::bgdsl::StateKind; N] = [];
+                    pub const INPUT_NAMES: [&str; NU] = [];
+                    pub const OUTPUT_NAMES: [&str; NY] = [];
+                    pub const X0: [Scalar; N] = [];
+                    pub const JAC_ROWS: [usize; JAC_NNZ] = [];
+                    pub const JAC_COLS: [usize; JAC_NNZ] = [];
+                    pub const A_VALUES: [Scalar; JAC_NNZ] = [];
+                    pub const LINEAR: bool = false;
+                    pub const AUTONOMOUS: bool = true;
+                    pub const SPECTRAL_RADIUS_BOUND: ::core::option::Option<f64> =
+                        ::core::option::Option::None;
+                    pub const HORIZON: ::core::option::Option<f64> = ::core::option::Option::None;
+                    pub const SAMPLE: ::core::option::Option<f64> = ::core::option::Option::None;
+                    pub const BREAKPOINTS: [f64; 0] = [];
+                    pub fn derivative(
+                        _t: Scalar, _x: &[Scalar; N], _u: &[Scalar; NU], _dx: &mut [Scalar; N],
+                    ) {}
+                    pub fn outputs(
+                        _t: Scalar, _x: &[Scalar; N], _u: &[Scalar; NU], _y: &mut [Scalar; NY],
+                    ) {}
+                    pub fn energy(_t: Scalar, _x: &[Scalar; N], _u: &[Scalar; NU]) -> Scalar {
+                        0.0
+                    }
+                    pub fn jacobian(
+                        _t: Scalar,
+                        _x: &[Scalar; N],
+                        _u: &[Scalar; NU],
+                        _jac: &mut [Scalar; JAC_NNZ],
+                    ) {}
+                    pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
+                        state_names: &STATE_NAMES,
+                        state_kinds: &STATE_KINDS,
+                        input_names: &INPUT_NAMES,
+                        output_names: &OUTPUT_NAMES,
+                        jac_rows: &JAC_ROWS,
+                        jac_cols: &JAC_COLS,
+                        linear: LINEAR,
+                        autonomous: AUTONOMOUS,
+                        spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
+                        breakpoints: &BREAKPOINTS,
+                    };
+                    #[derive(Clone, Copy, Debug, Default)]
+                    pub struct Scene;
+                    impl ::bgdsl::GeneratedScene<Scalar> for Scene {
+                        const INFO: ::bgdsl::SceneInfo = INFO;
+                        fn initial_state(_x0: &mut [Scalar]) {}
+                        fn derivative(_t: Scalar, _x: &[Scalar], _u: &[Scalar], _dx: &mut [Scalar]) {}
+                        fn outputs(_t: Scalar, _x: &[Scalar], _u: &[Scalar], _y: &mut [Scalar]) {}
+                        fn energy(_t: Scalar, _x: &[Scalar], _u: &[Scalar]) -> Scalar {
+                            0.0
+                        }
+                        fn jacobian(_t: Scalar, _x: &[Scalar], _u: &[Scalar], _jac: &mut [Scalar]) {}
+                    }
                 }
             }
         });
     if syn::parse_str::<syn::Ident>(&ast.name.name).is_err() {
         return TokenStream::new();
     }
+    let names = scenes
+        .iter()
+        .filter(|s| syn::parse_str::<syn::Ident>(s).is_ok());
     quote! {
         #[allow(dead_code)]
-        pub mod #m { #(#modules)* }
+        pub mod #m {
+            pub const SCENES: &[&str] = &[#(#names),*];
+            pub fn scene(_name: &str) -> ::core::option::Option<&'static dyn ::bgdsl::System> {
+                ::core::option::Option::None
+            }
+            #(#modules)*
+        }
     }
 }
 
