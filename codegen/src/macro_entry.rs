@@ -226,6 +226,8 @@ fn stub(ast: &syntax::ast::Model) -> TokenStream {
         .iter()
         .filter_map(|s| syn::parse_str::<syn::Ident>(s).ok())
         .map(|s| {
+            // `INFO`, `Scene` and its `GeneratedScene` impl, as every generated scene has them.
+            let impls = crate::emit::scene_impls(crate::emit::Precision::F64, true, quote!());
             quote! {
                 pub mod #s {
                     pub type Scalar = f64;
@@ -263,30 +265,7 @@ fn stub(ast: &syntax::ast::Model) -> TokenStream {
                         _u: &[Scalar; NU],
                         _jac: &mut [Scalar; JAC_NNZ],
                     ) {}
-                    pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
-                        state_names: &STATE_NAMES,
-                        state_kinds: &STATE_KINDS,
-                        input_names: &INPUT_NAMES,
-                        output_names: &OUTPUT_NAMES,
-                        jac_rows: &JAC_ROWS,
-                        jac_cols: &JAC_COLS,
-                        linear: LINEAR,
-                        autonomous: AUTONOMOUS,
-                        spectral_radius_bound: SPECTRAL_RADIUS_BOUND,
-                        breakpoints: &BREAKPOINTS,
-                    };
-                    #[derive(Clone, Copy, Debug, Default)]
-                    pub struct Scene;
-                    impl ::bgdsl::GeneratedScene<Scalar> for Scene {
-                        const INFO: ::bgdsl::SceneInfo = INFO;
-                        fn initial_state(_x0: &mut [Scalar]) {}
-                        fn derivative(_t: Scalar, _x: &[Scalar], _u: &[Scalar], _dx: &mut [Scalar]) {}
-                        fn outputs(_t: Scalar, _x: &[Scalar], _u: &[Scalar], _y: &mut [Scalar]) {}
-                        fn energy(_t: Scalar, _x: &[Scalar], _u: &[Scalar]) -> Scalar {
-                            0.0
-                        }
-                        fn jacobian(_t: Scalar, _x: &[Scalar], _u: &[Scalar], _jac: &mut [Scalar]) {}
-                    }
+                    #impls
                 }
             }
         });

@@ -31,10 +31,9 @@ pub(crate) struct Ctx<'a, S: System + ?Sized> {
 }
 
 impl<'a, S: System + ?Sized> Ctx<'a, S> {
-    /// The context for `method` (whose [`Method::tolerance_scale`](super::Method::tolerance_scale)
-    /// tightens the tolerances of `opts`).
-    pub fn new(sys: &'a S, u: &'a [f64], opts: &Options<'a>, method: super::Method) -> Self {
-        let tol_scale = method.tolerance_scale(opts.rtol, opts.atol);
+    /// The context for a method that works to the tolerances of `opts` times `tol_scale` (its
+    /// [`Method::tolerance_scale`](super::Method::tolerance_scale)).
+    pub fn new(sys: &'a S, u: &'a [f64], opts: &Options<'a>, tol_scale: f64) -> Self {
         Ctx {
             sys,
             u,

@@ -481,7 +481,7 @@ pub fn discretize_system<S: System + ?Sized>(
     work: &mut [f64],
     iwork: &mut [usize],
 ) -> Result<(), Error> {
-    let mut cx = Ctx::new(sys, u, &super::Options::default(), Method::Exact);
+    let mut cx = Ctx::new(sys, u, &super::Options::default(), 1.0);
     discretize_counted(&mut cx, h, phi, gamma, work, iwork)
 }
 

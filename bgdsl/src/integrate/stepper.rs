@@ -399,6 +399,8 @@ pub struct Integrator<'a, S: System<T> + ?Sized, T: Real = f64> {
     sys: &'a S,
     method: Method,
     opts: Options<'a>,
+    /// [`Method::tolerance_scale`] of `method` at `opts`' tolerances, computed once.
+    tol_scale: f64,
     kind: Kind,
     /// `u | x | last output | the generic engine's vectors`.
     own: &'a mut [T],
@@ -665,6 +667,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             sys,
             method,
             opts: *opts,
+            tol_scale: method.tolerance_scale(opts.rtol, opts.atol),
             kind,
             own,
             wide: None,
@@ -752,7 +755,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             Method::Exact => {
                 let (u, _, _, _) = split_own(self.own, n, self.nu).ok_or(BROKEN)?;
                 let u = T::as_f64_slice(u).ok_or(BROKEN)?;
-                let mut cx = Ctx::new(&wsys, u, &self.opts, self.method);
+                let mut cx = Ctx::new(&wsys, u, &self.opts, self.tol_scale);
                 let e = exact::Exact::new(
                     &mut cx,
                     n,
@@ -878,7 +881,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 split_own(self.own, self.sys.n_states(), self.sys.n_inputs()).ok_or(BROKEN)?;
             let u = T::as_f64_slice(u).ok_or(BROKEN)?;
             let wsys = Wide::new(self.sys);
-            let mut cx = Ctx::new(&wsys, u, &self.opts, self.method);
+            let mut cx = Ctx::new(&wsys, u, &self.opts, self.tol_scale);
             cx.stats = self.stats;
             let r = e.refresh(&mut cx);
             self.stats = cx.stats;
@@ -1182,7 +1185,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 let u = T::as_f64_slice(u).ok_or(BROKEN)?;
                 let x = T::as_f64_slice_mut(x).ok_or(BROKEN)?;
                 let wsys = Wide::new(sys);
-                let mut cx = Ctx::new(&wsys, u, &self.opts, self.method);
+                let mut cx = Ctx::new(&wsys, u, &self.opts, self.tol_scale);
                 cx.stats = self.stats;
                 cx.t_ceil = if ceil.is_finite() {
                     ceil.next_down()
@@ -1218,7 +1221,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         let scratch = &mut *wide.scratch;
         let eng = wide.engine.adaptive::<Wide<'a, S, T>>().ok_or(BROKEN)?;
         let wsys = Wide::new(sys);
-        let mut cx = Ctx::new(&wsys, u, &opts, self.method);
+        let mut cx = Ctx::new(&wsys, u, &opts, self.tol_scale);
         cx.stats = self.stats;
         let result = adaptive_attempts(
             eng,

@@ -15,6 +15,7 @@ mod exact;
 mod expr;
 mod stencil;
 mod system;
+pub(crate) use system::scene_impls;
 mod tables;
 mod text;
 

@@ -11,7 +11,7 @@ use quote::quote;
 /// for an `f32` scene, one in `f64` (arguments rounded to `f32`, results widened, no exact
 /// step map: `exact` discretizes at run time), so every `f64` integrator drives the `f32`
 /// arithmetic. `exact_map` is the body of `GeneratedScene::exact_map`, if the scene has one.
-pub(super) fn scene_impls(
+pub(crate) fn scene_impls(
     precision: Precision,
     autonomous: bool,
     exact_map: TokenStream,
