@@ -87,6 +87,13 @@ pub trait GeneratedScene<T: Real = f64> {
     fn time_derivative(_t: T, _x: &[T], _u: &[T], _dfdt: &mut [T]) -> bool {
         false
     }
+    /// The names of the scene's admissibility constraints, as [`System::constraint_name`];
+    /// a scene without any (every linear one) keeps the default, none.
+    const CONSTRAINT_NAMES: &'static [&'static str] = &[];
+    /// The first violated constraint, as [`System::violated_constraint`].
+    fn violated_constraint(_t: T, _x: &[T], _u: &[T]) -> Option<usize> {
+        None
+    }
     /// The compile-time step map, as [`System::exact_map`].
     fn exact_map() -> Option<ExactMap<'static, T>> {
         None
@@ -147,6 +154,15 @@ impl<T: Real, S: GeneratedScene<T>> System<T> for S {
     }
     fn spectral_radius_bound(&self) -> Option<f64> {
         S::INFO.spectral_radius_bound
+    }
+    fn n_constraints(&self) -> usize {
+        S::CONSTRAINT_NAMES.len()
+    }
+    fn constraint_name(&self, k: usize) -> &str {
+        S::CONSTRAINT_NAMES[k]
+    }
+    fn violated_constraint(&self, t: T, x: &[T], u: &[T]) -> Option<usize> {
+        S::violated_constraint(t, x, u)
     }
     fn exact_map(&self) -> Option<ExactMap<'_, T>> {
         S::exact_map()

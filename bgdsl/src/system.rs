@@ -111,6 +111,22 @@ pub trait System<T: Real = f64> {
     fn spectral_radius_bound(&self) -> Option<f64> {
         None
     }
+    /// Number of admissibility constraints `g_k(t, x, u) > 0`: conditions outside of which the
+    /// model has no meaning (a hyperelastic element's area ratio `J`, a contact gap). A state
+    /// that violates one is not a state of the model; the integrators never accept it. Zero
+    /// (the default) for a scene whose every state is admissible.
+    fn n_constraints(&self) -> usize {
+        0
+    }
+    /// Name of constraint `k` (`"pad.e17.J"`), for error messages.
+    fn constraint_name(&self, _k: usize) -> &str {
+        ""
+    }
+    /// The first constraint that `(t, x, u)` violates (`g_k <= 0`, or `g_k` not finite), or
+    /// `None` when the state is admissible. The default: every state is.
+    fn violated_constraint(&self, _t: T, _x: &[T], _u: &[T]) -> Option<usize> {
+        None
+    }
     /// For a linear, autonomous scene with a declared output step: its zero-order-hold step
     /// map computed at compile time, so the `exact` method needs no matrix exponential.
     fn exact_map(&self) -> Option<ExactMap<'_, T>> {
