@@ -8,5 +8,5 @@ pub mod solve;
 pub mod time;
 
 pub use build::{
-    InputInfo, JacobianEntry, NamedOutput, SceneEquations, StateInfo, StateKind, build,
+    Constraint, InputInfo, JacobianEntry, NamedOutput, SceneEquations, StateInfo, StateKind, build,
 };

@@ -49,6 +49,12 @@ pub enum FemError {
         /// The given ratio (0.5).
         nu: f64,
     },
+    /// A Neo-Hookean material in plane strain with nu = 0.5: its bulk term
+    /// `lambda = E nu / ((1 + nu)(1 - 2 nu))` is infinite.
+    InfiniteLameLambda {
+        /// The given ratio (0.5).
+        nu: f64,
+    },
     /// The out-of-plane thickness is not a finite positive number.
     NonPositiveThickness {
         /// The given thickness.
@@ -207,6 +213,12 @@ impl fmt::Display for FemError {
                 f,
                 "material problem: plane strain with nu = {nu} (incompressible) has no D matrix \
                  (it grows like 1/(1 - 2 nu)); use `plane: stress`, or nu < 0.5 such as 0.49"
+            ),
+            InfiniteLameLambda { nu } => write!(
+                f,
+                "material problem: a Neo-Hookean material in plane strain with nu = {nu} \
+                 (incompressible) has an infinite Lame constant lambda = E nu / ((1 + nu)(1 - 2 nu)); \
+                 use `plane: stress` (incompressible in closed form), or nu < 0.5 such as 0.49"
             ),
             NonPositiveThickness { thickness } => write!(
                 f,

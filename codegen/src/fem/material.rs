@@ -1,4 +1,5 @@
-//! Linear elastic isotropic materials in two dimensions.
+//! Isotropic elastic materials in two dimensions: linear elastic (small strain) or
+//! Neo-Hookean (hyperelastic, large deformation; [`Constitutive`]).
 //!
 //! A [`Material`] is validated once, in [`Material::new`]; afterwards its D matrix always
 //! exists. The strain vector is `[eps_xx, eps_yy, gamma_xy]` with the *engineering* shear
@@ -8,7 +9,18 @@
 use super::error::FemError;
 pub use super::plane::Plane;
 
-/// A validated linear elastic material with its out-of-plane thickness.
+/// The constitutive law of a [`Material`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Constitutive {
+    /// Linear elasticity, `sigma = D eps` (small strain): `material m = elastic { .. }`.
+    #[default]
+    LinearElastic,
+    /// Compressible Neo-Hookean hyperelasticity (large deformation), with the same E and nu
+    /// as its small-strain limit: `material m = neo_hookean { .. }` (docs/FEM.md).
+    NeoHookean,
+}
+
+/// A validated elastic material with its out-of-plane thickness.
 ///
 /// The fields are private so that an invalid material (for which `D` would not exist) cannot
 /// be built; read them with the accessors.
@@ -19,6 +31,7 @@ pub struct Material {
     thickness: f64,
     plane: Plane,
     density: Option<f64>,
+    law: Constitutive,
 }
 
 impl Material {
@@ -75,7 +88,55 @@ impl Material {
             thickness,
             plane,
             density,
+            law: Constitutive::LinearElastic,
         })
+    }
+
+    /// Validates and builds a Neo-Hookean material: the checks of [`Material::new`], except
+    /// that plane strain at `nu = 0.5` is [`FemError::InfiniteLameLambda`] (the bulk term
+    /// `lambda = E nu / ((1 + nu)(1 - 2 nu))` is infinite). Its linearization at the
+    /// reference state is the linear elastic material with the same E, nu and plane, so
+    /// [`Material::d_matrix`] is its initial tangent.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use bgdsl_codegen::fem::{Constitutive, Material, Plane};
+    ///
+    /// let m = Material::neo_hookean(1000.0, 0.5, 0.005, Plane::Stress, None).unwrap();
+    /// assert_eq!(m.law(), Constitutive::NeoHookean);
+    /// assert_eq!(m.lame(), (1000.0 / 3.0, None)); // incompressible: lambda infinite
+    /// assert!(Material::neo_hookean(1000.0, 0.5, 0.005, Plane::Strain, None).is_err());
+    /// ```
+    pub fn neo_hookean(
+        e: f64,
+        nu: f64,
+        thickness: f64,
+        plane: Plane,
+        density: Option<f64>,
+    ) -> Result<Material, FemError> {
+        if plane == Plane::Strain && nu == 0.5 {
+            return Err(FemError::InfiniteLameLambda { nu });
+        }
+        let m = Material::new(e, nu, thickness, plane, density)?;
+        Ok(Material {
+            law: Constitutive::NeoHookean,
+            ..m
+        })
+    }
+
+    /// The constitutive law.
+    pub fn law(&self) -> Constitutive {
+        self.law
+    }
+
+    /// The Lame constants `(mu, lambda)`: `mu = E / (2 (1 + nu))` and
+    /// `lambda = E nu / ((1 + nu)(1 - 2 nu))`, `None` at `nu = 0.5` (incompressible: only
+    /// plane stress admits it).
+    pub fn lame(&self) -> (f64, Option<f64>) {
+        let (e, nu) = (self.e, self.nu);
+        let lambda = (nu < 0.5).then(|| e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)));
+        (self.shear_modulus(), lambda)
     }
 
     /// Young's modulus E (N/m^2).
@@ -150,6 +211,25 @@ mod tests {
             let m = Material::new(210.0, 0.3, 1.0, plane, None).unwrap();
             assert!((m.d_matrix()[2][2] - m.shear_modulus()).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn neo_hookean_lame_constants() {
+        let m = Material::neo_hookean(210.0, 0.3, 1.0, Plane::Strain, None).unwrap();
+        let (mu, lambda) = m.lame();
+        assert!((mu - 210.0 / 2.6).abs() < 1e-12);
+        assert!((lambda.unwrap() - 210.0 * 0.3 / (1.3 * 0.4)).abs() < 1e-12);
+        assert_eq!(
+            Material::neo_hookean(1.0, 0.5, 1.0, Plane::Strain, None),
+            Err(FemError::InfiniteLameLambda { nu: 0.5 })
+        );
+        assert!(Material::neo_hookean(1.0, 0.6, 1.0, Plane::Stress, None).is_err());
+        assert_eq!(
+            Material::new(1.0, 0.3, 1.0, Plane::Stress, None)
+                .unwrap()
+                .law(),
+            Constitutive::LinearElastic
+        );
     }
 
     #[test]

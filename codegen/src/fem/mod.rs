@@ -53,7 +53,7 @@ pub use cst::Cst;
 pub use error::{Axis, FemError};
 pub use free::FreeSystem;
 pub use ldl::{EnvelopeLdl, ZERO_PIVOT};
-pub use material::Material;
+pub use material::{Constitutive, Material};
 pub use mesh::{Mesh, Split};
 pub use plane::Plane;
 pub use supports::{Fix, Supports};

@@ -2,7 +2,7 @@
 //! the FEM front end made (stiffness from the assembled mesh, masses, dashpots, sources).
 
 use crate::diagnostic::{Diagnostic, Diagnostics, Span};
-use crate::fem::{Body, FreeSystem};
+use crate::fem::{Body, Constitutive, FreeSystem};
 use crate::sema::eval::const_value;
 use crate::sema::fields::{Fem, FieldKind, Group, MeshDecl, dof_label, fem_error};
 use crate::sema::model::*;
@@ -296,6 +296,9 @@ impl<'a> Fem<'a> {
         }
         let k = b.assemble_triplets();
         let law = match &group.field {
+            FieldKind::Stiffness if b.material().law() == Constitutive::NeoHookean => {
+                Law::HyperField(hyper_field(&b, &mesh.name, port))
+            }
             FieldKind::Stiffness => Law::CField(port_triplets(&k, port, 1.0, &[])),
             FieldKind::Rayleigh(alpha, beta) => {
                 let (Some(alpha), Some(beta)) = (
@@ -389,4 +392,39 @@ fn port_triplets(
     }
     t.retain(|x| x.2 != 0.0);
     t
+}
+
+/// The Neo-Hookean law of a mesh's stiffness: per triangle its ports, reference edges and
+/// their inverse, and `t A0` (the mesh is valid, so every reference area is positive).
+fn hyper_field(b: &Body, mesh: &str, port: impl Fn(usize) -> Option<usize>) -> HyperField {
+    let m = b.material();
+    let (mu, lambda) = m.lame();
+    let elements = (0..b.mesh().triangles().len())
+        .map(|t| {
+            let dofs = b.element_dofs(t);
+            let [p0, p1, p2] = b.mesh().corners(t);
+            let edges = [
+                [p1[0] - p0[0], p2[0] - p0[0]],
+                [p1[1] - p0[1], p2[1] - p0[1]],
+            ];
+            let det = edges[0][0] * edges[1][1] - edges[0][1] * edges[1][0];
+            let inverse = [
+                [edges[1][1] / det, -edges[0][1] / det],
+                [-edges[1][0] / det, edges[0][0] / det],
+            ];
+            HyperElement {
+                name: format!("{mesh}.e{t}"),
+                ports: dofs.map(&port),
+                edges,
+                inverse,
+                volume: m.thickness() * 0.5 * det,
+            }
+        })
+        .collect();
+    HyperField {
+        mu,
+        lambda,
+        plane: m.plane(),
+        elements,
+    }
 }

@@ -128,6 +128,39 @@ pub enum Law {
     CField(Vec<(usize, usize, f64)>),
     /// A multiport linear R, `e = R f_in`, in resistance causality on every port.
     RField(Vec<(usize, usize, f64)>),
+    /// A multiport nonlinear C over a Neo-Hookean mesh: stored energy `sum_e t A0 W(F_e)`,
+    /// efforts its gradient in the port displacements (docs/FEM.md).
+    HyperField(HyperField),
+}
+
+/// The Neo-Hookean stiffness of a mesh, per scene: the material constants and one entry per
+/// triangle, in the mesh's triangle order.
+#[derive(Clone, Debug)]
+pub struct HyperField {
+    /// The shear modulus `mu = E / (2 (1 + nu))`.
+    pub mu: f64,
+    /// The Lame constant `lambda = E nu / ((1 + nu)(1 - 2 nu))`; `None` at nu = 0.5
+    /// (incompressible, plane stress only).
+    pub lambda: Option<f64>,
+    pub plane: crate::fem::Plane,
+    pub elements: Vec<HyperElement>,
+}
+
+/// One constant-strain triangle of a [`HyperField`].
+#[derive(Clone, Debug)]
+pub struct HyperElement {
+    /// `MESH.eK`, K the triangle's index in the mesh; its constraint is `MESH.eK.J`.
+    pub name: String,
+    /// The field's port of each element DOF `[u0, v0, u1, v1, u2, v2]` (`None`: no bond,
+    /// held at zero displacement).
+    pub ports: [Option<usize>; 6],
+    /// The reference edges `X1 - X0` and `X2 - X0`, as the columns of a 2 x 2 matrix
+    /// (`edges[row][col]`).
+    pub edges: [[f64; 2]; 2],
+    /// The inverse of `edges`: `F = [x1 - x0, x2 - x0] inverse`.
+    pub inverse: [[f64; 2]; 2],
+    /// Thickness times reference area, `t A0`.
+    pub volume: f64,
 }
 
 #[derive(Clone, Debug)]

@@ -11,6 +11,8 @@
 
 use super::solve::{SolveError, solve_system};
 mod finish;
+mod hyper;
+pub use hyper::Constraint;
 
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Diagnostics};
@@ -75,6 +77,9 @@ pub struct SceneEquations {
     pub source_power: Id,
     /// Power dissipated by all resistors.
     pub dissipation: Id,
+    /// Admissibility constraints `g_k > 0` (one `MESH.eK.J` per Neo-Hookean triangle), in
+    /// element and triangle order; empty for most scenes.
+    pub constraints: Vec<Constraint>,
     /// Structural nonzeros of `df_i/dx_j`, sorted by row then column.
     pub jacobian: Vec<JacobianEntry>,
     /// Structural nonzeros of `df_i/du_k`.
@@ -126,6 +131,8 @@ struct Builder<'m> {
     ddt_targets: Vec<(ElemId, Id)>,
     /// Per field port, its displacement.
     port_state: HashMap<(ElemId, usize), Id>,
+    /// Admissibility constraints, as expressions of the bond unknowns.
+    constraints: Vec<Constraint>,
 }
 
 impl Builder<'_> {
@@ -324,25 +331,13 @@ impl Builder<'_> {
     fn c_field(&mut self, i: ElemId) -> Result<(), Diagnostic> {
         let model = self.model;
         let el = &model.elements[i];
-        let Law::CField(k) = &self.scene.laws[i] else {
-            return Ok(());
+        let scene = self.scene;
+        let k = match &scene.laws[i] {
+            Law::CField(k) => k,
+            Law::HyperField(h) => return self.hyper_field(i, h),
+            _ => return Ok(()),
         };
-        let mut q = Vec::with_capacity(el.bonds.len());
-        for (p, &b) in el.bonds.iter().enumerate() {
-            let idx = self.states.len();
-            q.push(self.dag.state(idx));
-            self.states.push(StateInfo {
-                name: el.port_name(p),
-                kind: StateKind::Displacement,
-                element: i,
-                initial: 0.0,
-            });
-            self.port_state.insert((i, p), q[p]);
-            let s = self.dag.constant(model.bonds[b].sign_at(i));
-            let f = self.f(b);
-            let dq = self.dag.mul(s, f);
-            self.dx.push(dq);
-        }
+        let q = self.field_states(i);
         let mut rows: Vec<Vec<Id>> = vec![Vec::new(); el.bonds.len()];
         for &(r, c, v) in k {
             let kv = self.dag.constant(v);
@@ -566,6 +561,7 @@ fn build_inner(
         energy_terms: Vec::new(),
         ddt_targets: Vec::new(),
         port_state: HashMap::new(),
+        constraints: Vec::new(),
     };
     for i in 0..model.elements.len() {
         b.element(i)?;
@@ -586,6 +582,7 @@ fn build_inner(
     let nd = b.ddt_targets.len();
     roots.extend([energy, source_power, dissipation]);
     roots.extend(out_roots.iter().copied());
+    roots.extend(b.constraints.iter().map(|c| c.value));
     let mut roots = b.dag.substitute_all(&roots, &resolved);
 
     if nd > 0 {
@@ -599,10 +596,16 @@ fn build_inner(
     let derivative = roots[..nx].to_vec();
     let rest = &roots[nx + nd..];
     let (energy, source_power, dissipation) = (rest[0], rest[1], rest[2]);
+    let ny = model.outputs.len();
+    let constraints: Vec<Constraint> = std::mem::take(&mut b.constraints)
+        .into_iter()
+        .zip(rest[3 + ny..].iter().copied())
+        .map(|(c, value)| Constraint { value, ..c })
+        .collect();
     let outputs: Vec<NamedOutput> = model
         .outputs
         .iter()
-        .zip(rest[3..].iter().copied())
+        .zip(rest[3..3 + ny].iter().copied())
         .map(|(o, value)| NamedOutput {
             name: o.name.clone(),
             value,
@@ -641,6 +644,7 @@ fn build_inner(
         energy,
         source_power,
         dissipation,
+        constraints,
         jacobian,
         input_jacobian,
         linear,

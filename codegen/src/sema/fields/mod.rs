@@ -159,10 +159,14 @@ impl<'a> Fem<'a> {
         params: &HashMap<String, f64>,
         diags: &mut Diagnostics,
     ) -> Option<Material> {
-        if c.constructor.name != "elastic" {
-            diags.error(c.constructor.span, format!("unknown material kind `{}`: expected `elastic {{ E: .., nu: .., plane: stress, thickness: .. }}`", c.constructor.name));
-            return None;
-        }
+        let neo_hookean = match c.constructor.name.as_str() {
+            "elastic" => false,
+            "neo_hookean" => true,
+            other => {
+                diags.error(c.constructor.span, format!("unknown material kind `{other}`: expected `elastic {{ E: .., nu: .., plane: stress, thickness: .. }}` (linear) or `neo_hookean {{ .. }}` (the same fields, large deformation)"));
+                return None;
+            }
+        };
         let mut vals: HashMap<&str, (f64, Span)> = HashMap::new();
         let mut plane = Plane::Stress;
         let mut ok = true;
@@ -216,13 +220,19 @@ impl<'a> Fem<'a> {
         }
         let (e, nu, t) = (vals["E"], vals["nu"], vals["thickness"]);
         let density = vals.get("density").map(|d| d.0);
-        match Material::new(e.0, nu.0, t.0, plane, density) {
+        let made = if neo_hookean {
+            Material::neo_hookean(e.0, nu.0, t.0, plane, density)
+        } else {
+            Material::new(e.0, nu.0, t.0, plane, density)
+        };
+        match made {
             Ok(m) => Some(m),
             Err(err) => {
                 let span = match err {
                     FemError::NonPositiveModulus { .. } => e.1,
                     FemError::PoissonOutOfRange { .. }
-                    | FemError::IncompressiblePlaneStrain { .. } => nu.1,
+                    | FemError::IncompressiblePlaneStrain { .. }
+                    | FemError::InfiniteLameLambda { .. } => nu.1,
                     FemError::NonPositiveThickness { .. } => t.1,
                     _ => vals.get("density").map_or(c.name.span, |d| d.1),
                 };

@@ -1,0 +1,185 @@
+//! The Neo-Hookean C-field ([`Law::HyperField`], docs/FEM.md): per triangle the deformation
+//! gradient `F = [x1 - x0, x2 - x0] [X1 - X0, X2 - X0]^-1` (`x = X + q`) and the energy
+//! `t A0 W(F)` as DAG nodes, the port efforts the sum of the elements' local gradients (each
+//! element's energy differentiated in its own six displacements only), and one admissibility
+//! constraint `J = det F > 0` per element. The tangent stiffness is the scene's symbolic
+//! Jacobian of these efforts, like every other Jacobian.
+
+use super::*;
+use crate::fem::Plane;
+use crate::ir::dag::Func;
+
+/// Newton steps on the plane-stress thickness stretch (nu < 0.5), after the linearized start.
+/// The iteration is in `y = ln lambda3` on `g(y) = mu (e^{2y} - 1) + lambda (ln J + y)`,
+/// which is increasing and convex, so Newton converges from any start; from the linearized
+/// root the error is squared each step (below 1e-15 for `|ln J| < 0.5` after four).
+pub(crate) const THICKNESS_NEWTON_STEPS: usize = 4;
+
+/// An admissibility constraint of a scene: `value > 0` is required (docs/FEM.md).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Constraint {
+    /// `MESH.eK.J` for the area ratio of triangle K of a Neo-Hookean mesh.
+    pub name: String,
+    pub value: Id,
+}
+
+impl Builder<'_> {
+    /// One displacement state per port of field `i`, its rate the flow into the port.
+    pub(super) fn field_states(&mut self, i: ElemId) -> Vec<Id> {
+        let model = self.model;
+        let el = &model.elements[i];
+        let mut q = Vec::with_capacity(el.bonds.len());
+        for (p, &b) in el.bonds.iter().enumerate() {
+            let idx = self.states.len();
+            q.push(self.dag.state(idx));
+            self.states.push(StateInfo {
+                name: el.port_name(p),
+                kind: StateKind::Displacement,
+                element: i,
+                initial: 0.0,
+            });
+            self.port_state.insert((i, p), q[p]);
+            let s = self.dag.constant(model.bonds[b].sign_at(i));
+            let f = self.f(b);
+            let dq = self.dag.mul(s, f);
+            self.dx.push(dq);
+        }
+        q
+    }
+
+    /// A Neo-Hookean C-field: `e_p = d/dq_p sum_e t A0 W(F_e)`.
+    pub(super) fn hyper_field(&mut self, i: ElemId, h: &HyperField) -> Result<(), Diagnostic> {
+        let bonds = self.model.elements[i].bonds.clone();
+        let q = self.field_states(i);
+        let mut efforts: Vec<Vec<Id>> = vec![Vec::new(); bonds.len()];
+        let mut energy = Vec::with_capacity(h.elements.len());
+        let zero = self.dag.constant(0.0);
+        for e in &h.elements {
+            let local = e.ports.map(|p| p.map_or(zero, |p| q[p]));
+            let (w, j) = self.element_energy(h, e, &local);
+            for (k, p) in e.ports.iter().enumerate() {
+                if let Some(p) = *p {
+                    let g = self.dag.diff(w, local[k]);
+                    efforts[p].push(g);
+                }
+            }
+            energy.push(w);
+            self.constraints.push(Constraint {
+                name: format!("{}.J", e.name),
+                value: j,
+            });
+        }
+        for (p, terms) in efforts.into_iter().enumerate() {
+            let e = self.dag.sum(terms);
+            self.define(2 * bonds[p], e)?;
+        }
+        let total = self.dag.sum(energy);
+        self.energy_terms.push(total);
+        Ok(())
+    }
+
+    /// `(t A0 W(F), det F)` of one element, `q` its six displacements `[u0, v0, .., v2]`.
+    fn element_energy(&mut self, h: &HyperField, e: &HyperElement, q: &[Id; 6]) -> (Id, Id) {
+        let d = &mut self.dag;
+        // Current edges: dx[r][c] = edges[r][c] + q(node c + 1, axis r) - q(node 0, axis r).
+        let mut dx = [[0; 2]; 2];
+        for (r, row) in dx.iter_mut().enumerate() {
+            for (c, slot) in row.iter_mut().enumerate() {
+                let x0 = d.constant(e.edges[r][c]);
+                let rel = d.sub(q[2 * (c + 1) + r], q[r]);
+                *slot = d.add(x0, rel);
+            }
+        }
+        let mut f = [[0; 2]; 2];
+        for (r, row) in f.iter_mut().enumerate() {
+            for (c, slot) in row.iter_mut().enumerate() {
+                let terms: Vec<Id> = (0..2)
+                    .map(|k| {
+                        let m = d.constant(e.inverse[k][c]);
+                        d.mul(dx[r][k], m)
+                    })
+                    .collect();
+                *slot = d.sum(terms);
+            }
+        }
+        let (a, b) = (d.mul(f[0][0], f[1][1]), d.mul(f[0][1], f[1][0]));
+        let j = d.sub(a, b);
+        let squares: Vec<Id> = f.iter().flatten().map(|&x| d.powi(x, 2)).collect();
+        let tr_c = d.sum(squares);
+        let half_mu = d.constant(0.5 * h.mu);
+        let two = d.constant(2.0);
+        let w = match (h.plane, h.lambda) {
+            // Incompressible plane stress: lambda3 = 1 / J, W = mu/2 (tr C - 2 + J^-2).
+            (_, None) => {
+                let jm2 = d.powi(j, -2);
+                let s = d.sub(tr_c, two);
+                let s = d.add(s, jm2);
+                d.mul(half_mu, s)
+            }
+            // Plane strain: F33 = 1, W = mu/2 (tr C - 2) - mu ln J + lambda/2 (ln J)^2.
+            (Plane::Strain, Some(lambda)) => {
+                let ln_j = d.func(Func::Ln, j);
+                let s = d.sub(tr_c, two);
+                let dev = d.mul(half_mu, s);
+                let vol = volumetric(d, h.mu, lambda, ln_j);
+                d.add(dev, vol)
+            }
+            // Plane stress, compressible: F33 = lambda3 from S33 = 0, then the 3-D energy
+            // with J3 = J lambda3 and I1 = tr C + lambda3^2.
+            (Plane::Stress, Some(lambda)) => {
+                let ln_j = d.func(Func::Ln, j);
+                let y = thickness_log_stretch(d, h.mu, lambda, ln_j);
+                let y2 = d.mul(two, y);
+                let l3sq = d.func(Func::Exp, y2);
+                let three = d.constant(3.0);
+                let i1 = d.add(tr_c, l3sq);
+                let s = d.sub(i1, three);
+                let dev = d.mul(half_mu, s);
+                let ln_j3 = d.add(ln_j, y);
+                let vol = volumetric(d, h.mu, lambda, ln_j3);
+                d.add(dev, vol)
+            }
+        };
+        let v = d.constant(e.volume);
+        (d.mul(v, w), j)
+    }
+}
+
+/// `- mu ln J + lambda/2 (ln J)^2`.
+fn volumetric(d: &mut Dag, mu: f64, lambda: f64, ln_j: Id) -> Id {
+    let m = d.constant(mu);
+    let a = d.mul(m, ln_j);
+    let hl = d.constant(0.5 * lambda);
+    let sq = d.powi(ln_j, 2);
+    let b = d.mul(hl, sq);
+    d.sub(b, a)
+}
+
+/// `y = ln lambda3` with `S33 = 0`: `mu (e^{2y} - 1) + lambda (ln J + y) = 0`, from the
+/// linearized root `-lambda ln J / (2 mu + lambda)` by [`THICKNESS_NEWTON_STEPS`] Newton steps,
+/// straight-line.
+fn thickness_log_stretch(d: &mut Dag, mu: f64, lambda: f64, ln_j: Id) -> Id {
+    let c0 = d.constant(-lambda / (2.0 * mu + lambda));
+    let mut y = d.mul(c0, ln_j);
+    let (m, l, two, one) = (
+        d.constant(mu),
+        d.constant(lambda),
+        d.constant(2.0),
+        d.constant(1.0),
+    );
+    let two_mu = d.constant(2.0 * mu);
+    for _ in 0..THICKNESS_NEWTON_STEPS {
+        let y2 = d.mul(two, y);
+        let e2 = d.func(Func::Exp, y2);
+        let em1 = d.sub(e2, one);
+        let dev = d.mul(m, em1);
+        let s = d.add(ln_j, y);
+        let vol = d.mul(l, s);
+        let g = d.add(dev, vol);
+        let te = d.mul(two_mu, e2);
+        let dg = d.add(te, l);
+        let step = d.div(g, dg);
+        y = d.sub(y, step);
+    }
+    y
+}
