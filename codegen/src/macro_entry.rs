@@ -227,7 +227,8 @@ fn stub(ast: &syntax::ast::Model) -> TokenStream {
         .filter_map(|s| syn::parse_str::<syn::Ident>(s).ok())
         .map(|s| {
             // `INFO`, `Scene` and its `GeneratedScene` impl, as every generated scene has them.
-            let impls = crate::emit::scene_impls(crate::emit::Precision::F64, true, quote!());
+            let impls =
+                crate::emit::scene_impls(crate::emit::Precision::F64, true, quote!(), false);
             quote! {
                 pub mod #s {
                     pub type Scalar = f64;

@@ -135,6 +135,8 @@ pub struct Scene {
     jacobian: Tape,
     /// `∂f/∂t`, for a non-autonomous scene.
     time_derivative: Option<Tape>,
+    /// The admissibility constraints `g_k > 0`, for a scene that has any.
+    constraints: Option<Tape>,
     rows: Vec<usize>,
     cols: Vec<usize>,
     scratch: RefCell<Vec<f64>>,
@@ -151,6 +153,10 @@ impl Scene {
             powers: Tape::new(&eq.dag, &[eq.source_power, eq.dissipation]),
             jacobian: Tape::new(&eq.dag, &jac),
             time_derivative: (!eq.autonomous).then(|| Tape::new(&eq.dag, &eq.time_derivative)),
+            constraints: (!eq.constraints.is_empty()).then(|| {
+                let g: Vec<_> = eq.constraints.iter().map(|c| c.value).collect();
+                Tape::new(&eq.dag, &g)
+            }),
             rows: eq.jacobian.iter().map(|j| j.row).collect(),
             cols: eq.jacobian.iter().map(|j| j.col).collect(),
             scratch: RefCell::new(Vec::new()),
@@ -184,6 +190,16 @@ impl Scene {
 
     pub fn input_name(&self, k: usize) -> &str {
         &self.eq.inputs[k].name
+    }
+
+    /// The admissibility constraints' values `g_k(t, x, u)` (each required `> 0`), in the
+    /// order of [`System::constraint_name`].
+    pub fn constraint_values(&self, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
+        let mut g = vec![0.0; self.eq.constraints.len()];
+        if let Some(tape) = &self.constraints {
+            tape.eval(t, x, u, &mut self.scratch.borrow_mut(), &mut g);
+        }
+        g
     }
 }
 
@@ -249,6 +265,19 @@ impl System for Scene {
     }
     fn breakpoints(&self) -> &[f64] {
         &self.eq.breakpoints
+    }
+    fn n_constraints(&self) -> usize {
+        self.eq.constraints.len()
+    }
+    fn constraint_name(&self, k: usize) -> &str {
+        &self.eq.constraints[k].name
+    }
+    fn violated_constraint(&self, t: f64, x: &[f64], u: &[f64]) -> Option<usize> {
+        self.constraints.as_ref()?;
+        // `!(g > 0)`: NaN violates, as in generated code.
+        self.constraint_values(t, x, u)
+            .iter()
+            .position(|g| g.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
     }
     fn time_derivative(&self, t: f64, x: &[f64], u: &[f64], dfdt: &mut [f64]) -> bool {
         match &self.time_derivative {

@@ -287,7 +287,9 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
     };
     let header = header_items(s, opts.precision, shared);
     let linear_items = linear_items(s, shared);
-    let scene = system::scene_impls(opts.precision, s.autonomous, exact_map);
+    let constraint_items = system::constraint_items(s);
+    let constrained = !s.constraints.is_empty();
+    let scene = system::scene_impls(opts.precision, s.autonomous, exact_map, constrained);
     quote! {
         #[doc = #doc]
         pub mod #name {
@@ -323,6 +325,7 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
             }
 
             #time_items
+            #constraint_items
             #scene
         }
     }
