@@ -109,11 +109,13 @@ impl Builder<'_> {
         let half_mu = d.constant(0.5 * h.mu);
         let two = d.constant(2.0);
         let w = match (h.plane, h.lambda) {
-            // Incompressible plane stress: lambda3 = 1 / J, W = mu/2 (tr C - 2 + J^-2).
+            // Incompressible plane stress: lambda3 = 1 / J, W = mu/2 (tr C + J^-2 - 3), zero
+            // at rest.
             (_, None) => {
                 let jm2 = d.powi(j, -2);
-                let s = d.sub(tr_c, two);
-                let s = d.add(s, jm2);
+                let three = d.constant(3.0);
+                let s = d.add(tr_c, jm2);
+                let s = d.sub(s, three);
                 d.mul(half_mu, s)
             }
             // Plane strain: F33 = 1, W = mu/2 (tr C - 2) - mu ln J + lambda/2 (ln J)^2.
