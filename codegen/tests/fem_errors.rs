@@ -29,6 +29,29 @@ fn plane_strain_rejects_incompressible_with_a_material_message() {
 }
 
 #[test]
+fn neo_hookean_plane_strain_rejects_incompressible_naming_lambda() {
+    let e = Material::neo_hookean(1000.0, 0.5, 0.005, Plane::Strain, None).unwrap_err();
+    assert_eq!(e, FemError::InfiniteLameLambda { nu: 0.5 });
+    let msg = err_text(&e);
+    assert!(msg.contains("Neo-Hookean"), "{msg}");
+    assert!(msg.contains("lambda"), "{msg}");
+    assert!(msg.contains("plane: stress"), "{msg}");
+    assert!(msg.contains("nu < 0.5"), "{msg}");
+    // Plane stress at 0.5 is the closed-form incompressible law; plane strain below 0.5 is
+    // compressible; the other checks are those of the linear material.
+    assert!(Material::neo_hookean(1000.0, 0.5, 0.005, Plane::Stress, None).is_ok());
+    assert!(Material::neo_hookean(1000.0, 0.49, 0.005, Plane::Strain, None).is_ok());
+    assert!(matches!(
+        Material::neo_hookean(-1.0, 0.3, 0.005, Plane::Stress, None),
+        Err(FemError::NonPositiveModulus { .. })
+    ));
+    assert!(matches!(
+        Material::neo_hookean(1000.0, 0.3, 0.0, Plane::Strain, None),
+        Err(FemError::NonPositiveThickness { .. })
+    ));
+}
+
+#[test]
 fn material_values_out_of_range() {
     for e in [0.0, -1.0, f64::INFINITY] {
         assert!(matches!(
