@@ -216,9 +216,7 @@ impl fmt::Display for FemError {
             ),
             InfiniteLameLambda { nu } => write!(
                 f,
-                "material problem: a Neo-Hookean material in plane strain with nu = {nu} \
-                 (incompressible) has an infinite Lame constant lambda = E nu / ((1 + nu)(1 - 2 nu)); \
-                 use `plane: stress` (incompressible in closed form), or nu < 0.5 such as 0.49"
+                "material problem: a Neo-Hookean material in plane strain with nu = {nu} (incompressible) has an infinite Lame constant lambda = E nu / ((1 + nu)(1 - 2 nu)); use `plane: stress` (incompressible in closed form), or nu < 0.5 such as 0.49"
             ),
             NonPositiveThickness { thickness } => write!(
                 f,
