@@ -185,3 +185,36 @@ fn thickness_log_stretch(d: &mut Dag, mu: f64, lambda: f64, ln_j: Id) -> Id {
     }
     y
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The straight-line Newton solves `S33 = 0` to round-off over the range the doc claims,
+    /// for Poisson ratios from 0 to near incompressibility.
+    #[test]
+    fn the_thickness_stretch_makes_s33_vanish() {
+        for nu in [0.0, 0.3, 0.45, 0.49] {
+            let (e, mu) = (1000.0, 1000.0 / (2.0 * (1.0 + nu)));
+            let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+            let mut d = Dag::new();
+            let ln_j = d.state(0);
+            let y = thickness_log_stretch(&mut d, mu, lambda, ln_j);
+            for l in [-0.5, -0.2, -1e-3, 0.0, 1e-3, 0.2, 0.5] {
+                let y = d.eval(&[y], |_| l)[0];
+                let g = mu * ((2.0 * y).exp() - 1.0) + lambda * (l + y);
+                assert!(
+                    g.abs() <= 1e-12 * (mu + lambda),
+                    "nu {nu}, ln J {l}: S33 residual {g}"
+                );
+                // Incompressibility in the limit: lambda3 -> 1 / J as nu -> 0.5.
+                if nu == 0.49 {
+                    assert!(
+                        (y + l).abs() <= 0.1 * l.abs() + 1e-15,
+                        "nu {nu}, ln J {l}: {y}"
+                    );
+                }
+            }
+        }
+    }
+}
