@@ -3,7 +3,7 @@
 //! linear CST in the small-strain limit, zero force under a rigid rotation, central finite
 //! differences of the derivative for the tangent, conservation of `H = kinetic + W`, and the
 //! constraint names at an inverted state; on the run-time twin and on generated code
-//! (`bgdsl::model!` of `models/neo_hookean_patch.bg`).
+//! (`bgdsl::model!` of `tests/models/neo_hookean_patch.bg`).
 
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
@@ -12,9 +12,9 @@ use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-bgdsl::model!(file = "../models/neo_hookean_patch.bg");
+bgdsl::model!(file = "models/neo_hookean_patch.bg");
 
-const PATCH: &str = "../models/neo_hookean_patch.bg";
+const PATCH: &str = "models/neo_hookean_patch.bg";
 const FINGERTIP_NEO: &str = "../models/fingertip_neo.bg";
 const FINGERTIP: &str = "../models/fingertip.bg";
 

@@ -12,8 +12,15 @@ use crate::ir::dag::Func;
 /// Newton steps on the plane-stress thickness stretch (nu < 0.5), after the linearized start.
 /// The iteration is in `y = ln lambda3` on `g(y) = mu (e^{2y} - 1) + lambda (ln J + y)`,
 /// which is increasing and convex, so Newton converges from any start; from the linearized
-/// root the error is squared each step (below 1e-15 for `|ln J| < 0.5` after four).
+/// root the error is squared each step (below 1e-15 for `|ln J| < 0.5` after four). The
+/// efforts are `dW/dq` with `lambda3` held (exact at the root, where `dW/dlambda3 = S33 = 0`),
+/// so only the tangent differentiates through the steps, once.
 pub(crate) const THICKNESS_NEWTON_STEPS: usize = 4;
+
+/// The placeholder unknown for the thickness stretch while an element's energy is
+/// differentiated: far above the solver's unknowns (bond variables, rates), and substituted
+/// before the element is done, so it never reaches the equations.
+const FROZEN_STRETCH: usize = u32::MAX as usize - 1;
 
 /// An admissibility constraint of a scene: `value > 0` is required (docs/FEM.md).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -56,13 +63,17 @@ impl Builder<'_> {
         let zero = self.dag.constant(0.0);
         for e in &h.elements {
             let local = e.ports.map(|p| p.map_or(zero, |p| q[p]));
-            let (w, j) = self.element_energy(h, e, &local);
+            let (w, j, frozen) = self.element_energy(h, e, &local);
+            // The thickness stretch is held while differentiating (`dW/dy = S33 = 0` at the
+            // root), then substituted: the efforts need no derivative through the Newton steps.
+            let thaw: HashMap<Id, Id> = frozen.into_iter().collect();
             for (k, p) in e.ports.iter().enumerate() {
                 if let Some(p) = *p {
                     let g = self.dag.diff(w, local[k]);
-                    efforts[p].push(g);
+                    efforts[p].push(self.dag.substitute(g, &thaw));
                 }
             }
+            let w = self.dag.substitute(w, &thaw);
             energy.push(w);
             self.constraints.push(Constraint {
                 name: format!("{}.J", e.name),
@@ -78,8 +89,15 @@ impl Builder<'_> {
         Ok(())
     }
 
-    /// `(t A0 W(F), det F)` of one element, `q` its six displacements `[u0, v0, .., v2]`.
-    fn element_energy(&mut self, h: &HyperField, e: &HyperElement, q: &[Id; 6]) -> (Id, Id) {
+    /// `(t A0 W(F), det F, frozen)` of one element, `q` its six displacements
+    /// `[u0, v0, .., v2]`. For compressible plane stress, `W` is written in a placeholder leaf
+    /// for `y = ln lambda3` and `frozen` is `(leaf, y(F))`.
+    fn element_energy(
+        &mut self,
+        h: &HyperField,
+        e: &HyperElement,
+        q: &[Id; 6],
+    ) -> (Id, Id, Option<(Id, Id)>) {
         let d = &mut self.dag;
         // Current edges: dx[r][c] = edges[r][c] + q(node c + 1, axis r) - q(node 0, axis r).
         let mut dx = [[0; 2]; 2];
@@ -108,6 +126,7 @@ impl Builder<'_> {
         let tr_c = d.sum(squares);
         let half_mu = d.constant(0.5 * h.mu);
         let two = d.constant(2.0);
+        let mut frozen = None;
         let w = match (h.plane, h.lambda) {
             // Incompressible plane stress: lambda3 = 1 / J, W = mu/2 (tr C + J^-2 - 3), zero
             // at rest.
@@ -130,7 +149,8 @@ impl Builder<'_> {
             // with J3 = J lambda3 and I1 = tr C + lambda3^2.
             (Plane::Stress, Some(lambda)) => {
                 let ln_j = d.func(Func::Ln, j);
-                let y = thickness_log_stretch(d, h.mu, lambda, ln_j);
+                let y = d.var(FROZEN_STRETCH);
+                frozen = Some((y, thickness_log_stretch(d, h.mu, lambda, ln_j)));
                 let y2 = d.mul(two, y);
                 let l3sq = d.func(Func::Exp, y2);
                 let three = d.constant(3.0);
@@ -143,7 +163,7 @@ impl Builder<'_> {
             }
         };
         let v = d.constant(e.volume);
-        (d.mul(v, w), j)
+        (d.mul(v, w), j, frozen)
     }
 }
 
