@@ -13,8 +13,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 bgdsl::model!(file = "models/neo_hookean_patch.bg");
+bgdsl::model!(file = "models/neo_hookean_patch_strain.bg");
 
 const PATCH: &str = "models/neo_hookean_patch.bg";
+const PATCH_STRAIN: &str = "models/neo_hookean_patch_strain.bg";
 const FINGERTIP_NEO: &str = "../models/fingertip_neo.bg";
 const FINGERTIP: &str = "../models/fingertip.bg";
 
@@ -365,77 +367,94 @@ fn fd_error(s: &dyn System, x: &[f64]) -> f64 {
     (&j - &fd).amax() / fd.amax()
 }
 
-#[test]
-fn the_jacobian_is_the_derivative_of_the_forces_on_both_engines() {
-    let patch = read(PATCH);
-    let variants = [
-        ("plane stress nu = 0.5", patch.clone()),
+/// The patch's three laws: (what, twin, generated). Compressible plane stress is on the twin
+/// only: its generated Jacobian (about 7000 `let`s) overflows rustc's stack in a debuginfo
+/// build (LLVM nests one lexical scope per `let`; docs/FEM.md, "Limits").
+fn patch_variants() -> Vec<(
+    &'static str,
+    bgdsl_runtime::Scene,
+    Option<&'static dyn System>,
+)> {
+    vec![
+        (
+            "plane stress nu = 0.5",
+            twin(&read(PATCH), "incompressible"),
+            Some(&neo_patch::incompressible::Scene),
+        ),
         (
             "plane stress nu = 0.3",
-            patch.replace("param nu = 0.5;", "param nu = 0.3;"),
+            twin(
+                &read(PATCH).replace("param nu = 0.5;", "param nu = 0.3;"),
+                "incompressible",
+            ),
+            None,
         ),
         (
             "plane strain nu = 0.3",
-            patch
-                .replace("param nu = 0.5;", "param nu = 0.3;")
-                .replace("plane: stress", "plane: strain"),
+            twin(&read(PATCH_STRAIN), "compressible"),
+            Some(&neo_patch_strain::compressible::Scene),
         ),
-    ];
-    let g = &neo_patch::incompressible::Scene;
+    ]
+}
+
+#[test]
+fn the_jacobian_is_the_derivative_of_the_forces_on_both_engines() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    for (what, text) in &variants {
-        let s = twin(text, "incompressible");
-        let mut worst: f64 = 0.0;
+    for (what, s, g) in patch_variants() {
+        let (mut worst_twin, mut worst_gen): (f64, f64) = (0.0, 0.0);
         for k in 0..100 {
             let x = random_state(&s, &mut rng);
-            assert_eq!(
-                s.violated_constraint(0.0, &x, &[]),
-                None,
-                "{what}: state {k}"
-            );
-            worst = worst.max(fd_error(&s, &x));
-            if what.ends_with("0.5") {
-                worst = worst.max(fd_error(g, &x));
+            assert_eq!(s.violated_constraint(0.0, &x, &[]), None, "{what}: {k}");
+            worst_twin = worst_twin.max(fd_error(&s, &x));
+            if let Some(g) = g {
+                worst_gen = worst_gen.max(fd_error(g, &x));
             }
         }
-        println!("{what}: Jacobian vs central differences, worst {worst:e}");
-        assert!(worst < 1e-6, "{what}: {worst:e}");
+        println!(
+            "{what}: Jacobian vs central differences, worst {worst_twin:e} (twin), {worst_gen:e} (generated; 0: not generated)"
+        );
+        assert!(worst_twin < 1e-6 && worst_gen < 1e-6, "{what}");
     }
 }
 
 #[test]
 fn generated_code_and_the_twin_agree() {
-    let s = twin(&read(PATCH), "incompressible");
-    let g = &neo_patch::incompressible::Scene;
-    assert_eq!(g.n_states(), s.n_states());
-    assert_eq!(g.jacobian_rows(), s.jacobian_rows());
-    assert_eq!(g.jacobian_cols(), s.jacobian_cols());
-    assert_eq!(g.n_constraints(), 32);
-    assert_eq!(neo_patch::incompressible::CONSTRAINT_NAMES[17], "pad.e17.J");
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
     let names = |sys: &dyn System| -> Vec<String> {
         (0..sys.n_constraints())
             .map(|k| sys.constraint_name(k).to_string())
             .collect()
     };
-    assert_eq!(names(g), names(&s));
-    let mut rng = ChaCha8Rng::seed_from_u64(12);
-    let n = s.n_states();
-    let nnz = s.jacobian_rows().len();
-    for _ in 0..100 {
-        let x = random_state(&s, &mut rng);
-        let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
-        s.derivative(0.0, &x, &[], &mut a);
-        g.derivative(0.0, &x, &[], &mut b);
-        let rel = |a: &[f64], b: &[f64]| {
-            max_abs(a.iter().zip(b).map(|(x, y)| x - y)) / max_abs(a.iter().copied())
-        };
-        assert!(rel(&a, &b) < 1e-12, "derivative {:e}", rel(&a, &b));
-        let (mut ja, mut jb) = (vec![0.0; nnz], vec![0.0; nnz]);
-        s.jacobian(0.0, &x, &[], &mut ja);
-        g.jacobian(0.0, &x, &[], &mut jb);
-        assert!(rel(&ja, &jb) < 1e-12, "Jacobian {:e}", rel(&ja, &jb));
-        let (ea, eb) = (s.energy(0.0, &x, &[]), g.energy(0.0, &x, &[]));
-        assert!((ea - eb).abs() <= 1e-12 * ea.abs(), "energy {ea} {eb}");
+    assert_eq!(neo_patch::incompressible::CONSTRAINT_NAMES[17], "pad.e17.J");
+    let rel = |a: &[f64], b: &[f64]| {
+        max_abs(a.iter().zip(b).map(|(x, y)| x - y)) / max_abs(a.iter().copied())
+    };
+    for (what, s, g) in patch_variants() {
+        let Some(g) = g else { continue };
+        assert_eq!(g.n_states(), s.n_states());
+        assert_eq!(g.jacobian_rows(), s.jacobian_rows());
+        assert_eq!(g.jacobian_cols(), s.jacobian_cols());
+        assert_eq!(g.n_constraints(), 32);
+        assert_eq!(names(g), names(&s));
+        let n = s.n_states();
+        let nnz = s.jacobian_rows().len();
+        let mut worst: f64 = 0.0;
+        for _ in 0..100 {
+            let x = random_state(&s, &mut rng);
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            s.derivative(0.0, &x, &[], &mut a);
+            g.derivative(0.0, &x, &[], &mut b);
+            let (mut ja, mut jb) = (vec![0.0; nnz], vec![0.0; nnz]);
+            s.jacobian(0.0, &x, &[], &mut ja);
+            g.jacobian(0.0, &x, &[], &mut jb);
+            let (ea, eb) = (s.energy(0.0, &x, &[]), g.energy(0.0, &x, &[]));
+            worst = worst
+                .max(rel(&a, &b))
+                .max(rel(&ja, &jb))
+                .max((ea - eb).abs() / ea.abs());
+        }
+        println!("{what}: generated vs twin, worst {worst:e}");
+        assert!(worst < 1e-12, "{what}: {worst:e}");
     }
 }
 
