@@ -368,8 +368,8 @@ fn fd_error(s: &dyn System, x: &[f64]) -> f64 {
 }
 
 /// The patch's three laws: (what, twin, generated). Compressible plane stress is on the twin
-/// only: its generated Jacobian (about 7000 `let`s) overflows rustc's stack in a debuginfo
-/// build (LLVM nests one lexical scope per `let`; docs/FEM.md, "Limits").
+/// only: its generated Jacobian (3987 `let`s) overflows rustc's stack in a debuginfo build
+/// (LLVM nests one lexical scope per `let`; docs/FEM.md, "Limits").
 fn patch_variants() -> Vec<(
     &'static str,
     bgdsl_runtime::Scene,
