@@ -367,32 +367,23 @@ fn fd_error(s: &dyn System, x: &[f64]) -> f64 {
     (&j - &fd).amax() / fd.amax()
 }
 
-/// The patch's three laws: (what, twin, generated). Compressible plane stress is on the twin
-/// only: its generated Jacobian (3987 `let`s) overflows rustc's stack in a debuginfo build
-/// (LLVM nests one lexical scope per `let`; docs/FEM.md, "Limits").
-fn patch_variants() -> Vec<(
-    &'static str,
-    bgdsl_runtime::Scene,
-    Option<&'static dyn System>,
-)> {
+/// The patch's three laws: (what, twin, generated).
+fn patch_variants() -> Vec<(&'static str, bgdsl_runtime::Scene, &'static dyn System)> {
     vec![
         (
             "plane stress nu = 0.5",
             twin(&read(PATCH), "incompressible"),
-            Some(&neo_patch::incompressible::Scene),
+            &neo_patch::incompressible::Scene,
         ),
         (
             "plane stress nu = 0.3",
-            twin(
-                &read(PATCH).replace("param nu = 0.5;", "param nu = 0.3;"),
-                "incompressible",
-            ),
-            None,
+            twin(&read(PATCH), "compressible"),
+            &neo_patch::compressible::Scene,
         ),
         (
             "plane strain nu = 0.3",
             twin(&read(PATCH_STRAIN), "compressible"),
-            Some(&neo_patch_strain::compressible::Scene),
+            &neo_patch_strain::compressible::Scene,
         ),
     ]
 }
@@ -406,12 +397,10 @@ fn the_jacobian_is_the_derivative_of_the_forces_on_both_engines() {
             let x = random_state(&s, &mut rng);
             assert_eq!(s.violated_constraint(0.0, &x, &[]), None, "{what}: {k}");
             worst_twin = worst_twin.max(fd_error(&s, &x));
-            if let Some(g) = g {
-                worst_gen = worst_gen.max(fd_error(g, &x));
-            }
+            worst_gen = worst_gen.max(fd_error(g, &x));
         }
         println!(
-            "{what}: Jacobian vs central differences, worst {worst_twin:e} (twin), {worst_gen:e} (generated; 0: not generated)"
+            "{what}: Jacobian vs central differences, worst {worst_twin:e} (twin), {worst_gen:e} (generated)"
         );
         assert!(worst_twin < 1e-6 && worst_gen < 1e-6, "{what}");
     }
@@ -430,7 +419,6 @@ fn generated_code_and_the_twin_agree() {
         max_abs(a.iter().zip(b).map(|(x, y)| x - y)) / max_abs(a.iter().copied())
     };
     for (what, s, g) in patch_variants() {
-        let Some(g) = g else { continue };
         assert_eq!(g.n_states(), s.n_states());
         assert_eq!(g.jacobian_rows(), s.jacobian_rows());
         assert_eq!(g.jacobian_cols(), s.jacobian_cols());

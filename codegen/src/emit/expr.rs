@@ -59,6 +59,12 @@ fn use_counts(dag: &Dag, roots: &[Id]) -> Vec<usize> {
 /// The deepest inline expression the emitter writes (see [`body`]).
 const MAX_INLINE_DEPTH: usize = 256;
 
+/// Above this many temporaries, [`body`] declares them in one `let (v1, v2, ...);` and assigns
+/// them after, instead of one `let` each: LLVM nests a lexical scope per `let` in the debug
+/// info and recurses through them, which overflowed rustc's stack at a few thousand (a large
+/// Neo-Hookean Jacobian; docs/FEM.md). The arithmetic and its order are the same.
+const LATE_INIT_LETS: usize = 1024;
+
 /// Statements computing `roots` into `targets` (`dx[0]`, `let e`, ...).
 pub(super) fn body(dag: &Dag, roots: &[Id], targets: &[TokenStream]) -> TokenStream {
     let uses = use_counts(dag, roots);
@@ -87,17 +93,28 @@ pub(super) fn body(dag: &Dag, roots: &[Id], targets: &[TokenStream]) -> TokenStr
             depth[id] = 1;
             let v = var(id as Id);
             let e = expr(dag, id as Id, &bound, 0);
-            lets.push(quote!(let #v = #e;));
+            lets.push((v, e));
             bound[id] = true;
         }
     }
+    let lets = if lets.len() > LATE_INIT_LETS {
+        let names = lets.iter().map(|(v, _)| v);
+        let sets = lets.iter().map(|(v, e)| quote!(#v = #e;));
+        quote! {
+            let (#(#names),*);
+            #(#sets)*
+        }
+    } else {
+        let each = lets.iter().map(|(v, e)| quote!(let #v = #e;));
+        quote!(#(#each)*)
+    };
     let assigns = roots.iter().zip(targets).map(|(&r, t)| {
         let e = expr(dag, r, &bound, 0);
         quote!(#t = #e;)
     });
     quote! {
         let _ = (t, &x, &u);
-        #(#lets)*
+        #lets
         #(#assigns)*
     }
 }
