@@ -242,3 +242,35 @@ pub fn count_ops(dag: &Dag, roots: &[Id]) -> OpCount {
     }
     c
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain with about `n` temporaries (nodes used twice).
+    fn chain(n: usize) -> (Dag, Id) {
+        let mut d = Dag::new();
+        let mut v = d.state(0);
+        let x = d.state(1);
+        for _ in 0..n.div_ceil(2) {
+            let w = d.add(v, x);
+            let s = d.mul(v, w);
+            v = d.sub(s, w);
+        }
+        (d, v)
+    }
+
+    #[test]
+    fn many_temporaries_are_declared_in_one_let() {
+        let (d, root) = chain(10);
+        let few = body(&d, &[root], &[quote!(out)]).to_string();
+        assert!(few.contains("let v") && !few.contains("let ("), "{few}");
+        let (d, root) = chain(LATE_INIT_LETS + 10);
+        let many = body(&d, &[root], &[quote!(out)]).to_string();
+        assert_eq!(many.matches("let (").count(), 1);
+        assert!(!many.contains("let v"));
+        // Every temporary is assigned once, in the same order as the lets would be.
+        let assigned = many.matches(" = ").count();
+        assert!(assigned > LATE_INIT_LETS, "{assigned}");
+    }
+}
