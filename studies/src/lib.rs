@@ -9,6 +9,8 @@
 //! error of CONVENTIONS §6 and the exact solution of a linear scene.
 
 pub mod common;
+pub mod large_deformation;
 pub mod plot;
 pub mod report;
 pub mod stability;
+pub mod statics;

@@ -1,0 +1,268 @@
+//! Large deformation of the fingertip: r4's static deflection against the load, for the
+//! linear CST and the Neo-Hookean CST (docs/FEM.md, "Linear and Neo-Hookean under load").
+//!
+//! The scene is the paper's (CONVENTIONS §1) with its r4 load as an input, on the 6 x 2 mesh
+//! and on the 24 x 8 refinement (r4 stays the top node at x = 15 mm). Each curve is a load
+//! path of static equilibria ([`crate::statics::load_path`]) from case1's load / 100 to 300
+//! times it; the linear curve is `K^-1 F` at every load, the Neo-Hookean one follows the
+//! tangent stiffness until an element would invert (`J <= 0`) or the path stops.
+
+use crate::common::today;
+use crate::plot::loglog::{LogLog, Series};
+use crate::statics::{StaticError, StaticOptions, load_path};
+use bgdsl::System;
+use bgdsl_runtime::RuntimeModel;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// case1's load at r4 (N, downwards).
+pub const CASE1: f64 = 0.01;
+
+/// The load factors of the table (multiples of case1).
+pub const TABLE_FACTORS: [f64; 5] = [0.001, 1.0, 10.0, 100.0, 300.0];
+
+/// The materials compared: (label, the model's material constructor).
+pub const MATERIALS: [(&str, &str); 2] = [("linear", "elastic"), ("Neo-Hookean", "neo_hookean")];
+
+/// The meshes: (cells in x, cells in y).
+pub const MESHES: [(usize, usize); 2] = [(6, 2), (24, 8)];
+
+/// The fingertip's text with `material` (`elastic` or `neo_hookean`) on an `nx x ny` grid,
+/// the load at r4 an input.
+pub fn model_text(material: &str, nx: usize, ny: usize) -> String {
+    // r4 is the top node at x = 0.015: index nx / 2 of the top row.
+    let r4 = nx / 2;
+    format!(
+        "model fingertip_large {{
+    material silicone = {material} {{ E: 1000.0, nu: 0.5, plane: stress, thickness: 0.005 }};
+    mesh pad = grid {{ x: 0.0..0.03, y: 0.0..0.01, cells: {nx} x {ny}, split: diagonal, material: silicone }};
+    fix pad.bottom;
+    node r4 = pad.top[{r4}];
+    1 v = pad.dofs;
+    C K = pad.stiffness;
+    I M = pad.point_mass(0.01);
+    R D = pad.dashpot(10.0);
+    Se load = pad.top;
+    bond load -> v;
+    bond v -> K;
+    bond v -> M;
+    bond v -> D;
+    output r4.ux, r4.uy;
+    scene press {{ load.r4 = input; }}
+}}
+"
+    )
+}
+
+/// One load-deflection curve.
+#[derive(Clone, Debug)]
+pub struct Curve {
+    pub material: &'static str,
+    pub mesh: (usize, usize),
+    /// (load factor, r4's ux, r4's uy) at every converged point.
+    pub points: Vec<(f64, f64, f64)>,
+    /// Why the path stopped before the last factor, if it did.
+    pub stopped: Option<StaticError>,
+}
+
+impl Curve {
+    /// uy at load factor `s`, when the path reached it.
+    pub fn uy_at(&self, s: f64) -> Option<f64> {
+        self.points.iter().find(|p| p.0 == s).map(|p| p.2)
+    }
+}
+
+/// The load factors of a curve: 40 per decade from 1e-3 to 300, with the table's exactly.
+pub fn factors() -> Vec<f64> {
+    let mut f: Vec<f64> = (0..=220)
+        .map(|k| 10f64.powf(-3.0 + k as f64 / 40.0))
+        .filter(|&s| s < 300.0)
+        .collect();
+    f.extend(TABLE_FACTORS);
+    f.sort_by(f64::total_cmp);
+    f.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
+    f
+}
+
+/// Runs one curve on the twin.
+pub fn curve(material: (&'static str, &str), mesh: (usize, usize)) -> Result<Curve, String> {
+    let text = model_text(material.1, mesh.0, mesh.1);
+    let model = RuntimeModel::from_text(&text).map_err(|e| format!("{}: {e}", material.0))?;
+    let scene = model.scene("press").ok_or("no scene `press`")?;
+    let find = |name: &str| {
+        (0..scene.n_states())
+            .find(|&i| scene.state_name(i) == name)
+            .ok_or(format!("no state {name}"))
+    };
+    let (ux, uy) = (find("K[r4.x]")?, find("K[r4.y]")?);
+    let (points, stopped) = load_path(
+        &scene,
+        &[0.0, -CASE1],
+        &factors(),
+        &StaticOptions::default(),
+    );
+    Ok(Curve {
+        material: material.0,
+        mesh,
+        points: points
+            .iter()
+            .map(|p| (p.factor, p.x[ux], p.x[uy]))
+            .collect(),
+        stopped,
+    })
+}
+
+/// The smallest load factor at which the two curves' uy differ by `rel` relative to the
+/// linear one (linear interpolation in log load between the bracketing points).
+pub fn parting(linear: &Curve, hyper: &Curve, rel: f64) -> Option<f64> {
+    let mut prev: Option<(f64, f64)> = None;
+    for &(s, _, uy) in &hyper.points {
+        let lin = linear.uy_at(s)?;
+        let d = ((uy - lin) / lin).abs();
+        if d >= rel {
+            return Some(match prev {
+                Some((s0, d0)) if d > d0 => {
+                    let w = (rel - d0) / (d - d0);
+                    (s0.ln() + w * (s.ln() - s0.ln())).exp()
+                }
+                _ => s,
+            });
+        }
+        prev = Some((s, d));
+    }
+    None
+}
+
+fn g(v: f64) -> String {
+    format!("{v:.4e}")
+}
+
+/// The generated block of docs/FEM.md and the figure's series.
+pub fn block(curves: &[Curve]) -> String {
+    let mut w = String::new();
+    let _ = writeln!(
+        w,
+        "Written by `cargo run --release -p bgdsl-studies --bin large_deformation` on {}; do not \
+         edit by hand. r4's vertical displacement uy (m) under a downward load at r4 of `s` \
+         times case1's 0.01 N, static equilibrium on the run-time twin.\n",
+        today()
+    );
+    let _ = write!(w, "| s | load (N) |");
+    for c in curves {
+        let _ = write!(w, " {} {}x{} |", c.material, c.mesh.0, c.mesh.1);
+    }
+    let _ = writeln!(w);
+    let _ = writeln!(w, "|{}", " --- |".repeat(2 + curves.len()));
+    for s in TABLE_FACTORS {
+        let _ = write!(w, "| {s} | {} |", g(s * CASE1));
+        for c in curves {
+            match c.uy_at(s) {
+                Some(uy) => {
+                    let _ = write!(w, " {} |", g(uy));
+                }
+                None => {
+                    let _ = write!(w, " (no equilibrium) |");
+                }
+            }
+        }
+        let _ = writeln!(w);
+    }
+    let _ = writeln!(w);
+    for pair in curves.chunks(2) {
+        let [lin, hyp] = pair else { continue };
+        let (nx, ny) = lin.mesh;
+        let p1 = parting(lin, hyp, 0.01).map_or("beyond 300".into(), |s| format!("{s:.3}"));
+        let p10 = parting(lin, hyp, 0.10).map_or("beyond 300".into(), |s| format!("{s:.3}"));
+        let _ = writeln!(
+            w,
+            "- {nx}x{ny}: the curves part by 1% at s = {p1} and by 10% at s = {p10}."
+        );
+        if let Some(e) = &hyp.stopped {
+            let last = hyp.points.last().map_or(0.0, |p| p.0);
+            let _ = writeln!(w, "  The Neo-Hookean path ends after s = {last:.4}: {e}.");
+        }
+    }
+    w
+}
+
+/// The log-log figure of |uy| against the load.
+pub fn figure(curves: &[Curve], stem: &Path) -> Result<(), String> {
+    LogLog {
+        title: "r4's deflection against the load at r4 (fingertip, static)".into(),
+        x_label: "load at r4 (N)".into(),
+        y_label: "|uy| at r4 (m)".into(),
+        series: curves
+            .iter()
+            .map(|c| Series {
+                label: format!("{} {}x{}", c.material, c.mesh.0, c.mesh.1),
+                points: c
+                    .points
+                    .iter()
+                    .map(|&(s, _, uy)| (s * CASE1, uy.abs()))
+                    .collect(),
+                line: true,
+            })
+            .collect(),
+    }
+    .save(stem)
+}
+
+const BEGIN: &str = "<!-- large-deformation: begin -->";
+const END: &str = "<!-- large-deformation: end -->";
+
+/// Runs every curve and writes the block of docs/FEM.md and docs/figures/large_deformation.*
+/// (the document through a temporary file and a rename).
+pub fn write_doc(root: &Path) -> Result<(), String> {
+    let mut curves = Vec::new();
+    for mesh in MESHES {
+        for m in MATERIALS {
+            let t = std::time::Instant::now();
+            let c = curve(m, mesh)?;
+            eprintln!(
+                "{} {}x{}: {} points{} ({:.1} s)",
+                m.0,
+                mesh.0,
+                mesh.1,
+                c.points.len(),
+                c.stopped
+                    .as_ref()
+                    .map_or(String::new(), |e| format!(", stopped: {e}")),
+                t.elapsed().as_secs_f64()
+            );
+            curves.push(c);
+        }
+    }
+    let body = block(&curves);
+    println!("{body}");
+    figure(&curves, &root.join("docs/figures/large_deformation"))?;
+    let path = root.join("docs/FEM.md");
+    let doc = std::fs::read_to_string(&path).map_err(|e| format!("docs/FEM.md: {e}"))?;
+    let (Some(a), Some(b)) = (doc.find(BEGIN), doc.find(END)) else {
+        return Err(format!("docs/FEM.md: no `{BEGIN}` ... `{END}` block"));
+    };
+    let new = format!("{}{BEGIN}\n{body}{}", &doc[..a], &doc[b..]);
+    let tmp = path.with_extension("md.tmp");
+    std::fs::write(&tmp, new).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, &path).map_err(|e| format!("docs/FEM.md: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The linear curve is exactly proportional to the load, and its case1 point is
+    /// CONVENTIONS §1's K^-1 F.
+    #[test]
+    fn linear_curve_is_proportional() {
+        let c = curve(MATERIALS[0], (6, 2)).unwrap();
+        assert!(c.stopped.is_none());
+        let uy1 = c.uy_at(1.0).unwrap();
+        assert!((uy1 - -2.19573e-3).abs() < 1e-5 * 2.19573e-3, "{uy1}");
+        for &(s, _, uy) in &c.points {
+            assert!(
+                (uy - s * uy1).abs() <= 1e-9 * (s * uy1).abs(),
+                "s = {s}: {uy}"
+            );
+        }
+    }
+}
