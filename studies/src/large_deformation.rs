@@ -1,8 +1,9 @@
 //! Large deformation of the fingertip: r4's static deflection against the load, for the
 //! linear CST and the Neo-Hookean CST (docs/FEM.md, "Linear and Neo-Hookean under load").
 //!
-//! The scene is the paper's (CONVENTIONS §1) with its r4 load as an input, on the 6 x 2 mesh
-//! and on the 24 x 8 refinement (r4 stays the top node at x = 15 mm). Each curve is a load
+//! The scenes are the paper's (CONVENTIONS §1) in models/large_deformation/, their `press`
+//! scene with the r4 load as an input, on the 6 x 2 mesh and on the 24 x 8 refinement (r4
+//! stays the top node at x = 15 mm). Each curve is a load
 //! path of static equilibria ([`crate::statics::load_path`]) from case1's load / 100 to 300
 //! times it; the linear curve is `K^-1 F` at every load, the Neo-Hookean one follows the
 //! tangent stiffness until an element would invert (`J <= 0`) or the path stops.
@@ -21,37 +22,17 @@ pub const CASE1: f64 = 0.01;
 /// The load factors of the table (multiples of case1).
 pub const TABLE_FACTORS: [f64; 5] = [0.001, 1.0, 10.0, 100.0, 300.0];
 
-/// The materials compared: (label, the model's material constructor).
-pub const MATERIALS: [(&str, &str); 2] = [("linear", "elastic"), ("Neo-Hookean", "neo_hookean")];
+/// The materials compared: (label, the file stem in models/large_deformation/).
+pub const MATERIALS: [(&str, &str); 2] = [("linear", "linear"), ("Neo-Hookean", "neo_hookean")];
 
 /// The meshes: (cells in x, cells in y).
 pub const MESHES: [(usize, usize); 2] = [(6, 2), (24, 8)];
 
-/// The fingertip's text with `material` (`elastic` or `neo_hookean`) on an `nx x ny` grid,
-/// the load at r4 an input.
-pub fn model_text(material: &str, nx: usize, ny: usize) -> String {
-    // r4 is the top node at x = 0.015: index nx / 2 of the top row.
-    let r4 = nx / 2;
-    format!(
-        "model fingertip_large {{
-    material silicone = {material} {{ E: 1000.0, nu: 0.5, plane: stress, thickness: 0.005 }};
-    mesh pad = grid {{ x: 0.0..0.03, y: 0.0..0.01, cells: {nx} x {ny}, split: diagonal, material: silicone }};
-    fix pad.bottom;
-    node r4 = pad.top[{r4}];
-    1 v = pad.dofs;
-    C K = pad.stiffness;
-    I M = pad.point_mass(0.01);
-    R D = pad.dashpot(10.0);
-    Se load = pad.top;
-    bond load -> v;
-    bond v -> K;
-    bond v -> M;
-    bond v -> D;
-    output r4.ux, r4.uy;
-    scene press {{ load.r4 = input; }}
-}}
-"
-    )
+/// The model file of a material on an `nx x ny` mesh (written by
+/// models/large_deformation/make.sh): the fingertip with scenes case1, x10, x100, x300 and
+/// `press`, whose r4 load is an input.
+pub fn model_path(root: &Path, stem: &str, (nx, ny): (usize, usize)) -> std::path::PathBuf {
+    root.join(format!("models/large_deformation/{stem}_{nx}x{ny}.bg"))
 }
 
 /// One load-deflection curve.
@@ -85,9 +66,13 @@ pub fn factors() -> Vec<f64> {
 }
 
 /// Runs one curve on the twin.
-pub fn curve(material: (&'static str, &str), mesh: (usize, usize)) -> Result<Curve, String> {
-    let text = model_text(material.1, mesh.0, mesh.1);
-    let model = RuntimeModel::from_text(&text).map_err(|e| format!("{}: {e}", material.0))?;
+pub fn curve(
+    root: &Path,
+    material: (&'static str, &str),
+    mesh: (usize, usize),
+) -> Result<Curve, String> {
+    let path = model_path(root, material.1, mesh);
+    let model = RuntimeModel::load(&path).map_err(|e| e.to_string())?;
     let scene = model.scene("press").ok_or("no scene `press`")?;
     let find = |name: &str| {
         (0..scene.n_states())
@@ -217,7 +202,7 @@ pub fn write_doc(root: &Path) -> Result<(), String> {
     for mesh in MESHES {
         for m in MATERIALS {
             let t = std::time::Instant::now();
-            let c = curve(m, mesh)?;
+            let c = curve(root, m, mesh)?;
             eprintln!(
                 "{} {}x{}: {} points{} ({:.1} s)",
                 m.0,
@@ -254,7 +239,7 @@ mod tests {
     /// CONVENTIONS §1's K^-1 F.
     #[test]
     fn linear_curve_is_proportional() {
-        let c = curve(MATERIALS[0], (6, 2)).unwrap();
+        let c = curve(&crate::common::workspace_root(), MATERIALS[0], (6, 2)).unwrap();
         assert!(c.stopped.is_none());
         let uy1 = c.uy_at(1.0).unwrap();
         assert!((uy1 - -2.19573e-3).abs() < 1e-5 * 2.19573e-3, "{uy1}");
