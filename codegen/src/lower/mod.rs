@@ -114,15 +114,23 @@ fn scene(c: &Checked, base: &Base, s: &ast::SceneDecl, diags: &mut Diagnostics) 
                 }
             }
             ast::SceneItem::Init(a) => scene_inits.push(a),
-            ast::SceneItem::Horizon(e) => {
-                horizon = positive_const(e, &c.base_params, "the horizon", diags)
-            }
-            ast::SceneItem::Sample(e) => {
-                sample = positive_const(e, &c.base_params, "the output step", diags)
-            }
+            ast::SceneItem::Horizon(_) | ast::SceneItem::Sample(_) => {}
         }
     }
     let params = eval_params(&c.decls.params, &overrides, diags);
+    check_structural(c, s, &params, &overrides, diags);
+    // The scene's horizon and output step see its own parameter values.
+    for item in &s.items {
+        match item {
+            ast::SceneItem::Horizon(e) => {
+                horizon = positive_const(e, &params, "the horizon", diags)
+            }
+            ast::SceneItem::Sample(e) => {
+                sample = positive_const(e, &params, "the output step", diags)
+            }
+            _ => {}
+        }
+    }
     let mut init = base.init.clone();
     for a in c.inits.iter().copied().chain(scene_inits) {
         set_init(a, &c.elements, &c.index, &params, &mut init, diags);
@@ -138,6 +146,41 @@ fn scene(c: &Checked, base: &Base, s: &ast::SceneDecl, diags: &mut Diagnostics) 
         init,
         horizon,
         sample,
+    }
+}
+
+/// A scene that changes a parameter the graph's structure or a mesh's geometry depends on
+/// (directly or through another parameter) is an error: meshes, named nodes and supports are
+/// built once, at the declared values, so the override would otherwise be silently ignored.
+fn check_structural(
+    c: &Checked,
+    s: &ast::SceneDecl,
+    params: &HashMap<String, f64>,
+    overrides: &HashMap<String, &ast::Expr>,
+    diags: &mut Diagnostics,
+) {
+    let mut reported = std::collections::HashSet::new();
+    for (name, what) in c.fem.structural_names() {
+        let (Some(v), Some(base)) = (params.get(&name), c.base_params.get(&name)) else {
+            continue;
+        };
+        if v.to_bits() == base.to_bits() || !reported.insert(name.clone()) {
+            continue;
+        }
+        let (span, how) = match overrides.get(&name) {
+            Some(e) => (e.span, "sets".to_string()),
+            None => (
+                s.name.span,
+                "changes (through the parameters it overrides)".to_string(),
+            ),
+        };
+        diags.error(
+            span,
+            format!(
+                "scene `{}` {how} `{name}` = {v} (declared {base}), which fixes {what}: meshes, named nodes and supports are built once, from the parameters' declared values; change `{name}` in its `param` declaration, or declare this geometry in a model of its own",
+                s.name.name
+            ),
+        );
     }
 }
 

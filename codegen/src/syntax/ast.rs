@@ -156,6 +156,48 @@ pub enum ExprKind {
     Cells(Box<Expr>, Box<Expr>),
 }
 
+impl Expr {
+    /// Every single-segment name the expression uses (parameters, `t`, locals), in order of
+    /// appearance, including those inside index segments and call arguments.
+    pub fn names(&self, out: &mut Vec<String>) {
+        match &self.kind {
+            ExprKind::Number(_) => {}
+            ExprKind::Path(p) => p.names(out),
+            ExprKind::Call(p, args) => {
+                p.names_in_indices(out);
+                for a in args {
+                    a.names(out);
+                }
+            }
+            ExprKind::Neg(a) => a.names(out),
+            ExprKind::Binary(_, a, b) | ExprKind::Range(a, b) | ExprKind::Cells(a, b) => {
+                a.names(out);
+                b.names(out);
+            }
+            ExprKind::Vector(v) => v.iter().for_each(|e| e.names(out)),
+        }
+    }
+}
+
+impl Path {
+    /// The path's own name when it has one segment, and the names in its index segments.
+    pub fn names(&self, out: &mut Vec<String>) {
+        if let Some(id) = self.single() {
+            out.push(id.name.clone());
+        }
+        self.names_in_indices(out);
+    }
+
+    /// The names used in the path's index segments (`pad.top[k]`).
+    pub fn names_in_indices(&self, out: &mut Vec<String>) {
+        for s in &self.segments {
+            if let Segment::Index(e, _) = s {
+                e.names(out);
+            }
+        }
+    }
+}
+
 /// The value of an element or a scene override.
 #[derive(Clone, Debug)]
 pub enum Value {

@@ -99,6 +99,43 @@ pub(crate) fn fem_error(span: Span, what: &str, e: FemError) -> Diagnostic {
 }
 
 impl<'a> Fem<'a> {
+    /// The names used by the declarations that fix the bond graph's structure and geometry
+    /// (meshes, named nodes, supports), each with what it fixes: these are evaluated once, at
+    /// the parameters' declared values, so a scene must not change them.
+    pub fn structural_names(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        for c in &self.mesh_decls {
+            let mut names = Vec::new();
+            for f in &c.fields {
+                f.value.names(&mut names);
+            }
+            out.extend(
+                names
+                    .into_iter()
+                    .map(|n| (n, format!("the geometry of mesh `{}`", c.name.name))),
+            );
+        }
+        for (id, e) in &self.node_decls {
+            let mut names = Vec::new();
+            e.names(&mut names);
+            out.extend(
+                names
+                    .into_iter()
+                    .map(|n| (n, format!("which node `{}` is", id.name))),
+            );
+        }
+        for p in &self.fix_decls {
+            let mut names = Vec::new();
+            p.names_in_indices(&mut names);
+            out.extend(
+                names
+                    .into_iter()
+                    .map(|n| (n, format!("the support `fix {}`", p.text()))),
+            );
+        }
+        out
+    }
+
     pub fn add_material(&mut self, c: &'a ast::Construct) {
         self.materials.push(c);
     }
