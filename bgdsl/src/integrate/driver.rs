@@ -202,6 +202,10 @@ pub(crate) const RATIO_MAX: f64 = 10.0;
 /// steps and 15 LUs, at a lower error, with 1.6).
 pub(crate) const STEADY_RATIO_MAX: f64 = 1.6;
 
+/// The factor (at most) by which an adaptive method shrinks a step whose candidate state
+/// violates an admissibility constraint ([`System::violated_constraint`]) before it retries.
+pub(crate) const INADMISSIBLE_SHRINK: f64 = 0.25;
+
 /// Consecutive non-finite trial steps after which the driver gives up with
 /// [`Error::NonFinite`] rather than shrinking the step further.
 pub(crate) const MAX_NONFINITE_TRIALS: usize = 40;

@@ -102,6 +102,19 @@ pub enum Error {
         /// Which argument and why.
         reason: &'static str,
     },
+    /// The state left the model's domain: a step (or the initial state) violated admissibility
+    /// constraint `constraint` ([`System::violated_constraint`](crate::System::violated_constraint):
+    /// an element inverted, `J <= 0`; a contact gap closed, `gap <= 0`). Such a state is never
+    /// accepted: an adaptive method rejects the step and retries it 4 times smaller, and ends
+    /// the run with this error only when the step can no longer shrink (the solution itself
+    /// leaves the domain); a fixed-step method returns it at once. Name the constraint with
+    /// [`System::constraint_name`](crate::System::constraint_name).
+    Inadmissible {
+        /// The last accepted time (the start time when the initial state violates it).
+        t: f64,
+        /// The index of the violated constraint.
+        constraint: usize,
+    },
     /// `exact`'s step map for the step `h` failed its a-posteriori check: `Phi` and `Gamma`
     /// must satisfy `A Gamma = (Phi - I) c` and, when `A` is invertible, keep the static
     /// solution `-A^-1 c` fixed; the worst residual, relative to the magnitude of the terms of
@@ -167,6 +180,11 @@ impl fmt::Display for Error {
                 )
             }
             Error::InvalidArgument { reason } => write!(f, "invalid argument: {reason}"),
+            Error::Inadmissible { t, constraint } => write!(
+                f,
+                "state leaves the model's domain after t = {t}: constraint #{constraint} is \
+                 violated"
+            ),
             Error::InaccurateStepMap { h, residual, bound } => write!(
                 f,
                 "exact: the step map e^(A h) for h = {h} is not accurate: its relative residual \

@@ -316,6 +316,19 @@ impl<S: System<T> + ?Sized, T: Real> System<f64> for Wide<'_, S, T> {
     fn spectral_radius_bound(&self) -> Option<f64> {
         self.sys.spectral_radius_bound()
     }
+    fn n_constraints(&self) -> usize {
+        self.sys.n_constraints()
+    }
+    fn constraint_name(&self, k: usize) -> &str {
+        self.sys.constraint_name(k)
+    }
+    fn violated_constraint(&self, t: f64, x: &[f64], u: &[f64]) -> Option<usize> {
+        match (T::from_f64_slice(x), T::from_f64_slice(u)) {
+            (Some(x), Some(u)) => self.sys.violated_constraint(T::from_f64(t), x, u),
+            // Unreachable (see above): a state that cannot be checked is not admissible.
+            _ => (self.sys.n_constraints() > 0).then_some(0),
+        }
+    }
     fn exact_map(&self) -> Option<ExactMap<'_, f64>> {
         let map = self.sys.exact_map()?;
         Some(ExactMap {
@@ -349,6 +362,13 @@ struct Control {
     pending: bool,
     t_prev: f64,
     h_step: f64,
+    /// The system has admissibility constraints ([`System::n_constraints`] > 0), read once
+    /// at construction: without any, no step checks a candidate state.
+    constrained: bool,
+    /// The constraint that the last rejected candidate since the last accepted step
+    /// violated: what the run reports ([`Error::Inadmissible`]) if the step cannot shrink
+    /// further.
+    inadmissible: Option<usize>,
 }
 
 /// A resumable integration of a [`System`]: set the inputs, advance to a time, read the
@@ -422,6 +442,10 @@ pub struct Integrator<'a, S: System<T> + ?Sized, T: Real = f64> {
     h_exact: f64,
     verlet_cached: bool,
     ctl: Control,
+    /// The state has not yet been checked against the system's constraints since
+    /// construction or [`Integrator::set_state`] (checked before the next step, with the
+    /// inputs then in use).
+    start_unchecked: bool,
 }
 
 /// The next breakpoint strictly after `t`, of the system's and the caller's.
@@ -690,7 +714,10 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 pending: false,
                 t_prev: 0.0,
                 h_step: 0.0,
+                constrained: sys.n_constraints() > 0,
+                inadmissible: None,
             },
+            start_unchecked: true,
         };
         let (u, x, xo, scratch) = split_own(it.own, n, nu).ok_or(BROKEN)?;
         u.fill(T::ZERO);
@@ -839,6 +866,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         self.t = t;
         self.t_out = t;
         self.ctl.pending = false;
+        self.start_unchecked = true;
         self.restart();
         Ok(())
     }
@@ -936,6 +964,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 reason: "advance_to: t lies before the last output",
             });
         }
+        self.check_start()?;
         if self.method.is_adaptive() {
             while self.t < t {
                 self.adaptive_step()?;
@@ -967,6 +996,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                     reason: "step: x must have n_states entries",
                 });
             }
+            self.check_start()?;
             self.adaptive_step()?;
             let t = self.t;
             self.advance(t, x)?;
@@ -1039,6 +1069,27 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             on_sample(t, x);
         }
         Ok(self.stats)
+    }
+
+    /// [`Error::Inadmissible`] at the time reached when the state set by construction or
+    /// [`Integrator::set_state`] violates a constraint of the system (with the inputs in use
+    /// now); checked once, before the first step from it.
+    fn check_start(&mut self) -> Result<(), Error> {
+        if !self.start_unchecked {
+            return Ok(());
+        }
+        if self.ctl.constrained {
+            let (n, nu) = (self.sys.n_states(), self.sys.n_inputs());
+            let (u, x, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+            if let Some(constraint) = self.sys.violated_constraint(T::from_f64(self.t), x, u) {
+                return Err(Error::Inadmissible {
+                    t: self.t,
+                    constraint,
+                });
+            }
+        }
+        self.start_unchecked = false;
+        Ok(())
     }
 
     /// The solution at `t` (reached: `t` at or before the time reached) into `x`.
@@ -1201,8 +1252,18 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 r?;
             }
         }
+        let (u, x, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+        if self.ctl.constrained {
+            // The end of the step, held below the breakpoint as the step's stages were.
+            let t_new = T::from_f64(t + h);
+            let t_new = if t_new > ceil_t { ceil_t } else { t_new };
+            if let Some(constraint) = sys.violated_constraint(t_new, x, u) {
+                // Never accepted; a fixed step cannot be retried smaller.
+                self.stats.rejected += 1;
+                return Err(Error::Inadmissible { t, constraint });
+            }
+        }
         self.stats.accepted += 1;
-        let (_, x, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
         if !x.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFinite { t });
         }
@@ -1293,6 +1354,7 @@ fn adaptive_attempts<Y: System + ?Sized>(
             ctl.err_old = 1e-4;
             ctl.last_rejected = false;
             ctl.nonfinite_trials = 0;
+            ctl.inadmissible = None;
             ctl.restart = false;
         }
         if *steps >= opts.max_steps {
@@ -1307,6 +1369,11 @@ fn adaptive_attempts<Y: System + ?Sized>(
         }
         let scale = t.abs().max((t + h).abs());
         if !(h > 16.0 * f64::EPSILON * scale && h > f64::MIN_POSITIVE) {
+            // Shrinking because the candidates left the model's domain: the solution leaves
+            // it here, and no step avoids that.
+            if let Some(constraint) = ctl.inadmissible {
+                return Err(Error::Inadmissible { t, constraint });
+            }
             // Shrinking because every trial went non-finite means the solution leaves
             // the domain where f is finite: report that, not the symptom.
             if ctl.nonfinite_trials > 0 {
@@ -1316,11 +1383,19 @@ fn adaptive_attempts<Y: System + ?Sized>(
         }
         *steps += 1;
         let err = eng.attempt(cx, t, h, x)?;
-        if err <= 1.0 {
-            let t_new = match (last, stop) {
-                (true, Some(s)) => s,
-                _ => t + h,
-            };
+        let t_new = match (last, stop) {
+            (true, Some(s)) => s,
+            _ => t + h,
+        };
+        // A candidate outside the model's domain is never accepted, whatever its error:
+        // rejected, and retried at most a quarter as long.
+        let violated = if ctl.constrained {
+            cx.sys
+                .violated_constraint(cx.clamp(t_new), eng.x_new(), cx.u)
+        } else {
+            None
+        };
+        if err <= 1.0 && violated.is_none() {
             eng.accept(cx, t, h, x, t_new);
             ctl.pending = true;
             ctl.t_prev = t;
@@ -1329,6 +1404,7 @@ fn adaptive_attempts<Y: System + ?Sized>(
             cx.stats.accepted += 1;
             eng.check_accepted(t_new)?;
             ctl.nonfinite_trials = 0;
+            ctl.inadmissible = None;
             let mut ratio = driver::SAFETY * libm::pow(err, -alpha) * libm::pow(ctl.err_old, beta);
             ratio = ratio.clamp(driver::RATIO_MIN, driver::RATIO_MAX);
             if ctl.last_rejected {
@@ -1352,12 +1428,23 @@ fn adaptive_attempts<Y: System + ?Sized>(
         }
         cx.stats.rejected += 1;
         ctl.last_rejected = true;
-        if err.is_finite() {
+        if let Some(k) = violated {
+            ctl.inadmissible = Some(k);
+            let ratio = if err.is_finite() && err > 1.0 {
+                (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN)
+            } else {
+                1.0
+            };
+            ctl.h = h * ratio.min(driver::INADMISSIBLE_SHRINK);
+        } else if err.is_finite() {
             ctl.h = h * (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN);
         } else {
             ctl.nonfinite_trials += 1;
             if ctl.nonfinite_trials > driver::MAX_NONFINITE_TRIALS {
-                return Err(Error::NonFinite { t });
+                return Err(match ctl.inadmissible {
+                    Some(constraint) => Error::Inadmissible { t, constraint },
+                    None => Error::NonFinite { t },
+                });
             }
             ctl.h = h * 0.25;
         }
