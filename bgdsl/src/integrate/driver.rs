@@ -28,6 +28,13 @@ pub(crate) struct Ctx<'a, S: System + ?Sized> {
     /// that the stages of a step that ends on a breakpoint see the piece before it (a time
     /// function has already switched at the breakpoint itself). Infinite without one.
     pub t_ceil: f64,
+    /// The system has admissibility constraints ([`System::n_constraints`] > 0); set by the
+    /// stepper, which reads it once. Without any, `f` checks nothing.
+    pub constrained: bool,
+    /// The constraint violated at the first point of the current trial step where `f` came
+    /// out non-finite (a stage or Newton iterate outside the model's domain, where the
+    /// model's laws have no value): why the trial failed, for the stepper to report.
+    pub stage_violation: Option<usize>,
 }
 
 impl<'a, S: System + ?Sized> Ctx<'a, S> {
@@ -43,6 +50,8 @@ impl<'a, S: System + ?Sized> Ctx<'a, S> {
             tol_scale,
             stats: Stats::default(),
             t_ceil: f64::INFINITY,
+            constrained: false,
+            stage_violation: None,
         }
     }
 
@@ -52,10 +61,19 @@ impl<'a, S: System + ?Sized> Ctx<'a, S> {
         if t > self.t_ceil { self.t_ceil } else { t }
     }
 
-    /// `dx = f(t, x, u)`.
+    /// `dx = f(t, x, u)`. For a constrained system, a non-finite `dx` at a point that
+    /// violates a constraint records it ([`Ctx::stage_violation`]).
     pub fn f(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.stats.f_evals += 1;
-        self.sys.derivative(self.clamp(t), x, self.u, dx);
+        let t = self.clamp(t);
+        self.sys.derivative(t, x, self.u, dx);
+        if self.constrained
+            && self.stage_violation.is_none()
+            && !super::linalg::all_finite(dx)
+            && super::linalg::all_finite(x)
+        {
+            self.stage_violation = self.sys.violated_constraint(t, x, self.u);
+        }
     }
 
     /// `dfdt = ∂f/∂t (t, x, u)` when the system provides it ([`System::time_derivative`]).

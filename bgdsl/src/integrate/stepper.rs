@@ -973,6 +973,13 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             self.advance_fixed(t)?;
         }
         self.output(t, x)?;
+        if self.ctl.constrained && self.ctl.pending && t < self.t && self.violates(t, x)? {
+            // The dense output between two admissible states left the domain (an
+            // interpolant overshoots on a long step near the boundary): step to `t` instead,
+            // so that the sample is an accepted, checked state.
+            self.step_to_sample(t)?;
+            self.output(t, x)?;
+        }
         self.t_out = t;
         let (_, _, xo, _) =
             split_own(self.own, self.sys.n_states(), self.sys.n_inputs()).ok_or(BROKEN)?;
@@ -1069,6 +1076,32 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             on_sample(t, x);
         }
         Ok(self.stats)
+    }
+
+    /// Whether `x` at `t` violates a constraint, with the inputs in use.
+    fn violates(&mut self, t: f64, x: &[T]) -> Result<bool, Error> {
+        let (n, nu) = (self.sys.n_states(), self.sys.n_inputs());
+        let (u, _, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+        Ok(self.sys.violated_constraint(T::from_f64(t), x, u).is_some())
+    }
+
+    /// Adaptive methods: drops the pending step (its end stays valid, its dense output at
+    /// `t` did not) and steps again from its start to end a step exactly at `t`.
+    fn step_to_sample(&mut self, t: f64) -> Result<(), Error> {
+        // The state still holds the pending step's start.
+        self.ctl.pending = false;
+        self.t = self.ctl.t_prev;
+        self.stats.accepted = self.stats.accepted.saturating_sub(1);
+        self.stats.rejected += 1;
+        self.restart();
+        let stop = self.stop;
+        self.stop = Some(t);
+        let mut r = Ok(());
+        while self.t < t && r.is_ok() {
+            r = self.adaptive_step();
+        }
+        self.stop = stop.filter(|&s| s > self.t);
+        r
     }
 
     /// [`Error::Inadmissible`] at the time reached when the state set by construction or
@@ -1181,13 +1214,24 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         } else {
             T::INFINITY
         };
+        let constrained = self.ctl.constrained;
+        // A constraint violated at a stage where `f` came out non-finite.
+        let mut stage_violation = None;
         let f = |tau: T, x: &[T], dx: &mut [T]| {
             // The lengths are the scene's (checked at construction); saying so here, where
             // the optimiser may not see the carving, keeps the scene's slice-to-array
             // conversions free of a panic path.
             let (n, nu) = (sys.n_states(), sys.n_inputs());
             if x.len() == n && dx.len() == n && u.len() == nu {
-                sys.derivative(if tau > ceil_t { ceil_t } else { tau }, x, u, dx);
+                let tau = if tau > ceil_t { ceil_t } else { tau };
+                sys.derivative(tau, x, u, dx);
+                if constrained
+                    && stage_violation.is_none()
+                    && !dx.iter().all(|v| v.is_finite())
+                    && x.iter().all(|v| v.is_finite())
+                {
+                    stage_violation = sys.violated_constraint(tau, x, u);
+                }
             } else {
                 dx.fill(T::NAN);
             }
@@ -1238,6 +1282,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 let wsys = Wide::new(sys);
                 let mut cx = Ctx::new(&wsys, u, &self.opts, self.tol_scale);
                 cx.stats = self.stats;
+                cx.constrained = constrained;
                 cx.t_ceil = if ceil.is_finite() {
                     ceil.next_down()
                 } else {
@@ -1249,15 +1294,28 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                     _ => Err(BROKEN),
                 };
                 self.stats = cx.stats;
+                stage_violation = stage_violation.or(cx.stage_violation);
+                // A step that failed (Newton, a singular matrix) after `f` went non-finite
+                // outside the domain failed because the solution leaves it.
+                if let (Err(_), Some(constraint)) = (r, stage_violation) {
+                    self.stats.rejected += 1;
+                    return Err(Error::Inadmissible { t, constraint });
+                }
                 r?;
             }
         }
         let (u, x, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
-        if self.ctl.constrained {
-            // The end of the step, held below the breakpoint as the step's stages were.
+        if constrained {
+            // The end of the step, held below the breakpoint as the step's stages were; a
+            // non-finite end names the constraint violated where `f` went non-finite.
             let t_new = T::from_f64(t + h);
             let t_new = if t_new > ceil_t { ceil_t } else { t_new };
-            if let Some(constraint) = sys.violated_constraint(t_new, x, u) {
+            let violated = if x.iter().all(|v| v.is_finite()) {
+                sys.violated_constraint(t_new, x, u)
+            } else {
+                stage_violation
+            };
+            if let Some(constraint) = violated {
                 // Never accepted; a fixed step cannot be retried smaller.
                 self.stats.rejected += 1;
                 return Err(Error::Inadmissible { t, constraint });
@@ -1284,6 +1342,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         let wsys = Wide::new(sys);
         let mut cx = Ctx::new(&wsys, u, &opts, self.tol_scale);
         cx.stats = self.stats;
+        cx.constrained = self.ctl.constrained;
         let result = adaptive_attempts(
             eng,
             &mut cx,
@@ -1382,16 +1441,34 @@ fn adaptive_attempts<Y: System + ?Sized>(
             return Err(Error::StepSizeTooSmall { t, h });
         }
         *steps += 1;
-        let err = eng.attempt(cx, t, h, x)?;
+        cx.stage_violation = None;
+        let err = match eng.attempt(cx, t, h, x) {
+            Ok(err) => err,
+            Err(e) => {
+                // A method that gives up (Newton) after `f` went non-finite outside the
+                // domain gives up because the solution leaves it.
+                if let Some(constraint) = cx.stage_violation {
+                    cx.stats.rejected += 1;
+                    return Err(Error::Inadmissible { t, constraint });
+                }
+                return Err(e);
+            }
+        };
         let t_new = match (last, stop) {
             (true, Some(s)) => s,
             _ => t + h,
         };
         // A candidate outside the model's domain is never accepted, whatever its error:
-        // rejected, and retried at most a quarter as long.
+        // rejected, and retried at most a quarter as long. A non-finite candidate names no
+        // constraint of its own (every check fails on NaN); a trial that went non-finite at
+        // a stage outside the domain names the one violated there.
         let violated = if ctl.constrained {
-            cx.sys
-                .violated_constraint(cx.clamp(t_new), eng.x_new(), cx.u)
+            let x_new = eng.x_new();
+            if x_new.iter().all(|v| v.is_finite()) {
+                cx.sys.violated_constraint(cx.clamp(t_new), x_new, cx.u)
+            } else {
+                None
+            }
         } else {
             None
         };
@@ -1428,7 +1505,7 @@ fn adaptive_attempts<Y: System + ?Sized>(
         }
         cx.stats.rejected += 1;
         ctl.last_rejected = true;
-        if let Some(k) = violated {
+        if let Some(k) = violated.or(cx.stage_violation) {
             ctl.inadmissible = Some(k);
             let ratio = if err.is_finite() && err > 1.0 {
                 (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN)
