@@ -584,6 +584,16 @@ impl System for Driven<'_> {
     fn spectral_radius_bound(&self) -> Option<f64> {
         self.inner.spectral_radius_bound()
     }
+    fn n_constraints(&self) -> usize {
+        self.inner.n_constraints()
+    }
+    fn constraint_name(&self, k: usize) -> &str {
+        self.inner.constraint_name(k)
+    }
+    fn violated_constraint(&self, t: f64, x: &[f64], _u: &[f64]) -> Option<usize> {
+        // A gap may depend on a driven input (a prescribed indenter position).
+        self.with_u(t, |u| self.inner.violated_constraint(t, x, u))
+    }
     fn exact_map(&self) -> Option<bgdsl::ExactMap<'_, f64>> {
         // The map's input term needs the inputs, which this system does not pass on.
         if self.inner.n_inputs() == 0 {

@@ -17,7 +17,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate};
+use bgdsl::integrate::{ConstraintKind, Error, Grid, Method, Options, Stats, Workspace, integrate};
 use bgdsl_codegen::Compiled;
 use bgdsl_codegen::equations::SceneEquations;
 
@@ -688,8 +688,9 @@ fn finish(
         Err(e) => {
             let kept = keep(out, rows)?;
             let mut msg = format!(
-                "{file}: error: integration with `{}` failed: {e}; {} was left untouched",
+                "{file}: error: integration with `{}` failed: {}; {} was left untouched",
                 method,
+                failure_reason(rec.sys, e),
                 csv.display()
             );
             if let Error::MaxSteps { steps, .. } = e {
@@ -701,6 +702,28 @@ fn finish(
             push_partial_note(&mut msg, kept.as_deref(), rows, last_t);
             Err(Failure(msg))
         }
+    }
+}
+
+/// Why the integration failed, in the scene's names: a state that leaves the model's domain
+/// names the element that would invert or the contact that would close, and the fix.
+pub fn failure_reason(sys: &dyn System, e: Error) -> String {
+    let named = e.named(sys);
+    match named.constraint.map(Error::constraint_kind) {
+        Some(ConstraintKind::AreaRatio) => {
+            format!(
+                "{named}: reduce the load, use a smaller max step (--h-max), or refine the mesh"
+            )
+        }
+        Some(ConstraintKind::Gap) => format!(
+            "{named}: the contact cannot stop the approach; reduce the load or the approach \
+             speed, or stiffen the contact"
+        ),
+        Some(ConstraintKind::Other) => format!(
+            "{named}: the model has no meaning past it; check the loads and parameters that \
+             drive it there"
+        ),
+        None => named.to_string(),
     }
 }
 
@@ -805,6 +828,106 @@ mod tests {
         let p = pilot_grid(&g);
         assert!(p.n <= PILOT_INTERVALS, "{p:?}");
         assert!((p.time(p.n) - g.time(g.n)).abs() <= 1e-12, "{p:?}");
+    }
+
+    /// A scene with an element's area ratio, a contact gap and another constraint.
+    struct Constrained;
+    impl System for Constrained {
+        fn n_states(&self) -> usize {
+            1
+        }
+        fn n_inputs(&self) -> usize {
+            0
+        }
+        fn n_outputs(&self) -> usize {
+            0
+        }
+        fn state_name(&self, _i: usize) -> &str {
+            "x"
+        }
+        fn state_kind(&self, _i: usize) -> bgdsl::StateKind {
+            bgdsl::StateKind::Displacement
+        }
+        fn output_name(&self, _i: usize) -> &str {
+            ""
+        }
+        fn initial_state(&self, x0: &mut [f64]) {
+            x0[0] = 1.0;
+        }
+        fn derivative(&self, _t: f64, _x: &[f64], _u: &[f64], dx: &mut [f64]) {
+            dx[0] = -1.0;
+        }
+        fn outputs(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64]) {}
+        fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 {
+            0.0
+        }
+        fn jacobian_rows(&self) -> &[usize] {
+            &[]
+        }
+        fn jacobian_cols(&self) -> &[usize] {
+            &[]
+        }
+        fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], _v: &mut [f64]) {}
+        fn n_constraints(&self) -> usize {
+            3
+        }
+        fn constraint_name(&self, k: usize) -> &str {
+            ["pad.e17.J", "tip.gap", "valve.opening"][k]
+        }
+        fn violated_constraint(&self, _t: f64, x: &[f64], _u: &[f64]) -> Option<usize> {
+            (!(x[0] > 0.0)).then_some(0)
+        }
+    }
+
+    #[test]
+    fn a_state_leaving_the_domain_is_reported_by_the_constraint_name_with_the_fix() {
+        let at = |constraint| Error::Inadmissible {
+            t: 0.25,
+            constraint,
+        };
+        assert_eq!(
+            failure_reason(&Constrained, at(0)),
+            "element pad.e17 would invert (J <= 0) after t = 0.25 (constraint pad.e17.J): \
+             reduce the load, use a smaller max step (--h-max), or refine the mesh"
+        );
+        assert_eq!(
+            failure_reason(&Constrained, at(1)),
+            "contact tip would close (gap <= 0) after t = 0.25 (constraint tip.gap): the \
+             contact cannot stop the approach; reduce the load or the approach speed, or \
+             stiffen the contact"
+        );
+        assert!(
+            failure_reason(&Constrained, at(2)).starts_with(
+                "state leaves the model's domain after t = 0.25: constraint valve.opening is \
+                 violated: "
+            ),
+            "{}",
+            failure_reason(&Constrained, at(2))
+        );
+        // An index the scene does not have, and other errors, as the library says them.
+        assert_eq!(
+            failure_reason(&Constrained, at(7)),
+            "state leaves the model's domain after t = 0.25: constraint #7 is violated"
+        );
+        let e = Error::NonFinite { t: 1.0 };
+        assert_eq!(failure_reason(&Constrained, e), e.to_string());
+        // Through the integrator: x = 1 - t leaves x > 0 at t = 1.
+        let mut x = [1.0];
+        let grid = Grid::new(0.0, 0.5, 4);
+        let e = integrate_grid(
+            &Constrained,
+            Method::Dopri5,
+            &mut x,
+            &grid,
+            &Options::DEFAULT,
+            |_, _| {},
+        )
+        .unwrap_err();
+        let msg = failure_reason(&Constrained, e);
+        assert!(
+            msg.starts_with("element pad.e17 would invert (J <= 0) after t = 0.99"),
+            "{msg}"
+        );
     }
 
     #[test]

@@ -68,6 +68,15 @@ impl System for Window<'_> {
     fn jacobian(&self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) {
         self.sys.jacobian(t, x, u, values)
     }
+    fn n_constraints(&self) -> usize {
+        self.sys.n_constraints()
+    }
+    fn constraint_name(&self, k: usize) -> &str {
+        self.sys.constraint_name(k)
+    }
+    fn violated_constraint(&self, t: f64, x: &[f64], u: &[f64]) -> Option<usize> {
+        self.sys.violated_constraint(t, x, u)
+    }
 }
 
 /// One simulated response: the scene, a constant input, the initial state written by hand

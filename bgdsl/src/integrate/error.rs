@@ -7,6 +7,7 @@
 use core::fmt;
 
 use super::Method;
+use crate::{Real, System};
 
 /// An integration that could not be completed.
 ///
@@ -195,3 +196,113 @@ impl fmt::Display for Error {
 }
 
 impl core::error::Error for Error {}
+
+impl Error {
+    /// The error with the system's own names, for a message: an [`Error::Inadmissible`]
+    /// names its constraint by [`System::constraint_name`] and says what a violation means
+    /// for the usual kinds (`*.J`: an element's area ratio, so the element would invert;
+    /// `*.gap`: a contact gap, so it would close); any other error displays as itself.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use bgdsl::integrate::Error;
+    /// # use bgdsl::{StateKind, System};
+    /// # struct Pad;
+    /// # impl System for Pad {
+    /// #     fn n_states(&self) -> usize { 1 }
+    /// #     fn n_inputs(&self) -> usize { 0 }
+    /// #     fn n_outputs(&self) -> usize { 0 }
+    /// #     fn state_name(&self, _i: usize) -> &str { "x" }
+    /// #     fn state_kind(&self, _i: usize) -> StateKind { StateKind::Displacement }
+    /// #     fn output_name(&self, _i: usize) -> &str { "" }
+    /// #     fn initial_state(&self, x0: &mut [f64]) { x0[0] = 0.0; }
+    /// #     fn derivative(&self, _t: f64, _x: &[f64], _u: &[f64], dx: &mut [f64]) { dx[0] = 0.0; }
+    /// #     fn outputs(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64]) {}
+    /// #     fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 { 0.0 }
+    /// #     fn jacobian_rows(&self) -> &[usize] { &[] }
+    /// #     fn jacobian_cols(&self) -> &[usize] { &[] }
+    /// #     fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], _v: &mut [f64]) {}
+    /// #     fn n_constraints(&self) -> usize { 2 }
+    /// #     fn constraint_name(&self, k: usize) -> &str { ["pad.e17.J", "tip.gap"][k] }
+    /// # }
+    /// let e = Error::Inadmissible { t: 0.5, constraint: 0 };
+    /// assert_eq!(
+    ///     e.named(&Pad).to_string(),
+    ///     "element pad.e17 would invert (J <= 0) after t = 0.5 (constraint pad.e17.J)"
+    /// );
+    /// let e = Error::Inadmissible { t: 0.5, constraint: 1 };
+    /// assert_eq!(
+    ///     e.named(&Pad).to_string(),
+    ///     "contact tip would close (gap <= 0) after t = 0.5 (constraint tip.gap)"
+    /// );
+    /// ```
+    pub fn named<'a, T: Real, S: System<T> + ?Sized>(self, sys: &'a S) -> Named<'a> {
+        let constraint = match self {
+            Error::Inadmissible { constraint, .. } if constraint < sys.n_constraints() => {
+                Some(sys.constraint_name(constraint))
+            }
+            _ => None,
+        };
+        Named {
+            error: self,
+            constraint,
+        }
+    }
+
+    /// For an [`Error::Inadmissible`], what its constraint named `name` guards, from the
+    /// name's last part.
+    pub fn constraint_kind(name: &str) -> ConstraintKind {
+        match name.rsplit_once('.') {
+            Some((head, "J")) if !head.is_empty() => ConstraintKind::AreaRatio,
+            Some((head, "gap")) if !head.is_empty() => ConstraintKind::Gap,
+            _ => ConstraintKind::Other,
+        }
+    }
+}
+
+/// What an admissibility constraint guards, read from its name ([`Error::constraint_kind`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConstraintKind {
+    /// `ELEMENT.J`: an element's area (or volume) ratio, `J > 0`: the element would invert.
+    AreaRatio,
+    /// `CONTACT.gap`: a contact gap, `gap > 0`: the bodies would interpenetrate.
+    Gap,
+    /// Any other name.
+    Other,
+}
+
+/// An [`Error`] with the system's names ([`Error::named`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Named<'a> {
+    /// The error.
+    pub error: Error,
+    /// The name of the violated constraint of an [`Error::Inadmissible`].
+    pub constraint: Option<&'a str>,
+}
+
+impl fmt::Display for Named<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.error, self.constraint) {
+            (Error::Inadmissible { t, .. }, Some(name)) => {
+                let head = name.rsplit_once('.').map_or(name, |(h, _)| h);
+                match Error::constraint_kind(name) {
+                    ConstraintKind::AreaRatio => write!(
+                        f,
+                        "element {head} would invert (J <= 0) after t = {t} (constraint {name})"
+                    ),
+                    ConstraintKind::Gap => write!(
+                        f,
+                        "contact {head} would close (gap <= 0) after t = {t} (constraint {name})"
+                    ),
+                    ConstraintKind::Other => write!(
+                        f,
+                        "state leaves the model's domain after t = {t}: constraint {name} is \
+                         violated"
+                    ),
+                }
+            }
+            (e, _) => e.fmt(f),
+        }
+    }
+}

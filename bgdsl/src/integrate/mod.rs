@@ -100,7 +100,7 @@ use core::str::FromStr;
 
 #[cfg(doc)]
 use crate::System;
-pub use error::Error;
+pub use error::{ConstraintKind, Error, Named};
 pub use exact::{
     discretize, discretize_index_workspace_len, discretize_system, discretize_workspace_len,
 };
