@@ -9,7 +9,8 @@
 
 use std::ffi::CString;
 
-use bgdsl::integrate::{Integrator, Method, Options, Workspace};
+use bgdsl::System;
+use bgdsl::integrate::{Error, Integrator, Method, Options, Workspace};
 
 use crate::ffi::{Sink, Status};
 use crate::{Fmu, Layout, Variable};
@@ -549,21 +550,114 @@ impl Instance {
             }
             Err(e) => {
                 self.mode = Mode::Failed;
-                let method = cs.method.name();
-                self.fail(&format!(
-                    "fmi2DoStep from t = {t} by {h} ({method}): {e}{}",
-                    if cs.method == Method::Exact {
-                        cs.step.map_or(String::new(), |s| {
-                            format!(
-                                "; this FMU steps exactly by {s} s: use a communication step \
-                                 that is a whole multiple of it (DefaultExperiment stepSize)"
-                            )
-                        })
-                    } else {
-                        String::new()
-                    }
-                ))
+                let msg = step_failure(self.fmu.system, cs.method, cs.step, t, h, e);
+                self.fail(&msg)
             }
         }
+    }
+}
+
+/// The logged message of a failed `fmi2DoStep` from `t` by `h`: the integrator's error in
+/// the scene's names (a state that leaves the model's domain names its constraint: the
+/// element that would invert, the contact that would close) and, for `exact`, its step.
+fn step_failure(
+    sys: &dyn System,
+    method: Method,
+    exact_step: Option<f64>,
+    t: f64,
+    h: f64,
+    e: Error,
+) -> String {
+    let name = method.name();
+    let mut msg = format!("fmi2DoStep from t = {t} by {h} ({name}): {}", e.named(sys));
+    if let Error::Inadmissible { .. } = e {
+        msg.push_str(
+            "; no smaller step keeps the state inside the model's domain: reduce the inputs \
+             that drive it there",
+        );
+    }
+    if method == Method::Exact
+        && let Some(s) = exact_step
+    {
+        msg.push_str(&format!(
+            "; this FMU steps exactly by {s} s: use a communication step that is a whole \
+             multiple of it (DefaultExperiment stepSize)"
+        ));
+    }
+    msg
+}
+
+#[cfg(test)]
+mod tests {
+    use bgdsl::StateKind;
+
+    use super::*;
+
+    /// `x' = -1` from 1 with the area ratio `x > 0` of element `pad.e3`.
+    struct Shrinking;
+    impl System for Shrinking {
+        fn n_states(&self) -> usize {
+            1
+        }
+        fn n_inputs(&self) -> usize {
+            0
+        }
+        fn n_outputs(&self) -> usize {
+            0
+        }
+        fn state_name(&self, _i: usize) -> &str {
+            "x"
+        }
+        fn state_kind(&self, _i: usize) -> StateKind {
+            StateKind::Displacement
+        }
+        fn output_name(&self, _i: usize) -> &str {
+            ""
+        }
+        fn initial_state(&self, x0: &mut [f64]) {
+            x0[0] = 1.0;
+        }
+        fn derivative(&self, _t: f64, _x: &[f64], _u: &[f64], dx: &mut [f64]) {
+            dx[0] = -1.0;
+        }
+        fn outputs(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64]) {}
+        fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 {
+            0.0
+        }
+        fn jacobian_rows(&self) -> &[usize] {
+            &[]
+        }
+        fn jacobian_cols(&self) -> &[usize] {
+            &[]
+        }
+        fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], _v: &mut [f64]) {}
+        fn n_constraints(&self) -> usize {
+            1
+        }
+        fn constraint_name(&self, _k: usize) -> &str {
+            "pad.e3.J"
+        }
+        fn violated_constraint(&self, _t: f64, x: &[f64], _u: &[f64]) -> Option<usize> {
+            (!(x[0] > 0.0)).then_some(0)
+        }
+    }
+
+    #[test]
+    fn a_step_that_leaves_the_domain_is_logged_with_the_element() {
+        let e = Error::Inadmissible {
+            t: 0.75,
+            constraint: 0,
+        };
+        assert_eq!(
+            step_failure(&Shrinking, Method::Rodas4, None, 0.5, 0.5, e),
+            "fmi2DoStep from t = 0.5 by 0.5 (rodas4): element pad.e3 would invert (J <= 0) \
+             after t = 0.75 (constraint pad.e3.J); no smaller step keeps the state inside the \
+             model's domain: reduce the inputs that drive it there"
+        );
+        let e = Error::NonFinite { t: 0.75 };
+        assert_eq!(
+            step_failure(&Shrinking, Method::Rodas4, None, 0.5, 0.5, e),
+            "fmi2DoStep from t = 0.5 by 0.5 (rodas4): state became non-finite after t = 0.75"
+        );
     }
 }

@@ -59,6 +59,59 @@ impl System for Lag {
     }
 }
 
+/// `x' = -u` from 1, with the area ratio `x > 0` of an element `pad.e3`: under `u = 1` it
+/// inverts at `t = 1`.
+struct Shrinking;
+
+impl System for Shrinking {
+    fn n_states(&self) -> usize {
+        1
+    }
+    fn n_inputs(&self) -> usize {
+        1
+    }
+    fn n_outputs(&self) -> usize {
+        1
+    }
+    fn state_name(&self, _i: usize) -> &str {
+        "x"
+    }
+    fn state_kind(&self, _i: usize) -> StateKind {
+        StateKind::Displacement
+    }
+    fn output_name(&self, _i: usize) -> &str {
+        "y"
+    }
+    fn initial_state(&self, x0: &mut [f64]) {
+        x0[0] = 1.0;
+    }
+    fn derivative(&self, _t: f64, _x: &[f64], u: &[f64], dx: &mut [f64]) {
+        dx[0] = -u[0];
+    }
+    fn outputs(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64]) {
+        y[0] = x[0];
+    }
+    fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 {
+        0.0
+    }
+    fn jacobian_rows(&self) -> &[usize] {
+        &[]
+    }
+    fn jacobian_cols(&self) -> &[usize] {
+        &[]
+    }
+    fn jacobian(&self, _t: f64, _x: &[f64], _u: &[f64], _v: &mut [f64]) {}
+    fn n_constraints(&self) -> usize {
+        1
+    }
+    fn constraint_name(&self, _k: usize) -> &str {
+        "pad.e3.J"
+    }
+    fn violated_constraint(&self, _t: f64, x: &[f64], _u: &[f64]) -> Option<usize> {
+        (!(x[0] > 0.0)).then_some(0)
+    }
+}
+
 static GUID: &str = "{00000000-0000-0000-0000-000000000001}";
 
 static EXACT: Fmu = Fmu {
@@ -85,6 +138,20 @@ static ADAPTIVE: Fmu = Fmu {
         step: None,
         rtol: 1e-10,
         atol: 1e-14,
+    }),
+    model_exchange: false,
+};
+
+static SHRINKING: Fmu = Fmu {
+    guid: GUID,
+    system: &Shrinking,
+    input_names: &["u"],
+    constants: &[],
+    co_simulation: Some(CoSimulation {
+        method: Method::Rodas4,
+        step: None,
+        rtol: 1e-8,
+        atol: 1e-12,
     }),
     model_exchange: false,
 };
@@ -255,5 +322,24 @@ fn constants_are_readable_and_never_settable() {
     assert_eq!(get(c, Variable::Constant(0)), 2.0);
     assert_eq!(set(c, Variable::Constant(0), 3.0), Status::Error);
     assert_eq!(get(c, Variable::Constant(0)), 2.0);
+    abi::free_instance(c);
+}
+
+#[test]
+fn a_step_that_leaves_the_domain_is_an_error_and_the_state_stays_inside() {
+    let c = instantiate(&SHRINKING, 1, GUID);
+    assert!(!c.is_null());
+    init(c);
+    assert_eq!(set(c, Variable::Input(0), 1.0), Status::Ok);
+    // x = 1 - t: inside up to t = 0.75, and the step to 1.25 crosses x = 0 at t = 1.
+    for k in 0..3 {
+        assert_eq!(abi::do_step(c, k as f64 * 0.25, 0.25, 1), Status::Ok);
+    }
+    let x = get(c, Variable::State(0));
+    assert!((x - 0.25).abs() < 1e-12, "{x}");
+    assert_eq!(abi::do_step(c, 0.75, 0.5, 1), Status::Error);
+    // The instance kept its last state, inside; only get, reset and free remain.
+    assert_eq!(get(c, Variable::State(0)), x);
+    assert_eq!(abi::do_step(c, 0.75, 0.5, 1), Status::Error);
     abi::free_instance(c);
 }

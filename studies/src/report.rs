@@ -131,6 +131,9 @@ fn error_name(e: &Error) -> String {
             format!("GlobalErrorTooLarge (t = {t:.3}, {estimate:.0} tol)")
         }
         Error::NotApplicable { reason, .. } => format!("NotApplicable ({reason})"),
+        Error::Inadmissible { t, constraint } => {
+            format!("Inadmissible (constraint #{constraint}, t = {t:.3})")
+        }
         ref other => format!("{other:?}"),
     }
 }
