@@ -9,7 +9,7 @@
 //!   accepted state does, and the run matches the closed form;
 //! * a falling mass `q' = p`, `p' = -1` from `q = 1` with a floor `q > 0`: the solution
 //!   `q = 1 - t^2/2` leaves the domain at `t = sqrt 2`, and every method stops there with
-//!   `Error::Inadmissible` naming the floor (adaptive methods within 1e-9 of `sqrt 2`,
+//!   `Error::Inadmissible` naming the floor (adaptive methods within 1e-12 of `sqrt 2`,
 //!   fixed-step ones at the start of the step that crosses it);
 //! * `x' = -exp(ln x)` (`-x` inside, NaN outside): never a NaN sample;
 //! * a constraint that never binds changes nothing, bit for bit.
@@ -336,13 +336,20 @@ fn a_solution_that_leaves_the_domain_stops_adaptive_methods_at_the_crossing() {
                 assert_eq!(constraint, FLOOR, "{method}");
                 assert_eq!(sys.constraint_name(constraint), "floor.gap");
                 assert!(
-                    t <= crossing && crossing - t < 1e-9,
+                    t <= crossing && crossing - t < 1e-12,
                     "{method}: stopped at t = {t}, the floor is reached at {crossing}"
                 );
                 assert_eq!(
                     steps.last().map(|s| s.0),
                     Some(t),
                     "{method}: t is the last step"
+                );
+                eprintln!(
+                    "{method}: stopped {:.1e} before the crossing after {} accepted and {} \
+                     rejected steps",
+                    crossing - t,
+                    stats.accepted,
+                    stats.rejected
                 );
             }
             other => panic!("{method}: {other:?}"),
