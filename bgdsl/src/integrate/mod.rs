@@ -27,6 +27,12 @@
 //! pulse input costs neither accuracy nor order. Rosenbrock methods take `∂f/∂t` from
 //! [`System::time_derivative`] when the system provides it.
 //!
+//! Admissible states: a state that violates one of the system's constraints
+//! ([`System::violated_constraint`], such as an inverted element's `J <= 0`) is never
+//! accepted. Adaptive methods reject the step and retry it at most a quarter as long, and end
+//! with [`Error::Inadmissible`] only when the step can shrink no further; fixed-step methods
+//! and a violated start return it at once. A system without constraints pays nothing.
+//!
 //! The output grid: samples at `t = t0 + k dt` for `k = 0 ..= n`, with `t` computed as a
 //! product (never accumulated) and the first sample the initial state. Fixed-step methods step
 //! at [`Options::h`] (default `dt`) and shorten the last step before each output time and

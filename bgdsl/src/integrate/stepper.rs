@@ -844,7 +844,9 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         self.own.get(..self.nu).unwrap_or(&[])
     }
 
-    /// Sets the time and the state, and restarts the step control there.
+    /// Sets the time and the state, and restarts the step control there. A state that
+    /// violates a constraint of the system is refused with [`Error::Inadmissible`] before
+    /// the next step from it (checked then, with the inputs in use then).
     ///
     /// # Errors
     ///
@@ -940,8 +942,13 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
     ///
     /// [`Error::InvalidArgument`] when `x` has the wrong length or `t` lies before the last
     /// output, and any failure of the method ([`Error::StepSizeTooSmall`],
-    /// [`Error::NonFinite`], [`Error::MaxSteps`], ...). After an error the integrator stays
-    /// at the last step it completed.
+    /// [`Error::NonFinite`], [`Error::MaxSteps`], ...); [`Error::Inadmissible`] when the
+    /// state would leave the system's domain ([`System::violated_constraint`]): a start
+    /// that violates a constraint, a fixed step that would, or an adaptive step that could
+    /// not shrink enough to avoid it. After an adaptive method's error the integrator stays
+    /// at the last step it completed; after a fixed-step method's `NonFinite` or
+    /// `Inadmissible` its state is the refused one ([`set_state`](Integrator::set_state)
+    /// to go on).
     pub fn advance_to(&mut self, t: f64, x: &mut [T]) -> Result<(), Error> {
         self.steps = 0;
         self.advance(t, x)
@@ -1031,6 +1038,9 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
 
     /// Writes the solution at `t` into `x` from the dense output of the last accepted step
     /// of an adaptive method, without stepping (`t` in that step, `[t_prev, t_reached]`).
+    /// Unlike [`advance_to`](Integrator::advance_to), which steps to `t` instead when the
+    /// interpolated state violates a constraint of the system, the dense output is returned
+    /// unchecked.
     ///
     /// # Errors
     ///
