@@ -21,6 +21,8 @@ use bgdsl::{StateKind, System};
 
 type Rhs = Box<dyn Fn(f64, &[f64], &mut [f64])>;
 type Check = Box<dyn Fn(f64, &[f64]) -> Option<usize>>;
+/// Accepted states `(t, x)`.
+type Steps = Vec<(f64, Vec<f64>)>;
 
 /// A system given by closures, with named constraints.
 struct Constrained {
@@ -95,13 +97,18 @@ use StateKind::{Displacement as Q, Momentum as P};
 /// Two constraints on `x[0]`: a ceiling `10 - x > 0` (#0, never reached here) and a floor
 /// `x > 0` (#1). NaN violates the first it meets.
 fn ceiling_and_floor(_t: f64, x: &[f64]) -> Option<usize> {
-    if !(10.0 - x[0] > 0.0) {
+    if violated(10.0 - x[0]) {
         Some(0)
-    } else if !(x[0] > 0.0) {
+    } else if violated(x[0]) {
         Some(1)
     } else {
         None
     }
+}
+
+/// `g > 0` fails (NaN fails it too).
+fn violated(g: f64) -> bool {
+    g.is_nan() || g <= 0.0
 }
 
 const NAMES: [&str; 2] = ["ceiling.gap", "floor.gap"];
@@ -235,7 +242,7 @@ fn accepted_steps(
     method: Method,
     opts: &Options<'_>,
     t_end: f64,
-) -> (Vec<(f64, Vec<f64>)>, Stats, Result<(), Error>) {
+) -> (Steps, Stats, Result<(), Error>) {
     let (mut work, mut iwork) = workspace(sys, method);
     let mut it = Integrator::new(sys, method, opts, Workspace::new(&mut work, &mut iwork))
         .unwrap_or_else(|e| panic!("{method}: {e}"));
@@ -623,7 +630,7 @@ fn a_constraint_that_never_binds_changes_nothing_bit_for_bit() {
             linear: true,
             x0: base.x0.clone(),
             names: vec!["far.gap"],
-            violated: Box::new(|_, x| (!(x[0] + 100.0 > 0.0)).then_some(0)),
+            violated: Box::new(|_, x| violated(x[0] + 100.0).then_some(0)),
         };
         let grid = Grid::new(0.0, 0.05, 200);
         let a = common::run(&free, method, grid, &opts).unwrap_or_else(|e| panic!("{e}"));

@@ -875,7 +875,7 @@ mod tests {
             ["pad.e17.J", "tip.gap", "valve.opening"][k]
         }
         fn violated_constraint(&self, _t: f64, x: &[f64], _u: &[f64]) -> Option<usize> {
-            (!(x[0] > 0.0)).then_some(0)
+            (x[0].is_nan() || x[0] <= 0.0).then_some(0)
         }
     }
 
