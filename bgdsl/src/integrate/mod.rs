@@ -436,7 +436,9 @@ pub struct Stats {
     /// Steps taken (fixed-step methods) or accepted (adaptive ones).
     pub accepted: usize,
     /// Steps rejected by the error control (for `esdirk34` and `trbdf2` also steps whose
-    /// Newton iteration failed to converge with a fresh Jacobian).
+    /// Newton iteration failed to converge with a fresh Jacobian), and steps refused because
+    /// their new state (or a sample interpolated in them) violated an admissibility
+    /// constraint ([`System::violated_constraint`]).
     pub rejected: usize,
     /// Evaluations of the derivative `f`.
     pub f_evals: usize,
