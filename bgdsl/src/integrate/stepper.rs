@@ -316,6 +316,19 @@ impl<S: System<T> + ?Sized, T: Real> System<f64> for Wide<'_, S, T> {
     fn spectral_radius_bound(&self) -> Option<f64> {
         self.sys.spectral_radius_bound()
     }
+    fn n_constraints(&self) -> usize {
+        self.sys.n_constraints()
+    }
+    fn constraint_name(&self, k: usize) -> &str {
+        self.sys.constraint_name(k)
+    }
+    fn violated_constraint(&self, t: f64, x: &[f64], u: &[f64]) -> Option<usize> {
+        match (T::from_f64_slice(x), T::from_f64_slice(u)) {
+            (Some(x), Some(u)) => self.sys.violated_constraint(T::from_f64(t), x, u),
+            // Unreachable (see above): a state that cannot be checked is not admissible.
+            _ => (self.sys.n_constraints() > 0).then_some(0),
+        }
+    }
     fn exact_map(&self) -> Option<ExactMap<'_, f64>> {
         let map = self.sys.exact_map()?;
         Some(ExactMap {
@@ -349,6 +362,13 @@ struct Control {
     pending: bool,
     t_prev: f64,
     h_step: f64,
+    /// The system has admissibility constraints ([`System::n_constraints`] > 0), read once
+    /// at construction: without any, no step checks a candidate state.
+    constrained: bool,
+    /// The constraint that the last rejected candidate since the last accepted step
+    /// violated: what the run reports ([`Error::Inadmissible`]) if the step cannot shrink
+    /// further.
+    inadmissible: Option<usize>,
 }
 
 /// A resumable integration of a [`System`]: set the inputs, advance to a time, read the
@@ -422,6 +442,10 @@ pub struct Integrator<'a, S: System<T> + ?Sized, T: Real = f64> {
     h_exact: f64,
     verlet_cached: bool,
     ctl: Control,
+    /// The state has not yet been checked against the system's constraints since
+    /// construction or [`Integrator::set_state`] (checked before the next step, with the
+    /// inputs then in use).
+    start_unchecked: bool,
 }
 
 /// The next breakpoint strictly after `t`, of the system's and the caller's.
@@ -690,7 +714,10 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 pending: false,
                 t_prev: 0.0,
                 h_step: 0.0,
+                constrained: sys.n_constraints() > 0,
+                inadmissible: None,
             },
+            start_unchecked: true,
         };
         let (u, x, xo, scratch) = split_own(it.own, n, nu).ok_or(BROKEN)?;
         u.fill(T::ZERO);
@@ -817,7 +844,9 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         self.own.get(..self.nu).unwrap_or(&[])
     }
 
-    /// Sets the time and the state, and restarts the step control there.
+    /// Sets the time and the state, and restarts the step control there. A state that
+    /// violates a constraint of the system is refused with [`Error::Inadmissible`] before
+    /// the next step from it (checked then, with the inputs in use then).
     ///
     /// # Errors
     ///
@@ -839,6 +868,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         self.t = t;
         self.t_out = t;
         self.ctl.pending = false;
+        self.start_unchecked = true;
         self.restart();
         Ok(())
     }
@@ -912,8 +942,13 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
     ///
     /// [`Error::InvalidArgument`] when `x` has the wrong length or `t` lies before the last
     /// output, and any failure of the method ([`Error::StepSizeTooSmall`],
-    /// [`Error::NonFinite`], [`Error::MaxSteps`], ...). After an error the integrator stays
-    /// at the last step it completed.
+    /// [`Error::NonFinite`], [`Error::MaxSteps`], ...); [`Error::Inadmissible`] when the
+    /// state would leave the system's domain ([`System::violated_constraint`]): a start
+    /// that violates a constraint, a fixed step that would, or an adaptive step that could
+    /// not shrink enough to avoid it. After an adaptive method's error the integrator stays
+    /// at the last step it completed; after a fixed-step method's `NonFinite` or
+    /// `Inadmissible` its state is the refused one ([`set_state`](Integrator::set_state)
+    /// to go on).
     pub fn advance_to(&mut self, t: f64, x: &mut [T]) -> Result<(), Error> {
         self.steps = 0;
         self.advance(t, x)
@@ -936,6 +971,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 reason: "advance_to: t lies before the last output",
             });
         }
+        self.check_start()?;
         if self.method.is_adaptive() {
             while self.t < t {
                 self.adaptive_step()?;
@@ -944,6 +980,13 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             self.advance_fixed(t)?;
         }
         self.output(t, x)?;
+        if self.ctl.constrained && self.ctl.pending && t < self.t && self.violates(t, x)? {
+            // The dense output between two admissible states left the domain (an
+            // interpolant overshoots on a long step near the boundary): step to `t` instead,
+            // so that the sample is an accepted, checked state.
+            self.step_to_sample(t)?;
+            self.output(t, x)?;
+        }
         self.t_out = t;
         let (_, _, xo, _) =
             split_own(self.own, self.sys.n_states(), self.sys.n_inputs()).ok_or(BROKEN)?;
@@ -967,6 +1010,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                     reason: "step: x must have n_states entries",
                 });
             }
+            self.check_start()?;
             self.adaptive_step()?;
             let t = self.t;
             self.advance(t, x)?;
@@ -994,6 +1038,9 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
 
     /// Writes the solution at `t` into `x` from the dense output of the last accepted step
     /// of an adaptive method, without stepping (`t` in that step, `[t_prev, t_reached]`).
+    /// Unlike [`advance_to`](Integrator::advance_to), which steps to `t` instead when the
+    /// interpolated state violates a constraint of the system, the dense output is returned
+    /// unchecked.
     ///
     /// # Errors
     ///
@@ -1039,6 +1086,53 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             on_sample(t, x);
         }
         Ok(self.stats)
+    }
+
+    /// Whether `x` at `t` violates a constraint, with the inputs in use.
+    fn violates(&mut self, t: f64, x: &[T]) -> Result<bool, Error> {
+        let (n, nu) = (self.sys.n_states(), self.sys.n_inputs());
+        let (u, _, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+        Ok(self.sys.violated_constraint(T::from_f64(t), x, u).is_some())
+    }
+
+    /// Adaptive methods: drops the pending step (its end stays valid, its dense output at
+    /// `t` did not) and steps again from its start to end a step exactly at `t`.
+    fn step_to_sample(&mut self, t: f64) -> Result<(), Error> {
+        // The state still holds the pending step's start.
+        self.ctl.pending = false;
+        self.t = self.ctl.t_prev;
+        self.stats.accepted = self.stats.accepted.saturating_sub(1);
+        self.stats.rejected += 1;
+        self.restart();
+        let stop = self.stop;
+        self.stop = Some(t);
+        let mut r = Ok(());
+        while self.t < t && r.is_ok() {
+            r = self.adaptive_step();
+        }
+        self.stop = stop.filter(|&s| s > self.t);
+        r
+    }
+
+    /// [`Error::Inadmissible`] at the time reached when the state set by construction or
+    /// [`Integrator::set_state`] violates a constraint of the system (with the inputs in use
+    /// now); checked once, before the first step from it.
+    fn check_start(&mut self) -> Result<(), Error> {
+        if !self.start_unchecked {
+            return Ok(());
+        }
+        if self.ctl.constrained {
+            let (n, nu) = (self.sys.n_states(), self.sys.n_inputs());
+            let (u, x, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+            if let Some(constraint) = self.sys.violated_constraint(T::from_f64(self.t), x, u) {
+                return Err(Error::Inadmissible {
+                    t: self.t,
+                    constraint,
+                });
+            }
+        }
+        self.start_unchecked = false;
+        Ok(())
     }
 
     /// The solution at `t` (reached: `t` at or before the time reached) into `x`.
@@ -1130,13 +1224,24 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         } else {
             T::INFINITY
         };
+        let constrained = self.ctl.constrained;
+        // A constraint violated at a stage where `f` came out non-finite.
+        let mut stage_violation = None;
         let f = |tau: T, x: &[T], dx: &mut [T]| {
             // The lengths are the scene's (checked at construction); saying so here, where
             // the optimiser may not see the carving, keeps the scene's slice-to-array
             // conversions free of a panic path.
             let (n, nu) = (sys.n_states(), sys.n_inputs());
             if x.len() == n && dx.len() == n && u.len() == nu {
-                sys.derivative(if tau > ceil_t { ceil_t } else { tau }, x, u, dx);
+                let tau = if tau > ceil_t { ceil_t } else { tau };
+                sys.derivative(tau, x, u, dx);
+                if constrained
+                    && stage_violation.is_none()
+                    && !dx.iter().all(|v| v.is_finite())
+                    && x.iter().all(|v| v.is_finite())
+                {
+                    stage_violation = sys.violated_constraint(tau, x, u);
+                }
             } else {
                 dx.fill(T::NAN);
             }
@@ -1187,6 +1292,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 let wsys = Wide::new(sys);
                 let mut cx = Ctx::new(&wsys, u, &self.opts, self.tol_scale);
                 cx.stats = self.stats;
+                cx.constrained = constrained;
                 cx.t_ceil = if ceil.is_finite() {
                     ceil.next_down()
                 } else {
@@ -1198,11 +1304,34 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                     _ => Err(BROKEN),
                 };
                 self.stats = cx.stats;
+                stage_violation = stage_violation.or(cx.stage_violation);
+                // A step that failed (Newton, a singular matrix) after `f` went non-finite
+                // outside the domain failed because the solution leaves it.
+                if let (Err(_), Some(constraint)) = (r, stage_violation) {
+                    self.stats.rejected += 1;
+                    return Err(Error::Inadmissible { t, constraint });
+                }
                 r?;
             }
         }
+        let (u, x, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
+        if constrained {
+            // The end of the step, held below the breakpoint as the step's stages were; a
+            // non-finite end names the constraint violated where `f` went non-finite.
+            let t_new = T::from_f64(t + h);
+            let t_new = if t_new > ceil_t { ceil_t } else { t_new };
+            let violated = if x.iter().all(|v| v.is_finite()) {
+                sys.violated_constraint(t_new, x, u)
+            } else {
+                stage_violation
+            };
+            if let Some(constraint) = violated {
+                // Never accepted; a fixed step cannot be retried smaller.
+                self.stats.rejected += 1;
+                return Err(Error::Inadmissible { t, constraint });
+            }
+        }
         self.stats.accepted += 1;
-        let (_, x, _, _) = split_own(self.own, n, nu).ok_or(BROKEN)?;
         if !x.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFinite { t });
         }
@@ -1223,6 +1352,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
         let wsys = Wide::new(sys);
         let mut cx = Ctx::new(&wsys, u, &opts, self.tol_scale);
         cx.stats = self.stats;
+        cx.constrained = self.ctl.constrained;
         let result = adaptive_attempts(
             eng,
             &mut cx,
@@ -1293,6 +1423,7 @@ fn adaptive_attempts<Y: System + ?Sized>(
             ctl.err_old = 1e-4;
             ctl.last_rejected = false;
             ctl.nonfinite_trials = 0;
+            ctl.inadmissible = None;
             ctl.restart = false;
         }
         if *steps >= opts.max_steps {
@@ -1307,6 +1438,11 @@ fn adaptive_attempts<Y: System + ?Sized>(
         }
         let scale = t.abs().max((t + h).abs());
         if !(h > 16.0 * f64::EPSILON * scale && h > f64::MIN_POSITIVE) {
+            // Shrinking because the candidates left the model's domain: the solution leaves
+            // it here, and no step avoids that.
+            if let Some(constraint) = ctl.inadmissible {
+                return Err(Error::Inadmissible { t, constraint });
+            }
             // Shrinking because every trial went non-finite means the solution leaves
             // the domain where f is finite: report that, not the symptom.
             if ctl.nonfinite_trials > 0 {
@@ -1315,12 +1451,38 @@ fn adaptive_attempts<Y: System + ?Sized>(
             return Err(Error::StepSizeTooSmall { t, h });
         }
         *steps += 1;
-        let err = eng.attempt(cx, t, h, x)?;
-        if err <= 1.0 {
-            let t_new = match (last, stop) {
-                (true, Some(s)) => s,
-                _ => t + h,
-            };
+        cx.stage_violation = None;
+        let err = match eng.attempt(cx, t, h, x) {
+            Ok(err) => err,
+            Err(e) => {
+                // A method that gives up (Newton) after `f` went non-finite outside the
+                // domain gives up because the solution leaves it.
+                if let Some(constraint) = cx.stage_violation {
+                    cx.stats.rejected += 1;
+                    return Err(Error::Inadmissible { t, constraint });
+                }
+                return Err(e);
+            }
+        };
+        let t_new = match (last, stop) {
+            (true, Some(s)) => s,
+            _ => t + h,
+        };
+        // A candidate outside the model's domain is never accepted, whatever its error:
+        // rejected, and retried at most a quarter as long. A non-finite candidate names no
+        // constraint of its own (every check fails on NaN); a trial that went non-finite at
+        // a stage outside the domain names the one violated there.
+        let violated = if ctl.constrained {
+            let x_new = eng.x_new();
+            if x_new.iter().all(|v| v.is_finite()) {
+                cx.sys.violated_constraint(cx.clamp(t_new), x_new, cx.u)
+            } else {
+                None
+            }
+        } else {
+            None
+        };
+        if err <= 1.0 && violated.is_none() {
             eng.accept(cx, t, h, x, t_new);
             ctl.pending = true;
             ctl.t_prev = t;
@@ -1329,6 +1491,7 @@ fn adaptive_attempts<Y: System + ?Sized>(
             cx.stats.accepted += 1;
             eng.check_accepted(t_new)?;
             ctl.nonfinite_trials = 0;
+            ctl.inadmissible = None;
             let mut ratio = driver::SAFETY * libm::pow(err, -alpha) * libm::pow(ctl.err_old, beta);
             ratio = ratio.clamp(driver::RATIO_MIN, driver::RATIO_MAX);
             if ctl.last_rejected {
@@ -1352,12 +1515,23 @@ fn adaptive_attempts<Y: System + ?Sized>(
         }
         cx.stats.rejected += 1;
         ctl.last_rejected = true;
-        if err.is_finite() {
+        if let Some(k) = violated.or(cx.stage_violation) {
+            ctl.inadmissible = Some(k);
+            let ratio = if err.is_finite() && err > 1.0 {
+                (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN)
+            } else {
+                1.0
+            };
+            ctl.h = h * ratio.min(driver::INADMISSIBLE_SHRINK);
+        } else if err.is_finite() {
             ctl.h = h * (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN);
         } else {
             ctl.nonfinite_trials += 1;
             if ctl.nonfinite_trials > driver::MAX_NONFINITE_TRIALS {
-                return Err(Error::NonFinite { t });
+                return Err(match ctl.inadmissible {
+                    Some(constraint) => Error::Inadmissible { t, constraint },
+                    None => Error::NonFinite { t },
+                });
             }
             ctl.h = h * 0.25;
         }
