@@ -56,7 +56,7 @@ pub fn to_dot(c: &Compiled, scene: Option<&str>) -> String {
     out.push_str(&format!("    label={};\n", quoted(&title)));
     out.push_str("    rankdir=LR;\n    node [shape=plaintext, fontname=\"Helvetica\"];\n");
     out.push_str("    edge [dir=both, fontname=\"Helvetica\", fontsize=10];\n");
-    for (i, el) in m.elements.iter().enumerate() {
+    for (i, el) in m.elements.iter_enumerated() {
         let label = match el.kind {
             ElementKind::Zero | ElementKind::One => format!("{}: {}", el.kind.keyword(), el.name),
             _ => format!("{} {}", el.kind.keyword(), el.name),
@@ -69,7 +69,7 @@ pub fn to_dot(c: &Compiled, scene: Option<&str>) -> String {
         };
         out.push_str(&format!("    e{i} [label={}{style}];\n", quoted(&label)));
     }
-    for (b, bond) in m.bonds.iter().enumerate() {
+    for (b, bond) in m.bonds.iter_enumerated() {
         // The effort setter's opposite end receives the effort and carries the stroke.
         let (head, tail) = match c.causality.effort_by[b] {
             End::From => ("teelvee", "none"),
@@ -83,8 +83,8 @@ pub fn to_dot(c: &Compiled, scene: Option<&str>) -> String {
             "    e{} -> e{} [label=\"{}\", arrowhead={head}, arrowtail={tail}, tooltip={}];\n",
             bond.from,
             bond.to,
-            b + 1,
-            quoted(&format!("bond {}: effort set by {setter}", b + 1)),
+            b.index() + 1,
+            quoted(&format!("bond {}: effort set by {setter}", b.index() + 1)),
         ));
     }
     out.push_str("}\n");

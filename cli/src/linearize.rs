@@ -89,7 +89,7 @@ fn eval_dag(dag: &Dag, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
             // indices beyond the scene's; they are never read.
             Node::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
             Node::Input(k) => u.get(k as usize).copied().unwrap_or(f64::NAN),
-            ref op => dag::apply(op, |c| v[c as usize]),
+            ref op => dag::apply(op, |c| v[c.index()]),
         };
         v.push(r);
     }
@@ -113,7 +113,7 @@ pub fn state_space(eq: &SceneEquations, t: f64, x: &[f64], u: &[f64]) -> StateSp
         d_ids.push(dag.diff_all(&outs, leaf));
     }
     let v = eval_dag(&dag, t, x, u);
-    let val = |id: Id| v[id as usize];
+    let val = |id: Id| v[id.index()];
     let mut a = DMatrix::zeros(n, n);
     for e in &eq.jacobian {
         let (i, j, id) = (e.row, e.col, e.value);

@@ -30,7 +30,7 @@ impl End {
 #[derive(Clone, Debug)]
 pub struct Causality {
     /// Per bond, the end whose element sets the effort.
-    pub effort_by: Vec<End>,
+    pub effort_by: IndexVec<BondId, End>,
     /// Storage elements in derivative causality.
     pub derivative: Vec<ElemId>,
 }
@@ -57,9 +57,9 @@ fn end_of(bond: &Bond, elem: ElemId) -> End {
 
 struct Scap<'m> {
     model: &'m Model,
-    effort_by: Vec<Option<End>>,
+    effort_by: IndexVec<BondId, Option<End>>,
     /// The element whose choice led to each bond's causality.
-    origin: Vec<ElemId>,
+    origin: IndexVec<BondId, ElemId>,
     /// Elements whose bonds changed since their rule last ran: only these can change
     /// anything when [`Scap::propagate`] next sweeps, so only these are visited.
     dirty: std::collections::BTreeSet<ElemId>,
@@ -160,7 +160,7 @@ impl Scap<'_> {
     /// the first error are those of full sweeps at a cost linear in the changes, not
     /// quadratic in the model's size.
     fn propagate(&mut self) -> Result<(), Diagnostic> {
-        let mut pos = 0;
+        let mut pos = ElemId::new(0);
         loop {
             let next = self.dirty.range(pos..).next().copied();
             let Some(j) = next.or_else(|| self.dirty.first().copied()) else {
@@ -168,7 +168,7 @@ impl Scap<'_> {
             };
             self.dirty.remove(&j);
             self.rule(j)?;
-            pos = j + 1;
+            pos = ElemId::new(j.index() + 1);
         }
     }
 
@@ -237,14 +237,14 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
     let nb = model.bonds.len();
     let mut s = Scap {
         model,
-        effort_by: vec![None; nb],
-        origin: vec![0; nb],
-        dirty: (0..model.elements.len()).collect(),
+        effort_by: IndexVec::from_elem(None, nb),
+        origin: IndexVec::from_elem(ElemId::new(0), nb),
+        dirty: model.elements.indices().collect(),
     };
     let run = |s: &mut Scap| -> Result<(), Diagnostic> {
         let els = &model.elements;
         // 1. Sources.
-        for (i, el) in els.iter().enumerate() {
+        for (i, el) in els.iter_enumerated() {
             let Some(&b) = el.bonds.first() else { continue };
             match el.kind {
                 ElementKind::Se => s.set_at(b, i, true, i)?,
@@ -254,7 +254,7 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
             s.propagate()?;
         }
         // 2. Storage in integral causality where still free (every port of a field).
-        for (i, el) in els.iter().enumerate() {
+        for (i, el) in els.iter_enumerated() {
             for &b in &el.bonds {
                 if s.effort_by[b].is_some() {
                     continue;
@@ -268,7 +268,7 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
             }
         }
         // 3. Resistors, in the causality their law needs (resistance causality when free).
-        for (i, el) in els.iter().enumerate() {
+        for (i, el) in els.iter_enumerated() {
             if el.kind != ElementKind::R {
                 continue;
             }
@@ -284,9 +284,12 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
         // 4. Arbitrary choices for what is left (bonds between junctions and two-ports).
         // Bonds are only ever set, so the first open bond moves forward.
         let mut first_open = 0;
-        while let Some(k) = s.effort_by[first_open..].iter().position(Option::is_none) {
-            let b = first_open + k;
-            first_open = b;
+        while let Some(k) = s.effort_by.as_slice()[first_open..]
+            .iter()
+            .position(Option::is_none)
+        {
+            let b = BondId::new(first_open + k);
+            first_open = b.index();
             let from = model.bonds[b].from;
             s.set(b, End::From, from)?;
             s.propagate()?;
@@ -294,13 +297,13 @@ pub fn assign(model: &Model) -> Result<Causality, Diagnostics> {
         Ok(())
     };
     run(&mut s).map_err(Diagnostics::from)?;
-    let effort_by: Vec<End> = s.effort_by.iter().map(|e| e.unwrap_or(End::From)).collect();
+    let effort_by = s.effort_by.iter().map(|e| e.unwrap_or(End::From)).collect();
     let mut c = Causality {
         effort_by,
         derivative: Vec::new(),
     };
     let mut diags = Diagnostics::default();
-    for (i, el) in model.elements.iter().enumerate() {
+    for (i, el) in model.elements.iter_enumerated() {
         if el.is_field() {
             // A field's ports are coupled: each must be in its preferred causality.
             let want = el.kind == ElementKind::C || el.kind == ElementKind::R;
@@ -385,20 +388,20 @@ pub fn dump(model: &Model, c: &Causality) -> String {
             }
         )
     };
-    for (i, b) in model.bonds.iter().enumerate() {
+    for (i, b) in model.bonds.iter_enumerated() {
         let (arrow, setter) = match c.effort_by[i] {
             End::From => ("->|", b.from),
             End::To => ("|->", b.to),
         };
         out.push_str(&format!(
             "bond {:>2}: {} {arrow} {}   (effort set by {})\n",
-            i + 1,
+            i.index() + 1,
             label(b.from, i),
             label(b.to, i),
             model.elements[setter].name
         ));
     }
-    for (i, el) in model.elements.iter().enumerate() {
+    for (i, el) in model.elements.iter_enumerated() {
         let note = match el.kind {
             ElementKind::C if el.is_field() => {
                 let held: Vec<String> = el

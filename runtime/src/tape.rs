@@ -33,18 +33,18 @@ impl Tape {
         let mut needed = vec![false; dag.len()];
         let mut stack: Vec<Id> = roots.to_vec();
         while let Some(id) = stack.pop() {
-            if !std::mem::replace(&mut needed[id as usize], true) {
+            if !std::mem::replace(&mut needed[id.index()], true) {
                 stack.extend(dag.node(id).children());
             }
         }
         let mut slot = vec![usize::MAX; dag.len()];
         let mut ops = Vec::new();
-        for id in 0..dag.len() {
-            if !needed[id] {
+        for (id, &node) in dag.nodes().iter_enumerated() {
+            if !needed[id.index()] {
                 continue;
             }
-            let s = |c: Id| slot[c as usize];
-            let op = match dag.node(id as Id) {
+            let s = |c: Id| slot[c.index()];
+            let op = match node {
                 Node::Const(b) => Op::Const(f64::from_bits(b)),
                 Node::Time => Op::Time,
                 Node::State(i) => Op::State(i as usize),
@@ -61,12 +61,12 @@ impl Tape {
                 Node::Max(a, b) => Op::Max(s(a), s(b)),
                 Node::Min(a, b) => Op::Min(s(a), s(b)),
             };
-            slot[id] = ops.len();
+            slot[id.index()] = ops.len();
             ops.push(op);
         }
         Tape {
             ops,
-            roots: roots.iter().map(|&r| slot[r as usize]).collect(),
+            roots: roots.iter().map(|&r| slot[r.index()]).collect(),
         }
     }
 

@@ -2,6 +2,7 @@
 //! else inline; and the operation counts of what is emitted.
 
 use crate::equations::dag::{Dag, Func, Id, Node};
+use crate::ir::index::IndexVec;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
@@ -31,15 +32,15 @@ pub(super) fn lit(v: f64) -> TokenStream {
 
 /// How many times each node is used by the expressions reachable from `roots`, counting a
 /// root once and `x^n` as `n` uses of `x` (it is written as a product).
-fn use_counts(dag: &Dag, roots: &[Id]) -> Vec<usize> {
-    let mut uses = vec![0usize; dag.len()];
-    let mut reached = vec![false; dag.len()];
+fn use_counts(dag: &Dag, roots: &[Id]) -> IndexVec<Id, usize> {
+    let mut uses = IndexVec::from_elem(0usize, dag.len());
+    let mut reached: IndexVec<Id, bool> = IndexVec::from_elem(false, dag.len());
     let mut stack: Vec<Id> = roots.to_vec();
     for &r in roots {
-        uses[r as usize] += 1;
+        uses[r] += 1;
     }
     while let Some(id) = stack.pop() {
-        if std::mem::replace(&mut reached[id as usize], true) {
+        if std::mem::replace(&mut reached[id], true) {
             continue;
         }
         let node = dag.node(id);
@@ -49,7 +50,7 @@ fn use_counts(dag: &Dag, roots: &[Id]) -> Vec<usize> {
             1
         };
         for c in node.children() {
-            uses[c as usize] += k;
+            uses[c] += k;
             stack.push(c);
         }
     }
@@ -62,31 +63,25 @@ const MAX_INLINE_DEPTH: usize = 256;
 /// Statements computing `roots` into `targets` (`dx[0]`, `let e`, ...).
 pub(super) fn body(dag: &Dag, roots: &[Id], targets: &[TokenStream]) -> TokenStream {
     let uses = use_counts(dag, roots);
-    let mut bound = vec![false; dag.len()];
+    let mut bound = IndexVec::from_elem(false, dag.len());
     let mut lets = Vec::new();
-    let max = roots.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let max = roots.iter().copied().max().map_or(0, |m| m.index() + 1);
     // How deeply each node's inline expression nests; deeper than MAX_INLINE_DEPTH, it is
     // bound to a `let` instead, so neither `expr` nor the Rust compiler recurses without
     // bound on a long chain (a junction with thousands of bonds).
-    let mut depth = vec![0usize; max];
-    for id in 0..max {
-        let node = dag.node(id as Id);
+    let mut depth: IndexVec<Id, usize> = IndexVec::from_elem(0, max);
+    for id in depth.indices() {
+        let node = dag.node(id);
         depth[id] = 1 + node
             .children()
-            .map(|c| {
-                if bound[c as usize] {
-                    1
-                } else {
-                    depth[c as usize]
-                }
-            })
+            .map(|c| if bound[c] { 1 } else { depth[c] })
             .max()
             .unwrap_or(0);
         let deep = depth[id] > MAX_INLINE_DEPTH && uses[id] > 0;
         if (uses[id] > 1 || deep) && !node.is_leaf() {
             depth[id] = 1;
-            let v = var(id as Id);
-            let e = expr(dag, id as Id, &bound, 0);
+            let v = var(id);
+            let e = expr(dag, id, &bound, 0);
             lets.push(quote!(let #v = #e;));
             bound[id] = true;
         }
@@ -106,8 +101,8 @@ fn var(id: Id) -> Ident {
     Ident::new(&format!("v{id}"), Span::call_site())
 }
 
-fn prec(dag: &Dag, id: Id, bound: &[bool]) -> u8 {
-    if bound[id as usize] {
+fn prec(dag: &Dag, id: Id, bound: &IndexVec<Id, bool>) -> u8 {
+    if bound[id] {
         return 9;
     }
     match dag.node(id) {
@@ -120,8 +115,8 @@ fn prec(dag: &Dag, id: Id, bound: &[bool]) -> u8 {
 }
 
 /// An expression for `id` at a context of precedence `ctx` (parenthesized when weaker).
-fn expr(dag: &Dag, id: Id, bound: &[bool], ctx: u8) -> TokenStream {
-    if bound[id as usize] {
+fn expr(dag: &Dag, id: Id, bound: &IndexVec<Id, bool>, ctx: u8) -> TokenStream {
+    if bound[id] {
         let v = var(id);
         return quote!(#v);
     }
@@ -172,7 +167,7 @@ fn expr(dag: &Dag, id: Id, bound: &[bool], ctx: u8) -> TokenStream {
     if p < ctx { quote!((#inner)) } else { inner }
 }
 
-fn powi_product(dag: &Dag, a: Id, k: usize, bound: &[bool]) -> TokenStream {
+fn powi_product(dag: &Dag, a: Id, k: usize, bound: &IndexVec<Id, bool>) -> TokenStream {
     let x = expr(dag, a, bound, 3);
     let mut t = x.clone();
     for _ in 1..k {
@@ -181,7 +176,7 @@ fn powi_product(dag: &Dag, a: Id, k: usize, bound: &[bool]) -> TokenStream {
     t
 }
 
-fn bin(dag: &Dag, a: Id, b: Id, bound: &[bool], p: u8, op: TokenStream) -> TokenStream {
+fn bin(dag: &Dag, a: Id, b: Id, bound: &IndexVec<Id, bool>, p: u8, op: TokenStream) -> TokenStream {
     // Left-associative: the right operand of the same precedence keeps its parentheses, so
     // floating-point evaluation order is exactly the DAG's.
     let l = expr(dag, a, bound, p);
@@ -200,11 +195,11 @@ fn func_name(f: Func) -> &'static str {
 pub fn count_ops(dag: &Dag, roots: &[Id]) -> OpCount {
     let uses = use_counts(dag, roots);
     let mut c = OpCount::default();
-    for (id, &u) in uses.iter().enumerate() {
+    for (id, &u) in uses.iter_enumerated() {
         if u == 0 {
             continue;
         }
-        let node = dag.node(id as Id);
+        let node = dag.node(id);
         // A node computed once (bound or inline-once); inline nodes used several times are
         // bound, so each reachable node costs its operation once.
         match node {

@@ -103,8 +103,10 @@ impl Default for EmitOptions {
 /// The first constant of a scene that is finite in `f64` but overflows `f32`, if the scene is
 /// to be emitted in `f32`.
 pub fn f32_overflow(s: &SceneEquations) -> Option<f64> {
-    (0..s.dag.len() as Id)
-        .filter_map(|id| match s.dag.node(id) {
+    s.dag
+        .nodes()
+        .iter()
+        .filter_map(|node| match *node {
             Node::Const(b) => Some(f64::from_bits(b)),
             _ => None,
         })

@@ -19,8 +19,9 @@ use super::SceneEquations;
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Span};
 use crate::ir::dag::{Dag, Id, Node};
+use crate::ir::index::IndexVec;
 use crate::sema::expr::{Scope, lower};
-use crate::sema::model::{Law, Model, Resistor, Scene, Storage};
+use crate::sema::model::{ElemId, Law, Model, Resistor, Scene, Storage};
 use crate::syntax::ast::ElementKind;
 
 /// Unit-state probes of a linear scene cost `states * nodes` evaluations; above this the
@@ -111,12 +112,11 @@ fn non_finite(eq: &SceneEquations) -> Option<(Quantity, Probe)> {
     ]);
     let dag = &eq.dag;
     // Which nodes depend on an input, in one pass (ids are a topological order).
-    let mut on_input = vec![false; dag.len()];
-    for (id, node) in dag.nodes().iter().enumerate() {
-        on_input[id] =
-            matches!(node, Node::Input(_)) || node.children().any(|c| on_input[c as usize]);
+    let mut on_input: IndexVec<Id, bool> = IndexVec::from_elem(false, dag.len());
+    for (id, node) in dag.nodes().iter_enumerated() {
+        on_input[id] = matches!(node, Node::Input(_)) || node.children().any(|c| on_input[c]);
     }
-    roots.retain(|&(_, r)| !on_input[r as usize]);
+    roots.retain(|&(_, r)| !on_input[r]);
     let ids: Vec<Id> = roots.iter().map(|r| r.1).collect();
     let x0: Vec<f64> = eq.states.iter().map(|s| s.initial).collect();
     let at = |x: &[f64]| {
@@ -160,9 +160,9 @@ fn non_finite(eq: &SceneEquations) -> Option<(Quantity, Probe)> {
 
 /// The element value (or initial state) farthest from 1 in orders of magnitude: the element,
 /// what the value is, and the value.
-fn extreme_value(model: &Model, scene: &Scene) -> Option<(usize, &'static str, f64)> {
-    let mut best: Option<(usize, &'static str, f64)> = None;
-    let mut consider = |elem: usize, what: &'static str, v: f64| {
+fn extreme_value(model: &Model, scene: &Scene) -> Option<(ElemId, &'static str, f64)> {
+    let mut best: Option<(ElemId, &'static str, f64)> = None;
+    let mut consider = |elem: ElemId, what: &'static str, v: f64| {
         if v == 0.0 || !v.is_finite() {
             return;
         }
@@ -171,7 +171,7 @@ fn extreme_value(model: &Model, scene: &Scene) -> Option<(usize, &'static str, f
             best = Some((elem, what, v));
         }
     };
-    for (i, law) in scene.laws.iter().enumerate() {
+    for (i, law) in scene.laws.iter_enumerated() {
         let kind = model.elements[i].kind;
         match law {
             Law::Storage(Storage::Linear { modulus }) => {
@@ -200,7 +200,7 @@ fn extreme_value(model: &Model, scene: &Scene) -> Option<(usize, &'static str, f
 /// Warnings for storage laws `H` whose energy has no minimum at the scene's initial state.
 pub fn energy_warnings(model: &Model, causality: &Causality, scene: &Scene) -> Vec<Diagnostic> {
     let mut out = Vec::new();
-    for (i, law) in scene.laws.iter().enumerate() {
+    for (i, law) in scene.laws.iter_enumerated() {
         let Law::Storage(Storage::Energy(h)) = law else {
             continue;
         };

@@ -3,3 +3,4 @@
 //! equations in, and `emit` and the run-time twin walk.
 
 pub mod dag;
+pub mod index;

@@ -137,10 +137,10 @@ impl<'a> Fem<'a> {
     /// Writes the laws of every element this front end made, for one scene.
     pub fn scene_laws(
         &self,
-        elements: &[Element],
+        elements: &IndexVec<ElemId, Element>,
         params: &HashMap<String, f64>,
         ov: &FieldOverrides,
-        laws: &mut [Law],
+        laws: &mut IndexVec<ElemId, Law>,
         diags: &mut Diagnostics,
     ) {
         let zero = Expr {
@@ -250,9 +250,9 @@ impl<'a> Fem<'a> {
     fn multiport_law(
         &self,
         group: &Group,
-        elements: &[Element],
+        elements: &IndexVec<ElemId, Element>,
         params: &HashMap<String, f64>,
-        laws: &[Law],
+        laws: &IndexVec<ElemId, Law>,
         positive: &dyn Fn(&Expr, &str, bool, &mut Diagnostics) -> Option<f64>,
         diags: &mut Diagnostics,
     ) -> Option<Law> {

@@ -12,10 +12,10 @@ use std::collections::HashMap;
 
 pub(super) fn set_init(
     a: &ast::Assign,
-    elements: &[Element],
+    elements: &IndexVec<ElemId, Element>,
     index: &HashMap<&str, ElemId>,
     params: &HashMap<String, f64>,
-    init: &mut [Option<f64>],
+    init: &mut IndexVec<ElemId, Option<f64>>,
     diags: &mut Diagnostics,
 ) {
     let Some((el, var)) = a.target.pair() else {
@@ -60,7 +60,7 @@ pub(super) fn apply_override<'a>(
     decls: &Decls,
     index: &HashMap<&str, ElemId>,
     overrides: &mut HashMap<String, &'a ast::Expr>,
-    specs: &mut [Option<Spec>],
+    specs: &mut IndexVec<ElemId, Option<Spec>>,
     diags: &mut Diagnostics,
 ) {
     let head = a.target.head();
@@ -147,14 +147,13 @@ pub(super) fn apply_override<'a>(
 }
 
 pub(super) fn build_laws(
-    elements: &[Element],
-    specs: &[Option<Spec>],
+    elements: &IndexVec<ElemId, Element>,
+    specs: &IndexVec<ElemId, Option<Spec>>,
     params: &HashMap<String, f64>,
     diags: &mut Diagnostics,
-) -> Vec<Law> {
+) -> IndexVec<ElemId, Law> {
     elements
-        .iter()
-        .enumerate()
+        .iter_enumerated()
         .map(|(i, el)| {
             specs
                 .get(i)

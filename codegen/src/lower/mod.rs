@@ -21,7 +21,7 @@ use std::collections::HashMap;
 struct Base {
     horizon: Option<f64>,
     sample: Option<f64>,
-    init: Vec<Option<f64>>,
+    init: IndexVec<ElemId, Option<f64>>,
 }
 
 /// Evaluates every scene of a checked model (one `nominal` scene when it declares none) and
@@ -37,7 +37,7 @@ pub fn lower(c: Checked) -> Result<Model, Diagnostics> {
             .sample
             .and_then(|e| positive_const(e, &c.base_params, "the output step", &mut diags)),
         init: {
-            let mut init = vec![None; c.elements.len()];
+            let mut init = IndexVec::from_elem(None, c.elements.len());
             for a in &c.inits {
                 set_init(
                     a,

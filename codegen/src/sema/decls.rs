@@ -1,6 +1,7 @@
 //! Element declarations: the one law-defining entry of each element and the fields each kind
 //! of element accepts.
 
+use super::model::{ElemId, IndexVec};
 use crate::diagnostic::Diagnostics;
 use crate::syntax::ast::{self, ElementKind, Value};
 
@@ -14,8 +15,8 @@ pub(crate) struct Spec {
 /// The scalar declarations of a model: its parameters and its elements with their laws.
 pub(crate) struct Decls<'a> {
     pub(crate) params: Vec<(&'a ast::Ident, &'a ast::Expr)>,
-    pub(crate) elements: Vec<&'a ast::ElementDecl>,
-    pub(crate) specs: Vec<Option<Spec>>,
+    pub(crate) elements: IndexVec<ElemId, &'a ast::ElementDecl>,
+    pub(crate) specs: IndexVec<ElemId, Option<Spec>>,
 }
 
 pub(crate) fn element_spec(el: &ast::ElementDecl, diags: &mut Diagnostics) -> Option<Spec> {

@@ -28,8 +28,8 @@ pub struct Checked<'a> {
     pub(crate) diags: Diagnostics,
     pub(crate) decls: Decls<'a>,
     pub(crate) fem: fields::Fem<'a>,
-    pub(crate) elements: Vec<Element>,
-    pub(crate) bonds: Vec<Bond>,
+    pub(crate) elements: IndexVec<ElemId, Element>,
+    pub(crate) bonds: IndexVec<BondId, Bond>,
     pub(crate) outputs: Vec<Output>,
     pub(crate) index: HashMap<&'a str, ElemId>,
     /// The parameters' values without any scene's overrides.
@@ -64,13 +64,13 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
     }
     let mut decls = Decls {
         params: Vec::new(),
-        elements: Vec::new(),
-        specs: Vec::new(),
+        elements: IndexVec::new(),
+        specs: IndexVec::new(),
     };
     let mut fem = fields::Fem::default();
     let items = collect(m, &mut decls, &mut fem, &mut diags);
 
-    let mut elements: Vec<Element> = decls
+    let mut elements: IndexVec<ElemId, Element> = decls
         .elements
         .iter()
         .map(|d| Element {
@@ -83,8 +83,7 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
         .collect();
     let index: HashMap<&str, ElemId> = decls
         .elements
-        .iter()
-        .enumerate()
+        .iter_enumerated()
         .map(|(i, e)| (e.name.name.as_str(), i))
         .collect();
     let param_names: Vec<&str> = decls
@@ -95,7 +94,7 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
 
     let base_params = eval::eval_params(&decls.params, &HashMap::new(), &mut diags);
     fem.build(&base_params, &mut diags);
-    let mut bonds = Vec::new();
+    let mut bonds = IndexVec::new();
     fem.expand(&mut elements, &mut bonds, &base_params, &mut diags);
     let errors_before_bonds = diags.errors.len();
     for b in &items.bonds {

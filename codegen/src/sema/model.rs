@@ -2,11 +2,19 @@
 //! every element law. Everything here has passed the checks of `sema`.
 
 use crate::diagnostic::Span;
+pub use crate::ir::index::IndexVec;
 use crate::syntax::ast::{ElementKind, Expr};
 use std::collections::HashMap;
 
-pub type ElemId = usize;
-pub type BondId = usize;
+crate::newtype_index!(
+    /// An element of a [`Model`]: indexes [`Model::elements`], [`Scene::laws`] and
+    /// [`Scene::init`].
+    ElemId
+);
+crate::newtype_index!(
+    /// A bond of a [`Model`]: indexes [`Model::bonds`].
+    BondId
+);
 
 #[derive(Clone, Debug)]
 pub struct Element {
@@ -137,9 +145,9 @@ pub struct Scene {
     /// The parameters' values in this scene.
     pub params: HashMap<String, f64>,
     /// One law per element.
-    pub laws: Vec<Law>,
+    pub laws: IndexVec<ElemId, Law>,
     /// Initial value of each storage element's state, where given.
-    pub init: Vec<Option<f64>>,
+    pub init: IndexVec<ElemId, Option<f64>>,
     pub horizon: Option<f64>,
     pub sample: Option<f64>,
 }
@@ -148,8 +156,8 @@ pub struct Scene {
 pub struct Model {
     pub name: String,
     pub span: Span,
-    pub elements: Vec<Element>,
-    pub bonds: Vec<Bond>,
+    pub elements: IndexVec<ElemId, Element>,
+    pub bonds: IndexVec<BondId, Bond>,
     pub outputs: Vec<Output>,
     pub scenes: Vec<Scene>,
     /// The model's meshes, for plots and reports.
@@ -178,6 +186,6 @@ impl MeshInfo {
 
 impl Model {
     pub fn element(&self, name: &str) -> Option<ElemId> {
-        self.elements.iter().position(|e| e.name == name)
+        self.elements.position(|e| e.name == name)
     }
 }

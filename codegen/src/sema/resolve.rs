@@ -70,8 +70,12 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-pub(super) fn check_ports(elements: &[Element], bonds: &[Bond], diags: &mut Diagnostics) {
-    for (i, el) in elements.iter().enumerate() {
+pub(super) fn check_ports(
+    elements: &IndexVec<ElemId, Element>,
+    bonds: &IndexVec<BondId, Bond>,
+    diags: &mut Diagnostics,
+) {
+    for (i, el) in elements.iter_enumerated() {
         let n = el.bonds.len();
         match el.kind {
             ElementKind::C | ElementKind::R if el.is_field() => {}
@@ -109,7 +113,7 @@ pub(super) fn check_ports(elements: &[Element], bonds: &[Bond], diags: &mut Diag
 
 pub(super) fn resolve_output(
     o: &ast::OutputItem,
-    elements: &[Element],
+    elements: &IndexVec<ElemId, Element>,
     index: &HashMap<&str, ElemId>,
     diags: &mut Diagnostics,
 ) -> Option<Output> {
@@ -182,8 +186,8 @@ pub(super) fn bond(
     fem: &Fem,
     index: &HashMap<&str, ElemId>,
     param_names: &[&str],
-    elements: &mut [Element],
-    bonds: &mut Vec<Bond>,
+    elements: &mut IndexVec<ElemId, Element>,
+    bonds: &mut IndexVec<BondId, Bond>,
     diags: &mut Diagnostics,
 ) {
     let is_group = |p: &ast::Path| p.single().is_some_and(|id| fem.is_group(&id.name));
@@ -208,13 +212,12 @@ pub(super) fn bond(
             );
             return;
         }
-        let id = bonds.len();
-        elements[from].bonds.push(id);
-        elements[to].bonds.push(id);
-        bonds.push(Bond {
+        let id = bonds.push(Bond {
             from,
             to,
             span: b.span,
         });
+        elements[from].bonds.push(id);
+        elements[to].bonds.push(id);
     }
 }

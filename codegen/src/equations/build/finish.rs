@@ -10,7 +10,7 @@ impl Builder<'_> {
         let model = self.model;
         let mut source_terms = Vec::new();
         let mut diss_terms = Vec::new();
-        for (i, el) in model.elements.iter().enumerate() {
+        for (i, el) in model.elements.iter_enumerated() {
             if !matches!(el.kind, ElementKind::Se | ElementKind::Sf | ElementKind::R) {
                 continue;
             }

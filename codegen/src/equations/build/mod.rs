@@ -109,6 +109,22 @@ impl SceneEquations {
     }
 }
 
+/// The solver unknown of bond `b`'s effort; the derivative unknowns follow the bonds' at
+/// `2 nb + d`.
+fn effort_var(b: BondId) -> usize {
+    2 * b.index()
+}
+
+/// The solver unknown of bond `b`'s flow.
+fn flow_var(b: BondId) -> usize {
+    2 * b.index() + 1
+}
+
+/// The bond whose effort or flow is the solver unknown `v`.
+fn bond_of_var(v: usize) -> BondId {
+    BondId::new(v / 2)
+}
+
 struct Builder<'m> {
     model: &'m Model,
     causality: &'m Causality,
@@ -130,16 +146,16 @@ struct Builder<'m> {
 
 impl Builder<'_> {
     fn e(&mut self, b: BondId) -> Id {
-        self.dag.var(2 * b)
+        self.dag.var(effort_var(b))
     }
 
     fn f(&mut self, b: BondId) -> Id {
-        self.dag.var(2 * b + 1)
+        self.dag.var(flow_var(b))
     }
 
     fn define(&mut self, var: usize, value: Id) -> Result<(), Diagnostic> {
         if self.defs[var].replace(value).is_some() {
-            let b = &self.model.bonds[var / 2];
+            let b = &self.model.bonds[bond_of_var(var)];
             return Err(Diagnostic::new(
                 b.span,
                 "internal error: a bond variable was defined twice; please report this model",
@@ -201,9 +217,9 @@ impl Builder<'_> {
                 };
                 let v = self.source(i, &src)?;
                 if el.kind == ElementKind::Se {
-                    self.define(2 * b, v)
+                    self.define(effort_var(b), v)
                 } else {
-                    self.define(2 * b + 1, v)
+                    self.define(flow_var(b), v)
                 }
             }
             ElementKind::C if el.is_field() => self.c_field(i),
@@ -226,7 +242,7 @@ impl Builder<'_> {
                         }
                         _ => return Ok(()),
                     };
-                    self.define(2 * b, v)
+                    self.define(effort_var(b), v)
                 } else {
                     let g = match law {
                         Law::R(Resistor::Linear(r)) => {
@@ -239,7 +255,7 @@ impl Builder<'_> {
                         _ => return Ok(()),
                     };
                     let v = self.dag.mul(sgn, g);
-                    self.define(2 * b + 1, v)
+                    self.define(flow_var(b), v)
                 }
             }
             ElementKind::Zero | ElementKind::One => {
@@ -261,21 +277,21 @@ impl Builder<'_> {
                     let sb = self.dag.constant(-sk * model.bonds[b].sign_at(i));
                     if zero {
                         let ek = self.e(k);
-                        self.define(2 * b, ek)?;
+                        self.define(effort_var(b), ek)?;
                         let fb = self.f(b);
                         terms.push(self.dag.mul(sb, fb));
                     } else {
                         let fk = self.f(k);
-                        self.define(2 * b + 1, fk)?;
+                        self.define(flow_var(b), fk)?;
                         let eb = self.e(b);
                         terms.push(self.dag.mul(sb, eb));
                     }
                 }
                 let sum = self.dag.sum(terms);
                 if zero {
-                    self.define(2 * k + 1, sum)
+                    self.define(flow_var(k), sum)
                 } else {
-                    self.define(2 * k, sum)
+                    self.define(effort_var(k), sum)
                 }
             }
             ElementKind::Tf | ElementKind::Gy => {
@@ -295,26 +311,26 @@ impl Builder<'_> {
                     // e1 = n e2, f2 = n f1
                     if sets1 {
                         let v = self.dag.mul(nn, e2);
-                        self.define(2 * b1, v)?;
+                        self.define(effort_var(b1), v)?;
                         let w = self.dag.mul(nn, f1);
-                        self.define(2 * b2 + 1, w)
+                        self.define(flow_var(b2), w)
                     } else {
                         let v = self.dag.div(e1, nn);
-                        self.define(2 * b2, v)?;
+                        self.define(effort_var(b2), v)?;
                         let w = self.dag.div(f2, nn);
-                        self.define(2 * b1 + 1, w)
+                        self.define(flow_var(b1), w)
                     }
                 } else if sets1 {
                     // e1 = r f2, e2 = r f1
                     let v = self.dag.mul(nn, f2);
-                    self.define(2 * b1, v)?;
+                    self.define(effort_var(b1), v)?;
                     let w = self.dag.mul(nn, f1);
-                    self.define(2 * b2, w)
+                    self.define(effort_var(b2), w)
                 } else {
                     let v = self.dag.div(e1, nn);
-                    self.define(2 * b2 + 1, v)?;
+                    self.define(flow_var(b2), v)?;
                     let w = self.dag.div(e2, nn);
-                    self.define(2 * b1 + 1, w)
+                    self.define(flow_var(b1), w)
                 }
             }
         }
@@ -351,7 +367,7 @@ impl Builder<'_> {
         let mut energy = Vec::new();
         for (p, terms) in rows.into_iter().enumerate() {
             let e = self.dag.sum(terms);
-            self.define(2 * el.bonds[p], e)?;
+            self.define(effort_var(el.bonds[p]), e)?;
             energy.push(self.dag.mul(q[p], e));
         }
         let total = self.dag.sum(energy);
@@ -381,7 +397,7 @@ impl Builder<'_> {
         }
         for (p, terms) in rows.into_iter().enumerate() {
             let e = self.dag.sum(terms);
-            self.define(2 * el.bonds[p], e)?;
+            self.define(effort_var(el.bonds[p]), e)?;
         }
         Ok(())
     }
@@ -429,12 +445,12 @@ impl Builder<'_> {
             };
             self.energy_terms.push(energy);
             if is_c {
-                self.define(2 * b, port)?;
+                self.define(effort_var(b), port)?;
                 let dq = self.dag.mul(sgn, f);
                 self.dx.push(dq);
             } else {
                 let fv = self.dag.mul(sgn, port);
-                self.define(2 * b + 1, fv)?;
+                self.define(flow_var(b), fv)?;
                 self.dx.push(e);
             }
         } else {
@@ -458,9 +474,9 @@ impl Builder<'_> {
             let rate = self.dag.mul(inv, ddt);
             if is_c {
                 let v = self.dag.mul(sgn, rate);
-                self.define(2 * b + 1, v)?;
+                self.define(flow_var(b), v)?;
             } else {
-                self.define(2 * b, rate)?;
+                self.define(effort_var(b), rate)?;
             }
         }
         Ok(())
@@ -471,7 +487,7 @@ impl Builder<'_> {
         let m = self.model;
         let mut els: Vec<ElemId> = Vec::new();
         for &v in vars {
-            let b = &m.bonds[v / 2];
+            let b = &m.bonds[bond_of_var(v)];
             for e in [b.from, b.to] {
                 if !matches!(m.elements[e].kind, ElementKind::Zero | ElementKind::One)
                     && !els.contains(&e)
@@ -485,7 +501,7 @@ impl Builder<'_> {
             .copied()
             .find(|&e| m.elements[e].kind == ElementKind::R)
             .or(els.first().copied())
-            .unwrap_or(0);
+            .unwrap_or(ElemId::new(0));
         let names: Vec<String> = els
             .iter()
             .map(|&e| format!("{} `{}`", m.elements[e].kind.keyword(), m.elements[e].name))
@@ -508,7 +524,7 @@ impl Builder<'_> {
             match self.defs[v] {
                 Some(d) => defs.push(d),
                 None => {
-                    let b = &self.model.bonds[v / 2];
+                    let b = &self.model.bonds[bond_of_var(v)];
                     return Err(Diagnostic::new(
                         b.span,
                         "internal error: a bond variable has no definition; please report this model",
@@ -567,7 +583,7 @@ fn build_inner(
         ddt_targets: Vec::new(),
         port_state: HashMap::new(),
     };
-    for i in 0..model.elements.len() {
+    for i in model.elements.indices() {
         b.element(i)?;
     }
     let resolved = b.resolve()?;

@@ -23,14 +23,15 @@
 //! just after `t` (the sign of `a - b`, or on a tie the sign of `a' - b'`).
 
 use crate::ir::dag::{Dag, Func, Id, Node};
+use crate::ir::index::IndexVec;
 
 /// The nodes reachable from `roots`, as a mask over ids `0..=max(roots)`.
-fn reachable(dag: &Dag, roots: &[Id]) -> Vec<bool> {
-    let n = roots.iter().copied().max().map_or(0, |m| m as usize + 1);
-    let mut reach = vec![false; n];
+fn reachable(dag: &Dag, roots: &[Id]) -> IndexVec<Id, bool> {
+    let n = roots.iter().copied().max().map_or(0, |m| m.index() + 1);
+    let mut reach = IndexVec::from_elem(false, n);
     let mut stack: Vec<Id> = roots.to_vec();
     while let Some(id) = stack.pop() {
-        if !std::mem::replace(&mut reach[id as usize], true) {
+        if !std::mem::replace(&mut reach[id], true) {
             stack.extend(dag.node(id).children());
         }
     }
@@ -40,8 +41,8 @@ fn reachable(dag: &Dag, roots: &[Id]) -> Vec<bool> {
 /// `slope * t + intercept`, when a node is affine in `t` with constant coefficients.
 type Affine = Option<(f64, f64)>;
 
-fn affine(node: Node, aff: &[Affine]) -> Affine {
-    let of = |c: Id| aff[c as usize];
+fn affine(node: Node, aff: &IndexVec<Id, Affine>) -> Affine {
+    let of = |c: Id| aff[c];
     match node {
         Node::Const(b) => Some((0.0, f64::from_bits(b))),
         Node::Time => Some((1.0, 0.0)),
@@ -91,8 +92,8 @@ fn merge(a: &[f64], b: &[f64]) -> Vec<f64> {
 }
 
 /// The piecewise form of `node` from its children's, before its own switches are added.
-fn piecewise(node: Node, pw: &[Option<Piecewise>]) -> Option<Piecewise> {
-    let of = |c: Id| pw[c as usize].as_ref();
+fn piecewise(node: Node, pw: &IndexVec<Id, Option<Piecewise>>) -> Option<Piecewise> {
+    let of = |c: Id| pw[c].as_ref();
     let both = |a: Id, b: Id, degree: u8| {
         let (pa, pb) = (of(a)?, of(b)?);
         Some(Piecewise {
@@ -134,15 +135,15 @@ fn piecewise(node: Node, pw: &[Option<Piecewise>]) -> Option<Piecewise> {
 /// compute it (the one definition of each operation, [`crate::ir::dag::apply`]). `t_ids` lists the
 /// nodes of `t` alone in increasing id order, so only those up to `root` are evaluated (in a
 /// large scene, the loads' few nodes), into `vals`, a scratch indexed by id.
-fn eval_at(dag: &Dag, t_ids: &[Id], root: Id, t: f64, vals: &mut [f64]) -> f64 {
+fn eval_at(dag: &Dag, t_ids: &[Id], root: Id, t: f64, vals: &mut IndexVec<Id, f64>) -> f64 {
     for &id in t_ids.iter().take_while(|&&id| id <= root) {
         let node = dag.node(id);
-        vals[id as usize] = match node {
+        vals[id] = match node {
             Node::Time => t,
-            _ => crate::ir::dag::apply(&node, |c| vals[c as usize]),
+            _ => crate::ir::dag::apply(&node, |c| vals[c]),
         };
     }
-    vals[root as usize]
+    vals[root]
 }
 
 /// A switching argument `a - b` (`b` absent for `H(a)`, `sign(a)`, `|a|`: `max` and `min`
@@ -150,7 +151,7 @@ fn eval_at(dag: &Dag, t_ids: &[Id], root: Id, t: f64, vals: &mut [f64]) -> f64 {
 struct Switch<'d> {
     dag: &'d Dag,
     t_ids: &'d [Id],
-    vals: &'d mut [f64],
+    vals: &'d mut IndexVec<Id, f64>,
     a: Id,
     b: Option<Id>,
     /// A jump of `H` (else a kink or a jump of `sign`).
@@ -273,12 +274,12 @@ impl Switch<'_> {
 }
 
 /// The kinks of a switching argument `a - b` that is piecewise affine, `None` otherwise.
-fn argument_kinks(pw: &[Option<Piecewise>], a: Id, b: Option<Id>) -> Option<Vec<f64>> {
-    let pa = pw[a as usize].as_ref()?;
+fn argument_kinks(pw: &IndexVec<Id, Option<Piecewise>>, a: Id, b: Option<Id>) -> Option<Vec<f64>> {
+    let pa = pw[a].as_ref()?;
     let (degree, kinks) = match b {
         None => (pa.degree, pa.kinks.clone()),
         Some(b) => {
-            let pb = pw[b as usize].as_ref()?;
+            let pb = pw[b].as_ref()?;
             (pa.degree.max(pb.degree), merge(&pa.kinks, &pb.kinks))
         }
     };
@@ -290,27 +291,27 @@ fn argument_kinks(pw: &[Option<Piecewise>], a: Id, b: Option<Id>) -> Option<Vec<
 pub fn breakpoints(dag: &Dag, roots: &[Id]) -> Vec<f64> {
     let reach = reachable(dag, roots);
     let n = reach.len();
-    let mut aff: Vec<Affine> = vec![None; n];
-    let mut pw: Vec<Option<Piecewise>> = vec![None; n];
+    let mut aff: IndexVec<Id, Affine> = IndexVec::from_elem(None, n);
+    let mut pw: IndexVec<Id, Option<Piecewise>> = IndexVec::from_elem(None, n);
     // `t_only[id]`: the node depends on time and constants only; `t_ids` lists those nodes.
-    let mut t_only = vec![false; n];
+    let mut t_only: IndexVec<Id, bool> = IndexVec::from_elem(false, n);
     let mut t_ids: Vec<Id> = Vec::new();
-    let mut vals = vec![f64::NAN; n];
+    let mut vals = IndexVec::from_elem(f64::NAN, n);
     let mut out = Vec::new();
-    for id in 0..n {
+    for id in reach.indices() {
         if !reach[id] {
             continue;
         }
-        let node = dag.node(id as Id);
+        let node = dag.node(id);
         t_only[id] = match node {
             Node::Const(_) | Node::Time => true,
             Node::State(_) | Node::Input(_) | Node::Var(_) => false,
-            _ => node.children().all(|c| t_only[c as usize]),
+            _ => node.children().all(|c| t_only[c]),
         };
         if !t_only[id] {
             continue;
         }
-        t_ids.push(id as Id);
+        t_ids.push(id);
         aff[id] = affine(node, &aff);
         pw[id] = piecewise(node, &pw);
         let (a, b) = match node {
@@ -327,8 +328,8 @@ pub fn breakpoints(dag: &Dag, roots: &[Id]) -> Vec<f64> {
             heaviside: matches!(node, Node::Func(Func::Step, _)),
         };
         let exact = match b {
-            None => aff[a as usize],
-            Some(b) => match (aff[a as usize], aff[b as usize]) {
+            None => aff[a],
+            Some(b) => match (aff[a], aff[b]) {
                 (Some((sa, ca)), Some((sb, cb))) => Some((sa - sb, ca - cb)),
                 _ => None,
             },
@@ -356,13 +357,13 @@ pub fn breakpoints(dag: &Dag, roots: &[Id]) -> Vec<f64> {
 pub fn time_derivative(dag: &mut Dag, roots: &[Id]) -> Vec<Id> {
     let reach = reachable(dag, roots);
     let zero = dag.constant(0.0);
-    let mut dt: Vec<Id> = vec![zero; reach.len()];
-    for id in 0..reach.len() {
+    let mut dt: IndexVec<Id, Id> = IndexVec::from_elem(zero, reach.len());
+    for id in reach.indices() {
         if !reach[id] {
             continue;
         }
-        let node = dag.node(id as Id);
-        let d = |c: Id| dt[c as usize];
+        let node = dag.node(id);
+        let d = |c: Id| dt[c];
         dt[id] = match node {
             Node::Const(_) | Node::State(_) | Node::Input(_) | Node::Var(_) => zero,
             Node::Time => dag.constant(1.0),
@@ -395,7 +396,7 @@ pub fn time_derivative(dag: &mut Dag, roots: &[Id]) -> Vec<Id> {
                 let ba = dag.mul(b, d(a));
                 let t2 = dag.div(ba, a);
                 let s = dag.add(t1, t2);
-                dag.mul(id as Id, s)
+                dag.mul(id, s)
             }
             Node::Func(f, a) => {
                 let da = d(a);
@@ -410,7 +411,7 @@ pub fn time_derivative(dag: &mut Dag, roots: &[Id]) -> Vec<Id> {
                             dag.mul(s, da)
                         }
                         _ => {
-                            let fd = dag.func_derivative(f, a, id as Id);
+                            let fd = dag.func_derivative(f, a, id);
                             dag.mul(fd, da)
                         }
                     }
@@ -438,7 +439,7 @@ pub fn time_derivative(dag: &mut Dag, roots: &[Id]) -> Vec<Id> {
             }
         };
     }
-    roots.iter().map(|&r| dt[r as usize]).collect()
+    roots.iter().map(|&r| dt[r]).collect()
 }
 
 /// The sign of `g` just after `t`, given `g' = dg`: `sign(g)`, or on `g = 0` the sign of `g'`.

@@ -1,6 +1,7 @@
 //! Substitution and differentiation: forward derivatives and reverse-mode gradients.
 
 use super::{Dag, Func, Id, Node};
+use crate::ir::index::IndexVec;
 use std::collections::HashMap;
 
 impl Dag {
@@ -35,7 +36,7 @@ impl Dag {
                 let kids: Vec<Id> = node.children().collect();
                 stack.extend(kids.into_iter().rev().map(|c| (c, false)));
             } else {
-                let mut kids = [0; 2];
+                let mut kids = [Id::new(0); 2];
                 for (k, c) in node.children().enumerate() {
                     kids[k] = done(memo, c).unwrap_or(c);
                 }
@@ -231,23 +232,23 @@ impl Dag {
     /// `adjoint(leaf)` for each requested leaf (0 where it does not occur). One sweep,
     /// linear in the DAG's size, where forward [`Dag::diff`] would need one sweep per leaf.
     pub fn gradient(&mut self, root: Id, leaves: &[Id]) -> Vec<Id> {
-        let n = root as usize + 1;
-        let mut reach = vec![false; n];
+        let n = root.index() + 1;
+        let mut reach: IndexVec<Id, bool> = IndexVec::from_elem(false, n);
         let mut stack = vec![root];
         while let Some(id) = stack.pop() {
-            if !std::mem::replace(&mut reach[id as usize], true) {
+            if !std::mem::replace(&mut reach[id], true) {
                 stack.extend(self.node(id).children());
             }
         }
-        let mut adj: Vec<Option<Id>> = vec![None; n];
-        adj[root as usize] = Some(self.constant(1.0));
-        for id in (0..n).rev() {
+        let mut adj: IndexVec<Id, Option<Id>> = IndexVec::from_elem(None, n);
+        adj[root] = Some(self.constant(1.0));
+        for id in reach.indices().rev() {
             let Some(a) = adj[id].filter(|_| reach[id]) else {
                 continue;
             };
-            let node = self.node(id as Id);
+            let node = self.node(id);
             let mut push = |dag: &mut Dag, c: Id, v: Id| {
-                let slot = &mut adj[c as usize];
+                let slot = &mut adj[c];
                 *slot = Some(match *slot {
                     Some(old) => dag.add(old, v),
                     None => v,
@@ -277,7 +278,7 @@ impl Dag {
                 Node::Div(x, y) => {
                     let vx = self.div(a, y);
                     push(self, x, vx);
-                    let q = self.div(id as Id, y);
+                    let q = self.div(id, y);
                     let aq = self.mul(a, q);
                     let vy = self.neg(aq);
                     push(self, y, vy);
@@ -290,16 +291,16 @@ impl Dag {
                     push(self, x, v);
                 }
                 Node::Func(f, x) => {
-                    let d = self.func_derivative(f, x, id as Id);
+                    let d = self.func_derivative(f, x, id);
                     let v = self.mul(a, d);
                     push(self, x, v);
                 }
                 Node::Pow(x, y) => {
                     // Local partials, the other operand held fixed.
                     let yx = self.div(y, x);
-                    let dx = self.mul(id as Id, yx);
+                    let dx = self.mul(id, yx);
                     let ln = self.func(Func::Ln, x);
-                    let dy = self.mul(id as Id, ln);
+                    let dy = self.mul(id, ln);
                     let (vx, vy) = (self.mul(a, dx), self.mul(a, dy));
                     push(self, x, vx);
                     push(self, y, vy);
@@ -323,10 +324,10 @@ impl Dag {
         leaves
             .iter()
             .map(|&l| {
-                adj.get(l as usize)
+                adj.get(l)
                     .copied()
                     .flatten()
-                    .filter(|_| (l as usize) < n && reach[l as usize])
+                    .filter(|_| reach[l])
                     .unwrap_or(zero)
             })
             .collect()

@@ -6,9 +6,13 @@
 //! `a + (-b)` becomes `a - b`. Children always have smaller ids than their parents, so id order
 //! is a topological order. Emission and the run-time interpreter both walk this one structure.
 
+use crate::ir::index::IndexVec;
 use std::collections::HashMap;
 
-pub type Id = u32;
+crate::newtype_index!(
+    /// A node of a [`Dag`]; children have smaller ids than their parents.
+    Id
+);
 
 /// Elementary functions available in expressions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -198,7 +202,7 @@ pub fn dependency_steps() -> u64 {
 
 #[derive(Clone, Debug, Default)]
 pub struct Dag {
-    nodes: Vec<Node>,
+    nodes: IndexVec<Id, Node>,
     index: HashMap<Node, Id>,
 }
 
@@ -216,10 +220,10 @@ impl Dag {
     }
 
     pub fn node(&self, id: Id) -> Node {
-        self.nodes[id as usize]
+        self.nodes[id]
     }
 
-    pub fn nodes(&self) -> &[Node] {
+    pub fn nodes(&self) -> &IndexVec<Id, Node> {
         &self.nodes
     }
 
@@ -227,8 +231,7 @@ impl Dag {
         if let Some(&id) = self.index.get(&n) {
             return id;
         }
-        let id = self.nodes.len() as Id;
-        self.nodes.push(n);
+        let id = self.nodes.push(n);
         self.index.insert(n, id);
         id
     }
@@ -256,7 +259,7 @@ impl Dag {
     }
 
     pub fn as_const(&self, id: Id) -> Option<f64> {
-        match self.nodes[id as usize] {
+        match self.nodes[id] {
             Node::Const(b) => Some(f64::from_bits(b)),
             _ => None,
         }

@@ -1,6 +1,7 @@
 //! Queries over a built DAG: leaves, dependencies and evaluation.
 
 use super::{Dag, Id, Node, apply, count_steps};
+use crate::ir::index::IndexVec;
 
 impl Dag {
     /// The leaves of `id`'s expression that satisfy `pred`, as node ids in increasing order.
@@ -27,12 +28,12 @@ impl Dag {
 
     /// Whether any of `roots` reaches a node satisfying `pred` (one traversal for all).
     pub fn depends_on_any(&self, roots: &[Id], pred: impl Fn(&Node) -> bool) -> bool {
-        let mut seen = vec![false; self.nodes.len()];
+        let mut seen: IndexVec<Id, bool> = IndexVec::from_elem(false, self.nodes.len());
         let mut stack = roots.to_vec();
         let mut steps = self.nodes.len() as u64;
         let mut found = false;
         while let Some(n) = stack.pop() {
-            if std::mem::replace(&mut seen[n as usize], true) {
+            if std::mem::replace(&mut seen[n], true) {
                 continue;
             }
             steps += 1;
@@ -54,27 +55,27 @@ impl Dag {
     pub fn depends_on_each(&self, roots: &[Id], pred: impl Fn(&Node) -> bool) -> Vec<bool> {
         // Mark the union of the roots' expressions, then settle it in increasing id order:
         // a node is interned after its children, so their ids are smaller and settled first.
-        let mut seen = vec![false; self.nodes.len()];
+        let mut seen: IndexVec<Id, bool> = IndexVec::from_elem(false, self.nodes.len());
         let mut stack = roots.to_vec();
         let mut top = 0usize;
         let mut steps = self.nodes.len() as u64;
         while let Some(n) = stack.pop() {
-            if std::mem::replace(&mut seen[n as usize], true) {
+            if std::mem::replace(&mut seen[n], true) {
                 continue;
             }
             steps += 1;
-            top = top.max(n as usize + 1);
+            top = top.max(n.index() + 1);
             stack.extend(self.node(n).children());
         }
-        let mut hit = vec![false; top];
-        for n in 0..top {
+        let mut hit: IndexVec<Id, bool> = IndexVec::from_elem(false, top);
+        for n in hit.indices() {
             if seen[n] {
                 let node = self.nodes[n];
-                hit[n] = pred(&node) || node.children().any(|c| hit[c as usize]);
+                hit[n] = pred(&node) || node.children().any(|c| hit[c]);
             }
         }
         count_steps(steps);
-        roots.iter().map(|&r| hit[r as usize]).collect()
+        roots.iter().map(|&r| hit[r]).collect()
     }
 
     /// Whether the expression `id` reaches a node satisfying `pred`. Its marks span the
@@ -104,16 +105,16 @@ impl Dag {
 
     /// Evaluates roots at a point; leaves are looked up in `leaf`. For tests and folding.
     pub fn eval(&self, roots: &[Id], leaf: impl Fn(&Node) -> f64) -> Vec<f64> {
-        let max = roots.iter().copied().max().map_or(0, |m| m as usize + 1);
-        let mut vals = vec![0.0; max];
-        for i in 0..max {
+        let max = roots.iter().copied().max().map_or(0, |m| m.index() + 1);
+        let mut vals: IndexVec<Id, f64> = IndexVec::from_elem(0.0, max);
+        for i in vals.indices() {
             let n = &self.nodes[i];
             vals[i] = if n.is_leaf() && !matches!(n, Node::Const(_)) {
                 leaf(n)
             } else {
-                apply(n, |c| vals[c as usize])
+                apply(n, |c| vals[c])
             };
         }
-        roots.iter().map(|&r| vals[r as usize]).collect()
+        roots.iter().map(|&r| vals[r]).collect()
     }
 }

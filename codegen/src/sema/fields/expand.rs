@@ -7,8 +7,8 @@ impl<'a> Fem<'a> {
     /// Expands every vector element and support into scalar or multiport elements.
     pub fn expand(
         &mut self,
-        elements: &mut Vec<Element>,
-        bonds: &mut Vec<Bond>,
+        elements: &mut IndexVec<ElemId, Element>,
+        bonds: &mut IndexVec<BondId, Bond>,
         params: &HashMap<String, f64>,
         diags: &mut Diagnostics,
     ) {
@@ -22,7 +22,7 @@ impl<'a> Fem<'a> {
     fn expand_field(
         &mut self,
         el: &ast::ElementDecl,
-        elements: &mut Vec<Element>,
+        elements: &mut IndexVec<ElemId, Element>,
         params: &HashMap<String, f64>,
         diags: &mut Diagnostics,
     ) {
@@ -101,24 +101,22 @@ impl<'a> Fem<'a> {
         let multiport = matches!(field, FieldKind::Stiffness | FieldKind::Rayleigh(..));
         let mut elems = Vec::new();
         if multiport {
-            elems.push(elements.len());
-            elements.push(Element {
+            elems.push(elements.push(Element {
                 name: el.name.name.clone(),
                 span: el.name.span,
                 kind: el.kind,
                 bonds: Vec::new(),
                 ports: Vec::new(),
-            });
+            }));
         } else {
             for &d in &dofs {
-                elems.push(elements.len());
-                elements.push(Element {
+                elems.push(elements.push(Element {
                     name: format!("{}[{}]", el.name.name, dof_label(labels, d)),
                     span: el.name.span,
                     kind: el.kind,
                     bonds: Vec::new(),
                     ports: Vec::new(),
-                });
+                }));
             }
         }
         self.groups.push(Group {
@@ -135,8 +133,8 @@ impl<'a> Fem<'a> {
     /// Supports: a zero-flow source on each fixed DOF, bonded to that DOF's 1-junction.
     fn expand_supports(
         &mut self,
-        elements: &mut Vec<Element>,
-        bonds: &mut Vec<Bond>,
+        elements: &mut IndexVec<ElemId, Element>,
+        bonds: &mut IndexVec<BondId, Bond>,
         diags: &mut Diagnostics,
     ) {
         for m in 0..self.meshes.len() {
@@ -162,21 +160,19 @@ impl<'a> Fem<'a> {
                     continue;
                 };
                 let junction = self.groups[j].elems[pos];
-                let id = elements.len();
                 let name = format!(
                     "{}.support[{}]",
                     self.meshes[m].name,
                     dof_label(&self.meshes[m].labels, d)
                 );
-                elements.push(Element {
+                let id = elements.push(Element {
                     name,
                     span: self.meshes[m].span,
                     kind: ElementKind::Sf,
                     bonds: Vec::new(),
                     ports: Vec::new(),
                 });
-                let b = bonds.len();
-                bonds.push(Bond {
+                let b = bonds.push(Bond {
                     from: id,
                     to: junction,
                     span: self.meshes[m].span,
@@ -192,8 +188,8 @@ impl<'a> Fem<'a> {
     pub fn multibond(
         &self,
         decl: &ast::BondDecl,
-        elements: &mut [Element],
-        bonds: &mut Vec<Bond>,
+        elements: &mut IndexVec<ElemId, Element>,
+        bonds: &mut IndexVec<BondId, Bond>,
         diags: &mut Diagnostics,
     ) {
         let find = |p: &ast::Path| {
@@ -231,8 +227,7 @@ impl<'a> Fem<'a> {
             } else {
                 gb.elems[ib]
             };
-            let id = bonds.len();
-            bonds.push(Bond {
+            let id = bonds.push(Bond {
                 from: ea,
                 to: eb,
                 span: decl.span,
@@ -258,7 +253,7 @@ impl<'a> Fem<'a> {
     pub fn output(
         &self,
         p: &ast::Path,
-        elements: &[Element],
+        elements: &IndexVec<ElemId, Element>,
     ) -> Option<Result<Vec<Output>, Failure>> {
         if self.is_failed(&p.head().name) {
             return Some(Err(Failure::Reported));
@@ -270,7 +265,7 @@ impl<'a> Fem<'a> {
     fn mesh_output(
         &self,
         p: &ast::Path,
-        elements: &[Element],
+        elements: &IndexVec<ElemId, Element>,
     ) -> Option<Result<Vec<Output>, Diagnostic>> {
         let head = p.head();
         fn var_of(id: &ast::Ident) -> &str {
@@ -325,7 +320,7 @@ impl<'a> Fem<'a> {
         var: &str,
         label: &str,
         span: Span,
-        elements: &[Element],
+        elements: &IndexVec<ElemId, Element>,
     ) -> Result<Output, Diagnostic> {
         let (axis, flow) = match var {
             "ux" => (0, false),
