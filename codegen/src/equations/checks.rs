@@ -184,8 +184,8 @@ fn extreme_value(model: &Model, scene: &Scene) -> Option<(ElemId, &'static str, 
             Law::R(Resistor::Linear(r)) => consider(i, "the resistance", *r),
             Law::Tf(n) | Law::Gy(n) => consider(i, "the modulus", *n),
             Law::CField(t) | Law::RField(t) => {
-                for &(_, _, v) in t {
-                    consider(i, "the matrix entry", v);
+                for e in t {
+                    consider(i, "the matrix entry", e.value);
                 }
             }
             _ => {}

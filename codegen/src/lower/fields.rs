@@ -365,28 +365,38 @@ fn port_triplets(
     port: impl Fn(usize) -> Option<usize>,
     scale: f64,
     extra: &[(usize, f64)],
-) -> Vec<(usize, usize, f64)> {
-    let mut t: Vec<(usize, usize, f64)> = k
+) -> Vec<Triplet> {
+    let mut t: Vec<Triplet> = k
         .iter()
-        .filter_map(|&(r, c, v)| Some((port(r)?, port(c)?, scale * v)))
+        .filter_map(|&(r, c, v)| {
+            Some(Triplet {
+                row: port(r)?,
+                col: port(c)?,
+                value: scale * v,
+            })
+        })
         .collect();
     let mut diag: HashMap<usize, usize> = t
         .iter()
         .enumerate()
-        .filter(|(_, x)| x.0 == x.1)
-        .map(|(i, x)| (x.0, i))
+        .filter(|(_, x)| x.row == x.col)
+        .map(|(i, x)| (x.row, i))
         .collect();
     for &(d, v) in extra {
         if let Some(p) = port(d) {
             match diag.get(&p) {
-                Some(&i) => t[i].2 += v,
+                Some(&i) => t[i].value += v,
                 None => {
                     diag.insert(p, t.len());
-                    t.push((p, p, v));
+                    t.push(Triplet {
+                        row: p,
+                        col: p,
+                        value: v,
+                    });
                 }
             }
         }
     }
-    t.retain(|x| x.2 != 0.0);
+    t.retain(|x| x.value != 0.0);
     t
 }

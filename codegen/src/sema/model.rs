@@ -79,9 +79,26 @@ pub enum OutputKind {
     /// The power flowing into an element (out of it, for a source).
     ElementPower(ElemId),
     /// The displacement of one port of a C-field.
-    PortState(ElemId, usize),
+    PortState(Port),
     /// The flow into one port of a field.
-    PortFlow(ElemId, usize),
+    PortFlow(Port),
+}
+
+/// One port of a multiport field: the element and the port's position in its bonds (and
+/// ports).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Port {
+    pub elem: ElemId,
+    pub index: usize,
+}
+
+/// One entry of a field's port matrix (`K` of a C-field, `R` of an R-field): `row` and `col`
+/// are port indices of the element.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Triplet {
+    pub row: usize,
+    pub col: usize,
+    pub value: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -132,10 +149,10 @@ pub enum Law {
     Tf(f64),
     /// `e1 = r f2`, `e2 = r f1`.
     Gy(f64),
-    /// A multiport C with stored energy `1/2 q^T K q`; `K` as (port, port, value) triplets.
-    CField(Vec<(usize, usize, f64)>),
+    /// A multiport C with stored energy `1/2 q^T K q`; `K` as triplets on its ports.
+    CField(Vec<Triplet>),
     /// A multiport linear R, `e = R f_in`, in resistance causality on every port.
-    RField(Vec<(usize, usize, f64)>),
+    RField(Vec<Triplet>),
 }
 
 #[derive(Clone, Debug)]

@@ -67,10 +67,10 @@ impl Builder<'_> {
                     }
                 }
                 OutputKind::State(el) => self.state_expr[&el],
-                OutputKind::PortState(el, p) => self.port_state[&(el, p)],
-                OutputKind::PortFlow(el, p) => {
-                    let bond = model.elements[el].bonds[p];
-                    let s = self.dag.constant(model.bonds[bond].sign_at(el));
+                OutputKind::PortState(port) => self.port_state[&port],
+                OutputKind::PortFlow(port) => {
+                    let bond = model.elements[port.elem].bonds[port.index];
+                    let s = self.dag.constant(model.bonds[bond].sign_at(port.elem));
                     let f = self.f(bond);
                     self.dag.mul(s, f)
                 }
@@ -102,8 +102,7 @@ impl Builder<'_> {
             .depends_on_each(targets, |n| matches!(n, Node::Var(_)));
         for d in 0..nd {
             let target = roots[nx + d];
-            let (elem, _) = self.ddt_targets[d];
-            let el = &model.elements[elem];
+            let el = &model.elements[self.ddt_targets[d].elem];
             if on_input[d] {
                 return Err(Diagnostic::new(
                     el.span,
@@ -140,7 +139,7 @@ impl Builder<'_> {
         roots = self.dag.substitute_all(&roots, &ddt_map);
         let defs: Vec<Id> = roots[..nx].to_vec();
         let sol = solve_system(&mut self.dag, &dx_leaf, &defs).map_err(|_| {
-            let el = &model.elements[self.ddt_targets[0].0];
+            let el = &model.elements[self.ddt_targets[0].elem];
             Diagnostic::new(el.span, format!("{} `{}` is in derivative causality, and the state equations it makes cannot be solved (a nonlinear or singular dependency): give the dependent storage a resistive path", el.kind.keyword(), el.name))
         })?;
         let map: HashMap<Id, Id> = dx_leaf.iter().copied().zip(sol).collect();

@@ -125,6 +125,14 @@ fn bond_of_var(v: usize) -> BondId {
     BondId::new(v / 2)
 }
 
+/// A storage element in derivative causality and its input (the effort of a C, the flow into
+/// an I), whose time derivative its port variable is.
+#[derive(Clone, Copy, Debug)]
+struct DdtTarget {
+    elem: ElemId,
+    input: Id,
+}
+
 struct Builder<'m> {
     model: &'m Model,
     causality: &'m Causality,
@@ -139,9 +147,9 @@ struct Builder<'m> {
     state_expr: HashMap<ElemId, Id>,
     energy_terms: Vec<Id>,
     /// Storage in derivative causality: the expression to differentiate in time.
-    ddt_targets: Vec<(ElemId, Id)>,
+    ddt_targets: Vec<DdtTarget>,
     /// Per field port, its displacement.
-    port_state: HashMap<(ElemId, usize), Id>,
+    port_state: HashMap<Port, Id>,
 }
 
 impl Builder<'_> {
@@ -353,16 +361,16 @@ impl Builder<'_> {
                 element: i,
                 initial: 0.0,
             });
-            self.port_state.insert((i, p), q[p]);
+            self.port_state.insert(Port { elem: i, index: p }, q[p]);
             let s = self.dag.constant(model.bonds[b].sign_at(i));
             let f = self.f(b);
             let dq = self.dag.mul(s, f);
             self.dx.push(dq);
         }
         let mut rows: Vec<Vec<Id>> = vec![Vec::new(); el.bonds.len()];
-        for &(r, c, v) in k {
-            let kv = self.dag.constant(v);
-            rows[r].push(self.dag.mul(kv, q[c]));
+        for t in k {
+            let kv = self.dag.constant(t.value);
+            rows[t.row].push(self.dag.mul(kv, q[t.col]));
         }
         let mut energy = Vec::new();
         for (p, terms) in rows.into_iter().enumerate() {
@@ -391,9 +399,9 @@ impl Builder<'_> {
             f_in.push(self.dag.mul(s, f));
         }
         let mut rows: Vec<Vec<Id>> = vec![Vec::new(); el.bonds.len()];
-        for &(p, c, v) in r {
-            let rv = self.dag.constant(v);
-            rows[p].push(self.dag.mul(rv, f_in[c]));
+        for t in r {
+            let rv = self.dag.constant(t.value);
+            rows[t.row].push(self.dag.mul(rv, f_in[t.col]));
         }
         for (p, terms) in rows.into_iter().enumerate() {
             let e = self.dag.sum(terms);
@@ -464,7 +472,7 @@ impl Builder<'_> {
             let d = self.ddt_targets.len();
             let ddt = self.dag.var(2 * self.nb + d);
             let input = if is_c { e } else { self.dag.mul(sgn, f) };
-            self.ddt_targets.push((i, input));
+            self.ddt_targets.push(DdtTarget { elem: i, input });
             let x = self.dag.mul(inv, input);
             self.state_expr.insert(i, x);
             let half = self.dag.constant(0.5 / modulus);
@@ -598,7 +606,7 @@ fn build_inner(
 
     let mut roots: Vec<Id> = b.dx.clone();
     let nx = roots.len();
-    roots.extend(b.ddt_targets.iter().map(|t| t.1));
+    roots.extend(b.ddt_targets.iter().map(|t| t.input));
     let nd = b.ddt_targets.len();
     roots.extend([energy, source_power, dissipation]);
     roots.extend(out_roots.iter().copied());

@@ -356,9 +356,15 @@ impl<'a> Fem<'a> {
             ));
         };
         let kind = if flow {
-            OutputKind::PortFlow(el, port)
+            OutputKind::PortFlow(Port {
+                elem: el,
+                index: port,
+            })
         } else {
-            OutputKind::PortState(el, port)
+            OutputKind::PortState(Port {
+                elem: el,
+                index: port,
+            })
         };
         Ok(Output {
             name: format!("{label}.{var}"),
