@@ -23,6 +23,7 @@ use bgdsl::System;
 use bgdsl::integrate::{Integrator, Method, Options, Workspace};
 use bgdsl_codegen::equations::SceneEquations;
 use bgdsl_codegen::equations::dag::{self, Dag, Id, Node};
+use bgdsl_codegen::ir::index::IndexVec;
 use nalgebra::{DMatrix, DVector};
 
 use crate::Failure;
@@ -80,8 +81,8 @@ pub struct StateSpace {
 }
 
 /// Every node of the DAG evaluated at `(t, x, u)`, in id order (children come first).
-fn eval_dag(dag: &Dag, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
-    let mut v: Vec<f64> = Vec::with_capacity(dag.len());
+fn eval_dag(dag: &Dag, t: f64, x: &[f64], u: &[f64]) -> IndexVec<Id, f64> {
+    let mut v: IndexVec<Id, f64> = IndexVec::with_capacity(dag.len());
     for node in dag.nodes() {
         let r = match *node {
             Node::Time => t,
@@ -89,7 +90,7 @@ fn eval_dag(dag: &Dag, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
             // indices beyond the scene's; they are never read.
             Node::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
             Node::Input(k) => u.get(k as usize).copied().unwrap_or(f64::NAN),
-            ref op => dag::apply(op, |c| v[c.index()]),
+            ref op => dag::apply(op, |c| v[c]),
         };
         v.push(r);
     }
@@ -113,7 +114,7 @@ pub fn state_space(eq: &SceneEquations, t: f64, x: &[f64], u: &[f64]) -> StateSp
         d_ids.push(dag.diff_all(&outs, leaf));
     }
     let v = eval_dag(&dag, t, x, u);
-    let val = |id: Id| v[id.index()];
+    let val = |id: Id| v[id];
     let mut a = DMatrix::zeros(n, n);
     for e in &eq.jacobian {
         let (i, j, id) = (e.row, e.col, e.value);

@@ -1,6 +1,7 @@
 //! A flat instruction tape for the DAG nodes one function needs, evaluated in order.
 
 use bgdsl_codegen::equations::dag::{self, Dag, Id, Node};
+use bgdsl_codegen::ir::index::IndexVec;
 
 #[derive(Clone, Copy, Debug)]
 enum Op {
@@ -30,20 +31,20 @@ impl Tape {
     /// The nodes reachable from `roots`, in id order (a topological order), renumbered to
     /// consecutive slots.
     pub fn new(dag: &Dag, roots: &[Id]) -> Self {
-        let mut needed = vec![false; dag.len()];
+        let mut needed: IndexVec<Id, bool> = IndexVec::from_elem(false, dag.len());
         let mut stack: Vec<Id> = roots.to_vec();
         while let Some(id) = stack.pop() {
-            if !std::mem::replace(&mut needed[id.index()], true) {
+            if !std::mem::replace(&mut needed[id], true) {
                 stack.extend(dag.node(id).children());
             }
         }
-        let mut slot = vec![usize::MAX; dag.len()];
+        let mut slot: IndexVec<Id, usize> = IndexVec::from_elem(usize::MAX, dag.len());
         let mut ops = Vec::new();
         for (id, &node) in dag.nodes().iter_enumerated() {
-            if !needed[id.index()] {
+            if !needed[id] {
                 continue;
             }
-            let s = |c: Id| slot[c.index()];
+            let s = |c: Id| slot[c];
             let op = match node {
                 Node::Const(b) => Op::Const(f64::from_bits(b)),
                 Node::Time => Op::Time,
@@ -61,12 +62,12 @@ impl Tape {
                 Node::Max(a, b) => Op::Max(s(a), s(b)),
                 Node::Min(a, b) => Op::Min(s(a), s(b)),
             };
-            slot[id.index()] = ops.len();
+            slot[id] = ops.len();
             ops.push(op);
         }
         Tape {
             ops,
-            roots: roots.iter().map(|&r| slot[r.index()]).collect(),
+            roots: roots.iter().map(|&r| slot[r]).collect(),
         }
     }
 

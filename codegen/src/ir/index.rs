@@ -68,6 +68,10 @@ impl<I: Idx, T> IndexVec<I, T> {
         Self::from_vec(Vec::new())
     }
 
+    pub fn with_capacity(n: usize) -> Self {
+        Self::from_vec(Vec::with_capacity(n))
+    }
+
     /// The vector whose entry `I::new(k)` is `raw[k]`.
     pub fn from_vec(raw: Vec<T>) -> Self {
         Self {
