@@ -57,6 +57,31 @@ macro_rules! newtype_index {
 }
 
 /// A vector indexed by `I` only.
+///
+/// ```
+/// use bgdsl_codegen::sema::model::{BondId, ElemId, IndexVec};
+/// let mut names: IndexVec<ElemId, &str> = IndexVec::new();
+/// let e = names.push("spring");
+/// assert_eq!(names[e], "spring");
+/// assert_eq!(names.get(ElemId::new(0)), Some(&"spring"));
+/// # let _ = BondId::new(0);
+/// ```
+///
+/// A bond's id does not index the elements, nor does a bare `usize`:
+///
+/// ```compile_fail,E0277
+/// use bgdsl_codegen::sema::model::{BondId, ElemId, IndexVec};
+/// let mut names: IndexVec<ElemId, &str> = IndexVec::new();
+/// names.push("spring");
+/// let _ = names[BondId::new(0)];
+/// ```
+///
+/// ```compile_fail,E0277
+/// use bgdsl_codegen::sema::model::{ElemId, IndexVec};
+/// let mut names: IndexVec<ElemId, &str> = IndexVec::new();
+/// names.push("spring");
+/// let _ = names[0usize];
+/// ```
 #[derive(Clone, PartialEq)]
 pub struct IndexVec<I, T> {
     raw: Vec<T>,
