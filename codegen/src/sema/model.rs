@@ -2,11 +2,19 @@
 //! every element law. Everything here has passed the checks of `sema`.
 
 use crate::diagnostic::Span;
+pub use crate::ir::index::IndexVec;
 use crate::syntax::ast::{ElementKind, Expr};
 use std::collections::HashMap;
 
-pub type ElemId = usize;
-pub type BondId = usize;
+crate::newtype_index!(
+    /// An element of a [`Model`]: indexes [`Model::elements`], [`Scene::laws`] and
+    /// [`Scene::init`].
+    ElemId
+);
+crate::newtype_index!(
+    /// A bond of a [`Model`]: indexes [`Model::bonds`].
+    BondId
+);
 
 #[derive(Clone, Debug)]
 pub struct Element {
@@ -71,9 +79,26 @@ pub enum OutputKind {
     /// The power flowing into an element (out of it, for a source).
     ElementPower(ElemId),
     /// The displacement of one port of a C-field.
-    PortState(ElemId, usize),
+    PortState(Port),
     /// The flow into one port of a field.
-    PortFlow(ElemId, usize),
+    PortFlow(Port),
+}
+
+/// One port of a multiport field: the element and the port's position in its bonds (and
+/// ports).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Port {
+    pub elem: ElemId,
+    pub index: usize,
+}
+
+/// One entry of a field's port matrix (`K` of a C-field, `R` of an R-field): `row` and `col`
+/// are port indices of the element.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Triplet {
+    pub row: usize,
+    pub col: usize,
+    pub value: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -124,10 +149,10 @@ pub enum Law {
     Tf(f64),
     /// `e1 = r f2`, `e2 = r f1`.
     Gy(f64),
-    /// A multiport C with stored energy `1/2 q^T K q`; `K` as (port, port, value) triplets.
-    CField(Vec<(usize, usize, f64)>),
+    /// A multiport C with stored energy `1/2 q^T K q`; `K` as triplets on its ports.
+    CField(Vec<Triplet>),
     /// A multiport linear R, `e = R f_in`, in resistance causality on every port.
-    RField(Vec<(usize, usize, f64)>),
+    RField(Vec<Triplet>),
 }
 
 #[derive(Clone, Debug)]
@@ -137,9 +162,9 @@ pub struct Scene {
     /// The parameters' values in this scene.
     pub params: HashMap<String, f64>,
     /// One law per element.
-    pub laws: Vec<Law>,
+    pub laws: IndexVec<ElemId, Law>,
     /// Initial value of each storage element's state, where given.
-    pub init: Vec<Option<f64>>,
+    pub init: IndexVec<ElemId, Option<f64>>,
     pub horizon: Option<f64>,
     pub sample: Option<f64>,
 }
@@ -148,8 +173,8 @@ pub struct Scene {
 pub struct Model {
     pub name: String,
     pub span: Span,
-    pub elements: Vec<Element>,
-    pub bonds: Vec<Bond>,
+    pub elements: IndexVec<ElemId, Element>,
+    pub bonds: IndexVec<BondId, Bond>,
     pub outputs: Vec<Output>,
     pub scenes: Vec<Scene>,
     /// The model's meshes, for plots and reports.
@@ -178,6 +203,6 @@ impl MeshInfo {
 
 impl Model {
     pub fn element(&self, name: &str) -> Option<ElemId> {
-        self.elements.iter().position(|e| e.name == name)
+        self.elements.position(|e| e.name == name)
     }
 }
