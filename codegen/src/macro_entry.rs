@@ -6,14 +6,15 @@ use crate::{check_emit, compile, compile_text, content_hash, emit, emit_with, sy
 use proc_macro2::{Span, TokenStream};
 use quote::{quote, quote_spanned};
 
-/// Expands `model { ... }` tokens or `file = "PATH"`, after options `precision = f32` and
-/// `table_threshold = N` (each followed by `,`). Errors become `compile_error!`s at their
+/// Expands `model { ... }` tokens or `file = "PATH"`, after options `precision = f32`,
+/// `table_threshold = N` and `scenes = [a, b]` (each followed by `,`). Errors become `compile_error!`s at their
 /// spans, with a stub of the model module and its scene modules beside them, so the user sees
 /// the real error rather than a cascade from code naming `model::scene::N`.
 pub fn expand(input: TokenStream, manifest_dir: Option<&str>) -> TokenStream {
     let MacroInput {
         opts,
         file,
+        scenes,
         rest,
         errors,
     } = macro_input(input);
@@ -31,11 +32,14 @@ pub fn expand(input: TokenStream, manifest_dir: Option<&str>) -> TokenStream {
             let span = t.span();
             return quote_spanned!(span=> compile_error!("unexpected tokens after `file = \"...\"`: a model comes from the file or from the macro, not both"););
         }
-        return expand_file(&lit, manifest_dir, &opts);
+        return expand_file(&lit, manifest_dir, &opts, scenes.as_deref());
     }
     match syntax::parse_tokens(rest) {
         Ok(ast) => match compile(&ast).and_then(|c| check_emit(&c, &opts).map(|()| c)) {
-            Ok(c) => emit_with(&c, TokenStream::new(), &opts),
+            Ok(mut c) => match select_scenes(&mut c, scenes.as_deref()) {
+                Ok(()) => emit_with(&c, TokenStream::new(), &opts),
+                Err(e) => e,
+            },
             Err(d) => {
                 let mut out = errors_to_tokens(&d);
                 out.extend(stub(&ast));
@@ -50,6 +54,8 @@ pub fn expand(input: TokenStream, manifest_dir: Option<&str>) -> TokenStream {
 struct MacroInput {
     opts: emit::EmitOptions,
     file: Option<proc_macro2::Literal>,
+    /// `scenes = [a, b]`: emit only these scenes.
+    scenes: Option<Vec<proc_macro2::Ident>>,
     rest: TokenStream,
     errors: TokenStream,
 }
@@ -66,6 +72,7 @@ fn macro_input(input: TokenStream) -> MacroInput {
     let mut m = MacroInput {
         opts: emit::EmitOptions::default(),
         file: None,
+        scenes: None,
         rest: TokenStream::new(),
         errors: TokenStream::new(),
     };
@@ -135,11 +142,42 @@ fn option(
                 ));
             }
         },
+        ("scenes", T::Group(g)) if g.delimiter() == proc_macro2::Delimiter::Bracket => {
+            let mut names = Vec::new();
+            for (k, t) in g.stream().into_iter().enumerate() {
+                match t {
+                    T::Ident(id) if k % 2 == 0 => names.push(id),
+                    T::Punct(p) if k % 2 == 1 && p.as_char() == ',' => {}
+                    t => {
+                        return Err((
+                            t.span(),
+                            format!(
+                                "expected scene names separated by `,`, found `{t}`: `scenes = [case1, case4]`"
+                            ),
+                        ));
+                    }
+                }
+            }
+            if names.is_empty() {
+                return Err((
+                    g.span(),
+                    "`scenes = []` selects no scene: name at least one, e.g. `scenes = [case1]`"
+                        .into(),
+                ));
+            }
+            m.scenes = Some(names);
+        }
+        ("scenes", v) => {
+            return Err((
+                v.span(),
+                "expected a list of scene names: `scenes = [case1, case4]`".into(),
+            ));
+        }
         (other, _) => {
             return Err((
                 key.span(),
                 format!(
-                    "unknown option `{other}`: expected `file`, `precision` or `table_threshold`"
+                    "unknown option `{other}`: expected `file`, `precision`, `table_threshold` or `scenes`"
                 ),
             ));
         }
@@ -147,10 +185,42 @@ fn option(
     Ok(())
 }
 
+/// Keeps only the scenes `names` selects (all when `None`); a name the model lacks is an
+/// error at that name.
+fn select_scenes(
+    c: &mut crate::Compiled,
+    names: Option<&[proc_macro2::Ident]>,
+) -> Result<(), TokenStream> {
+    let Some(names) = names else { return Ok(()) };
+    let mut errors = TokenStream::new();
+    for n in names {
+        let name = n.to_string();
+        if !c.scenes.iter().any(|s| s.scene == name) {
+            let all: Vec<&str> = c.scenes.iter().map(|s| s.scene.as_str()).collect();
+            errors.extend(compile_error(
+                n.span(),
+                format!(
+                    "no scene `{name}` in model `{}`: its scenes are {}",
+                    c.model.name,
+                    all.join(", ")
+                ),
+            ));
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let keep = |s: &str| names.iter().any(|n| *n == s);
+    c.scenes.retain(|s| keep(&s.scene));
+    c.model.scenes.retain(|s| keep(&s.name));
+    Ok(())
+}
+
 fn expand_file(
     lit: &proc_macro2::Literal,
     manifest_dir: Option<&str>,
     opts: &emit::EmitOptions,
+    scenes: Option<&[proc_macro2::Ident]>,
 ) -> TokenStream {
     let span = lit.span();
     let raw = lit.to_string();
@@ -176,7 +246,10 @@ fn expand_file(
     let abs = path.to_string_lossy().to_string();
     let hash = content_hash(&file.text);
     match compile_text(&file.text).and_then(|c| check_emit(&c, opts).map(|()| c)) {
-        Ok(c) => {
+        Ok(mut c) => {
+            if let Err(e) = select_scenes(&mut c, scenes) {
+                return e;
+            }
             let extra = quote! {
                 // Rebuild when the model file changes.
                 const _: &str = include_str!(#abs);

@@ -55,3 +55,31 @@ fn a_model_without_scenes_stubs_nominal() {
     assert!(out.contains("pub mod m"), "{out}");
     assert!(out.contains("pub mod nominal"), "{out}");
 }
+
+#[test]
+fn scenes_selects_the_scenes_emitted() {
+    let out = expand(&format!("scenes = [light], {MODEL}"));
+    assert!(!out.contains("compile_error"), "{out}");
+    assert!(out.contains("pub mod light"), "{out}");
+    assert!(!out.contains("pub mod heavy"), "{out}");
+    let both = expand(&format!("scenes = [heavy, light], {MODEL}"));
+    assert!(both.contains("pub mod light") && both.contains("pub mod heavy"));
+}
+
+#[test]
+fn a_scene_the_model_lacks_is_an_error_naming_the_scenes() {
+    let out = expand(&format!("scenes = [light, dark], {MODEL}"));
+    assert_eq!(out.matches("compile_error").count(), 1, "{out}");
+    assert!(
+        out.contains("no scene `dark` in model `m`: its scenes are heavy, light"),
+        "{out}"
+    );
+    for bad in [
+        "scenes = [], ",
+        "scenes = light, ",
+        "scenes = [light; heavy], ",
+    ] {
+        let out = expand(&format!("{bad}{MODEL}"));
+        assert_eq!(out.matches("compile_error").count(), 1, "{bad}: {out}");
+    }
+}
