@@ -8,8 +8,8 @@ use bgdsl_codegen::emit::{EmitOptions, Precision, derivative_ops};
 
 use std::io::Write;
 
-use crate::output::{AtomicFile, same_file};
 use crate::{Failure, GenerateArgs};
+use bgdsl_studies::output::{AtomicFile, same_file};
 
 /// `bgsim check FILE`: the diagnostics are the command's output, so they go to stdout (one
 /// `FILE:LINE:COL: error: message` a line); the exit status says whether there were any.

@@ -6,13 +6,11 @@
 //! file-level ones) and is printed to stderr with exit status 1. Nothing panics on bad input.
 
 mod dot;
-mod engines;
 mod fmu;
 mod generate;
 mod input;
 mod interrupt;
 mod linearize;
-mod output;
 mod paper;
 mod report;
 mod simulate;
@@ -26,14 +24,7 @@ use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand, ValueEnum};
 
 /// A failed command: the message to print (without a trailing newline).
-#[derive(Debug)]
-pub struct Failure(pub String);
-
-impl Failure {
-    pub fn new(msg: impl Into<String>) -> Self {
-        Failure(msg.into())
-    }
-}
+pub use bgdsl_studies::Failure;
 
 pub type CliResult = Result<(), Failure>;
 

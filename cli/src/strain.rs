@@ -156,11 +156,11 @@ impl Monitor {
              (small-strain) material law holds; it peaks at {} in {} at t = {}: {advice}",
             percent(first.strain),
             first.element,
-            crate::output::fmt_f64(first.t),
+            bgdsl_studies::output::fmt_f64(first.t),
             100.0 * LIMIT,
             percent(peak.strain),
             peak.element,
-            crate::output::fmt_f64(peak.t)
+            bgdsl_studies::output::fmt_f64(peak.t)
         ))
     }
 }

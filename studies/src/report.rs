@@ -1,911 +1,628 @@
-//! The stability study of docs/STABILITY.md, run by `bgsim report` and by `cargo run --release
-//! -p bgdsl-studies --bin stability`: loads the scenes of models/stability.bg,
-//! models/stability_strain.bg and models/scaling/fingertip_12x4.bg through the run-time twin,
-//! prints markdown tables and writes docs/STABILITY.md and docs/figures/stability_*.{png,svg}.
-//! Every figure in the document comes from this run.
+//! What `bgsim report` runs: the work-precision part of CONVENTIONS §5's report (issue "Error
+//! against run time"), written to DIR; with `--check`, regenerated into a temporary directory and compared
+//! against the `## Work-precision` section of docs/PERFORMANCE.md.
+//!
+//! For every scene of [`SCENES`], every method that applies runs over a sweep of its accuracy
+//! parameter (adaptive methods: `rtol` with the library's per-state atol rule; fixed-step
+//! methods: steps `dt_out / 2^k` within their stability limit) on both engines: the generated
+//! simulator compiled into bgsim and the run-time twin loaded from the model file. Each run is
+//! measured against a reference computed another way ([`reference`]) and timed as CONVENTIONS §6
+//! asks: one warm-up run, then the median of enough runs to fill a time budget (at least a
+//! minimum count), `black_box` on inputs and outputs, set-up (workspace allocation, atol rule)
+//! included. The results go to `work_precision.csv`, one log-log figure per scene and
+//! `work_precision.md` ([`render`]); a full run also rewrites the docs section and figure, and
+//! runs the stability study of docs/STABILITY.md ([`crate::stability_doc`]) and the extreme
+//! cases of its section 8 ([`extremes`]).
 
-use crate::common::{LinearExact, default_atol, outputs_of, today};
-use crate::plot::loglog::{LogLog, Series};
-use crate::stability::{
-    LocalError, Run, Spectrum, observed_step_limit, one_step_local_error, output_groups,
-    relative_error, run_method, spectral_step_limit,
-};
-use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options};
-use bgdsl_runtime::{LinearScene, RuntimeModel};
-use std::fmt::Write as _;
+pub mod extremes;
+mod reference;
+mod render;
+mod single;
+
+use std::hint::black_box;
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-/// Error above which a run that returned `Ok` counts as silently wrong.
-const SILENT_TOL: f64 = 1e-3;
+use bgdsl::System;
+use bgdsl::integrate::{Grid, Method, Options, Stats, Workspace, integrate};
 
-/// (model file, scene, what it varies from the baseline).
-const SCENES: &[(&str, &str, &str)] = &[
-    ("models/stability.bg", "base", "baseline (case3_damped)"),
-    ("models/stability.bg", "r_0", "R = 0"),
-    ("models/stability.bg", "r_1em3", "R = 1e-3"),
-    ("models/stability.bg", "r_1e3", "R = 1e3"),
-    ("models/stability.bg", "r_1e5", "R = 1e5"),
-    ("models/stability.bg", "e_1", "E = 1"),
-    ("models/stability.bg", "e_1e6", "E = 1e6"),
-    ("models/stability.bg", "e_1e9", "E = 1e9"),
-    ("models/stability.bg", "m_1em6", "m = 1e-6"),
-    ("models/stability.bg", "m_1", "m = 1"),
-    ("models/stability.bg", "case1", "load 0.01 N (case1)"),
-    (
-        "models/stability.bg",
-        "case1_x100",
-        "load 1 N (100 x case1)",
-    ),
-    (
-        "models/stability.bg",
-        "base_x100",
-        "load 0.1 N (100 x base)",
-    ),
-    (
-        "models/stability_strain.bg",
-        "nu_0p3",
-        "plane strain, nu = 0.3",
-    ),
-    (
-        "models/stability_strain.bg",
-        "nu_0p49",
-        "plane strain, nu = 0.49",
-    ),
-    (
-        "models/stability_strain.bg",
-        "nu_0p499",
-        "plane strain, nu = 0.499",
-    ),
-    (
-        "models/stability_strain.bg",
-        "nu_0p4999",
-        "plane strain, nu = 0.4999",
-    ),
-    (
-        "models/scaling/fingertip_12x4.bg",
-        "case1",
-        "mesh 12 x 4 (case1)",
-    ),
+use crate::Failure;
+use crate::common::{default_atol, outputs_of, workspace_root};
+use crate::engines;
+use crate::output::write_text as write;
+use crate::run::workspace;
+use reference::Reference;
+
+/// The scenes of the report: the paper's five cases and two textbook models (one linear, one
+/// nonlinear and time-dependent).
+pub const SCENES: [(&str, &str); 7] = [
+    ("fingertip", "case1"),
+    ("fingertip", "case3_undamped"),
+    ("fingertip", "case3_damped"),
+    ("fingertip", "case4"),
+    ("fingertip", "case5"),
+    ("mass_spring_damper", "nominal"),
+    ("duffing", "nominal"),
 ];
 
-/// Everything the study finds for one scene.
-struct SceneResult {
-    label: String,
-    varied: &'static str,
-    n: usize,
-    spectrum: Spectrum,
-    gershgorin: Option<f64>,
-    reference_check: f64,
-    static_check: Option<f64>,
-    slowest_left: f64,
-    limits: Vec<Limit>,
-    runs: Vec<Run>,
-    /// Reruns of silently wrong adaptive methods at tighter `rtol`.
-    sweeps: Sweeps,
-    /// One-step local errors of the ESDIRK methods from exact states (scenes of
-    /// [`LOCAL_SCENES`] only): method, start time, measurement.
-    local: Vec<(Method, f64, LocalError)>,
+/// The error a table row must reach.
+pub const TARGET_ERROR: f64 = 1e-6;
+
+/// What to sweep and how long to time.
+pub struct Config {
+    pub scenes: Vec<(&'static str, &'static str)>,
+    pub rtols: Vec<f64>,
+    /// Fixed-step methods step at `dt_out / 2^k` for these `k`.
+    pub halvings: Vec<u32>,
+    /// Time each contender should fill with timed runs.
+    pub budget: Duration,
+    pub min_runs: usize,
+    pub max_runs: usize,
+    /// An adaptive method's sweep stops after the first parameter whose run takes more steps
+    /// (accepted and rejected) than this: the report has to fit in a few minutes, and a rule
+    /// on work rather than on time keeps the rows the same from run to run (`--check`).
+    pub max_adaptive_steps: usize,
+    /// Fixed-step sweeps skip steps that would take more than this many steps over the horizon.
+    pub max_fixed_steps: f64,
 }
 
-/// Scenes on which the one-step local error of the ESDIRK methods is measured.
-const LOCAL_SCENES: &[&str] = &["base", "r_0", "r_1em3"];
-/// Start times of the one-step measurements (output samples, so the state is the reference's).
-const LOCAL_TIMES: &[usize] = &[10, 50];
-
-/// Step limits of one explicit method.
-struct Limit {
-    method: Method,
-    /// `stability_limit / rho`, `stability_limit / Gershgorin bound`, from the spectrum, observed.
-    over_rho: f64,
-    over_bound: Option<f64>,
-    spectral: Option<f64>,
-    observed: Option<f64>,
-}
-
-fn g(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else if v.is_infinite() {
-        "inf".into()
-    } else if v.is_nan() {
-        "NaN".into()
-    } else {
-        format!("{v:.3e}")
-    }
-}
-
-fn opt(v: Option<f64>) -> String {
-    v.map_or("—".into(), g)
-}
-
-fn error_name(e: &Error) -> String {
-    match *e {
-        Error::NonFinite { t } => format!("NonFinite (t = {t:.3})"),
-        Error::StepSizeTooSmall { t, .. } => format!("StepSizeTooSmall (t = {t:.3})"),
-        Error::SingularMatrix { t } => format!("SingularMatrix (t = {t:.3})"),
-        Error::NewtonFailed { t } => format!("NewtonFailed (t = {t:.3})"),
-        Error::MaxSteps { t, .. } => format!("MaxSteps (t = {t:.3})"),
-        Error::GlobalErrorTooLarge { t, estimate, .. } => {
-            format!("GlobalErrorTooLarge (t = {t:.3}, {estimate:.0} tol)")
+impl Config {
+    /// The full report.
+    pub fn full() -> Self {
+        Config {
+            scenes: SCENES.to_vec(),
+            rtols: (3..=10).map(|k| 10f64.powi(-k)).collect(),
+            halvings: (0..=7).collect(),
+            budget: Duration::from_millis(50),
+            min_runs: 5,
+            max_runs: 1000,
+            max_adaptive_steps: 4000,
+            max_fixed_steps: 2.0e5,
         }
-        Error::NotApplicable { reason, .. } => format!("NotApplicable ({reason})"),
-        ref other => format!("{other:?}"),
+    }
+
+    /// A reduced run for tests: case1 only, two tolerances, two steps, three runs.
+    pub fn quick() -> Self {
+        Config {
+            scenes: vec![SCENES[0]],
+            rtols: vec![1e-4, 1e-8],
+            halvings: vec![0, 1],
+            budget: Duration::from_millis(2),
+            min_runs: 3,
+            max_runs: 3,
+            max_adaptive_steps: 4000,
+            max_fixed_steps: 2.0e4,
+        }
     }
 }
 
-fn study(
-    root: &Path,
-    file: &str,
-    scene_name: &str,
-    varied: &'static str,
-) -> Result<SceneResult, String> {
-    let model = RuntimeModel::load(&root.join(file)).map_err(|e| e.to_string())?;
-    let scene = model
-        .scene(scene_name)
-        .ok_or_else(|| format!("{file}: no scene `{scene_name}`"))?;
-    let horizon = scene.horizon().unwrap_or(10.0);
-    let lin =
-        LinearScene::dense(scene).ok_or_else(|| format!("{file}:{scene_name}: not linear"))?;
-    let twin = lin.scene();
-    let n = twin.n_states();
-    let kinds: Vec<_> = (0..n).map(|i| twin.state_kind(i)).collect();
-    let a = lin.a_dense();
-    let c = lin.c().clone();
-    let spectrum = Spectrum::new(&a, &kinds);
-    let gershgorin = lin.spectral_radius_bound();
+/// Which simulator ran.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EngineKind {
+    Generated,
+    Runtime,
+}
 
-    let grid = Grid::up_to(0.0, horizon, 0.1);
-    let mut x0 = vec![0.0; n];
-    twin.initial_state(&mut x0);
-    let exact = LinearExact::new(&a, &c, &x0);
-    let ref_states = exact.on_grid(&grid);
-    let ref_out = outputs_of(twin, &grid, ref_states.iter().map(Vec::as_slice));
-    let halves: Vec<Vec<f64>> = (0..=grid.n)
-        .map(|k| exact.at_in_halves(grid.time(k)).as_slice().to_vec())
-        .collect();
-    let groups = output_groups(twin);
-    let reference_check = relative_error(
-        &groups,
-        &ref_out,
-        &outputs_of(twin, &grid, halves.iter().map(Vec::as_slice)),
-    )
-    .worst;
+impl EngineKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EngineKind::Generated => "generated",
+            EngineKind::Runtime => "runtime",
+        }
+    }
+}
 
-    // The equilibrium, and how far the slowest mode is from it at the horizon.
-    let x_star: Vec<f64> = a
+/// A method's accuracy parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Param {
+    Rtol(f64),
+    Step(f64),
+}
+
+impl Param {
+    pub fn kind(self) -> &'static str {
+        match self {
+            Param::Rtol(_) => "rtol",
+            Param::Step(_) => "h",
+        }
+    }
+    pub fn value(self) -> f64 {
+        match self {
+            Param::Rtol(v) | Param::Step(v) => v,
+        }
+    }
+    /// As the tables show it: `rtol 1e-6`, `h 0.05`.
+    pub fn text(self) -> String {
+        match self {
+            Param::Rtol(r) => format!("rtol {r:.0e}"),
+            Param::Step(h) => format!("h {h}"),
+        }
+    }
+}
+
+/// The generated engine's row a table shows for `method`: the loosest parameter reaching
+/// [`TARGET_ERROR`] (rows are in sweep order, loosest first), else the smallest error.
+pub fn chosen_row(rows: &[Row], method: Method) -> Option<&Row> {
+    let gen_rows = rows
+        .iter()
+        .filter(|row| row.method == method && row.engine == EngineKind::Generated);
+    gen_rows
         .clone()
-        .lu()
-        .solve(&(-&c))
-        .ok_or("A is singular")?
-        .as_slice()
-        .to_vec();
-    let slowest_left = (-spectrum.min_re * horizon).exp();
-    let static_check = (slowest_left < 1e-6).then(|| {
-        let fin = outputs_of(twin, &grid, [x_star.as_slice()]);
-        let last = vec![ref_out.last().cloned().unwrap_or_default()];
-        relative_error(&groups, &last, &fin).worst
-    });
+        .find(|row| row.error <= TARGET_ERROR)
+        .or_else(|| gen_rows.min_by(|a, b| a.error.total_cmp(&b.error)))
+}
 
-    let limits = step_limits(&lin, &spectrum, gershgorin, &x_star);
+/// One timed run.
+pub struct Row {
+    pub model: &'static str,
+    pub scene: &'static str,
+    pub engine: EngineKind,
+    pub method: Method,
+    pub param: Param,
+    pub error: f64,
+    pub final_error: f64,
+    pub seconds: f64,
+    pub runs: usize,
+    pub stats: Stats,
+}
 
-    let rtol = Options::DEFAULT.rtol;
-    let atol = default_atol(twin, &x0, &[], &grid, rtol);
-    let (runs, sweeps) = runs_and_sweeps(twin, &x0, &grid, &atol, &ref_out);
-    let label = if file.contains("scaling") {
-        format!("12x4/{scene_name}")
+/// A method (or one parameter of it) left out of a scene, and why.
+pub struct Skip {
+    pub method: Method,
+    pub reason: String,
+}
+
+/// Everything measured on one scene.
+pub struct SceneReport {
+    pub model: &'static str,
+    pub scene: &'static str,
+    pub n_states: usize,
+    pub reference_note: String,
+    pub rows: Vec<Row>,
+    pub skips: Vec<Skip>,
+    /// The scene generated in `f32`, where bgsim has it (the fingertip's).
+    pub single: Vec<single::SingleRow>,
+}
+
+pub fn run(out: &Path, check: bool, quick: bool, extremes: bool) -> Result<(), Failure> {
+    let root = workspace_root();
+    if extremes {
+        // Only the extreme-cases section of docs/STABILITY.md: deterministic, under a second.
+        return extremes::update(&root, check).map_err(|e| Failure(format!("bgsim: error: {e}")));
+    }
+    let cfg = if quick {
+        Config::quick()
     } else {
-        scene_name.to_string()
+        Config::full()
     };
-    let local = if LOCAL_SCENES.contains(&label.as_str()) {
-        let reference = Reference {
-            a: &a,
-            c: &c,
-            grid: &grid,
-            states: &ref_states,
-        };
-        local_errors(twin, &runs, horizon, &reference, rtol, &atol)
+    if check {
+        let tmp = std::env::temp_dir().join(format!("bgsim-report-check-{}", std::process::id()));
+        let reports = write_report(&tmp, &cfg)?;
+        let doc = root.join("docs/PERFORMANCE.md");
+        let text = std::fs::read_to_string(&doc)
+            .map_err(|e| Failure(format!("{}: error: cannot read: {e}", doc.display())))?;
+        let fresh = render::docs_section(&reports, &cfg);
+        let result = render::compare_sections(&text, &fresh)
+            .map_err(|msg| Failure(format!("{}: error: {msg}", doc.display())));
+        let _ = std::fs::remove_dir_all(&tmp);
+        result?;
+        eprintln!(
+            "{}: the Work-precision section is up to date (methods, parameters, errors)",
+            doc.display()
+        );
+        if !quick {
+            extremes::update(&root, true).map_err(|e| Failure(format!("bgsim: error: {e}")))?;
+        }
+        let _ = out;
+        return Ok(());
+    }
+    let reports = write_report(out, &cfg)?;
+    if !quick {
+        let doc = root.join("docs/PERFORMANCE.md");
+        render::update_docs(&doc, &render::docs_section(&reports, &cfg))?;
+        println!("{}", doc.display());
+        let figures = root.join("docs/figures");
+        std::fs::create_dir_all(&figures)
+            .map_err(|e| Failure(format!("{}: error: cannot create: {e}", figures.display())))?;
+        for ext in ["png", "svg"] {
+            let from = out.join(format!("work_precision_case1.{ext}"));
+            let to = figures.join(format!("work_precision_case1.{ext}"));
+            std::fs::copy(&from, &to).map_err(|e| {
+                Failure(format!(
+                    "{}: error: cannot copy to {}: {e}",
+                    from.display(),
+                    to.display()
+                ))
+            })?;
+            println!("{}", to.display());
+        }
+        // The stability study (docs/STABILITY.md and its figures).
+        let t = Instant::now();
+        crate::stability_doc::write_stability_doc(&root)
+            .map_err(|e| Failure(format!("bgsim: error: stability study: {e}")))?;
+        eprintln!(
+            "report: stability study in {:.1} s",
+            t.elapsed().as_secs_f64()
+        );
+        extremes::update(&root, false).map_err(|e| Failure(format!("bgsim: error: {e}")))?;
+    }
+    Ok(())
+}
+
+/// Measures every scene and writes DIR's files.
+fn write_report(out: &Path, cfg: &Config) -> Result<Vec<SceneReport>, Failure> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| Failure(format!("{}: error: cannot create: {e}", out.display())))?;
+    let start = Instant::now();
+    let mut reports = Vec::new();
+    for &(model, scene) in &cfg.scenes {
+        let t = Instant::now();
+        let r = measure_scene(model, scene, cfg)?;
+        eprintln!(
+            "report: {model}/{scene}: {} runs, {} skips, {:.1} s",
+            r.rows.len(),
+            r.skips.len(),
+            t.elapsed().as_secs_f64()
+        );
+        let stem = out.join(format!("work_precision_{scene}"));
+        for p in render::figure(&r)
+            .save_loglog(&stem, (1000, 700))
+            .map_err(Failure)?
+        {
+            println!("{}", p.display());
+        }
+        reports.push(r);
+    }
+    let csv = out.join("work_precision.csv");
+    write(&csv, &render::csv(&reports))?;
+    println!("{}", csv.display());
+    let md = out.join("work_precision.md");
+    write(&md, &render::markdown(&reports, cfg))?;
+    println!("{}", md.display());
+    eprintln!("report: done in {:.1} s", start.elapsed().as_secs_f64());
+    Ok(reports)
+}
+
+/// Both engines of one scene, and its reference.
+fn measure_scene(
+    model_name: &'static str,
+    scene: &'static str,
+    cfg: &Config,
+) -> Result<SceneReport, Failure> {
+    let model = engines::by_name(model_name).ok_or_else(|| {
+        Failure(format!(
+            "bgsim: error: model `{model_name}` is not compiled into bgsim"
+        ))
+    })?;
+    let compiled = model.scene(scene).ok_or_else(|| {
+        Failure(format!(
+            "bgsim: error: model `{model_name}` has no compiled scene `{scene}`"
+        ))
+    })?;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(model.source);
+    let label = path.display().to_string();
+    let twin_model =
+        bgdsl_runtime::RuntimeModel::load(&path).map_err(|e| Failure(e.to_string()))?;
+    if twin_model.content_hash() != model.content_hash {
+        return Err(Failure(format!(
+            "{label}: error: the file changed since bgsim was built (content hash differs from \
+             the compiled-in simulator); rebuild bgsim"
+        )));
+    }
+    let twin = twin_model
+        .scene(scene)
+        .ok_or_else(|| Failure(format!("{label}: error: no scene `{scene}`")))?;
+    let generated: &dyn System = compiled.system;
+    let runtime: &dyn System = &twin;
+
+    let t_end = compiled.horizon.unwrap_or(10.0);
+    let grid = Grid::up_to(0.0, t_end, t_end / 100.0);
+    let linear = generated.is_linear() && generated.is_autonomous();
+    let reference: Reference = if linear {
+        let dense_twin = twin_model
+            .scene(scene)
+            .and_then(bgdsl_runtime::LinearScene::dense)
+            .ok_or_else(|| Failure(format!("{label}: error: scene `{scene}` is not linear")))?;
+        reference::exact(&dense_twin, &grid)
+    } else {
+        reference::tight(runtime, &grid)
+    }
+    .map_err(|e| Failure(format!("{label}: error: scene `{scene}`: {e}")))?;
+    eprintln!("report: {model_name}/{scene}: {}", reference.note);
+
+    let mut rows = Vec::new();
+    let mut skips = Vec::new();
+    let sweep = Sweep {
+        model_name,
+        scene,
+        engines: [
+            (EngineKind::Generated, generated),
+            (EngineKind::Runtime, runtime),
+        ],
+        linear,
+        rho: generated.spectral_radius_bound(),
+        grid: &grid,
+        reference: &reference,
+        cfg,
+    };
+    for method in Method::ALL {
+        sweep.method(method, &mut rows, &mut skips);
+    }
+    let single = if model_name == "fingertip" {
+        single::measure(scene, &rows, &reference.outputs, &grid)
     } else {
         Vec::new()
     };
-    Ok(SceneResult {
-        label,
-        varied,
-        n,
-        spectrum,
-        gershgorin,
-        reference_check,
-        static_check,
-        slowest_left,
-        limits,
-        runs,
-        sweeps,
-        local,
+    Ok(SceneReport {
+        model: model_name,
+        scene,
+        n_states: generated.n_states(),
+        reference_note: reference.note,
+        rows,
+        skips,
+        single,
     })
 }
 
-/// The largest stable steps of the explicit methods on one scene (verlet on undamped ones only).
-fn step_limits(
-    lin: &LinearScene,
-    spectrum: &Spectrum,
-    gershgorin: Option<f64>,
-    x_star: &[f64],
-) -> Vec<Limit> {
-    let undamped = spectrum.max_re == 0.0;
-    let mut limits = Vec::new();
-    for method in [Method::Rk4, Method::Dopri5, Method::Verlet] {
-        if method == Method::Verlet && !undamped {
-            continue;
-        }
-        let cst = method.stability_limit().expect("explicit");
-        let spectral = spectral_step_limit(method, spectrum);
-        let observed = match method {
-            Method::Rk4 | Method::Verlet => {
-                observed_step_limit(lin, method, x_star, spectral.unwrap_or(cst / spectrum.rho))
-            }
-            _ => None,
-        };
-        limits.push(Limit {
-            method,
-            over_rho: cst / spectrum.rho,
-            over_bound: gershgorin.map(|b| cst / b),
-            spectral,
-            observed,
-        });
-    }
-    limits
-}
-
-/// The adaptive methods run again at tighter tolerances: each with its `(rtol, run)` pairs.
-type Sweeps = Vec<(Method, Vec<(f64, Run)>)>;
-
-/// Every method at the default tolerance, and the silently wrong or stopped adaptive ones again
-/// at tighter tolerances.
-fn runs_and_sweeps(
-    twin: &dyn System,
-    x0: &[f64],
-    grid: &Grid,
-    atol: &[f64],
-    ref_out: &[Vec<f64>],
-) -> (Vec<Run>, Sweeps) {
-    let rtol = Options::DEFAULT.rtol;
-    let runs: Vec<Run> = Method::ALL
-        .iter()
-        .map(|&m| run_method(twin, m, x0, grid, rtol, atol, ref_out))
-        .collect();
-    // Adaptive methods that were silently off: do tighter tolerances cure it?
-    let mut sweeps = Vec::new();
-    for run in &runs {
-        let stopped = matches!(run.result, Err(Error::GlobalErrorTooLarge { .. }));
-        if (run.silent_failure(SILENT_TOL) || stopped) && run.method.is_adaptive() {
-            let tighter = [1e-7, 1e-8, 1e-9]
-                .iter()
-                .map(|&rt| {
-                    let atol = default_atol(twin, x0, &[], grid, rt);
-                    (
-                        rt,
-                        run_method(twin, run.method, x0, grid, rt, &atol, ref_out),
-                    )
-                })
-                .collect();
-            sweeps.push((run.method, tighter));
-        }
-    }
-    (runs, sweeps)
-}
-
-/// The exact solution of one scene on its grid, and the `A`, `c` it comes from.
-struct Reference<'a> {
-    a: &'a nalgebra::DMatrix<f64>,
-    c: &'a nalgebra::DVector<f64>,
+/// One scene's sweep: both engines, the reference, the configuration.
+struct Sweep<'a> {
+    model_name: &'static str,
+    scene: &'static str,
+    engines: [(EngineKind, &'a dyn System); 2],
+    linear: bool,
+    rho: Option<f64>,
     grid: &'a Grid,
-    states: &'a [Vec<f64>],
+    reference: &'a Reference,
+    cfg: &'a Config,
 }
 
-/// One-step local errors of the ESDIRK methods from reference states, at the run's mean step,
-/// a quarter and four times it.
-fn local_errors(
-    twin: &dyn System,
-    runs: &[Run],
-    horizon: f64,
-    reference: &Reference,
-    rtol: f64,
-    atol: &[f64],
-) -> Vec<(Method, f64, LocalError)> {
-    let mut local = Vec::new();
-    for method in [Method::Trbdf2, Method::Esdirk34] {
-        let Some(run) = runs.iter().find(|r| r.method == method) else {
-            continue;
-        };
-        let Ok(st) = &run.result else { continue };
-        // The run's mean step, and a quarter and four times it.
-        let h_run = horizon / st.accepted.max(1) as f64;
-        for &k in LOCAL_TIMES {
-            for h in [h_run / 4.0, h_run, 4.0 * h_run] {
-                if let Some(le) = one_step_local_error(
-                    twin,
-                    reference.a,
-                    reference.c,
-                    method,
-                    reference.grid.time(k),
-                    &reference.states[k],
-                    h,
-                    rtol,
-                    atol,
-                ) {
-                    local.push((method, reference.grid.time(k), le));
+impl Sweep<'_> {
+    /// Every parameter of `method` on both engines: a row per run, a skip per parameter or
+    /// method left out (a parameter one engine cannot do is not kept for the other either).
+    fn method(&self, method: Method, rows: &mut Vec<Row>, skips: &mut Vec<Skip>) {
+        let Sweep {
+            model_name,
+            scene,
+            linear,
+            grid,
+            reference,
+            cfg,
+            ..
+        } = *self;
+        if method == Method::Exact && !linear {
+            skips.push(Skip {
+                method,
+                reason: "the scene is nonlinear or time-dependent".into(),
+            });
+            return;
+        }
+        let params = parameters(method, grid, self.rho, cfg, skips);
+        let before = rows.len();
+        let mut first_error = None;
+        'sweep: for param in params {
+            let mut slow = None;
+            for (engine, sys) in self.engines {
+                match measure(sys, method, param, grid, cfg) {
+                    Ok((m, states)) => {
+                        let y = outputs_of(sys, grid, states.chunks_exact(sys.n_states()));
+                        let (error, final_error) = reference::error(&y, &reference.outputs);
+                        eprintln!(
+                            "report: {model_name}/{scene} {:<9} {method:<9} {}={:<8.0e} \
+                             error {error:.1e}  {:.3e} s ({} runs)",
+                            engine.name(),
+                            param.kind(),
+                            param.value(),
+                            m.seconds,
+                            m.runs
+                        );
+                        let steps = m.stats.accepted + m.stats.rejected;
+                        if method.is_adaptive() && steps > cfg.max_adaptive_steps {
+                            slow = Some(steps);
+                        }
+                        rows.push(Row {
+                            model: model_name,
+                            scene,
+                            engine,
+                            method,
+                            param,
+                            error,
+                            final_error,
+                            seconds: m.seconds,
+                            runs: m.runs,
+                            stats: m.stats,
+                        });
+                        if let Some(steps) = slow
+                            && engine == EngineKind::Runtime
+                        {
+                            skips.push(Skip {
+                                method,
+                                reason: format!(
+                                    "sweep stopped after {}={:.0e}: {steps} steps, more than {}",
+                                    param.kind(),
+                                    param.value(),
+                                    cfg.max_adaptive_steps
+                                ),
+                            });
+                            break 'sweep;
+                        }
+                    }
+                    Err(e) => {
+                        if first_error.is_none() {
+                            first_error = Some((param, e));
+                        }
+                        // A parameter one engine cannot do, the other is not asked either.
+                        if engine == EngineKind::Runtime {
+                            rows.retain(|r: &Row| !(r.method == method && r.param == param));
+                        }
+                        continue 'sweep;
+                    }
                 }
             }
         }
-    }
-    local
-}
-
-fn tables(results: &[SceneResult]) -> String {
-    let mut s = String::new();
-    spectrum_table(&mut s, results);
-    reference_table(&mut s, results);
-    limits_table(&mut s, results);
-    success_table(&mut s, results);
-    cost_table(&mut s, results);
-    silent_table(&mut s, results);
-    sweep_table(&mut s, results);
-    local_table(&mut s, results);
-    s
-}
-
-/// The spectrum of every scene's A.
-fn spectrum_table(w: &mut String, results: &[SceneResult]) {
-    let _ = writeln!(w, "## 1. Spectrum of A\n");
-    let _ = writeln!(
-        w,
-        "Eigenvalues from the mechanical block form (roots of `s^2 + (r/m) s + mu`, `mu` the \
-         eigenvalues of `K / m`) where A has it, else a Schur decomposition; `Schur dev` is \
-         the relative difference of the Schur decomposition's spectral radius. The stiffness \
-         ratio is max |Re| / min |Re| (inf when undamped). `bound` is the Gershgorin bound \
-         emitted with the scene (`System::spectral_radius_bound`).\n"
-    );
-    let _ = writeln!(
-        w,
-        "| scene | varies | n | rho = max abs | min abs | min abs Re | max abs Re | max abs Im | stiffness ratio | bound | bound / rho | Schur dev |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for r in results {
-        let sp = &r.spectrum;
-        let _ = writeln!(
-            w,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.label,
-            r.varied,
-            r.n,
-            g(sp.rho),
-            g(sp.min_abs),
-            g(sp.min_re),
-            g(sp.max_re),
-            g(sp.max_im),
-            g(sp.stiffness_ratio()),
-            opt(r.gershgorin),
-            opt(r.gershgorin.map(|b| b / sp.rho)),
-            if sp.structural {
-                g((sp.schur_rho - sp.rho).abs() / sp.rho)
-            } else {
-                "(Schur)".into()
-            },
-        );
-    }
-}
-
-/// How close the reference is to exact.
-fn reference_table(w: &mut String, results: &[SceneResult]) {
-    let _ = writeln!(w, "\n## 2. The reference\n");
-    let _ = writeln!(
-        w,
-        "Exact solution by `exp([[A, c], [0, 0]] t)`, evaluated afresh at each of the 101 samples \
-         (`bgdsl_studies::common::LinearExact`, the work-precision report's too). `t vs t/2`: the same \
-         from two exponentials of half the time per sample (worst output column, relative). \
-         `static`: the reference at the horizon against the equilibrium `-A^-1 c`, where the \
-         slowest mode has decayed below 1e-6 (`e^(-min Re T)` is the part of it left at T).\n"
-    );
-    let _ = writeln!(w, "| scene | t vs t/2 | e^(-min Re T) | static at T |");
-    let _ = writeln!(w, "|---|---|---|---|");
-    for r in results {
-        let _ = writeln!(
-            w,
-            "| {} | {} | {} | {} |",
-            r.label,
-            g(r.reference_check),
-            g(r.slowest_left),
-            opt(r.static_check)
-        );
-    }
-}
-
-/// The explicit methods' stability limits, predicted and observed.
-fn limits_table(w: &mut String, results: &[SceneResult]) {
-    let _ = writeln!(w, "\n## 3. Largest stable step of the explicit methods\n");
-    let _ = writeln!(
-        w,
-        "`c / rho` and `c / bound`: `Method::stability_limit()` (rk4 2.785, dopri5 3.3, verlet 2) \
-         over the true spectral radius and over the Gershgorin bound. `spectrum`: the largest h \
-         with `|R(h lambda)| <= 1` for every eigenvalue, from the method's stability polynomial \
-         (for verlet `h omega <= 2`). `observed`: bisection on fixed-step runs of 4000 steps \
-         from the equilibrium plus a seeded perturbation of every state, unstable when the \
-         deviation grows 1e6-fold or turns non-finite (rk4 on every scene, verlet on undamped \
-         ones; dopri5 chooses its own steps). `obs / spectrum` near 1 means the prediction holds.\n"
-    );
-    let _ = writeln!(
-        w,
-        "| scene | method | c / rho | c / bound | spectrum | observed | obs / spectrum | obs / (c / rho) |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
-    for r in results {
-        for l in &r.limits {
-            let ratio = |d: Option<f64>| match (l.observed, d) {
-                (Some(o), Some(d)) => format!("{o_d:.4}", o_d = o / d),
-                _ => "—".into(),
-            };
-            let _ = writeln!(
-                w,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                r.label,
-                l.method,
-                g(l.over_rho),
-                opt(l.over_bound),
-                opt(l.spectral),
-                opt(l.observed),
-                ratio(l.spectral),
-                ratio(Some(l.over_rho)),
-            );
-        }
-    }
-}
-
-/// Each method's error or failure on every scene.
-fn success_table(w: &mut String, results: &[SceneResult]) {
-    let _ = writeln!(w, "\n## 4. Which methods succeed\n");
-    let _ = writeln!(
-        w,
-        "Every method at its default tolerance (rtol 1e-6, per-state atol from `scaled_atol`), \
-         fixed-step methods at their default step (the output interval, 0.1 s), 10 s, 101 \
-         samples, on the run-time twin. A cell is the worst relative output error against the \
-         reference, or the error the run returned. **Bold**: returned `Ok` with an error above \
-         1e-3 (silently wrong).\n"
-    );
-    let _ = write!(w, "| scene |");
-    for m in Method::ALL {
-        let _ = write!(w, " {m} |");
-    }
-    let _ = writeln!(w);
-    let _ = writeln!(w, "|---|{}", "---|".repeat(Method::ALL.len()));
-    for r in results {
-        let _ = write!(w, "| {} |", r.label);
-        for run in &r.runs {
-            let cell = match &run.result {
-                Ok(_) if run.silent_failure(SILENT_TOL) => format!("**{}**", g(run.error.worst)),
-                Ok(_) => g(run.error.worst),
-                Err(e) => short_error(e),
-            };
-            let _ = write!(w, " {cell} |");
-        }
-        let _ = writeln!(w);
-    }
-}
-
-/// What the successful runs cost.
-fn cost_table(w: &mut String, results: &[SceneResult]) {
-    let _ = writeln!(w, "\n## 5. Cost of the successful runs\n");
-    let _ = writeln!(
-        w,
-        "Steps attempted (accepted + rejected), derivative evaluations, Jacobian evaluations, LU \
-         factorizations and the least wall time of up to 5 repeats (ms; one shared machine, \
-         read as ratios).\n"
-    );
-    let _ = writeln!(
-        w,
-        "| scene | method | error | worst output | error at T | steps | f-evals | J-evals | LUs | ms |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|---|");
-    for r in results {
-        for run in &r.runs {
-            if let Ok(st) = &run.result {
-                let _ = writeln!(
-                    w,
-                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} |",
-                    r.label,
-                    run.method,
-                    g(run.error.worst),
-                    run.error.output,
-                    g(run.error.last),
-                    st.accepted + st.rejected,
-                    st.f_evals,
-                    st.jac_evals,
-                    st.lu_decomps,
-                    run.seconds * 1e3
-                );
+        match first_error {
+            Some((_, e)) if rows.len() == before => {
+                // A method that does not apply at all needs no note on its steps.
+                if matches!(e, bgdsl::integrate::Error::NotApplicable { .. }) {
+                    skips.retain(|k| k.method != method);
+                }
+                skips.push(Skip {
+                    method,
+                    reason: e.to_string(),
+                });
             }
+            Some((param, e)) => skips.push(Skip {
+                method,
+                reason: format!("failed at {}={:.0e}: {e}", param.kind(), param.value()),
+            }),
+            None => {}
         }
     }
 }
 
-/// The runs that returned `Ok` with a large error.
-fn silent_table(w: &mut String, results: &[SceneResult]) {
-    let _ = writeln!(w, "\n## 6. Silent failures\n");
-    let _ = writeln!(
-        w,
-        "Runs that returned `Ok` with a worst relative output error above 1e-3. Fixed-step \
-         methods have no error control, so a coarse step is the caller's choice; an adaptive \
-         method (or `exact`) here missed its tolerance without saying so.\n"
-    );
-    let mut any = false;
-    let _ = writeln!(
-        w,
-        "| scene | method | kind | error | worst output | error at T | error / rtol | samples | steps |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
-    for r in results {
-        for run in &r.runs {
-            if run.silent_failure(SILENT_TOL) {
-                any = true;
-                let kind = if run.method.is_adaptive() || run.method == Method::Exact {
-                    "**adaptive/exact: tolerance not met**"
-                } else {
-                    "fixed step, no error control"
-                };
-                let st = run.result.as_ref().expect("ok");
-                let _ = writeln!(
-                    w,
-                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                    r.label,
-                    run.method,
-                    kind,
-                    g(run.error.worst),
-                    run.error.output,
-                    g(run.error.last),
-                    g(run.error.worst / Options::DEFAULT.rtol),
-                    run.samples,
-                    st.accepted + st.rejected
-                );
-            }
-        }
+/// The sweep of `method`'s parameter on this scene; steps beyond an explicit method's
+/// stability limit (or too many to time) are left out with a note.
+fn parameters(
+    method: Method,
+    grid: &Grid,
+    rho: Option<f64>,
+    cfg: &Config,
+    skips: &mut Vec<Skip>,
+) -> Vec<Param> {
+    if method.is_adaptive() {
+        return cfg.rtols.iter().map(|&r| Param::Rtol(r)).collect();
     }
-    if !any {
-        let _ = writeln!(w, "| none | | | | | | | | |");
+    if method == Method::Exact {
+        return vec![Param::Step(grid.dt)];
     }
-}
-
-/// The silently wrong or stopped adaptive runs at tighter tolerances.
-fn sweep_table(w: &mut String, results: &[SceneResult]) {
-    let _ = writeln!(w, "\n### Adaptive methods at tighter tolerances\n");
-    let _ = writeln!(
-        w,
-        "Each silently wrong adaptive run, and each that stopped with `GlobalErrorTooLarge`, \
-         again at rtol 1e-7, 1e-8 and 1e-9 (atol rescaled by `scaled_atol`): an error that \
-         falls with the tolerance is the global error of a local error control accumulating \
-         over many steps, not a broken step. trbdf2 works to tightened tolerances \
-         (`Method::tolerance_scale`) so that its global error follows rtol, and its limit on \
-         its global error estimate is 1e3 tolerances at every rtol, so a scene that \
-         accumulates stops at every rtol.\n"
-    );
-    let _ = writeln!(
-        w,
-        "| scene | method | rtol | result | error | worst output | steps |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
-    let mut swept = false;
-    for r in results {
-        for (m, rows) in &r.sweeps {
-            let base = r.runs.iter().find(|run| run.method == *m).expect("ran");
-            for (rt, run) in std::iter::once((Options::DEFAULT.rtol, base))
-                .chain(rows.iter().map(|(a, b)| (*a, b)))
-            {
-                swept = true;
-                let (res, steps) = match &run.result {
-                    Ok(st) => ("Ok".to_string(), (st.accepted + st.rejected).to_string()),
-                    Err(e) => (error_name(e), "—".into()),
-                };
-                let _ = writeln!(
-                    w,
-                    "| {} | {} | {} | {} | {} | {} | {} |",
-                    r.label,
-                    m,
-                    g(rt),
-                    res,
-                    g(run.error.worst),
-                    run.error.output,
-                    steps
-                );
-            }
-        }
-    }
-    if !swept {
-        let _ = writeln!(w, "| none | | | | | | |");
-    }
-}
-
-/// The ESDIRK methods' error estimates against their true local errors.
-fn local_table(w: &mut String, results: &[SceneResult]) {
-    let _ = writeln!(w, "\n### Local error estimates of the ESDIRK methods\n");
-    let _ = writeln!(
-        w,
-        "One step of `h` from the reference state at `t0` (rtol 1e-6, the runs' atol): the \
-         method's own error estimate (what its step control compares with 1, found by \
-         bisection on the tolerance over one-step runs) against the step's true local error \
-         (against `exp(A h)`), both in the weighted RMS norm of the step control. `h` is the \
-         run's mean step `T / accepted steps`, a quarter and four times it. A ratio near 1 \
-         means the estimate measures the local error of the solution the method propagates \
-         (trbdf2); esdirk34 propagates its third-order solution and estimates the error of the \
-         embedded second-order one, so its ratio is small.\n"
-    );
-    let _ = writeln!(
-        w,
-        "| scene | method | t0 | h | estimated | true | true / estimated |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
-    for r in results {
-        for (m, t0, le) in &r.local {
-            let _ = writeln!(
-                w,
-                "| {} | {} | {} | {} | {} | {} | {:.3} |",
-                r.label,
-                m,
-                t0,
-                g(le.h),
-                g(le.estimated),
-                g(le.actual),
-                le.actual / le.estimated
-            );
-        }
-    }
-}
-
-/// The study's findings, in words around figures taken from the results.
-fn findings(results: &[SceneResult]) -> String {
-    let mut s = String::from("## Findings\n\n");
-    let w = &mut s;
-    let mut adaptive = Vec::new();
-    let mut blown = Vec::new();
-    let mut stopped = Vec::new();
-    for r in results {
-        for run in &r.runs {
-            if let Err(Error::GlobalErrorTooLarge { t, estimate, .. }) = run.result {
-                stopped.push(format!(
-                    "{} on `{}` (at t = {t:.2} s, estimate {} tolerances; {} off up to there)",
-                    run.method,
-                    r.label,
-                    g(estimate),
-                    g(run.error.worst)
-                ));
-            }
-        }
-    }
-    for r in results {
-        for run in &r.runs {
-            if !run.silent_failure(SILENT_TOL) {
-                continue;
-            }
-            if run.method.is_adaptive() || run.method == Method::Exact {
-                adaptive.push(format!(
-                    "{} on `{}` ({} off by {})",
-                    run.method,
-                    r.label,
-                    run.error.output,
-                    g(run.error.worst)
-                ));
-            } else if run.method.stability_limit().is_some() && run.error.worst > 1.0 {
-                blown.push(format!("{} on `{}`", run.method, r.label));
-            }
-        }
-    }
-    let _ = writeln!(
-        w,
-        "- Adaptive methods (and `exact`) that returned `Ok` more than 1e-3 off the reference: {}. \
-         See the tolerance table in §6 for whether a tighter rtol cures each.",
-        if adaptive.is_empty() {
-            "none".to_string()
-        } else {
-            adaptive.join("; ")
-        }
-    );
-    let _ = writeln!(
-        w,
-        "- Adaptive runs that stopped with `GlobalErrorTooLarge` (the propagated local error \
-         estimates of trbdf2 exceeded 1e3 tolerances at rtol 1e-6: local errors accumulating \
-         over many oscillation periods; the trbdf2 estimate of one step agrees with the true \
-         local error, §6): {}.",
-        if stopped.is_empty() {
-            "none".to_string()
-        } else {
-            stopped.join("; ")
-        }
-    );
-    let _ = writeln!(
-        w,
-        "- Explicit fixed-step runs past their stability limit that returned `Ok` with a \
-         blown-up but still finite state (the integrators only flag non-finite states): {}.",
-        if blown.is_empty() {
-            "none".to_string()
-        } else {
-            blown.join("; ")
-        }
-    );
-    let exact_worst = results
-        .iter()
-        .filter_map(|r| r.runs.iter().find(|run| run.method == Method::Exact))
-        .fold(0.0f64, |m, run| m.max(run.error.worst));
-    let ref_worst = results.iter().fold(0.0f64, |m, r| m.max(r.reference_check));
-    let _ = writeln!(
-        w,
-        "- `exact` agrees with the matrix-exponential reference to {} at worst; the reference \
-         agrees with itself from exponentials of half the time to {}.",
-        g(exact_worst),
-        g(ref_worst)
-    );
-    let worst_bound = results
-        .iter()
-        .filter_map(|r| r.gershgorin.map(|b| (b / r.spectrum.rho, &r.label)))
-        .fold((0.0f64, String::new()), |m, (q, l)| {
-            if q > m.0 { (q, l.clone()) } else { m }
-        });
-    let least_bound = results
-        .iter()
-        .filter_map(|r| r.gershgorin.map(|b| b / r.spectrum.rho))
-        .fold(f64::INFINITY, f64::min);
-    let _ = writeln!(
-        w,
-        "- The Gershgorin bound over the spectral radius is at least {:.4} on every scene; it \
-         overestimates the radius by up to {} (`{}`): rows of `A` mix stiffness (N/m) and inverse mass (1/kg), so when `E / m` is \
-         large the bound grows like `K` while the radius grows like `sqrt(K / m)`; a step limit \
-         taken from the bound is safe but can be that much too small.",
-        least_bound,
-        g(worst_bound.0),
-        worst_bound.1
-    );
-    let mut dopri = (f64::INFINITY, String::new());
-    let mut rk4 = (0.0f64, 1.0f64);
-    for r in results {
-        for l in &r.limits {
-            if let Some(sp) = l.spectral
-                && l.method == Method::Dopri5
-                && sp / l.over_rho < dopri.0
-            {
-                dopri = (sp / l.over_rho, r.label.clone());
-            }
-            if let (Some(o), Some(sp)) = (l.observed, l.spectral) {
-                let q = o / sp;
-                rk4 = (rk4.0.max(q), rk4.1.min(q));
-            }
-        }
-    }
-    let _ = writeln!(
-        w,
-        "- Bisection confirms the limits computed from the spectrum and the stability \
-         polynomials: observed / predicted lies in [{:.4}, {:.4}]. `stability_limit / rho` \
-         holds on the negative real axis (damped, overdamped scenes) but not for dopri5 near \
-         the imaginary axis: its true limit is {:.3} of `3.3 / rho` on `{}` (there dopri5 is stable \
-         only up to |h lambda| = {:.3}).",
-        rk4.1,
-        rk4.0,
-        dopri.0,
-        dopri.1,
-        dopri.0 * Method::Dopri5.stability_limit().unwrap_or(0.0)
-    );
-    s
-}
-
-fn short_error(e: &Error) -> String {
-    match e {
-        Error::NotApplicable { .. } => "n/a".into(),
-        other => error_name(other),
-    }
-}
-
-fn figures(root: &Path, results: &[SceneResult]) -> Result<Vec<String>, String> {
-    let dir = root.join("docs/figures");
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-    let mut series = Vec::new();
-    for (i, m) in Method::ALL.iter().enumerate() {
-        if !m.is_adaptive() {
+    let t_end = grid.time(grid.n) - grid.t0;
+    let mut out = Vec::new();
+    let mut unstable = Vec::new();
+    for &k in &cfg.halvings {
+        let h = grid.dt / f64::from(1u32 << k);
+        if let (Some(c), Some(rho)) = (method.stability_limit(), rho)
+            && h * rho >= c
+        {
+            unstable.push(h);
             continue;
         }
-        let points = results
-            .iter()
-            .filter_map(|r| {
-                let run = &r.runs[i];
-                run.result
-                    .as_ref()
-                    .ok()
-                    .map(|st| (r.spectrum.rho, (st.accepted + st.rejected) as f64))
-            })
-            .collect();
-        series.push(Series {
-            label: m.name().into(),
-            points,
-            line: false,
-        });
+        if t_end / h > cfg.max_fixed_steps {
+            continue;
+        }
+        out.push(Param::Step(h));
     }
-    LogLog {
-        title: "Steps over 10 s against the spectral radius (successful runs)".into(),
-        x_label: "spectral radius of A (1/s)".into(),
-        y_label: "steps attempted".into(),
-        series,
-    }
-    .save(&dir.join("stability_steps"))?;
-
-    let mut observed = Vec::new();
-    let mut predicted = Vec::new();
-    for r in results {
-        if let Some(l) = r.limits.iter().find(|l| l.method == Method::Rk4) {
-            predicted.push((r.spectrum.rho, l.over_rho));
-            if let Some(o) = l.observed {
-                observed.push((r.spectrum.rho, o));
+    if !unstable.is_empty() {
+        let (c, rho) = (method.stability_limit().unwrap_or(0.0), rho.unwrap_or(0.0));
+        let limit = c / rho;
+        if out.is_empty() {
+            // The largest stable steps dt_out / 2^k, as many as the step budget allows.
+            let mut h = grid.dt;
+            while h >= limit {
+                h /= 2.0;
+            }
+            for _ in 0..3 {
+                if t_end / h <= cfg.max_fixed_steps {
+                    out.push(Param::Step(h));
+                }
+                h /= 2.0;
             }
         }
+        skips.push(Skip {
+            method,
+            reason: format!(
+                "steps {} left out: above the stability limit {c} / ρ = {limit:.2e} s \
+                 (spectral radius bound ρ = {rho:.3e}){}",
+                unstable
+                    .iter()
+                    .map(|h| format!("{h:.0e}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if out.is_empty() {
+                    "; no stable step within the step budget"
+                } else {
+                    ""
+                }
+            ),
+        });
     }
-    LogLog {
-        title: "Largest stable rk4 step: observed and 2.785 / rho".into(),
-        x_label: "spectral radius of A (1/s)".into(),
-        y_label: "h (s)".into(),
-        series: vec![
-            Series {
-                label: "2.785 / rho".into(),
-                points: predicted,
-                line: true,
-            },
-            Series {
-                label: "observed (bisection)".into(),
-                points: observed,
-                line: false,
-            },
-        ],
-    }
-    .save(&dir.join("stability_rk4_limit"))?;
-    Ok(vec!["stability_steps".into(), "stability_rk4_limit".into()])
+    out
 }
 
-/// Runs the study on the repository at `root` and writes docs/STABILITY.md and its figures;
-/// prints the tables. The error names the scene or file that failed.
-pub fn write_stability_doc(root: &Path) -> Result<(), String> {
-    let start = Instant::now();
-    let mut results = Vec::new();
-    for &(file, scene, varied) in SCENES {
+struct Measured {
+    seconds: f64,
+    runs: usize,
+    stats: Stats,
+}
+
+/// One complete run as a user makes it: workspace, per-state atol (adaptive methods),
+/// integration, every sample's state kept.
+fn run_once(
+    sys: &dyn System,
+    method: Method,
+    param: Param,
+    grid: &Grid,
+) -> Result<(Stats, Vec<f64>), bgdsl::integrate::Error> {
+    let sys = black_box(sys);
+    let n = sys.n_states();
+    let u = vec![0.0; sys.n_inputs()];
+    let mut x = vec![0.0; n];
+    sys.initial_state(&mut x);
+    let (rtol, h) = match param {
+        Param::Rtol(r) => (r, None),
+        Param::Step(h) => (Options::DEFAULT.rtol, Some(h)),
+    };
+    let atol = method
+        .is_adaptive()
+        .then(|| default_atol(sys, &x, &u, grid, rtol));
+    let opts = Options {
+        rtol,
+        atol_per_state: atol.as_deref(),
+        h,
+        max_steps: 1_000_000,
+        ..Options::DEFAULT
+    };
+    let (mut work, mut iwork) = workspace(sys, method);
+    let mut states = Vec::with_capacity(n * (grid.n + 1));
+    let stats = integrate(
+        sys,
+        method,
+        black_box(grid),
+        &opts,
+        black_box(&u),
+        &mut x,
+        Workspace::new(&mut work, &mut iwork),
+        |_, xs| states.extend_from_slice(xs),
+    )?;
+    Ok((stats, black_box(states)))
+}
+
+/// Warm-up, then the median of enough runs to fill the budget.
+fn measure(
+    sys: &dyn System,
+    method: Method,
+    param: Param,
+    grid: &Grid,
+    cfg: &Config,
+) -> Result<(Measured, Vec<f64>), bgdsl::integrate::Error> {
+    let t = Instant::now();
+    let (stats, states) = run_once(sys, method, param, grid)?;
+    let single = t.elapsed();
+    let fill = (cfg.budget.as_secs_f64() / single.as_secs_f64().max(1e-9)).ceil() as usize;
+    let runs = fill.clamp(cfg.min_runs, cfg.max_runs);
+    let mut times = Vec::with_capacity(runs);
+    for _ in 0..runs {
         let t = Instant::now();
-        let r = study(root, file, scene, varied)?;
-        eprintln!("{file} {scene}: {:.1} s", t.elapsed().as_secs_f64());
-        results.push(r);
+        let r = run_once(sys, method, param, grid);
+        times.push(t.elapsed().as_secs_f64());
+        drop(black_box(r));
     }
-    let body = tables(&results);
-    println!("{}\n{body}", findings(&results));
-    let figs = figures(root, &results).map_err(|e| format!("figures: {e}"))?;
-    let mut doc = String::new();
-    let _ = writeln!(doc, "# Stability on stiff and extreme scenes\n");
-    let _ = writeln!(
-        doc,
-        "Written by `cargo run --release -p bgsim -- report --out out/report` (or `cargo run \
-         --release -p bgdsl-studies --bin stability`) on {} ({:.0} s); every number and figure \
-         below comes from that run. Do not edit by hand.\n",
-        today(),
-        start.elapsed().as_secs_f64()
-    );
-    let _ = writeln!(doc, "{INTRO}");
-    let _ = writeln!(doc, "{}", findings(&results));
-    let _ = writeln!(doc, "{body}");
-    let _ = writeln!(doc, "\n## 7. Figures\n");
-    for f in figs {
-        let _ = writeln!(doc, "![{f}](figures/{f}.svg)\n");
-    }
-    std::fs::write(root.join("docs/STABILITY.md"), doc)
-        .map_err(|e| format!("docs/STABILITY.md: {e}"))
+    times.sort_by(f64::total_cmp);
+    let seconds = times[times.len() / 2];
+    Ok((
+        Measured {
+            seconds,
+            runs,
+            stats,
+        },
+        states,
+    ))
 }
-
-const INTRO: &str = "\
-The scenes are the paper's fingertip (CONVENTIONS §1) varied one thing at a time from the \
-baseline `base`, the paper's case3_damped (0.001 N down at r4, plane stress E = 1000 N/m^2, \
-nu = 0.5, 0.01 kg per node and direction, R = 10 N s/m per DOF): damping, Young's modulus \
-and node mass in `models/stability.bg` (parameters overridden per scene, `D = ...`), plane \
-strain with nu -> 0.5 in `models/stability_strain.bg`, loads 100 times the paper's, and the \
-12 x 4 mesh of `models/scaling/fingertip_12x4.bg` (case1; the finer meshes of \
-models/scaling/ are measured in the scaling benchmark). Every scene is linear and \
-autonomous, `dx/dt = A x + c`; `A` and `c` are the run-time twin's (`LinearScene::dense`), \
-so the analysis never goes through the integrators under test.
-";

@@ -1,9 +1,11 @@
-//! The simulators compiled into bgsim, and the choice between them and the run-time twin.
+//! The simulators compiled into bgsim and the studies, and the choice between them and the
+//! run-time twin (which scenes run generated code, which only on the twin).
 //!
-//! Every model in [`MODELS`] is compiled by `bgdsl::model!(file = ...)` when bgsim is built;
+//! Every model in [`MODELS`] is compiled by `bgdsl::model!(file = ...)` when this crate is
+//! built;
 //! its entry records the content hash of the file it was compiled from, so a model file that
 //! changed since is detected and never simulated by stale code. Adding a model is one line in
-//! the `compiled_models!` invocation below: its module name, its path relative to cli/ and its
+//! the `compiled_models!` invocation below: its module name, its path relative to studies/ and its
 //! scenes (a scene listed that does not exist fails to compile; one left out fails a test).
 
 use bgdsl::System;
@@ -16,10 +18,10 @@ pub struct CompiledScene {
     pub sample: Option<f64>,
 }
 
-/// A model compiled into bgsim.
+/// A model compiled into bgsim (through this crate).
 pub struct CompiledModel {
     pub name: &'static str,
-    /// The path the macro read (relative to cli/).
+    /// The path the macro read (relative to studies/).
     pub source: &'static str,
     /// `bgdsl_codegen::content_hash` of the file's text at build time.
     pub content_hash: u64,

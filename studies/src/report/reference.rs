@@ -14,11 +14,11 @@
 //! against `rodas5` at the same tolerance; their disagreement is reported as the floor below
 //! which the sweep's errors mean nothing.
 
+use crate::common::{GroupError, LinearExact, default_atol, outputs_of};
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
-use bgdsl_studies::common::{GroupError, LinearExact, default_atol, outputs_of};
 
-use crate::simulate::workspace;
+use crate::run::workspace;
 
 /// The reference outputs at every sample, and how they were obtained and checked.
 pub struct Reference {

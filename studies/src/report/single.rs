@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method};
 
-use bgdsl_studies::common::outputs_of;
+use crate::common::outputs_of;
 
 use super::{Param, Row, chosen_row, reference};
 

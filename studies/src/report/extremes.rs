@@ -15,7 +15,8 @@ use bgdsl::integrate::{Method, Options};
 use bgdsl_runtime::{LinearScene, RuntimeModel};
 use nalgebra::DVector;
 
-use crate::simulate::{MAX_ROWS, check_rtol, integrate_grid, output_grid};
+use crate::doc::{self, Block, Missing, Updated};
+use crate::run::{MAX_ROWS, check_rtol, integrate_grid, output_grid};
 
 /// The heading of the section in docs/STABILITY.md.
 pub const HEADING: &str = "## 8. Extreme cases (issue 15)";
@@ -466,7 +467,7 @@ pub fn section(cases: &[Case]) -> String {
     let _ = writeln!(
         s,
         "Each case of issue 15 that the library can show is run by `bgsim report` \
-         (cli/src/report/extremes.rs): model texts through codegen's compile (errors and \
+         (studies/src/report/extremes.rs): model texts through codegen's compile (errors and \
          warnings, as `bgsim check`), the `exact` runs through the run-time twin and the \
          integrators, grids and tolerances through bgsim's own checks. *Right*: the numbers \
          match the named reference; *warned*: the library warned; *refused*: the message, \
@@ -501,55 +502,33 @@ pub fn section(cases: &[Case]) -> String {
     s
 }
 
-/// Replaces (or appends) the section in `doc`'s text.
+/// Replaces (or appends) the section in `doc`'s text ([`crate::doc`]).
 pub fn splice(doc: &str, section: &str) -> String {
-    let mut out = match doc.find(HEADING) {
-        Some(i) => {
-            let rest = &doc[i + HEADING.len()..];
-            let end = rest.find("\n## ").map(|j| i + HEADING.len() + j + 1);
-            let mut s = doc[..i].to_string();
-            s.push_str(section);
-            if let Some(e) = end {
-                s.push('\n');
-                s.push_str(&doc[e..]);
-            }
-            s
-        }
-        None => {
-            let mut s = doc.trim_end().to_string();
-            s.push_str("\n\n");
-            s.push_str(section);
-            s
-        }
-    };
-    if !out.ends_with('\n') {
-        out.push('\n');
-    }
-    out
+    doc::splice_section(doc, HEADING, section, Missing::End)
 }
 
 /// Runs the cases and rewrites (or with `check`, compares) the section of docs/STABILITY.md.
 pub fn update(root: &Path, check: bool) -> Result<(), String> {
-    let doc = root.join("docs/STABILITY.md");
-    let text = std::fs::read_to_string(&doc).map_err(|e| format!("{}: {e}", doc.display()))?;
+    let path = root.join("docs/STABILITY.md");
     let cases = run_cases(root)?;
-    let fresh = splice(&text, &section(&cases));
-    if check {
-        if fresh == text {
-            eprintln!("{}: the extreme-cases section is up to date", doc.display());
-            return Ok(());
+    let block = Block::Section(HEADING);
+    match doc::update(&path, &block, &section(&cases), Missing::End, check) {
+        Ok(Updated::Unchanged) if check => {
+            eprintln!(
+                "{}: the extreme-cases section is up to date",
+                path.display()
+            );
+            Ok(())
         }
-        return Err(format!(
-            "{}: the `{HEADING}` section differs from a fresh run (run `bgsim report --out DIR \
-             --extremes`)",
-            doc.display()
-        ));
+        Ok(Updated::Unchanged | Updated::Written) => {
+            println!("{}", path.display());
+            Ok(())
+        }
+        Err(e) if check => Err(format!(
+            "{e}run `bgsim report --out DIR --extremes` to rewrite it"
+        )),
+        Err(e) => Err(e),
     }
-    let tmp = doc.with_extension("md.tmp");
-    std::fs::write(&tmp, &fresh).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &doc).map_err(|e| format!("{}: {e}", doc.display()))?;
-    println!("{}", doc.display());
-    Ok(())
 }
 
 #[cfg(test)]

@@ -7,7 +7,6 @@
 //! never by the timings, so that the rows and their non-timing columns are the same from run
 //! to run and `--check` can compare them while the timings drift.
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -15,8 +14,9 @@ use bgdsl::integrate::Method;
 
 use super::{Config, EngineKind, Param, Row, SceneReport, TARGET_ERROR};
 use crate::Failure;
-use bgdsl_studies::common::today;
-use bgdsl_studies::plot::{LinePanel, Series, cycle_color};
+use crate::common::today;
+use crate::doc::{self, Block, Missing};
+use crate::plot::{LinePanel, Series, cycle_color};
 
 /// The heading of the docs section this module owns.
 pub const SECTION: &str = "## Work-precision";
@@ -237,71 +237,17 @@ pub fn docs_section(reports: &[SceneReport], cfg: &Config) -> String {
     )
 }
 
-/// The byte range of the `## Work-precision` section in `text`: its heading up to the next
-/// level-2 heading or the end.
-fn section_range(text: &str) -> Option<(usize, usize)> {
-    let mut offset = 0;
-    let mut start = None;
-    for line in text.split_inclusive('\n') {
-        let l = line.trim_end();
-        if start.is_none() && l == SECTION {
-            start = Some(offset);
-        } else if start.is_some() && l.starts_with("## ") {
-            return start.map(|s| (s, offset));
-        }
-        offset += line.len();
-    }
-    start.map(|s| (s, text.len()))
-}
-
-/// Writes the section into docs/PERFORMANCE.md: replaced where it is, else inserted at the top
-/// (after the title and its introduction, before the first section), else a new file. The file is read right before writing (others edit other sections).
+/// Writes the section into docs/PERFORMANCE.md ([`crate::doc`]): replaced where it is, else
+/// inserted at the top (after the title and its introduction, before the first section),
+/// else a new file. The file is read right before writing (others edit other sections).
 pub fn update_docs(doc: &Path, section: &str) -> Result<(), Failure> {
-    let section = format!("{}\n", section.trim_end());
-    let text = match std::fs::read_to_string(doc) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
-        Err(e) => {
-            return Err(Failure(format!(
-                "{}: error: cannot read: {e}",
-                doc.display()
-            )));
-        }
-    };
-    let new = if let Some((a, b)) = section_range(&text) {
-        let rest = &text[b..];
-        let sep = if rest.is_empty() { "" } else { "\n" };
-        format!("{}{section}{sep}{rest}", &text[..a])
-    } else if text.trim().is_empty() {
-        format!("# Performance\n\n{section}")
-    } else {
-        // At the top, after the title and its introduction: before the first section.
-        let mut at = text.len();
-        let mut offset = 0;
-        for line in text.split_inclusive('\n') {
-            if line.starts_with("## ") {
-                at = offset;
-                break;
-            }
-            offset += line.len();
-        }
-        let head = &text[..at];
-        let head_sep = if head.ends_with("\n\n") {
-            ""
-        } else if head.ends_with('\n') {
-            "\n"
-        } else {
-            "\n\n"
-        };
-        let tail = &text[at..];
-        let tail_sep = if tail.is_empty() { "" } else { "\n" };
-        format!("{head}{head_sep}{section}{tail_sep}{tail}")
-    };
-    if new != text {
-        std::fs::write(doc, new)
-            .map_err(|e| Failure(format!("{}: error: cannot write: {e}", doc.display())))?;
+    if !doc.exists() {
+        let text = format!("# Performance\n\n{}\n", section.trim_end());
+        return doc::write(doc, &text).map_err(Failure);
     }
-    Ok(())
+    doc::update(doc, &Block::Section(SECTION), section, Missing::Top, false)
+        .map(|_| ())
+        .map_err(Failure)
 }
 
 /// What `--check` compares: scene headings, and per table row the method, the parameter and
@@ -328,35 +274,14 @@ fn structure(section: &str) -> Vec<String> {
 /// Compares the docs' section with a fresh one on [`structure`]; the error names the first
 /// difference.
 pub fn compare_sections(doc_text: &str, fresh: &str) -> Result<(), String> {
-    let Some((a, b)) = section_range(doc_text) else {
+    let Some(current) = doc::current(doc_text, &Block::Section(SECTION))? else {
         return Err(format!("no `{SECTION}` section; write it with `{COMMAND}`"));
     };
-    let old = structure(&doc_text[a..b]);
-    let new = structure(fresh);
+    let (old, new) = (structure(current), structure(fresh));
     if old == new {
         return Ok(());
     }
-    let mut diff = String::new();
-    let (mut o, mut n): (BTreeMap<_, _>, BTreeMap<_, _>) = (BTreeMap::new(), BTreeMap::new());
-    for l in &old {
-        *o.entry(l.as_str()).or_insert(0) += 1;
-    }
-    for l in &new {
-        *n.entry(l.as_str()).or_insert(0) += 1;
-    }
-    for l in &old {
-        if n.get(l.as_str()).copied().unwrap_or(0) < o[l.as_str()] {
-            let _ = writeln!(diff, "  - {l}");
-        }
-    }
-    for l in &new {
-        if o.get(l.as_str()).copied().unwrap_or(0) < n[l.as_str()] {
-            let _ = writeln!(diff, "  + {l}");
-        }
-    }
-    if diff.is_empty() {
-        diff.push_str("  (the same rows in another order)\n");
-    }
+    let diff = doc::diff_lines(&old.join("\n"), &new.join("\n"));
     Err(format!(
         "the `{SECTION}` section is out of date (methods, parameters or errors rounded to one \
          digit differ; - in the file, + regenerated):\n{diff}rerun `{COMMAND}`"

@@ -1,10 +1,11 @@
-//! Files that bgsim writes: whole or not at all, and numbers as they round-trip.
+//! Files that bgsim and the studies write: whole or not at all, and numbers as they round-trip.
 //!
 //! [`AtomicFile`] writes into a temporary file in the target's folder and renames it over the
 //! target only when the command succeeds, so a failed or interrupted run never leaves a
 //! truncated file under the name a script reads, and never destroys an earlier good one. A run
 //! that has something worth keeping after a failure moves it to `OUT.partial` instead
-//! ([`AtomicFile::keep_partial`]). [`fmt_f64`] is the CSV number format of docs/CLI.md.
+//! ([`AtomicFile::keep_partial`]); [`write_text`] writes a whole text that way. [`fmt_f64`] is
+//! the CSV number format of docs/CLI.md.
 
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
@@ -143,6 +144,15 @@ impl Drop for AtomicFile {
             let _ = std::fs::remove_file(&self.tmp);
         }
     }
+}
+
+/// Writes `text` to `path` whole or not at all (an [`AtomicFile`]); the error names the path.
+pub fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
+    let mut f = AtomicFile::create(path)?;
+    f.writer()
+        .write_all(text.as_bytes())
+        .map_err(|e| Failure(format!("{}: error: cannot write: {e}", path.display())))?;
+    f.commit()
 }
 
 /// A replaced file keeps its permissions (the temporary file was created with the defaults).
