@@ -19,9 +19,9 @@ pub const VARIANTS: [&str; 5] = ["generated", "tables", "dense", "csr", "twin"];
 /// The functions benchmarked, as the first part of a criterion group id.
 pub const FUNCTIONS: [&str; 2] = ["derivative", "jacobian"];
 
-/// The workspace root (the folder holding `models/` and `docs/`) and today's date for the
-/// reports' headers, shared by every study writer.
-pub use bgdsl_studies::common::{today, workspace_root};
+/// The workspace root (the folder holding `models/` and `docs/`), today's date for the
+/// reports' headers and the median of timings, shared by every study writer.
+pub use bgdsl_studies::common::{median, today, workspace_root};
 
 /// The criterion group id of one function on one scene, e.g. `derivative-case1`.
 pub fn group_id(function: &str, scene: &str) -> String {
@@ -88,18 +88,6 @@ pub fn test_state(n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Median of a sample (sorts it).
-pub fn median(v: &mut [f64]) -> f64 {
-    assert!(!v.is_empty(), "median of an empty sample");
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
-}
-
 /// Least-squares slope of `ln y` against `ln x`; `None` below two distinct points.
 pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
     if points.len() < 2 {
@@ -133,11 +121,5 @@ mod tests {
             .collect();
         assert!((log_log_slope(&pts).unwrap() - 1.1).abs() < 1e-12);
         assert_eq!(log_log_slope(&pts[..1]), None);
-    }
-
-    #[test]
-    fn median_of_odd_and_even() {
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&mut [4.0, 1.0, 2.0, 3.0]), 2.5);
     }
 }

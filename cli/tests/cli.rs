@@ -466,7 +466,7 @@ fn paper_without_fingertip_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let o = bgsim(&["paper", "--out", dir.path().to_str().unwrap()]);
     let compiled_in = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("src/engines.rs")
+        .join("../studies/src/engines.rs")
         .to_str()
         .map(|p| {
             std::fs::read_to_string(p)

@@ -27,7 +27,7 @@ use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Stats, Workspace, integrate};
 
 use crate::Failure;
-use crate::common::{default_atol, outputs_of, workspace_root};
+use crate::common::{default_atol, median, outputs_of, workspace_root};
 use crate::engines;
 use crate::output::write_text as write;
 use crate::run::workspace;
@@ -615,8 +615,7 @@ fn measure(
         times.push(t.elapsed().as_secs_f64());
         drop(black_box(r));
     }
-    times.sort_by(f64::total_cmp);
-    let seconds = times[times.len() / 2];
+    let seconds = median(&mut times);
     Ok((
         Measured {
             seconds,
