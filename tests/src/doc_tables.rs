@@ -1,12 +1,13 @@
 //! The measured tables of docs/INTEGRATORS.md come from the tests that measure them. Each sits
 //! between `<!-- table: NAME -->` and `<!-- end table -->`. A test renders the table (header
 //! and rows) and [`check`] compares it with the document, failing with the lines that differ;
-//! with `BGDSL_UPDATE_DOCS=1` in the environment it writes them in instead.
+//! with `BGDSL_UPDATE_DOCS=1` in the environment it writes them in instead, whole or not at
+//! all, through the one doc writer of the studies (`bgdsl_studies::doc`).
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use bgdsl_studies::doc::{self as bgdsl_doc, Block, Missing};
+use bgdsl_studies::doc::{self as writer, Block, Missing};
 
 /// Tests of one binary run in parallel threads; one document is rewritten by one at a time.
 static DOC: Mutex<()> = Mutex::new(());
@@ -31,7 +32,7 @@ pub fn check(doc: &str, name: &str, rows: &[String]) -> Result<(), String> {
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{doc}: {e}"))?;
     let start = format!("<!-- table: {name} -->");
     let block = Block::Between(&start, "<!-- end table -->");
-    let current = bgdsl_doc::current(&text, &block)
+    let current = writer::current(&text, &block)
         .map_err(|e| format!("{doc}: table `{name}`: {e}"))?
         .ok_or_else(|| format!("{doc}: no `{start}` marker"))?;
     let measured: String = rows.iter().map(|r| format!("{r}\n")).collect();
@@ -39,13 +40,13 @@ pub fn check(doc: &str, name: &str, rows: &[String]) -> Result<(), String> {
         return Ok(());
     }
     if std::env::var_os(UPDATE).is_some() {
-        let new = bgdsl_doc::splice(&text, &block, &measured, Missing::End)
+        let new = writer::splice(&text, &block, &measured, Missing::End)
             .map_err(|e| format!("{doc}: {e}"))?;
-        return bgdsl_doc::write(&path, &new).map_err(|e| format!("{doc}: {e}"));
+        return writer::write(&path, &new).map_err(|e| format!("{doc}: {e}"));
     }
     Err(format!(
         "{doc}: table `{name}` differs from what the test measures (- in the file, + measured):\n\
          {}rerun the test with {UPDATE}=1 to write the measured rows",
-        bgdsl_doc::diff_lines(current, &measured)
+        writer::diff_lines(current, &measured)
     ))
 }
