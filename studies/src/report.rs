@@ -188,7 +188,7 @@ pub fn run(out: &Path, check: bool, quick: bool, extremes: bool) -> Result<(), F
     let root = workspace_root();
     if extremes {
         // Only the extreme-cases section of docs/STABILITY.md: deterministic, under a second.
-        return extremes::update(&root, check).map_err(|e| Failure(format!("bgsim: error: {e}")));
+        return extremes::update(&root, check).map_err(located);
     }
     let cfg = if quick {
         Config::quick()
@@ -211,7 +211,7 @@ pub fn run(out: &Path, check: bool, quick: bool, extremes: bool) -> Result<(), F
             doc.display()
         );
         if !quick {
-            extremes::update(&root, true).map_err(|e| Failure(format!("bgsim: error: {e}")))?;
+            extremes::update(&root, true).map_err(located)?;
         }
         let _ = out;
         return Ok(());
@@ -244,9 +244,19 @@ pub fn run(out: &Path, check: bool, quick: bool, extremes: bool) -> Result<(), F
             "report: stability study in {:.1} s",
             t.elapsed().as_secs_f64()
         );
-        extremes::update(&root, false).map_err(|e| Failure(format!("bgsim: error: {e}")))?;
+        extremes::update(&root, false).map_err(located)?;
     }
     Ok(())
+}
+
+/// An error of the extreme cases as a [`Failure`]: as it is when it already names its place
+/// (`PATH: error: ...`), else under `bgsim: error:`.
+fn located(e: String) -> Failure {
+    if e.contains(": error: ") {
+        Failure(e)
+    } else {
+        Failure(format!("bgsim: error: {e}"))
+    }
 }
 
 /// Measures every scene and writes DIR's files.
