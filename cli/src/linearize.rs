@@ -272,33 +272,10 @@ pub fn run_to(scene: &dyn System, u: &[f64], t_end: f64) -> Result<Vec<f64>, Str
     Ok(x)
 }
 
-/// Writes `bytes` to `path` whole: a temporary file beside it, then a rename.
+/// Writes `bytes` to `path` whole: a temporary file beside it, then a rename
+/// (`bgdsl_studies::output::write_bytes`).
 pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let fail = |e: std::io::Error| {
-        Failure(format!(
-            "{}: error: cannot write: {e}; check that the directory exists and is writable",
-            path.display()
-        ))
-    };
-    std::fs::File::create(&tmp)
-        .and_then(|mut f| {
-            f.write_all(bytes)?;
-            f.sync_all()
-        })
-        .map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail(e)
-    })
+    bgdsl_studies::output::write_bytes(path, bytes)
 }
 
 /// One `.npy` file (format version 1.0) of float64 data in C order.

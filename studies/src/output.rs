@@ -148,9 +148,14 @@ impl Drop for AtomicFile {
 
 /// Writes `text` to `path` whole or not at all (an [`AtomicFile`]); the error names the path.
 pub fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
+    write_bytes(path, text.as_bytes())
+}
+
+/// Writes `bytes` to `path` whole or not at all (an [`AtomicFile`]); the error names the path.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
     let mut f = AtomicFile::create(path)?;
     f.writer()
-        .write_all(text.as_bytes())
+        .write_all(bytes)
         .map_err(|e| Failure(format!("{}: error: cannot write: {e}", path.display())))?;
     f.commit()
 }
