@@ -1,7 +1,9 @@
 //! `bgsim`: the command-line front end of bgdsl (CONVENTIONS §5).
 //!
 //! Each subcommand lives in its own module; this file holds only the argument definitions
-//! (clap derive) and the dispatch. Every failure is a [`Failure`]: a message that already
+//! (clap derive) and the dispatch. `paper` and `report` are thin wrappers over the study
+//! writers of `bgdsl_studies`, which also hold the simulators compiled in (`engines`) and the
+//! simulation core `simulate` shares (`run`, `output`). Every failure is a [`Failure`]: a message that already
 //! names its place (`FILE:LINE:COL: error: ...` for model errors, `FILE: error: ...` for
 //! file-level ones) and is printed to stderr with exit status 1. Nothing panics on bad input.
 
