@@ -23,6 +23,7 @@ use bgdsl::System;
 use bgdsl::integrate::{Integrator, Method, Options, Workspace};
 use bgdsl_codegen::equations::SceneEquations;
 use bgdsl_codegen::equations::dag::{self, Dag, Id, Node};
+use bgdsl_codegen::ir::index::IndexVec;
 use nalgebra::{DMatrix, DVector};
 
 use crate::Failure;
@@ -80,8 +81,8 @@ pub struct StateSpace {
 }
 
 /// Every node of the DAG evaluated at `(t, x, u)`, in id order (children come first).
-fn eval_dag(dag: &Dag, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
-    let mut v: Vec<f64> = Vec::with_capacity(dag.len());
+fn eval_dag(dag: &Dag, t: f64, x: &[f64], u: &[f64]) -> IndexVec<Id, f64> {
+    let mut v: IndexVec<Id, f64> = IndexVec::with_capacity(dag.len());
     for node in dag.nodes() {
         let r = match *node {
             Node::Time => t,
@@ -89,7 +90,7 @@ fn eval_dag(dag: &Dag, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
             // indices beyond the scene's; they are never read.
             Node::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
             Node::Input(k) => u.get(k as usize).copied().unwrap_or(f64::NAN),
-            ref op => dag::apply(op, |c| v[c as usize]),
+            ref op => dag::apply(op, |c| v[c]),
         };
         v.push(r);
     }
@@ -113,7 +114,7 @@ pub fn state_space(eq: &SceneEquations, t: f64, x: &[f64], u: &[f64]) -> StateSp
         d_ids.push(dag.diff_all(&outs, leaf));
     }
     let v = eval_dag(&dag, t, x, u);
-    let val = |id: Id| v[id as usize];
+    let val = |id: Id| v[id];
     let mut a = DMatrix::zeros(n, n);
     for e in &eq.jacobian {
         let (i, j, id) = (e.row, e.col, e.value);
@@ -272,33 +273,10 @@ pub fn run_to(scene: &dyn System, u: &[f64], t_end: f64) -> Result<Vec<f64>, Str
     Ok(x)
 }
 
-/// Writes `bytes` to `path` whole: a temporary file beside it, then a rename.
+/// Writes `bytes` to `path` whole: a temporary file beside it, then a rename
+/// (`bgdsl_studies::output::write_bytes`).
 pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let fail = |e: std::io::Error| {
-        Failure(format!(
-            "{}: error: cannot write: {e}; check that the directory exists and is writable",
-            path.display()
-        ))
-    };
-    std::fs::File::create(&tmp)
-        .and_then(|mut f| {
-            f.write_all(bytes)?;
-            f.sync_all()
-        })
-        .map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail(e)
-    })
+    bgdsl_studies::output::write_bytes(path, bytes)
 }
 
 /// One `.npy` file (format version 1.0) of float64 data in C order.

@@ -45,7 +45,7 @@ impl Builder<'_> {
                 element: i,
                 initial: 0.0,
             });
-            self.port_state.insert((i, p), q[p]);
+            self.port_state.insert(Port { elem: i, index: p }, q[p]);
             let s = self.dag.constant(model.bonds[b].sign_at(i));
             let f = self.f(b);
             let dq = self.dag.mul(s, f);
@@ -82,7 +82,7 @@ impl Builder<'_> {
         }
         for (p, terms) in efforts.into_iter().enumerate() {
             let e = self.dag.sum(terms);
-            self.define(2 * bonds[p], e)?;
+            self.define(effort_var(bonds[p]), e)?;
         }
         let total = self.dag.sum(energy);
         self.energy_terms.push(total);
@@ -99,8 +99,9 @@ impl Builder<'_> {
         q: &[Id; 6],
     ) -> (Id, Id, Option<(Id, Id)>) {
         let d = &mut self.dag;
+        let z = d.constant(0.0);
         // Current edges: dx[r][c] = edges[r][c] + q(node c + 1, axis r) - q(node 0, axis r).
-        let mut dx = [[0; 2]; 2];
+        let mut dx = [[z; 2]; 2];
         for (r, row) in dx.iter_mut().enumerate() {
             for (c, slot) in row.iter_mut().enumerate() {
                 let x0 = d.constant(e.edges[r][c]);
@@ -108,7 +109,7 @@ impl Builder<'_> {
                 *slot = d.add(x0, rel);
             }
         }
-        let mut f = [[0; 2]; 2];
+        let mut f = [[z; 2]; 2];
         for (r, row) in f.iter_mut().enumerate() {
             for (c, slot) in row.iter_mut().enumerate() {
                 let terms: Vec<Id> = (0..2)
