@@ -1438,17 +1438,7 @@ fn adaptive_attempts<Y: System + ?Sized>(
         }
         let scale = t.abs().max((t + h).abs());
         if !(h > 16.0 * f64::EPSILON * scale && h > f64::MIN_POSITIVE) {
-            // Shrinking because the candidates left the model's domain: the solution leaves
-            // it here, and no step avoids that.
-            if let Some(constraint) = ctl.inadmissible {
-                return Err(Error::Inadmissible { t, constraint });
-            }
-            // Shrinking because every trial went non-finite means the solution leaves
-            // the domain where f is finite: report that, not the symptom.
-            if ctl.nonfinite_trials > 0 {
-                return Err(Error::NonFinite { t });
-            }
-            return Err(Error::StepSizeTooSmall { t, h });
+            return Err(step_too_small(ctl, t, h));
         }
         *steps += 1;
         cx.stage_violation = None;
@@ -1492,17 +1482,7 @@ fn adaptive_attempts<Y: System + ?Sized>(
             eng.check_accepted(t_new)?;
             ctl.nonfinite_trials = 0;
             ctl.inadmissible = None;
-            let mut ratio = driver::SAFETY * libm::pow(err, -alpha) * libm::pow(ctl.err_old, beta);
-            ratio = ratio.clamp(driver::RATIO_MIN, driver::RATIO_MAX);
-            if ctl.last_rejected {
-                ratio = ratio.min(1.0);
-            }
-            if eng.keeps_steady_h() && (1.0..=driver::STEADY_RATIO_MAX).contains(&ratio) {
-                ratio = 1.0;
-            }
-            ctl.err_old = err.max(1e-4);
-            ctl.last_rejected = false;
-            ctl.h = (h * ratio).min(h_max);
+            next_step_after_accept(ctl, err, h, (alpha, beta), eng.keeps_steady_h(), h_max);
             if last {
                 if bp == Some(t_new) {
                     ctl.restart = true;
@@ -1514,28 +1494,81 @@ fn adaptive_attempts<Y: System + ?Sized>(
             return Ok(());
         }
         cx.stats.rejected += 1;
-        ctl.last_rejected = true;
-        if let Some(k) = violated.or(cx.stage_violation) {
-            ctl.inadmissible = Some(k);
-            let ratio = if err.is_finite() && err > 1.0 {
-                (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN)
-            } else {
-                1.0
-            };
-            ctl.h = h * ratio.min(driver::INADMISSIBLE_SHRINK);
-        } else if err.is_finite() {
-            ctl.h = h * (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN);
-        } else {
-            ctl.nonfinite_trials += 1;
-            if ctl.nonfinite_trials > driver::MAX_NONFINITE_TRIALS {
-                return Err(match ctl.inadmissible {
-                    Some(constraint) => Error::Inadmissible { t, constraint },
-                    None => Error::NonFinite { t },
-                });
-            }
-            ctl.h = h * 0.25;
-        }
+        next_step_after_reject(ctl, err, h, alpha, violated.or(cx.stage_violation), t)?;
     }
+}
+
+/// Why an adaptive step could no longer shrink at `t`: the candidates left the model's
+/// domain (the solution leaves it here, and no step avoids that), every trial went
+/// non-finite (the solution leaves the domain where `f` is finite: that, not the symptom),
+/// or the step fell below the resolution of `t`.
+fn step_too_small(ctl: &Control, t: f64, h: f64) -> Error {
+    if let Some(constraint) = ctl.inadmissible {
+        return Error::Inadmissible { t, constraint };
+    }
+    if ctl.nonfinite_trials > 0 {
+        return Error::NonFinite { t };
+    }
+    Error::StepSizeTooSmall { t, h }
+}
+
+/// The PI controller's next step after an accepted step of size `h` with error `err`
+/// (`exponents`: alpha, beta), at most `h_max`; a method that keeps a steady `h` (one
+/// factorization for many steps) keeps it for small growth.
+fn next_step_after_accept(
+    ctl: &mut Control,
+    err: f64,
+    h: f64,
+    (alpha, beta): (f64, f64),
+    keeps_steady_h: bool,
+    h_max: f64,
+) {
+    let mut ratio = driver::SAFETY * libm::pow(err, -alpha) * libm::pow(ctl.err_old, beta);
+    ratio = ratio.clamp(driver::RATIO_MIN, driver::RATIO_MAX);
+    if ctl.last_rejected {
+        ratio = ratio.min(1.0);
+    }
+    if keeps_steady_h && (1.0..=driver::STEADY_RATIO_MAX).contains(&ratio) {
+        ratio = 1.0;
+    }
+    ctl.err_old = err.max(1e-4);
+    ctl.last_rejected = false;
+    ctl.h = (h * ratio).min(h_max);
+}
+
+/// The next trial after a rejected step of size `h` at `t`: shorter by the error's ratio, at
+/// most a quarter as long when the candidate violated constraint `violated`, a quarter after
+/// a non-finite trial; too many non-finite trials in a row end the run.
+fn next_step_after_reject(
+    ctl: &mut Control,
+    err: f64,
+    h: f64,
+    alpha: f64,
+    violated: Option<usize>,
+    t: f64,
+) -> Result<(), Error> {
+    ctl.last_rejected = true;
+    if let Some(k) = violated {
+        ctl.inadmissible = Some(k);
+        let ratio = if err.is_finite() && err > 1.0 {
+            (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN)
+        } else {
+            1.0
+        };
+        ctl.h = h * ratio.min(driver::INADMISSIBLE_SHRINK);
+    } else if err.is_finite() {
+        ctl.h = h * (driver::SAFETY * libm::pow(err, -alpha)).max(driver::RATIO_MIN);
+    } else {
+        ctl.nonfinite_trials += 1;
+        if ctl.nonfinite_trials > driver::MAX_NONFINITE_TRIALS {
+            return Err(match ctl.inadmissible {
+                Some(constraint) => Error::Inadmissible { t, constraint },
+                None => Error::NonFinite { t },
+            });
+        }
+        ctl.h = h * 0.25;
+    }
+    Ok(())
 }
 
 /// Integrates `sys` with `method` over `grid` from the state in `x`, with the inputs `u`
