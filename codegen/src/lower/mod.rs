@@ -4,6 +4,7 @@
 //! ([`crate::fem`]). The result is the analysed [`Model`] that causality and the equations
 //! work on.
 
+mod bodies;
 mod fields;
 mod laws;
 
@@ -12,6 +13,7 @@ use crate::sema::Checked;
 use crate::sema::eval::{eval_params, positive_const};
 use crate::sema::model::*;
 use crate::syntax::ast;
+use bodies::BodyOverrides;
 use fields::FieldOverrides;
 use laws::{apply_override, build_laws, set_init};
 use std::collections::HashMap;
@@ -61,6 +63,12 @@ pub fn lower(c: Checked) -> Result<Model, Diagnostics> {
             &mut laws,
             &mut diags,
         );
+        c.bodies.scene_laws(
+            &c.base_params,
+            &BodyOverrides::default(),
+            &mut laws,
+            &mut diags,
+        );
         scenes.push(Scene {
             name: "nominal".into(),
             span: c.ast.name.span,
@@ -103,12 +111,16 @@ fn scene(c: &Checked, base: &Base, s: &ast::SceneDecl, diags: &mut Diagnostics) 
     let (mut horizon, mut sample) = (base.horizon, base.sample);
     let mut scene_inits = Vec::new();
     let mut field_ov = FieldOverrides::default();
+    let mut body_ov = BodyOverrides::default();
     for item in &s.items {
         match item {
             ast::SceneItem::Set(a) => {
                 if !c
-                    .fem
-                    .apply_override(a, &c.base_params, &mut field_ov, diags)
+                    .bodies
+                    .apply_override(a, &c.base_params, &mut body_ov, diags)
+                    && !c
+                        .fem
+                        .apply_override(a, &c.base_params, &mut field_ov, diags)
                 {
                     apply_override(a, &c.decls, &c.index, &mut overrides, &mut specs, diags);
                 }
@@ -130,6 +142,7 @@ fn scene(c: &Checked, base: &Base, s: &ast::SceneDecl, diags: &mut Diagnostics) 
     let mut laws = build_laws(&c.elements, &specs, &params, diags);
     c.fem
         .scene_laws(&c.elements, &params, &field_ov, &mut laws, diags);
+    c.bodies.scene_laws(&params, &body_ov, &mut laws, diags);
     Scene {
         name: s.name.name.clone(),
         span: s.name.span,

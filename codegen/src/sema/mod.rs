@@ -6,6 +6,7 @@
 //! The one number evaluated here is the graph's shape: a mesh's size decides how many scalar
 //! elements its vector elements expand to, so meshes are built with the base parameters.
 
+pub(crate) mod bodies;
 pub(crate) mod decls;
 pub(crate) mod eval;
 pub mod expr;
@@ -28,6 +29,7 @@ pub struct Checked<'a> {
     pub(crate) diags: Diagnostics,
     pub(crate) decls: Decls<'a>,
     pub(crate) fem: fields::Fem<'a>,
+    pub(crate) bodies: bodies::Bodies<'a>,
     pub(crate) elements: Vec<Element>,
     pub(crate) bonds: Vec<Bond>,
     pub(crate) outputs: Vec<Output>,
@@ -68,7 +70,8 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
         specs: Vec::new(),
     };
     let mut fem = fields::Fem::default();
-    let items = collect(m, &mut decls, &mut fem, &mut diags);
+    let mut bodies = bodies::Bodies::default();
+    let items = collect(m, &mut decls, &mut fem, &mut bodies, &mut diags);
 
     let mut elements: Vec<Element> = decls
         .elements
@@ -97,8 +100,18 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
     fem.build(&base_params, &mut diags);
     let mut bonds = Vec::new();
     fem.expand(&mut elements, &mut bonds, &base_params, &mut diags);
+    bodies.build(&base_params, &mut diags);
+    bodies.expand(&fem, &mut elements, &mut bonds, &base_params, &mut diags);
     let errors_before_bonds = diags.errors.len();
     for b in &items.bonds {
+        let names = [&b.from, &b.to].map(|p| p.single().map(|id| id.name.as_str()));
+        if names.iter().flatten().any(|n| bodies.is_failed(n)) {
+            continue;
+        }
+        if names.iter().flatten().any(|n| bodies.is_group(n)) {
+            bodies.multibond(b, &fem, &mut elements, &mut bonds, &mut diags);
+            continue;
+        }
         resolve::bond(
             b,
             &fem,
@@ -114,11 +127,12 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
     if diags.errors.len() == errors_before_bonds {
         resolve::check_ports(&elements, &bonds, &mut diags);
     }
+    bodies.finish(&fem, &mut diags);
 
     let mut outputs = Vec::new();
     for o in &items.outputs {
         let ast::OutputItem::Path(p) = o;
-        match fem.output(p, &elements) {
+        match bodies.output(p).or_else(|| fem.output(p, &elements)) {
             Some(Ok(outs)) => outputs.extend(outs),
             Some(Err(f)) => diags.report(f),
             None => outputs.extend(resolve::resolve_output(o, &elements, &index, &mut diags)),
@@ -129,6 +143,7 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
         diags,
         decls,
         fem,
+        bodies,
         elements,
         bonds,
         outputs,
@@ -146,6 +161,7 @@ fn collect<'a>(
     m: &'a ast::Model,
     decls: &mut Decls<'a>,
     fem: &mut fields::Fem<'a>,
+    bodies: &mut bodies::Bodies<'a>,
     diags: &mut Diagnostics,
 ) -> Items<'a> {
     let mut names: HashMap<&str, Span> = HashMap::new();
@@ -160,12 +176,32 @@ fn collect<'a>(
             }
         })
         .collect();
+    let body_names: Vec<&str> = m
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Body(c) => Some(c.name.name.as_str()),
+            _ => None,
+        })
+        .collect();
     let mut items = Items::default();
     for item in &m.items {
         match item {
             Item::Param(id, e) => {
                 if declare(&mut names, id, diags) {
                     decls.params.push((id, e));
+                }
+            }
+            Item::Element(el)
+                if bodies::Bodies::is_field_decl(el, &body_names)
+                    || bodies::Bodies::is_contact_decl(el) =>
+            {
+                if declare(&mut names, &el.name, diags) {
+                    if bodies::Bodies::is_contact_decl(el) {
+                        bodies.add_contact(el);
+                    } else {
+                        bodies.add_field(el);
+                    }
                 }
             }
             Item::Element(el) if fields::Fem::is_field_decl(el, &mesh_names) => {
@@ -200,6 +236,12 @@ fn collect<'a>(
                     fem.add_node(id, p);
                 }
             }
+            Item::Body(c) => {
+                if declare(&mut names, &c.name, diags) {
+                    bodies.add_body(c);
+                }
+            }
+            Item::Fix(p) if body_names.contains(&p.head().name.as_str()) => bodies.add_fix(p),
             Item::Fix(p) => fem.add_fix(p),
         }
     }

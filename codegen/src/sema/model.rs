@@ -74,6 +74,21 @@ pub enum OutputKind {
     PortState(ElemId, usize),
     /// The flow into one port of a field.
     PortFlow(ElemId, usize),
+    /// A quantity of a contact field (docs/CONTACT.md).
+    Contact(ElemId, ContactOutput),
+}
+
+/// What a contact field reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ContactOutput {
+    /// The contact force on the body, x (0) or y (1).
+    Force(usize),
+    /// The smallest gap over the candidate nodes.
+    MinGap,
+    /// The contact pressure at candidate node k (force / tributary area).
+    Pressure(usize),
+    /// The gap at candidate node k.
+    Gap(usize),
 }
 
 #[derive(Clone, Debug)]
@@ -128,6 +143,56 @@ pub enum Law {
     CField(Vec<(usize, usize, f64)>),
     /// A multiport linear R, `e = R f_in`, in resistance causality on every port.
     RField(Vec<(usize, usize, f64)>),
+    /// A barrier contact C-field between a rigid body and mesh nodes (docs/CONTACT.md).
+    Contact(Contact),
+}
+
+/// The profile of a rigid body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Profile {
+    /// A circle of this radius about the body's position.
+    Circle { radius: f64 },
+    /// A flat face of this width, its lower edge at the body's position, centred on it.
+    Flat { width: f64 },
+}
+
+/// One candidate node of a contact field.
+#[derive(Clone, Debug)]
+pub struct ContactNode {
+    /// The node's output label (`r4`, `pad.n17`), as in its constraint `touch.r4.gap`.
+    pub label: String,
+    /// Its undeformed position.
+    pub position: [f64; 2],
+    /// Its tributary area: half the length of its boundary edges within the set, times
+    /// the thickness.
+    pub area: f64,
+    /// The contact field's ports of its x and y displacement.
+    pub ports: [usize; 2],
+}
+
+/// The law of a contact field: energy `sum_i kappa A_i b(d_i)` with the IPC barrier
+/// `b(d) = -(d - dhat)^2 ln(d / dhat)` for `d < dhat`, 0 beyond.
+#[derive(Clone, Debug)]
+pub struct Contact {
+    pub profile: Profile,
+    /// The body's undeformed position.
+    pub at: [f64; 2],
+    pub dhat: f64,
+    pub kappa: f64,
+    pub nodes: Vec<ContactNode>,
+    /// The contact field's ports of the body's x and y displacement.
+    pub body_ports: [usize; 2],
+}
+
+impl Contact {
+    /// The gap of a node at `p` to the body at `c`: `|p - c| - R` for a circle, `c_y - p_y`
+    /// for a flat face.
+    pub fn gap(&self, p: [f64; 2], c: [f64; 2]) -> f64 {
+        match self.profile {
+            Profile::Circle { radius } => (p[0] - c[0]).hypot(p[1] - c[1]) - radius,
+            Profile::Flat { .. } => c[1] - p[1],
+        }
+    }
 }
 
 #[derive(Clone, Debug)]

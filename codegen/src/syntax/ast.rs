@@ -242,6 +242,8 @@ pub enum Item {
     Sample(Expr),
     Material(Construct),
     Mesh(Construct),
+    /// `body roller = circle { radius: 0.01, at: [0.015, 0.0201] };`: a rigid body.
+    Body(Construct),
     /// `node r4 = pad.top[3];`, `node tip = pad.node(3, 1);`
     Node(Ident, Expr),
     /// `fix pad.bottom;` or `fix pad.left.x;`

@@ -20,7 +20,7 @@ pub const MAX_NESTING: usize = 100;
 /// left-associative, so hand-written expressions evaluate exactly in the written order.
 pub const BALANCE_OVER: usize = 16;
 
-const KEYWORDS: &str = "param, bond, init, output, scene, horizon, sample, material, mesh, node, fix, or an element kind (Se, Sf, I, C, R, TF, GY, 0, 1)";
+const KEYWORDS: &str = "param, bond, init, output, scene, horizon, sample, material, mesh, body, node, fix, or an element kind (Se, Sf, I, C, R, TF, GY, 0, 1)";
 
 pub struct Parser {
     toks: Vec<Tok>,
@@ -254,13 +254,13 @@ impl Parser {
                         self.bump();
                         self.scene()
                     }
-                    "material" | "mesh" => {
+                    "material" | "mesh" | "body" => {
                         let keyword = self.ident("a keyword")?;
                         let c = self.construct(keyword)?;
-                        Ok(if word == "material" {
-                            Item::Material(c)
-                        } else {
-                            Item::Mesh(c)
+                        Ok(match word.as_str() {
+                            "material" => Item::Material(c),
+                            "body" => Item::Body(c),
+                            _ => Item::Mesh(c),
                         })
                     }
                     "node" => {
@@ -330,10 +330,10 @@ impl Parser {
         let constructor = self.ident(&format!(
             "the kind of {} (e.g. `{}`)",
             keyword.name,
-            if keyword.name == "mesh" {
-                "grid"
-            } else {
-                "elastic"
+            match keyword.name.as_str() {
+                "mesh" => "grid",
+                "body" => "circle",
+                _ => "elastic",
             }
         ))?;
         let fields = self.fields()?;

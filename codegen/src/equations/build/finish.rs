@@ -67,6 +67,7 @@ impl Builder<'_> {
                     }
                 }
                 OutputKind::State(el) => self.state_expr[&el],
+                OutputKind::Contact(el, q) => self.contact_roots.outputs[&(el, q)],
                 OutputKind::PortState(el, p) => self.port_state[&(el, p)],
                 OutputKind::PortFlow(el, p) => {
                     let bond = model.elements[el].bonds[p];

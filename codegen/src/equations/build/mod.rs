@@ -10,6 +10,7 @@
 //! sparse Jacobian, all nodes of one DAG.
 
 use super::solve::{SolveError, solve_system};
+mod contact;
 mod finish;
 
 use crate::causality::Causality;
@@ -69,6 +70,8 @@ pub struct SceneEquations {
     pub derivative: Vec<Id>,
     /// Declared outputs, in order.
     pub outputs: Vec<NamedOutput>,
+    /// Admissibility constraints, each required > 0 (a contact's gaps, `touch.r4.gap`).
+    pub constraints: Vec<NamedOutput>,
     /// Stored energy.
     pub energy: Id,
     /// Power delivered by all sources.
@@ -126,6 +129,8 @@ struct Builder<'m> {
     ddt_targets: Vec<(ElemId, Id)>,
     /// Per field port, its displacement.
     port_state: HashMap<(ElemId, usize), Id>,
+    /// Contact fields' outputs and constraints.
+    contact_roots: contact::ContactRoots,
 }
 
 impl Builder<'_> {
@@ -566,10 +571,12 @@ fn build_inner(
         energy_terms: Vec::new(),
         ddt_targets: Vec::new(),
         port_state: HashMap::new(),
+        contact_roots: Default::default(),
     };
     for i in 0..model.elements.len() {
         b.element(i)?;
     }
+    b.contacts()?;
     let resolved = b.resolve()?;
 
     // Powers, outputs and energy in terms of the bond unknowns, resolved with them.
@@ -586,6 +593,8 @@ fn build_inner(
     let nd = b.ddt_targets.len();
     roots.extend([energy, source_power, dissipation]);
     roots.extend(out_roots.iter().copied());
+    let constraint_names: Vec<NamedOutput> = std::mem::take(&mut b.contact_roots.constraints);
+    roots.extend(constraint_names.iter().map(|c| c.value));
     let mut roots = b.dag.substitute_all(&roots, &resolved);
 
     if nd > 0 {
@@ -605,6 +614,14 @@ fn build_inner(
         .zip(rest[3..].iter().copied())
         .map(|(o, value)| NamedOutput {
             name: o.name.clone(),
+            value,
+        })
+        .collect();
+    let constraints: Vec<NamedOutput> = constraint_names
+        .into_iter()
+        .zip(rest[3 + model.outputs.len()..].iter().copied())
+        .map(|(c, value)| NamedOutput {
+            name: c.name,
             value,
         })
         .collect();
@@ -638,6 +655,7 @@ fn build_inner(
         inputs: b.inputs,
         derivative,
         outputs,
+        constraints,
         energy,
         source_power,
         dissipation,

@@ -105,7 +105,7 @@ impl<'a> Fem<'a> {
     /// A node set of a mesh: `pad.top`, `pad.top[3]`, `pad.node(3, 2)`, `pad.at(x, y)`, a
     /// named node, or `pad.dofs` (all nodes). A set of a mesh or node whose declaration
     /// failed is [`Failure::Reported`].
-    pub(super) fn node_set(
+    pub(crate) fn node_set(
         &self,
         e: &Expr,
         params: &HashMap<String, f64>,

@@ -1,0 +1,186 @@
+//! Contact fields (docs/CONTACT.md): a multiport C whose energy is the IPC barrier
+//! `H = sum_i kappa A_i b(d_i)`, `b(d) = -(d - dhat)^2 ln(d / dhat)` for `d < dhat` and 0
+//! beyond, written branch-free as `s = min(d, dhat)`, `b = -(s - dhat)^2 ln(s / dhat)` (C2 at
+//! `dhat`). The port efforts are the energy's gradient, taken on the DAG; the Jacobian, as
+//! for every law, is the DAG's derivative of the equations, here the barrier's Hessian.
+//!
+//! A port's displacement is a state. Where the port's 1-junction already carries a
+//! displacement state with zero initial value (the stiffness field's port at the same DOF),
+//! the contact shares it: the two are equal by construction (one flow, one integral), and a
+//! second copy would only add a state whose difference to the first is constant, which
+//! makes the static Jacobian singular.
+
+use super::*;
+use crate::ir::dag::Func;
+
+/// What the contact pass leaves for the outputs and the admissibility constraints.
+#[derive(Default)]
+pub(super) struct ContactRoots {
+    pub(super) outputs: HashMap<(ElemId, ContactOutput), Id>,
+    /// `touch.NODE.gap`, each required > 0.
+    pub(super) constraints: Vec<NamedOutput>,
+}
+
+impl Builder<'_> {
+    /// Every contact field of the scene; run after every other element, so that the ports'
+    /// junctions already hold the displacement states the contact shares.
+    pub(super) fn contacts(&mut self) -> Result<(), Diagnostic> {
+        for i in 0..self.model.elements.len() {
+            if let Law::Contact(c) = &self.scene.laws[i] {
+                self.contact(i, c)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// A displacement state on port `p`'s 1-junction, with the sign that makes it this
+    /// port's displacement (`u_p = sign * q`).
+    fn shared_state(&mut self, i: ElemId, p: usize) -> Option<(Id, f64)> {
+        let model = self.model;
+        let b = model.elements[i].bonds[p];
+        let j = model.bonds[b].other(i);
+        if model.elements[j].kind != ElementKind::One {
+            return None;
+        }
+        for &b2 in &model.elements[j].bonds {
+            let k = model.bonds[b2].other(j);
+            if b2 == b || k == i || model.elements[k].kind != ElementKind::C {
+                continue;
+            }
+            let q = if model.elements[k].is_field() {
+                let pk = model.elements[k].bonds.iter().position(|&x| x == b2)?;
+                self.port_state.get(&(k, pk)).copied()
+            } else if self.scene.init[k].unwrap_or(0.0) == 0.0 {
+                self.state_expr.get(&k).copied()
+            } else {
+                None
+            };
+            if let Some(q) = q.filter(|&q| matches!(self.dag.node(q), Node::State(_))) {
+                return Some((q, model.bonds[b].sign_at(i) * model.bonds[b2].sign_at(k)));
+            }
+        }
+        None
+    }
+
+    /// The displacement of every port: (state leaf, sign), a shared state or a new one.
+    fn contact_ports(&mut self, i: ElemId) -> Vec<(Id, f64)> {
+        let model = self.model;
+        let el = &model.elements[i];
+        let mut out: Vec<(Id, f64)> = Vec::with_capacity(el.bonds.len());
+        for (p, &b) in el.bonds.iter().enumerate() {
+            let shared = self
+                .shared_state(i, p)
+                .filter(|(q, _)| !out.iter().any(|(o, _)| o == q));
+            let (q, sign) = shared.unwrap_or_else(|| {
+                let idx = self.states.len();
+                let q = self.dag.state(idx);
+                self.states.push(StateInfo {
+                    name: el.port_name(p),
+                    kind: StateKind::Displacement,
+                    element: i,
+                    initial: 0.0,
+                });
+                let s = self.dag.constant(model.bonds[b].sign_at(i));
+                let f = self.f(b);
+                let dq = self.dag.mul(s, f);
+                self.dx.push(dq);
+                (q, 1.0)
+            });
+            let u = if sign < 0.0 { self.dag.neg(q) } else { q };
+            self.port_state.insert((i, p), u);
+            out.push((q, sign));
+        }
+        out
+    }
+
+    fn contact(&mut self, i: ElemId, c: &Contact) -> Result<(), Diagnostic> {
+        let ports = self.contact_ports(i);
+        let u = |b: &mut Self, p: usize| b.port_state[&(i, p)];
+        let (ubx, uby) = (u(self, c.body_ports[0]), u(self, c.body_ports[1]));
+        let (ax, ay) = (self.dag.constant(c.at[0]), self.dag.constant(c.at[1]));
+        let cx = self.dag.add(ax, ubx);
+        let cy = self.dag.add(ay, uby);
+        let dhat = self.dag.constant(c.dhat);
+        let inv_dhat = self.dag.constant(1.0 / c.dhat);
+        let mut energy = Vec::with_capacity(c.nodes.len());
+        let mut gaps = Vec::with_capacity(c.nodes.len());
+        let name = &self.model.elements[i].name;
+        for (k, node) in c.nodes.iter().enumerate() {
+            let (unx, uny) = (u(self, node.ports[0]), u(self, node.ports[1]));
+            let x0 = self.dag.constant(node.position[0]);
+            let y0 = self.dag.constant(node.position[1]);
+            let px = self.dag.add(x0, unx);
+            let py = self.dag.add(y0, uny);
+            let d = match c.profile {
+                Profile::Circle { radius } => {
+                    let dx = self.dag.sub(px, cx);
+                    let dy = self.dag.sub(py, cy);
+                    let dx2 = self.dag.powi(dx, 2);
+                    let dy2 = self.dag.powi(dy, 2);
+                    let r2 = self.dag.add(dx2, dy2);
+                    let r = self.dag.func(Func::Sqrt, r2);
+                    let rc = self.dag.constant(radius);
+                    self.dag.sub(r, rc)
+                }
+                Profile::Flat { .. } => self.dag.sub(cy, py),
+            };
+            // b(s) = -(s - dhat)^2 ln(s / dhat), s = min(d, dhat).
+            let s = self.dag.min(d, dhat);
+            let t = self.dag.sub(s, dhat);
+            let t2 = self.dag.powi(t, 2);
+            let ratio = self.dag.mul(s, inv_dhat);
+            let ln = self.dag.func(Func::Ln, ratio);
+            let t2ln = self.dag.mul(t2, ln);
+            let w = self.dag.constant(-c.kappa * node.area);
+            energy.push(self.dag.mul(w, t2ln));
+            // The pressure -kappa b'(s), b'(s) = -2 t ln(s / dhat) - t^2 / s.
+            let two = self.dag.constant(2.0);
+            let two_t = self.dag.mul(two, t);
+            let a = self.dag.mul(two_t, ln);
+            let bq = self.dag.div(t2, s);
+            let slope = self.dag.add(a, bq);
+            let kappa = self.dag.constant(c.kappa);
+            let pressure = self.dag.mul(kappa, slope);
+            self.contact_roots
+                .outputs
+                .insert((i, ContactOutput::Pressure(k)), pressure);
+            self.contact_roots
+                .outputs
+                .insert((i, ContactOutput::Gap(k)), d);
+            self.contact_roots.constraints.push(NamedOutput {
+                name: format!("{name}.{}.gap", node.label),
+                value: d,
+            });
+            gaps.push(d);
+        }
+        let h = self.dag.sum(energy);
+        let leaves: Vec<Id> = ports.iter().map(|&(q, _)| q).collect();
+        let grad = self.dag.gradient(h, &leaves);
+        let bonds = self.model.elements[i].bonds.clone();
+        let mut efforts = Vec::with_capacity(bonds.len());
+        for (p, &b) in bonds.iter().enumerate() {
+            let e = if ports[p].1 < 0.0 {
+                self.dag.neg(grad[p])
+            } else {
+                grad[p]
+            };
+            efforts.push(e);
+            self.define(2 * b, e)?;
+        }
+        for axis in 0..2 {
+            let f = self.dag.neg(efforts[c.body_ports[axis]]);
+            self.contact_roots
+                .outputs
+                .insert((i, ContactOutput::Force(axis)), f);
+        }
+        let min_gap = gaps
+            .into_iter()
+            .reduce(|a, b| self.dag.min(a, b))
+            .unwrap_or(dhat);
+        self.contact_roots
+            .outputs
+            .insert((i, ContactOutput::MinGap), min_gap);
+        self.energy_terms.push(h);
+        Ok(())
+    }
+}

@@ -1,0 +1,377 @@
+//! Bodies, their supports and contact fields, evaluated with the model's base parameters.
+
+use super::*;
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::sema::eval::const_value;
+use crate::sema::fields::Fem;
+use crate::syntax::ast::Segment;
+use std::collections::HashMap;
+
+impl<'a> Bodies<'a> {
+    /// Builds the bodies and applies their `fix` declarations.
+    pub fn build(&mut self, params: &HashMap<String, f64>, diags: &mut Diagnostics) {
+        for c in self.body_decls.clone() {
+            match body(c, params, diags) {
+                Some(b) => self.bodies.push(b),
+                None => self.failed.push(c.name.name.clone()),
+            }
+        }
+        for p in self.fix_decls.clone() {
+            let head = p.head();
+            let Some(b) = self.body_index(&head.name) else {
+                continue; // a failed body, already reported
+            };
+            match p.segments.get(1..) {
+                Some([]) => self.bodies[b].fixed = [true; 3],
+                Some([Segment::Name(axis)]) => match AXES.iter().position(|a| *a == axis.name) {
+                    Some(d) => self.bodies[b].fixed[d] = true,
+                    None => diags.error(
+                        axis.span,
+                        format!(
+                            "body `{}` has no DOF `{}`: fix `{}.x`, `{}.y`, `{}.theta` or the whole `{}`",
+                            head.name, axis.name, head.name, head.name, head.name, head.name
+                        ),
+                    ),
+                },
+                _ => diags.error(
+                    p.span,
+                    format!("fix a body DOF: `fix {}.theta;`", head.name),
+                ),
+            }
+        }
+    }
+
+    /// A contact field `C touch = contact(BODY, NODES) { dhat: .., kappa: .. };`: its
+    /// candidate nodes, tributary areas and constants, checked; `None` after an error.
+    pub(crate) fn contact(
+        &self,
+        el: &ast::ElementDecl,
+        fem: &Fem,
+        params: &HashMap<String, f64>,
+        elem: ElemId,
+        diags: &mut Diagnostics,
+    ) -> Option<ContactDecl> {
+        let Some(Value::Expr(Expr {
+            kind: ExprKind::Call(path, args),
+            span: call_span,
+        })) = &el.value
+        else {
+            return None;
+        };
+        let usage =
+            "a contact field is `C NAME = contact(BODY, MESH.NODES) { dhat: D, kappa: K };`";
+        if el.kind != ElementKind::C {
+            diags.error(el.kind_span, format!("`contact(..)` is a C-field: {usage}"));
+            return None;
+        }
+        let [body_arg, nodes_arg] = &args[..] else {
+            diags.error(
+                *call_span,
+                format!("`contact` takes two arguments: {usage}"),
+            );
+            return None;
+        };
+        let body_name = match &body_arg.kind {
+            ExprKind::Path(p) if p.single().is_some() => &p.head().name,
+            _ => {
+                diags.error(body_arg.span, format!("expected a body's name: {usage}"));
+                return None;
+            }
+        };
+        if self.is_failed(body_name) {
+            return None;
+        }
+        let Some(b) = self.body_index(body_name) else {
+            diags.error(body_arg.span, format!("unknown body `{body_name}`: declare it with `body {body_name} = circle {{ radius: R, at: [x, y] }};`"));
+            return None;
+        };
+        let (mesh, set, _) = match fem.node_set(nodes_arg, params) {
+            Ok(x) => x,
+            Err(f) => {
+                diags.report(f);
+                return None;
+            }
+        };
+        let (dhat, kappa) = constants(el, params, path.span, diags)?;
+        let m = &fem.meshes[mesh];
+        let boundary = boundary_edges(m.mesh.triangles());
+        let inner: Vec<String> = set
+            .iter()
+            .filter(|&&n| !boundary.iter().any(|e| e.contains(&n)))
+            .map(|&n| node_label(fem, mesh, n))
+            .collect();
+        if !inner.is_empty() {
+            diags.error(nodes_arg.span, format!("contact set of `{}` names {} node{} inside mesh `{}` ({}): contact acts on boundary nodes, e.g. `{}.top`", el.name.name, inner.len(), if inner.len() == 1 { "" } else { "s" }, m.name, inner.join(", "), m.name));
+            return None;
+        }
+        let body = &self.bodies[b];
+        let pos = |n: usize| m.mesh.nodes()[n];
+        let nodes: Vec<usize> = match body.profile {
+            Profile::Flat { width } => set
+                .iter()
+                .copied()
+                .filter(|&n| (pos(n)[0] - body.at[0]).abs() <= 0.5 * width * (1.0 + 1e-12))
+                .collect(),
+            Profile::Circle { .. } => set.clone(),
+        };
+        if nodes.is_empty() {
+            diags.error(
+                nodes_arg.span,
+                format!(
+                    "no node of this set lies under the flat face of `{}` (x in [{}, {}])",
+                    body.name,
+                    body.at[0] - 0.5 * body_width(body),
+                    body.at[0] + 0.5 * body_width(body)
+                ),
+            );
+            return None;
+        }
+        let thickness = fem
+            .meshes
+            .get(mesh)
+            .and_then(|md| md.material)
+            .and_then(|mi| fem.material(fem.materials[mi], params, &mut Diagnostics::default()))
+            .map(|mat| mat.thickness());
+        let Some(thickness) = thickness else {
+            diags.error(
+                nodes_arg.span,
+                format!(
+                    "contact needs the thickness of mesh `{}`: give it a material",
+                    m.name
+                ),
+            );
+            return None;
+        };
+        let mut law = Contact {
+            profile: body.profile,
+            at: body.at,
+            dhat,
+            kappa,
+            nodes: Vec::new(),
+            body_ports: [usize::MAX; 2],
+        };
+        let mut lonely = Vec::new();
+        for &n in &nodes {
+            let length: f64 = boundary
+                .iter()
+                .filter(|e| e.contains(&n))
+                .filter_map(|e| {
+                    let o = if e[0] == n { e[1] } else { e[0] };
+                    nodes.contains(&o).then(|| {
+                        let (p, q) = (pos(n), pos(o));
+                        0.5 * (p[0] - q[0]).hypot(p[1] - q[1])
+                    })
+                })
+                .sum();
+            if length == 0.0 {
+                lonely.push(node_label(fem, mesh, n));
+            }
+            law.nodes.push(ContactNode {
+                label: node_label(fem, mesh, n),
+                position: pos(n),
+                area: length * thickness,
+                ports: [usize::MAX; 2],
+            });
+        }
+        if !lonely.is_empty() {
+            diags.error(nodes_arg.span, format!("candidate node{} {} of `{}` share{} no boundary edge with another candidate, so {} no tributary area: name a run of adjacent boundary nodes", if lonely.len() == 1 { "" } else { "s" }, lonely.join(", "), el.name.name, if lonely.len() == 1 { "s" } else { "" }, if lonely.len() == 1 { "it has" } else { "they have" }));
+            return None;
+        }
+        let inside: Vec<String> = law
+            .nodes
+            .iter()
+            .filter(|c| law.gap(c.position, law.at) <= 0.0)
+            .map(|c| c.label.clone())
+            .collect();
+        if !inside.is_empty() {
+            diags.error(body_arg.span, format!("body `{}` starts inside mesh `{}`: the gap is <= 0 at node{} {}; move its `at` clear of the mesh", body.name, m.name, if inside.len() == 1 { "" } else { "s" }, inside.join(", ")));
+            return None;
+        }
+        Some(ContactDecl {
+            name: el.name.name.clone(),
+            span: el.name.span,
+            elem,
+            body: b,
+            mesh,
+            nodes,
+            law,
+            ports: Vec::new(),
+        })
+    }
+}
+
+fn body_width(b: &BodyDecl) -> f64 {
+    match b.profile {
+        Profile::Flat { width } => width,
+        Profile::Circle { radius } => 2.0 * radius,
+    }
+}
+
+fn node_label(fem: &Fem, mesh: usize, n: usize) -> String {
+    let m = &fem.meshes[mesh];
+    m.labels[n]
+        .clone()
+        .unwrap_or_else(|| format!("{}.n{n}", m.name))
+}
+
+/// The edges of a triangle mesh that belong to one triangle only.
+fn boundary_edges(triangles: &[[usize; 3]]) -> Vec<[usize; 2]> {
+    let mut count: HashMap<[usize; 2], usize> = HashMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *count.entry([a.min(b), a.max(b)]).or_default() += 1;
+        }
+    }
+    let mut edges: Vec<[usize; 2]> = count
+        .into_iter()
+        .filter(|&(_, c)| c == 1)
+        .map(|(e, _)| e)
+        .collect();
+    edges.sort_unstable();
+    edges
+}
+
+/// `dhat` and `kappa` of a contact field, both required and positive.
+fn constants(
+    el: &ast::ElementDecl,
+    params: &HashMap<String, f64>,
+    span: Span,
+    diags: &mut Diagnostics,
+) -> Option<(f64, f64)> {
+    let mut vals: [Option<f64>; 2] = [None; 2];
+    let mut ok = true;
+    for f in &el.fields {
+        let k = match f.name.name.as_str() {
+            "dhat" => 0,
+            "kappa" => 1,
+            other => {
+                diags.error(
+                    f.name.span,
+                    format!(
+                        "unknown field `{other}` of contact `{}`: expected dhat, kappa",
+                        el.name.name
+                    ),
+                );
+                ok = false;
+                continue;
+            }
+        };
+        let what = format!("`{}` of contact `{}`", f.name.name, el.name.name);
+        match const_value(&f.value, params, &what) {
+            Ok(v) if v > 0.0 => vals[k] = Some(v),
+            Ok(v) => {
+                let hint = if k == 0 {
+                    "the barrier's reach, a distance > 0 such as 1e-4"
+                } else {
+                    "the barrier's stiffness, > 0"
+                };
+                diags.error(f.value.span, format!("{what} is {v}: it must be {hint}"));
+                ok = false;
+            }
+            Err(d) => {
+                diags.push(d);
+                ok = false;
+            }
+        }
+    }
+    for (k, name) in ["dhat", "kappa"].iter().enumerate() {
+        if vals[k].is_none() && ok {
+            diags.error(
+                span,
+                format!(
+                    "contact `{}` needs `{name}`: `{{ dhat: 1e-4, kappa: 1e4 }}`",
+                    el.name.name
+                ),
+            );
+            ok = false;
+        }
+    }
+    Some((vals[0]?, vals[1]?)).filter(|_| ok)
+}
+
+/// One `body` declaration: `circle { radius, at }` or `flat { width, at }`.
+fn body(
+    c: &ast::Construct,
+    params: &HashMap<String, f64>,
+    diags: &mut Diagnostics,
+) -> Option<BodyDecl> {
+    let size = match c.constructor.name.as_str() {
+        "circle" => "radius",
+        "flat" => "width",
+        other => {
+            diags.error(c.constructor.span, format!("unknown body kind `{other}`: expected `circle {{ radius: R, at: [x, y] }}` or `flat {{ width: W, at: [x, y] }}`"));
+            return None;
+        }
+    };
+    let mut ok = true;
+    let (mut extent, mut at) = (None, None);
+    for f in &c.fields {
+        let what = format!("`{}` of body `{}`", f.name.name, c.name.name);
+        if f.name.name == size {
+            match const_value(&f.value, params, &what) {
+                Ok(v) if v > 0.0 => extent = Some(v),
+                Ok(v) => {
+                    diags.error(f.value.span, format!("{what} is {v}: it must be > 0"));
+                    ok = false;
+                }
+                Err(d) => {
+                    diags.push(d);
+                    ok = false;
+                }
+            }
+        } else if f.name.name == "at" {
+            match &f.value.kind {
+                ExprKind::Vector(v) if v.len() == 2 => {
+                    let x = const_value(&v[0], params, &what);
+                    let y = const_value(&v[1], params, &what);
+                    match (x, y) {
+                        (Ok(x), Ok(y)) => at = Some([x, y]),
+                        (Err(d), _) | (_, Err(d)) => {
+                            diags.push(d);
+                            ok = false;
+                        }
+                    }
+                }
+                _ => {
+                    diags.error(f.value.span, format!("{what} is a position `[x, y]`"));
+                    ok = false;
+                }
+            }
+        } else {
+            diags.error(
+                f.name.span,
+                format!(
+                    "unknown field `{}` of body `{}`: expected {size}, at",
+                    f.name.name, c.name.name
+                ),
+            );
+            ok = false;
+        }
+    }
+    for (have, name) in [(extent.is_some(), size), (at.is_some(), "at")] {
+        if !have && ok {
+            diags.push(Diagnostic::new(
+                c.name.span,
+                format!("body `{}` needs `{name}`", c.name.name),
+            ));
+            ok = false;
+        }
+    }
+    if !ok {
+        return None;
+    }
+    let (extent, at) = (extent?, at?);
+    let profile = if size == "radius" {
+        Profile::Circle { radius: extent }
+    } else {
+        Profile::Flat { width: extent }
+    };
+    Some(BodyDecl {
+        name: c.name.name.clone(),
+        span: c.name.span,
+        profile,
+        at,
+        fixed: [false; 3],
+    })
+}

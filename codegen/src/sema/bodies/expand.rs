@@ -1,0 +1,368 @@
+//! Expansion of body vector elements, contact fields and body supports into the scalar bond
+//! graph; multibonds to bodies and contacts; outputs about them.
+
+use super::*;
+use crate::diagnostic::{Diagnostic, Diagnostics, Failure};
+use crate::sema::fields::{Fem, FieldKind, dof_label};
+use crate::syntax::ast::Segment;
+use std::collections::HashMap;
+
+/// One side of a multibond this module joins.
+#[derive(Clone, Copy)]
+enum Side {
+    Mesh(usize),
+    Body(usize),
+    Contact(usize),
+}
+
+fn new_element(elements: &mut Vec<Element>, name: String, span: Span, kind: ElementKind) -> ElemId {
+    elements.push(Element {
+        name,
+        span,
+        kind,
+        bonds: Vec::new(),
+        ports: Vec::new(),
+    });
+    elements.len() - 1
+}
+
+fn join(elements: &mut [Element], bonds: &mut Vec<Bond>, from: ElemId, to: ElemId, span: Span) {
+    let id = bonds.len();
+    bonds.push(Bond { from, to, span });
+    elements[from].bonds.push(id);
+    elements[to].bonds.push(id);
+}
+
+impl<'a> Bodies<'a> {
+    /// Expands every body vector element, contact field and body support.
+    pub fn expand(
+        &mut self,
+        fem: &Fem,
+        elements: &mut Vec<Element>,
+        bonds: &mut Vec<Bond>,
+        params: &HashMap<String, f64>,
+        diags: &mut Diagnostics,
+    ) {
+        for el in self.field_decls.clone() {
+            self.expand_field(el, elements, diags);
+        }
+        for el in self.contact_decls.clone() {
+            let elem = elements.len();
+            match self.contact(el, fem, params, elem, diags) {
+                Some(c) => {
+                    new_element(elements, el.name.name.clone(), el.name.span, ElementKind::C);
+                    self.contacts.push(c);
+                }
+                None => self.failed.push(el.name.name.clone()),
+            }
+        }
+        for b in 0..self.bodies.len() {
+            let body = self.bodies[b].clone();
+            if !body.fixed.iter().any(|&f| f) {
+                continue;
+            }
+            let Some(j) = self.groups.iter().find(|g| {
+                g.body == b && g.kind == ElementKind::One && matches!(g.field, BodyField::Junction)
+            }) else {
+                diags.error(body.span, format!("`fix` on body `{}` needs a 1-junction over its DOFs, e.g. `1 w = {}.dofs;`", body.name, body.name));
+                continue;
+            };
+            let junctions = j.elems;
+            for d in (0..3).filter(|&d| body.fixed[d]) {
+                let s = new_element(
+                    elements,
+                    format!("{}.support[{}]", body.name, body.dof_label(d)),
+                    body.span,
+                    ElementKind::Sf,
+                );
+                join(elements, bonds, s, junctions[d], body.span);
+                self.supports.push(s);
+            }
+        }
+    }
+
+    fn expand_field(
+        &mut self,
+        el: &ast::ElementDecl,
+        elements: &mut Vec<Element>,
+        diags: &mut Diagnostics,
+    ) {
+        let Some(Value::Expr(e)) = &el.value else {
+            return;
+        };
+        let (path, args) = match &e.kind {
+            ExprKind::Path(p) => (p, &[][..]),
+            ExprKind::Call(p, a) => (p, &a[..]),
+            _ => return,
+        };
+        let Some(b) = self.body_index(&path.head().name) else {
+            self.failed.push(el.name.name.clone());
+            return;
+        };
+        let Some(Segment::Name(member)) = path.segments.get(1) else {
+            return;
+        };
+        let field = match (el.kind, member.name.as_str(), args) {
+            (ElementKind::Zero | ElementKind::One, "dofs", []) => BodyField::Junction,
+            (ElementKind::Se | ElementKind::Sf, "dofs", []) => BodyField::Source,
+            (ElementKind::I, "inertia", [m, j]) => BodyField::Inertia(m.clone(), j.clone()),
+            (kind, other, _) => {
+                let expected = match kind {
+                    ElementKind::I => "`BODY.inertia(m, J)`",
+                    ElementKind::Se | ElementKind::Sf | ElementKind::Zero | ElementKind::One => {
+                        "`BODY.dofs`"
+                    }
+                    _ => "nothing: a body has junctions, sources and inertia over its DOFs",
+                };
+                diags.error(
+                    member.span,
+                    format!(
+                        "`{}.{other}` is not a body field for {} `{}`: expected {expected}",
+                        path.head().name,
+                        kind.keyword(),
+                        el.name.name
+                    ),
+                );
+                self.failed.push(el.name.name.clone());
+                return;
+            }
+        };
+        let body = &self.bodies[b];
+        let elems = [0, 1, 2].map(|d| {
+            new_element(
+                elements,
+                format!("{}[{}]", el.name.name, body.dof_label(d)),
+                el.name.span,
+                el.kind,
+            )
+        });
+        self.groups.push(BodyGroup {
+            name: el.name.name.clone(),
+            kind: el.kind,
+            field,
+            body: b,
+            elems,
+        });
+    }
+
+    fn side(&self, fem: &Fem, p: &ast::Path) -> Option<Side> {
+        let name = &p.single()?.name;
+        if let Some(g) = self.groups.iter().position(|g| &g.name == name) {
+            return Some(Side::Body(g));
+        }
+        if let Some(c) = self.contacts.iter().position(|c| &c.name == name) {
+            return Some(Side::Contact(c));
+        }
+        fem.groups
+            .iter()
+            .position(|g| &g.name == name)
+            .map(Side::Mesh)
+    }
+
+    /// `bond A -> B` where one side is a body vector element or a contact field: one bond
+    /// per common DOF.
+    pub fn multibond(
+        &mut self,
+        decl: &ast::BondDecl,
+        fem: &Fem,
+        elements: &mut [Element],
+        bonds: &mut Vec<Bond>,
+        diags: &mut Diagnostics,
+    ) {
+        let (Some(a), Some(b)) = (self.side(fem, &decl.from), self.side(fem, &decl.to)) else {
+            diags.error(decl.span, "a multibond to a body or contact joins two vector elements (over a mesh, a body, or a contact field)");
+            return;
+        };
+        // Per common DOF: (element at `from`, element at `to`, the contact port it makes).
+        let pairs: Vec<(ElemId, ElemId, Option<(usize, ContactPort, String)>)> = match (a, b) {
+            (Side::Body(x), Side::Body(y)) => self.body_pairs(x, y, false),
+            (Side::Body(x), Side::Contact(c)) => self.body_contact(x, c, false),
+            (Side::Contact(c), Side::Body(x)) => self.body_contact(x, c, true),
+            (Side::Mesh(g), Side::Contact(c)) => self.mesh_contact(fem, g, c, false),
+            (Side::Contact(c), Side::Mesh(g)) => self.mesh_contact(fem, g, c, true),
+            _ => {
+                diags.error(decl.span, "these two vector elements are over different things (a mesh, a body, a contact field): bond a body's elements to each other or to a contact over that body, and a mesh junction to a contact over its nodes");
+                return;
+            }
+        };
+        if pairs.is_empty() {
+            diags.error(decl.span, "these two vector elements have no DOF in common");
+            return;
+        }
+        for (from, to, port) in pairs {
+            join(elements, bonds, from, to, decl.span);
+            if let Some((c, p, label)) = port {
+                let elem = self.contacts[c].elem;
+                elements[elem].ports.push(label);
+                self.contacts[c].ports.push(p);
+            }
+        }
+    }
+
+    fn body_pairs(
+        &self,
+        x: usize,
+        y: usize,
+        _: bool,
+    ) -> Vec<(ElemId, ElemId, Option<(usize, ContactPort, String)>)> {
+        let (gx, gy) = (&self.groups[x], &self.groups[y]);
+        if gx.body != gy.body {
+            return Vec::new();
+        }
+        (0..3).map(|d| (gx.elems[d], gy.elems[d], None)).collect()
+    }
+
+    fn body_contact(
+        &self,
+        x: usize,
+        c: usize,
+        contact_first: bool,
+    ) -> Vec<(ElemId, ElemId, Option<(usize, ContactPort, String)>)> {
+        let (g, ct) = (&self.groups[x], &self.contacts[c]);
+        if g.body != ct.body {
+            return Vec::new();
+        }
+        let body = &self.bodies[g.body];
+        (0..2)
+            .map(|d| {
+                let port = Some((c, ContactPort::Body(d), body.dof_label(d)));
+                if contact_first {
+                    (ct.elem, g.elems[d], port)
+                } else {
+                    (g.elems[d], ct.elem, port)
+                }
+            })
+            .collect()
+    }
+
+    fn mesh_contact(
+        &self,
+        fem: &Fem,
+        g: usize,
+        c: usize,
+        contact_first: bool,
+    ) -> Vec<(ElemId, ElemId, Option<(usize, ContactPort, String)>)> {
+        let (mg, ct) = (&fem.groups[g], &self.contacts[c]);
+        if mg.mesh != ct.mesh || !matches!(mg.field, FieldKind::Junction) {
+            return Vec::new();
+        }
+        let labels = &fem.meshes[mg.mesh].labels;
+        let pos: HashMap<usize, usize> = mg.dofs.iter().enumerate().map(|(i, &d)| (d, i)).collect();
+        let mut out = Vec::new();
+        for (k, &n) in ct.nodes.iter().enumerate() {
+            for axis in 0..2 {
+                let d = 2 * n + axis;
+                let Some(&i) = pos.get(&d) else { continue };
+                let port = Some((c, ContactPort::Node(k, axis), dof_label(labels, d)));
+                let j = mg.elems[i];
+                out.push(if contact_first {
+                    (ct.elem, j, port)
+                } else {
+                    (j, ct.elem, port)
+                });
+            }
+        }
+        out
+    }
+
+    /// Outputs about bodies and contacts: `touch.fx`, `touch.fy`, `touch.min_gap`,
+    /// `touch.pressure` (one per candidate: `touch.r4.p`), `touch.gap` (`touch.r4.gap`),
+    /// `roller.vx`, `roller.vy`, `roller.omega` (its velocities, through a 1-junction over
+    /// its DOFs). `None` when the path is about neither.
+    pub fn output(&self, p: &ast::Path) -> Option<Result<Vec<Output>, Failure>> {
+        let head = p.head();
+        if self.is_failed(&head.name) {
+            return Some(Err(Failure::Reported));
+        }
+        let var = match p.pair() {
+            Some((_, v)) => v,
+            None if self.body_index(&head.name).is_some() || self.is_group(&head.name) => {
+                return Some(Err(Diagnostic::new(p.span, format!("output a variable of `{}`: a contact's fx, fy, min_gap, pressure or gap; a body's vx, vy or omega", head.name)).into()));
+            }
+            None => return None,
+        };
+        if let Some(c) = self.contacts.iter().position(|c| c.name == head.name) {
+            let ct = &self.contacts[c];
+            let one = |name: &str, q: ContactOutput| Output {
+                name: format!("{}.{name}", ct.name),
+                kind: OutputKind::Contact(ct.elem, q),
+                span: p.span,
+            };
+            let per_node = |suffix: &str, q: fn(usize) -> ContactOutput| {
+                (0..ct.law.nodes.len())
+                    .map(|k| Output {
+                        name: format!("{}.{}.{suffix}", ct.name, ct.law.nodes[k].label),
+                        kind: OutputKind::Contact(ct.elem, q(k)),
+                        span: p.span,
+                    })
+                    .collect()
+            };
+            return Some(Ok(match var.name.as_str() {
+                "fx" => vec![one("fx", ContactOutput::Force(0))],
+                "fy" => vec![one("fy", ContactOutput::Force(1))],
+                "min_gap" => vec![one("min_gap", ContactOutput::MinGap)],
+                "pressure" => per_node("p", ContactOutput::Pressure),
+                "gap" => per_node("gap", ContactOutput::Gap),
+                other => {
+                    return Some(Err(Diagnostic::new(var.span, format!("unknown output `{other}` of contact `{}`: expected fx, fy, min_gap, pressure or gap", ct.name)).into()));
+                }
+            }));
+        }
+        let b = self.body_index(&head.name)?;
+        let d = match var.name.as_str() {
+            "vx" => 0,
+            "vy" => 1,
+            "omega" => 2,
+            other => {
+                return Some(Err(Diagnostic::new(var.span, format!("unknown output `{other}` of body `{}`: expected vx, vy or omega (its displacement is its contact's port: output the contact's forces and gaps)", head.name)).into()));
+            }
+        };
+        let Some(g) = self.groups.iter().find(|g| {
+            g.body == b && g.kind == ElementKind::One && matches!(g.field, BodyField::Junction)
+        }) else {
+            return Some(Err(Diagnostic::new(
+                p.span,
+                format!(
+                    "body velocities need a 1-junction over its DOFs, e.g. `1 w = {}.dofs;`",
+                    head.name
+                ),
+            )
+            .into()));
+        };
+        Some(Ok(vec![Output {
+            name: format!("{}.{}", head.name, var.name),
+            kind: OutputKind::Flow(g.elems[d]),
+            span: p.span,
+        }]))
+    }
+}
+
+impl Bodies<'_> {
+    /// After the bonds: every contact's ports placed in its law; a candidate DOF or body
+    /// DOF without a bond is an error naming the bond to add.
+    pub fn finish(&mut self, fem: &Fem, diags: &mut Diagnostics) {
+        for ct in &mut self.contacts {
+            for (p, port) in ct.ports.iter().enumerate() {
+                match *port {
+                    ContactPort::Node(k, axis) => ct.law.nodes[k].ports[axis] = p,
+                    ContactPort::Body(axis) => ct.law.body_ports[axis] = p,
+                }
+            }
+            let mesh = &fem.meshes[ct.mesh];
+            if let Some((k, _)) = ct
+                .law
+                .nodes
+                .iter()
+                .enumerate()
+                .find(|(_, n)| n.ports.contains(&usize::MAX))
+            {
+                diags.error(ct.span, format!("contact `{}` has no bond at node {}: bond it to a 1-junction over the mesh's DOFs, e.g. `bond v -> {};` with `1 v = {}.dofs;`", ct.name, ct.law.nodes[k].label, ct.name, mesh.name));
+                self.failed.push(ct.name.clone());
+            } else if ct.law.body_ports.contains(&usize::MAX) {
+                let body = &self.bodies[ct.body].name;
+                diags.error(ct.span, format!("contact `{}` has no bond to body `{body}`: bond it to a 1-junction over the body's DOFs, e.g. `bond w -> {};` with `1 w = {body}.dofs;`", ct.name, ct.name));
+                self.failed.push(ct.name.clone());
+            }
+        }
+    }
+}

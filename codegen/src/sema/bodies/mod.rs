@@ -1,0 +1,148 @@
+//! Rigid bodies and contact fields (docs/CONTACT.md, docs/LANGUAGE.md §1.11).
+//!
+//! A planar body `body roller = circle { radius: R, at: [x, y] };` (or `flat { width: W,
+//! at: [x, y] }`) has three DOFs, `roller.x`, `roller.y` and `roller.theta`, its
+//! displacement from `at`. Vector elements over `roller.dofs` become one scalar element per
+//! DOF, as over a mesh's DOFs; `fix roller.theta;` puts a zero-flow source on that DOF. A
+//! contact field `C touch = contact(roller, pad.top) { dhat: .., kappa: .. };` is one
+//! multiport C whose ports are the candidate nodes' DOFs and the body's x and y, joined by
+//! multibonds like any field. The shapes, positions and contact constants are evaluated
+//! with the base parameters, like meshes: they decide the graph's shape.
+
+mod build;
+mod expand;
+
+use super::model::*;
+use crate::diagnostic::Span;
+use crate::syntax::ast::{self, ElementKind, Expr, ExprKind, Value};
+
+/// The names of a body's DOFs, in order.
+pub(crate) const AXES: [&str; 3] = ["x", "y", "theta"];
+
+/// A body, evaluated.
+#[derive(Clone, Debug)]
+pub(crate) struct BodyDecl {
+    pub(crate) name: String,
+    pub(crate) span: Span,
+    pub(crate) profile: Profile,
+    pub(crate) at: [f64; 2],
+    /// Per DOF, whether a `fix` holds it.
+    pub(crate) fixed: [bool; 3],
+}
+
+impl BodyDecl {
+    pub(crate) fn dof_label(&self, d: usize) -> String {
+        format!("{}.{}", self.name, AXES[d])
+    }
+}
+
+/// What a vector element over a body is.
+#[derive(Clone, Debug)]
+pub(crate) enum BodyField {
+    Junction,
+    /// `roller.inertia(m, J)`: mass m on x and y, moment of inertia J on theta.
+    Inertia(Expr, Expr),
+    /// Effort (Se) or flow (Sf) sources, zero unless a scene sets them.
+    Source,
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct BodyGroup {
+    pub(crate) name: String,
+    pub(crate) kind: ElementKind,
+    pub(crate) field: BodyField,
+    pub(crate) body: usize,
+    /// One scalar element per DOF (x, y, theta).
+    pub(crate) elems: [ElemId; 3],
+}
+
+/// What one port of a contact field is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ContactPort {
+    /// Candidate `k`'s displacement along an axis (0 = x, 1 = y).
+    Node(usize, usize),
+    /// The body's displacement along an axis.
+    Body(usize),
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct ContactDecl {
+    pub(crate) name: String,
+    pub(crate) span: Span,
+    pub(crate) elem: ElemId,
+    pub(crate) body: usize,
+    pub(crate) mesh: usize,
+    /// The candidate nodes (mesh node indices) and their labels, positions and areas.
+    pub(crate) nodes: Vec<usize>,
+    pub(crate) law: Contact,
+    /// Per port of the element, in bond order.
+    pub(crate) ports: Vec<ContactPort>,
+}
+
+/// The bodies, their vector elements and the contact fields of one model.
+#[derive(Default)]
+pub struct Bodies<'a> {
+    pub(crate) body_decls: Vec<&'a ast::Construct>,
+    pub(crate) field_decls: Vec<&'a ast::ElementDecl>,
+    pub(crate) contact_decls: Vec<&'a ast::ElementDecl>,
+    pub(crate) fix_decls: Vec<&'a ast::Path>,
+    pub(crate) bodies: Vec<BodyDecl>,
+    pub(crate) groups: Vec<BodyGroup>,
+    pub(crate) contacts: Vec<ContactDecl>,
+    /// The zero-flow source of every fixed body DOF.
+    pub(crate) supports: Vec<ElemId>,
+    /// Names whose declaration failed (already reported).
+    pub(crate) failed: Vec<String>,
+}
+
+impl<'a> Bodies<'a> {
+    pub fn add_body(&mut self, c: &'a ast::Construct) {
+        self.body_decls.push(c);
+    }
+
+    pub fn add_field(&mut self, el: &'a ast::ElementDecl) {
+        self.field_decls.push(el);
+    }
+
+    pub fn add_contact(&mut self, el: &'a ast::ElementDecl) {
+        self.contact_decls.push(el);
+    }
+
+    pub fn add_fix(&mut self, p: &'a ast::Path) {
+        self.fix_decls.push(p);
+    }
+
+    /// Whether an element declaration is a vector element over a body (`= roller.dofs`).
+    pub fn is_field_decl(el: &ast::ElementDecl, body_names: &[&str]) -> bool {
+        match &el.value {
+            Some(Value::Expr(Expr {
+                kind: ExprKind::Path(p) | ExprKind::Call(p, _),
+                ..
+            })) => p.segments.len() >= 2 && body_names.contains(&p.head().name.as_str()),
+            _ => false,
+        }
+    }
+
+    /// Whether an element declaration is a contact field (`= contact(body, nodes)`).
+    pub fn is_contact_decl(el: &ast::ElementDecl) -> bool {
+        matches!(
+            &el.value,
+            Some(Value::Expr(Expr { kind: ExprKind::Call(p, _), .. }))
+                if p.single().is_some_and(|id| id.name == "contact")
+        )
+    }
+
+    /// Whether `name` was declared but failed its checks.
+    pub fn is_failed(&self, name: &str) -> bool {
+        self.failed.iter().any(|f| f == name)
+    }
+
+    /// Whether `name` is a vector element over a body or a contact field.
+    pub fn is_group(&self, name: &str) -> bool {
+        self.groups.iter().any(|g| g.name == name) || self.contacts.iter().any(|c| c.name == name)
+    }
+
+    pub(crate) fn body_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name == name)
+    }
+}
