@@ -10,14 +10,17 @@
 //! - A frictionless, undamped press: stored + kinetic energy equals the work of the drive.
 
 use bgdsl::System;
+use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
 use bgdsl_runtime::RuntimeModel;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 bgdsl::model!(file = "../models/contact_punch.bg");
+bgdsl::model!(file = "../models/contact_roller.bg");
 
 const PUNCH: &str = include_str!("../../models/contact_punch.bg");
+const ROLLER: &str = include_str!("../../models/contact_roller.bg");
 
 fn twin(text: &str, scene: &str) -> bgdsl_runtime::Scene {
     RuntimeModel::from_text(text)
@@ -147,4 +150,201 @@ fn flat_punch_is_exact_for_cst() {
             "u = F h / (E W t) = 1 mm: {u:e}"
         );
     }
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// `a` against the reference `b`, relative to the max-norm of `b` (CONVENTIONS §6).
+fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    let d = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    d / max_abs(b).max(1e-300)
+}
+
+/// States near `base`: displacements moved by up to `du`, momenta by up to `dp`.
+fn near(s: &dyn System<f64>, base: &[f64], du: f64, dp: f64, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    base.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let r: f64 = rng.random_range(-1.0..1.0);
+            match s.state_kind(i) {
+                bgdsl::StateKind::Displacement => v + du * r,
+                bgdsl::StateKind::Momentum => v + dp * r,
+            }
+        })
+        .collect()
+}
+
+/// Generated and twin at one state: derivative, Jacobian, energy and outputs to 1e-12; the
+/// Jacobian against central differences of the derivative to 1e-6.
+fn agree(generated: &dyn System<f64>, twin: &dyn System<f64>, t: f64, x: &[f64]) -> f64 {
+    let n = twin.n_states();
+    assert_eq!(generated.n_states(), n);
+    assert_eq!(generated.jacobian_rows(), twin.jacobian_rows());
+    assert_eq!(generated.jacobian_cols(), twin.jacobian_cols());
+    let (mut fg, mut ft) = (vec![0.0; n], vec![0.0; n]);
+    generated.derivative(t, x, &[], &mut fg);
+    twin.derivative(t, x, &[], &mut ft);
+    assert!(
+        rel_diff(&fg, &ft) <= 1e-12,
+        "derivative {:e}",
+        rel_diff(&fg, &ft)
+    );
+    let nnz = twin.jacobian_nnz();
+    let (mut jg, mut jt) = (vec![0.0; nnz], vec![0.0; nnz]);
+    generated.jacobian(t, x, &[], &mut jg);
+    twin.jacobian(t, x, &[], &mut jt);
+    assert!(
+        rel_diff(&jg, &jt) <= 1e-12,
+        "Jacobian {:e}",
+        rel_diff(&jg, &jt)
+    );
+    let (eg, et) = (generated.energy(t, x, &[]), twin.energy(t, x, &[]));
+    assert!(
+        (eg - et).abs() <= 1e-12 * et.abs(),
+        "energy {eg:e} vs {et:e}"
+    );
+    let no = twin.n_outputs();
+    let (mut yg, mut yt) = (vec![0.0; no], vec![0.0; no]);
+    generated.outputs(t, x, &[], &mut yg);
+    twin.outputs(t, x, &[], &mut yt);
+    for i in 0..no {
+        assert!(
+            (yg[i] - yt[i]).abs() <= 1e-12 * yt[i].abs().max(1e-300),
+            "output {}: {:e} vs {:e}",
+            twin.output_name(i),
+            yg[i],
+            yt[i]
+        );
+    }
+    // Central differences, column by column, against the dense Jacobian.
+    let j = dense_jacobian(twin, x);
+    let mut fd = DMatrix::zeros(n, n);
+    for c in 0..n {
+        let h = 1e-7 * x[c].abs().max(1e-6);
+        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
+        xp[c] += h;
+        xm[c] -= h;
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        twin.derivative(t, &xp, &[], &mut fp);
+        twin.derivative(t, &xm, &[], &mut fm);
+        for r in 0..n {
+            fd[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+        }
+    }
+    let err = (&j - &fd).amax() / j.amax();
+    assert!(err <= 1e-6, "Jacobian vs central differences {err:e}");
+    err
+}
+
+#[test]
+fn generated_and_twin_agree_with_contact_active() {
+    let mut rng = ChaCha8Rng::seed_from_u64(10);
+    // The punch about its rest state: every gap inside the barrier's reach.
+    let t = twin(PUNCH, "press");
+    let gap = output_index(&t, "touch.min_gap");
+    let base = rest(&t, gap);
+    let mut worst = 0.0f64;
+    for _ in 0..8 {
+        let x = near(&t, &base, 1e-5, 1e-6, &mut rng);
+        let mut y = vec![0.0; t.n_outputs()];
+        t.outputs(0.0, &x, &[], &mut y);
+        assert!(
+            y[gap] > 0.0 && y[gap] < 2e-4,
+            "contact active: gap {:e}",
+            y[gap]
+        );
+        worst = worst.max(agree(&contact_punch::press::Scene, &t, 0.0, &x));
+    }
+    // The roller 0.3 mm past the undeformed surface, the pad 0.35 mm down: some nodes in reach, some not.
+    let t = twin(ROLLER, "press");
+    let gap = output_index(&t, "touch.min_gap");
+    let n = t.n_states();
+    let mut x0 = vec![0.0; n];
+    t.initial_state(&mut x0);
+    let roller_y = (0..n)
+        .find(|&i| t.state_name(i) == "touch[roller.y]")
+        .expect("the roller's own displacement state");
+    for _ in 0..8 {
+        let mut x = near(&t, &x0, 1e-5, 1e-6, &mut rng);
+        x[roller_y] = -4e-4;
+        // Every pad node moved down 0.35 mm: r4 5e-5 under the roller, its neighbours far.
+        for i in 0..n {
+            let name = t.state_name(i).to_string();
+            if name.starts_with("K[") && name.ends_with(".y]") {
+                x[i] -= 3.5e-4;
+            }
+        }
+        let mut y = vec![0.0; t.n_outputs()];
+        t.outputs(0.6, &x, &[], &mut y);
+        assert!(
+            y[gap] > 0.0 && y[gap] < 2e-4,
+            "contact active: gap {:e}",
+            y[gap]
+        );
+        worst = worst.max(agree(&contact_roller::press::Scene, &t, 0.6, &x));
+    }
+    eprintln!("contact Jacobian vs central differences: worst {worst:.2e}");
+}
+
+/// A force-driven punch on the undamped pad: stored + kinetic energy H equals the work of
+/// the constant push, F u_y (u_y the punch's displacement), at every sample.
+#[test]
+fn undamped_press_conserves_energy() {
+    let s = twin(PUNCH, "undamped");
+    let n = s.n_states();
+    let uy = (0..n)
+        .find(|&i| s.state_name(i) == "touch[punch.y]")
+        .expect("the punch's displacement state");
+    let gap = output_index(&s, "touch.min_gap");
+    let method = Method::Radau5;
+    let grid = Grid::new(0.0, 0.005, 100);
+    let opts = Options {
+        rtol: 1e-11,
+        atol: 1e-15,
+        max_steps: 1_000_000,
+        ..Options::DEFAULT
+    };
+    let mut x = vec![0.0; n];
+    s.initial_state(&mut x);
+    let h0 = s.energy(0.0, &x, &[]);
+    let (mut real, mut index) = (
+        vec![0.0; method.workspace_len(n, s.jacobian_nnz(), 0)],
+        vec![0; method.index_workspace_len(n)],
+    );
+    let mut worst = 0.0f64;
+    let mut peak_work = 0.0f64;
+    let mut min_gap = f64::INFINITY;
+    integrate(
+        &s,
+        method,
+        &grid,
+        &opts,
+        &[],
+        &mut x,
+        Workspace::new(&mut real, &mut index),
+        |t, x| {
+            let work = -0.015 * x[uy];
+            let h = s.energy(t, x, &[]);
+            worst = worst.max((h - h0 - work).abs());
+            peak_work = peak_work.max(work.abs());
+            let mut y = vec![0.0; s.n_outputs()];
+            s.outputs(t, x, &[], &mut y);
+            min_gap = min_gap.min(y[gap]);
+        },
+    )
+    .expect("the undamped press integrates");
+    eprintln!(
+        "undamped press: max |H - H0 - W| = {worst:.3e} J, peak work {peak_work:.3e} J, smallest gap {min_gap:.3e} m"
+    );
+    assert!(peak_work > 1e-6, "the push does work: {peak_work:e}");
+    assert!(min_gap > 0.0, "no penetration at any sample");
+    assert!(
+        worst <= 1e-6 * peak_work,
+        "energy balance {worst:e} vs work {peak_work:e}"
+    );
 }
