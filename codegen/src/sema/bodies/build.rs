@@ -142,41 +142,20 @@ impl<'a> Bodies<'a> {
             );
             return None;
         };
-        let mut law = Contact {
+        let law = Contact {
             profile: body.profile,
             at: body.at,
             dhat,
             kappa,
-            nodes: Vec::new(),
+            nodes: match candidates(fem, mesh, &nodes, &boundary, thickness) {
+                Ok(c) => c,
+                Err(lonely) => {
+                    diags.error(nodes_arg.span, format!("candidate node{} {} of `{}` share{} no boundary edge with another candidate, so {} no tributary area: name a run of adjacent boundary nodes", if lonely.len() == 1 { "" } else { "s" }, lonely.join(", "), el.name.name, if lonely.len() == 1 { "s" } else { "" }, if lonely.len() == 1 { "it has" } else { "they have" }));
+                    return None;
+                }
+            },
             body_ports: [usize::MAX; 2],
         };
-        let mut lonely = Vec::new();
-        for &n in &nodes {
-            let length: f64 = boundary
-                .iter()
-                .filter(|e| e.contains(&n))
-                .filter_map(|e| {
-                    let o = if e[0] == n { e[1] } else { e[0] };
-                    nodes.contains(&o).then(|| {
-                        let (p, q) = (pos(n), pos(o));
-                        0.5 * (p[0] - q[0]).hypot(p[1] - q[1])
-                    })
-                })
-                .sum();
-            if length == 0.0 {
-                lonely.push(node_label(fem, mesh, n));
-            }
-            law.nodes.push(ContactNode {
-                label: node_label(fem, mesh, n),
-                position: pos(n),
-                area: length * thickness,
-                ports: [usize::MAX; 2],
-            });
-        }
-        if !lonely.is_empty() {
-            diags.error(nodes_arg.span, format!("candidate node{} {} of `{}` share{} no boundary edge with another candidate, so {} no tributary area: name a run of adjacent boundary nodes", if lonely.len() == 1 { "" } else { "s" }, lonely.join(", "), el.name.name, if lonely.len() == 1 { "s" } else { "" }, if lonely.len() == 1 { "it has" } else { "they have" }));
-            return None;
-        }
         let inside: Vec<String> = law
             .nodes
             .iter()
@@ -197,6 +176,47 @@ impl<'a> Bodies<'a> {
             law,
             ports: Vec::new(),
         })
+    }
+}
+
+/// The candidates with their tributary areas (half their boundary edges to other candidates,
+/// times the thickness); the labels of those with none as the error.
+fn candidates(
+    fem: &Fem,
+    mesh: usize,
+    nodes: &[usize],
+    boundary: &[[usize; 2]],
+    thickness: f64,
+) -> Result<Vec<ContactNode>, Vec<String>> {
+    let pos = |n: usize| fem.meshes[mesh].mesh.nodes()[n];
+    let mut out = Vec::new();
+    let mut lonely = Vec::new();
+    for &n in nodes {
+        let length: f64 = boundary
+            .iter()
+            .filter(|e| e.contains(&n))
+            .filter_map(|e| {
+                let o = if e[0] == n { e[1] } else { e[0] };
+                nodes.contains(&o).then(|| {
+                    let (p, q) = (pos(n), pos(o));
+                    0.5 * (p[0] - q[0]).hypot(p[1] - q[1])
+                })
+            })
+            .sum();
+        if length == 0.0 {
+            lonely.push(node_label(fem, mesh, n));
+        }
+        out.push(ContactNode {
+            label: node_label(fem, mesh, n),
+            position: pos(n),
+            area: length * thickness,
+            ports: [usize::MAX; 2],
+        });
+    }
+    if lonely.is_empty() {
+        Ok(out)
+    } else {
+        Err(lonely)
     }
 }
 
