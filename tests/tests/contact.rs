@@ -101,6 +101,14 @@ fn punch_at_rest(nx: usize, ny: usize) -> (f64, f64, f64, f64) {
         .replace("cells: 6 x 2", &format!("cells: {nx} x {ny}"))
         .replace("output touch.fy", "output pad.u, touch.fy");
     let s = twin(&text, "press");
+    // The contact shares the stiffness field's displacement states: the state is the pad's
+    // free displacements and momenta and the punch's y displacement and momentum, no copy.
+    let free = 2 * (nx + 1) * (ny + 1) - (nx + 1) - 1;
+    assert_eq!(
+        s.n_states(),
+        2 * free + 2,
+        "no duplicated displacement states"
+    );
     let fy = output_index(&s, "touch.fy");
     let gap = output_index(&s, "touch.min_gap");
     let x = rest(&s, gap);
@@ -346,5 +354,72 @@ fn undamped_press_conserves_energy() {
     assert!(
         worst <= 1e-6 * peak_work,
         "energy balance {worst:e} vs work {peak_work:e}"
+    );
+}
+
+/// The cylinder driven 1 mm into the damped pad at 1 mm/s and held (the generated scene,
+/// rodas4): the gap stays positive at every sample, the contact pushes the roller up, and
+/// the pad under it, pressed hardest at r4, carries it.
+#[test]
+fn driven_cylinder_never_penetrates() {
+    let s = contact_roller::press::Scene;
+    let n = s.n_states();
+    let method = Method::Rodas4;
+    let grid = Grid::new(0.0, 0.02, 100);
+    let opts = Options {
+        rtol: 1e-8,
+        atol: 1e-12,
+        max_steps: 1_000_000,
+        ..Options::DEFAULT
+    };
+    let mut x = vec![0.0; n];
+    s.initial_state(&mut x);
+    let (mut real, mut index) = (
+        vec![0.0; method.workspace_len(n, s.jacobian_nnz(), 0)],
+        vec![0; method.index_workspace_len(n)],
+    );
+    let (gap, fy) = (
+        output_index(&s, "touch.min_gap"),
+        output_index(&s, "touch.fy"),
+    );
+    let (p3, p4) = (
+        output_index(&s, "touch.r3.p"),
+        output_index(&s, "touch.r4.p"),
+    );
+    let mut min_gap = f64::INFINITY;
+    let mut last = Vec::new();
+    integrate(
+        &s,
+        method,
+        &grid,
+        &opts,
+        &[],
+        &mut x,
+        Workspace::new(&mut real, &mut index),
+        |t, x| {
+            let mut y = vec![0.0; s.n_outputs()];
+            s.outputs(t, x, &[], &mut y);
+            min_gap = min_gap.min(y[gap]);
+            last = y;
+        },
+    )
+    .expect("the driven press integrates");
+    let r4 = output_index(&s, "r4.uy");
+    eprintln!(
+        "driven cylinder at t = 2 s: fy = {:.6e} N, r4.uy = {:.6e} m, min gap {:.3e} m (smallest sampled {min_gap:.3e}), p(r3) = {:.3e} Pa, p(r4) = {:.3e} Pa",
+        last[fy], last[r4], last[gap], last[p3], last[p4]
+    );
+    assert!(min_gap > 0.0, "no penetration at any sample: {min_gap:e}");
+    assert!(last[fy] > 0.0, "the pad pushes the roller up");
+    assert!(
+        last[p4] > last[p3],
+        "pressed hardest under the roller's lowest point"
+    );
+    // The roller went 1 mm down from 0.1 mm above r4, so r4 sits at uy = -0.9 mm - gap, up
+    // to the circle's curvature over r4's sideways motion (dx^2 / 2R, a few micrometres).
+    let closure = last[r4] + 9e-4 + last[gap];
+    assert!(
+        closure.abs() <= 1e-5,
+        "r4 sits its gap under the roller: {closure:e}"
     );
 }
