@@ -7,6 +7,10 @@ use crate::sema::fields::{Fem, FieldKind, dof_label};
 use crate::syntax::ast::Segment;
 use std::collections::HashMap;
 
+/// One scalar bond of a multibond: the element at `from`, the one at `to`, and the contact
+/// port it makes (contact, port kind, port label).
+type Pair = (ElemId, ElemId, Option<(usize, ContactPort, String)>);
+
 /// One side of a multibond this module joins.
 #[derive(Clone, Copy)]
 enum Side {
@@ -173,9 +177,8 @@ impl<'a> Bodies<'a> {
             diags.error(decl.span, "a multibond to a body or contact joins two vector elements (over a mesh, a body, or a contact field)");
             return;
         };
-        // Per common DOF: (element at `from`, element at `to`, the contact port it makes).
-        let pairs: Vec<(ElemId, ElemId, Option<(usize, ContactPort, String)>)> = match (a, b) {
-            (Side::Body(x), Side::Body(y)) => self.body_pairs(x, y, false),
+        let pairs: Vec<Pair> = match (a, b) {
+            (Side::Body(x), Side::Body(y)) => self.body_pairs(x, y),
             (Side::Body(x), Side::Contact(c)) => self.body_contact(x, c, false),
             (Side::Contact(c), Side::Body(x)) => self.body_contact(x, c, true),
             (Side::Mesh(g), Side::Contact(c)) => self.mesh_contact(fem, g, c, false),
@@ -199,12 +202,7 @@ impl<'a> Bodies<'a> {
         }
     }
 
-    fn body_pairs(
-        &self,
-        x: usize,
-        y: usize,
-        _: bool,
-    ) -> Vec<(ElemId, ElemId, Option<(usize, ContactPort, String)>)> {
+    fn body_pairs(&self, x: usize, y: usize) -> Vec<Pair> {
         let (gx, gy) = (&self.groups[x], &self.groups[y]);
         if gx.body != gy.body {
             return Vec::new();
@@ -212,12 +210,7 @@ impl<'a> Bodies<'a> {
         (0..3).map(|d| (gx.elems[d], gy.elems[d], None)).collect()
     }
 
-    fn body_contact(
-        &self,
-        x: usize,
-        c: usize,
-        contact_first: bool,
-    ) -> Vec<(ElemId, ElemId, Option<(usize, ContactPort, String)>)> {
+    fn body_contact(&self, x: usize, c: usize, contact_first: bool) -> Vec<Pair> {
         let (g, ct) = (&self.groups[x], &self.contacts[c]);
         if g.body != ct.body {
             return Vec::new();
@@ -235,13 +228,7 @@ impl<'a> Bodies<'a> {
             .collect()
     }
 
-    fn mesh_contact(
-        &self,
-        fem: &Fem,
-        g: usize,
-        c: usize,
-        contact_first: bool,
-    ) -> Vec<(ElemId, ElemId, Option<(usize, ContactPort, String)>)> {
+    fn mesh_contact(&self, fem: &Fem, g: usize, c: usize, contact_first: bool) -> Vec<Pair> {
         let (mg, ct) = (&fem.groups[g], &self.contacts[c]);
         if mg.mesh != ct.mesh || !matches!(mg.field, FieldKind::Junction) {
             return Vec::new();
