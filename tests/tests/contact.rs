@@ -423,3 +423,61 @@ fn driven_cylinder_never_penetrates() {
         "r4 sits its gap under the roller: {closure:e}"
     );
 }
+
+/// The damped dynamics come to the static solve's rest state: the force-driven punch run to
+/// t = 5000 s by rodas4 on the generated scene. The slowest mode, the pad on its rollers,
+/// decays like e^{-t / 100 s} (at t = 400 s the state is still 2e-2 away), so 5000 s leaves
+/// e^{-50}.
+#[test]
+fn damped_press_comes_to_the_static_rest() {
+    let s = contact_punch::press::Scene;
+    let n = s.n_states();
+    let gap = output_index(&s, "touch.min_gap");
+    let at_rest = rest(&s, gap);
+    let method = Method::Rodas4;
+    let grid = Grid::new(0.0, 50.0, 100);
+    let opts = Options {
+        rtol: 1e-10,
+        atol: 1e-14,
+        max_steps: 1_000_000,
+        ..Options::DEFAULT
+    };
+    let mut x = vec![0.0; n];
+    s.initial_state(&mut x);
+    let (mut real, mut index) = (
+        vec![0.0; method.workspace_len(n, s.jacobian_nnz(), 0)],
+        vec![0; method.index_workspace_len(n)],
+    );
+    let mut min_gap = f64::INFINITY;
+    integrate(
+        &s,
+        method,
+        &grid,
+        &opts,
+        &[],
+        &mut x,
+        Workspace::new(&mut real, &mut index),
+        |t, x| {
+            let mut y = vec![0.0; s.n_outputs()];
+            s.outputs(t, x, &[], &mut y);
+            min_gap = min_gap.min(y[gap]);
+        },
+    )
+    .expect("the damped press integrates");
+    let (mut yd, mut ys) = (vec![0.0; s.n_outputs()], vec![0.0; s.n_outputs()]);
+    s.outputs(5000.0, &x, &[], &mut yd);
+    s.outputs(0.0, &at_rest, &[], &mut ys);
+    let r4 = output_index(&s, "r4.uy");
+    let displacement: Vec<usize> = (0..n)
+        .filter(|&i| s.state_kind(i) == bgdsl::StateKind::Displacement)
+        .collect();
+    let dyn_u: Vec<f64> = displacement.iter().map(|&i| x[i]).collect();
+    let static_u: Vec<f64> = displacement.iter().map(|&i| at_rest[i]).collect();
+    let err = rel_diff(&dyn_u, &static_u);
+    eprintln!(
+        "damped press at t = 5000 s vs static: displacements {err:.2e} relative, r4.uy {:.9e} vs {:.9e} m, smallest sampled gap {min_gap:.3e} m",
+        yd[r4], ys[r4]
+    );
+    assert!(min_gap > 0.0, "no penetration at any sample");
+    assert!(err <= 1e-6, "dynamics at rest = static solve: {err:e}");
+}
