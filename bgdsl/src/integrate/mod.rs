@@ -27,6 +27,12 @@
 //! pulse input costs neither accuracy nor order. Rosenbrock methods take `∂f/∂t` from
 //! [`System::time_derivative`] when the system provides it.
 //!
+//! Admissible states: a state that violates one of the system's constraints
+//! ([`System::violated_constraint`], such as an inverted element's `J <= 0`) is never
+//! accepted. Adaptive methods reject the step and retry it at most a quarter as long, and end
+//! with [`Error::Inadmissible`] only when the step can shrink no further; fixed-step methods
+//! and a violated start return it at once. A system without constraints pays nothing.
+//!
 //! The output grid: samples at `t = t0 + k dt` for `k = 0 ..= n`, with `t` computed as a
 //! product (never accumulated) and the first sample the initial state. Fixed-step methods step
 //! at [`Options::h`] (default `dt`) and shorten the last step before each output time and
@@ -100,7 +106,7 @@ use core::str::FromStr;
 
 #[cfg(doc)]
 use crate::System;
-pub use error::Error;
+pub use error::{ConstraintKind, Error, Named};
 pub use exact::{
     discretize, discretize_index_workspace_len, discretize_system, discretize_workspace_len,
 };
@@ -430,7 +436,9 @@ pub struct Stats {
     /// Steps taken (fixed-step methods) or accepted (adaptive ones).
     pub accepted: usize,
     /// Steps rejected by the error control (for `esdirk34` and `trbdf2` also steps whose
-    /// Newton iteration failed to converge with a fresh Jacobian).
+    /// Newton iteration failed to converge with a fresh Jacobian), and steps refused because
+    /// their new state (or a sample interpolated in them) violated an admissibility
+    /// constraint ([`System::violated_constraint`]).
     pub rejected: usize,
     /// Evaluations of the derivative `f`.
     pub f_evals: usize,

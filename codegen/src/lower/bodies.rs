@@ -61,7 +61,7 @@ impl Bodies<'_> {
         &self,
         params: &HashMap<String, f64>,
         ov: &BodyOverrides,
-        laws: &mut [Law],
+        laws: &mut IndexVec<ElemId, Law>,
         diags: &mut Diagnostics,
     ) {
         let zero = Expr {

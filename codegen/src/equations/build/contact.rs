@@ -25,7 +25,7 @@ impl Builder<'_> {
     /// Every contact field of the scene; run after every other element, so that the ports'
     /// junctions already hold the displacement states the contact shares.
     pub(super) fn contacts(&mut self) -> Result<(), Diagnostic> {
-        for i in 0..self.model.elements.len() {
+        for i in self.model.elements.indices() {
             if let Law::Contact(c) = &self.scene.laws[i] {
                 self.contact(i, c)?;
             }
@@ -49,7 +49,7 @@ impl Builder<'_> {
             }
             let q = if model.elements[k].is_field() {
                 let pk = model.elements[k].bonds.iter().position(|&x| x == b2)?;
-                self.port_state.get(&(k, pk)).copied()
+                self.port_state.get(&Port { elem: k, index: pk }).copied()
             } else if self.scene.init[k].unwrap_or(0.0) == 0.0 {
                 self.state_expr.get(&k).copied()
             } else {
@@ -87,7 +87,7 @@ impl Builder<'_> {
                 (q, 1.0)
             });
             let u = if sign < 0.0 { self.dag.neg(q) } else { q };
-            self.port_state.insert((i, p), u);
+            self.port_state.insert(Port { elem: i, index: p }, u);
             out.push((q, sign));
         }
         out
@@ -95,7 +95,7 @@ impl Builder<'_> {
 
     fn contact(&mut self, i: ElemId, c: &Contact) -> Result<(), Diagnostic> {
         let ports = self.contact_ports(i);
-        let u = |b: &mut Self, p: usize| b.port_state[&(i, p)];
+        let u = |b: &mut Self, p: usize| b.port_state[&Port { elem: i, index: p }];
         let (ubx, uby) = (u(self, c.body_ports[0]), u(self, c.body_ports[1]));
         let (ax, ay) = (self.dag.constant(c.at[0]), self.dag.constant(c.at[1]));
         let cx = self.dag.add(ax, ubx);
@@ -165,7 +165,7 @@ impl Builder<'_> {
                 grad[p]
             };
             efforts.push(e);
-            self.define(2 * b, e)?;
+            self.define(effort_var(b), e)?;
         }
         for axis in 0..2 {
             let f = self.dag.neg(efforts[c.body_ports[axis]]);

@@ -19,20 +19,29 @@ enum Side {
     Contact(usize),
 }
 
-fn new_element(elements: &mut Vec<Element>, name: String, span: Span, kind: ElementKind) -> ElemId {
+fn new_element(
+    elements: &mut IndexVec<ElemId, Element>,
+    name: String,
+    span: Span,
+    kind: ElementKind,
+) -> ElemId {
     elements.push(Element {
         name,
         span,
         kind,
         bonds: Vec::new(),
         ports: Vec::new(),
-    });
-    elements.len() - 1
+    })
 }
 
-fn join(elements: &mut [Element], bonds: &mut Vec<Bond>, from: ElemId, to: ElemId, span: Span) {
-    let id = bonds.len();
-    bonds.push(Bond { from, to, span });
+fn join(
+    elements: &mut IndexVec<ElemId, Element>,
+    bonds: &mut IndexVec<BondId, Bond>,
+    from: ElemId,
+    to: ElemId,
+    span: Span,
+) {
+    let id = bonds.push(Bond { from, to, span });
     elements[from].bonds.push(id);
     elements[to].bonds.push(id);
 }
@@ -42,8 +51,8 @@ impl<'a> Bodies<'a> {
     pub fn expand(
         &mut self,
         fem: &Fem,
-        elements: &mut Vec<Element>,
-        bonds: &mut Vec<Bond>,
+        elements: &mut IndexVec<ElemId, Element>,
+        bonds: &mut IndexVec<BondId, Bond>,
         params: &HashMap<String, f64>,
         diags: &mut Diagnostics,
     ) {
@@ -51,7 +60,7 @@ impl<'a> Bodies<'a> {
             self.expand_field(el, elements, diags);
         }
         for el in self.contact_decls.clone() {
-            let elem = elements.len();
+            let elem = ElemId::new(elements.len());
             match self.contact(el, fem, params, elem, diags) {
                 Some(c) => {
                     new_element(elements, el.name.name.clone(), el.name.span, ElementKind::C);
@@ -88,7 +97,7 @@ impl<'a> Bodies<'a> {
     fn expand_field(
         &mut self,
         el: &ast::ElementDecl,
-        elements: &mut Vec<Element>,
+        elements: &mut IndexVec<ElemId, Element>,
         diags: &mut Diagnostics,
     ) {
         let Some(Value::Expr(e)) = &el.value else {
@@ -169,8 +178,8 @@ impl<'a> Bodies<'a> {
         &mut self,
         decl: &ast::BondDecl,
         fem: &Fem,
-        elements: &mut [Element],
-        bonds: &mut Vec<Bond>,
+        elements: &mut IndexVec<ElemId, Element>,
+        bonds: &mut IndexVec<BondId, Bond>,
         diags: &mut Diagnostics,
     ) {
         let (Some(a), Some(b)) = (self.side(fem, &decl.from), self.side(fem, &decl.to)) else {
