@@ -481,3 +481,37 @@ fn damped_press_comes_to_the_static_rest() {
     assert!(min_gap > 0.0, "no penetration at any sample");
     assert!(err <= 1e-6, "dynamics at rest = static solve: {err:e}");
 }
+
+/// Every candidate's gap is an admissibility constraint of the scene, `touch.NODE.gap`, equal
+/// to the node's gap output: the candidates of the flat punch are the seven top nodes (r4
+/// by its name), those of the cylinder every top node.
+#[test]
+fn every_candidate_gap_is_a_constraint() {
+    for (text, scene, label) in [(PUNCH, "press", "pad.n16"), (ROLLER, "press", "pad.n19")] {
+        let s = twin(text, scene);
+        let eq = s.equations();
+        let names: Vec<&str> = eq.constraints.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names.len(), 7, "{names:?}");
+        assert!(names.contains(&"touch.r4.gap"), "{names:?}");
+        assert!(
+            names.contains(&format!("touch.{label}.gap").as_str()),
+            "{names:?}"
+        );
+        // At the initial state every gap is the body's stand-off from the undeformed pad.
+        let mut x = vec![0.0; s.n_states()];
+        s.initial_state(&mut x);
+        let roots: Vec<_> = eq.constraints.iter().map(|c| c.value).collect();
+        // (The DAG keeps the leaves of states folded away; they are not reached from roots.)
+        let values = eq.dag.eval(&roots, |n| match n {
+            bgdsl_codegen::ir::dag::Node::State(i) => x.get(*i as usize).copied().unwrap_or(0.0),
+            _ => 0.0,
+        });
+        let r4 = names.iter().position(|n| *n == "touch.r4.gap").unwrap();
+        assert!(
+            (values[r4] - 1e-4).abs() <= 1e-15,
+            "r4 starts 0.1 mm clear: {}",
+            values[r4]
+        );
+        assert!(values.iter().all(|&g| g > 0.0), "{values:?}");
+    }
+}
