@@ -48,8 +48,8 @@ impl Builder<'_> {
                 continue;
             }
             let q = if model.elements[k].is_field() {
-                let pk = model.elements[k].bonds.iter().position(|&x| x == b2)?;
-                self.port_state.get(&Port { elem: k, index: pk }).copied()
+                let pk = model.elements[k].bonds.iter().position(|&x| x == b2);
+                pk.and_then(|index| self.port_state.get(&Port { elem: k, index }).copied())
             } else if self.scene.init[k].unwrap_or(0.0) == 0.0 {
                 self.state_expr.get(&k).copied()
             } else {
