@@ -3,11 +3,13 @@
 //!
 //! - The flat punch over the whole top of the pad, at rest (a Newton solve of f(x) = 0 on the
 //!   scene's own Jacobian), is uniform uniaxial compression, exact for CST: F = E W t u / h,
-//!   with every top node at the same u, on the 6 x 2 and a 12 x 4 mesh.
+//!   with every top node at the same u, on the 6 x 2, 12 x 4 and 24 x 8 meshes; the damped
+//!   dynamics come to the same rest state.
 //! - Generated code (the `bgdsl::model!` macro) and the twin agree to 1e-12 at random states
 //!   with contact active: derivative, Jacobian, energy, outputs; the Jacobian equals central
 //!   differences of the derivative.
 //! - A frictionless, undamped press: stored + kinetic energy equals the work of the drive.
+//! - A driven cylinder never penetrates; every gap is a named constraint of the scene.
 
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
@@ -133,7 +135,7 @@ fn punch_at_rest(nx: usize, ny: usize) -> (f64, f64, f64, f64) {
 #[test]
 fn flat_punch_is_exact_for_cst() {
     let (e, w, t, h, dhat) = (1000.0, 0.03, 0.005, 0.01, 2e-4);
-    for (nx, ny) in [(6, 2), (12, 4)] {
+    for (nx, ny) in [(6, 2), (12, 4), (24, 8)] {
         let (force, u, spread, gap) = punch_at_rest(nx, ny);
         let expected = e * w * t * u / h;
         let rel = (force - expected).abs() / expected;
