@@ -517,3 +517,38 @@ fn every_candidate_gap_is_a_constraint() {
         assert!(values.iter().all(|&g| g > 0.0), "{values:?}");
     }
 }
+
+/// The paper's own load through contact: the cylinder pushed down by case1's 0.01 N comes to
+/// rest carrying exactly that force; r4's deflection beside case1's point load K^-1 F
+/// (CONVENTIONS §1: ux = -3.25201e-4 m, uy = -2.19573e-3 m), and how many nodes touch (gap
+/// within the barrier's reach).
+#[test]
+fn cylinder_under_case1_force() {
+    let text = include_str!("../../models/contact_cylinder.bg");
+    let s = twin(text, "paper");
+    let gap = output_index(&s, "touch.min_gap");
+    let x = rest(&s, gap);
+    let mut y = vec![0.0; s.n_outputs()];
+    s.outputs(0.0, &x, &[], &mut y);
+    let get = |name: &str| y[output_index(&s, name)];
+    let touching: Vec<String> = (0..s.n_outputs())
+        .filter(|&i| s.output_name(i).ends_with(".gap") && y[i] < 2e-4)
+        .map(|i| format!("{} ({:.3e} m)", s.output_name(i), y[i]))
+        .collect();
+    eprintln!(
+        "cylinder under 0.01 N: r4 = ({:.6e}, {:.6e}) m (case1's point load: -3.25201e-4, -2.19573e-3), r3.uy = {:.6e} m, r4 pressure {:.4e} Pa, nodes within reach: {}",
+        get("r4.ux"),
+        get("r4.uy"),
+        get("r3.uy"),
+        get("touch.r4.p"),
+        touching.join(", ")
+    );
+    assert!(
+        (get("touch.fy") - 0.01).abs() <= 1e-12,
+        "the contact carries the push"
+    );
+    assert!(get("touch.min_gap") > 0.0 && get("touch.min_gap") < 2e-4);
+    // The roller spreads the load over r4 and the nodes it reaches: r4 moves down, and (as
+    // measured here: 1.91 mm) less than under the whole load as a point force at r4.
+    assert!(get("r4.uy") < 0.0 && get("r4.uy") >= -2.19573e-3 * (1.0 + 1e-9));
+}
