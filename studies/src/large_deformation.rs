@@ -8,7 +8,6 @@
 //! times it; the linear curve is `K^-1 F` at every load, the Neo-Hookean one follows the
 //! tangent stiffness until an element would invert (`J <= 0`) or the path stops.
 
-use crate::common::today;
 use crate::plot::loglog::{LogLog, Series};
 use crate::statics::{StaticError, StaticOptions, load_path};
 use bgdsl::System;
@@ -127,10 +126,10 @@ pub fn block(curves: &[Curve]) -> String {
     let mut w = String::new();
     let _ = writeln!(
         w,
-        "Written by `cargo run --release -p bgdsl-studies --bin large_deformation` on {}; do not \
-         edit by hand. r4's vertical displacement uy (m) under a downward load at r4 of `s` \
-         times case1's 0.01 N, static equilibrium on the run-time twin.\n",
-        today()
+        "Written by `cargo run --release -p bgdsl-studies --bin large_deformation` (`-- \
+         --check` compares); do not edit by hand. r4's vertical displacement uy (m) under a \
+         downward load at r4 of `s` times case1's 0.01 N, static equilibrium on the run-time \
+         twin.\n"
     );
     let _ = write!(w, "| s | load (N) |");
     for c in curves {
@@ -192,12 +191,13 @@ pub fn figure(curves: &[Curve], stem: &Path) -> Result<(), String> {
     .save(stem)
 }
 
-const BEGIN: &str = "<!-- large-deformation: begin -->";
-const END: &str = "<!-- large-deformation: end -->";
+/// The heading of docs/FEM.md's section this study writes.
+pub const SECTION: &str = "## Linear and Neo-Hookean under load";
 
-/// Runs every curve and writes the block of docs/FEM.md and docs/figures/large_deformation.*
-/// (the document through a temporary file and a rename).
-pub fn write_doc(root: &Path) -> Result<(), String> {
+/// Runs every curve and writes docs/FEM.md's section [`SECTION`] and
+/// docs/figures/large_deformation.{png,svg}; with `check`, writes nothing and fails when the
+/// section differs from a fresh run.
+pub fn write_doc(root: &Path, check: bool) -> Result<(), String> {
     let mut curves = Vec::new();
     for mesh in MESHES {
         for m in MATERIALS {
@@ -217,19 +217,32 @@ pub fn write_doc(root: &Path) -> Result<(), String> {
             curves.push(c);
         }
     }
-    let body = block(&curves);
+    let body = format!(
+        "{SECTION}\n\n{INTRO}\n{}\n![r4's deflection against the load](figures/large_deformation.svg)\n\n",
+        block(&curves)
+    );
     println!("{body}");
-    figure(&curves, &root.join("docs/figures/large_deformation"))?;
-    let path = root.join("docs/FEM.md");
-    let doc = std::fs::read_to_string(&path).map_err(|e| format!("docs/FEM.md: {e}"))?;
-    let (Some(a), Some(b)) = (doc.find(BEGIN), doc.find(END)) else {
-        return Err(format!("docs/FEM.md: no `{BEGIN}` ... `{END}` block"));
-    };
-    let new = format!("{}{BEGIN}\n{body}{}", &doc[..a], &doc[b..]);
-    let tmp = path.with_extension("md.tmp");
-    std::fs::write(&tmp, new).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &path).map_err(|e| format!("docs/FEM.md: {e}"))
+    if !check {
+        figure(&curves, &root.join("docs/figures/large_deformation"))?;
+    }
+    crate::doc::update(
+        &root.join("docs/FEM.md"),
+        &crate::doc::Block::Section(SECTION),
+        &body,
+        crate::doc::Missing::End,
+        check,
+    )
+    .map(|_| ())
 }
+
+/// The section's fixed introduction (the figures below it are the run's).
+const INTRO: &str = "\
+The fingertip of CONVENTIONS §1 (6 x 2, and its 24 x 8 refinement with r4 at the same place) \
+as linear CST and as Neo-Hookean CST (plane stress, nu = 0.5: `W = mu/2 (tr C + J^-2 - 3)`), \
+models/large_deformation/, loaded at r4 by `s` times case1's 0.01 N downwards. Each curve is a \
+path of static equilibria, `f(x) = 0` by Newton on the scene's Jacobian with load stepping \
+(`bgdsl_studies::statics`): the linear one is `K^-1 F` at every load, the Neo-Hookean one \
+follows the tangent stiffness, with a line search that never lets an element reach `J <= 0`.\n";
 
 #[cfg(test)]
 mod tests {
