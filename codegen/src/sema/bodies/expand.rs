@@ -338,6 +338,24 @@ impl Bodies<'_> {
     /// DOF without a bond is an error naming the bond to add.
     pub fn finish(&mut self, fem: &Fem, diags: &mut Diagnostics) {
         for ct in &mut self.contacts {
+            let mut seen = std::collections::HashSet::new();
+            if let Some(&twice) = ct.ports.iter().find(|p| !seen.insert(**p)) {
+                let dof = match twice {
+                    ContactPort::Node(k, axis) => {
+                        format!("{}.{}", ct.law.nodes[k].label, AXES[axis])
+                    }
+                    ContactPort::Body(axis) => self.bodies[ct.body].dof_label(axis),
+                };
+                diags.error(
+                    ct.span,
+                    format!(
+                        "contact `{}` is bonded twice at {dof}: bond each junction to it once",
+                        ct.name
+                    ),
+                );
+                self.failed.push(ct.name.clone());
+                continue;
+            }
             for (p, port) in ct.ports.iter().enumerate() {
                 match *port {
                     ContactPort::Node(k, axis) => ct.law.nodes[k].ports[axis] = p,

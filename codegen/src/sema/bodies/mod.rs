@@ -57,7 +57,7 @@ pub(crate) struct BodyGroup {
 }
 
 /// What one port of a contact field is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) enum ContactPort {
     /// Candidate `k`'s displacement along an axis (0 = x, 1 = y).
     Node(usize, usize),
