@@ -99,9 +99,11 @@ pub fn analyse(m: &ast::Model) -> Checked<'_> {
     fem.build(&base_params, &mut diags);
     let mut bonds = IndexVec::new();
     fem.expand(&mut elements, &mut bonds, &base_params, &mut diags);
+    // A body or body element that failed drops its bonds too: counting ports would only
+    // echo that error, so it counts as a bond error below.
+    let errors_before_bonds = diags.errors.len();
     bodies.build(&base_params, &mut diags);
     bodies.expand(&fem, &mut elements, &mut bonds, &base_params, &mut diags);
-    let errors_before_bonds = diags.errors.len();
     for b in &items.bonds {
         let names = [&b.from, &b.to].map(|p| p.single().map(|id| id.name.as_str()));
         if names.iter().flatten().any(|n| bodies.is_failed(n)) {
