@@ -67,6 +67,7 @@ impl Builder<'_> {
                     }
                 }
                 OutputKind::State(el) => self.state_expr[&el],
+                OutputKind::Contact(el, q) => self.contact_roots.outputs[&(el, q)],
                 OutputKind::PortState(port) => self.port_state[&port],
                 OutputKind::PortFlow(port) => {
                     let bond = model.elements[port.elem].bonds[port.index];

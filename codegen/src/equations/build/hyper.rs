@@ -22,14 +22,6 @@ pub(crate) const THICKNESS_NEWTON_STEPS: usize = 4;
 /// before the element is done, so it never reaches the equations.
 const FROZEN_STRETCH: usize = u32::MAX as usize - 1;
 
-/// An admissibility constraint of a scene: `value > 0` is required (docs/FEM.md).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Constraint {
-    /// `MESH.eK.J` for the area ratio of triangle K of a Neo-Hookean mesh.
-    pub name: String,
-    pub value: Id,
-}
-
 impl Builder<'_> {
     /// One displacement state per port of field `i`, its rate the flow into the port.
     pub(super) fn field_states(&mut self, i: ElemId) -> Vec<Id> {
@@ -75,7 +67,7 @@ impl Builder<'_> {
             }
             let w = self.dag.substitute(w, &thaw);
             energy.push(w);
-            self.constraints.push(Constraint {
+            self.hyper_constraints.push(NamedOutput {
                 name: format!("{}.J", e.name),
                 value: j,
             });

@@ -10,9 +10,9 @@
 //! sparse Jacobian, all nodes of one DAG.
 
 use super::solve::{SolveError, solve_system};
+mod contact;
 mod finish;
 mod hyper;
-pub use hyper::Constraint;
 
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Diagnostics};
@@ -71,15 +71,15 @@ pub struct SceneEquations {
     pub derivative: Vec<Id>,
     /// Declared outputs, in order.
     pub outputs: Vec<NamedOutput>,
+    /// Admissibility constraints, each required > 0: a Neo-Hookean triangle's `J`
+    /// (`pad.e17.J`, docs/FEM.md), then a contact's gaps (`touch.r4.gap`).
+    pub constraints: Vec<NamedOutput>,
     /// Stored energy.
     pub energy: Id,
     /// Power delivered by all sources.
     pub source_power: Id,
     /// Power dissipated by all resistors.
     pub dissipation: Id,
-    /// Admissibility constraints `g_k > 0` (one `MESH.eK.J` per Neo-Hookean triangle), in
-    /// element and triangle order; empty for most scenes.
-    pub constraints: Vec<Constraint>,
     /// Structural nonzeros of `df_i/dx_j`, sorted by row then column.
     pub jacobian: Vec<JacobianEntry>,
     /// Structural nonzeros of `df_i/du_k`.
@@ -155,8 +155,11 @@ struct Builder<'m> {
     ddt_targets: Vec<DdtTarget>,
     /// Per field port, its displacement.
     port_state: HashMap<Port, Id>,
-    /// Admissibility constraints, as expressions of the bond unknowns.
-    constraints: Vec<Constraint>,
+    /// Neo-Hookean fields' admissibility constraints (`MESH.eK.J`), as expressions of the
+    /// bond unknowns.
+    hyper_constraints: Vec<NamedOutput>,
+    /// Contact fields' outputs and constraints.
+    contact_roots: contact::ContactRoots,
 }
 
 impl Builder<'_> {
@@ -585,11 +588,13 @@ fn build_inner(
         energy_terms: Vec::new(),
         ddt_targets: Vec::new(),
         port_state: HashMap::new(),
-        constraints: Vec::new(),
+        hyper_constraints: Vec::new(),
+        contact_roots: Default::default(),
     };
     for i in model.elements.indices() {
         b.element(i)?;
     }
+    b.contacts()?;
     let resolved = b.resolve()?;
 
     // Powers, outputs and energy in terms of the bond unknowns, resolved with them.
@@ -606,7 +611,9 @@ fn build_inner(
     let nd = b.ddt_targets.len();
     roots.extend([energy, source_power, dissipation]);
     roots.extend(out_roots.iter().copied());
-    roots.extend(b.constraints.iter().map(|c| c.value));
+    let mut constraint_names: Vec<NamedOutput> = std::mem::take(&mut b.hyper_constraints);
+    constraint_names.append(&mut b.contact_roots.constraints);
+    roots.extend(constraint_names.iter().map(|c| c.value));
     let mut roots = b.dag.substitute_all(&roots, &resolved);
 
     if nd > 0 {
@@ -621,17 +628,20 @@ fn build_inner(
     let rest = &roots[nx + nd..];
     let (energy, source_power, dissipation) = (rest[0], rest[1], rest[2]);
     let ny = model.outputs.len();
-    let constraints: Vec<Constraint> = std::mem::take(&mut b.constraints)
-        .into_iter()
-        .zip(rest[3 + ny..].iter().copied())
-        .map(|(c, value)| Constraint { value, ..c })
-        .collect();
     let outputs: Vec<NamedOutput> = model
         .outputs
         .iter()
         .zip(rest[3..3 + ny].iter().copied())
         .map(|(o, value)| NamedOutput {
             name: o.name.clone(),
+            value,
+        })
+        .collect();
+    let constraints: Vec<NamedOutput> = constraint_names
+        .into_iter()
+        .zip(rest[3 + model.outputs.len()..].iter().copied())
+        .map(|(c, value)| NamedOutput {
+            name: c.name,
             value,
         })
         .collect();
@@ -665,10 +675,10 @@ fn build_inner(
         inputs: b.inputs,
         derivative,
         outputs,
+        constraints,
         energy,
         source_power,
         dissipation,
-        constraints,
         jacobian,
         input_jacobian,
         linear,
