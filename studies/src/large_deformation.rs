@@ -163,7 +163,13 @@ pub fn block(curves: &[Curve]) -> String {
         );
         if let Some(e) = &hyp.stopped {
             let last = hyp.points.last().map_or(0.0, |p| p.0);
-            let _ = writeln!(w, "  The Neo-Hookean path ends after s = {last:.4}: {e}.");
+            let why = match e {
+                StaticError::Inadmissible { constraint, .. } => format!(
+                    "beyond it every Newton step would take `{constraint}` to J <= 0 (an element under the load would invert)"
+                ),
+                other => other.to_string(),
+            };
+            let _ = writeln!(w, "  The Neo-Hookean path ends after s = {last:.4}: {why}.");
         }
     }
     w
@@ -242,7 +248,19 @@ as linear CST and as Neo-Hookean CST (plane stress, nu = 0.5: `W = mu/2 (tr C + 
 models/large_deformation/, loaded at r4 by `s` times case1's 0.01 N downwards. Each curve is a \
 path of static equilibria, `f(x) = 0` by Newton on the scene's Jacobian with load stepping \
 (`bgdsl_studies::statics`): the linear one is `K^-1 F` at every load, the Neo-Hookean one \
-follows the tangent stiffness, with a line search that never lets an element reach `J <= 0`.\n";
+follows the tangent stiffness, with a line search that never lets an element reach `J <= 0`.
+
+Where they part: the two agree while r4's deflection is small against the elements (the \
+relative difference grows linearly with the load, the first nonlinear term), and part by 10 % \
+once it is a millimetre or so, about a quarter of an element on 6 x 2. Beyond, the Neo-Hookean pad \
+stiffens as the material under the load is squeezed (`J^-2` grows without bound as an \
+element's area goes to zero) and its deflection saturates below the pad's 10 mm thickness, \
+while the linear CST goes on proportionally, through the rigid base (0.66 m at 300 times \
+case1): the linear model means nothing there. The finer mesh is softer under a point load (a \
+point load's displacement grows without bound as a 2-D mesh is refined), so its curves part \
+earlier, and at about 160 times case1 an element under the load cannot carry more without \
+inverting: a point load that large is not a physical load; a contact spreading it is \
+(docs/CONTACT.md).\n";
 
 #[cfg(test)]
 mod tests {
