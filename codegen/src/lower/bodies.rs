@@ -28,6 +28,10 @@ impl Bodies<'_> {
         if self.is_failed(&head.name) {
             return true;
         }
+        if let Some(f) = self.frictions.iter().find(|f| f.name == head.name) {
+            diags.error(a.target.span, format!("friction `{}` takes no scene values: its mu and eps_v are fixed where it is declared", f.name));
+            return true;
+        }
         if self.contacts.iter().any(|c| c.name == head.name) {
             diags.error(a.target.span, format!("contact `{}` takes no scene values: its dhat and kappa are fixed where it is declared", head.name));
             return true;
@@ -124,6 +128,11 @@ impl Bodies<'_> {
         for ct in &self.contacts {
             if !self.is_failed(&ct.name) {
                 laws[ct.elem] = Law::Contact(ct.law.clone());
+            }
+        }
+        for fr in &self.frictions {
+            if !self.is_failed(&fr.name) {
+                laws[fr.elem] = Law::Friction(fr.law.clone());
             }
         }
     }

@@ -97,6 +97,17 @@ pub enum ContactOutput {
     Pressure(usize),
     /// The gap at candidate node k.
     Gap(usize),
+    /// A friction field's force on the body: x (0), y (1), its torque (2).
+    FrictionForce(usize),
+    /// A friction field's slip velocity at candidate node k.
+    Slip(usize),
+    /// A friction field's tangential force on candidate node k, along the contact tangent.
+    Traction(usize),
+    /// The normal force at candidate node k that a friction field uses (its contact's
+    /// pressure times the tributary area).
+    Normal(usize),
+    /// The power a friction field dissipates.
+    FrictionPower,
 }
 
 /// One port of a multiport field: the element and the port's position in its bonds (and
@@ -170,6 +181,24 @@ pub enum Law {
     RField(Vec<Triplet>),
     /// A barrier contact C-field between a rigid body and mesh nodes (docs/CONTACT.md).
     Contact(Contact),
+    /// Regularized Coulomb friction on a contact's slip velocities (docs/CONTACT.md).
+    Friction(Friction),
+}
+
+/// The law of a friction R-field over a contact field's candidates: per candidate, the
+/// tangential force `-mu N_i s / sqrt(s^2 + eps_v^2)` on the node's slip velocity `s`, with
+/// `N_i` its barrier normal force.
+#[derive(Clone, Debug)]
+pub struct Friction {
+    /// The contact field whose candidates, gaps and normal forces it uses.
+    pub contact: ElemId,
+    pub mu: f64,
+    pub eps_v: f64,
+    /// Per candidate of the contact (in its order), the friction field's ports of the
+    /// node's x and y velocity.
+    pub node_ports: Vec<[usize; 2]>,
+    /// The friction field's ports of the body's x, y and theta velocity.
+    pub body_ports: [usize; 3],
 }
 
 /// The profile of a rigid body.

@@ -12,6 +12,7 @@
 use super::solve::{SolveError, solve_system};
 mod contact;
 mod finish;
+mod friction;
 
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Diagnostics};
@@ -601,6 +602,7 @@ fn build_inner(
         b.element(i)?;
     }
     b.contacts()?;
+    b.frictions()?;
     let resolved = b.resolve()?;
 
     // Powers, outputs and energy in terms of the bond unknowns, resolved with them.

@@ -179,6 +179,124 @@ impl<'a> Bodies<'a> {
     }
 }
 
+impl Bodies<'_> {
+    /// A friction field `R slip = friction(CONTACT) { mu: .., eps_v: .. };` over a contact
+    /// declared before it; `None` after an error.
+    pub(crate) fn friction(
+        &self,
+        el: &ast::ElementDecl,
+        params: &HashMap<String, f64>,
+        elem: ElemId,
+        diags: &mut Diagnostics,
+    ) -> Option<FrictionDecl> {
+        let Some(Value::Expr(Expr {
+            kind: ExprKind::Call(path, args),
+            span: call_span,
+        })) = &el.value
+        else {
+            return None;
+        };
+        let usage = "a friction field is `R NAME = friction(CONTACT) { mu: 0.5, eps_v: 1e-4 };`";
+        if el.kind != ElementKind::R {
+            diags.error(
+                el.kind_span,
+                format!("`friction(..)` is an R-field: {usage}"),
+            );
+            return None;
+        }
+        let [arg] = &args[..] else {
+            diags.error(
+                *call_span,
+                format!("`friction` takes one argument, a contact field: {usage}"),
+            );
+            return None;
+        };
+        let name = match &arg.kind {
+            ExprKind::Path(p) if p.single().is_some() => &p.head().name,
+            _ => {
+                diags.error(
+                    arg.span,
+                    format!("expected a contact field's name: {usage}"),
+                );
+                return None;
+            }
+        };
+        if self.is_failed(name) {
+            return None;
+        }
+        let Some(contact) = self.contacts.iter().position(|c| &c.name == name) else {
+            diags.error(arg.span, format!("`{name}` is not a contact field: declare `C {name} = contact(BODY, MESH.NODES) {{ dhat: .., kappa: .. }};` and name it here"));
+            return None;
+        };
+        let mut vals: [Option<f64>; 2] = [None; 2];
+        let mut ok = true;
+        for f in &el.fields {
+            let k = match f.name.name.as_str() {
+                "mu" => 0,
+                "eps_v" => 1,
+                other => {
+                    diags.error(
+                        f.name.span,
+                        format!(
+                            "unknown field `{other}` of friction `{}`: expected mu, eps_v",
+                            el.name.name
+                        ),
+                    );
+                    ok = false;
+                    continue;
+                }
+            };
+            let what = format!("`{}` of friction `{}`", f.name.name, el.name.name);
+            match const_value(&f.value, params, &what) {
+                Ok(v) if v > 0.0 && v.is_finite() => vals[k] = Some(v),
+                Ok(v) => {
+                    let hint = if k == 0 {
+                        "the friction coefficient, > 0 (leave the friction field out for none)"
+                    } else {
+                        "the slip velocity of the regularization, > 0 such as 1e-4 (m/s)"
+                    };
+                    diags.error(f.value.span, format!("{what} is {v}: it must be {hint}"));
+                    ok = false;
+                }
+                Err(d) => {
+                    diags.push(d);
+                    ok = false;
+                }
+            }
+        }
+        for (k, field) in ["mu", "eps_v"].iter().enumerate() {
+            if vals[k].is_none() && ok {
+                diags.error(
+                    path.span,
+                    format!(
+                        "friction `{}` needs `{field}`: `{{ mu: 0.5, eps_v: 1e-4 }}`",
+                        el.name.name
+                    ),
+                );
+                ok = false;
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let ct = &self.contacts[contact];
+        Some(FrictionDecl {
+            name: el.name.name.clone(),
+            span: el.name.span,
+            elem,
+            contact,
+            law: Friction {
+                contact: ct.elem,
+                mu: vals[0]?,
+                eps_v: vals[1]?,
+                node_ports: vec![[usize::MAX; 2]; ct.law.nodes.len()],
+                body_ports: [usize::MAX; 3],
+            },
+            ports: Vec::new(),
+        })
+    }
+}
+
 /// The candidates with their tributary areas (half their boundary edges to other candidates,
 /// times the thickness); the labels of those with none as the error.
 fn candidates(

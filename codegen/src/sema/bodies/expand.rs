@@ -8,8 +8,15 @@ use crate::syntax::ast::Segment;
 use std::collections::HashMap;
 
 /// One scalar bond of a multibond: the element at `from`, the one at `to`, and the contact
-/// port it makes (contact, port kind, port label).
-type Pair = (ElemId, ElemId, Option<(usize, ContactPort, String)>);
+/// or friction port it makes (field, port kind, port label).
+type Pair = (ElemId, ElemId, Option<(Field, ContactPort, String)>);
+
+/// A contact field or a friction field (index in `contacts`, `frictions`).
+#[derive(Clone, Copy)]
+enum Field {
+    Contact(usize),
+    Friction(usize),
+}
 
 /// One side of a multibond this module joins.
 #[derive(Clone, Copy)]
@@ -17,6 +24,7 @@ enum Side {
     Mesh(usize),
     Body(usize),
     Contact(usize),
+    Friction(usize),
 }
 
 fn new_element(
@@ -65,6 +73,16 @@ impl<'a> Bodies<'a> {
                 Some(c) => {
                     new_element(elements, el.name.name.clone(), el.name.span, ElementKind::C);
                     self.contacts.push(c);
+                }
+                None => self.failed.push(el.name.name.clone()),
+            }
+        }
+        for el in self.friction_decls.clone() {
+            let elem = ElemId::new(elements.len());
+            match self.friction(el, params, elem, diags) {
+                Some(f) => {
+                    new_element(elements, el.name.name.clone(), el.name.span, ElementKind::R);
+                    self.frictions.push(f);
                 }
                 None => self.failed.push(el.name.name.clone()),
             }
@@ -166,6 +184,9 @@ impl<'a> Bodies<'a> {
         if let Some(c) = self.contacts.iter().position(|c| &c.name == name) {
             return Some(Side::Contact(c));
         }
+        if let Some(f) = self.frictions.iter().position(|f| &f.name == name) {
+            return Some(Side::Friction(f));
+        }
         fem.groups
             .iter()
             .position(|g| &g.name == name)
@@ -192,6 +213,10 @@ impl<'a> Bodies<'a> {
             (Side::Contact(c), Side::Body(x)) => self.body_contact(x, c, true),
             (Side::Mesh(g), Side::Contact(c)) => self.mesh_contact(fem, g, c, false),
             (Side::Contact(c), Side::Mesh(g)) => self.mesh_contact(fem, g, c, true),
+            (Side::Body(x), Side::Friction(f)) => self.body_friction(x, f, false),
+            (Side::Friction(f), Side::Body(x)) => self.body_friction(x, f, true),
+            (Side::Mesh(g), Side::Friction(f)) => self.mesh_friction(fem, g, f, false),
+            (Side::Friction(f), Side::Mesh(g)) => self.mesh_friction(fem, g, f, true),
             _ => {
                 diags.error(decl.span, "these two vector elements are over different things (a mesh, a body, a contact field): bond a body's elements to each other or to a contact over that body, and a mesh junction to a contact over its nodes");
                 return;
@@ -203,10 +228,16 @@ impl<'a> Bodies<'a> {
         }
         for (from, to, port) in pairs {
             join(elements, bonds, from, to, decl.span);
-            if let Some((c, p, label)) = port {
-                let elem = self.contacts[c].elem;
-                elements[elem].ports.push(label);
-                self.contacts[c].ports.push(p);
+            match port {
+                Some((Field::Contact(c), p, label)) => {
+                    elements[self.contacts[c].elem].ports.push(label);
+                    self.contacts[c].ports.push(p);
+                }
+                Some((Field::Friction(f), p, label)) => {
+                    elements[self.frictions[f].elem].ports.push(label);
+                    self.frictions[f].ports.push(p);
+                }
+                None => {}
             }
         }
     }
@@ -227,7 +258,7 @@ impl<'a> Bodies<'a> {
         let body = &self.bodies[g.body];
         (0..2)
             .map(|d| {
-                let port = Some((c, ContactPort::Body(d), body.dof_label(d)));
+                let port = Some((Field::Contact(c), ContactPort::Body(d), body.dof_label(d)));
                 if contact_first {
                     (ct.elem, g.elems[d], port)
                 } else {
@@ -237,7 +268,53 @@ impl<'a> Bodies<'a> {
             .collect()
     }
 
+    /// A body junction and a friction field: the body's x, y and theta.
+    fn body_friction(&self, x: usize, f: usize, friction_first: bool) -> Vec<Pair> {
+        let (g, fr) = (&self.groups[x], &self.frictions[f]);
+        let ct = &self.contacts[fr.contact];
+        if g.body != ct.body {
+            return Vec::new();
+        }
+        let body = &self.bodies[g.body];
+        (0..3)
+            .map(|d| {
+                let port = Some((Field::Friction(f), ContactPort::Body(d), body.dof_label(d)));
+                if friction_first {
+                    (fr.elem, g.elems[d], port)
+                } else {
+                    (g.elems[d], fr.elem, port)
+                }
+            })
+            .collect()
+    }
+
+    fn mesh_friction(&self, fem: &Fem, g: usize, f: usize, friction_first: bool) -> Vec<Pair> {
+        let fr = &self.frictions[f];
+        self.mesh_pairs(
+            fem,
+            g,
+            fr.contact,
+            Field::Friction(f),
+            fr.elem,
+            friction_first,
+        )
+    }
+
     fn mesh_contact(&self, fem: &Fem, g: usize, c: usize, contact_first: bool) -> Vec<Pair> {
+        let elem = self.contacts[c].elem;
+        self.mesh_pairs(fem, g, c, Field::Contact(c), elem, contact_first)
+    }
+
+    /// A mesh junction and a field over contact `c`'s candidates: their x and y.
+    fn mesh_pairs(
+        &self,
+        fem: &Fem,
+        g: usize,
+        c: usize,
+        field: Field,
+        elem: ElemId,
+        contact_first: bool,
+    ) -> Vec<Pair> {
         let (mg, ct) = (&fem.groups[g], &self.contacts[c]);
         if mg.mesh != ct.mesh || !matches!(mg.field, FieldKind::Junction) {
             return Vec::new();
@@ -249,12 +326,12 @@ impl<'a> Bodies<'a> {
             for axis in 0..2 {
                 let d = 2 * n + axis;
                 let Some(&i) = pos.get(&d) else { continue };
-                let port = Some((c, ContactPort::Node(k, axis), dof_label(labels, d)));
+                let port = Some((field, ContactPort::Node(k, axis), dof_label(labels, d)));
                 let j = mg.elems[i];
                 out.push(if contact_first {
-                    (ct.elem, j, port)
+                    (elem, j, port)
                 } else {
-                    (j, ct.elem, port)
+                    (j, elem, port)
                 });
             }
         }
@@ -301,6 +378,35 @@ impl<'a> Bodies<'a> {
                 "gap" => per_node("gap", ContactOutput::Gap),
                 other => {
                     return Some(Err(Diagnostic::new(var.span, format!("unknown output `{other}` of contact `{}`: expected fx, fy, min_gap, pressure or gap", ct.name)).into()));
+                }
+            }));
+        }
+        if let Some(fr) = self.frictions.iter().find(|f| f.name == head.name) {
+            let one = |name: &str, q: ContactOutput| Output {
+                name: format!("{}.{name}", fr.name),
+                kind: OutputKind::Contact(fr.elem, q),
+                span: p.span,
+            };
+            let labels = &self.contacts[fr.contact].law.nodes;
+            let per_node = |suffix: &str, q: fn(usize) -> ContactOutput| {
+                (0..labels.len())
+                    .map(|k| Output {
+                        name: format!("{}.{}.{suffix}", fr.name, labels[k].label),
+                        kind: OutputKind::Contact(fr.elem, q(k)),
+                        span: p.span,
+                    })
+                    .collect()
+            };
+            return Some(Ok(match var.name.as_str() {
+                "fx" => vec![one("fx", ContactOutput::FrictionForce(0))],
+                "fy" => vec![one("fy", ContactOutput::FrictionForce(1))],
+                "torque" => vec![one("torque", ContactOutput::FrictionForce(2))],
+                "power" => vec![one("power", ContactOutput::FrictionPower)],
+                "slip" => per_node("s", ContactOutput::Slip),
+                "traction" => per_node("ft", ContactOutput::Traction),
+                "normal" => per_node("n", ContactOutput::Normal),
+                other => {
+                    return Some(Err(Diagnostic::new(var.span, format!("unknown output `{other}` of friction `{}`: expected fx, fy, torque, power, slip, traction or normal", fr.name)).into()));
                 }
             }));
         }
@@ -376,6 +482,51 @@ impl Bodies<'_> {
                 let body = &self.bodies[ct.body].name;
                 diags.error(ct.span, format!("contact `{}` has no bond to body `{body}`: bond it to a 1-junction over the body's DOFs, e.g. `bond w -> {};` with `1 w = {body}.dofs;`", ct.name, ct.name));
                 self.failed.push(ct.name.clone());
+            }
+        }
+        for fr in &mut self.frictions {
+            let ct = &self.contacts[fr.contact];
+            if self.failed.contains(&ct.name) {
+                self.failed.push(fr.name.clone());
+                continue;
+            }
+            let mut seen = std::collections::HashSet::new();
+            if let Some(&twice) = fr.ports.iter().find(|p| !seen.insert(**p)) {
+                let dof = match twice {
+                    ContactPort::Node(k, axis) => {
+                        format!("{}.{}", ct.law.nodes[k].label, AXES[axis])
+                    }
+                    ContactPort::Body(axis) => self.bodies[ct.body].dof_label(axis),
+                };
+                diags.error(
+                    fr.span,
+                    format!(
+                        "friction `{}` is bonded twice at {dof}: bond each junction to it once",
+                        fr.name
+                    ),
+                );
+                self.failed.push(fr.name.clone());
+                continue;
+            }
+            for (p, port) in fr.ports.iter().enumerate() {
+                match *port {
+                    ContactPort::Node(k, axis) => fr.law.node_ports[k][axis] = p,
+                    ContactPort::Body(axis) => fr.law.body_ports[axis] = p,
+                }
+            }
+            let mesh = &fem.meshes[ct.mesh].name;
+            if let Some(k) = fr
+                .law
+                .node_ports
+                .iter()
+                .position(|n| n.contains(&usize::MAX))
+            {
+                diags.error(fr.span, format!("friction `{}` has no bond at node {}: bond it to the same 1-junction over the mesh's DOFs as its contact, e.g. `bond v -> {};` with `1 v = {mesh}.dofs;`", fr.name, ct.law.nodes[k].label, fr.name));
+                self.failed.push(fr.name.clone());
+            } else if fr.law.body_ports.contains(&usize::MAX) {
+                let body = &self.bodies[ct.body].name;
+                diags.error(fr.span, format!("friction `{}` has no bond to body `{body}`: bond it to a 1-junction over the body's DOFs (x, y and theta), e.g. `bond w -> {};` with `1 w = {body}.dofs;`", fr.name, fr.name));
+                self.failed.push(fr.name.clone());
             }
         }
     }

@@ -79,16 +79,32 @@ pub(crate) struct ContactDecl {
     pub(crate) ports: Vec<ContactPort>,
 }
 
+/// A friction field `R slip = friction(touch) { mu: .., eps_v: .. };` over a contact's
+/// candidates and body.
+#[derive(Clone, Debug)]
+pub(crate) struct FrictionDecl {
+    pub(crate) name: String,
+    pub(crate) span: Span,
+    pub(crate) elem: ElemId,
+    /// Its contact field (index in `contacts`).
+    pub(crate) contact: usize,
+    pub(crate) law: Friction,
+    /// Per port of the element, in bond order (`Body(2)` is theta).
+    pub(crate) ports: Vec<ContactPort>,
+}
+
 /// The bodies, their vector elements and the contact fields of one model.
 #[derive(Default)]
 pub struct Bodies<'a> {
     pub(crate) body_decls: Vec<&'a ast::Construct>,
     pub(crate) field_decls: Vec<&'a ast::ElementDecl>,
     pub(crate) contact_decls: Vec<&'a ast::ElementDecl>,
+    pub(crate) friction_decls: Vec<&'a ast::ElementDecl>,
     pub(crate) fix_decls: Vec<&'a ast::Path>,
     pub(crate) bodies: Vec<BodyDecl>,
     pub(crate) groups: Vec<BodyGroup>,
     pub(crate) contacts: Vec<ContactDecl>,
+    pub(crate) frictions: Vec<FrictionDecl>,
     /// The zero-flow source of every fixed body DOF.
     pub(crate) supports: Vec<ElemId>,
     /// Names whose declaration failed (already reported).
@@ -104,8 +120,13 @@ impl<'a> Bodies<'a> {
         self.field_decls.push(el);
     }
 
+    /// A contact field or a friction field over one.
     pub fn add_contact(&mut self, el: &'a ast::ElementDecl) {
-        self.contact_decls.push(el);
+        if call_name(el) == Some("friction") {
+            self.friction_decls.push(el);
+        } else {
+            self.contact_decls.push(el);
+        }
     }
 
     pub fn add_fix(&mut self, p: &'a ast::Path) {
@@ -123,13 +144,10 @@ impl<'a> Bodies<'a> {
         }
     }
 
-    /// Whether an element declaration is a contact field (`= contact(body, nodes)`).
+    /// Whether an element declaration is a contact field (`= contact(body, nodes)`) or a
+    /// friction field (`= friction(contact)`).
     pub fn is_contact_decl(el: &ast::ElementDecl) -> bool {
-        matches!(
-            &el.value,
-            Some(Value::Expr(Expr { kind: ExprKind::Call(p, _), .. }))
-                if p.single().is_some_and(|id| id.name == "contact")
-        )
+        matches!(call_name(el), Some("contact" | "friction"))
     }
 
     /// Whether `name` was declared but failed its checks.
@@ -139,10 +157,23 @@ impl<'a> Bodies<'a> {
 
     /// Whether `name` is a vector element over a body or a contact field.
     pub fn is_group(&self, name: &str) -> bool {
-        self.groups.iter().any(|g| g.name == name) || self.contacts.iter().any(|c| c.name == name)
+        self.groups.iter().any(|g| g.name == name)
+            || self.contacts.iter().any(|c| c.name == name)
+            || self.frictions.iter().any(|f| f.name == name)
     }
 
     pub(crate) fn body_index(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b.name == name)
+    }
+}
+
+/// The name of the function an element declaration calls (`contact`, `friction`).
+fn call_name(el: &ast::ElementDecl) -> Option<&str> {
+    match &el.value {
+        Some(Value::Expr(Expr {
+            kind: ExprKind::Call(p, _),
+            ..
+        })) => p.single().map(|id| id.name.as_str()),
+        _ => None,
     }
 }
