@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 bgdsl::model!(file = "../models/contact_slide.bg");
 
 const SLIDE: &str = include_str!("../../models/contact_slide.bg");
+const ROLLING: &str = include_str!("../../models/contact_rolling.bg");
 
 const MU: f64 = 0.5;
 const EPS_V: f64 = 1e-5;
@@ -67,6 +68,25 @@ fn run(s: &dyn System<f64>, method: Method, grid: &Grid, rtol: f64) -> Result<Sa
 #[test]
 fn explore() {
     let s = contact_slide::slide::Scene;
+    let grid = Grid::new(0.0, 0.01, 400);
+    let samples = run(&s, Method::Rodas4, &grid, 1e-8).expect("runs");
+    let names: Vec<String> = (0..s.n_outputs())
+        .map(|i| s.output_name(i).to_string())
+        .collect();
+    for (t, y, _) in samples.iter().step_by(20) {
+        let line: Vec<String> = names
+            .iter()
+            .zip(y)
+            .filter(|(n, _)| !n.contains(".n"))
+            .map(|(n, v)| format!("{n}={v:.4e}"))
+            .collect();
+        eprintln!("t={t:.2} {}", line.join(" "));
+    }
+}
+
+#[test]
+fn explore_rolling() {
+    let s = twin(ROLLING, "roll");
     let grid = Grid::new(0.0, 0.01, 400);
     let samples = run(&s, Method::Rodas4, &grid, 1e-8).expect("runs");
     let names: Vec<String> = (0..s.n_outputs())

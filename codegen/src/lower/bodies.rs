@@ -45,8 +45,14 @@ impl Bodies<'_> {
             [Segment::Name(id)] => AXES.iter().position(|x| *x == id.name),
             _ => None,
         };
-        let (Some(d), BodyField::Source) = (axis, &group.field) else {
-            diags.error(a.target.span, format!("set one DOF of a body source: `{}.x`, `{}.y` or `{}.theta` (a body's inertia is fixed where it is declared)", group.name, group.name, group.name));
+        let (Some(d), BodyField::Source) =
+            (axis.filter(|&d| group.elems[d].is_some()), &group.field)
+        else {
+            let have: Vec<String> = (0..3)
+                .filter(|&d| group.elems[d].is_some())
+                .map(|d| format!("`{}.{}`", group.name, AXES[d]))
+                .collect();
+            diags.error(a.target.span, format!("set one DOF of a body source: {} (a body's inertia is fixed where it is declared)", have.join(" or ")));
             return true;
         };
         if let Value::Expr(e) = &a.value {
@@ -80,12 +86,13 @@ impl Bodies<'_> {
                 BodyField::Junction => {}
                 BodyField::Source => {
                     for d in 0..3 {
+                        let Some(elem) = group.elems[d] else { continue };
                         let s = match ov.components.get(&(g, d)) {
                             Some(Value::Input(_)) => Source::Input,
                             Some(Value::Expr(e)) => Source::Expr(e.clone()),
                             None => Source::Expr(zero.clone()),
                         };
-                        laws[group.elems[d]] = if group.kind == ElementKind::Se {
+                        laws[elem] = if group.kind == ElementKind::Se {
                             Law::Effort(s)
                         } else {
                             Law::Flow(s)
@@ -118,8 +125,9 @@ impl Bodies<'_> {
                         positive(j, "moment of inertia", diags),
                     ) {
                         for (d, v) in [m, m, j].into_iter().enumerate() {
-                            laws[group.elems[d]] =
-                                Law::Storage(Storage::Linear { modulus: 1.0 / v });
+                            if let Some(elem) = group.elems[d] {
+                                laws[elem] = Law::Storage(Storage::Linear { modulus: 1.0 / v });
+                            }
                         }
                     }
                 }

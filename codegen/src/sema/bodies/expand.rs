@@ -98,7 +98,7 @@ impl<'a> Bodies<'a> {
                 diags.error(body.span, format!("`fix` on body `{}` needs a 1-junction over its DOFs, e.g. `1 w = {}.dofs;`", body.name, body.name));
                 continue;
             };
-            let junctions = j.elems;
+            let junctions = j.elems.map(|e| e.unwrap_or(ElemId::new(0)));
             for d in (0..3).filter(|&d| body.fixed[d]) {
                 let s = new_element(
                     elements,
@@ -133,16 +133,22 @@ impl<'a> Bodies<'a> {
         let Some(Segment::Name(member)) = path.segments.get(1) else {
             return;
         };
+        let mut dofs = [true; 3];
         let field = match (el.kind, member.name.as_str(), args) {
             (ElementKind::Zero | ElementKind::One, "dofs", []) => BodyField::Junction,
             (ElementKind::Se | ElementKind::Sf, "dofs", []) => BodyField::Source,
+            (ElementKind::Se | ElementKind::Sf, axis, []) if AXES.contains(&axis) => {
+                dofs = AXES.map(|a| a == axis);
+                BodyField::Source
+            }
             (ElementKind::I, "inertia", [m, j]) => BodyField::Inertia(m.clone(), j.clone()),
             (kind, other, _) => {
                 let expected = match kind {
                     ElementKind::I => "`BODY.inertia(m, J)`",
-                    ElementKind::Se | ElementKind::Sf | ElementKind::Zero | ElementKind::One => {
-                        "`BODY.dofs`"
+                    ElementKind::Se | ElementKind::Sf => {
+                        "`BODY.dofs`, or one DOF: `BODY.x`, `BODY.y`, `BODY.theta`"
                     }
+                    ElementKind::Zero | ElementKind::One => "`BODY.dofs`",
                     _ => "nothing: a body has junctions, sources and inertia over its DOFs",
                 };
                 diags.error(
@@ -160,12 +166,14 @@ impl<'a> Bodies<'a> {
         };
         let body = &self.bodies[b];
         let elems = [0, 1, 2].map(|d| {
-            new_element(
-                elements,
-                format!("{}[{}]", el.name.name, body.dof_label(d)),
-                el.name.span,
-                el.kind,
-            )
+            dofs[d].then(|| {
+                new_element(
+                    elements,
+                    format!("{}[{}]", el.name.name, body.dof_label(d)),
+                    el.name.span,
+                    el.kind,
+                )
+            })
         });
         self.groups.push(BodyGroup {
             name: el.name.name.clone(),
@@ -247,7 +255,9 @@ impl<'a> Bodies<'a> {
         if gx.body != gy.body {
             return Vec::new();
         }
-        (0..3).map(|d| (gx.elems[d], gy.elems[d], None)).collect()
+        (0..3)
+            .filter_map(|d| Some((gx.elems[d]?, gy.elems[d]?, None)))
+            .collect()
     }
 
     fn body_contact(&self, x: usize, c: usize, contact_first: bool) -> Vec<Pair> {
@@ -257,13 +267,14 @@ impl<'a> Bodies<'a> {
         }
         let body = &self.bodies[g.body];
         (0..2)
-            .map(|d| {
+            .filter_map(|d| {
                 let port = Some((Field::Contact(c), ContactPort::Body(d), body.dof_label(d)));
-                if contact_first {
-                    (ct.elem, g.elems[d], port)
+                let e = g.elems[d]?;
+                Some(if contact_first {
+                    (ct.elem, e, port)
                 } else {
-                    (g.elems[d], ct.elem, port)
-                }
+                    (e, ct.elem, port)
+                })
             })
             .collect()
     }
@@ -277,13 +288,14 @@ impl<'a> Bodies<'a> {
         }
         let body = &self.bodies[g.body];
         (0..3)
-            .map(|d| {
+            .filter_map(|d| {
                 let port = Some((Field::Friction(f), ContactPort::Body(d), body.dof_label(d)));
-                if friction_first {
-                    (fr.elem, g.elems[d], port)
+                let e = g.elems[d]?;
+                Some(if friction_first {
+                    (fr.elem, e, port)
                 } else {
-                    (g.elems[d], fr.elem, port)
-                }
+                    (e, fr.elem, port)
+                })
             })
             .collect()
     }
@@ -433,7 +445,7 @@ impl<'a> Bodies<'a> {
         };
         Some(Ok(vec![Output {
             name: format!("{}.{}", head.name, var.name),
-            kind: OutputKind::Flow(g.elems[d]),
+            kind: OutputKind::Flow(g.elems[d]?),
             span: p.span,
         }]))
     }

@@ -52,8 +52,9 @@ pub(crate) struct BodyGroup {
     pub(crate) kind: ElementKind,
     pub(crate) field: BodyField,
     pub(crate) body: usize,
-    /// One scalar element per DOF (x, y, theta).
-    pub(crate) elems: [ElemId; 3],
+    /// One scalar element per DOF (x, y, theta); a source over one DOF (`Sf spin =
+    /// roller.theta;`) has only that one.
+    pub(crate) elems: [Option<ElemId>; 3],
 }
 
 /// What one port of a contact field is.
