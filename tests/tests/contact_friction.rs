@@ -1,6 +1,18 @@
 //! Friction on the contact (issue 10, docs/CONTACT.md): the regularized Coulomb R-field on
-//! the slip velocity of each candidate of a contact field, checked against independent
-//! references on `models/contact_slide.bg`.
+//! the slip velocity of each candidate of a contact field, on `models/contact_slide.bg` (a
+//! cylinder pressed, then slid sideways) and `models/contact_rolling.bg` (a prescribed
+//! normal force, a driven angular velocity, x free), checked against independent references:
+//!
+//! - the friction dissipates (`sum F s >= 0`) at every sample, and is part of the scene's
+//!   `dissipation`;
+//! - once sliding (|s| >> eps_v), the tangential force is `mu N` to the regularization's
+//!   accuracy `mu N eps_v^2 / (2 s^2)`, with N the contact's pressure times the tributary area;
+//! - the work of the drives equals stored + kinetic + dissipated energy (the power outputs
+//!   integrated by Simpson's rule);
+//! - generated code and the twin agree to 1e-12 at random states with friction active, and the
+//!   Jacobian equals central differences to 1e-6;
+//! - the smallest gap stays > 0 at every sample; the stiff methods run the scenes, verlet and
+//!   exact refuse them.
 
 use bgdsl::System;
 use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
@@ -10,6 +22,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 bgdsl::model!(file = "../models/contact_slide.bg");
+bgdsl::model!(file = "../models/contact_rolling.bg");
 
 const SLIDE: &str = include_str!("../../models/contact_slide.bg");
 const ROLLING: &str = include_str!("../../models/contact_rolling.bg");
@@ -65,40 +78,369 @@ fn run(s: &dyn System<f64>, method: Method, grid: &Grid, rtol: f64) -> Result<Sa
     Ok(out)
 }
 
-#[test]
-fn explore() {
-    let s = contact_slide::slide::Scene;
-    let grid = Grid::new(0.0, 0.01, 400);
-    let samples = run(&s, Method::Rodas4, &grid, 1e-8).expect("runs");
-    let names: Vec<String> = (0..s.n_outputs())
-        .map(|i| s.output_name(i).to_string())
-        .collect();
-    for (t, y, _) in samples.iter().step_by(20) {
-        let line: Vec<String> = names
-            .iter()
-            .zip(y)
-            .filter(|(n, _)| !n.contains(".n"))
-            .map(|(n, v)| format!("{n}={v:.4e}"))
-            .collect();
-        eprintln!("t={t:.2} {}", line.join(" "));
+/// The tributary area of r3, r4, r5 on the 6 x 2 pad: 5 mm of edge times 5 mm thickness.
+const AREA: f64 = 0.005 * 0.005;
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// At every sample: the friction's power `sum -ft s` is >= 0 and equals its `power` output,
+/// each node's force opposes its slip, the scene's dissipation is at least the friction's,
+/// and the smallest gap is > 0. Returns the largest friction power.
+fn check_dissipation(s: &dyn System<f64>, samples: &Samples) -> f64 {
+    let nodes = ["r3", "r4", "r5"];
+    let idx = |q: &str| output_index(s, q);
+    let (power, diss, gap) = (idx("slip.power"), idx("dissipation"), idx("touch.min_gap"));
+    let mut peak = 0.0f64;
+    for (t, y, _) in samples {
+        let mut sum = 0.0;
+        for n in nodes {
+            let (sl, ft) = (
+                y[idx(&format!("slip.{n}.s"))],
+                y[idx(&format!("slip.{n}.ft"))],
+            );
+            assert!(ft * sl <= 0.0, "t = {t}: {n}'s friction opposes its slip");
+            sum -= ft * sl;
+        }
+        assert!(y[power] >= 0.0, "t = {t}: friction power {:e}", y[power]);
+        assert!(
+            (y[power] - sum).abs() <= 1e-12 * sum.abs().max(1e-300),
+            "t = {t}: power {:e} vs sum {sum:e}",
+            y[power]
+        );
+        assert!(
+            y[diss] >= y[power] * (1.0 - 1e-12),
+            "t = {t}: dissipation {:e} includes friction {:e}",
+            y[diss],
+            y[power]
+        );
+        assert!(y[gap] > 0.0, "t = {t}: smallest gap {:e}", y[gap]);
+        peak = peak.max(y[power]);
     }
+    peak
+}
+
+/// Energy balance: `H(t) - H(0) = int (power - dissipation) dt` at every even sample, by
+/// Simpson's rule on pairs of sample intervals. The drives' ramps switch (breakpoints) at
+/// multiples of 0.1 s, which are ends of pairs, and the powers jump there (the roller's
+/// inertial force follows the drive's acceleration); so each pair takes the right-hand
+/// value at its start and the left-hand one at its end (the outputs at `t +- 1e-9 dt`, on
+/// the sampled state, which is continuous). Returns (worst mismatch, peak work of the drives).
+fn energy_balance(s: &dyn System<f64>, samples: &Samples, dt: f64) -> (f64, f64) {
+    let (e, p, d) = (
+        output_index(s, "energy"),
+        output_index(s, "power"),
+        output_index(s, "dissipation"),
+    );
+    let net = |k: usize, side: f64| {
+        let (t, _, x) = &samples[k];
+        let mut y = vec![0.0; s.n_outputs()];
+        s.outputs(t + side * 1e-9 * dt, x, &[], &mut y);
+        (y[p], y[d])
+    };
+    let h0 = samples[0].1[e];
+    let (mut work, mut lost) = (0.0, 0.0);
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for k in (2..samples.len()).step_by(2) {
+        let (w0, l0) = net(k - 2, 1.0);
+        let (w1, l1) = net(k - 1, 0.0);
+        let (w2, l2) = net(k, -1.0);
+        work += dt / 3.0 * (w0 + 4.0 * w1 + w2);
+        lost += dt / 3.0 * (l0 + 4.0 * l1 + l2);
+        let h = samples[k].1[e];
+        worst = worst.max((h - h0 - work + lost).abs());
+        peak = peak.max(work.abs());
+    }
+    (worst, peak)
 }
 
 #[test]
-fn explore_rolling() {
-    let s = twin(ROLLING, "roll");
-    let grid = Grid::new(0.0, 0.01, 400);
-    let samples = run(&s, Method::Rodas4, &grid, 1e-8).expect("runs");
-    let names: Vec<String> = (0..s.n_outputs())
-        .map(|i| s.output_name(i).to_string())
-        .collect();
-    for (t, y, _) in samples.iter().step_by(20) {
-        let line: Vec<String> = names
-            .iter()
-            .zip(y)
-            .filter(|(n, _)| !n.contains(".n"))
-            .map(|(n, v)| format!("{n}={v:.4e}"))
-            .collect();
-        eprintln!("t={t:.2} {}", line.join(" "));
+fn sliding_friction_dissipates_and_is_mu_times_the_normal_force() {
+    let s = contact_slide::slide::Scene;
+    let grid = Grid::new(0.0, 0.005, 800);
+    let samples = run(&s, Method::Rodas4, &grid, 1e-9).expect("the slide integrates");
+    let peak = check_dissipation(&s, &samples);
+    assert!(peak > 1e-6, "the slide dissipates: {peak:e}");
+    let idx = |q: &str| output_index(&s, q);
+    // Steady sliding, x driven at 1 mm/s: t in [1.7, 3.4].
+    let (mut checked, mut worst_rel, mut smallest_ratio) = (0, 0.0f64, f64::INFINITY);
+    let max_n = samples
+        .iter()
+        .flat_map(|(_, y, _)| ["r3", "r4", "r5"].map(|n| y[idx(&format!("slip.{n}.n"))]))
+        .fold(0.0f64, f64::max);
+    for (t, y, _) in samples.iter().filter(|(t, _, _)| (1.7..=3.4).contains(t)) {
+        for n in ["r3", "r4", "r5"] {
+            let normal = y[idx(&format!("slip.{n}.n"))];
+            // The normal force is the contact's pressure times the tributary area.
+            let p = y[idx(&format!("touch.{n}.p"))];
+            assert!(
+                (normal - p * AREA).abs() <= 1e-12 * normal.abs().max(1e-300),
+                "t = {t}: {n}'s normal force {normal:e} vs p A {:e}",
+                p * AREA
+            );
+            if normal < 1e-3 * max_n {
+                continue;
+            }
+            let (sl, ft) = (
+                y[idx(&format!("slip.{n}.s"))],
+                y[idx(&format!("slip.{n}.ft"))],
+            );
+            let ratio = sl.abs() / EPS_V;
+            assert!(ratio > 30.0, "t = {t}: {n} slides, |s| / eps_v = {ratio}");
+            smallest_ratio = smallest_ratio.min(ratio);
+            let coulomb = -sl.signum() * MU * normal;
+            let bound = MU * normal * EPS_V * EPS_V / (2.0 * sl * sl);
+            let err = (ft - coulomb).abs();
+            assert!(
+                err <= bound * (1.0 + 1e-6) + 1e-15 * normal,
+                "t = {t}: {n}'s tangential force {ft:e} vs -sign(s) mu N = {coulomb:e} (bound {bound:e})"
+            );
+            worst_rel = worst_rel.max(err / (MU * normal));
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "enough sliding samples: {checked}");
+    eprintln!(
+        "sliding: {checked} node samples, |ft - mu N| / (mu N) worst {worst_rel:.2e}, |s| / eps_v >= {smallest_ratio:.1}, peak friction power {peak:.3e} W"
+    );
+}
+
+#[test]
+fn sliding_energy_balance() {
+    let s = contact_slide::slide::Scene;
+    let dt = 0.001;
+    let grid = Grid::new(0.0, dt, 4000);
+    let samples = run(&s, Method::Rodas4, &grid, 1e-11).expect("the slide integrates");
+    check_dissipation(&s, &samples);
+    let (worst, peak) = energy_balance(&s, &samples, dt);
+    eprintln!(
+        "slide energy balance: worst |H - H0 - W + D| = {worst:.3e} J, peak work {peak:.3e} J"
+    );
+    assert!(peak > 1e-6, "the drives do work: {peak:e}");
+    assert!(
+        worst <= 1e-6 * peak,
+        "energy balance {worst:e} vs work {peak:e}"
+    );
+}
+
+#[test]
+fn rolling_cylinder_rolls_and_balances_energy() {
+    let s = contact_rolling::roll::Scene;
+    let dt = 1e-4;
+    let grid = Grid::new(0.0, dt, 40000);
+    let samples = run(&s, Method::Rodas4, &grid, 1e-11).expect("the roll integrates");
+    check_dissipation(&s, &samples);
+    let (worst, peak) = energy_balance(&s, &samples, dt);
+    let idx = |q: &str| output_index(&s, q);
+    let (vx, om, fy) = (idx("roller.vx"), idx("roller.omega"), idx("touch.fy"));
+    // Spinning at -0.1 rad/s for t in [1.1, 3.0]: friction carries the roller along at
+    // about -omega R = 1 mm/s, less the creep of the soft pad.
+    let mut creep = Vec::new();
+    for (t, y, _) in samples.iter().filter(|(t, _, _)| (1.5..=3.0).contains(t)) {
+        assert!(
+            (y[om] + 0.1).abs() < 1e-12,
+            "t = {t}: driven omega {}",
+            y[om]
+        );
+        let rolling = -y[om] * 0.01;
+        creep.push(1.0 - y[vx] / rolling);
+        // The normal force is held at 0.01 N by the load, to the roller's small vertical
+        // accelerations.
+        assert!(
+            (y[fy] - 0.01).abs() < 1e-3,
+            "t = {t}: normal force {:e}",
+            y[fy]
+        );
+    }
+    let worst_creep = max_abs(&creep);
+    eprintln!(
+        "rolling: creep 1 - v / (omega R) in [{:.3}, {:.3}]; energy balance worst {worst:.3e} J, peak work {peak:.3e} J",
+        creep.iter().copied().fold(f64::INFINITY, f64::min),
+        creep.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    );
+    assert!(
+        worst_creep < 0.15,
+        "the roller rolls, not slides: creep {worst_creep}"
+    );
+    assert!(peak > 1e-7, "the drives do work: {peak:e}");
+    assert!(
+        worst <= 1e-6 * peak,
+        "energy balance {worst:e} vs work {peak:e}"
+    );
+}
+
+fn dense_jacobian(s: &dyn System<f64>, t: f64, x: &[f64]) -> DMatrix<f64> {
+    let n = s.n_states();
+    let mut v = vec![0.0; s.jacobian_nnz()];
+    s.jacobian(t, x, &[], &mut v);
+    let mut j = DMatrix::zeros(n, n);
+    for (k, (&r, &c)) in s.jacobian_rows().iter().zip(s.jacobian_cols()).enumerate() {
+        j[(r, c)] += v[k];
+    }
+    j
+}
+
+fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    let d = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    d / max_abs(b).max(1e-300)
+}
+
+/// Generated and twin at one state: derivative, Jacobian, energy and outputs to 1e-12; the
+/// Jacobian against central differences of the derivative. Returns that difference.
+fn agree(generated: &dyn System<f64>, twin: &dyn System<f64>, t: f64, x: &[f64]) -> f64 {
+    let n = twin.n_states();
+    assert_eq!(generated.n_states(), n);
+    assert_eq!(generated.jacobian_rows(), twin.jacobian_rows());
+    assert_eq!(generated.jacobian_cols(), twin.jacobian_cols());
+    let (mut fg, mut ft) = (vec![0.0; n], vec![0.0; n]);
+    generated.derivative(t, x, &[], &mut fg);
+    twin.derivative(t, x, &[], &mut ft);
+    assert!(
+        rel_diff(&fg, &ft) <= 1e-12,
+        "derivative {:e}",
+        rel_diff(&fg, &ft)
+    );
+    let nnz = twin.jacobian_nnz();
+    let (mut jg, mut jt) = (vec![0.0; nnz], vec![0.0; nnz]);
+    generated.jacobian(t, x, &[], &mut jg);
+    twin.jacobian(t, x, &[], &mut jt);
+    assert!(
+        rel_diff(&jg, &jt) <= 1e-12,
+        "Jacobian {:e}",
+        rel_diff(&jg, &jt)
+    );
+    let (eg, et) = (generated.energy(t, x, &[]), twin.energy(t, x, &[]));
+    assert!(
+        (eg - et).abs() <= 1e-12 * et.abs(),
+        "energy {eg:e} vs {et:e}"
+    );
+    let no = twin.n_outputs();
+    let (mut yg, mut yt) = (vec![0.0; no], vec![0.0; no]);
+    generated.outputs(t, x, &[], &mut yg);
+    twin.outputs(t, x, &[], &mut yt);
+    let scale = max_abs(&yt);
+    for i in 0..no {
+        assert!(
+            (yg[i] - yt[i]).abs() <= 1e-12 * yt[i].abs().max(1e-300) + 1e-15 * scale,
+            "output {}: {:e} vs {:e}",
+            twin.output_name(i),
+            yg[i],
+            yt[i]
+        );
+    }
+    let j = dense_jacobian(twin, t, x);
+    let mut fd = DMatrix::zeros(n, n);
+    for c in 0..n {
+        let h = 1e-7 * x[c].abs().max(1e-6);
+        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
+        xp[c] += h;
+        xm[c] -= h;
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        twin.derivative(t, &xp, &[], &mut fp);
+        twin.derivative(t, &xm, &[], &mut fm);
+        for r in 0..n {
+            fd[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+        }
+    }
+    (&j - &fd).amax() / j.amax()
+}
+
+/// States about `base`: displacements moved by up to `du`, momenta by up to `dp`.
+fn near(s: &dyn System<f64>, base: &[f64], du: f64, dp: f64, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    base.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let r: f64 = rng.random_range(-1.0..1.0);
+            match s.state_kind(i) {
+                bgdsl::StateKind::Displacement => v + du * r,
+                bgdsl::StateKind::Momentum => v + dp * r,
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn generated_and_twin_agree_with_friction_active() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut worst = 0.0f64;
+    let cases: [(&dyn System<f64>, bgdsl_runtime::Scene, f64); 2] = [
+        (&contact_slide::slide::Scene, twin(SLIDE, "slide"), 2.5),
+        (&contact_rolling::roll::Scene, twin(ROLLING, "roll"), 2.5),
+    ];
+    for (generated, t, at) in cases {
+        let grid = Grid::new(0.0, at / 10.0, 10);
+        let samples = run(&t, Method::Rodas4, &grid, 1e-8).expect("runs");
+        let base = samples.last().expect("samples").2.clone();
+        let (power, gap) = (
+            output_index(&t, "slip.power"),
+            output_index(&t, "touch.min_gap"),
+        );
+        for _ in 0..6 {
+            let x = near(&t, &base, 1e-6, 1e-10, &mut rng);
+            let mut y = vec![0.0; t.n_outputs()];
+            t.outputs(at, &x, &[], &mut y);
+            assert!(
+                y[gap] > 0.0 && y[gap] < 2e-4,
+                "contact active: gap {:e}",
+                y[gap]
+            );
+            assert!(y[power] > 0.0, "friction active: power {:e}", y[power]);
+            let err = agree(generated, &t, at, &x);
+            assert!(err <= 1e-6, "Jacobian vs central differences {err:e}");
+            worst = worst.max(err);
+        }
+    }
+    eprintln!("friction Jacobian vs central differences: worst {worst:.2e}");
+}
+
+/// Which methods run the scenes: the adaptive stiff ones do, with every gap > 0 and the
+/// same end state as rodas4; verlet (undamped mechanical systems only) and exact (linear
+/// systems only) refuse them with a reason.
+#[test]
+fn stiff_methods_run_the_friction_scenes() {
+    let scenes: [(&str, &dyn System<f64>); 2] = [
+        ("slide", &contact_slide::slide::Scene),
+        ("roll", &contact_rolling::roll::Scene),
+    ];
+    for (name, s) in scenes {
+        let grid = Grid::new(0.0, 0.01, 400);
+        let reference = run(s, Method::Rodas4, &grid, 1e-10).expect("rodas4 runs");
+        let end = &reference.last().expect("samples").2;
+        for method in [
+            Method::Rodas5,
+            Method::Radau5,
+            Method::Trbdf2,
+            Method::Esdirk34,
+        ] {
+            let samples = run(s, method, &grid, 1e-8)
+                .unwrap_or_else(|e| panic!("{} runs {name}: {e}", method.name()));
+            let gap = output_index(s, "touch.min_gap");
+            assert!(
+                samples.iter().all(|(_, y, _)| y[gap] > 0.0),
+                "{}: gaps > 0",
+                method.name()
+            );
+            let last = &samples.last().expect("samples").2;
+            let d = rel_diff(last, end);
+            eprintln!("{name}: {} ends {d:.1e} from rodas4", method.name());
+            assert!(
+                d < 1e-4,
+                "{} on {name}: end state {d:e} from rodas4",
+                method.name()
+            );
+        }
+        for method in [Method::Verlet, Method::Exact] {
+            match run(s, method, &grid, 1e-8) {
+                Err(Error::NotApplicable { reason, .. }) => {
+                    eprintln!("{name}: {} refuses: {reason}", method.name())
+                }
+                Err(e) => panic!("{} on {name}: expected a refusal, got {e}", method.name()),
+                Ok(_) => panic!("{} on {name}: expected a refusal", method.name()),
+            }
+        }
     }
 }
