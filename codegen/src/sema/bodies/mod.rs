@@ -6,7 +6,9 @@
 //! DOF, as over a mesh's DOFs; `fix roller.theta;` puts a zero-flow source on that DOF. A
 //! contact field `C touch = contact(roller, pad.top) { dhat: .., kappa: .. };` is one
 //! multiport C whose ports are the candidate nodes' DOFs and the body's x and y, joined by
-//! multibonds like any field. The shapes, positions and contact constants are evaluated
+//! multibonds like any field. A friction field `R slip = friction(touch) { mu: .., eps_v:
+//! .. };` is a multiport R over the same candidates and the body's x, y and theta. A source
+//! may be over one DOF: `Sf spin = roller.theta;`. The shapes, positions and contact constants are evaluated
 //! with the base parameters, like meshes: they decide the graph's shape.
 
 mod build;
