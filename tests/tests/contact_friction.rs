@@ -444,3 +444,139 @@ fn stiff_methods_run_the_friction_scenes() {
         }
     }
 }
+
+// Polyline bodies: `body NAME = polyline { points: [[x, y], ...], at: [x, y] }`.
+
+const PUNCH: &str = include_str!("../../models/contact_punch.bg");
+const ROLLER: &str = include_str!("../../models/contact_roller.bg");
+
+/// A closed polygon, counter-clockwise, as the language writes it.
+fn points(p: &[[f64; 2]]) -> String {
+    let v: Vec<String> = p
+        .iter()
+        .map(|q| format!("[{:e}, {:e}]", q[0], q[1]))
+        .collect();
+    format!("[{}]", v.join(", "))
+}
+
+/// A square block wider than the pad, its lower face where the flat punch's is: every
+/// candidate lies under the inside of its lower edge, so its gap is the flat face's and the
+/// scenes are the same: derivative, Jacobian and outputs at random states with the contact
+/// active.
+#[test]
+fn polyline_block_is_the_flat_punch() {
+    let block = points(&[[-0.02, 0.0], [0.02, 0.0], [0.02, 0.01], [-0.02, 0.01]]);
+    let text = PUNCH.replace(
+        "body punch = flat { width: 0.03, at: [0.015, 0.0101] };",
+        &format!("body punch = polyline {{ points: {block}, at: [0.015, 0.0101] }};"),
+    );
+    assert_ne!(text, PUNCH, "the punch is replaced");
+    let (flat, poly) = (twin(PUNCH, "press"), twin(&text, "press"));
+    let n = flat.n_states();
+    assert_eq!(poly.n_states(), n);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut x0 = vec![0.0; n];
+    flat.initial_state(&mut x0);
+    let gap = output_index(&flat, "touch.min_gap");
+    for _ in 0..6 {
+        let x = near(&flat, &x0, 3e-5, 1e-6, &mut rng);
+        let (mut ff, mut fp) = (vec![0.0; n], vec![0.0; n]);
+        flat.derivative(0.0, &x, &[], &mut ff);
+        poly.derivative(0.0, &x, &[], &mut fp);
+        assert!(
+            rel_diff(&fp, &ff) <= 1e-12,
+            "derivative {:e}",
+            rel_diff(&fp, &ff)
+        );
+        // The polygon's distance has more structural nonzeros (its x terms vanish under the
+        // inside of an edge): compare the dense Jacobians.
+        let (jf, jp) = (
+            dense_jacobian(&flat, 0.0, &x),
+            dense_jacobian(&poly, 0.0, &x),
+        );
+        let d = (&jp - &jf).amax() / jf.amax();
+        assert!(d <= 1e-12, "Jacobian {d:e}");
+        let (mut yf, mut yp) = (vec![0.0; flat.n_outputs()], vec![0.0; poly.n_outputs()]);
+        flat.outputs(0.0, &x, &[], &mut yf);
+        poly.outputs(0.0, &x, &[], &mut yp);
+        assert!(
+            yf[gap] > 0.0 && yf[gap] < 2e-4,
+            "contact active: {:e}",
+            yf[gap]
+        );
+        assert!(
+            rel_diff(&yp, &yf) <= 1e-12,
+            "outputs {:e}",
+            rel_diff(&yp, &yf)
+        );
+    }
+}
+
+/// The roller as a regular N-gon inscribed in its circle: every candidate's gap lies
+/// between the circle's and the circle's plus the sagitta `R (1 - cos(pi / N))`; the
+/// Jacobian equals central differences with the polygon in reach.
+#[test]
+fn polyline_polygon_approaches_the_circle() {
+    let (r, nv) = (0.01, 64);
+    let ring: Vec<[f64; 2]> = (0..nv)
+        .map(|k| {
+            // Vertices at half steps, so that no vertex lies straight under the centre.
+            let a = (k as f64 + 0.5) * std::f64::consts::TAU / nv as f64;
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect();
+    let with_gaps = ROLLER.replace("output touch.fx", "output touch.gap, touch.fx");
+    let text = with_gaps.replace(
+        "body roller = circle { radius: 0.01, at: [0.015, 0.0201] };",
+        &format!(
+            "body roller = polyline {{ points: {}, at: [0.015, 0.0201] }};",
+            points(&ring)
+        ),
+    );
+    assert_ne!(text, with_gaps, "the roller is replaced");
+    let (circle, poly) = (twin(&with_gaps, "press"), twin(&text, "press"));
+    let n = circle.n_states();
+    assert_eq!(poly.n_states(), n);
+    let sagitta = r * (1.0 - (std::f64::consts::PI / nv as f64).cos());
+    let gaps: Vec<usize> = (0..circle.n_outputs())
+        .filter(|&i| {
+            circle.output_name(i).ends_with(".gap") && circle.output_name(i) != "touch.min_gap"
+        })
+        .collect();
+    assert!(gaps.len() >= 7, "per candidate gaps");
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let mut x0 = vec![0.0; n];
+    circle.initial_state(&mut x0);
+    let roller_y = (0..n)
+        .find(|&i| circle.state_name(i) == "touch[roller.y]")
+        .expect("the roller's displacement state");
+    let mut worst = 0.0f64;
+    for _ in 0..6 {
+        let mut x = near(&circle, &x0, 1e-5, 1e-6, &mut rng);
+        x[roller_y] = -5e-5;
+        let (mut yc, mut yp) = (vec![0.0; circle.n_outputs()], vec![0.0; poly.n_outputs()]);
+        circle.outputs(0.5, &x, &[], &mut yc);
+        poly.outputs(0.5, &x, &[], &mut yp);
+        for &g in &gaps {
+            let excess = yp[g] - yc[g];
+            assert!(
+                (-1e-15..=sagitta + 1e-15).contains(&excess),
+                "{}: polygon {:e} vs circle {:e} (sagitta {sagitta:e})",
+                circle.output_name(g),
+                yp[g],
+                yc[g]
+            );
+        }
+        let gap = output_index(&poly, "touch.min_gap");
+        assert!(
+            yp[gap] > 0.0 && yp[gap] < 2e-4,
+            "contact active: {:e}",
+            yp[gap]
+        );
+        worst = worst.max(agree(&poly, &poly, 0.5, &x));
+    }
+    eprintln!(
+        "polygon roller: Jacobian vs central differences worst {worst:.2e}, sagitta {sagitta:.2e} m"
+    );
+    assert!(worst <= 1e-6, "Jacobian vs central differences {worst:e}");
+}

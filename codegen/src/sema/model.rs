@@ -202,12 +202,14 @@ pub struct Friction {
 }
 
 /// The profile of a rigid body.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Profile {
     /// A circle of this radius about the body's position.
     Circle { radius: f64 },
     /// A flat face of this width, its lower edge at the body's position, centred on it.
     Flat { width: f64 },
+    /// A simple closed polygon, its vertices about the body's position, counter-clockwise.
+    Polyline { points: Vec<[f64; 2]> },
 }
 
 /// One candidate node of a contact field.
@@ -242,9 +244,30 @@ impl Contact {
     /// The gap of a node at `p` to the body at `c`: `|p - c| - R` for a circle, `c_y - p_y`
     /// for a flat face.
     pub fn gap(&self, p: [f64; 2], c: [f64; 2]) -> f64 {
-        match self.profile {
+        match &self.profile {
             Profile::Circle { radius } => (p[0] - c[0]).hypot(p[1] - c[1]) - radius,
             Profile::Flat { .. } => c[1] - p[1],
+            Profile::Polyline { points } => {
+                let w = [p[0] - c[0], p[1] - c[1]];
+                let n = points.len();
+                let mut dist = f64::INFINITY;
+                let mut inside = false;
+                for k in 0..n {
+                    let (a, b) = (points[k], points[(k + 1) % n]);
+                    let e = [b[0] - a[0], b[1] - a[1]];
+                    let r = [w[0] - a[0], w[1] - a[1]];
+                    let u =
+                        ((r[0] * e[0] + r[1] * e[1]) / (e[0] * e[0] + e[1] * e[1])).clamp(0.0, 1.0);
+                    dist = dist.min((r[0] - u * e[0]).hypot(r[1] - u * e[1]));
+                    // Even-odd crossing of the ray from w along +x.
+                    if (a[1] > w[1]) != (b[1] > w[1])
+                        && w[0] < a[0] + (w[1] - a[1]) / (b[1] - a[1]) * e[0]
+                    {
+                        inside = !inside;
+                    }
+                }
+                if inside { -dist } else { dist }
+            }
         }
     }
 }

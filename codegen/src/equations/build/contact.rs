@@ -111,7 +111,7 @@ impl Builder<'_> {
             let y0 = self.dag.constant(node.position[1]);
             let px = self.dag.add(x0, unx);
             let py = self.dag.add(y0, uny);
-            let d = match c.profile {
+            let d = match &c.profile {
                 Profile::Circle { radius } => {
                     let dx = self.dag.sub(px, cx);
                     let dy = self.dag.sub(py, cy);
@@ -119,10 +119,15 @@ impl Builder<'_> {
                     let dy2 = self.dag.powi(dy, 2);
                     let r2 = self.dag.add(dx2, dy2);
                     let r = self.dag.func(Func::Sqrt, r2);
-                    let rc = self.dag.constant(radius);
+                    let rc = self.dag.constant(*radius);
                     self.dag.sub(r, rc)
                 }
                 Profile::Flat { .. } => self.dag.sub(cy, py),
+                Profile::Polyline { points } => {
+                    let rx = self.dag.sub(px, cx);
+                    let ry = self.dag.sub(py, cy);
+                    self.polygon_distance(points, rx, ry)
+                }
             };
             // b(s) = -(s - dhat)^2 ln(s / dhat), s = min(d, dhat).
             let s = self.dag.min(d, dhat);
@@ -182,5 +187,49 @@ impl Builder<'_> {
             .insert((i, ContactOutput::MinGap), min_gap);
         self.energy_terms.push(h);
         Ok(())
+    }
+}
+
+impl Builder<'_> {
+    /// The distance from `(rx, ry)` (about the body's position) to a closed polygon: the
+    /// smallest over its edges of the distance to the segment, `|w - u e|` with `u` the
+    /// projection parameter clamped to [0, 1]. Branch-free (`min`, `max`). It is C1 but on
+    /// the points equidistant to two non-adjacent edges (only ever inside a concave notch's
+    /// reach): at a convex vertex the two edges' distances are both the distance to the
+    /// vertex, so the profile is rounded there by construction.
+    fn polygon_distance(&mut self, points: &[[f64; 2]], rx: Id, ry: Id) -> Id {
+        let n = points.len();
+        let zero = self.dag.constant(0.0);
+        let one = self.dag.constant(1.0);
+        let mut dists = Vec::with_capacity(n);
+        for k in 0..n {
+            let (a, b) = (points[k], points[(k + 1) % n]);
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let l2 = e[0] * e[0] + e[1] * e[1];
+            let ax = self.dag.constant(a[0]);
+            let ay = self.dag.constant(a[1]);
+            let wx = self.dag.sub(rx, ax);
+            let wy = self.dag.sub(ry, ay);
+            let ex = self.dag.constant(e[0] / l2);
+            let ey = self.dag.constant(e[1] / l2);
+            let px = self.dag.mul(ex, wx);
+            let py = self.dag.mul(ey, wy);
+            let proj = self.dag.add(px, py);
+            let lo = self.dag.max(proj, zero);
+            let u = self.dag.min(lo, one);
+            let (cx, cy) = (self.dag.constant(e[0]), self.dag.constant(e[1]));
+            let uex = self.dag.mul(u, cx);
+            let uey = self.dag.mul(u, cy);
+            let qx = self.dag.sub(wx, uex);
+            let qy = self.dag.sub(wy, uey);
+            let qx2 = self.dag.powi(qx, 2);
+            let qy2 = self.dag.powi(qy, 2);
+            let q2 = self.dag.add(qx2, qy2);
+            dists.push(self.dag.func(Func::Sqrt, q2));
+        }
+        dists
+            .into_iter()
+            .reduce(|a, b| self.dag.min(a, b))
+            .unwrap_or(zero)
     }
 }

@@ -59,7 +59,7 @@ impl Builder<'_> {
         for (k, node) in c.nodes.iter().enumerate() {
             let [px_port, py_port] = fr.node_ports[k];
             let (vnx, vny) = (v[px_port], v[py_port]);
-            let (tx, ty, arm) = match c.profile {
+            let (tx, ty, arm) = match &c.profile {
                 Profile::Circle { radius } => {
                     let (unx, uny) = (u(self, node.ports[0]), u(self, node.ports[1]));
                     let x0 = self.dag.constant(node.position[0]);
@@ -76,9 +76,12 @@ impl Builder<'_> {
                     let ndy = self.dag.div(dy, r);
                     let tx = self.dag.neg(ndy);
                     let ty = self.dag.div(dx, r);
-                    (tx, Some(ty), Some(self.dag.constant(radius)))
+                    (tx, Some(ty), Some(self.dag.constant(*radius)))
                 }
-                Profile::Flat { .. } => (self.dag.constant(1.0), None, None),
+                // A flat face; a polyline body is refused at declaration (sema/bodies/build.rs).
+                Profile::Flat { .. } | Profile::Polyline { .. } => {
+                    (self.dag.constant(1.0), None, None)
+                }
             };
             // s = (v_node - v_body) . t - a omega
             let rx = self.dag.sub(vnx, vbx);
