@@ -47,10 +47,22 @@ fn output_index(s: &dyn System<f64>, name: &str) -> usize {
 type Samples = Vec<(f64, Vec<f64>, Vec<f64>)>;
 
 fn run(s: &dyn System<f64>, method: Method, grid: &Grid, rtol: f64) -> Result<Samples, Error> {
+    run_with(s, method, grid, rtol, None)
+}
+
+/// As [`run`], with a fixed step `h` for the fixed-step methods.
+fn run_with(
+    s: &dyn System<f64>,
+    method: Method,
+    grid: &Grid,
+    rtol: f64,
+    h: Option<f64>,
+) -> Result<Samples, Error> {
     let n = s.n_states();
     let opts = Options {
         rtol,
         atol: 1e-14,
+        h,
         max_steps: 2_000_000,
         ..Options::DEFAULT
     };
@@ -397,8 +409,9 @@ fn generated_and_twin_agree_with_friction_active() {
     eprintln!("friction Jacobian vs central differences: worst {worst:.2e}");
 }
 
-/// Which methods run the scenes: the adaptive stiff ones do, with every gap > 0 and the
-/// same end state as rodas4; verlet (undamped mechanical systems only) and exact (linear
+/// Which methods run the scenes: the adaptive ones (the stiff ones and dopri5) do, with every
+/// gap > 0 and the same end state as rodas4, and so do the implicit fixed-step trapezoid and
+/// midpoint rules at h = 1 ms; verlet (undamped mechanical systems only) and exact (linear
 /// systems only) refuse them with a reason.
 #[test]
 fn stiff_methods_run_the_friction_scenes() {
@@ -410,13 +423,16 @@ fn stiff_methods_run_the_friction_scenes() {
         let grid = Grid::new(0.0, 0.01, 400);
         let reference = run(s, Method::Rodas4, &grid, 1e-10).expect("rodas4 runs");
         let end = &reference.last().expect("samples").2;
-        for method in [
-            Method::Rodas5,
-            Method::Radau5,
-            Method::Trbdf2,
-            Method::Esdirk34,
+        for (method, h, tol) in [
+            (Method::Rodas5, None, 1e-6),
+            (Method::Radau5, None, 1e-6),
+            (Method::Trbdf2, None, 1e-6),
+            (Method::Esdirk34, None, 1e-6),
+            (Method::Dopri5, None, 1e-6),
+            (Method::Trapezoid, Some(1e-3), 1e-5),
+            (Method::Midpoint, Some(1e-3), 1e-5),
         ] {
-            let samples = run(s, method, &grid, 1e-8)
+            let samples = run_with(s, method, &grid, 1e-8, h)
                 .unwrap_or_else(|e| panic!("{} runs {name}: {e}", method.name()));
             let gap = output_index(s, "touch.min_gap");
             assert!(
@@ -428,7 +444,7 @@ fn stiff_methods_run_the_friction_scenes() {
             let d = rel_diff(last, end);
             eprintln!("{name}: {} ends {d:.1e} from rodas4", method.name());
             assert!(
-                d < 1e-4,
+                d < tol,
                 "{} on {name}: end state {d:e} from rodas4",
                 method.name()
             );
