@@ -104,8 +104,12 @@ fn check_dissipation(s: &dyn System<f64>, samples: &Samples) -> f64 {
     let nodes = ["r3", "r4", "r5"];
     let idx = |q: &str| output_index(s, q);
     let (power, diss, gap) = (idx("slip.power"), idx("dissipation"), idx("touch.min_gap"));
+    // Every candidate's gap is an admissibility constraint of the scene, none violated.
+    assert_eq!(s.n_constraints(), 7, "one gap constraint per top node");
+    assert!((0..7).any(|k| s.constraint_name(k) == "touch.r4.gap"));
     let mut peak = 0.0f64;
-    for (t, y, _) in samples {
+    for (t, y, x) in samples {
+        assert_eq!(s.violated_constraint(*t, x, &[]), None, "t = {t}");
         let mut sum = 0.0;
         for n in nodes {
             let (sl, ft) = (
