@@ -97,6 +97,17 @@ pub enum ContactOutput {
     Pressure(usize),
     /// The gap at candidate node k.
     Gap(usize),
+    /// A friction field's force on the body: x (0), y (1), its torque (2).
+    FrictionForce(usize),
+    /// A friction field's slip velocity at candidate node k.
+    Slip(usize),
+    /// A friction field's tangential force on candidate node k, along the contact tangent.
+    Traction(usize),
+    /// The normal force at candidate node k that a friction field uses (its contact's
+    /// pressure times the tributary area).
+    Normal(usize),
+    /// The power a friction field dissipates.
+    FrictionPower,
 }
 
 /// One port of a multiport field: the element and the port's position in its bonds (and
@@ -173,6 +184,24 @@ pub enum Law {
     HyperField(HyperField),
     /// A barrier contact C-field between a rigid body and mesh nodes (docs/CONTACT.md).
     Contact(Contact),
+    /// Regularized Coulomb friction on a contact's slip velocities (docs/CONTACT.md).
+    Friction(Friction),
+}
+
+/// The law of a friction R-field over a contact field's candidates: per candidate, the
+/// tangential force `-mu N_i s / sqrt(s^2 + eps_v^2)` on the node's slip velocity `s`, with
+/// `N_i` its barrier normal force.
+#[derive(Clone, Debug)]
+pub struct Friction {
+    /// The contact field whose candidates, gaps and normal forces it uses.
+    pub contact: ElemId,
+    pub mu: f64,
+    pub eps_v: f64,
+    /// Per candidate of the contact (in its order), the friction field's ports of the
+    /// node's x and y velocity.
+    pub node_ports: Vec<[usize; 2]>,
+    /// The friction field's ports of the body's x, y and theta velocity.
+    pub body_ports: [usize; 3],
 }
 
 /// The Neo-Hookean stiffness of a mesh, per scene: the material constants and one entry per
@@ -206,12 +235,14 @@ pub struct HyperElement {
 }
 
 /// The profile of a rigid body.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Profile {
     /// A circle of this radius about the body's position.
     Circle { radius: f64 },
     /// A flat face of this width, its lower edge at the body's position, centred on it.
     Flat { width: f64 },
+    /// A simple closed polygon, its vertices about the body's position, counter-clockwise.
+    Polyline { points: Vec<[f64; 2]> },
 }
 
 /// One candidate node of a contact field.
@@ -246,9 +277,30 @@ impl Contact {
     /// The gap of a node at `p` to the body at `c`: `|p - c| - R` for a circle, `c_y - p_y`
     /// for a flat face.
     pub fn gap(&self, p: [f64; 2], c: [f64; 2]) -> f64 {
-        match self.profile {
+        match &self.profile {
             Profile::Circle { radius } => (p[0] - c[0]).hypot(p[1] - c[1]) - radius,
             Profile::Flat { .. } => c[1] - p[1],
+            Profile::Polyline { points } => {
+                let w = [p[0] - c[0], p[1] - c[1]];
+                let n = points.len();
+                let mut dist = f64::INFINITY;
+                let mut inside = false;
+                for k in 0..n {
+                    let (a, b) = (points[k], points[(k + 1) % n]);
+                    let e = [b[0] - a[0], b[1] - a[1]];
+                    let r = [w[0] - a[0], w[1] - a[1]];
+                    let u =
+                        ((r[0] * e[0] + r[1] * e[1]) / (e[0] * e[0] + e[1] * e[1])).clamp(0.0, 1.0);
+                    dist = dist.min((r[0] - u * e[0]).hypot(r[1] - u * e[1]));
+                    // Even-odd crossing of the ray from w along +x.
+                    if (a[1] > w[1]) != (b[1] > w[1])
+                        && w[0] < a[0] + (w[1] - a[1]) / (b[1] - a[1]) * e[0]
+                    {
+                        inside = !inside;
+                    }
+                }
+                if inside { -dist } else { dist }
+            }
         }
     }
 }
