@@ -16,6 +16,7 @@ mod linearize;
 mod paper;
 mod report;
 mod simulate;
+mod statics;
 mod strain;
 
 use std::path::PathBuf;
@@ -67,6 +68,7 @@ enum Command {
     },
     /// State-space model A, B, C, D of a scene at a point, with poles, ranks and DC gain.
     Linearize(linearize::Args),
+    Static(statics::Args),
     /// Export a scene as an FMI 2.0 FMU (co-simulation and/or model exchange).
     Fmu(fmu::Args),
     /// Simulate the paper's five fingertip cases into CSV files.
@@ -249,6 +251,7 @@ fn main() -> ExitCode {
         Command::Generate(args) => generate::run(&args),
         Command::Dot { file, scene } => dot::run(&file, scene.as_deref()),
         Command::Linearize(args) => linearize::run(&args),
+        Command::Static(args) => statics::run(&args),
         Command::Fmu(args) => fmu::run(&args),
         Command::Paper { out } => paper::run(&out),
         Command::Report {

@@ -23,6 +23,7 @@
 pub mod common;
 pub mod doc;
 pub mod engines;
+pub mod hertz;
 pub mod large_deformation;
 pub mod output;
 pub mod paper;

@@ -8,7 +8,9 @@
 //! hyperelastic materials; for a linear scene it converges in one step to `K^-1 F`.
 
 use bgdsl::System;
-use nalgebra::{DMatrix, DVector};
+use faer::linalg::solvers::Solve as _;
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 
 /// Why an equilibrium could not be found.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,6 +25,24 @@ pub enum StaticError {
     Inadmissible { load: f64, constraint: String },
     /// The residual or the Jacobian is not finite at an admissible state.
     NonFinite { load: f64 },
+}
+
+impl StaticError {
+    /// The same error with its load relabelled by `f`.
+    fn relabel(self, f: impl Fn(f64) -> f64) -> Self {
+        match self {
+            StaticError::Singular { load } => StaticError::Singular { load: f(load) },
+            StaticError::NoConvergence { load, residual } => StaticError::NoConvergence {
+                load: f(load),
+                residual,
+            },
+            StaticError::Inadmissible { load, constraint } => StaticError::Inadmissible {
+                load: f(load),
+                constraint,
+            },
+            StaticError::NonFinite { load } => StaticError::NonFinite { load: f(load) },
+        }
+    }
 }
 
 impl std::fmt::Display for StaticError {
@@ -66,26 +86,75 @@ impl Default for StaticOptions {
     }
 }
 
-fn residual<S: System + ?Sized>(sys: &S, x: &[f64], u: &[f64]) -> DVector<f64> {
+fn residual<S: System + ?Sized>(sys: &S, x: &[f64], u: &[f64]) -> Vec<f64> {
     let mut f = vec![0.0; x.len()];
     sys.derivative(0.0, x, u, &mut f);
-    DVector::from_vec(f)
+    f
 }
 
-fn jacobian<S: System + ?Sized>(sys: &S, x: &[f64], u: &[f64]) -> DMatrix<f64> {
-    let n = x.len();
-    let mut vals = vec![0.0; sys.jacobian_nnz()];
-    sys.jacobian(0.0, x, u, &mut vals);
-    let mut j = DMatrix::zeros(n, n);
-    for ((&r, &c), v) in sys
-        .jacobian_rows()
-        .iter()
-        .zip(sys.jacobian_cols())
-        .zip(vals)
-    {
-        j[(r, c)] += v;
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|a| a * a).sum::<f64>().sqrt()
+}
+
+fn amax(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, a| m.max(a.abs()))
+}
+
+/// The scene's Jacobian as a sparse matrix over its own pattern (`jacobian_rows/cols`,
+/// duplicates summed), factorized by faer's sparse LU with partial pivoting. The symbolic
+/// analysis (the fill-reducing ordering) is done once per scene and reused at every Newton
+/// iteration, so a 96 x 32 pad (12 000 states) factorizes in milliseconds.
+struct SparseJacobian {
+    n: usize,
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: faer::sparse::Argsort<usize>,
+    lu: Option<SymbolicLu<usize>>,
+    vals: Vec<f64>,
+}
+
+impl SparseJacobian {
+    fn new<S: System + ?Sized>(sys: &S) -> Option<Self> {
+        let n = sys.n_states();
+        let pairs: Vec<Pair<usize, usize>> = sys
+            .jacobian_rows()
+            .iter()
+            .zip(sys.jacobian_cols())
+            .map(|(&r, &c)| Pair::new(r, c))
+            .collect();
+        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs).ok()?;
+        Some(SparseJacobian {
+            n,
+            symbolic,
+            argsort,
+            lu: None,
+            vals: vec![0.0; sys.jacobian_nnz()],
+        })
     }
-    j
+
+    /// The Newton step `-J^-1 f` at `x`, or `None` where `J` is singular.
+    fn step<S: System + ?Sized>(
+        &mut self,
+        sys: &S,
+        x: &[f64],
+        u: &[f64],
+        f: &[f64],
+    ) -> Option<Vec<f64>> {
+        sys.jacobian(0.0, x, u, &mut self.vals);
+        if !self.vals.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let mat = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, &self.vals)
+            .ok()?;
+        if self.lu.is_none() {
+            self.lu = Some(SymbolicLu::try_new(mat.symbolic()).ok()?);
+        }
+        let lu = Lu::try_new_with_symbolic(self.lu.clone()?, mat.as_ref()).ok()?;
+        let mut dx: Vec<f64> = f.iter().map(|v| -v).collect();
+        lu.solve_in_place(faer::MatMut::from_column_major_slice_mut(
+            &mut dx, self.n, 1,
+        ));
+        dx.iter().all(|v| v.is_finite()).then_some(dx)
+    }
 }
 
 /// Solves `f(x, u) = 0` from the guess in `x` (left at the solution); returns the number of
@@ -97,23 +166,33 @@ pub fn equilibrium<S: System + ?Sized>(
     load: f64,
     opts: &StaticOptions,
 ) -> Result<usize, StaticError> {
+    let mut jac = SparseJacobian::new(sys).ok_or(StaticError::Singular { load })?;
+    equilibrium_with(sys, u, x, load, opts, &mut jac)
+}
+
+fn equilibrium_with<S: System + ?Sized>(
+    sys: &S,
+    u: &[f64],
+    x: &mut [f64],
+    load: f64,
+    opts: &StaticOptions,
+    jac: &mut SparseJacobian,
+) -> Result<usize, StaticError> {
     let n = x.len();
     let mut f = residual(sys, x, u);
-    let mut norm = f.norm();
+    let mut norm_f = norm(&f);
     for it in 1..=opts.max_iterations {
-        if !norm.is_finite() {
+        if !norm_f.is_finite() {
             return Err(StaticError::NonFinite { load });
         }
-        let j = jacobian(sys, x, u);
-        let Some(dx) = j.lu().solve(&(-&f)) else {
+        let Some(dx) = jac.step(sys, x, u, &f) else {
             return Err(StaticError::Singular { load });
         };
-        if !dx.iter().all(|v| v.is_finite()) {
-            return Err(StaticError::Singular { load });
-        }
-        let xnorm = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let step = dx.amax();
-        // Backtracking: the full step unless it leaves the domain or raises the residual.
+        let xnorm = amax(x);
+        let step = amax(&dx);
+        // Backtracking: the full step unless it leaves the domain (a violated constraint, or
+        // a residual that is not finite: a barrier's `ln` of a gap <= 0, while a scene's
+        // `violated_constraint` is not emitted) or fails to lower the residual.
         let mut alpha = 1.0;
         let mut trial = vec![0.0; n];
         let mut last_violated = None;
@@ -124,14 +203,14 @@ pub fn equilibrium<S: System + ?Sized>(
             let violated = sys.violated_constraint(0.0, &trial, u);
             if violated.is_none() {
                 let ft = residual(sys, &trial, u);
-                let nt = ft.norm();
+                let nt = norm(&ft);
                 if nt.is_finite()
-                    && (nt <= (1.0 - 1e-4 * alpha) * norm
+                    && (nt <= (1.0 - 1e-4 * alpha) * norm_f
                         || alpha == 1.0 && step <= opts.tol * (1.0 + xnorm))
                 {
                     x.copy_from_slice(&trial);
                     f = ft;
-                    norm = nt;
+                    norm_f = nt;
                     break;
                 }
             }
@@ -145,7 +224,7 @@ pub fn equilibrium<S: System + ?Sized>(
                     },
                     None => StaticError::NoConvergence {
                         load,
-                        residual: norm,
+                        residual: norm_f,
                     },
                 });
             }
@@ -156,7 +235,7 @@ pub fn equilibrium<S: System + ?Sized>(
     }
     Err(StaticError::NoConvergence {
         load,
-        residual: norm,
+        residual: norm_f,
     })
 }
 
@@ -179,26 +258,66 @@ pub fn load_path<S: System + ?Sized>(
     factors: &[f64],
     opts: &StaticOptions,
 ) -> (Vec<LoadPoint>, Option<StaticError>) {
-    let n = sys.n_states();
-    let mut x = vec![0.0; n];
+    let steps: Vec<Vec<f64>> = factors
+        .iter()
+        .map(|s| u_full.iter().map(|u| s * u).collect())
+        .collect();
+    let mut x = vec![0.0; sys.n_states()];
     sys.initial_state(&mut x);
-    let mut s = 0.0;
+    let (mut points, err) = input_path(sys, &steps, &mut x, opts);
+    for (p, &s) in points.iter_mut().zip(factors) {
+        p.factor = s;
+    }
+    // The error's load is a fractional step index: back to a load factor.
+    let err = err.map(|e| {
+        e.relabel(|l| {
+            let k = (l.ceil() as usize).clamp(1, factors.len().max(1));
+            let from = if k >= 2 { factors[k - 2] } else { 0.0 };
+            let to = factors.get(k - 1).copied().unwrap_or(from);
+            from + (l - (k - 1) as f64) * (to - from)
+        })
+    });
+    (points, err)
+}
+
+/// The equilibria at the input vectors `steps`, in order, each reached from the previous one
+/// (the first from `x` at zero inputs: `x` is the initial guess, and is left at the last
+/// equilibrium reached). Between two steps the inputs move linearly; an increment that
+/// fails is halved, up to `max_bisections` times per step. A point's `factor` is its step's
+/// index + 1. Returns the points reached and, when the path stopped early, why (its `load`
+/// is the fractional step index where it failed).
+pub fn input_path<S: System + ?Sized>(
+    sys: &S,
+    steps: &[Vec<f64>],
+    x: &mut [f64],
+    opts: &StaticOptions,
+) -> (Vec<LoadPoint>, Option<StaticError>) {
+    let m = sys.n_inputs();
+    let mut jac = match SparseJacobian::new(sys) {
+        Some(j) => j,
+        None => return (Vec::new(), Some(StaticError::Singular { load: 0.0 })),
+    };
     let mut points = Vec::new();
-    let mut u = vec![0.0; u_full.len()];
-    for &target in factors {
-        let mut iterations = 0;
-        let mut ds = target - s;
+    let mut prev = vec![0.0; m];
+    let mut u = vec![0.0; m];
+    for (k, target) in steps.iter().enumerate() {
+        // s runs from 0 (the previous step's inputs) to 1 (this step's).
+        let mut s = 0.0f64;
+        let mut ds = 1.0f64;
         let mut halvings = 0;
-        while s < target {
-            let next = (s + ds).min(target);
-            for (ui, uf) in u.iter_mut().zip(u_full) {
-                *ui = next * uf;
+        let mut iterations = 0;
+        while s < 1.0 {
+            let next = (s + ds).min(1.0);
+            for i in 0..m {
+                let t = target.get(i).copied().unwrap_or(0.0);
+                u[i] = prev[i] + next * (t - prev[i]);
             }
-            let mut trial = x.clone();
-            match equilibrium(sys, &u, &mut trial, next, opts) {
+            let mut trial = x.to_vec();
+            let load = k as f64 + next;
+            match equilibrium_with(sys, &u, &mut trial, load, opts, &mut jac) {
                 Ok(it) => {
                     iterations += it;
-                    x = trial;
+                    x.copy_from_slice(&trial);
                     s = next;
                 }
                 Err(e) => {
@@ -210,9 +329,10 @@ pub fn load_path<S: System + ?Sized>(
                 }
             }
         }
+        prev.copy_from_slice(&u);
         points.push(LoadPoint {
-            factor: target,
-            x: x.clone(),
+            factor: (k + 1) as f64,
+            x: x.to_vec(),
             iterations,
         });
     }
@@ -267,6 +387,51 @@ mod tests {
             if scene.state_kind(i) == bgdsl::StateKind::Momentum {
                 assert!(v.abs() < 1e-15, "{} = {v}", names[i]);
             }
+        }
+    }
+
+    /// Load stepping through a contact: the flat punch over the whole top of the pad on
+    /// rollers (models/contact_punch.bg, its push made an input) at three forces. The pad is
+    /// in uniform uniaxial compression, exact for CST, so every step's top-node displacement
+    /// is `u = F h / (E W t)` (W = 0.03, t = 0.005, h = 0.01, E = 1000), and the contact force
+    /// is the push; every gap stays positive (the sparse solve on a 24 x 8 mesh).
+    #[test]
+    fn flat_punch_load_steps_are_exact_for_cst() {
+        let text = std::fs::read_to_string(
+            crate::common::workspace_root().join("models/contact_punch.bg"),
+        )
+        .unwrap()
+        .replace("cells: 6 x 2", "cells: 24 x 8")
+        .replace(
+            "scene press { push.y = -press; }",
+            "scene press { push.y = input; }",
+        );
+        let model = RuntimeModel::from_text(&text).unwrap();
+        let scene = model.scene("press").unwrap();
+        assert_eq!(scene.n_inputs(), 1);
+        let forces = [0.005, 0.01, 0.015];
+        let steps: Vec<Vec<f64>> = forces.iter().map(|f| vec![-f]).collect();
+        let mut x = vec![0.0; scene.n_states()];
+        scene.initial_state(&mut x);
+        let (points, err) = input_path(&scene, &steps, &mut x, &StaticOptions::default());
+        assert!(err.is_none(), "{err:?}");
+        let out = |name: &str| {
+            (0..scene.n_outputs())
+                .find(|&i| scene.output_name(i) == name)
+                .unwrap()
+        };
+        let (fy, gap, r4) = (out("touch.fy"), out("touch.min_gap"), out("r4.uy"));
+        let mut y = vec![0.0; scene.n_outputs()];
+        for ((p, u), f) in points.iter().zip(&steps).zip(forces) {
+            scene.outputs(0.0, &p.x, u, &mut y);
+            let exact = f * 0.01 / (1000.0 * 0.03 * 0.005);
+            assert!(
+                (-y[r4] - exact).abs() <= 1e-9 * exact,
+                "F = {f}: u = {} vs {exact}",
+                -y[r4]
+            );
+            assert!((y[fy] - f).abs() <= 1e-12, "F = {f}: contact {}", y[fy]);
+            assert!(y[gap] > 0.0 && y[gap] <= 2e-4, "stand-off {}", y[gap]);
         }
     }
 }

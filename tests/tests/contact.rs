@@ -14,7 +14,8 @@
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
 use bgdsl_runtime::RuntimeModel;
-use nalgebra::{DMatrix, DVector};
+use bgdsl_studies::statics::{StaticOptions, equilibrium};
+use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -48,51 +49,26 @@ fn dense_jacobian(s: &dyn System<f64>, x: &[f64]) -> DMatrix<f64> {
     j
 }
 
-/// Static equilibrium `f(x) = 0` by Newton on the scene's Jacobian, with a line search that
-/// halves the step until every gap stays positive and the residual falls.
+/// Static equilibrium `f(x) = 0` by the workspace's one static solver
+/// (`bgdsl_studies::statics`: Newton on the scene's sparse Jacobian, with a line search that
+/// keeps every constraint satisfied and the residual finite, so every gap stays positive),
+/// from the scene's initial state at its own inputs.
 fn rest(s: &dyn System<f64>, min_gap: usize) -> Vec<f64> {
-    let n = s.n_states();
-    let mut x = vec![0.0; n];
+    let mut x = vec![0.0; s.n_states()];
     s.initial_state(&mut x);
-    let residual = |x: &[f64]| -> Option<f64> {
-        let mut f = vec![0.0; n];
-        s.derivative(0.0, x, &[], &mut f);
-        let mut y = vec![0.0; s.n_outputs()];
-        s.outputs(0.0, x, &[], &mut y);
-        (y[min_gap] > 0.0 && f.iter().all(|v| v.is_finite()))
-            .then(|| f.iter().map(|v| v * v).sum::<f64>().sqrt())
+    let opts = StaticOptions {
+        tol: 1e-13,
+        max_iterations: 200,
+        ..StaticOptions::default()
     };
-    let mut r = residual(&x).expect("the initial state is admissible");
-    for _ in 0..200 {
-        let mut f = vec![0.0; n];
-        s.derivative(0.0, &x, &[], &mut f);
-        let j = dense_jacobian(s, &x);
-        let step = j
-            .lu()
-            .solve(&DVector::from_vec(f))
-            .expect("nonsingular static Jacobian");
-        let mut lambda = 1.0;
-        loop {
-            let trial: Vec<f64> = x
-                .iter()
-                .zip(step.iter())
-                .map(|(a, d)| a - lambda * d)
-                .collect();
-            match residual(&trial) {
-                Some(rt) if rt < r || lambda < 1e-3 => {
-                    let moved = step.amax() * lambda;
-                    x = trial;
-                    r = rt;
-                    if moved <= 1e-15 * x.iter().fold(0.0f64, |m, v| m.max(v.abs())) {
-                        return x;
-                    }
-                    break;
-                }
-                _ => lambda *= 0.5,
-            }
-            assert!(lambda > 1e-12, "line search failed at residual {r:e}");
-        }
-    }
+    equilibrium(s, &[], &mut x, 1.0, &opts).unwrap_or_else(|e| panic!("static rest: {e}"));
+    let mut y = vec![0.0; s.n_outputs()];
+    s.outputs(0.0, &x, &[], &mut y);
+    assert!(
+        y[min_gap] > 0.0,
+        "every gap positive at rest: {}",
+        y[min_gap]
+    );
     x
 }
 

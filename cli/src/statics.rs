@@ -1,0 +1,230 @@
+//! `bgsim static`: static equilibria of a scene under load steps, on the run-time twin, by
+//! the workspace's one static solver ([`bgdsl_studies::statics::input_path`]: Newton on the
+//! scene's sparse Jacobian, a line search that keeps every constraint satisfied and the
+//! residual finite, increments halved where a step fails). One CSV row per load step: the
+//! step, the inputs' values, the scene's declared outputs; written whole or not at all.
+
+use std::io::Write as _;
+use std::path::Path;
+
+use bgdsl::System;
+use bgdsl_studies::output::{AtomicFile, fmt_f64, same_file};
+use bgdsl_studies::statics::{StaticOptions, input_path};
+
+use crate::{Failure, choose_scene};
+
+#[derive(clap::Args, Debug)]
+#[command(
+    about = "Static equilibria of a scene under a list of load steps",
+    long_about = "Static equilibria of a scene (the rest state, momenta zero) under a list of \
+        load steps, on the run-time twin: Newton on the scene's sparse Jacobian, with a line \
+        search that never leaves the model's domain (every contact gap > 0, every element \
+        J > 0) and halved increments where a step fails. Each --input NAME=V1,V2,... gives \
+        an input's value at every step (all lists of the same length; a single value is held \
+        at every step); every input of the scene needs one. Writes one CSV row per step \
+        (step, the inputs, the scene's outputs), atomically: on a failure nothing is written."
+)]
+pub struct Args {
+    pub file: String,
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// NAME=V1,V2,...: an input's value at each load step.
+    #[arg(long, value_name = "NAME=V1,V2,...", allow_hyphen_values = true)]
+    pub input: Vec<String>,
+    #[arg(long, value_name = "OUT")]
+    pub csv: std::path::PathBuf,
+    /// Converged when a full Newton step is below TOL (1 + |x|_inf).
+    #[arg(long, value_name = "TOL", default_value_t = 1e-12)]
+    pub tol: f64,
+}
+
+/// Parses `NAME=V1,V2,...` into the name and its values.
+fn parse_input(arg: &str) -> Result<(String, Vec<f64>), String> {
+    let (name, list) = arg.split_once('=').ok_or_else(|| {
+        format!("--input `{arg}`: expected NAME=V1,V2,... (e.g. push.y=-0.001,-0.002)")
+    })?;
+    let name = name.trim();
+    if name.is_empty() {
+        return Err(format!("--input `{arg}`: the input's name is empty"));
+    }
+    let values = list
+        .split(',')
+        .map(|v| {
+            let v = v.trim();
+            match v.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(x),
+                Ok(_) => Err(format!("--input {name}: `{v}` is not finite")),
+                Err(_) => Err(format!("--input {name}: `{v}` is not a number")),
+            }
+        })
+        .collect::<Result<Vec<f64>, String>>()?;
+    Ok((name.to_string(), values))
+}
+
+pub fn run(args: &Args) -> Result<(), Failure> {
+    let file = args.file.as_str();
+    if same_file(&args.csv, Path::new(file)) {
+        return Err(Failure(format!(
+            "{}: error: --csv names the model file {file}; writing the CSV there would destroy \
+             the model: choose another output file",
+            args.csv.display()
+        )));
+    }
+    if !(args.tol > 0.0 && args.tol.is_finite()) {
+        return Err(Failure(format!(
+            "{file}: error: --tol {} must be positive and finite",
+            args.tol
+        )));
+    }
+    let text = crate::read_model(file)?;
+    let rt = bgdsl_runtime::RuntimeModel::from_text(&text).map_err(|d| {
+        Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render(&d))
+    })?;
+    let names = rt.scene_names();
+    let scene = choose_scene(file, rt.name(), &names, args.scene.as_deref())?;
+    let sc = rt
+        .scene(scene)
+        .ok_or_else(|| Failure(format!("{file}: error: no scene `{scene}`")))?;
+    let input_names: Vec<String> = rt
+        .compiled()
+        .scene(scene)
+        .map(|eq| eq.inputs.iter().map(|i| i.name.clone()).collect())
+        .unwrap_or_default();
+    let steps = bind(file, scene, &input_names, &args.input)?;
+    let opts = StaticOptions {
+        tol: args.tol,
+        ..StaticOptions::default()
+    };
+    let mut x = vec![0.0; sc.n_states()];
+    sc.initial_state(&mut x);
+    let (points, err) = input_path(&sc, &steps, &mut x, &opts);
+    if let Some(e) = err {
+        let step = points.len() + 1;
+        return Err(Failure(format!(
+            "{file}: error: scene `{scene}`: no static equilibrium at load step {step} of {} \
+             ({e}; steps are counted from 1, fractions are halved increments); nothing \
+             written. Use smaller load steps, or check that the scene is supported (a free \
+             rigid-body mode makes the Jacobian singular)",
+            steps.len()
+        )));
+    }
+    let columns: Vec<usize> = (0..sc.n_outputs())
+        .filter(|&i| (0..i).all(|j| sc.output_name(j) != sc.output_name(i)))
+        .collect();
+    let mut out = AtomicFile::create(&args.csv)?;
+    let shown = args.csv.display().to_string();
+    let werr = |e: std::io::Error| Failure(format!("{shown}: error: cannot write: {e}"));
+    let w = out.writer();
+    let mut header = String::from("step");
+    for n in &input_names {
+        header.push(',');
+        header.push_str(n);
+    }
+    for &i in &columns {
+        header.push(',');
+        header.push_str(sc.output_name(i));
+    }
+    writeln!(w, "{header}").map_err(werr)?;
+    let mut y = vec![0.0; sc.n_outputs()];
+    for (k, (p, u)) in points.iter().zip(&steps).enumerate() {
+        sc.outputs(0.0, &p.x, u, &mut y);
+        let mut row = format!("{}", k + 1);
+        for v in u.iter().chain(columns.iter().map(|&i| &y[i])) {
+            row.push(',');
+            row.push_str(&fmt_f64(*v));
+        }
+        writeln!(w, "{row}").map_err(werr)?;
+    }
+    out.commit()?;
+    let iterations: usize = points.iter().map(|p| p.iterations).sum();
+    eprintln!(
+        "{file}: note: scene `{scene}`: {} load steps solved ({iterations} Newton iterations); \
+         wrote {shown}",
+        points.len()
+    );
+    Ok(())
+}
+
+/// The input vector at every step, from the `--input` arguments.
+fn bind(
+    file: &str,
+    scene: &str,
+    input_names: &[String],
+    args: &[String],
+) -> Result<Vec<Vec<f64>>, Failure> {
+    let mut lists: Vec<Option<Vec<f64>>> = vec![None; input_names.len()];
+    for a in args {
+        let (name, values) = parse_input(a).map_err(|e| Failure(format!("{file}: error: {e}")))?;
+        let Some(k) = input_names.iter().position(|n| *n == name) else {
+            let known = if input_names.is_empty() {
+                "it has none (declare one as `NAME = input;` in a scene)".to_string()
+            } else {
+                format!("its inputs: {}", input_names.join(", "))
+            };
+            return Err(Failure(format!(
+                "{file}: error: scene `{scene}` has no input `{name}`; {known}"
+            )));
+        };
+        if lists[k].is_some() {
+            return Err(Failure(format!(
+                "{file}: error: --input {name} is given twice; give it once, with every step's value"
+            )));
+        }
+        lists[k] = Some(values);
+    }
+    if let Some(k) = lists.iter().position(|l| l.is_none()) {
+        return Err(Failure(format!(
+            "{file}: error: scene `{scene}`: input `{}` has no value; give --input {}=V1,V2,...",
+            input_names[k], input_names[k]
+        )));
+    }
+    let lists: Vec<Vec<f64>> = lists.into_iter().flatten().collect();
+    let n = lists.iter().map(Vec::len).max().unwrap_or(0);
+    if n == 0 {
+        return Err(Failure(format!(
+            "{file}: error: scene `{scene}` has no inputs to step; `bgsim static` needs at least \
+             one (declare the load as `NAME = input;` in the scene)"
+        )));
+    }
+    for (name, l) in input_names.iter().zip(&lists) {
+        if l.len() != n && l.len() != 1 {
+            return Err(Failure(format!(
+                "{file}: error: --input {name} has {} values but another input has {n}; give \
+                 every input one value per step (or one value, held)",
+                l.len()
+            )));
+        }
+    }
+    Ok((0..n)
+        .map(|s| {
+            lists
+                .iter()
+                .map(|l| if l.len() == 1 { l[0] } else { l[s] })
+                .collect()
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_input;
+
+    #[test]
+    fn input_lists_parse_and_bad_ones_name_the_fix() {
+        assert_eq!(
+            parse_input("push.y=-0.001, -2e-3").unwrap(),
+            ("push.y".to_string(), vec![-0.001, -0.002])
+        );
+        assert!(parse_input("push.y").unwrap_err().contains("NAME=V1,V2"));
+        assert!(
+            parse_input("push.y=1,x")
+                .unwrap_err()
+                .contains("`x` is not a number")
+        );
+        assert!(
+            parse_input("push.y=inf")
+                .unwrap_err()
+                .contains("not finite")
+        );
+    }
+}
