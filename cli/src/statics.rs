@@ -145,6 +145,18 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The short form of an input on a body's or a mesh's DOF, as the scene sets it:
+/// `push[punch.y]` is `push.y` (the element, then the DOF's axis).
+fn short_name(name: &str) -> String {
+    match name.split_once('[') {
+        Some((element, rest)) => match rest.strip_suffix(']').and_then(|d| d.rsplit_once('.')) {
+            Some((_, axis)) => format!("{element}.{axis}"),
+            None => name.to_string(),
+        },
+        None => name.to_string(),
+    }
+}
+
 /// The input vector at every step, from the `--input` arguments.
 fn bind(
     file: &str,
@@ -155,7 +167,11 @@ fn bind(
     let mut lists: Vec<Option<Vec<f64>>> = vec![None; input_names.len()];
     for a in args {
         let (name, values) = parse_input(a).map_err(|e| Failure(format!("{file}: error: {e}")))?;
-        let Some(k) = input_names.iter().position(|n| *n == name) else {
+        let k = input_names
+            .iter()
+            .position(|n| *n == name)
+            .or_else(|| input_names.iter().position(|n| short_name(n) == name));
+        let Some(k) = k else {
             let known = if input_names.is_empty() {
                 "it has none (declare one as `NAME = input;` in a scene)".to_string()
             } else {
@@ -207,7 +223,14 @@ fn bind(
 
 #[cfg(test)]
 mod tests {
-    use super::parse_input;
+    use super::{parse_input, short_name};
+
+    #[test]
+    fn a_dof_input_has_its_short_name() {
+        assert_eq!(short_name("push[punch.y]"), "push.y");
+        assert_eq!(short_name("load[pad.n3.x]"), "load.x");
+        assert_eq!(short_name("u"), "u");
+    }
 
     #[test]
     fn input_lists_parse_and_bad_ones_name_the_fix() {

@@ -50,7 +50,7 @@ fn load_steps_of_the_flat_punch_are_exact_for_cst() {
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header[..2], ["step", "push.y"]);
+    assert_eq!(header[..2], ["step", "push[punch.y]"]);
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let (fy, gap, r4) = (col("touch.fy"), col("touch.min_gap"), col("r4.uy"));
     let rows: Vec<Vec<f64>> = lines
@@ -87,11 +87,11 @@ fn bad_inputs_are_refused_and_leave_the_csv_alone() {
     for (args, expected) in [
         (
             vec!["--csv", c],
-            "input `push.y` has no value; give --input push.y=V1,V2,...",
+            "input `push[punch.y]` has no value; give --input push[punch.y]=V1,V2,...",
         ),
         (
             vec!["--input", "load=1", "--csv", c],
-            "has no input `load`; its inputs: push.y",
+            "has no input `load`; its inputs: push[punch.y]",
         ),
         (
             vec!["--input", "push.y=1,x", "--csv", c],

@@ -8,7 +8,7 @@
 //! `P = F / t`, the indentation (the cylinder's lowest point below the undeformed top) and
 //! the local exponent `d ln a / d ln F` between loads.
 
-use crate::statics::{StaticOptions, input_path};
+use crate::statics::{StaticOptions, input_path_from};
 use bgdsl::System;
 use bgdsl_runtime::RuntimeModel;
 use std::path::Path;
@@ -100,17 +100,33 @@ pub fn solve(root: &Path, mesh: (usize, usize), forces: &[f64]) -> Result<Vec<Po
     scene.initial_state(&mut x);
     let opts = StaticOptions {
         tol: 1e-10,
-        max_iterations: 200,
-        max_bisections: 20,
+        max_iterations: 60,
+        max_bisections: 16,
     };
-    let (points, err) = input_path(&scene, &steps, &mut x, &opts);
-    if let Some(e) = err {
-        return Err(format!(
-            "{}: load step {} of {}: {e}",
-            path.display(),
-            points.len() + 1,
-            forces.len()
-        ));
+    let mut points = Vec::new();
+    let mut u0 = vec![0.0];
+    for (k, step) in steps.iter().enumerate() {
+        let t0 = std::time::Instant::now();
+        let (mut p, err) = input_path_from(&scene, &u0, std::slice::from_ref(step), &mut x, &opts);
+        if let Some(e) = err {
+            return Err(format!(
+                "{}: load step {} of {}: {e}",
+                path.display(),
+                k + 1,
+                forces.len()
+            ));
+        }
+        eprintln!(
+            "  {}x{} step {}: F = {:.4e} N, {} Newton iterations, {:.2} s",
+            nx,
+            ny,
+            k + 1,
+            forces[k],
+            p[0].iterations,
+            t0.elapsed().as_secs_f64()
+        );
+        points.append(&mut p);
+        u0.clone_from(step);
     }
     let mut y = vec![0.0; scene.n_outputs()];
     Ok(points
@@ -142,9 +158,7 @@ pub const MESHES: [(usize, usize); 6] = [(6, 2), (12, 4), (24, 8), (48, 16), (96
 pub const TABLE_WIDTHS: [f64; 2] = [0.1, 0.2];
 
 /// Hertz half-widths / h of the curves' loads (force against indentation, the exponent).
-pub const CURVE_WIDTHS: [f64; 12] = [
-    0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.2,
-];
+pub const CURVE_WIDTHS: [f64; 9] = [0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6];
 
 /// The loads (N) of the Hertz half-widths `widths` (relative to h).
 pub fn forces(widths: &[f64]) -> Vec<f64> {

@@ -283,11 +283,23 @@ pub fn load_path<S: System + ?Sized>(
 /// The equilibria at the input vectors `steps`, in order, each reached from the previous one
 /// (the first from `x` at zero inputs: `x` is the initial guess, and is left at the last
 /// equilibrium reached). Between two steps the inputs move linearly; an increment that
-/// fails is halved, up to `max_bisections` times per step. A point's `factor` is its step's
+/// fails is halved, up to `max_bisections` times per step, and one that converged in at most
+/// 8 iterations lets the next one double (up to the whole step). A point's `factor` is its step's
 /// index + 1. Returns the points reached and, when the path stopped early, why (its `load`
 /// is the fractional step index where it failed).
 pub fn input_path<S: System + ?Sized>(
     sys: &S,
+    steps: &[Vec<f64>],
+    x: &mut [f64],
+    opts: &StaticOptions,
+) -> (Vec<LoadPoint>, Option<StaticError>) {
+    input_path_from(sys, &vec![0.0; sys.n_inputs()], steps, x, opts)
+}
+
+/// [`input_path`] from the equilibrium `x` at the inputs `u0` instead of zero inputs.
+pub fn input_path_from<S: System + ?Sized>(
+    sys: &S,
+    u0: &[f64],
     steps: &[Vec<f64>],
     x: &mut [f64],
     opts: &StaticOptions,
@@ -298,7 +310,7 @@ pub fn input_path<S: System + ?Sized>(
         None => return (Vec::new(), Some(StaticError::Singular { load: 0.0 })),
     };
     let mut points = Vec::new();
-    let mut prev = vec![0.0; m];
+    let mut prev: Vec<f64> = (0..m).map(|i| u0.get(i).copied().unwrap_or(0.0)).collect();
     let mut u = vec![0.0; m];
     for (k, target) in steps.iter().enumerate() {
         // s runs from 0 (the previous step's inputs) to 1 (this step's).
@@ -319,6 +331,10 @@ pub fn input_path<S: System + ?Sized>(
                     iterations += it;
                     x.copy_from_slice(&trial);
                     s = next;
+                    // An easy increment lets the next one grow back.
+                    if it <= 8 {
+                        ds = (2.0 * ds).min(1.0);
+                    }
                 }
                 Err(e) => {
                     halvings += 1;
