@@ -150,6 +150,10 @@ pub fn solve(root: &Path, mesh: (usize, usize), forces: &[f64]) -> Result<Vec<Po
         .collect())
 }
 
+/// The mesh of the curves (force against indentation, the local exponent, the pressure
+/// profiles): the finest whose whole load path runs in about a minute on the twin.
+pub const CURVE_MESH: (usize, usize) = (96, 32);
+
 /// The meshes of the convergence table.
 pub const MESHES: [(usize, usize); 6] = [(6, 2), (12, 4), (24, 8), (48, 16), (96, 32), (192, 64)];
 
@@ -230,10 +234,14 @@ fn fmt_table(runs: &[MeshRun]) -> String {
 /// fails when the section differs from a fresh run (the timings go to stderr only).
 pub fn write_doc(root: &Path, check: bool, meshes: &[(usize, usize)]) -> Result<(), String> {
     let mut runs = Vec::new();
-    let finest = *meshes.last().ok_or("no meshes")?;
+    let curve_mesh = if meshes.contains(&CURVE_MESH) {
+        CURVE_MESH
+    } else {
+        *meshes.last().ok_or("no meshes")?
+    };
     for &mesh in meshes {
         let t0 = std::time::Instant::now();
-        let widths: Vec<f64> = if mesh == finest {
+        let widths: Vec<f64> = if mesh == curve_mesh {
             CURVE_WIDTHS.to_vec()
         } else {
             TABLE_WIDTHS.to_vec()
@@ -264,7 +272,10 @@ pub fn write_doc(root: &Path, check: bool, meshes: &[(usize, usize)]) -> Result<
             seconds,
         });
     }
-    let fine = runs.last().expect("one run");
+    let fine = runs
+        .iter()
+        .find(|r| r.mesh == curve_mesh)
+        .expect("the curve's mesh ran");
     let exps = local_exponents(&fine.points);
     let mut body = format!("{SECTION}\n\n{INTRO}\n");
     body.push_str(&fmt_table(&runs));
@@ -319,7 +330,7 @@ fn csv(root: &Path, runs: &[MeshRun]) -> Result<(), String> {
 fn figures(root: &Path, runs: &[MeshRun]) -> Result<(), String> {
     use crate::plot::loglog::{LogLog, Series as LSeries};
     use crate::plot::{Figure, LinePanel, Panel, Series, cycle_color};
-    let fine = runs.last().expect("one run");
+    let fine = runs.iter().max_by_key(|r| r.points.len()).expect("one run");
     let mut series: Vec<LSeries> = runs
         .iter()
         .map(|r| LSeries {
@@ -456,5 +467,32 @@ mod tests {
             .collect();
         let w = moment_half_width(&p);
         assert!((w - a).abs() <= 1e-6 * a, "{w}");
+    }
+
+    /// The static solve of the 24 x 8 Hertz scene: at every load the contact carries the
+    /// applied force (the cylinder's equilibrium), no gap closes, the stand-off stays inside
+    /// the barrier's reach (2e-6 m) and well under the indentation, and the width grows with
+    /// the load.
+    #[test]
+    fn the_24x8_hertz_scene_carries_its_load() {
+        let root = crate::common::workspace_root();
+        let points = solve(&root, (24, 8), &forces(&TABLE_WIDTHS)).unwrap();
+        assert_eq!(points.len(), 2);
+        for p in &points {
+            assert!(
+                (p.fy - p.force).abs() <= 1e-8 * p.force,
+                "{} vs {}",
+                p.fy,
+                p.force
+            );
+            assert!(p.min_gap > 0.0 && p.min_gap < 2e-6, "{}", p.min_gap);
+            assert!(
+                p.min_gap < 1e-3 * p.indentation,
+                "{} vs {}",
+                p.min_gap,
+                p.indentation
+            );
+        }
+        assert!(points[1].a > points[0].a && points[1].indentation > points[0].indentation);
     }
 }
