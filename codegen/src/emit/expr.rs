@@ -60,6 +60,12 @@ fn use_counts(dag: &Dag, roots: &[Id]) -> IndexVec<Id, usize> {
 /// The deepest inline expression the emitter writes (see [`body`]).
 const MAX_INLINE_DEPTH: usize = 256;
 
+/// Above this many temporaries, [`body`] declares them in one `let (v1, v2, ...);` and assigns
+/// them after, instead of one `let` each: LLVM nests a lexical scope per `let` in the debug
+/// info and recurses through them, which overflowed rustc's stack at a few thousand (a large
+/// Neo-Hookean Jacobian; docs/FEM.md). The arithmetic and its order are the same.
+const LATE_INIT_LETS: usize = 1024;
+
 /// Statements computing `roots` into `targets` (`dx[0]`, `let e`, ...).
 pub(super) fn body(dag: &Dag, roots: &[Id], targets: &[TokenStream]) -> TokenStream {
     let uses = use_counts(dag, roots);
@@ -82,17 +88,28 @@ pub(super) fn body(dag: &Dag, roots: &[Id], targets: &[TokenStream]) -> TokenStr
             depth[id] = 1;
             let v = var(id);
             let e = expr(dag, id, &bound, 0);
-            lets.push(quote!(let #v = #e;));
+            lets.push((v, e));
             bound[id] = true;
         }
     }
+    let lets = if lets.len() > LATE_INIT_LETS {
+        let names = lets.iter().map(|(v, _)| v);
+        let sets = lets.iter().map(|(v, e)| quote!(#v = #e;));
+        quote! {
+            let (#(#names),*);
+            #(#sets)*
+        }
+    } else {
+        let each = lets.iter().map(|(v, e)| quote!(let #v = #e;));
+        quote!(#(#each)*)
+    };
     let assigns = roots.iter().zip(targets).map(|(&r, t)| {
         let e = expr(dag, r, &bound, 0);
         quote!(#t = #e;)
     });
     quote! {
         let _ = (t, &x, &u);
-        #(#lets)*
+        #lets
         #(#assigns)*
     }
 }
@@ -219,4 +236,36 @@ pub fn count_ops(dag: &Dag, roots: &[Id]) -> OpCount {
         }
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain with about `n` temporaries (nodes used twice).
+    fn chain(n: usize) -> (Dag, Id) {
+        let mut d = Dag::new();
+        let mut v = d.state(0);
+        let x = d.state(1);
+        for _ in 0..n.div_ceil(2) {
+            let w = d.add(v, x);
+            let s = d.mul(v, w);
+            v = d.sub(s, w);
+        }
+        (d, v)
+    }
+
+    #[test]
+    fn many_temporaries_are_declared_in_one_let() {
+        let (d, root) = chain(10);
+        let few = body(&d, &[root], &[quote!(out)]).to_string();
+        assert!(few.contains("let v") && !few.contains("let ("), "{few}");
+        let (d, root) = chain(LATE_INIT_LETS + 10);
+        let many = body(&d, &[root], &[quote!(out)]).to_string();
+        assert_eq!(many.matches("let (").count(), 1);
+        assert!(!many.contains("let v"));
+        // Every temporary is assigned once, in the same order as the lets would be.
+        let assigned = many.matches(" = ").count();
+        assert!(assigned > LATE_INIT_LETS, "{assigned}");
+    }
 }

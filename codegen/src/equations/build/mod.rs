@@ -12,6 +12,7 @@
 use super::solve::{SolveError, solve_system};
 mod contact;
 mod finish;
+mod hyper;
 
 use crate::causality::Causality;
 use crate::diagnostic::{Diagnostic, Diagnostics};
@@ -70,7 +71,8 @@ pub struct SceneEquations {
     pub derivative: Vec<Id>,
     /// Declared outputs, in order.
     pub outputs: Vec<NamedOutput>,
-    /// Admissibility constraints, each required > 0 (a contact's gaps, `touch.r4.gap`).
+    /// Admissibility constraints, each required > 0: a Neo-Hookean triangle's `J`
+    /// (`pad.e17.J`, docs/FEM.md), then a contact's gaps (`touch.r4.gap`).
     pub constraints: Vec<NamedOutput>,
     /// Stored energy.
     pub energy: Id,
@@ -153,6 +155,9 @@ struct Builder<'m> {
     ddt_targets: Vec<DdtTarget>,
     /// Per field port, its displacement.
     port_state: HashMap<Port, Id>,
+    /// Neo-Hookean fields' admissibility constraints (`MESH.eK.J`), as expressions of the
+    /// bond unknowns.
+    hyper_constraints: Vec<NamedOutput>,
     /// Contact fields' outputs and constraints.
     contact_roots: contact::ContactRoots,
 }
@@ -353,25 +358,13 @@ impl Builder<'_> {
     fn c_field(&mut self, i: ElemId) -> Result<(), Diagnostic> {
         let model = self.model;
         let el = &model.elements[i];
-        let Law::CField(k) = &self.scene.laws[i] else {
-            return Ok(());
+        let scene = self.scene;
+        let k = match &scene.laws[i] {
+            Law::CField(k) => k,
+            Law::HyperField(h) => return self.hyper_field(i, h),
+            _ => return Ok(()),
         };
-        let mut q = Vec::with_capacity(el.bonds.len());
-        for (p, &b) in el.bonds.iter().enumerate() {
-            let idx = self.states.len();
-            q.push(self.dag.state(idx));
-            self.states.push(StateInfo {
-                name: el.port_name(p),
-                kind: StateKind::Displacement,
-                element: i,
-                initial: 0.0,
-            });
-            self.port_state.insert(Port { elem: i, index: p }, q[p]);
-            let s = self.dag.constant(model.bonds[b].sign_at(i));
-            let f = self.f(b);
-            let dq = self.dag.mul(s, f);
-            self.dx.push(dq);
-        }
+        let q = self.field_states(i);
         let mut rows: Vec<Vec<Id>> = vec![Vec::new(); el.bonds.len()];
         for t in k {
             let kv = self.dag.constant(t.value);
@@ -595,6 +588,7 @@ fn build_inner(
         energy_terms: Vec::new(),
         ddt_targets: Vec::new(),
         port_state: HashMap::new(),
+        hyper_constraints: Vec::new(),
         contact_roots: Default::default(),
     };
     for i in model.elements.indices() {
@@ -617,7 +611,8 @@ fn build_inner(
     let nd = b.ddt_targets.len();
     roots.extend([energy, source_power, dissipation]);
     roots.extend(out_roots.iter().copied());
-    let constraint_names: Vec<NamedOutput> = std::mem::take(&mut b.contact_roots.constraints);
+    let mut constraint_names: Vec<NamedOutput> = std::mem::take(&mut b.hyper_constraints);
+    constraint_names.append(&mut b.contact_roots.constraints);
     roots.extend(constraint_names.iter().map(|c| c.value));
     let mut roots = b.dag.substitute_all(&roots, &resolved);
 
@@ -632,10 +627,11 @@ fn build_inner(
     let derivative = roots[..nx].to_vec();
     let rest = &roots[nx + nd..];
     let (energy, source_power, dissipation) = (rest[0], rest[1], rest[2]);
+    let ny = model.outputs.len();
     let outputs: Vec<NamedOutput> = model
         .outputs
         .iter()
-        .zip(rest[3..].iter().copied())
+        .zip(rest[3..3 + ny].iter().copied())
         .map(|(o, value)| NamedOutput {
             name: o.name.clone(),
             value,
