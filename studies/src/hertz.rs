@@ -99,7 +99,9 @@ pub fn solve(root: &Path, mesh: (usize, usize), forces: &[f64]) -> Result<Vec<Po
     let mut x = vec![0.0; scene.n_states()];
     scene.initial_state(&mut x);
     let opts = StaticOptions {
-        tol: 1e-10,
+        // The displacements are ~1e-4 m and the barrier's stand-off ~1e-7 m: an absolute
+        // 1e-14 m keeps the pressures to about 1e-7 relative.
+        tol: 1e-14,
         max_iterations: 60,
         max_bisections: 16,
     };
@@ -162,7 +164,7 @@ pub const MESHES: [(usize, usize); 6] = [(6, 2), (12, 4), (24, 8), (48, 16), (96
 pub const TABLE_WIDTHS: [f64; 2] = [0.1, 0.2];
 
 /// Hertz half-widths / h of the curves' loads (force against indentation, the exponent).
-pub const CURVE_WIDTHS: [f64; 9] = [0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6];
+pub const CURVE_WIDTHS: [f64; 8] = [0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5];
 
 /// The loads (N) of the Hertz half-widths `widths` (relative to h).
 pub fn forces(widths: &[f64]) -> Vec<f64> {
