@@ -445,10 +445,16 @@ compares it with a fresh run.\n";
 
 const OUTRO: &str = "\
 Why the exponent falls: Hertz's `a ∝ F^(1/2)` is the half-space's. The pad is a layer of \
-height h = 10 mm bonded to a rigid base; while a ≪ h the layer looks like a half-space, but as \
-the contact widens the base carries the load through an ever thinner layer relative to a, \
-which is stiffer than a half-space, so a grows more slowly than F^(1/2) (for a ≫ h the \
-layer is a Winkler-like foundation: the indentation δ ∝ a²/R with F ∝ δ a, so a ∝ F^(1/3)).\n";
+height h = 10 mm bonded to a rigid base. While a ≪ h the layer under the contact looks like a \
+half-space; as the contact widens relative to h, the rigid base takes the load through a layer \
+ever thinner relative to a, which is stiffer than a half-space, so a grows more slowly than \
+F^(1/2). In the limit a ≫ h the layer acts like a Winkler foundation (the pressure \
+proportional to the local indentation δ − x²/(2R), over h), so δ ∝ a²/R, F ∝ E a³/(R h) and \
+a ∝ F^(1/3): the exponent falls from 1/2 towards 1/3. The same layer shows in the pressure: \
+at a_H = 0.4 h the peak is about 10 % above Hertz's `p0 = 2 P / (π a_H)` over a narrower \
+contact. On the 6 x 2 and 12 x 4 meshes a single node carries the whole load at these \
+indentations (its neighbours stay farther than d̂), so the moment width is 0 there. At small \
+loads the exponent scatters about 1/2 as nodes enter the contact one by one.\n";
 
 #[cfg(test)]
 mod tests {
