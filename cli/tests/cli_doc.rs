@@ -94,7 +94,7 @@ fn every_option_cli_md_names_exists() {
     };
     let mut all_help = help(&["--help"]);
     for c in [
-        "simulate", "methods", "check", "generate", "dot", "paper", "report",
+        "simulate", "methods", "check", "generate", "dot", "paper", "report", "static",
     ] {
         all_help.push_str(&help(&[c, "--help"]));
     }
