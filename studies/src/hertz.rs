@@ -439,7 +439,8 @@ Jacobian factorized by faer's sparse LU, load steps in increasing F, a line sear
 every gap > 0). The half-width `a` is the pressure moment `2 sqrt(Σ p (x - x_c)^2 / Σ p)` of the \
 per-node pressures about their centre x_c, against Hertz's `a_H = sqrt(4 P R / (π E*))`, \
 P = F / t. The barrier is d̂ = 2e-6 m, κ = 1e6 N/m³: its stand-off (the gap at rest under the \
-body, about κ d̂² / p) is under 1e-7 m, against indentations of 0.05 to 1 mm. \
+body, about κ d̂² / p) is 1.4e-8 to 3.1e-7 m, under 0.5 % of the indentation at every load \
+(docs/figures/hertz.csv: 4e-5 to 1.8e-3 m). \
 `cargo run --release -p bgdsl-studies --bin hertz` writes this section; `-- --check` \
 compares it with a fresh run.\n";
 
