@@ -12,6 +12,7 @@
 use super::solve::{SolveError, solve_system};
 mod contact;
 mod finish;
+mod friction;
 mod hyper;
 
 use crate::causality::Causality;
@@ -595,6 +596,7 @@ fn build_inner(
         b.element(i)?;
     }
     b.contacts()?;
+    b.frictions()?;
     let resolved = b.resolve()?;
 
     // Powers, outputs and energy in terms of the bond unknowns, resolved with them.

@@ -112,7 +112,7 @@ impl<'a> Bodies<'a> {
                 .copied()
                 .filter(|&n| (pos(n)[0] - body.at[0]).abs() <= 0.5 * width * (1.0 + 1e-12))
                 .collect(),
-            Profile::Circle { .. } => set.clone(),
+            Profile::Circle { .. } | Profile::Polyline { .. } => set.clone(),
         };
         if nodes.is_empty() {
             diags.error(
@@ -143,7 +143,7 @@ impl<'a> Bodies<'a> {
             return None;
         };
         let law = Contact {
-            profile: body.profile,
+            profile: body.profile.clone(),
             at: body.at,
             dhat,
             kappa,
@@ -174,6 +174,128 @@ impl<'a> Bodies<'a> {
             mesh,
             nodes,
             law,
+            ports: Vec::new(),
+        })
+    }
+}
+
+impl Bodies<'_> {
+    /// A friction field `R slip = friction(CONTACT) { mu: .., eps_v: .. };` over a contact
+    /// declared before it; `None` after an error.
+    pub(crate) fn friction(
+        &self,
+        el: &ast::ElementDecl,
+        params: &HashMap<String, f64>,
+        elem: ElemId,
+        diags: &mut Diagnostics,
+    ) -> Option<FrictionDecl> {
+        let Some(Value::Expr(Expr {
+            kind: ExprKind::Call(path, args),
+            span: call_span,
+        })) = &el.value
+        else {
+            return None;
+        };
+        let usage = "a friction field is `R NAME = friction(CONTACT) { mu: 0.5, eps_v: 1e-4 };`";
+        if el.kind != ElementKind::R {
+            diags.error(
+                el.kind_span,
+                format!("`friction(..)` is an R-field: {usage}"),
+            );
+            return None;
+        }
+        let [arg] = &args[..] else {
+            diags.error(
+                *call_span,
+                format!("`friction` takes one argument, a contact field: {usage}"),
+            );
+            return None;
+        };
+        let name = match &arg.kind {
+            ExprKind::Path(p) if p.single().is_some() => &p.head().name,
+            _ => {
+                diags.error(
+                    arg.span,
+                    format!("expected a contact field's name: {usage}"),
+                );
+                return None;
+            }
+        };
+        if self.is_failed(name) {
+            return None;
+        }
+        let Some(contact) = self.contacts.iter().position(|c| &c.name == name) else {
+            diags.error(arg.span, format!("`{name}` is not a contact field: declare `C {name} = contact(BODY, MESH.NODES) {{ dhat: .., kappa: .. }};` and name it here"));
+            return None;
+        };
+        if matches!(self.contacts[contact].law.profile, Profile::Polyline { .. }) {
+            diags.error(arg.span, format!("friction over contact `{name}` with a polyline body is not supported yet: its contact tangent would follow the nearest edge; use a circle or a flat body"));
+            return None;
+        }
+        let mut vals: [Option<f64>; 2] = [None; 2];
+        let mut ok = true;
+        for f in &el.fields {
+            let k = match f.name.name.as_str() {
+                "mu" => 0,
+                "eps_v" => 1,
+                other => {
+                    diags.error(
+                        f.name.span,
+                        format!(
+                            "unknown field `{other}` of friction `{}`: expected mu, eps_v",
+                            el.name.name
+                        ),
+                    );
+                    ok = false;
+                    continue;
+                }
+            };
+            let what = format!("`{}` of friction `{}`", f.name.name, el.name.name);
+            match const_value(&f.value, params, &what) {
+                Ok(v) if v > 0.0 && v.is_finite() => vals[k] = Some(v),
+                Ok(v) => {
+                    let hint = if k == 0 {
+                        "the friction coefficient, > 0 (leave the friction field out for none)"
+                    } else {
+                        "the slip velocity of the regularization, > 0 such as 1e-4 (m/s)"
+                    };
+                    diags.error(f.value.span, format!("{what} is {v}: it must be {hint}"));
+                    ok = false;
+                }
+                Err(d) => {
+                    diags.push(d);
+                    ok = false;
+                }
+            }
+        }
+        for (k, field) in ["mu", "eps_v"].iter().enumerate() {
+            if vals[k].is_none() && ok {
+                diags.error(
+                    path.span,
+                    format!(
+                        "friction `{}` needs `{field}`: `{{ mu: 0.5, eps_v: 1e-4 }}`",
+                        el.name.name
+                    ),
+                );
+                ok = false;
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let ct = &self.contacts[contact];
+        Some(FrictionDecl {
+            name: el.name.name.clone(),
+            span: el.name.span,
+            elem,
+            contact,
+            law: Friction {
+                contact: ct.elem,
+                mu: vals[0]?,
+                eps_v: vals[1]?,
+                node_ports: vec![[usize::MAX; 2]; ct.law.nodes.len()],
+                body_ports: [usize::MAX; 3],
+            },
             ports: Vec::new(),
         })
     }
@@ -221,9 +343,13 @@ fn candidates(
 }
 
 fn body_width(b: &BodyDecl) -> f64 {
-    match b.profile {
-        Profile::Flat { width } => width,
+    match &b.profile {
+        Profile::Flat { width } => *width,
         Profile::Circle { radius } => 2.0 * radius,
+        Profile::Polyline { points } => {
+            let xs = points.iter().map(|p| p[0]);
+            xs.clone().fold(f64::NEG_INFINITY, f64::max) - xs.fold(f64::INFINITY, f64::min)
+        }
     }
 }
 
@@ -319,16 +445,28 @@ fn body(
     let size = match c.constructor.name.as_str() {
         "circle" => "radius",
         "flat" => "width",
+        "polyline" => "points",
         other => {
-            diags.error(c.constructor.span, format!("unknown body kind `{other}`: expected `circle {{ radius: R, at: [x, y] }}` or `flat {{ width: W, at: [x, y] }}`"));
+            diags.error(c.constructor.span, format!("unknown body kind `{other}`: expected `circle {{ radius: R, at: [x, y] }}`, `flat {{ width: W, at: [x, y] }}` or `polyline {{ points: [[x, y], ...], at: [x, y] }}`"));
             return None;
         }
     };
     let mut ok = true;
-    let (mut extent, mut at) = (None, None);
+    let (mut extent, mut at, mut points) = (None, None, None);
     for f in &c.fields {
         let what = format!("`{}` of body `{}`", f.name.name, c.name.name);
-        if f.name.name == size {
+        if f.name.name == "points" && size == "points" {
+            match polygon(&f.value, params, &what) {
+                Ok(p) => {
+                    points = Some(p);
+                    extent = Some(0.0);
+                }
+                Err(d) => {
+                    diags.push(d);
+                    ok = false;
+                }
+            }
+        } else if f.name.name == size {
             match const_value(&f.value, params, &what) {
                 Ok(v) if v > 0.0 => extent = Some(v),
                 Ok(v) => {
@@ -382,10 +520,10 @@ fn body(
         return None;
     }
     let (extent, at) = (extent?, at?);
-    let profile = if size == "radius" {
-        Profile::Circle { radius: extent }
-    } else {
-        Profile::Flat { width: extent }
+    let profile = match (size, points) {
+        ("radius", _) => Profile::Circle { radius: extent },
+        (_, Some(points)) => Profile::Polyline { points },
+        _ => Profile::Flat { width: extent },
     };
     Some(BodyDecl {
         name: c.name.name.clone(),
@@ -394,4 +532,117 @@ fn body(
         at,
         fixed: [false; 3],
     })
+}
+
+/// The vertices of a polyline body, `[[x, y], ...]` about its `at`: at least three, listed
+/// counter-clockwise (positive area), no two vertices equal and no two edges crossing.
+fn polygon(
+    e: &Expr,
+    params: &HashMap<String, f64>,
+    what: &str,
+) -> Result<Vec<[f64; 2]>, Diagnostic> {
+    let usage =
+        "`points: [[x0, y0], [x1, y1], [x2, y2], ...]`, a closed polygon listed counter-clockwise";
+    let ExprKind::Vector(items) = &e.kind else {
+        return Err(Diagnostic::new(
+            e.span,
+            format!("{what} is a list of vertices: {usage}"),
+        ));
+    };
+    let mut pts = Vec::with_capacity(items.len());
+    for it in items {
+        match &it.kind {
+            ExprKind::Vector(v) if v.len() == 2 => {
+                pts.push([
+                    const_value(&v[0], params, what)?,
+                    const_value(&v[1], params, what)?,
+                ]);
+            }
+            _ => {
+                return Err(Diagnostic::new(
+                    it.span,
+                    format!("a vertex of {what} is a position `[x, y]`: {usage}"),
+                ));
+            }
+        }
+    }
+    let n = pts.len();
+    if n < 3 {
+        return Err(Diagnostic::new(
+            e.span,
+            format!("{what} has {n} vertices: a closed polyline needs at least 3 ({usage})"),
+        ));
+    }
+    let edge = |k: usize| (pts[k], pts[(k + 1) % n]);
+    for k in 0..n {
+        let (a, b) = edge(k);
+        if a == b {
+            return Err(Diagnostic::new(
+                items[(k + 1) % n].span,
+                format!(
+                    "vertices {k} and {} of {what} are equal: remove one",
+                    (k + 1) % n
+                ),
+            ));
+        }
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            // Adjacent edges share a vertex; the first and the last are adjacent too.
+            if j == i + 1 || (i == 0 && j == n - 1) {
+                continue;
+            }
+            let (a, b) = edge(i);
+            let (c, d) = edge(j);
+            if segments_meet(a, b, c, d) {
+                return Err(Diagnostic::new(
+                    e.span,
+                    format!(
+                        "{what} intersects itself: edge {i} ({:?} to {:?}) meets edge {j} ({:?} to {:?}); a polyline body is a simple closed polygon",
+                        a, b, c, d
+                    ),
+                ));
+            }
+        }
+    }
+    let area: f64 = (0..n)
+        .map(|k| {
+            let (a, b) = edge(k);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        / 2.0;
+    if area <= 0.0 {
+        return Err(Diagnostic::new(
+            e.span,
+            format!(
+                "{what} is listed clockwise (signed area {area:e}): list the vertices counter-clockwise"
+            ),
+        ));
+    }
+    Ok(pts)
+}
+
+/// Whether the closed segments `ab` and `cd` have a point in common.
+fn segments_meet(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let cross = |o: [f64; 2], p: [f64; 2], q: [f64; 2]| {
+        (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
+    };
+    let on = |o: [f64; 2], p: [f64; 2], q: [f64; 2]| {
+        q[0] >= o[0].min(p[0])
+            && q[0] <= o[0].max(p[0])
+            && q[1] >= o[1].min(p[1])
+            && q[1] <= o[1].max(p[1])
+    };
+    let (d1, d2) = (cross(c, d, a), cross(c, d, b));
+    let (d3, d4) = (cross(a, b, c), cross(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    (d1 == 0.0 && on(c, d, a))
+        || (d2 == 0.0 && on(c, d, b))
+        || (d3 == 0.0 && on(a, b, c))
+        || (d4 == 0.0 && on(a, b, d))
 }
