@@ -246,23 +246,17 @@ fn the_initial_tangent_is_the_linear_cst_stiffness() {
     }
 }
 
-/// The static state `f(x) = 0` by Newton's method on the scene's own Jacobian.
+/// The static state `f(x) = 0`: Newton's method on the scene's own Jacobian
+/// (`bgdsl_studies::statics`, the workspace's one static solve), from rest.
 fn static_state(s: &dyn System) -> DVector<f64> {
     let n = s.n_states();
-    let mut x = DVector::zeros(n);
+    let mut x = vec![0.0; n];
+    bgdsl_studies::statics::equilibrium(s, &[], &mut x, 1.0, &Default::default())
+        .unwrap_or_else(|e| panic!("{e}"));
     let mut f = vec![0.0; n];
-    for _ in 0..50 {
-        s.derivative(0.0, x.as_slice(), &[], &mut f);
-        let j = dense_jacobian(s, x.as_slice());
-        let dx = j.lu().solve(&DVector::from_column_slice(&f)).unwrap();
-        x -= &dx;
-        if dx.amax() <= 1e-15 * x.amax() {
-            break;
-        }
-    }
-    s.derivative(0.0, x.as_slice(), &[], &mut f);
+    s.derivative(0.0, &x, &[], &mut f);
     assert!(max_abs(f.iter().copied()) < 1e-14, "Newton converged");
-    x
+    DVector::from_vec(x)
 }
 
 /// r4's static deflection `(ux, uy)` under case1's load divided by `div`, Neo-Hookean and
