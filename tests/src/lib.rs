@@ -29,6 +29,7 @@ pub mod controller;
 pub mod doc_tables;
 pub mod linalg;
 pub mod modal;
+pub mod scenes;
 pub mod textbook;
 pub mod time_loads;
 

@@ -13,10 +13,10 @@
 
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
-use bgdsl_runtime::RuntimeModel;
 use bgdsl_studies::statics::{StaticOptions, equilibrium};
-use nalgebra::DMatrix;
-use rand::{Rng, SeedableRng};
+use bgdsl_tests::rel_err as rel_diff;
+use bgdsl_tests::scenes::{agree, near, output_index, twin};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 bgdsl::model!(file = "../models/contact_punch.bg");
@@ -24,30 +24,6 @@ bgdsl::model!(file = "../models/contact_roller.bg");
 
 const PUNCH: &str = include_str!("../../models/contact_punch.bg");
 const ROLLER: &str = include_str!("../../models/contact_roller.bg");
-
-fn twin(text: &str, scene: &str) -> bgdsl_runtime::Scene {
-    RuntimeModel::from_text(text)
-        .unwrap_or_else(|e| panic!("contact model loads: {e}"))
-        .scene(scene)
-        .expect("scene")
-}
-
-fn output_index(s: &dyn System<f64>, name: &str) -> usize {
-    (0..s.n_outputs())
-        .find(|&i| s.output_name(i) == name)
-        .unwrap_or_else(|| panic!("output {name}"))
-}
-
-fn dense_jacobian(s: &dyn System<f64>, x: &[f64]) -> DMatrix<f64> {
-    let n = s.n_states();
-    let mut v = vec![0.0; s.jacobian_nnz()];
-    s.jacobian(0.0, x, &[], &mut v);
-    let mut j = DMatrix::zeros(n, n);
-    for (k, (&r, &c)) in s.jacobian_rows().iter().zip(s.jacobian_cols()).enumerate() {
-        j[(r, c)] += v[k];
-    }
-    j
-}
 
 /// Static equilibrium `f(x) = 0` by the workspace's one static solver
 /// (`bgdsl_studies::statics`: Newton on the scene's sparse Jacobian, with a line search that
@@ -138,95 +114,6 @@ fn flat_punch_is_exact_for_cst() {
     }
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
-}
-
-/// `a` against the reference `b`, relative to the max-norm of `b` (CONVENTIONS §6).
-fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
-    let d = a
-        .iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-    d / max_abs(b).max(1e-300)
-}
-
-/// States near `base`: displacements moved by up to `du`, momenta by up to `dp`.
-fn near(s: &dyn System<f64>, base: &[f64], du: f64, dp: f64, rng: &mut ChaCha8Rng) -> Vec<f64> {
-    base.iter()
-        .enumerate()
-        .map(|(i, &v)| {
-            let r: f64 = rng.random_range(-1.0..1.0);
-            match s.state_kind(i) {
-                bgdsl::StateKind::Displacement => v + du * r,
-                bgdsl::StateKind::Momentum => v + dp * r,
-            }
-        })
-        .collect()
-}
-
-/// Generated and twin at one state: derivative, Jacobian, energy and outputs to 1e-12; the
-/// Jacobian against central differences of the derivative to 1e-6.
-fn agree(generated: &dyn System<f64>, twin: &dyn System<f64>, t: f64, x: &[f64]) -> f64 {
-    let n = twin.n_states();
-    assert_eq!(generated.n_states(), n);
-    assert_eq!(generated.jacobian_rows(), twin.jacobian_rows());
-    assert_eq!(generated.jacobian_cols(), twin.jacobian_cols());
-    let (mut fg, mut ft) = (vec![0.0; n], vec![0.0; n]);
-    generated.derivative(t, x, &[], &mut fg);
-    twin.derivative(t, x, &[], &mut ft);
-    assert!(
-        rel_diff(&fg, &ft) <= 1e-12,
-        "derivative {:e}",
-        rel_diff(&fg, &ft)
-    );
-    let nnz = twin.jacobian_nnz();
-    let (mut jg, mut jt) = (vec![0.0; nnz], vec![0.0; nnz]);
-    generated.jacobian(t, x, &[], &mut jg);
-    twin.jacobian(t, x, &[], &mut jt);
-    assert!(
-        rel_diff(&jg, &jt) <= 1e-12,
-        "Jacobian {:e}",
-        rel_diff(&jg, &jt)
-    );
-    let (eg, et) = (generated.energy(t, x, &[]), twin.energy(t, x, &[]));
-    assert!(
-        (eg - et).abs() <= 1e-12 * et.abs(),
-        "energy {eg:e} vs {et:e}"
-    );
-    let no = twin.n_outputs();
-    let (mut yg, mut yt) = (vec![0.0; no], vec![0.0; no]);
-    generated.outputs(t, x, &[], &mut yg);
-    twin.outputs(t, x, &[], &mut yt);
-    for i in 0..no {
-        assert!(
-            (yg[i] - yt[i]).abs() <= 1e-12 * yt[i].abs().max(1e-300),
-            "output {}: {:e} vs {:e}",
-            twin.output_name(i),
-            yg[i],
-            yt[i]
-        );
-    }
-    // Central differences, column by column, against the dense Jacobian.
-    let j = dense_jacobian(twin, x);
-    let mut fd = DMatrix::zeros(n, n);
-    for c in 0..n {
-        let h = 1e-7 * x[c].abs().max(1e-6);
-        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
-        xp[c] += h;
-        xm[c] -= h;
-        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-        twin.derivative(t, &xp, &[], &mut fp);
-        twin.derivative(t, &xm, &[], &mut fm);
-        for r in 0..n {
-            fd[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
-        }
-    }
-    let err = (&j - &fd).amax() / j.amax();
-    assert!(err <= 1e-6, "Jacobian vs central differences {err:e}");
-    err
-}
-
 #[test]
 fn generated_and_twin_agree_with_contact_active() {
     let mut rng = ChaCha8Rng::seed_from_u64(10);
@@ -244,7 +131,9 @@ fn generated_and_twin_agree_with_contact_active() {
             "contact active: gap {:e}",
             y[gap]
         );
-        worst = worst.max(agree(&contact_punch::press::Scene, &t, 0.0, &x));
+        let err = agree(&contact_punch::press::Scene, &t, 0.0, &x, 0.0);
+        assert!(err <= 1e-6, "Jacobian vs central differences {err:e}");
+        worst = worst.max(err);
     }
     // The roller 0.3 mm past the undeformed surface, the pad 0.35 mm down: some nodes in reach, some not.
     let t = twin(ROLLER, "press");
@@ -272,7 +161,9 @@ fn generated_and_twin_agree_with_contact_active() {
             "contact active: gap {:e}",
             y[gap]
         );
-        worst = worst.max(agree(&contact_roller::press::Scene, &t, 0.6, &x));
+        let err = agree(&contact_roller::press::Scene, &t, 0.6, &x, 0.0);
+        assert!(err <= 1e-6, "Jacobian vs central differences {err:e}");
+        worst = worst.max(err);
     }
     eprintln!("contact Jacobian vs central differences: worst {worst:.2e}");
 }

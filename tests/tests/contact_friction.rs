@@ -16,9 +16,9 @@
 
 use bgdsl::System;
 use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
-use bgdsl_runtime::RuntimeModel;
-use nalgebra::DMatrix;
-use rand::{Rng, SeedableRng};
+use bgdsl_tests::rel_err as rel_diff;
+use bgdsl_tests::scenes::{agree, dense_jacobian, max_abs, near, output_index, twin};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 bgdsl::model!(file = "../models/contact_slide.bg");
@@ -29,19 +29,6 @@ const ROLLING: &str = include_str!("../../models/contact_rolling.bg");
 
 const MU: f64 = 0.5;
 const EPS_V: f64 = 1e-5;
-
-fn twin(text: &str, scene: &str) -> bgdsl_runtime::Scene {
-    RuntimeModel::from_text(text)
-        .unwrap_or_else(|e| panic!("contact model loads: {e}"))
-        .scene(scene)
-        .expect("scene")
-}
-
-fn output_index(s: &dyn System<f64>, name: &str) -> usize {
-    (0..s.n_outputs())
-        .find(|&i| s.output_name(i) == name)
-        .unwrap_or_else(|| panic!("output {name}"))
-}
 
 /// Every sample of a run: (t, outputs, state).
 type Samples = Vec<(f64, Vec<f64>, Vec<f64>)>;
@@ -92,10 +79,6 @@ fn run_with(
 
 /// The tributary area of r3, r4, r5 on the 6 x 2 pad: 5 mm of edge times 5 mm thickness.
 const AREA: f64 = 0.005 * 0.005;
-
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
-}
 
 /// At every sample: the friction's power `sum -ft s` is >= 0 and equals its `power` output,
 /// each node's force opposes its slip, the scene's dissipation is at least the friction's,
@@ -286,99 +269,6 @@ fn rolling_cylinder_rolls_and_balances_energy() {
     );
 }
 
-fn dense_jacobian(s: &dyn System<f64>, t: f64, x: &[f64]) -> DMatrix<f64> {
-    let n = s.n_states();
-    let mut v = vec![0.0; s.jacobian_nnz()];
-    s.jacobian(t, x, &[], &mut v);
-    let mut j = DMatrix::zeros(n, n);
-    for (k, (&r, &c)) in s.jacobian_rows().iter().zip(s.jacobian_cols()).enumerate() {
-        j[(r, c)] += v[k];
-    }
-    j
-}
-
-fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
-    let d = a
-        .iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-    d / max_abs(b).max(1e-300)
-}
-
-/// Generated and twin at one state: derivative, Jacobian, energy and outputs to 1e-12; the
-/// Jacobian against central differences of the derivative. Returns that difference.
-fn agree(generated: &dyn System<f64>, twin: &dyn System<f64>, t: f64, x: &[f64]) -> f64 {
-    let n = twin.n_states();
-    assert_eq!(generated.n_states(), n);
-    assert_eq!(generated.jacobian_rows(), twin.jacobian_rows());
-    assert_eq!(generated.jacobian_cols(), twin.jacobian_cols());
-    let (mut fg, mut ft) = (vec![0.0; n], vec![0.0; n]);
-    generated.derivative(t, x, &[], &mut fg);
-    twin.derivative(t, x, &[], &mut ft);
-    assert!(
-        rel_diff(&fg, &ft) <= 1e-12,
-        "derivative {:e}",
-        rel_diff(&fg, &ft)
-    );
-    let nnz = twin.jacobian_nnz();
-    let (mut jg, mut jt) = (vec![0.0; nnz], vec![0.0; nnz]);
-    generated.jacobian(t, x, &[], &mut jg);
-    twin.jacobian(t, x, &[], &mut jt);
-    assert!(
-        rel_diff(&jg, &jt) <= 1e-12,
-        "Jacobian {:e}",
-        rel_diff(&jg, &jt)
-    );
-    let (eg, et) = (generated.energy(t, x, &[]), twin.energy(t, x, &[]));
-    assert!(
-        (eg - et).abs() <= 1e-12 * et.abs(),
-        "energy {eg:e} vs {et:e}"
-    );
-    let no = twin.n_outputs();
-    let (mut yg, mut yt) = (vec![0.0; no], vec![0.0; no]);
-    generated.outputs(t, x, &[], &mut yg);
-    twin.outputs(t, x, &[], &mut yt);
-    let scale = max_abs(&yt);
-    for i in 0..no {
-        assert!(
-            (yg[i] - yt[i]).abs() <= 1e-12 * yt[i].abs().max(1e-300) + 1e-15 * scale,
-            "output {}: {:e} vs {:e}",
-            twin.output_name(i),
-            yg[i],
-            yt[i]
-        );
-    }
-    let j = dense_jacobian(twin, t, x);
-    let mut fd = DMatrix::zeros(n, n);
-    for c in 0..n {
-        let h = 1e-7 * x[c].abs().max(1e-6);
-        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
-        xp[c] += h;
-        xm[c] -= h;
-        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-        twin.derivative(t, &xp, &[], &mut fp);
-        twin.derivative(t, &xm, &[], &mut fm);
-        for r in 0..n {
-            fd[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
-        }
-    }
-    (&j - &fd).amax() / j.amax()
-}
-
-/// States about `base`: displacements moved by up to `du`, momenta by up to `dp`.
-fn near(s: &dyn System<f64>, base: &[f64], du: f64, dp: f64, rng: &mut ChaCha8Rng) -> Vec<f64> {
-    base.iter()
-        .enumerate()
-        .map(|(i, &v)| {
-            let r: f64 = rng.random_range(-1.0..1.0);
-            match s.state_kind(i) {
-                bgdsl::StateKind::Displacement => v + du * r,
-                bgdsl::StateKind::Momentum => v + dp * r,
-            }
-        })
-        .collect()
-}
-
 #[test]
 fn generated_and_twin_agree_with_friction_active() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
@@ -405,7 +295,7 @@ fn generated_and_twin_agree_with_friction_active() {
                 y[gap]
             );
             assert!(y[power] > 0.0, "friction active: power {:e}", y[power]);
-            let err = agree(generated, &t, at, &x);
+            let err = agree(generated, &t, at, &x, 1e-15);
             assert!(err <= 1e-6, "Jacobian vs central differences {err:e}");
             worst = worst.max(err);
         }
@@ -593,7 +483,7 @@ fn polyline_polygon_approaches_the_circle() {
             "contact active: {:e}",
             yp[gap]
         );
-        worst = worst.max(agree(&poly, &poly, 0.5, &x));
+        worst = worst.max(agree(&poly, &poly, 0.5, &x, 1e-15));
     }
     eprintln!(
         "polygon roller: Jacobian vs central differences worst {worst:.2e}, sagitta {sagitta:.2e} m"
