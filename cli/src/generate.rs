@@ -170,6 +170,38 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Per contact field with a pruning margin (`reach:`, docs/CONTACT.md), how many of its
+/// candidates were pruned and which, after a blank line; empty without one.
+fn pruned_candidates(c: &bgdsl_codegen::Compiled) -> String {
+    use bgdsl_codegen::sema::model::Law;
+    let Some(scene) = c.model.scenes.first() else {
+        return String::new();
+    };
+    let mut t = String::new();
+    for (i, law) in scene.laws.iter_enumerated() {
+        let Law::Contact(ct) = law else { continue };
+        let Some(margin) = ct.reach else { continue };
+        let names: Vec<&str> = ct
+            .nodes
+            .iter()
+            .filter(|n| n.pruned)
+            .map(|n| n.label.as_str())
+            .collect();
+        if t.is_empty() {
+            t.push_str("\ncontact candidates pruned (out of the body's reach, `reach:`):\n");
+        }
+        let name = &c.model.elements[i].name;
+        t.push_str(&format!(
+            "  {name}: {} of {} (margin {margin:?} m){}{}\n",
+            names.len(),
+            ct.nodes.len(),
+            if names.is_empty() { "" } else { ": " },
+            names.join(", ")
+        ));
+    }
+    t
+}
+
 /// Per scene: states, inputs, Jacobian nonzeros, the derivative's form (straight-line or
 /// tables) and its operation counts, as an aligned table with a header line; then, after a
 /// blank line, the form of each scene's `exact_step`; then the constants a scene re-exports
@@ -235,6 +267,7 @@ pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
             i += names.len();
         }
     }
+    t.push_str(&pruned_candidates(c));
     let timed: Vec<_> = c
         .scenes
         .iter()

@@ -4,6 +4,7 @@
 
 use bgdsl::{StateKind, System};
 use bgdsl_runtime::RuntimeModel;
+use bgdsl_studies::statics::{StaticOptions, equilibrium};
 use nalgebra::DMatrix;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -116,4 +117,34 @@ pub fn agree(
         }
     }
     (&j - &fd).amax() / j.amax()
+}
+
+/// Static equilibrium `f(x) = 0` by the workspace's one static solver
+/// (`bgdsl_studies::statics`: Newton on the scene's sparse Jacobian, with a line search that
+/// keeps every constraint satisfied and the residual finite, so every barrier gap stays
+/// positive), from the scene's initial state at its own inputs; asserts the output `min_gap`
+/// (a contact's smallest gap) is positive there.
+pub fn rest(s: &dyn System<f64>, min_gap: usize) -> Vec<f64> {
+    let x = rest_state(s);
+    let mut y = vec![0.0; s.n_outputs()];
+    s.outputs(0.0, &x, &[], &mut y);
+    assert!(
+        y[min_gap] > 0.0,
+        "every gap positive at rest: {}",
+        y[min_gap]
+    );
+    x
+}
+
+/// The static equilibrium of [`rest`], without a check of the gaps.
+pub fn rest_state(s: &dyn System<f64>) -> Vec<f64> {
+    let mut x = vec![0.0; s.n_states()];
+    s.initial_state(&mut x);
+    let opts = StaticOptions {
+        tol: 1e-13,
+        max_iterations: 200,
+        ..StaticOptions::default()
+    };
+    equilibrium(s, &[], &mut x, 1.0, &opts).unwrap_or_else(|e| panic!("static rest: {e}"));
+    x
 }

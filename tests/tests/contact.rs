@@ -13,9 +13,8 @@
 
 use bgdsl::System;
 use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
-use bgdsl_studies::statics::{StaticOptions, equilibrium};
 use bgdsl_tests::rel_err as rel_diff;
-use bgdsl_tests::scenes::{agree, near, output_index, twin};
+use bgdsl_tests::scenes::{agree, near, output_index, rest, twin};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -24,29 +23,6 @@ bgdsl::model!(file = "../models/contact_roller.bg");
 
 const PUNCH: &str = include_str!("../../models/contact_punch.bg");
 const ROLLER: &str = include_str!("../../models/contact_roller.bg");
-
-/// Static equilibrium `f(x) = 0` by the workspace's one static solver
-/// (`bgdsl_studies::statics`: Newton on the scene's sparse Jacobian, with a line search that
-/// keeps every constraint satisfied and the residual finite, so every gap stays positive),
-/// from the scene's initial state at its own inputs.
-fn rest(s: &dyn System<f64>, min_gap: usize) -> Vec<f64> {
-    let mut x = vec![0.0; s.n_states()];
-    s.initial_state(&mut x);
-    let opts = StaticOptions {
-        tol: 1e-13,
-        max_iterations: 200,
-        ..StaticOptions::default()
-    };
-    equilibrium(s, &[], &mut x, 1.0, &opts).unwrap_or_else(|e| panic!("static rest: {e}"));
-    let mut y = vec![0.0; s.n_outputs()];
-    s.outputs(0.0, &x, &[], &mut y);
-    assert!(
-        y[min_gap] > 0.0,
-        "every gap positive at rest: {}",
-        y[min_gap]
-    );
-    x
-}
 
 /// The punch at rest on a pad of `nx x ny` cells: (contact force, the top nodes' common
 /// vertical displacement u, the spread of their displacements, the smallest gap).

@@ -108,6 +108,15 @@ pub enum ContactOutput {
     Normal(usize),
     /// The power a friction field dissipates.
     FrictionPower,
+    /// The extent of the candidates in contact (pressure > 0): max x - min x of their
+    /// current positions, 0 when fewer than two touch.
+    Width,
+    /// The pressure-moment width `2 sqrt(sum p (x - x_c)^2 / sum p)` about the centre of
+    /// pressure `x_c` (Hertz's half-width `a` for a semi-elliptic pressure), 0 when no
+    /// candidate touches.
+    MomentWidth,
+    /// The contact field's stored energy (its part of `energy`).
+    Energy,
 }
 
 /// One port of a multiport field: the element and the port's position in its bonds (and
@@ -257,10 +266,26 @@ pub struct ContactNode {
     pub area: f64,
     /// The contact field's ports of its x and y displacement.
     pub ports: [usize; 2],
+    /// Whether the node is pruned (`reach:`): it can come within `dhat` of the body only by
+    /// moving farther than the margin, so it has no gap or barrier code, only the
+    /// constraint `NAME.NODE.reach` that its displacement stays below the margin.
+    pub pruned: bool,
+}
+
+/// The energy of a contact field in each candidate's gap.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactLaw {
+    /// The IPC barrier `b(d) = -(d - dhat)^2 ln(d / dhat)` for `d < dhat` (the default): the
+    /// gap stays > 0.
+    Barrier,
+    /// The penalty `1/2 (dhat - d)^2` for `d < dhat`: allows penetration (no gap
+    /// constraint).
+    Penalty,
 }
 
 /// The law of a contact field: energy `sum_i kappa A_i b(d_i)` with the IPC barrier
-/// `b(d) = -(d - dhat)^2 ln(d / dhat)` for `d < dhat`, 0 beyond.
+/// `b(d) = -(d - dhat)^2 ln(d / dhat)` for `d < dhat`, 0 beyond (or the penalty
+/// `b(d) = 1/2 (dhat - d)^2`, [`ContactLaw::Penalty`]).
 #[derive(Clone, Debug)]
 pub struct Contact {
     pub profile: Profile,
@@ -268,6 +293,9 @@ pub struct Contact {
     pub at: [f64; 2],
     pub dhat: f64,
     pub kappa: f64,
+    pub law: ContactLaw,
+    /// The pruning margin (`reach:`), m, where given.
+    pub reach: Option<f64>,
     pub nodes: Vec<ContactNode>,
     /// The contact field's ports of the body's x and y displacement.
     pub body_ports: [usize; 2],

@@ -230,6 +230,24 @@ pub struct ElementDecl {
     pub fields: Vec<Field>,
 }
 
+impl ElementDecl {
+    /// The path of an element's value `= a.b` or `= a.b(args)`, its arguments (none for a
+    /// bare path) and the value's span; `None` for any other value.
+    pub fn value_path(&self) -> Option<(&Path, &[Expr], Span)> {
+        match &self.value {
+            Some(Value::Expr(Expr {
+                kind: ExprKind::Path(p),
+                span,
+            })) => Some((p, &[][..], *span)),
+            Some(Value::Expr(Expr {
+                kind: ExprKind::Call(p, a),
+                span,
+            })) => Some((p, &a[..], *span)),
+            _ => None,
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct BondDecl {
     pub from: Path,

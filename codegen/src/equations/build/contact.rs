@@ -93,70 +93,132 @@ impl Builder<'_> {
         out
     }
 
+    /// The body's current position `at + u_body`, from contact `i`'s displacement states.
+    pub(super) fn body_position(&mut self, i: ElemId, c: &Contact) -> (Id, Id) {
+        let [ux, uy] = c
+            .body_ports
+            .map(|p| self.port_state[&Port { elem: i, index: p }]);
+        let (ax, ay) = (self.dag.constant(c.at[0]), self.dag.constant(c.at[1]));
+        (self.dag.add(ax, ux), self.dag.add(ay, uy))
+    }
+
+    /// A candidate's displacement from contact `i`'s states.
+    fn node_displacement(&self, i: ElemId, node: &ContactNode) -> [Id; 2] {
+        node.ports
+            .map(|p| self.port_state[&Port { elem: i, index: p }])
+    }
+
+    /// A candidate's current position (undeformed + displacement).
+    pub(super) fn node_position(&mut self, i: ElemId, node: &ContactNode) -> (Id, Id) {
+        let [ux, uy] = self.node_displacement(i, node);
+        let x0 = self.dag.constant(node.position[0]);
+        let y0 = self.dag.constant(node.position[1]);
+        (self.dag.add(x0, ux), self.dag.add(y0, uy))
+    }
+
+    /// `(p - c)` and its length.
+    pub(super) fn offset(&mut self, p: (Id, Id), c: (Id, Id)) -> (Id, Id, Id) {
+        let dx = self.dag.sub(p.0, c.0);
+        let dy = self.dag.sub(p.1, c.1);
+        let dx2 = self.dag.powi(dx, 2);
+        let dy2 = self.dag.powi(dy, 2);
+        let r2 = self.dag.add(dx2, dy2);
+        (dx, dy, self.dag.func(Func::Sqrt, r2))
+    }
+
+    /// The gap of a candidate at `p` to the body at `c` (docs/CONTACT.md).
+    fn gap(&mut self, c: &Contact, p: (Id, Id), body: (Id, Id)) -> Id {
+        match &c.profile {
+            Profile::Circle { radius } => {
+                let (_, _, r) = self.offset(p, body);
+                let rc = self.dag.constant(*radius);
+                self.dag.sub(r, rc)
+            }
+            Profile::Flat { .. } => self.dag.sub(body.1, p.1),
+            Profile::Polyline { points } => {
+                let rx = self.dag.sub(p.0, body.0);
+                let ry = self.dag.sub(p.1, body.1);
+                self.polygon_distance(points, rx, ry)
+            }
+        }
+    }
+
+    /// A candidate's energy `kappa A b(d)` and pressure `-kappa b'(d)`, branch-free with
+    /// `s = min(d, dhat)`: the barrier `b = -(s - dhat)^2 ln(s / dhat)`, or the penalty
+    /// `b = 1/2 (dhat - s)^2`.
+    fn law_terms(&mut self, c: &Contact, area: f64, d: Id) -> (Id, Id) {
+        let dhat = self.dag.constant(c.dhat);
+        let s = self.dag.min(d, dhat);
+        let kappa = self.dag.constant(c.kappa);
+        match c.law {
+            ContactLaw::Penalty => {
+                let t = self.dag.sub(dhat, s);
+                let t2 = self.dag.powi(t, 2);
+                let w = self.dag.constant(0.5 * c.kappa * area);
+                (self.dag.mul(w, t2), self.dag.mul(kappa, t))
+            }
+            ContactLaw::Barrier => {
+                let t = self.dag.sub(s, dhat);
+                let t2 = self.dag.powi(t, 2);
+                let inv_dhat = self.dag.constant(1.0 / c.dhat);
+                let ratio = self.dag.mul(s, inv_dhat);
+                let ln = self.dag.func(Func::Ln, ratio);
+                let t2ln = self.dag.mul(t2, ln);
+                let w = self.dag.constant(-c.kappa * area);
+                // b'(s) = -2 t ln(s / dhat) - t^2 / s.
+                let two = self.dag.constant(2.0);
+                let two_t = self.dag.mul(two, t);
+                let a = self.dag.mul(two_t, ln);
+                let bq = self.dag.div(t2, s);
+                let slope = self.dag.add(a, bq);
+                (self.dag.mul(w, t2ln), self.dag.mul(kappa, slope))
+            }
+        }
+    }
+
     fn contact(&mut self, i: ElemId, c: &Contact) -> Result<(), Diagnostic> {
         let ports = self.contact_ports(i);
-        let u = |b: &mut Self, p: usize| b.port_state[&Port { elem: i, index: p }];
-        let (ubx, uby) = (u(self, c.body_ports[0]), u(self, c.body_ports[1]));
-        let (ax, ay) = (self.dag.constant(c.at[0]), self.dag.constant(c.at[1]));
-        let cx = self.dag.add(ax, ubx);
-        let cy = self.dag.add(ay, uby);
-        let dhat = self.dag.constant(c.dhat);
-        let inv_dhat = self.dag.constant(1.0 / c.dhat);
+        let body = self.body_position(i, c);
         let mut energy = Vec::with_capacity(c.nodes.len());
         let mut gaps = Vec::with_capacity(c.nodes.len());
-        let name = &self.model.elements[i].name;
+        let mut loaded = Vec::with_capacity(c.nodes.len());
+        let name = self.model.elements[i].name.clone();
         for (k, node) in c.nodes.iter().enumerate() {
-            let (unx, uny) = (u(self, node.ports[0]), u(self, node.ports[1]));
-            let x0 = self.dag.constant(node.position[0]);
-            let y0 = self.dag.constant(node.position[1]);
-            let px = self.dag.add(x0, unx);
-            let py = self.dag.add(y0, uny);
-            let d = match &c.profile {
-                Profile::Circle { radius } => {
-                    let dx = self.dag.sub(px, cx);
-                    let dy = self.dag.sub(py, cy);
-                    let dx2 = self.dag.powi(dx, 2);
-                    let dy2 = self.dag.powi(dy, 2);
-                    let r2 = self.dag.add(dx2, dy2);
-                    let r = self.dag.func(Func::Sqrt, r2);
-                    let rc = self.dag.constant(*radius);
-                    self.dag.sub(r, rc)
-                }
-                Profile::Flat { .. } => self.dag.sub(cy, py),
-                Profile::Polyline { points } => {
-                    let rx = self.dag.sub(px, cx);
-                    let ry = self.dag.sub(py, cy);
-                    self.polygon_distance(points, rx, ry)
-                }
-            };
-            // b(s) = -(s - dhat)^2 ln(s / dhat), s = min(d, dhat).
-            let s = self.dag.min(d, dhat);
-            let t = self.dag.sub(s, dhat);
-            let t2 = self.dag.powi(t, 2);
-            let ratio = self.dag.mul(s, inv_dhat);
-            let ln = self.dag.func(Func::Ln, ratio);
-            let t2ln = self.dag.mul(t2, ln);
-            let w = self.dag.constant(-c.kappa * node.area);
-            energy.push(self.dag.mul(w, t2ln));
-            // The pressure -kappa b'(s), b'(s) = -2 t ln(s / dhat) - t^2 / s.
-            let two = self.dag.constant(2.0);
-            let two_t = self.dag.mul(two, t);
-            let a = self.dag.mul(two_t, ln);
-            let bq = self.dag.div(t2, s);
-            let slope = self.dag.add(a, bq);
-            let kappa = self.dag.constant(c.kappa);
-            let pressure = self.dag.mul(kappa, slope);
-            self.contact_roots
+            let p = self.node_position(i, node);
+            let d = self.gap(c, p, body);
+            gaps.push(d);
+            let roots = &mut self.contact_roots;
+            roots.outputs.insert((i, ContactOutput::Gap(k)), d);
+            if let (true, Some(margin)) = (node.pruned, c.reach) {
+                // Out of the body's reach while |u| < margin: margin^2 - |u|^2 > 0.
+                let [ux, uy] = self.node_displacement(i, node);
+                let ux2 = self.dag.powi(ux, 2);
+                let uy2 = self.dag.powi(uy, 2);
+                let u2 = self.dag.add(ux2, uy2);
+                let m2 = self.dag.constant(margin * margin);
+                let value = self.dag.sub(m2, u2);
+                let zero = self.dag.constant(0.0);
+                let roots = &mut self.contact_roots;
+                roots.outputs.insert((i, ContactOutput::Pressure(k)), zero);
+                roots.constraints.push(NamedOutput {
+                    name: format!("{name}.{}.reach", node.label),
+                    value,
+                });
+                continue;
+            }
+            let (e, pressure) = self.law_terms(c, node.area, d);
+            energy.push(e);
+            loaded.push((p.0, pressure));
+            let roots = &mut self.contact_roots;
+            roots
                 .outputs
                 .insert((i, ContactOutput::Pressure(k)), pressure);
-            self.contact_roots
-                .outputs
-                .insert((i, ContactOutput::Gap(k)), d);
-            self.contact_roots.constraints.push(NamedOutput {
-                name: format!("{name}.{}.gap", node.label),
-                value: d,
-            });
-            gaps.push(d);
+            if c.law == ContactLaw::Barrier {
+                roots.constraints.push(NamedOutput {
+                    name: format!("{name}.{}.gap", node.label),
+                    value: d,
+                });
+            }
         }
         let h = self.dag.sum(energy);
         let leaves: Vec<Id> = ports.iter().map(|&(q, _)| q).collect();
@@ -178,15 +240,72 @@ impl Builder<'_> {
                 .outputs
                 .insert((i, ContactOutput::Force(axis)), f);
         }
+        let dhat = self.dag.constant(c.dhat);
         let min_gap = gaps
             .into_iter()
             .reduce(|a, b| self.dag.min(a, b))
             .unwrap_or(dhat);
-        self.contact_roots
-            .outputs
-            .insert((i, ContactOutput::MinGap), min_gap);
+        let (width, moment) = self.widths(&loaded);
+        let roots = &mut self.contact_roots.outputs;
+        roots.insert((i, ContactOutput::MinGap), min_gap);
+        roots.insert((i, ContactOutput::Width), width);
+        roots.insert((i, ContactOutput::MomentWidth), moment);
+        roots.insert((i, ContactOutput::Energy), h);
         self.energy_terms.push(h);
         Ok(())
+    }
+
+    /// The contact width over the candidates `(x, p)` (current x, pressure): the extent
+    /// `max x - min x` of those with `p > 0`, and the pressure-moment width
+    /// `2 sqrt(sum p (x - x_c)^2 / sum p)` about `x_c = sum p x / sum p`. Branch-free: the
+    /// indicator `h = 1 - H(-p)` (1 where `p > 0`, else 0) selects `h x + (1 - h) L`
+    /// exactly, with `L = -+1e300` for the max and the min; `max(extent, 0)` is 0 when fewer
+    /// than two touch; `sum p` is floored at the smallest normal number, so no contact gives
+    /// 0 (every `p` is 0), not NaN.
+    fn widths(&mut self, loaded: &[(Id, Id)]) -> (Id, Id) {
+        let one = self.dag.constant(1.0);
+        let zero = self.dag.constant(0.0);
+        let (mut hi, mut lo) = (Vec::new(), Vec::new());
+        let (mut sum_p, mut sum_px) = (Vec::new(), Vec::new());
+        for &(x, p) in loaded {
+            let minus_p = self.dag.neg(p);
+            let off = self.dag.func(Func::Step, minus_p);
+            let on = self.dag.sub(one, off);
+            let hx = self.dag.mul(on, x);
+            for (big, out) in [(-1e300, &mut hi), (1e300, &mut lo)] {
+                let b = self.dag.constant(big);
+                let rest = self.dag.mul(off, b);
+                out.push(self.dag.add(hx, rest));
+            }
+            sum_p.push(p);
+            sum_px.push(self.dag.mul(p, x));
+        }
+        let extent = match (
+            hi.into_iter().reduce(|a, b| self.dag.max(a, b)),
+            lo.into_iter().reduce(|a, b| self.dag.min(a, b)),
+        ) {
+            (Some(max), Some(min)) => {
+                let e = self.dag.sub(max, min);
+                self.dag.max(e, zero)
+            }
+            _ => zero,
+        };
+        let total = self.dag.sum(sum_p);
+        let tiny = self.dag.constant(f64::MIN_POSITIVE);
+        let den = self.dag.max(total, tiny);
+        let first = self.dag.sum(sum_px);
+        let xc = self.dag.div(first, den);
+        let mut second = Vec::with_capacity(loaded.len());
+        for &(x, p) in loaded {
+            let r = self.dag.sub(x, xc);
+            let r2 = self.dag.powi(r, 2);
+            second.push(self.dag.mul(p, r2));
+        }
+        let m2 = self.dag.sum(second);
+        let var = self.dag.div(m2, den);
+        let root = self.dag.func(Func::Sqrt, var);
+        let two = self.dag.constant(2.0);
+        (extent, self.dag.mul(two, root))
     }
 }
 

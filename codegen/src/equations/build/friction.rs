@@ -41,16 +41,7 @@ impl Builder<'_> {
             let f = self.f(b);
             v.push(self.dag.mul(s, f));
         }
-        let u = |b: &Self, p: usize| {
-            b.port_state[&Port {
-                elem: fr.contact,
-                index: p,
-            }]
-        };
-        let (ubx, uby) = (u(self, c.body_ports[0]), u(self, c.body_ports[1]));
-        let (ax, ay) = (self.dag.constant(c.at[0]), self.dag.constant(c.at[1]));
-        let cx = self.dag.add(ax, ubx);
-        let cy = self.dag.add(ay, uby);
+        let body = self.body_position(fr.contact, c);
         let [vbx, vby, omega] = fr.body_ports.map(|p| v[p]);
         let mu = self.dag.constant(fr.mu);
         let eps2 = self.dag.constant(fr.eps_v * fr.eps_v);
@@ -61,17 +52,8 @@ impl Builder<'_> {
             let (vnx, vny) = (v[px_port], v[py_port]);
             let (tx, ty, arm) = match &c.profile {
                 Profile::Circle { radius } => {
-                    let (unx, uny) = (u(self, node.ports[0]), u(self, node.ports[1]));
-                    let x0 = self.dag.constant(node.position[0]);
-                    let y0 = self.dag.constant(node.position[1]);
-                    let px = self.dag.add(x0, unx);
-                    let py = self.dag.add(y0, uny);
-                    let dx = self.dag.sub(px, cx);
-                    let dy = self.dag.sub(py, cy);
-                    let dx2 = self.dag.powi(dx, 2);
-                    let dy2 = self.dag.powi(dy, 2);
-                    let r2 = self.dag.add(dx2, dy2);
-                    let r = self.dag.func(Func::Sqrt, r2);
+                    let p = self.node_position(fr.contact, node);
+                    let (dx, dy, r) = self.offset(p, body);
                     // t = (-n_y, n_x)
                     let ndy = self.dag.div(dy, r);
                     let tx = self.dag.neg(ndy);

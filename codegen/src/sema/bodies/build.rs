@@ -51,13 +51,7 @@ impl<'a> Bodies<'a> {
         elem: ElemId,
         diags: &mut Diagnostics,
     ) -> Option<ContactDecl> {
-        let Some(Value::Expr(Expr {
-            kind: ExprKind::Call(path, args),
-            span: call_span,
-        })) = &el.value
-        else {
-            return None;
-        };
+        let (path, args, call_span) = call_parts(el)?;
         let usage =
             "a contact field is `C NAME = contact(BODY, MESH.NODES) { dhat: D, kappa: K };`";
         if el.kind != ElementKind::C {
@@ -65,10 +59,7 @@ impl<'a> Bodies<'a> {
             return None;
         }
         let [body_arg, nodes_arg] = &args[..] else {
-            diags.error(
-                *call_span,
-                format!("`contact` takes two arguments: {usage}"),
-            );
+            diags.error(call_span, format!("`contact` takes two arguments: {usage}"));
             return None;
         };
         let body_name = match &body_arg.kind {
@@ -92,7 +83,7 @@ impl<'a> Bodies<'a> {
                 return None;
             }
         };
-        let (dhat, kappa) = constants(el, params, path.span, diags)?;
+        let (dhat, kappa, contact_law, reach) = constants(el, params, path.span, diags)?;
         let m = &fem.meshes[mesh];
         let boundary = boundary_edges(m.mesh.triangles());
         let inner: Vec<String> = set
@@ -142,11 +133,13 @@ impl<'a> Bodies<'a> {
             );
             return None;
         };
-        let law = Contact {
+        let mut law = Contact {
             profile: body.profile.clone(),
             at: body.at,
             dhat,
             kappa,
+            law: contact_law,
+            reach,
             nodes: match candidates(fem, mesh, &nodes, &boundary, thickness) {
                 Ok(c) => c,
                 Err(lonely) => {
@@ -165,6 +158,11 @@ impl<'a> Bodies<'a> {
         if !inside.is_empty() {
             diags.error(body_arg.span, format!("body `{}` starts inside mesh `{}`: the gap is <= 0 at node{} {}; move its `at` clear of the mesh", body.name, m.name, if inside.len() == 1 { "" } else { "s" }, inside.join(", ")));
             return None;
+        }
+        if let Some(margin) = reach {
+            for node in &mut law.nodes {
+                node.pruned = out_of_reach(body, node.position, dhat + margin);
+            }
         }
         Some(ContactDecl {
             name: el.name.name.clone(),
@@ -189,13 +187,7 @@ impl Bodies<'_> {
         elem: ElemId,
         diags: &mut Diagnostics,
     ) -> Option<FrictionDecl> {
-        let Some(Value::Expr(Expr {
-            kind: ExprKind::Call(path, args),
-            span: call_span,
-        })) = &el.value
-        else {
-            return None;
-        };
+        let (path, args, call_span) = call_parts(el)?;
         let usage = "a friction field is `R NAME = friction(CONTACT) { mu: 0.5, eps_v: 1e-4 };`";
         if el.kind != ElementKind::R {
             diags.error(
@@ -206,7 +198,7 @@ impl Bodies<'_> {
         }
         let [arg] = &args[..] else {
             diags.error(
-                *call_span,
+                call_span,
                 format!("`friction` takes one argument, a contact field: {usage}"),
             );
             return None;
@@ -232,57 +224,29 @@ impl Bodies<'_> {
             diags.error(arg.span, format!("friction over contact `{name}` with a polyline body is not supported yet: its contact tangent would follow the nearest edge; use a circle or a flat body"));
             return None;
         }
-        let mut vals: [Option<f64>; 2] = [None; 2];
-        let mut ok = true;
-        for f in &el.fields {
-            let k = match f.name.name.as_str() {
-                "mu" => 0,
-                "eps_v" => 1,
-                other => {
-                    diags.error(
-                        f.name.span,
-                        format!(
-                            "unknown field `{other}` of friction `{}`: expected mu, eps_v",
-                            el.name.name
-                        ),
-                    );
-                    ok = false;
-                    continue;
-                }
-            };
-            let what = format!("`{}` of friction `{}`", f.name.name, el.name.name);
-            match const_value(&f.value, params, &what) {
-                Ok(v) if v > 0.0 && v.is_finite() => vals[k] = Some(v),
-                Ok(v) => {
-                    let hint = if k == 0 {
-                        "the friction coefficient, > 0 (leave the friction field out for none)"
-                    } else {
-                        "the slip velocity of the regularization, > 0 such as 1e-4 (m/s)"
-                    };
-                    diags.error(f.value.span, format!("{what} is {v}: it must be {hint}"));
-                    ok = false;
-                }
-                Err(d) => {
-                    diags.push(d);
-                    ok = false;
-                }
-            }
-        }
-        for (k, field) in ["mu", "eps_v"].iter().enumerate() {
-            if vals[k].is_none() && ok {
-                diags.error(
-                    path.span,
-                    format!(
-                        "friction `{}` needs `{field}`: `{{ mu: 0.5, eps_v: 1e-4 }}`",
-                        el.name.name
-                    ),
-                );
-                ok = false;
-            }
-        }
-        if !ok {
-            return None;
-        }
+        let spec = [
+            FieldSpec {
+                name: "mu",
+                required: true,
+                hint: "the friction coefficient, > 0 (leave the friction field out for none)",
+            },
+            FieldSpec {
+                name: "eps_v",
+                required: true,
+                hint: "the slip velocity of the regularization, > 0 such as 1e-4 (m/s)",
+            },
+        ];
+        let example = "{ mu: 0.5, eps_v: 1e-4 }";
+        let vals = positive_fields(
+            el,
+            "friction",
+            &spec,
+            &[],
+            example,
+            params,
+            path.span,
+            diags,
+        )?;
         let ct = &self.contacts[contact];
         Some(FrictionDecl {
             name: el.name.name.clone(),
@@ -333,6 +297,7 @@ fn candidates(
             position: pos(n),
             area: length * thickness,
             ports: [usize::MAX; 2],
+            pruned: false,
         });
     }
     if lonely.is_empty() {
@@ -340,6 +305,26 @@ fn candidates(
     } else {
         Err(lonely)
     }
+}
+
+/// Whether a node at its undeformed position `p` stays farther than `clearance` from the
+/// body's profile wherever the body goes, as long as the node moves less than
+/// `clearance - dhat` (the margin). The body's centre can reach a point (x and y fixed by
+/// `fix`), a vertical line (x fixed), a horizontal line (y fixed) or the plane (nothing is
+/// pruned); every point of a circle or polygon lies within its bounding radius `rho` of the
+/// centre, so the gap is at least `dist(p, reachable centres) - |u| - rho`. A flat face's gap
+/// `c_y - p_y` only sees y: a node is out of its reach when y is fixed and the face is more
+/// than `clearance` above it. Its rotation is not seen by any gap.
+fn out_of_reach(body: &BodyDecl, p: [f64; 2], clearance: f64) -> bool {
+    let [fx, fy, _] = body.fixed;
+    let rho = match &body.profile {
+        Profile::Flat { .. } => return fy && body.at[1] - p[1] > clearance,
+        Profile::Circle { radius } => *radius,
+        Profile::Polyline { points } => points.iter().fold(0.0f64, |m, q| m.max(q[0].hypot(q[1]))),
+    };
+    let dx = if fx { p[0] - body.at[0] } else { 0.0 };
+    let dy = if fy { p[1] - body.at[1] } else { 0.0 };
+    (fx || fy) && dx.hypot(dy) > rho + clearance
 }
 
 fn body_width(b: &BodyDecl) -> f64 {
@@ -378,41 +363,72 @@ fn boundary_edges(triangles: &[[usize; 3]]) -> Vec<[usize; 2]> {
     edges
 }
 
-/// `dhat` and `kappa` of a contact field, both required and positive.
-fn constants(
+/// The function, arguments and span of a call declaration `= contact(..)`, `= friction(..)`.
+fn call_parts(el: &ast::ElementDecl) -> Option<(&ast::Path, &[Expr], Span)> {
+    let (path, args, span) = el.value_path()?;
+    matches!(
+        &el.value,
+        Some(Value::Expr(Expr {
+            kind: ExprKind::Call(..),
+            ..
+        }))
+    )
+    .then_some((path, args, span))
+}
+
+/// One numeric field of a contact or friction declaration: its name, whether it must be
+/// given, and what it is (the end of the error for a value that is not > 0).
+struct FieldSpec {
+    name: &'static str,
+    required: bool,
+    hint: &'static str,
+}
+
+/// The numeric fields of a contact or friction declaration `el` (a `kind` such as
+/// `contact`), each > 0 and finite, in `spec`'s order; `other` names the fields the caller
+/// reads itself. `None` after an error (reported).
+fn positive_fields(
     el: &ast::ElementDecl,
+    kind: &str,
+    spec: &[FieldSpec],
+    other: &[&str],
+    example: &str,
     params: &HashMap<String, f64>,
     span: Span,
     diags: &mut Diagnostics,
-) -> Option<(f64, f64)> {
-    let mut vals: [Option<f64>; 2] = [None; 2];
+) -> Option<Vec<Option<f64>>> {
+    let mut vals: Vec<Option<f64>> = vec![None; spec.len()];
     let mut ok = true;
     for f in &el.fields {
-        let k = match f.name.name.as_str() {
-            "dhat" => 0,
-            "kappa" => 1,
-            other => {
-                diags.error(
-                    f.name.span,
-                    format!(
-                        "unknown field `{other}` of contact `{}`: expected dhat, kappa",
-                        el.name.name
-                    ),
-                );
-                ok = false;
-                continue;
-            }
+        if other.contains(&f.name.name.as_str()) {
+            continue;
+        }
+        let Some(k) = spec.iter().position(|s| s.name == f.name.name) else {
+            let names: Vec<&str> = spec
+                .iter()
+                .map(|s| s.name)
+                .chain(other.iter().copied())
+                .collect();
+            diags.error(
+                f.name.span,
+                format!(
+                    "unknown field `{}` of {kind} `{}`: expected {}",
+                    f.name.name,
+                    el.name.name,
+                    names.join(", ")
+                ),
+            );
+            ok = false;
+            continue;
         };
-        let what = format!("`{}` of contact `{}`", f.name.name, el.name.name);
+        let what = format!("`{}` of {kind} `{}`", f.name.name, el.name.name);
         match const_value(&f.value, params, &what) {
-            Ok(v) if v > 0.0 => vals[k] = Some(v),
+            Ok(v) if v > 0.0 && v.is_finite() => vals[k] = Some(v),
             Ok(v) => {
-                let hint = if k == 0 {
-                    "the barrier's reach, a distance > 0 such as 1e-4"
-                } else {
-                    "the barrier's stiffness, > 0"
-                };
-                diags.error(f.value.span, format!("{what} is {v}: it must be {hint}"));
+                diags.error(
+                    f.value.span,
+                    format!("{what} is {v}: it must be {}", spec[k].hint),
+                );
                 ok = false;
             }
             Err(d) => {
@@ -421,19 +437,64 @@ fn constants(
             }
         }
     }
-    for (k, name) in ["dhat", "kappa"].iter().enumerate() {
-        if vals[k].is_none() && ok {
+    for (k, field) in spec.iter().enumerate() {
+        if field.required && vals[k].is_none() && ok {
             diags.error(
                 span,
                 format!(
-                    "contact `{}` needs `{name}`: `{{ dhat: 1e-4, kappa: 1e4 }}`",
-                    el.name.name
+                    "{kind} `{}` needs `{}`: `{example}`",
+                    el.name.name, field.name
                 ),
             );
             ok = false;
         }
     }
-    Some((vals[0]?, vals[1]?)).filter(|_| ok)
+    ok.then_some(vals)
+}
+
+/// The constants of a contact field: `dhat` and `kappa` (required, > 0), `law` (`barrier`,
+/// the default, or `penalty`) and the pruning margin `reach` (> 0, optional).
+fn constants(
+    el: &ast::ElementDecl,
+    params: &HashMap<String, f64>,
+    span: Span,
+    diags: &mut Diagnostics,
+) -> Option<(f64, f64, ContactLaw, Option<f64>)> {
+    let spec = [
+        FieldSpec {
+            name: "dhat",
+            required: true,
+            hint: "the barrier's reach, a distance > 0 such as 1e-4",
+        },
+        FieldSpec {
+            name: "kappa",
+            required: true,
+            hint: "the barrier's stiffness, > 0",
+        },
+        FieldSpec {
+            name: "reach",
+            required: false,
+            hint: "the pruning margin, the largest displacement a candidate out of the body's reach may take, a distance > 0 such as 1e-3 (m)",
+        },
+    ];
+    let mut law = Some(ContactLaw::Barrier);
+    for f in el.fields.iter().filter(|f| f.name.name == "law") {
+        law = match &f.value.kind {
+            ExprKind::Path(p) if p.single().is_some_and(|i| i.name == "barrier") => {
+                Some(ContactLaw::Barrier)
+            }
+            ExprKind::Path(p) if p.single().is_some_and(|i| i.name == "penalty") => {
+                Some(ContactLaw::Penalty)
+            }
+            _ => {
+                diags.error(f.value.span, format!("unknown `law` of contact `{}`: expected `barrier` (the IPC barrier, the default) or `penalty` (`law: penalty`, which allows penetration)", el.name.name));
+                None
+            }
+        };
+    }
+    let example = "{ dhat: 1e-4, kappa: 1e4 }";
+    let vals = positive_fields(el, "contact", &spec, &["law"], example, params, span, diags)?;
+    Some((vals[0]?, vals[1]?, law?, vals[2]))
 }
 
 /// One `body` declaration: `circle { radius, at }` or `flat { width, at }`.

@@ -118,13 +118,8 @@ impl<'a> Bodies<'a> {
         elements: &mut IndexVec<ElemId, Element>,
         diags: &mut Diagnostics,
     ) {
-        let Some(Value::Expr(e)) = &el.value else {
+        let Some((path, args, _)) = el.value_path() else {
             return;
-        };
-        let (path, args) = match &e.kind {
-            ExprKind::Path(p) => (p, &[][..]),
-            ExprKind::Call(p, a) => (p, &a[..]),
-            _ => return,
         };
         let Some(b) = self.body_index(&path.head().name) else {
             self.failed.push(el.name.name.clone());
@@ -362,7 +357,7 @@ impl<'a> Bodies<'a> {
         let var = match p.pair() {
             Some((_, v)) => v,
             None if self.body_index(&head.name).is_some() || self.is_group(&head.name) => {
-                return Some(Err(Diagnostic::new(p.span, format!("output a variable of `{}`: a contact's fx, fy, min_gap, pressure or gap; a body's vx, vy or omega", head.name)).into()));
+                return Some(Err(Diagnostic::new(p.span, format!("output a variable of `{}`: a contact's fx, fy, min_gap, width, moment_width, energy, pressure or gap; a body's vx, vy or omega", head.name)).into()));
             }
             None => return None,
         };
@@ -386,10 +381,13 @@ impl<'a> Bodies<'a> {
                 "fx" => vec![one("fx", ContactOutput::Force(0))],
                 "fy" => vec![one("fy", ContactOutput::Force(1))],
                 "min_gap" => vec![one("min_gap", ContactOutput::MinGap)],
+                "width" => vec![one("width", ContactOutput::Width)],
+                "moment_width" => vec![one("moment_width", ContactOutput::MomentWidth)],
+                "energy" => vec![one("energy", ContactOutput::Energy)],
                 "pressure" => per_node("p", ContactOutput::Pressure),
                 "gap" => per_node("gap", ContactOutput::Gap),
                 other => {
-                    return Some(Err(Diagnostic::new(var.span, format!("unknown output `{other}` of contact `{}`: expected fx, fy, min_gap, pressure or gap", ct.name)).into()));
+                    return Some(Err(Diagnostic::new(var.span, format!("unknown output `{other}` of contact `{}`: expected fx, fy, min_gap, width, moment_width, energy, pressure or gap", ct.name)).into()));
                 }
             }));
         }

@@ -26,13 +26,8 @@ impl<'a> Fem<'a> {
         params: &HashMap<String, f64>,
         diags: &mut Diagnostics,
     ) {
-        let Some(Value::Expr(e)) = &el.value else {
+        let (Some(Value::Expr(e)), Some((path, args, _))) = (&el.value, el.value_path()) else {
             return;
-        };
-        let (path, args) = match &e.kind {
-            ExprKind::Path(p) => (p, &[][..]),
-            ExprKind::Call(p, a) => (p, &a[..]),
-            _ => return,
         };
         let Some(m) = self.mesh_index(&path.head().name) else {
             self.failed.push(el.name.name.clone());
