@@ -2,6 +2,7 @@
 //! the twin, finding an output, the dense Jacobian, random states about a base state, and the
 //! engine comparison with a finite-difference check of the Jacobian.
 
+use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 use bgdsl::{StateKind, System};
 use bgdsl_runtime::RuntimeModel;
 use bgdsl_studies::statics::{StaticOptions, equilibrium};
@@ -147,4 +148,25 @@ pub fn rest_state(s: &dyn System<f64>) -> Vec<f64> {
     };
     equilibrium(s, &[], &mut x, 1.0, &opts).unwrap_or_else(|e| panic!("static rest: {e}"));
     x
+}
+
+/// Integrates `s` with no inputs from its initial state over `grid` by `method`, calling
+/// `each(t, x)` at every sample; the final state, or the integrator's error.
+pub fn run_from_start(
+    s: &dyn System<f64>,
+    method: Method,
+    grid: &Grid,
+    opts: &Options,
+    each: impl FnMut(f64, &[f64]),
+) -> Result<Vec<f64>, Error> {
+    let n = s.n_states();
+    let mut x = vec![0.0; n];
+    s.initial_state(&mut x);
+    let (mut real, mut index) = (
+        vec![0.0; method.workspace_len(n, s.jacobian_nnz(), 0)],
+        vec![0; method.index_workspace_len(n)],
+    );
+    let ws = Workspace::new(&mut real, &mut index);
+    integrate(s, method, grid, opts, &[], &mut x, ws, each)?;
+    Ok(x)
 }

@@ -5,10 +5,12 @@
 //! stand-off under the flat punch.
 
 use bgdsl::System;
-use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
+use bgdsl::integrate::{Error, Grid, Method, Options};
 use bgdsl_codegen::emit::{EmitOptions, derivative_ops};
 use bgdsl_codegen::sema::model::Law;
-use bgdsl_tests::scenes::{agree, dense_jacobian, near, output_index, rest, rest_state, twin};
+use bgdsl_tests::scenes::{
+    agree, dense_jacobian, near, output_index, rest, rest_state, run_from_start, twin,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -249,31 +251,14 @@ fn a_pruned_node_past_its_margin_stops_the_run() {
     let text = REACH.replace("reach: 1e-3", "reach: 1e-5");
     assert_eq!(pruned(&text).0.len(), 4);
     let s = twin(&text, "paper");
-    let n = s.n_states();
-    let method = Method::Rodas4;
-    let grid = Grid::new(0.0, 0.1, 100);
     let opts = Options {
         rtol: 1e-8,
         atol: 1e-12,
         max_steps: 100_000,
         ..Options::DEFAULT
     };
-    let mut x = vec![0.0; n];
-    s.initial_state(&mut x);
-    let (mut real, mut index) = (
-        vec![0.0; method.workspace_len(n, s.jacobian_nnz(), 0)],
-        vec![0; method.index_workspace_len(n)],
-    );
-    let r = integrate(
-        &s,
-        method,
-        &grid,
-        &opts,
-        &[],
-        &mut x,
-        Workspace::new(&mut real, &mut index),
-        |_, _| {},
-    );
+    let grid = Grid::new(0.0, 0.1, 100);
+    let r = run_from_start(&s, Method::Rodas4, &grid, &opts, |_, _| {});
     match r {
         Err(Error::Inadmissible { t, constraint }) => {
             let name = s.constraint_name(constraint);

@@ -13,6 +13,7 @@
 
 mod build;
 mod expand;
+mod polygon;
 
 use super::model::*;
 use crate::diagnostic::Span;
