@@ -18,79 +18,10 @@ mod common;
 
 use bgdsl::integrate::{Error, Grid, Integrator, Method, Options, Stats, Workspace, integrate};
 use bgdsl::{StateKind, System};
+use common::{Constraints, TestSystem};
 
-type Rhs = Box<dyn Fn(f64, &[f64], &mut [f64])>;
-type Check = Box<dyn Fn(f64, &[f64]) -> Option<usize>>;
 /// Accepted states `(t, x)`.
 type Steps = Vec<(f64, Vec<f64>)>;
-
-/// A system given by closures, with named constraints.
-struct Constrained {
-    kinds: Vec<StateKind>,
-    rows: Vec<usize>,
-    cols: Vec<usize>,
-    f: Rhs,
-    jac: Rhs,
-    linear: bool,
-    x0: Vec<f64>,
-    names: Vec<&'static str>,
-    violated: Check,
-}
-
-impl System for Constrained {
-    fn n_states(&self) -> usize {
-        self.kinds.len()
-    }
-    fn n_inputs(&self) -> usize {
-        0
-    }
-    fn n_outputs(&self) -> usize {
-        0
-    }
-    fn state_name(&self, _i: usize) -> &str {
-        "x"
-    }
-    fn state_kind(&self, i: usize) -> StateKind {
-        self.kinds[i]
-    }
-    fn output_name(&self, _i: usize) -> &str {
-        ""
-    }
-    fn initial_state(&self, x0: &mut [f64]) {
-        x0.copy_from_slice(&self.x0);
-    }
-    fn derivative(&self, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
-        (self.f)(t, x, dx)
-    }
-    fn outputs(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64]) {}
-    fn energy(&self, _t: f64, _x: &[f64], _u: &[f64]) -> f64 {
-        0.0
-    }
-    fn jacobian_rows(&self) -> &[usize] {
-        &self.rows
-    }
-    fn jacobian_cols(&self) -> &[usize] {
-        &self.cols
-    }
-    fn jacobian(&self, t: f64, x: &[f64], _u: &[f64], values: &mut [f64]) {
-        (self.jac)(t, x, values)
-    }
-    fn is_linear(&self) -> bool {
-        self.linear
-    }
-    fn is_autonomous(&self) -> bool {
-        true
-    }
-    fn n_constraints(&self) -> usize {
-        self.names.len()
-    }
-    fn constraint_name(&self, k: usize) -> &str {
-        self.names[k]
-    }
-    fn violated_constraint(&self, t: f64, x: &[f64], _u: &[f64]) -> Option<usize> {
-        (self.violated)(t, x)
-    }
-}
 
 use StateKind::{Displacement as Q, Momentum as P};
 
@@ -116,8 +47,8 @@ const FLOOR: usize = 1;
 
 /// `x' = -x`, `x(0) = 1`: `x = e^-t`, inside `x > 0` for ever. With `constrained` false the
 /// same system without constraints.
-fn decay(constrained: bool) -> Constrained {
-    Constrained {
+fn decay(constrained: bool) -> TestSystem {
+    TestSystem {
         kinds: vec![Q],
         rows: vec![0],
         cols: vec![0],
@@ -125,16 +56,16 @@ fn decay(constrained: bool) -> Constrained {
         jac: Box::new(|_, _, v| v[0] = -1.0),
         linear: true,
         x0: vec![1.0],
-        names: if constrained { NAMES.to_vec() } else { vec![] },
-        violated: Box::new(ceiling_and_floor),
+        autonomous: true,
+        constraints: Constraints::new(if constrained { &NAMES } else { &[] }, ceiling_and_floor),
     }
 }
 
 /// `q' = p`, `p' = -100 q - 101 p` from `q = 1`, `p = 0`: eigenvalues -1 and -100,
 /// `q = (100 e^-t - e^-100t) / 99 > 0`. With `constrained` false the same system without
 /// constraints.
-fn overdamped(constrained: bool) -> Constrained {
-    Constrained {
+fn overdamped(constrained: bool) -> TestSystem {
+    TestSystem {
         kinds: vec![Q, P],
         rows: vec![0, 1, 1],
         cols: vec![1, 0, 1],
@@ -145,8 +76,8 @@ fn overdamped(constrained: bool) -> Constrained {
         jac: Box::new(|_, _, v| v.copy_from_slice(&[1.0, -100.0, -101.0])),
         linear: true,
         x0: vec![1.0, 0.0],
-        names: if constrained { NAMES.to_vec() } else { vec![] },
-        violated: Box::new(ceiling_and_floor),
+        autonomous: true,
+        constraints: Constraints::new(if constrained { &NAMES } else { &[] }, ceiling_and_floor),
     }
 }
 
@@ -159,8 +90,8 @@ fn overdamped_exact(t: f64) -> [f64; 2] {
 
 /// `x' = -exp(ln x)`: `-x` for `x > 0` (so `x = e^-t`), NaN for `x < 0`, as a law with no
 /// meaning outside its domain (a logarithmic strain, an inverted element).
-fn log_decay() -> Constrained {
-    Constrained {
+fn log_decay() -> TestSystem {
+    TestSystem {
         kinds: vec![Q],
         rows: vec![0],
         cols: vec![0],
@@ -169,14 +100,14 @@ fn log_decay() -> Constrained {
         jac: Box::new(|_, x, v| v[0] = -x[0].ln().exp() / x[0]),
         linear: false,
         x0: vec![1.0],
-        names: NAMES.to_vec(),
-        violated: Box::new(ceiling_and_floor),
+        autonomous: true,
+        constraints: Constraints::new(&NAMES, ceiling_and_floor),
     }
 }
 
 /// `x' = -1 + 0 ln x`: `x = 1 - t`, NaN once `x <= 0`; leaves `x > 0` at `t = 1`.
-fn log_ramp() -> Constrained {
-    Constrained {
+fn log_ramp() -> TestSystem {
+    TestSystem {
         kinds: vec![Q],
         rows: vec![0],
         cols: vec![0],
@@ -184,16 +115,16 @@ fn log_ramp() -> Constrained {
         jac: Box::new(|_, x, v| v[0] = 0.0 * x[0].ln()),
         linear: false,
         x0: vec![1.0],
-        names: NAMES.to_vec(),
-        violated: Box::new(ceiling_and_floor),
+        autonomous: true,
+        constraints: Constraints::new(&NAMES, ceiling_and_floor),
     }
 }
 
 /// A mass falling onto a floor: `q' = p`, `p' = -1` from `q = 1`, `p = 0`, so
 /// `q = 1 - t^2/2`, which reaches the floor `q > 0` at `t = sqrt 2`. Linear, autonomous and
 /// separable, so every method applies (`verlet` and `exact` included).
-fn falling_mass() -> Constrained {
-    Constrained {
+fn falling_mass() -> TestSystem {
+    TestSystem {
         kinds: vec![Q, P],
         rows: vec![0],
         cols: vec![1],
@@ -204,8 +135,8 @@ fn falling_mass() -> Constrained {
         jac: Box::new(|_, _, v| v[0] = 1.0),
         linear: true,
         x0: vec![1.0, 0.0],
-        names: NAMES.to_vec(),
-        violated: Box::new(ceiling_and_floor),
+        autonomous: true,
+        constraints: Constraints::new(&NAMES, ceiling_and_floor),
     }
 }
 
@@ -227,7 +158,7 @@ const FIXED: [Method; 5] = [
     Method::Exact,
 ];
 
-fn workspace(sys: &Constrained, method: Method) -> (Vec<f64>, Vec<usize>) {
+fn workspace(sys: &TestSystem, method: Method) -> (Vec<f64>, Vec<usize>) {
     let n = sys.n_states();
     (
         vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)],
@@ -238,7 +169,7 @@ fn workspace(sys: &Constrained, method: Method) -> (Vec<f64>, Vec<usize>) {
 /// Every accepted step of an adaptive method from the initial state to `t_end`, through
 /// `Integrator::step`: the states `(t, x)` and the stats, or the error.
 fn accepted_steps(
-    sys: &Constrained,
+    sys: &TestSystem,
     method: Method,
     opts: &Options<'_>,
     t_end: f64,
@@ -609,7 +540,7 @@ fn a_constraint_that_never_binds_changes_nothing_bit_for_bit() {
         Method::Exact,
     ]) {
         let base = common::oscillator(1.0, 4.0, 0.5, 1.0);
-        let free = Constrained {
+        let free = TestSystem {
             kinds: base.kinds.clone(),
             rows: base.rows.clone(),
             cols: base.cols.clone(),
@@ -617,11 +548,11 @@ fn a_constraint_that_never_binds_changes_nothing_bit_for_bit() {
             jac: base.jac,
             linear: true,
             x0: base.x0.clone(),
-            names: vec![],
-            violated: Box::new(|_, _| None),
+            autonomous: true,
+            constraints: Constraints::none(),
         };
         let base = common::oscillator(1.0, 4.0, 0.5, 1.0);
-        let fenced = Constrained {
+        let fenced = TestSystem {
             kinds: base.kinds.clone(),
             rows: base.rows.clone(),
             cols: base.cols.clone(),
@@ -629,8 +560,8 @@ fn a_constraint_that_never_binds_changes_nothing_bit_for_bit() {
             jac: base.jac,
             linear: true,
             x0: base.x0.clone(),
-            names: vec!["far.gap"],
-            violated: Box::new(|_, x| violated(x[0] + 100.0).then_some(0)),
+            autonomous: true,
+            constraints: Constraints::new(&["far.gap"], |_, x| violated(x[0] + 100.0).then_some(0)),
         };
         let grid = Grid::new(0.0, 0.05, 200);
         let a = common::run(&free, method, grid, &opts).unwrap_or_else(|e| panic!("{e}"));

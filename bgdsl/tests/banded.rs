@@ -15,7 +15,7 @@ mod common;
 
 use bgdsl::StateKind;
 use bgdsl::integrate::{Grid, Method, Options};
-use common::{TestSystem, run};
+use common::{Constraints, TestSystem, run};
 
 /// A seeded permutation of `0..n` (a linear congruential generator drives Fisher-Yates).
 fn scramble(n: usize, seed: u64) -> Vec<usize> {
@@ -94,6 +94,7 @@ fn chain(n: usize, cubic: f64, full: bool) -> TestSystem {
         linear: cubic == 0.0,
         autonomous: true,
         x0,
+        constraints: Constraints::none(),
     }
 }
 

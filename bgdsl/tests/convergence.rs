@@ -145,6 +145,7 @@ fn forced_decay() -> common::TestSystem {
         linear: true,
         autonomous: false,
         x0: vec![1.0],
+        constraints: common::Constraints::none(),
     }
 }
 

@@ -6,7 +6,7 @@ mod common;
 
 use bgdsl::StateKind;
 use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
-use common::{TestSystem, oscillator, run, van_der_pol};
+use common::{Constraints, TestSystem, oscillator, run, van_der_pol};
 
 /// `q' = p`, `p' = 1` (q = t^2 / 2), except that the derivative is NaN once `q > threshold`.
 /// Separable, so `verlet` applies; declared linear and autonomous so that `exact` applies too
@@ -29,6 +29,7 @@ fn nan_beyond(threshold: f64) -> TestSystem {
         linear: true,
         autonomous: true,
         x0: vec![0.0, 0.0],
+        constraints: Constraints::none(),
     }
 }
 
@@ -66,6 +67,7 @@ fn blow_up() -> TestSystem {
         linear: false,
         autonomous: true,
         x0: vec![1.0],
+        constraints: Constraints::none(),
     }
 }
 
@@ -139,6 +141,7 @@ fn singular_iteration_matrix_is_reported() {
         linear: true,
         autonomous: true,
         x0: vec![1.0],
+        constraints: Constraints::none(),
     };
     for method in [Method::Trapezoid, Method::Midpoint] {
         let r = run(&sys, method, Grid::new(0.0, 0.1, 3), &Options::default());

@@ -4,7 +4,7 @@ mod common;
 
 use bgdsl::integrate::{Grid, Method, Options, discretize_system};
 use bgdsl::{StateKind, System};
-use common::{TestSystem, oscillator, oscillator_exact, relative_error, run};
+use common::{Constraints, TestSystem, oscillator, oscillator_exact, relative_error, run};
 
 #[test]
 fn exact_matches_closed_form_to_1e_12() {
@@ -74,6 +74,7 @@ fn chain() -> TestSystem {
         linear: true,
         autonomous: true,
         x0: vec![0.0, 0.0, 0.0, 0.0],
+        constraints: Constraints::none(),
     }
 }
 

@@ -22,7 +22,7 @@ const MAX_FN_LINES: usize = 150;
 
 /// Folders never read: build output, checked-in generated code, and trybuild's compile-fail
 /// cases (each a deliberately broken program).
-const SKIPPED: &[&str] = &["target", "generated", ".git", "tests/ui"];
+const SKIPPED: &[&str] = &["target", "generated", ".git", "ui/cases"];
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

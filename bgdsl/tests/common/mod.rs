@@ -6,6 +6,31 @@ use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate
 use bgdsl::{StateKind, System};
 
 type Rhs = Box<dyn Fn(f64, &[f64], &mut [f64])>;
+type Check = Box<dyn Fn(f64, &[f64]) -> Option<usize>>;
+
+/// A system's named constraints (`System::violated_constraint`): `names[k]` for constraint
+/// `k`, and `violated(t, x)` the first one that `x` violates.
+pub struct Constraints {
+    pub names: Vec<&'static str>,
+    pub violated: Check,
+}
+
+impl Constraints {
+    /// No constraints.
+    pub fn none() -> Self {
+        Constraints::new(&[], |_, _| None)
+    }
+
+    pub fn new(
+        names: &[&'static str],
+        violated: impl Fn(f64, &[f64]) -> Option<usize> + 'static,
+    ) -> Self {
+        Constraints {
+            names: names.to_vec(),
+            violated: Box::new(violated),
+        }
+    }
+}
 
 /// A system given by closures: `f(t, x, dx)` and the Jacobian values in the order of
 /// `(rows, cols)`.
@@ -18,6 +43,7 @@ pub struct TestSystem {
     pub linear: bool,
     pub autonomous: bool,
     pub x0: Vec<f64>,
+    pub constraints: Constraints,
 }
 
 impl System for TestSystem {
@@ -64,6 +90,15 @@ impl System for TestSystem {
     fn is_autonomous(&self) -> bool {
         self.autonomous
     }
+    fn n_constraints(&self) -> usize {
+        self.constraints.names.len()
+    }
+    fn constraint_name(&self, k: usize) -> &str {
+        self.constraints.names[k]
+    }
+    fn violated_constraint(&self, t: f64, x: &[f64], _u: &[f64]) -> Option<usize> {
+        (self.constraints.violated)(t, x)
+    }
 }
 
 use StateKind::{Displacement as Q, Momentum as P};
@@ -93,6 +128,7 @@ pub fn oscillator(m: f64, k: f64, c: f64, f: f64) -> TestSystem {
         linear: true,
         autonomous: true,
         x0: vec![1.0, 0.0],
+        constraints: Constraints::none(),
     }
 }
 
@@ -144,6 +180,7 @@ pub fn van_der_pol(eps: f64) -> TestSystem {
         linear: false,
         autonomous: true,
         x0: vec![2.0, 0.0],
+        constraints: Constraints::none(),
     }
 }
 
@@ -175,6 +212,7 @@ pub fn robertson() -> TestSystem {
         linear: false,
         autonomous: true,
         x0: vec![1.0, 0.0, 0.0],
+        constraints: Constraints::none(),
     }
 }
 
