@@ -24,13 +24,6 @@ const MAX_FN_LINES: usize = 150;
 /// cases (each a deliberately broken program).
 const SKIPPED: &[&str] = &["target", "generated", ".git", "ui/cases"];
 
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("tests/ sits in the workspace")
-        .to_path_buf()
-}
-
 /// Every `.rs` file below `dir`, as paths relative to `root`, in order.
 fn rust_files(root: &Path, dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
@@ -434,7 +427,7 @@ fn crate_roots(files: &[PathBuf]) -> Vec<PathBuf> {
 
 #[test]
 fn sources_keep_to_the_size_and_import_rules() {
-    let root = workspace_root();
+    let root = bgdsl_studies::common::workspace_root();
     let mut files = Vec::new();
     rust_files(&root, &root, &mut files);
     assert!(
