@@ -58,7 +58,7 @@ impl<'a> Bodies<'a> {
             diags.error(el.kind_span, format!("`contact(..)` is a C-field: {usage}"));
             return None;
         }
-        let [body_arg, nodes_arg] = &args[..] else {
+        let [body_arg, nodes_arg] = args else {
             diags.error(call_span, format!("`contact` takes two arguments: {usage}"));
             return None;
         };
@@ -196,7 +196,7 @@ impl Bodies<'_> {
             );
             return None;
         }
-        let [arg] = &args[..] else {
+        let [arg] = args else {
             diags.error(
                 call_span,
                 format!("`friction` takes one argument, a contact field: {usage}"),
