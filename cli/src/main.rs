@@ -7,6 +7,7 @@
 //! names its place (`FILE:LINE:COL: error: ...` for model errors, `FILE: error: ...` for
 //! file-level ones) and is printed to stderr with exit status 1. Nothing panics on bad input.
 
+mod contact;
 mod dot;
 mod fmu;
 mod generate;
@@ -69,6 +70,7 @@ enum Command {
     /// State-space model A, B, C, D of a scene at a point, with poles, ranks and DC gain.
     Linearize(linearize::Args),
     Static(statics::Args),
+    Contact(contact::Args),
     /// Export a scene as an FMI 2.0 FMU (co-simulation and/or model exchange).
     Fmu(fmu::Args),
     /// Simulate the paper's five fingertip cases into CSV files.
@@ -252,6 +254,7 @@ fn main() -> ExitCode {
         Command::Dot { file, scene } => dot::run(&file, scene.as_deref()),
         Command::Linearize(args) => linearize::run(&args),
         Command::Static(args) => statics::run(&args),
+        Command::Contact(args) => contact::run(&args),
         Command::Fmu(args) => fmu::run(&args),
         Command::Paper { out } => paper::run(&out),
         Command::Report {
@@ -297,6 +300,23 @@ pub fn read_model(file: &str) -> Result<String, Failure> {
 pub fn compile(file: &str, text: &str) -> Result<bgdsl_codegen::Compiled, Failure> {
     bgdsl_codegen::compile_text(text)
         .map_err(|d| Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text).render(&d)))
+}
+
+/// Loads a model text on the run-time twin (errors rendered as `FILE:LINE:COL: error:
+/// message`) and picks its scene ([`choose_scene`]): the model, the scene's name, the scene.
+pub fn twin_scene(
+    file: &str,
+    text: &str,
+    wanted: Option<&str>,
+) -> Result<(bgdsl_runtime::RuntimeModel, String, bgdsl_runtime::Scene), Failure> {
+    let rt = bgdsl_runtime::RuntimeModel::from_text(text)
+        .map_err(|d| Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text).render(&d)))?;
+    let names = rt.scene_names();
+    let scene = choose_scene(file, rt.name(), &names, wanted)?.to_string();
+    let sc = rt
+        .scene(&scene)
+        .ok_or_else(|| Failure(format!("{file}: error: no scene `{scene}`")))?;
+    Ok((rt, scene, sc))
 }
 
 /// Picks a scene name: `wanted` if given and present, else the only one.

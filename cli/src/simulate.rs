@@ -164,14 +164,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             simulate_to_csv(&prepared, &plan, &args.csv, file)
         }
         Engine::Runtime => {
-            let rt = bgdsl_runtime::RuntimeModel::from_text(&text).map_err(|d| {
-                Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render(&d))
-            })?;
-            let names = rt.scene_names();
-            let scene = choose_scene(file, rt.name(), &names, args.scene.as_deref())?;
-            let sc = rt
-                .scene(scene)
-                .ok_or_else(|| Failure(format!("{file}: error: no scene `{scene}`")))?;
+            let (rt, scene, sc) = crate::twin_scene(file, &text, args.scene.as_deref())?;
+            let scene = scene.as_str();
             let why = if args.engine.is_some() {
                 "as asked"
             } else {

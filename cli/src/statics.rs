@@ -1,17 +1,19 @@
 //! `bgsim static`: static equilibria of a scene under load steps, on the run-time twin, by
 //! the workspace's one static solver ([`bgdsl_studies::statics::input_path`]: Newton on the
 //! scene's sparse Jacobian, a line search that keeps every constraint satisfied and the
-//! residual finite, increments halved where a step fails). One CSV row per load step: the
-//! step, the inputs' values, the scene's declared outputs; written whole or not at all.
+//! residual finite, increments halved where a step fails). Load steps by inputs (`--input`,
+//! forces) or by held states (`--hold`, displacement control: [`statics::hold_path`]). One
+//! CSV row per load step: the step, the inputs' values, the holds' reactions, the scene's
+//! declared outputs; written whole or not at all.
 
 use std::io::Write as _;
 use std::path::Path;
 
 use bgdsl::System;
 use bgdsl_studies::output::{AtomicFile, fmt_f64, same_file};
-use bgdsl_studies::statics::{StaticOptions, input_path};
+use bgdsl_studies::statics::{self, Hold, StaticOptions, input_path};
 
-use crate::{Failure, choose_scene};
+use crate::Failure;
 
 #[derive(clap::Args, Debug)]
 #[command(
@@ -21,8 +23,12 @@ use crate::{Failure, choose_scene};
         search that never leaves the model's domain (every contact gap > 0, every element \
         J > 0) and halved increments where a step fails. Each --input NAME=V1,V2,... gives \
         an input's value at every step (all lists of the same length; a single value is held \
-        at every step); every input of the scene needs one. Writes one CSV row per step \
-        (step, the inputs, the scene's outputs), atomically: on a failure nothing is written."
+        at every step); every input of the scene needs one, unless states are held. Each \
+        --hold STATE=V1,V2,... holds a state at a value per step (displacement control, \
+        e.g. an indentation: --hold 'touch[roller.y]=-1e-4,-2e-4'), its inputs at zero \
+        unless given, and reports the reaction: the force the drive must add to hold it. \
+        Writes one CSV row per step (step, the inputs, the reactions, the scene's outputs), \
+        atomically: on a failure nothing is written."
 )]
 pub struct Args {
     pub file: String,
@@ -31,6 +37,9 @@ pub struct Args {
     /// NAME=V1,V2,...: an input's value at each load step.
     #[arg(long, value_name = "NAME=V1,V2,...", allow_hyphen_values = true)]
     pub input: Vec<String>,
+    /// STATE=V1,V2,...: a state held at a value per load step (displacement control).
+    #[arg(long, value_name = "STATE=V1,V2,...", allow_hyphen_values = true)]
+    pub hold: Vec<String>,
     #[arg(long, value_name = "OUT")]
     pub csv: std::path::PathBuf,
     /// Converged when a full Newton step is below TOL (1 + |x|_inf).
@@ -40,12 +49,17 @@ pub struct Args {
 
 /// Parses `NAME=V1,V2,...` into the name and its values.
 fn parse_input(arg: &str) -> Result<(String, Vec<f64>), String> {
-    let (name, list) = arg.split_once('=').ok_or_else(|| {
-        format!("--input `{arg}`: expected NAME=V1,V2,... (e.g. push.y=-0.001,-0.002)")
-    })?;
+    parse_list("--input", "NAME=V1,V2,... (e.g. push.y=-0.001,-0.002)", arg)
+}
+
+/// Parses the list `arg` of option `option` (`what` is its form, with an example).
+fn parse_list(option: &str, what: &str, arg: &str) -> Result<(String, Vec<f64>), String> {
+    let (name, list) = arg
+        .split_once('=')
+        .ok_or_else(|| format!("{option} `{arg}`: expected {what}"))?;
     let name = name.trim();
     if name.is_empty() {
-        return Err(format!("--input `{arg}`: the input's name is empty"));
+        return Err(format!("{option} `{arg}`: the name before `=` is empty"));
     }
     let values = list
         .split(',')
@@ -53,8 +67,8 @@ fn parse_input(arg: &str) -> Result<(String, Vec<f64>), String> {
             let v = v.trim();
             match v.parse::<f64>() {
                 Ok(x) if x.is_finite() => Ok(x),
-                Ok(_) => Err(format!("--input {name}: `{v}` is not finite")),
-                Err(_) => Err(format!("--input {name}: `{v}` is not a number")),
+                Ok(_) => Err(format!("{option} {name}: `{v}` is not finite")),
+                Err(_) => Err(format!("{option} {name}: `{v}` is not a number")),
             }
         })
         .collect::<Result<Vec<f64>, String>>()?;
@@ -77,27 +91,27 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         )));
     }
     let text = crate::read_model(file)?;
-    let rt = bgdsl_runtime::RuntimeModel::from_text(&text).map_err(|d| {
-        Failure(bgdsl_codegen::diagnostic::SourceFile::new(file, text.as_str()).render(&d))
-    })?;
-    let names = rt.scene_names();
-    let scene = choose_scene(file, rt.name(), &names, args.scene.as_deref())?;
-    let sc = rt
-        .scene(scene)
-        .ok_or_else(|| Failure(format!("{file}: error: no scene `{scene}`")))?;
+    let (rt, scene, sc) = crate::twin_scene(file, &text, args.scene.as_deref())?;
+    let scene = scene.as_str();
     let input_names: Vec<String> = rt
         .compiled()
         .scene(scene)
         .map(|eq| eq.inputs.iter().map(|i| i.name.clone()).collect())
         .unwrap_or_default();
-    let steps = bind(file, scene, &input_names, &args.input)?;
+    let holds = bind_holds(file, scene, &sc, &args.hold)?;
+    let n_steps = holds.first().map(|h| h.values.len());
+    let steps = bind(file, scene, &input_names, &args.input, n_steps)?;
     let opts = StaticOptions {
         tol: args.tol,
         ..StaticOptions::default()
     };
     let mut x = vec![0.0; sc.n_states()];
     sc.initial_state(&mut x);
-    let (points, err) = input_path(&sc, &steps, &mut x, &opts);
+    let (points, err) = if holds.is_empty() {
+        input_path(&sc, &steps, &mut x, &opts)
+    } else {
+        statics::hold_path(&sc, &steps, &holds, &mut x, &opts)
+    };
     if let Some(e) = err {
         let step = points.len() + 1;
         return Err(Failure(format!(
@@ -120,6 +134,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         header.push(',');
         header.push_str(n);
     }
+    for h in &holds {
+        header.push_str(",reaction[");
+        header.push_str(sc.state_name(h.state));
+        header.push(']');
+    }
     for &i in &columns {
         header.push(',');
         header.push_str(sc.output_name(i));
@@ -129,7 +148,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     for (k, (p, u)) in points.iter().zip(&steps).enumerate() {
         sc.outputs(0.0, &p.x, u, &mut y);
         let mut row = format!("{}", k + 1);
-        for v in u.iter().chain(columns.iter().map(|&i| &y[i])) {
+        let outputs = columns.iter().map(|&i| &y[i]);
+        for v in u.iter().chain(&p.reactions).chain(outputs) {
             row.push(',');
             row.push_str(&fmt_f64(*v));
         }
@@ -163,6 +183,7 @@ fn bind(
     scene: &str,
     input_names: &[String],
     args: &[String],
+    held_steps: Option<usize>,
 ) -> Result<Vec<Vec<f64>>, Failure> {
     let mut lists: Vec<Option<Vec<f64>>> = vec![None; input_names.len()];
     for a in args {
@@ -188,6 +209,25 @@ fn bind(
         }
         lists[k] = Some(values);
     }
+    if let Some(n) = held_steps {
+        // Under displacement control an input not given is held at zero.
+        for l in &mut lists {
+            l.get_or_insert_with(|| vec![0.0]);
+        }
+        if let Some((k, l)) = lists
+            .iter()
+            .flatten()
+            .enumerate()
+            .find(|(_, l)| l.len() != n && l.len() != 1)
+        {
+            return Err(Failure(format!(
+                "{file}: error: --input {} has {} values but --hold has {n}; give one value per \
+                 step (or one value, held)",
+                input_names[k],
+                l.len()
+            )));
+        }
+    }
     if let Some(k) = lists.iter().position(|l| l.is_none()) {
         return Err(Failure(format!(
             "{file}: error: scene `{scene}`: input `{}` has no value; give --input {}=V1,V2,...",
@@ -195,8 +235,8 @@ fn bind(
         )));
     }
     let lists: Vec<Vec<f64>> = lists.into_iter().flatten().collect();
-    let n = lists.iter().map(Vec::len).max().unwrap_or(0);
-    if n == 0 {
+    let n = held_steps.unwrap_or_else(|| lists.iter().map(Vec::len).max().unwrap_or(0));
+    if n == 0 && held_steps.is_none() {
         return Err(Failure(format!(
             "{file}: error: scene `{scene}` has no inputs to step; `bgsim static` needs at least \
              one (declare the load as `NAME = input;` in the scene)"
@@ -219,6 +259,85 @@ fn bind(
                 .collect()
         })
         .collect())
+}
+
+/// The held states, from the `--hold` arguments: each by its name (`touch[roller.y]`), all
+/// lists of the same length.
+fn bind_holds<S: System>(
+    file: &str,
+    scene: &str,
+    sys: &S,
+    args: &[String],
+) -> Result<Vec<Hold>, Failure> {
+    let what = "STATE=V1,V2,... (e.g. 'touch[roller.y]=-1e-4,-2e-4')";
+    let mut holds: Vec<Hold> = Vec::new();
+    for a in args {
+        let (name, values) =
+            parse_list("--hold", what, a).map_err(|e| Failure(format!("{file}: error: {e}")))?;
+        let Some(state) = (0..sys.n_states()).find(|&i| sys.state_name(i) == name) else {
+            return Err(Failure(format!(
+                "{file}: error: scene `{scene}` has no state `{name}`; {}",
+                candidates(sys, &name)
+            )));
+        };
+        if holds.iter().any(|h| h.state == state) {
+            return Err(Failure(format!(
+                "{file}: error: --hold {name} is given twice; give it once, with every step's value"
+            )));
+        }
+        if let Some(h) = holds.first().filter(|h| h.values.len() != values.len()) {
+            return Err(Failure(format!(
+                "{file}: error: --hold {name} has {} values but --hold {} has {}; give every \
+                 held state one value per step",
+                values.len(),
+                sys.state_name(h.state),
+                h.values.len()
+            )));
+        }
+        holds.push(Hold { state, values });
+    }
+    Ok(holds)
+}
+
+/// The states a `--hold` may name, for the error on an unknown one: the displacement states
+/// other than a mesh node's (`K[pad.n17.x]`, listed by count only), first those that share
+/// the name's element or DOF.
+fn candidates<S: System>(sys: &S, name: &str) -> String {
+    let mesh_node = |n: &str| {
+        n.split(['[', '.', ']']).any(|seg| {
+            seg.len() > 1 && seg.starts_with('n') && seg[1..].bytes().all(|b| b.is_ascii_digit())
+        })
+    };
+    let displacements: Vec<&str> = (0..sys.n_states())
+        .filter(|&i| sys.state_kind(i) == bgdsl::StateKind::Displacement)
+        .map(|i| sys.state_name(i))
+        .collect();
+    let inner = |n: &str| {
+        n.split_once('[')
+            .map_or(n, |(_, r)| r.trim_end_matches(']'))
+            .to_string()
+    };
+    let wanted = inner(name);
+    let mut listed: Vec<&str> = displacements
+        .iter()
+        .copied()
+        .filter(|n| !mesh_node(n))
+        .collect();
+    listed.sort_by_key(|n| {
+        !(inner(n) == wanted || inner(n).starts_with(wanted.split('.').next().unwrap_or("")))
+    });
+    let more = displacements.len() - listed.len().min(12);
+    listed.truncate(12);
+    let mut s = format!(
+        "hold a displacement state by its name: {}",
+        listed.join(", ")
+    );
+    if more > 0 {
+        s.push_str(&format!(
+            " (and {more} more, a mesh node's as `K[pad.n17.x]`)"
+        ));
+    }
+    s
 }
 
 #[cfg(test)]

@@ -124,3 +124,80 @@ fn bad_inputs_are_refused_and_leave_the_csv_alone() {
         assert_eq!(std::fs::read_to_string(&csv).unwrap(), "earlier\n");
     }
 }
+
+/// Displacement control: the punch held 0.5 and 1 mm below the pad's top (it starts 0.1 mm
+/// above), its push at zero; the reaction is the force that holds it there, and the top
+/// nodes' common displacement u gives it exactly for CST: `-reaction = E W t u / h`.
+#[test]
+fn the_flat_punch_by_indentation_reports_its_reaction() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = punch_with_input(dir.path());
+    let csv = dir.path().join("held.csv");
+    let o = bgsim(&[
+        "static",
+        &model,
+        "--scene",
+        "press",
+        "--hold",
+        "touch[punch.y]=-6e-4,-1.1e-3",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        header[..3],
+        ["step", "push[punch.y]", "reaction[touch[punch.y]]"]
+    );
+    let r4 = header.iter().position(|h| *h == "r4.uy").unwrap();
+    let fy = header.iter().position(|h| *h == "touch.fy").unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for (r, d) in rows.iter().zip([5e-4, 1e-3]) {
+        assert_eq!(r[1], 0.0, "the push is held at zero");
+        let u = -r[r4];
+        let exact = 1000.0 * 0.03 * 0.005 * u / 0.01;
+        assert!(
+            (-r[2] - exact).abs() <= 1e-9 * exact,
+            "{} vs {exact}",
+            -r[2]
+        );
+        assert!((r[fy] - exact).abs() <= 1e-9 * exact);
+        assert!(u > d && u - d <= 2e-4, "u = {u} at d = {d}");
+    }
+}
+
+#[test]
+fn bad_holds_are_refused_with_the_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = punch_with_input(dir.path());
+    let csv = dir.path().join("held.csv");
+    let c = csv.to_str().unwrap();
+    for (args, expected) in [
+        (
+            vec!["--hold", "touch[roller.y]=-1e-3"],
+            "has no state `touch[roller.y]`; hold a displacement state by its name: touch[punch.y]",
+        ),
+        (vec!["--hold", "touch[punch.y]"], "expected STATE=V1,V2,..."),
+        (
+            vec![
+                "--hold",
+                "touch[punch.y]=-1e-3,-2e-3",
+                "--input",
+                "push.y=0,0,0",
+            ],
+            "--input push[punch.y] has 3 values but --hold has 2",
+        ),
+    ] {
+        let mut all = vec!["static", model.as_str(), "--scene", "press", "--csv", c];
+        all.extend(args);
+        let o = bgsim(&all);
+        assert_eq!(o.status.code(), Some(1), "{all:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(expected), "{all:?}: {}", stderr(&o));
+        assert!(!csv.exists());
+    }
+}

@@ -8,7 +8,7 @@
 //! `P = F / t`, the indentation (the cylinder's lowest point below the undeformed top) and
 //! the local exponent `d ln a / d ln F` between loads.
 
-use crate::statics::{StaticOptions, input_path_from};
+use crate::statics::{LoadPoint, StaticOptions, input_path_from};
 use bgdsl::System;
 use bgdsl_runtime::RuntimeModel;
 use std::path::Path;
@@ -66,54 +66,105 @@ pub fn model_path(root: &Path, (nx, ny): (usize, usize)) -> std::path::PathBuf {
     root.join(format!("models/contact/hertz_{nx}x{ny}.bg"))
 }
 
-/// The static equilibria of the Hertz scene on an `nx x ny` mesh at the increasing forces
-/// `forces` (N, pressing down).
-pub fn solve(root: &Path, mesh: (usize, usize), forces: &[f64]) -> Result<Vec<Point>, String> {
-    let path = model_path(root, mesh);
-    let model = RuntimeModel::load(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let scene = model.scene("press").ok_or("no scene `press`")?;
-    if scene.n_inputs() != 1 {
-        return Err(format!("{}: expected one input (push.y)", path.display()));
-    }
-    let (nx, ny) = mesh;
-    let out = |name: &str| {
-        (0..scene.n_outputs())
-            .find(|&i| scene.output_name(i) == name)
-            .ok_or(format!("{}: no output {name}", path.display()))
-    };
-    let fy = out("touch.fy")?;
-    let gap = out("touch.min_gap")?;
-    let body_y = (0..scene.n_states())
-        .find(|&i| scene.state_name(i) == "touch[roller.y]")
-        .ok_or(format!("{}: no state touch[roller.y]", path.display()))?;
-    let dx = 0.03 / nx as f64;
-    let nodes: Vec<(f64, usize)> = (0..=nx)
-        .map(|i| {
-            Ok((
-                i as f64 * dx,
-                out(&format!("touch.pad.n{}.p", ny * (nx + 1) + i))?,
-            ))
+/// The Hertz scene of one mesh on the twin, with the indices its measures read.
+pub struct HertzScene {
+    pub path: std::path::PathBuf,
+    pub mesh: (usize, usize),
+    pub scene: bgdsl_runtime::Scene,
+    fy: usize,
+    gap: usize,
+    /// The cylinder's vertical displacement state, `touch[roller.y]`.
+    pub body_y: usize,
+    /// Per top node: undeformed x and the index of its pressure output.
+    nodes: Vec<(f64, usize)>,
+}
+
+impl HertzScene {
+    /// Loads models/contact/hertz_NXxNY.bg's scene `press` (one input, push.y).
+    pub fn load(root: &Path, mesh: (usize, usize)) -> Result<Self, String> {
+        let path = model_path(root, mesh);
+        let model = RuntimeModel::load(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let scene = model.scene("press").ok_or("no scene `press`")?;
+        if scene.n_inputs() != 1 {
+            return Err(format!("{}: expected one input (push.y)", path.display()));
+        }
+        let (nx, ny) = mesh;
+        let out = |name: &str| {
+            (0..scene.n_outputs())
+                .find(|&i| scene.output_name(i) == name)
+                .ok_or(format!("{}: no output {name}", path.display()))
+        };
+        let dx = 0.03 / nx as f64;
+        let nodes: Vec<(f64, usize)> = (0..=nx)
+            .map(|i| {
+                Ok((
+                    i as f64 * dx,
+                    out(&format!("touch.pad.n{}.p", ny * (nx + 1) + i))?,
+                ))
+            })
+            .collect::<Result<_, String>>()?;
+        let body_y = (0..scene.n_states())
+            .find(|&i| scene.state_name(i) == "touch[roller.y]")
+            .ok_or(format!("{}: no state touch[roller.y]", path.display()))?;
+        Ok(HertzScene {
+            fy: out("touch.fy")?,
+            gap: out("touch.min_gap")?,
+            body_y,
+            nodes,
+            path,
+            mesh,
+            scene,
         })
-        .collect::<Result<_, String>>()?;
-    let steps: Vec<Vec<f64>> = forces.iter().map(|f| vec![-f]).collect();
-    let mut x = vec![0.0; scene.n_states()];
-    scene.initial_state(&mut x);
-    let opts = StaticOptions {
+    }
+
+    /// The measures of the equilibrium `p` at the input `u`, under the load `force`.
+    pub fn point(&self, p: &LoadPoint, u: &[f64], force: f64) -> Point {
+        let mut y = vec![0.0; self.scene.n_outputs()];
+        self.scene.outputs(0.0, &p.x, u, &mut y);
+        let pressure: Vec<(f64, f64)> = self.nodes.iter().map(|&(xn, k)| (xn, y[k])).collect();
+        Point {
+            force,
+            a: moment_half_width(&pressure),
+            a_hertz: hertz_a(force),
+            indentation: -p.x[self.body_y] - START_GAP,
+            fy: y[self.fy],
+            min_gap: y[self.gap],
+            pressure,
+            iterations: p.iterations,
+        }
+    }
+}
+
+/// The Newton settings of the Hertz scenes.
+pub fn options() -> StaticOptions {
+    StaticOptions {
         // The displacements are ~1e-4 m and the barrier's stand-off ~1e-7 m: an absolute
         // 1e-14 m keeps the pressures to about 1e-7 relative.
         tol: 1e-14,
         max_iterations: 60,
         max_bisections: 16,
-    };
+    }
+}
+
+/// The static equilibria of the Hertz scene on an `nx x ny` mesh at the increasing forces
+/// `forces` (N, pressing down).
+pub fn solve(root: &Path, mesh: (usize, usize), forces: &[f64]) -> Result<Vec<Point>, String> {
+    let hs = HertzScene::load(root, mesh)?;
+    let scene = &hs.scene;
+    let (nx, ny) = mesh;
+    let steps: Vec<Vec<f64>> = forces.iter().map(|f| vec![-f]).collect();
+    let mut x = vec![0.0; scene.n_states()];
+    scene.initial_state(&mut x);
+    let opts = options();
     let mut points = Vec::new();
     let mut u0 = vec![0.0];
     for (k, step) in steps.iter().enumerate() {
         let t0 = std::time::Instant::now();
-        let (mut p, err) = input_path_from(&scene, &u0, std::slice::from_ref(step), &mut x, &opts);
+        let (mut p, err) = input_path_from(scene, &u0, std::slice::from_ref(step), &mut x, &opts);
         if let Some(e) = err {
             return Err(format!(
                 "{}: load step {} of {}: {e}",
-                path.display(),
+                hs.path.display(),
                 k + 1,
                 forces.len()
             ));
@@ -130,25 +181,11 @@ pub fn solve(root: &Path, mesh: (usize, usize), forces: &[f64]) -> Result<Vec<Po
         points.append(&mut p);
         u0.clone_from(step);
     }
-    let mut y = vec![0.0; scene.n_outputs()];
     Ok(points
         .iter()
         .zip(&steps)
         .zip(forces)
-        .map(|((p, u), &force)| {
-            scene.outputs(0.0, &p.x, u, &mut y);
-            let pressure: Vec<(f64, f64)> = nodes.iter().map(|&(xn, k)| (xn, y[k])).collect();
-            Point {
-                force,
-                a: moment_half_width(&pressure),
-                a_hertz: hertz_a(force),
-                indentation: -p.x[body_y] - START_GAP,
-                fy: y[fy],
-                min_gap: y[gap],
-                pressure,
-                iterations: p.iterations,
-            }
-        })
+        .map(|((p, u), &force)| hs.point(p, u, force))
         .collect())
 }
 
@@ -372,46 +409,17 @@ fn figures(root: &Path, runs: &[MeshRun]) -> Result<(), String> {
             dashed: false,
         }],
     };
-    let mut pressure = Vec::new();
-    let picks = [0.1, 0.2, 0.4];
-    for (k, w) in picks.iter().enumerate() {
-        let Some(p) = fine
-            .points
-            .iter()
-            .find(|p| (p.a_hertz / H - w).abs() < 1e-9)
-        else {
-            continue;
-        };
-        let xc = 0.015;
-        let p0 = 2.0 * (p.force / T) / (std::f64::consts::PI * p.a_hertz);
-        pressure.push(Series {
-            label: format!("a_H = {w} h"),
-            points: p
-                .pressure
+    let picks: Vec<(String, &Point)> = [0.1, 0.2, 0.4]
+        .iter()
+        .filter_map(|w| {
+            let p = fine
+                .points
                 .iter()
-                .filter(|q| (q.0 - xc).abs() <= 2.0 * p.a_hertz)
-                .map(|q| ((q.0 - xc) * 1e3, q.1))
-                .collect(),
-            color: cycle_color(k, &[]),
-            markers: true,
-            dashed: false,
-        });
-        pressure.push(Series {
-            label: format!("Hertz, a_H = {w} h"),
-            points: (0..=100)
-                .map(|i| {
-                    let x = -p.a_hertz + 2.0 * p.a_hertz * i as f64 / 100.0;
-                    (
-                        x * 1e3,
-                        p0 * (1.0 - (x / p.a_hertz).powi(2)).max(0.0).sqrt(),
-                    )
-                })
-                .collect(),
-            color: cycle_color(k, &[]),
-            markers: false,
-            dashed: true,
-        });
-    }
+                .find(|p| (p.a_hertz / H - w).abs() < 1e-9)?;
+            Some((format!("a_H = {w} h"), p))
+        })
+        .collect();
+    let pressure = pressure_series(&picks);
     Figure {
         title: "Cylinder R = 10 mm on the pad: static equilibria".into(),
         columns: 2,
@@ -428,6 +436,46 @@ fn figures(root: &Path, runs: &[MeshRun]) -> Result<(), String> {
     }
     .save(&root.join("docs/figures/hertz_curves"))
     .map(|_| ())
+}
+
+/// The pressure along the surface (x about the pad's centre, in mm) at each labelled point,
+/// beside Hertz's semi-ellipse `p0 sqrt(1 - x^2 / a_H^2)`, `p0 = 2 P / (π a_H)` (dashed, in
+/// the same colour).
+pub fn pressure_series(picks: &[(String, &Point)]) -> Vec<crate::plot::Series> {
+    use crate::plot::{Series, cycle_color};
+    let xc = 0.015;
+    let mut pressure = Vec::new();
+    for (k, (label, p)) in picks.iter().enumerate() {
+        let p0 = 2.0 * (p.force / T) / (std::f64::consts::PI * p.a_hertz);
+        pressure.push(Series {
+            label: label.clone(),
+            points: p
+                .pressure
+                .iter()
+                .filter(|q| (q.0 - xc).abs() <= 2.0 * p.a_hertz)
+                .map(|q| ((q.0 - xc) * 1e3, q.1))
+                .collect(),
+            color: cycle_color(k, &[]),
+            markers: true,
+            dashed: false,
+        });
+        pressure.push(Series {
+            label: format!("Hertz, {label}"),
+            points: (0..=100)
+                .map(|i| {
+                    let x = -p.a_hertz + 2.0 * p.a_hertz * i as f64 / 100.0;
+                    (
+                        x * 1e3,
+                        p0 * (1.0 - (x / p.a_hertz).powi(2)).max(0.0).sqrt(),
+                    )
+                })
+                .collect(),
+            color: cycle_color(k, &[]),
+            markers: false,
+            dashed: true,
+        });
+    }
+    pressure
 }
 
 const INTRO: &str = "\

@@ -21,6 +21,7 @@
 //! Every failure is a [`Failure`]: a message that already names its place.
 
 pub mod common;
+pub mod contact_study;
 pub mod doc;
 pub mod engines;
 pub mod hertz;

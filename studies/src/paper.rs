@@ -410,6 +410,7 @@ fn mesh_panel(title: String, mesh: &MeshInfo, deformed: Vec<DeformedMesh>) -> Pa
         undeformed: mesh.mesh.nodes().to_vec(),
         deformed,
         marks: marks(mesh),
+        outlines: Vec::new(),
     })
 }
 

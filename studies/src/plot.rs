@@ -81,6 +81,9 @@ pub struct MeshPanel {
     pub deformed: Vec<DeformedMesh>,
     /// Nodes to mark with a dot and their name.
     pub marks: Vec<(usize, String)>,
+    /// Open polylines drawn over the mesh (a rigid body's profile), each in its colour;
+    /// they count in the panel's extent.
+    pub outlines: Vec<(Vec<[f64; 2]>, RGBColor)>,
 }
 
 /// One deformed configuration of a [`MeshPanel`] (the panel's title says which: mesh panels
@@ -354,6 +357,7 @@ fn draw_mesh<DB: DrawingBackend>(
         .undeformed
         .iter()
         .chain(p.deformed.iter().flat_map(|d| d.nodes.iter()))
+        .chain(p.outlines.iter().flat_map(|o| o.0.iter()))
         .map(|n| (n[0], n[1]));
     let (xb, yb) = bounds(all);
     let (xb, yb) = (padded(xb.0, xb.1), padded(yb.0, yb.1));
@@ -397,6 +401,15 @@ fn draw_mesh<DB: DrawingBackend>(
                     .iter()
                     .map(|t| PathElement::new(outline(&d.nodes, t), style)),
             )
+            .map_err(e)?;
+    }
+    for (line, color) in &p.outlines {
+        let pts = line.iter().map(|q| (q[0], q[1])).collect::<Vec<_>>();
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                pts,
+                color.stroke_width(2),
+            )))
             .map_err(e)?;
     }
     if let Some(d) = p.deformed.last() {
