@@ -300,31 +300,37 @@ fn bind_holds<S: System>(
 }
 
 /// The states a `--hold` may name, for the error on an unknown one: the displacement states
-/// other than a mesh node's (`K[pad.n17.x]`, listed by count only), first those that share
-/// the name's element or DOF.
+/// other than an unnamed mesh node's (`K[n17.x]`, counted only), first those of the same
+/// element as the name (`touch[...]`), then those of the same body or node.
 fn candidates<S: System>(sys: &S, name: &str) -> String {
-    let mesh_node = |n: &str| {
+    let unnamed_node = |n: &str| {
         n.split(['[', '.', ']']).any(|seg| {
             seg.len() > 1 && seg.starts_with('n') && seg[1..].bytes().all(|b| b.is_ascii_digit())
         })
     };
+    let split = |n: &str| -> (String, String) {
+        match n.split_once('[') {
+            Some((e, r)) => {
+                let inner = r.trim_end_matches(']');
+                let owner = inner.rsplit_once('.').map_or(inner, |(o, _)| o);
+                (e.to_string(), owner.to_string())
+            }
+            None => (n.to_string(), String::new()),
+        }
+    };
+    let (element, owner) = split(name);
     let displacements: Vec<&str> = (0..sys.n_states())
         .filter(|&i| sys.state_kind(i) == bgdsl::StateKind::Displacement)
         .map(|i| sys.state_name(i))
         .collect();
-    let inner = |n: &str| {
-        n.split_once('[')
-            .map_or(n, |(_, r)| r.trim_end_matches(']'))
-            .to_string()
-    };
-    let wanted = inner(name);
     let mut listed: Vec<&str> = displacements
         .iter()
         .copied()
-        .filter(|n| !mesh_node(n))
+        .filter(|n| !unnamed_node(n))
         .collect();
     listed.sort_by_key(|n| {
-        !(inner(n) == wanted || inner(n).starts_with(wanted.split('.').next().unwrap_or("")))
+        let (e, o) = split(n);
+        (e != element, o != owner)
     });
     let more = displacements.len() - listed.len().min(12);
     listed.truncate(12);
@@ -334,7 +340,7 @@ fn candidates<S: System>(sys: &S, name: &str) -> String {
     );
     if more > 0 {
         s.push_str(&format!(
-            " (and {more} more, a mesh node's as `K[pad.n17.x]`)"
+            " (and {more} more: the mesh's other nodes, as `K[n17.x]`)"
         ));
     }
     s

@@ -180,7 +180,7 @@ fn bad_holds_are_refused_with_the_fix() {
     for (args, expected) in [
         (
             vec!["--hold", "touch[roller.y]=-1e-3"],
-            "has no state `touch[roller.y]`; hold a displacement state by its name: touch[punch.y]",
+            "has no state `touch[roller.y]`; hold a displacement state by its name: touch[punch.y], K[r4.x]",
         ),
         (vec!["--hold", "touch[punch.y]"], "expected STATE=V1,V2,..."),
         (

@@ -39,6 +39,9 @@ pub const SCENES: [(&str, &str); 2] = [
     ("models/contact_rolling.bg", "roll"),
 ];
 
+/// The times of the sliding and rolling figures (s).
+pub const FIGURE_TIMES: [f64; 4] = [1.0, 2.0, 3.0, 4.0];
+
 /// One mesh's indentation path.
 pub struct Curve {
     pub mesh: (usize, usize),
@@ -226,8 +229,9 @@ pub struct Frames {
     pub min_gap: f64,
 }
 
-/// Runs `scene` of `file` with rodas4 (rtol 1e-6) on the twin and samples it at `times`.
-pub fn frames(root: &Path, file: &str, scene: &str, times: &[f64]) -> Result<Frames, String> {
+/// Runs `scene` of `file` with rodas4 (rtol 1e-6) on the twin and samples it every `dt` up
+/// to `dt n`.
+pub fn frames(root: &Path, file: &str, scene: &str, dt: f64, n: usize) -> Result<Frames, String> {
     let path = root.join(file);
     let model = RuntimeModel::load(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let sc = model
@@ -278,8 +282,7 @@ pub fn frames(root: &Path, file: &str, scene: &str, times: &[f64]) -> Result<Fra
     };
     let (bx, by) = (body("x"), body("y"));
     let gap = (0..sc.n_outputs()).find(|&i| sc.output_name(i).ends_with("min_gap"));
-    // Samples every times[0] (the times are its multiples).
-    let grid = Grid::new(0.0, times[0], times.len());
+    let grid = Grid::new(0.0, dt, n);
     let mut x = vec![0.0; sc.n_states()];
     sc.initial_state(&mut x);
     let opts = Options {
@@ -313,10 +316,7 @@ pub fn frames(root: &Path, file: &str, scene: &str, times: &[f64]) -> Result<Fra
         .iter()
         .map(|n| n[1])
         .fold(f64::MIN, f64::max);
-    for (t, x) in samples
-        .iter()
-        .filter(|(t, _)| times.iter().any(|s| (s - t).abs() < 1e-9))
-    {
+    for (t, x) in &samples {
         let at = |s: Option<usize>| s.map_or(0.0, |i| x[i]);
         out.nodes.push(
             mesh.mesh
@@ -341,26 +341,27 @@ pub fn frames(root: &Path, file: &str, scene: &str, times: &[f64]) -> Result<Fra
     Ok(out)
 }
 
-/// The four frames of a scene as one figure of four mesh panels.
-fn frames_figure(f: &Frames, stem: &Path) -> Result<(), String> {
-    let panels = f
-        .times
+/// The mesh panel of sample `k`.
+fn frame_panel(f: &Frames, k: usize) -> Panel {
+    Panel::Mesh(MeshPanel {
+        title: format!("t = {:.1} s", f.times[k]),
+        triangles: f.triangles.clone(),
+        undeformed: f.undeformed.clone(),
+        deformed: vec![DeformedMesh {
+            nodes: f.nodes[k].clone(),
+            color: cycle_color(0, &[]),
+        }],
+        marks: Vec::new(),
+        outlines: vec![(f.profile[k].clone(), cycle_color(3, &[]))],
+    })
+}
+
+/// The samples at `times` of a scene as one figure of mesh panels.
+fn frames_figure(f: &Frames, times: &[f64], stem: &Path) -> Result<(), String> {
+    let panels = times
         .iter()
-        .zip(&f.nodes)
-        .zip(&f.profile)
-        .map(|((t, nodes), arc)| {
-            Panel::Mesh(MeshPanel {
-                title: format!("t = {t} s"),
-                triangles: f.triangles.clone(),
-                undeformed: f.undeformed.clone(),
-                deformed: vec![DeformedMesh {
-                    nodes: nodes.clone(),
-                    color: cycle_color(0, &[]),
-                }],
-                marks: Vec::new(),
-                outlines: vec![(arc.clone(), cycle_color(3, &[]))],
-            })
-        })
+        .filter_map(|t| f.times.iter().position(|s| (s - t).abs() < 1e-9))
+        .map(|k| frame_panel(f, k))
         .collect();
     Figure {
         title: format!(
@@ -375,6 +376,24 @@ fn frames_figure(f: &Frames, stem: &Path) -> Result<(), String> {
     .map(|_| ())
 }
 
+/// Every sample of a scene as one frame of an animated PNG (`delay_ms` a frame).
+fn animation(f: &Frames, path: &Path, delay_ms: u16) -> Result<(), String> {
+    let size = (640, 300);
+    let frames = (0..f.times.len())
+        .map(|k| {
+            let fig = Figure {
+                title: f.title.clone(),
+                columns: 1,
+                panels: vec![frame_panel(f, k)],
+                size,
+            };
+            crate::plot::render_rgb(&fig, size)
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let bytes = crate::plot::apng::encode(size, &frames, delay_ms)?;
+    crate::output::write_bytes(path, &bytes).map_err(|e| e.0)
+}
+
 /// What a run wrote and measured.
 pub struct Summary {
     pub curves: Vec<Curve>,
@@ -384,7 +403,8 @@ pub struct Summary {
 
 /// Runs the study into `out` (created when missing): `contact_force.csv`,
 /// `contact_indentation.{png,svg}`, `contact_width.{png,svg}` and, with `scenes`,
-/// `contact_slide.{png,svg}` and `contact_roll.{png,svg}`.
+/// `contact_slide.{png,svg}`, `contact_roll.{png,svg}` and the animated PNG (APNG)
+/// `contact_roll_animated.png`.
 pub fn run(
     root: &Path,
     out: &Path,
@@ -403,11 +423,17 @@ pub fn run(
     let mut runs = Vec::new();
     if scenes {
         for (file, scene) in SCENES {
-            let f = frames(root, file, scene, &[1.0, 2.0, 3.0, 4.0])?;
+            // Samples every 0.2 s for 4 s.
+            let f = frames(root, file, scene, 0.2, 20)?;
             let stem = out.join(format!("contact_{scene}"));
-            frames_figure(&f, &stem)?;
+            frames_figure(&f, &FIGURE_TIMES, &stem)?;
             files.push(stem.with_extension("svg"));
             files.push(stem.with_extension("png"));
+            if scene == "roll" {
+                let path = out.join("contact_roll_animated.png");
+                animation(&f, &path, 200)?;
+                files.push(path);
+            }
             runs.push(f);
         }
     }
@@ -463,7 +489,7 @@ mod tests {
                 std::fs::copy(f, Path::new(&keep).join(f.file_name().unwrap())).unwrap();
             }
         }
-        assert_eq!(s.files.len(), 9);
+        assert_eq!(s.files.len(), 10);
         for f in &s.files {
             let len = std::fs::metadata(f).unwrap().len();
             assert!(len > 500, "{} has {len} bytes", f.display());
@@ -471,8 +497,13 @@ mod tests {
         let csv = std::fs::read_to_string(dir.path().join("contact_force.csv")).unwrap();
         assert_eq!(csv.lines().count(), 1 + DEPTHS.len());
         for f in &s.scenes {
-            assert_eq!(f.times, [1.0, 2.0, 3.0, 4.0]);
+            assert_eq!(f.times.len(), 21);
             assert!(f.min_gap > 0.0, "{}", f.min_gap);
         }
+        let anim = std::fs::read(dir.path().join("contact_roll_animated.png")).unwrap();
+        let dec = png::Decoder::new(std::io::Cursor::new(anim))
+            .read_info()
+            .unwrap();
+        assert_eq!(dec.info().animation_control().unwrap().num_frames, 21);
     }
 }

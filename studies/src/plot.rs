@@ -12,6 +12,7 @@ use std::sync::Once;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+pub mod apng;
 pub mod loglog;
 
 /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`).
@@ -107,24 +108,56 @@ pub struct Figure {
     pub size: (u32, u32),
 }
 
+/// Something drawn onto a plotters drawing area of any backend.
+pub(crate) trait Drawable {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// `item` drawn at `size` into an RGB buffer (8 bits a channel, rows top to bottom).
+pub(crate) fn render_rgb<T: Drawable>(item: &T, size: (u32, u32)) -> Result<Vec<u8>, String> {
+    register_font()?;
+    let mut rgb = vec![0u8; 3 * size.0 as usize * size.1 as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        item.draw_on(&root)?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(rgb)
+}
+
+/// Writes `STEM.png` and `STEM.svg` of `item` at `size`, each whole or not at all (drawn in
+/// memory, then written by [`crate::output::write_bytes`]); returns the two paths.
+pub(crate) fn save_both<T: Drawable>(
+    item: &T,
+    stem: &Path,
+    size: (u32, u32),
+) -> Result<[PathBuf; 2], String> {
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let fail = |p: &Path, e: String| format!("{}: error: cannot draw: {e}", p.display());
+    let rgb = render_rgb(item, size).map_err(|e| fail(&png, e))?;
+    let bytes = apng::encode(size, &[rgb], 0).map_err(|e| fail(&png, e))?;
+    crate::output::write_bytes(&png, &bytes).map_err(|e| e.0)?;
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+        item.draw_on(&root).map_err(|e| fail(&svg, e))?;
+        root.present().map_err(|e| fail(&svg, e.to_string()))?;
+    }
+    crate::output::write_text(&svg, &text).map_err(|e| e.0)?;
+    Ok([png, svg])
+}
+
+impl Drawable for Figure {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        self.draw(root)
+    }
+}
+
 impl Figure {
-    /// Writes `STEM.png` and `STEM.svg`; returns the two paths.
+    /// Writes `STEM.png` and `STEM.svg`, each whole; returns the two paths.
     pub fn save(&self, stem: &Path) -> Result<[PathBuf; 2], String> {
-        register_font()?;
-        let png = stem.with_extension("png");
-        let svg = stem.with_extension("svg");
-        let fail = |p: &Path, e: String| format!("{}: error: cannot draw: {e}", p.display());
-        {
-            let root = BitMapBackend::new(&png, self.size).into_drawing_area();
-            self.draw(&root).map_err(|e| fail(&png, e))?;
-            root.present().map_err(|e| fail(&png, e.to_string()))?;
-        }
-        {
-            let root = SVGBackend::new(&svg, self.size).into_drawing_area();
-            self.draw(&root).map_err(|e| fail(&svg, e))?;
-            root.present().map_err(|e| fail(&svg, e.to_string()))?;
-        }
-        Ok([png, svg])
+        save_both(self, stem, self.size)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -432,21 +465,16 @@ impl LinePanel {
     /// Writes `STEM.png` and `STEM.svg` of this panel alone, both axes logarithmic; points
     /// that are not positive and finite are left out. Returns the two paths.
     pub fn save_loglog(&self, stem: &Path, size: (u32, u32)) -> Result<[PathBuf; 2], String> {
-        register_font()?;
-        let png = stem.with_extension("png");
-        let svg = stem.with_extension("svg");
-        let fail = |p: &Path, e: String| format!("{}: error: cannot draw: {e}", p.display());
-        {
-            let root = BitMapBackend::new(&png, size).into_drawing_area();
-            draw_loglog(self, &root).map_err(|e| fail(&png, e))?;
-            root.present().map_err(|e| fail(&png, e.to_string()))?;
+        struct Log<'a>(&'a LinePanel);
+        impl Drawable for Log<'_> {
+            fn draw_on<DB: DrawingBackend>(
+                &self,
+                root: &DrawingArea<DB, Shift>,
+            ) -> Result<(), String> {
+                draw_loglog(self.0, root)
+            }
         }
-        {
-            let root = SVGBackend::new(&svg, size).into_drawing_area();
-            draw_loglog(self, &root).map_err(|e| fail(&svg, e))?;
-            root.present().map_err(|e| fail(&svg, e.to_string()))?;
-        }
-        Ok([png, svg])
+        save_both(&Log(self), stem, size)
     }
 }
 

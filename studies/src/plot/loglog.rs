@@ -5,7 +5,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
-use super::{FAMILY, cycle_color, register_font};
+use super::{FAMILY, cycle_color};
 
 /// The colours after [`super::PALETTE`]: black, then grey.
 const MORE: [RGBColor; 2] = [RGBColor(0, 0, 0), RGBColor(120, 120, 120)];
@@ -26,22 +26,9 @@ pub struct LogLog {
 }
 
 impl LogLog {
-    /// Writes `stem.png` and `stem.svg`.
+    /// Writes `stem.png` and `stem.svg`, each whole.
     pub fn save(&self, stem: &Path) -> Result<(), String> {
-        register_font()?;
-        let png = stem.with_extension("png");
-        let svg = stem.with_extension("svg");
-        {
-            let root = BitMapBackend::new(&png, (960, 640)).into_drawing_area();
-            self.draw(&root)?;
-            root.present().map_err(|e| e.to_string())?;
-        }
-        {
-            let root = SVGBackend::new(&svg, (960, 640)).into_drawing_area();
-            self.draw(&root)?;
-            root.present().map_err(|e| e.to_string())?;
-        }
-        Ok(())
+        super::save_both(self, stem, (960, 640)).map(|_| ())
     }
 
     fn range(&self, pick: fn(&(f64, f64)) -> f64) -> (f64, f64) {
@@ -111,5 +98,11 @@ impl LogLog {
             .draw()
             .map_err(err)?;
         Ok(())
+    }
+}
+
+impl super::Drawable for LogLog {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        self.draw(root)
     }
 }
