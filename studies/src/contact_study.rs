@@ -105,6 +105,16 @@ pub fn curves(
         .collect()
 }
 
+/// The local exponents `d ln a / d ln F` between consecutive points where both have a
+/// width (on a coarse mesh a single node carries the first loads: `a = 0`).
+fn exponents(points: &[Point]) -> Vec<Option<(f64, f64)>> {
+    points
+        .windows(2)
+        .zip(hertz::local_exponents(points))
+        .map(|(w, e)| (w[0].a > 1e-12 && w[1].a > 1e-12).then_some(e))
+        .collect()
+}
+
 /// The rows of `contact_force.csv`.
 fn csv(curves: &[Curve]) -> String {
     use crate::output::fmt_f64;
@@ -160,7 +170,13 @@ fn static_figures(out: &Path, curves: &[Curve]) -> Result<(), String> {
     let exponent = curves
         .iter()
         .enumerate()
-        .map(|(k, c)| line(k, label(c.mesh), hertz::local_exponents(&c.points)))
+        .map(|(k, c)| {
+            line(
+                k,
+                label(c.mesh),
+                exponents(&c.points).into_iter().flatten().collect(),
+            )
+        })
         .collect();
     let fine = curves.last().ok_or("no meshes")?;
     let picks: Vec<(String, &Point)> = PRESSURE_AT
