@@ -121,11 +121,12 @@ fn csv(curves: &[Curve]) -> String {
     let mut text =
         String::from("nx,ny,indentation,force,a,a_hertz,min_gap,local_exponent,newton\n");
     for c in curves {
-        let exps = hertz::local_exponents(&c.points);
+        let exps = exponents(&c.points);
         for (k, p) in c.points.iter().enumerate() {
             let e = k
                 .checked_sub(1)
-                .map_or(String::new(), |j| fmt_f64(exps[j].1));
+                .and_then(|j| exps[j])
+                .map_or(String::new(), |e| fmt_f64(e.1));
             text.push_str(&format!(
                 "{},{},{},{},{},{},{},{e},{}\n",
                 c.mesh.0,
