@@ -13,7 +13,6 @@
 //! Every file is written whole (temp file, then rename: [`crate::output`]).
 
 use crate::hertz::{self, HertzScene, Point};
-use crate::plot::loglog::{LogLog, Series as LSeries};
 use crate::plot::{DeformedMesh, Figure, LinePanel, MeshPanel, Panel, Series, cycle_color};
 use crate::statics::{Hold, hold_path};
 use bgdsl::System;
@@ -211,26 +210,16 @@ fn static_figures(out: &Path, curves: &[Curve]) -> Result<(), String> {
         size: (1800, 560),
     }
     .save(&out.join("contact_indentation"))?;
-    let mut series: Vec<LSeries> = curves
+    let labelled: Vec<(String, &[Point])> = curves
         .iter()
-        .map(|c| LSeries {
-            label: label(c.mesh),
-            points: c.points.iter().map(|p| (p.force, p.a)).collect(),
-            line: true,
-        })
+        .map(|c| (label(c.mesh), &c.points[..]))
         .collect();
-    series.push(LSeries {
-        label: "Hertz a = sqrt(4 P R / (pi E*))".into(),
-        points: fine.points.iter().map(|p| (p.force, p.a_hertz)).collect(),
-        line: true,
-    });
-    LogLog {
-        title: "Half-width (pressure moment) against the indentation's force".into(),
-        x_label: "F (N)".into(),
-        y_label: "a (m)".into(),
-        series,
-    }
-    .save(&out.join("contact_width"))
+    hertz::width_figure(
+        "Half-width (pressure moment) against the indentation's force",
+        &labelled,
+        &fine.points,
+        &out.join("contact_width"),
+    )
 }
 
 /// A dynamic scene sampled at a few times: the mesh, its deformed nodes, the body.

@@ -367,29 +367,18 @@ fn csv(root: &Path, runs: &[MeshRun]) -> Result<(), String> {
 }
 
 fn figures(root: &Path, runs: &[MeshRun]) -> Result<(), String> {
-    use crate::plot::loglog::{LogLog, Series as LSeries};
     use crate::plot::{Figure, LinePanel, Panel, Series, cycle_color};
     let fine = runs.iter().max_by_key(|r| r.points.len()).expect("one run");
-    let mut series: Vec<LSeries> = runs
+    let curves: Vec<(String, &[Point])> = runs
         .iter()
-        .map(|r| LSeries {
-            label: format!("{} x {}", r.mesh.0, r.mesh.1),
-            points: r.points.iter().map(|p| (p.force, p.a)).collect(),
-            line: r.points.len() > 2,
-        })
+        .map(|r| (format!("{} x {}", r.mesh.0, r.mesh.1), &r.points[..]))
         .collect();
-    series.push(LSeries {
-        label: "Hertz a = sqrt(4 P R / (pi E*))".into(),
-        points: fine.points.iter().map(|p| (p.force, p.a_hertz)).collect(),
-        line: true,
-    });
-    LogLog {
-        title: "Contact half-width (pressure moment) against force".into(),
-        x_label: "F (N)".into(),
-        y_label: "a (m)".into(),
-        series,
-    }
-    .save(&root.join("docs/figures/hertz_width"))?;
+    width_figure(
+        "Contact half-width (pressure moment) against force",
+        &curves,
+        &fine.points,
+        &root.join("docs/figures/hertz_width"),
+    )?;
     let force = LinePanel {
         title: format!(
             "Force against indentation ({} x {})",
@@ -436,6 +425,37 @@ fn figures(root: &Path, runs: &[MeshRun]) -> Result<(), String> {
     }
     .save(&root.join("docs/figures/hertz_curves"))
     .map(|_| ())
+}
+
+/// The half-width against force on log-log axes, one curve per labelled path (a line where it
+/// has more than two points), beside Hertz's at `reference`'s forces; writes `STEM.{png,svg}`.
+pub fn width_figure(
+    title: &str,
+    curves: &[(String, &[Point])],
+    reference: &[Point],
+    stem: &Path,
+) -> Result<(), String> {
+    use crate::plot::loglog::{LogLog, Series};
+    let mut series: Vec<Series> = curves
+        .iter()
+        .map(|(label, points)| Series {
+            label: label.clone(),
+            points: points.iter().map(|p| (p.force, p.a)).collect(),
+            line: points.len() > 2,
+        })
+        .collect();
+    series.push(Series {
+        label: "Hertz a = sqrt(4 P R / (pi E*))".into(),
+        points: reference.iter().map(|p| (p.force, p.a_hertz)).collect(),
+        line: true,
+    });
+    LogLog {
+        title: title.into(),
+        x_label: "F (N)".into(),
+        y_label: "a (m)".into(),
+        series,
+    }
+    .save(stem)
 }
 
 /// The pressure along the surface (x about the pad's centre, in mm) at each labelled point,

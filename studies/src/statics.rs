@@ -625,6 +625,21 @@ mod tests {
         model
     }
 
+    /// [`scene_with`]'s scene and the index of its state `state`.
+    fn held_scene(
+        file: &str,
+        edits: &[(&str, &str)],
+        scene: &str,
+        state: &str,
+    ) -> (bgdsl_runtime::Scene, usize) {
+        let sc = scene_with(file, edits, scene).scene(scene).unwrap();
+        let i = index(
+            (0..sc.n_states()).map(|i| sc.state_name(i).to_string()),
+            state,
+        );
+        (sc, i)
+    }
+
     fn index(names: impl Iterator<Item = String>, name: &str) -> usize {
         names
             .enumerate()
@@ -640,7 +655,7 @@ mod tests {
     /// common displacement u gives it exactly for CST: `-reaction = E W t u / h`.
     #[test]
     fn flat_punch_by_indentation_gives_e_w_t_u_over_h() {
-        let model = scene_with(
+        let (scene, body) = held_scene(
             "models/contact_punch.bg",
             &[
                 ("cells: 6 x 2", "cells: 24 x 8"),
@@ -650,10 +665,6 @@ mod tests {
                 ),
             ],
             "press",
-        );
-        let scene = model.scene("press").unwrap();
-        let body = index(
-            (0..scene.n_states()).map(|i| scene.state_name(i).to_string()),
             "touch[punch.y]",
         );
         assert_eq!(
@@ -700,17 +711,13 @@ mod tests {
     /// at zero): the reaction gives the force back, and the states are the same equilibrium.
     #[test]
     fn cylinder_by_its_indentation_gives_back_the_force() {
-        let model = scene_with(
+        let (scene, body) = held_scene(
             "models/contact_cylinder.bg",
             &[(
                 "scene paper { push.y = -force; }",
                 "scene paper { push.y = input; }",
             )],
             "paper",
-        );
-        let scene = model.scene("paper").unwrap();
-        let body = index(
-            (0..scene.n_states()).map(|i| scene.state_name(i).to_string()),
             "touch[roller.y]",
         );
         let opts = StaticOptions::default();
