@@ -56,7 +56,7 @@ EOT
 )
                 echo "| $model $scene | $method${opt:+ $opt} | $score |"
             else
-                line=$(printf '%s\n' "$err" | grep -m1 'error' | sed 's/|/\\|/g')
+                line=$(printf '%s\n' "$err" | grep -m1 ': error:' | sed 's/^.*: error: integration with `[a-z0-9]*` failed: //; s/; [^;]* was left untouched//; s/|/\\|/g')
                 echo "| $model $scene | $method${opt:+ $opt} | fails: $line |"
             fi
         done

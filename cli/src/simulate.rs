@@ -574,6 +574,9 @@ fn finish(
                 failure_reason(rec.sys, e),
                 csv.display()
             );
+            if let Some(hint) = fixed_step_hint(method, e) {
+                msg.push_str(&hint);
+            }
             if let Error::MaxSteps { steps, .. } = e {
                 msg.push_str(&format!(
                     " (raise --max-steps, now {steps}, or choose a higher-order method: \
@@ -584,6 +587,24 @@ fn finish(
             Err(Failure(msg))
         }
     }
+}
+
+/// For a fixed-step method, the fix of a failure that a shorter step avoids (a contact that
+/// closes within one step, a Newton iteration that does not converge, a state that blows up):
+/// such a method cannot shorten its step by itself, so the message says to, or to take an
+/// adaptive stiff method, whatever the scene suggests otherwise (docs/CONTACT.md).
+pub fn fixed_step_hint(method: Method, e: Error) -> Option<String> {
+    let shorter = matches!(
+        e,
+        Error::Inadmissible { .. } | Error::NewtonFailed { .. } | Error::NonFinite { .. }
+    );
+    (shorter && !method.is_adaptive() && method != Method::Exact).then(|| {
+        format!(
+            " (`{}` takes fixed steps, which it cannot shorten to avoid this: give a smaller \
+             --dt, or use an adaptive stiff method such as rodas4)",
+            method.name()
+        )
+    })
 }
 
 /// Why the integration failed, in the scene's names: a state that leaves the model's domain
@@ -749,6 +770,42 @@ mod tests {
         fn violated_constraint(&self, _t: f64, x: &[f64], _u: &[f64]) -> Option<usize> {
             (x[0].is_nan() || x[0] <= 0.0).then_some(0)
         }
+    }
+
+    #[test]
+    fn a_fixed_step_method_is_told_to_shorten_its_step() {
+        let closes = Error::Inadmissible {
+            t: 0.0,
+            constraint: 1,
+        };
+        let newton = Error::NewtonFailed { t: 0.015 };
+        for m in [
+            Method::Rk4,
+            Method::Trapezoid,
+            Method::Midpoint,
+            Method::Verlet,
+        ] {
+            for e in [closes, newton] {
+                let hint = fixed_step_hint(m, e).expect("a hint");
+                assert!(
+                    hint.contains("smaller --dt") && hint.contains(m.name()),
+                    "{hint}"
+                );
+            }
+        }
+        for m in [
+            Method::Rodas4,
+            Method::Radau5,
+            Method::Dopri5,
+            Method::Exact,
+        ] {
+            assert_eq!(fixed_step_hint(m, closes), None);
+        }
+        let na = Error::NotApplicable {
+            method: Method::Verlet,
+            reason: "damped",
+        };
+        assert_eq!(fixed_step_hint(Method::Verlet, na), None);
     }
 
     #[test]
