@@ -6,6 +6,8 @@ void probe_case3_damped_derivative(double t, const double *x, double *dx);
 void probe_case4_derivative(double t, const double *x, double *dx);
 void probe_case5_derivative(double t, const double *x, double *dx);
 void probe_tables_case1_derivative(double t, const double *x, double *dx);
+void probe_dense_case1_derivative(double t, const double *x, double *dx);
+void probe_case1_jacobian(const double *x, double *jac);
 double probe_tables_case1_energy(const double *x);
 void probe_case1_exact_step(double *x);
 double probe_case1_modal(double *x, double *z, unsigned long i);
@@ -44,6 +46,20 @@ int main(void) {
     for (int i = 0; i < 56; i++) sum += dx[i];
     printf("no_std probe: sum of case1 dx at rest = %g\n", sum);
     if (!(sum > -0.0100001 && sum < -0.0099999)) return 1;
+    /* The dense form gives the same rates at a state off rest as the straight-line code. */
+    double xs[56], d1[56], d2[56], jac[286];
+    for (int i = 0; i < 56; i++) xs[i] = 1e-3 * (double)((i * 7) % 11 - 5);
+    probe_case1_derivative(0.0, xs, d1);
+    probe_dense_case1_derivative(0.0, xs, d2);
+    for (int i = 0; i < 56; i++) {
+        double d = d1[i] - d2[i];
+        if (d < -1e-15 || d > 1e-15) return 1;
+    }
+    /* The Jacobian's nonzeros: dq = M^-1 p, so 100 (1 / 0.01 kg) among them. */
+    probe_case1_jacobian(xs, jac);
+    int hundreds = 0;
+    for (int i = 0; i < 286; i++) hundreds += jac[i] == 100.0;
+    if (hundreds != 28) return 1;
     /* The two-mass model's time derivative at t = 0: only the sine load's, 0.5 * 5 cos(0). */
     double x4[4] = {0}, dfdt[4];
     probe_two_mass_time_derivative(0.0, x4, dfdt);

@@ -4,7 +4,7 @@
 //! (`bgdsl_codegen::generate_source`); write mode leaves OUT untouched when its bytes are
 //! already right, so build tools see no change.
 
-use bgdsl_codegen::emit::{EmitOptions, Precision, derivative_ops};
+use bgdsl_codegen::emit::{EmitOptions, Form, Precision, derivative_ops};
 
 use std::io::Write;
 
@@ -54,10 +54,14 @@ pub fn command_line(
     out: &str,
     table_threshold: Option<usize>,
     precision: Precision,
+    form: Form,
 ) -> String {
     let mut c = format!("bgsim generate {file} -o {out}");
     if let Some(t) = table_threshold {
         c.push_str(&format!(" --table-threshold {t}"));
+    }
+    if form != Form::Auto {
+        c.push_str(&format!(" --form {}", form.name()));
     }
     if precision != Precision::F64 {
         c.push_str(&format!(" --precision {}", precision.name()));
@@ -72,6 +76,7 @@ fn options(args: &GenerateArgs) -> EmitOptions {
     }
     // clap admits only the names `Precision::from_name` knows.
     o.precision = Precision::from_name(&args.precision).unwrap_or_default();
+    o.form = Form::from_name(&args.form).unwrap_or_default();
     o
 }
 
@@ -89,6 +94,7 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
         out.unwrap_or("-"),
         args.table_threshold,
         opts.precision,
+        opts.form,
     );
     let source =
         bgdsl_codegen::generate_source_with(file, &text, &command, &opts).map_err(|d| {
@@ -172,7 +178,7 @@ pub fn run(args: &GenerateArgs) -> Result<(), Failure> {
 
 /// Per scene: states, inputs, Jacobian nonzeros, the derivative's form (straight-line or
 /// tables) and its operation counts, as an aligned table with a header line; then, after a
-/// blank line, the form of each scene's `exact_step`; then the constants a scene re-exports
+/// blank line, why each derivative form was chosen (the cost model's estimates), the form of each scene's `exact_step`; then the constants a scene re-exports
 /// from an earlier one; then the breakpoints of the scenes that have any (the table's rows stay
 /// the lines up to the first blank one).
 pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
@@ -189,11 +195,7 @@ pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
     );
     for s in &c.scenes {
         let ops = derivative_ops(s, opts);
-        let form = if opts.uses_tables(s) {
-            "tables"
-        } else {
-            "straight"
-        };
+        let form = opts.derivative_form(s).form.name();
         t.push_str(&format!(
             "{:<w$} {:>6} {:>6} {:>7} {:>8} {:>5} {:>5} {:>5} {:>5}\n",
             s.scene,
@@ -206,6 +208,11 @@ pub fn stats_table(c: &bgdsl_codegen::Compiled, opts: &EmitOptions) -> String {
             ops.mul,
             ops.div
         ));
+    }
+    t.push_str("\nderivative form (auto: the least estimated cost; --form forces one):\n");
+    for s in &c.scenes {
+        let choice = opts.derivative_form(s).describe();
+        t.push_str(&format!("  {}: {choice}\n", s.scene));
     }
     let exact: Vec<_> = c
         .scenes

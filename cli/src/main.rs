@@ -200,6 +200,11 @@ pub struct GenerateArgs {
     /// sparse tables instead of straight-line code [default: 4096].
     #[arg(long, value_name = "NNZ")]
     pub table_threshold: Option<usize>,
+    /// The derivative's form: `auto` (chosen per scene by a cost model; `--stats` says which
+    /// and why), or forced: `straight` (straight-line code), `dense` (a column-major product,
+    /// linear scenes up to 64 states) or `tables` (stencil tables, linear scenes).
+    #[arg(long, value_name = "FORM", default_value = "auto", value_parser = ["auto", "straight", "dense", "tables"])]
+    pub form: String,
     /// The floating-point type of the generated scenes: `f64`, or `f32` for small targets
     /// (the scenes then implement `System<f32>` for `bgdsl::fixed` and `System<f64>`).
     #[arg(long, value_name = "TYPE", default_value = "f64", value_parser = ["f64", "f32"])]

@@ -7,7 +7,7 @@ use proc_macro2::{Span, TokenStream};
 use quote::{quote, quote_spanned};
 
 /// Expands `model { ... }` tokens or `file = "PATH"`, after options `precision = f32`,
-/// `table_threshold = N` and `scenes = [a, b]` (each followed by `,`). Errors become `compile_error!`s at their
+/// `table_threshold = N`, `form = dense` and `scenes = [a, b]` (each followed by `,`). Errors become `compile_error!`s at their
 /// spans, with a stub of the model module and its scene modules beside them, so the user sees
 /// the real error rather than a cascade from code naming `model::scene::N`.
 pub fn expand(input: TokenStream, manifest_dir: Option<&str>) -> TokenStream {
@@ -142,6 +142,17 @@ fn option(
                 ));
             }
         },
+        ("form", v) => match emit::Form::from_name(&v.to_string()) {
+            Some(f) if matches!(v, T::Ident(_)) => m.opts.form = f,
+            _ => {
+                return Err((
+                    v.span(),
+                    format!(
+                        "unknown derivative form `{v}`: expected `auto`, `straight`, `dense` or `tables`"
+                    ),
+                ));
+            }
+        },
         ("scenes", T::Group(g)) if g.delimiter() == proc_macro2::Delimiter::Bracket => {
             let mut names = Vec::new();
             for (k, t) in g.stream().into_iter().enumerate() {
@@ -177,7 +188,7 @@ fn option(
             return Err((
                 key.span(),
                 format!(
-                    "unknown option `{other}`: expected `file`, `precision`, `table_threshold` or `scenes`"
+                    "unknown option `{other}`: expected `file`, `precision`, `table_threshold`, `form` or `scenes`"
                 ),
             ));
         }

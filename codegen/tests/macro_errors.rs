@@ -28,6 +28,32 @@ fn every_bad_option_is_an_error() {
 }
 
 #[test]
+fn a_bad_form_is_an_error_and_each_form_expands() {
+    let out = expand(&format!("form = sparse, {MODEL}"));
+    assert_eq!(out.matches("compile_error").count(), 1, "{out}");
+    assert!(
+        out.contains(
+            "unknown derivative form `sparse`: expected `auto`, `straight`, `dense` or `tables`"
+        ),
+        "{out}"
+    );
+    // Each form of this linear model: dense holds `A_COLS`, tables the stencil helper `at`,
+    // straight-line neither; the Jacobian is one copy of `A_VALUES` in all three.
+    for (form, has) in [
+        ("straight", None),
+        ("dense", Some("A_COLS")),
+        ("tables", Some("fn at")),
+    ] {
+        let out = expand(&format!("form = {form}, {MODEL}"));
+        assert!(!out.contains("compile_error"), "{form}: {out}");
+        assert!(out.contains("* jac = A_VALUES"), "{form}: {out}");
+        for other in ["A_COLS", "fn at"] {
+            assert_eq!(out.contains(other), has == Some(other), "{form}: {other}");
+        }
+    }
+}
+
+#[test]
 fn a_missing_comma_ends_the_options() {
     let out = expand(&format!("precision = f16 table_threshold = 3, {MODEL}"));
     assert_eq!(out.matches("compile_error").count(), 2, "{out}");

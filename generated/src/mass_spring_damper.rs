@@ -148,10 +148,7 @@ pub mod mass_spring_damper {
             u: &[Scalar; NU],
             jac: &mut [Scalar; JAC_NNZ],
         ) {
-            let _ = (t, &x, &u);
-            jac[0] = -1.5;
-            jac[1] = -50.0;
-            jac[2] = 0.5;
+            *jac = A_VALUES;
         }
         /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
         pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
@@ -325,9 +322,7 @@ pub mod mass_spring_damper {
             u: &[Scalar; NU],
             jac: &mut [Scalar; JAC_NNZ],
         ) {
-            let _ = (t, &x, &u);
-            jac[0] = -50.0;
-            jac[1] = 0.5;
+            *jac = A_VALUES;
         }
         /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
         pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
@@ -505,10 +500,7 @@ pub mod mass_spring_damper {
             u: &[Scalar; NU],
             jac: &mut [Scalar; JAC_NNZ],
         ) {
-            let _ = (t, &x, &u);
-            jac[0] = -1.5;
-            jac[1] = -50.0;
-            jac[2] = 0.5;
+            *jac = A_VALUES;
         }
         /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
         pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {
@@ -680,10 +672,7 @@ pub mod mass_spring_damper {
             u: &[Scalar; NU],
             jac: &mut [Scalar; JAC_NNZ],
         ) {
-            let _ = (t, &x, &u);
-            jac[0] = -0.75;
-            jac[1] = -80.0;
-            jac[2] = 0.25;
+            *jac = A_VALUES;
         }
         /// The scene's names, Jacobian pattern and flags, for `::bgdsl::GeneratedScene`.
         pub const INFO: ::bgdsl::SceneInfo = ::bgdsl::SceneInfo {

@@ -136,17 +136,7 @@ pub mod two_mass_loads {
             u: &[Scalar; NU],
             jac: &mut [Scalar; JAC_NNZ],
         ) {
-            let _ = (t, &x, &u);
-            jac[0] = -1.2000000000000002;
-            jac[1] = -40.0;
-            jac[2] = 0.8;
-            jac[3] = -20.0;
-            jac[4] = 1.0;
-            jac[5] = 0.4;
-            jac[6] = -0.8;
-            jac[7] = 20.0;
-            jac[8] = 1.0;
-            jac[9] = -2.0;
+            *jac = A_VALUES;
         }
         /// The explicit time derivative `dfdt = ∂f/∂t (t, x, u)`, states and inputs held: at a
         /// breakpoint the derivative of the piece that holds from there on (right-hand).
@@ -318,17 +308,7 @@ pub mod two_mass_loads {
             u: &[Scalar; NU],
             jac: &mut [Scalar; JAC_NNZ],
         ) {
-            let _ = (t, &x, &u);
-            jac[0] = -1.2000000000000002;
-            jac[1] = -40.0;
-            jac[2] = 0.8;
-            jac[3] = -20.0;
-            jac[4] = 1.0;
-            jac[5] = 0.4;
-            jac[6] = -0.8;
-            jac[7] = 20.0;
-            jac[8] = 1.0;
-            jac[9] = -2.0;
+            *jac = A_VALUES;
         }
         /// The explicit time derivative `dfdt = ∂f/∂t (t, x, u)`, states and inputs held: at a
         /// breakpoint the derivative of the piece that holds from there on (right-hand).
@@ -493,17 +473,7 @@ pub mod two_mass_loads {
             u: &[Scalar; NU],
             jac: &mut [Scalar; JAC_NNZ],
         ) {
-            let _ = (t, &x, &u);
-            jac[0] = -1.2000000000000002;
-            jac[1] = -40.0;
-            jac[2] = 0.8;
-            jac[3] = -20.0;
-            jac[4] = 1.0;
-            jac[5] = 0.4;
-            jac[6] = -0.8;
-            jac[7] = 20.0;
-            jac[8] = 1.0;
-            jac[9] = -2.0;
+            *jac = A_VALUES;
         }
         /// The explicit time derivative `dfdt = ∂f/∂t (t, x, u)`, states and inputs held: at a
         /// breakpoint the derivative of the piece that holds from there on (right-hand).

@@ -59,25 +59,59 @@ pub fn per_call(samples: usize, calls: usize, mut f: impl FnMut()) -> PerCall {
     }
 }
 
-/// The generated code and the twin, timed here.
+/// case1 with its derivative in the dense form (`A` column-major, one axpy per column).
+mod dense {
+    bgdsl::model!(
+        form = dense,
+        scenes = [case1],
+        file = "../models/fingertip.bg"
+    );
+}
+
+/// One row for a generated scene module: its `derivative` and `jacobian` on fixed arrays.
+macro_rules! generated_row {
+    ($name:expr, $samples:expr, $calls:expr, $($m:ident)::+) => {{
+        use $($m)::+ as s;
+        let mut x = [0.0; s::N];
+        x.copy_from_slice(&probe_state(s::N));
+        let u = [0.0; s::NU];
+        let mut dx = [0.0; s::N];
+        let mut jac = [0.0; s::JAC_NNZ];
+        Row {
+            contender: $name.into(),
+            derivative: per_call($samples, $calls, || {
+                s::derivative(black_box(0.0), black_box(&x), black_box(&u), &mut dx);
+                black_box(&mut dx);
+            }),
+            jacobian: per_call($samples, $calls, || {
+                s::jacobian(black_box(0.0), black_box(&x), black_box(&u), &mut jac);
+                black_box(&mut jac);
+            }),
+        }
+    }};
+}
+
+/// The generated code (its default form, which the cost model makes straight-line for case1,
+/// and the forced dense and table forms) and the twin, timed here.
 pub fn rust_rows(samples: usize, calls: usize) -> Vec<Row> {
-    let v = probe_state(generated::N);
-    let mut x = [0.0; generated::N];
-    x.copy_from_slice(&v);
-    let u = [0.0; generated::NU];
-    let mut dx = [0.0; generated::N];
-    let mut jac = [0.0; generated::JAC_NNZ];
-    let gen_row = Row {
-        contender: "bgdsl generated (straight-line)".into(),
-        derivative: per_call(samples, calls, || {
-            generated::derivative(black_box(0.0), black_box(&x), black_box(&u), &mut dx);
-            black_box(&mut dx);
-        }),
-        jacobian: per_call(samples, calls, || {
-            generated::jacobian(black_box(0.0), black_box(&x), black_box(&u), &mut jac);
-            black_box(&mut jac);
-        }),
-    };
+    let gen_row = generated_row!(
+        "bgdsl generated (default: straight-line)",
+        samples,
+        calls,
+        generated
+    );
+    let dense_row = generated_row!(
+        "bgdsl generated, form = dense",
+        samples,
+        calls,
+        dense::fingertip::case1
+    );
+    let tables_row = generated_row!(
+        "bgdsl generated, form = tables",
+        samples,
+        calls,
+        bgdsl_generated::tables::fingertip::case1
+    );
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/fingertip.bg");
     let model = RuntimeModel::load(Path::new(path)).expect("the fingertip model loads");
     let twin = model.scene(crate::SCENE).expect("case1 is in the model");
@@ -96,7 +130,7 @@ pub fn rust_rows(samples: usize, calls: usize) -> Vec<Row> {
             black_box(&mut jv);
         }),
     };
-    vec![gen_row, twin_row]
+    vec![gen_row, dense_row, tables_row, twin_row]
 }
 
 /// Runs the CasADi script with its virtual environment on the export; `None` (with a message)

@@ -127,3 +127,25 @@ pub extern "C" fn probe_controller_run(samples: u32) -> f32 {
         Err(_) => f32::NAN,
     }
 }
+
+/// The dense form of the derivative (`form = dense`: `A` column-major, one axpy per column)
+/// and the Jacobian of a linear scene (one copy of `A_VALUES`), both panic-free.
+mod dense {
+    bgdsl::model!(form = dense, scenes = [case1], file = "../models/fingertip.bg");
+}
+
+/// # Safety
+/// `x` and `dx` point to 56 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_dense_case1_derivative(t: f64, x: *const [f64; 56], dx: *mut [f64; 56]) {
+    let (x, dx) = unsafe { (&*x, &mut *dx) };
+    dense::fingertip::case1::derivative(t, x, &[], dx);
+}
+
+/// # Safety
+/// `x` points to 56 doubles, `jac` to `JAC_NNZ`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_case1_jacobian(x: *const [f64; 56], jac: *mut [f64; fingertip::case1::JAC_NNZ]) {
+    let (x, jac) = unsafe { (&*x, &mut *jac) };
+    fingertip::case1::jacobian(0.0, x, &[], jac);
+}

@@ -5,7 +5,7 @@
 //! `cargo run --release -p bgdsl-bench --bin report`
 
 use bgdsl_bench::{SCENES, criterion_home, fastest_ns, median_ns, today, workspace_root};
-use bgdsl_codegen::emit::{EmitOptions, derivative_ops};
+use bgdsl_codegen::emit::{EmitOptions, Form, derivative_ops};
 
 fn ns(v: Option<f64>) -> String {
     v.map_or("n/a".into(), |t| {
@@ -35,11 +35,11 @@ fn main() {
     let compiled = bgdsl_codegen::compile_text(&text).expect("models/fingertip.bg compiles");
     let home = criterion_home();
     let lines = EmitOptions {
-        table_threshold: usize::MAX,
+        form: Form::Straight,
         ..EmitOptions::default()
     };
     let tables = EmitOptions {
-        table_threshold: 0,
+        form: Form::Tables,
         ..EmitOptions::default()
     };
 

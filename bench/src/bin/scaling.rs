@@ -105,9 +105,9 @@ impl Form {
     }
     fn options(self) -> EmitOptions {
         EmitOptions {
-            table_threshold: match self {
-                Form::Lines => usize::MAX,
-                Form::Tables => 0,
+            form: match self {
+                Form::Lines => bgdsl_codegen::emit::Form::Straight,
+                Form::Tables => bgdsl_codegen::emit::Form::Tables,
             },
             ..EmitOptions::default()
         }

@@ -11,8 +11,11 @@ use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::HashMap;
 
+mod dense;
 mod exact;
 mod expr;
+mod forms;
+pub use forms::{Choice, Costs, Form, costs as derivative_costs};
 mod stencil;
 mod system;
 pub(crate) use system::scene_impls;
@@ -89,6 +92,8 @@ pub struct EmitOptions {
     pub table_threshold: usize,
     /// The floating-point type of states, constants and arithmetic.
     pub precision: Precision,
+    /// The derivative's form: chosen per scene by cost (`Auto`) or forced.
+    pub form: Form,
 }
 
 impl Default for EmitOptions {
@@ -96,6 +101,7 @@ impl Default for EmitOptions {
         EmitOptions {
             table_threshold: 4096,
             precision: Precision::F64,
+            form: Form::Auto,
         }
     }
 }
@@ -115,9 +121,14 @@ pub fn f32_overflow(s: &SceneEquations) -> Option<f64> {
 }
 
 impl EmitOptions {
+    /// The form of a scene's derivative, why, and the cost model's estimates.
+    pub fn derivative_form(&self, s: &SceneEquations) -> Choice {
+        forms::choose(s, self)
+    }
+
     /// Whether a scene is emitted in table form.
     pub fn uses_tables(&self, s: &SceneEquations) -> bool {
-        s.linear && s.jacobian.len() > self.table_threshold
+        self.derivative_form(s).form == Form::Tables
     }
 }
 
@@ -248,12 +259,13 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
             quote!(dx[#i])
         })
         .collect();
-    let tables = opts
-        .uses_tables(s)
-        .then(|| tables::Tables::new(s, &dx_targets));
-    let derivative = match &tables {
-        Some(t) => t.derivative.clone(),
-        None => body(&s.dag, &s.derivative, &dx_targets),
+    let form = opts.derivative_form(s).form;
+    let tables = (form == Form::Tables).then(|| tables::Tables::new(s, &dx_targets));
+    let dense = (form == Form::Dense).then(|| dense::Dense::new(s, &dx_targets));
+    let derivative = match (&tables, &dense) {
+        (Some(t), _) => t.derivative.clone(),
+        (_, Some(d)) => d.derivative.clone(),
+        _ => body(&s.dag, &s.derivative, &dx_targets),
     };
     let out_roots: Vec<Id> = s.outputs.iter().map(|o| o.value).collect();
     let outputs = body(&s.dag, &out_roots, &targets("y", s.outputs.len()));
@@ -261,13 +273,20 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
         Some(e) => e,
         None => body(&s.dag, &[s.energy], &[quote!(let e)]),
     };
+    // A linear scene's Jacobian is the constant `A_VALUES`: one copy of a table, not a store
+    // of an immediate per nonzero.
     let jac_roots: Vec<Id> = s.jacobian.iter().map(|x| x.value).collect();
-    let jacobian = match &tables {
-        Some(_) => quote!(*jac = A_VALUES;),
-        None => body(&s.dag, &jac_roots, &targets("jac", s.jacobian.len())),
+    let jacobian = if s.linear {
+        quote!(*jac = A_VALUES;)
+    } else {
+        body(&s.dag, &jac_roots, &targets("jac", s.jacobian.len()))
     };
     let time_items = system::time_items(s);
-    let table_items = tables.as_ref().map(|t| t.items.clone()).unwrap_or_default();
+    let table_items = match (&tables, &dense) {
+        (Some(t), _) => t.items.clone(),
+        (_, Some(d)) => d.items.clone(),
+        _ => TokenStream::new(),
+    };
     let (exact_items, exact_map) = exact::items(s, shared).unwrap_or_default();
     let doc = format!(
         " Scene `{}` of model `{}`: {} states, {} inputs, {} outputs.",
@@ -473,15 +492,16 @@ fn linear_items(s: &SceneEquations, shared: &mut Shared) -> TokenStream {
 }
 
 /// Operation counts of a scene's derivative as emitted with `opts`: the straight-line code's
-/// operations, or for the table form the loads' operations plus one multiplication and one
-/// addition per nonzero of `A` and `B`.
+/// operations, or for the table and dense forms the loads' operations plus one multiplication
+/// and one addition per nonzero of `B` and per nonzero (tables) or entry (dense) of `A`.
 pub fn derivative_ops(s: &SceneEquations, opts: &EmitOptions) -> OpCount {
-    if !opts.uses_tables(s) {
-        return count_ops(&s.dag, &s.derivative);
-    }
+    let entries = match opts.derivative_form(s).form {
+        Form::Tables => s.jacobian.len(),
+        Form::Dense => s.states.len() * s.states.len(),
+        _ => return count_ops(&s.dag, &s.derivative),
+    } + s.input_jacobian.len();
     let (dag, c) = tables::constant_part(s);
     let mut ops = count_ops(&dag, &c);
-    let entries = s.jacobian.len() + s.input_jacobian.len();
     ops.mul += entries;
     ops.add += entries;
     ops

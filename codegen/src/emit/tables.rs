@@ -44,7 +44,10 @@ const MIN_RUN: usize = 2;
 const REST_LINES_MAX: usize = 2048;
 
 /// The rows of `A`: `(column, value)` in column order, as in `A_VALUES`.
-fn matrix_rows(dag: &crate::equations::dag::Dag, s: &SceneEquations) -> Vec<Vec<(usize, f64)>> {
+pub(super) fn matrix_rows(
+    dag: &crate::equations::dag::Dag,
+    s: &SceneEquations,
+) -> Vec<Vec<(usize, f64)>> {
     let mut rows = vec![Vec::new(); s.states.len()];
     for e in &s.jacobian {
         let (i, j, id) = (e.row, e.col, e.value);
@@ -186,33 +189,55 @@ fn rest_rows(rows: &[Vec<(usize, f64)>], rest: &[usize]) -> (TokenStream, TokenS
     (items, body)
 }
 
+/// The constant part `c(t)` of a linear scene's derivative written into `dx`: `*dx = C0;` with
+/// the item `C0` when it is constant, else `dx` zeroed and its nonzero entries computed. Also
+/// the DAG it was taken from (for the values of `A` and `B`).
+pub(super) fn constant_term(
+    s: &SceneEquations,
+    dx_targets: &[TokenStream],
+) -> (crate::equations::dag::Dag, TokenStream, TokenStream) {
+    let n = s.states.len();
+    let (dag, c) = constant_part(s);
+    let constant: Option<Vec<f64>> = c.iter().map(|&id| dag.as_const(id)).collect();
+    let (item, body_tokens) = match constant {
+        Some(values) => {
+            let values = values.into_iter().map(lit);
+            (
+                quote! {
+                    /// The constant part of the derivative (the loads).
+                    pub const C0: [Scalar; N] = [#(#values),*];
+                },
+                quote!(*dx = C0;),
+            )
+        }
+        None => {
+            let nonzero: Vec<usize> = (0..n)
+                .filter(|&i| dag.as_const(c[i]) != Some(0.0))
+                .collect();
+            let roots: Vec<Id> = nonzero.iter().map(|&i| c[i]).collect();
+            let targets: Vec<TokenStream> =
+                nonzero.iter().map(|&i| dx_targets[i].clone()).collect();
+            let b = body(&dag, &roots, &targets);
+            (quote!(), quote! { *dx = [0.0; N]; #b })
+        }
+    };
+    (dag, item, body_tokens)
+}
+
+/// `dx[i] += B_ik u[k]` for each nonzero of the input matrix `B`.
+pub(super) fn input_terms(dag: &crate::equations::dag::Dag, s: &SceneEquations) -> TokenStream {
+    let terms = s.input_jacobian.iter().map(|e| {
+        let (i, k, id) = (e.row, e.col, e.value);
+        let (i, k) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(k));
+        let v = lit(dag.as_const(id).unwrap_or(0.0));
+        quote!(dx[#i] += #v * u[#k];)
+    });
+    quote!(#(#terms)*)
+}
+
 impl Tables {
     pub fn new(s: &SceneEquations, dx_targets: &[TokenStream]) -> Tables {
-        let n = s.states.len();
-        let (mut dag, c) = constant_part(s);
-        let constant: Option<Vec<f64>> = c.iter().map(|&id| dag.as_const(id)).collect();
-        let (c_item, c_body) = match constant {
-            Some(values) => {
-                let values = values.into_iter().map(lit);
-                (
-                    quote! {
-                        /// The constant part of the derivative (the loads).
-                        pub const C0: [Scalar; N] = [#(#values),*];
-                    },
-                    quote!(*dx = C0;),
-                )
-            }
-            None => {
-                let nonzero: Vec<usize> = (0..n)
-                    .filter(|&i| dag.as_const(c[i]) != Some(0.0))
-                    .collect();
-                let roots: Vec<Id> = nonzero.iter().map(|&i| c[i]).collect();
-                let targets: Vec<TokenStream> =
-                    nonzero.iter().map(|&i| dx_targets[i].clone()).collect();
-                let b = body(&dag, &roots, &targets);
-                (quote!(), quote! { *dx = [0.0; N]; #b })
-            }
-        };
+        let (mut dag, c_item, c_body) = constant_term(s, dx_targets);
         let rows = matrix_rows(&dag, s);
         let plan = stencil::plan(&rows, MIN_RUN);
         let (run_items, runs): (Vec<TokenStream>, Vec<TokenStream>) = stencil::side_by_side(&plan)
@@ -224,17 +249,12 @@ impl Tables {
             })
             .unzip();
         let (rest_items, rest_body) = rest_rows(&rows, &plan.rest);
-        let b_terms = s.input_jacobian.iter().map(|e| {
-            let (i, k, id) = (e.row, e.col, e.value);
-            let (i, k) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(k));
-            let v = lit(dag.as_const(id).unwrap_or(0.0));
-            quote!(dx[#i] += #v * u[#k];)
-        });
+        let b_terms = input_terms(&dag, s);
         let derivative = quote! {
             #c_body
             #(#runs)*
             #rest_body
-            #(#b_terms)*
+            #b_terms
         };
         let mut items = quote! {
             /// `a[i]`, or 0 past the end (never, by construction): an index without a panic

@@ -1,0 +1,95 @@
+/* Per-call times of case1's derivative and Jacobian through the C ABI, in one run: the
+ * generated code's forms (the no_std probe's exports: the default straight-line derivative,
+ * the dense form, the Jacobian's copy of A_VALUES) against CasADi's generated C. Every function
+ * sits in a separate object (the probe's static library, CasADi's rhs.o), so nothing is inlined
+ * into the timing loop on either side; an empty asm with a memory clobber after each call keeps
+ * inputs and outputs live. Built and run by peers/casadi/forms.sh, once against the probe built
+ * for the baseline x86-64 target and once against it built with -C target-cpu=native.
+ * Prints one line per function: minimum and median ns per call over the samples.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "rhs.h"
+#include "input.h"
+
+void probe_case1_derivative(double t, const double *x, double *dx);
+void probe_dense_case1_derivative(double t, const double *x, double *dx);
+void probe_tables_case1_derivative(double t, const double *x, double *dx);
+void probe_case1_jacobian(const double *x, double *jac);
+
+static double now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static const casadi_real *arg[8];
+static casadi_real *res[8];
+static casadi_int iw[64];
+static casadi_real w[4096];
+static double dx[N], jac[JAC_NNZ];
+
+static void cas_rhs(void) { arg[0] = X; res[0] = dx; rhs(arg, res, iw, w, 0); }
+static void cas_jac(void) { arg[0] = X; res[0] = jac; jac_rhs(arg, res, iw, w, 0); }
+static void gen_straight(void) { probe_case1_derivative(0.0, X, dx); }
+static void gen_dense(void) { probe_dense_case1_derivative(0.0, X, dx); }
+static void gen_tables(void) { probe_tables_case1_derivative(0.0, X, dx); }
+static void gen_jac(void) { probe_case1_jacobian(X, jac); }
+
+static void time_fn(const char *name, void (*f)(void), long samples, long calls) {
+    double *t = malloc((size_t)samples * sizeof(double));
+    for (long k = 0; k < calls; k++) {
+        f();
+        __asm__ volatile("" : : "r"(dx), "r"(jac), "r"(X) : "memory");
+    }
+    for (long s = 0; s < samples; s++) {
+        double t0 = now();
+        for (long k = 0; k < calls; k++) {
+            f();
+            __asm__ volatile("" : : "r"(dx), "r"(jac), "r"(X) : "memory");
+        }
+        t[s] = (now() - t0) / (double)calls;
+    }
+    qsort(t, (size_t)samples, sizeof(double), cmp);
+    printf("| %s | %.1f | %.1f |\n", name, t[0] * 1e9, t[samples / 2] * 1e9);
+    free(t);
+}
+
+int main(int argc, char **argv) {
+    long samples = argc > 1 ? atol(argv[1]) : 200;
+    long calls = argc > 2 ? atol(argv[2]) : 2000;
+    casadi_int sz_arg, sz_res, sz_iw, sz_w;
+    rhs_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+    if (sz_iw > 64 || sz_w > 4096) return 2;
+    jac_rhs_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+    if (sz_iw > 64 || sz_w > 4096) return 2;
+    /* The same rates from both sides (max-norm relative 1e-12), before any timing. */
+    double ref[N], scale = 0.0, diff = 0.0;
+    cas_rhs();
+    for (int i = 0; i < N; i++) ref[i] = dx[i];
+    void (*forms[3])(void) = {gen_straight, gen_dense, gen_tables};
+    for (int f = 0; f < 3; f++) {
+        forms[f]();
+        for (int i = 0; i < N; i++) {
+            double a = ref[i] < 0 ? -ref[i] : ref[i], d = dx[i] - ref[i];
+            if (a > scale) scale = a;
+            if (d < 0) d = -d;
+            if (d > diff) diff = d;
+        }
+    }
+    if (!(diff <= 1e-12 * scale)) { fprintf(stderr, "derivatives disagree: %g\n", diff); return 1; }
+    printf("| function | min ns | median ns |\n| --- | ---: | ---: |\n");
+    time_fn("derivative, CasADi", cas_rhs, samples, calls);
+    time_fn("derivative, bgdsl straight-line", gen_straight, samples, calls);
+    time_fn("derivative, bgdsl dense", gen_dense, samples, calls);
+    time_fn("derivative, bgdsl tables", gen_tables, samples, calls);
+    time_fn("Jacobian, CasADi", cas_jac, samples, calls);
+    time_fn("Jacobian, bgdsl (copy of A_VALUES)", gen_jac, samples, calls);
+    return 0;
+}
