@@ -121,7 +121,7 @@ fn dense_and_table_forms_are_the_same_product() {
     use dense::fingertip as d;
     use tables::fingertip as tb;
     // The dense form holds A column-major, zeros included; same values as A_VALUES.
-    let a = bgdsl::dense(
+    let a: [[f64; d::case1::N]; d::case1::N] = bgdsl::dense(
         &d::case1::JAC_ROWS,
         &d::case1::JAC_COLS,
         &d::case1::A_VALUES,
