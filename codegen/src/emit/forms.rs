@@ -42,8 +42,11 @@ impl Form {
     }
 }
 
-/// Calibration of the model, from `cargo bench -p bgdsl-bench --bench derivative_forms`
-/// (the fastest of criterion's samples; baseline x86-64 target).
+/// Calibration of the model on the fastest samples of the baseline x86-64 build (2 shared
+/// cores, AMD EPYC): straight-line and tables from the scaling runs of docs/PERFORMANCE.md
+/// (6x2 to 48x16), dense from `sh peers/casadi/forms.sh` on case1 (0.154 ns per entry under a
+/// load that made straight-line 1.19x its quiet 0.105 ns per operation).
+/// `cargo bench -p bgdsl-bench --bench derivative_forms` prints measured / estimated per form.
 mod calibration {
     /// Straight-line code: ns per arithmetic operation while the code fits the instruction
     /// cache.
@@ -55,7 +58,7 @@ mod calibration {
     pub const ICACHE_BYTES: f64 = 32768.0;
     pub const NS_PER_MISSED_LINE: f64 = 3.0;
     /// Dense form: ns per entry of the `N x N` product, and per call.
-    pub const DENSE_NS_PER_ENTRY: f64 = 0.05;
+    pub const DENSE_NS_PER_ENTRY: f64 = 0.13;
     pub const DENSE_NS_FIXED: f64 = 5.0;
     /// Table form: ns per nonzero of `A` and `B`, and per call.
     pub const TABLES_NS_PER_NONZERO: f64 = 0.19;
@@ -137,7 +140,7 @@ pub fn choose(s: &SceneEquations, opts: &EmitOptions) -> Choice {
 }
 
 impl Choice {
-    /// `form (why; estimated ns: straight 48, dense 162, tables 62)`, for `generate --stats`.
+    /// `form (why; estimated ns: straight 48, dense 413, tables 62)`, for `generate --stats`.
     pub fn describe(&self) -> String {
         let c = &self.costs;
         let mut est = format!("straight {:.0}", c.straight);
