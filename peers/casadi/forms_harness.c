@@ -12,22 +12,13 @@
 #include <time.h>
 #include "rhs.h"
 #include "input.h"
+#include "timing.h"
 
 void probe_case1_derivative(double t, const double *x, double *dx);
 void probe_dense_case1_derivative(double t, const double *x, double *dx);
 void probe_tables_case1_derivative(double t, const double *x, double *dx);
 void probe_case1_jacobian(const double *x, double *jac);
 
-static double now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 static const casadi_real *arg[8];
 static casadi_real *res[8];
