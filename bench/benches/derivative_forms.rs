@@ -15,7 +15,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 macro_rules! forms {
-    ($name:ident, $scene:ident, $file:literal) => {
+    ($name:ident, $scene:ident, $file:tt) => {
         mod $name {
             pub mod straight {
                 bgdsl::model!(form = straight, scenes = [$scene], file = $file);
