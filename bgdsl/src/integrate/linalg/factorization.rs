@@ -2,6 +2,7 @@
 //! [`KronFactorization`] (radau5's Kronecker system), banded after the [`band_order`] when
 //! that pays, else dense.
 
+use super::condensed::{self, Condensed};
 use super::*;
 
 /// The storage a [`Factorization`] chose.
@@ -41,6 +42,9 @@ pub(crate) struct Factorization<'w> {
     /// The extents of `L`'s and `U`'s columns (banded only, see [`band_factor`]).
     lext: &'w mut [usize],
     uext: &'w mut [usize],
+    /// Static condensation ([`super::condensed`]), when it pays; `perm` and `iperm` are then
+    /// its order. Dropped for `layout` when a condensed pivot fails its threshold.
+    cond: Option<Condensed>,
 }
 
 impl<'w> Factorization<'w> {
@@ -79,18 +83,46 @@ impl<'w> Factorization<'w> {
             iperm,
             lext,
             uext,
+            cond: None,
         };
         if choice == Choice::Dense || n < 4 {
             return f;
         }
-        let (kl, ku) = band_order(n, rows, cols, f.perm, f.iperm, f.piv, f.lext, f.a);
+        f.choose_layout(rows, cols);
+        f.cond = condensed::plan(n, rows, cols, f.perm, f.piv, f.lext, f.uext, f.a);
+        if let Some(c) = f.cond {
+            // A typical use solves several times per factorization (a Rosenbrock step: one
+            // solve per stage); the solves of a band are serial chains, so count them.
+            let (lu, solve) = match f.layout {
+                Layout::Banded { kl, ku } => (n * kl * (kl + ku), n * (2 * kl + ku)),
+                Layout::Dense => (n * n * n / 3, n * n),
+            };
+            let (clu, csolve) = c.work(f.a);
+            if clu + 4 * csolve < lu + 4 * solve {
+                f.perm.copy_from_slice(f.piv);
+                for (new, &old) in f.perm.iter().enumerate() {
+                    f.iperm[old] = new;
+                }
+            } else {
+                f.cond = None;
+            }
+        }
+        f
+    }
+
+    /// Chooses banded or dense storage of the whole matrix for the pattern `(rows, cols)`.
+    fn choose_layout(&mut self, rows: &[usize], cols: &[usize]) {
+        let n = self.n;
+        let (kl, ku) = band_order(
+            n, rows, cols, self.perm, self.iperm, self.piv, self.lext, self.a,
+        );
         let pays = 6 * kl * (kl + ku) < n * n;
         let fits = (band_rows(kl, ku) + 1) * n + band_solve_len(n) <= n * n;
-        if pays && fits {
-            f.layout = Layout::Banded { kl, ku };
-        }
-
-        f
+        self.layout = if pays && fits {
+            Layout::Banded { kl, ku }
+        } else {
+            Layout::Dense
+        };
     }
 
     /// The storage chosen.
@@ -99,11 +131,31 @@ impl<'w> Factorization<'w> {
         self.layout
     }
 
+    /// The condensation chosen, if any.
+    #[cfg(test)]
+    pub fn condensed(&self) -> Option<Condensed> {
+        self.cond
+    }
+
     /// Assembles `d I - s J` from the sparse values `vals` of `J` (in the order of `rows`,
     /// `cols`) and factors it. Returns `false` when it is singular to working precision or not
     /// finite.
     pub fn factor(&mut self, d: f64, s: f64, rows: &[usize], cols: &[usize], vals: &[f64]) -> bool {
         let n = self.n;
+        if let Some(c) = self.cond {
+            let (piv, lext, uext) = (&mut *self.piv, &mut *self.lext, &mut *self.uext);
+            match condensed::factor(
+                &c, d, s, rows, cols, vals, self.iperm, piv, lext, uext, self.a,
+            ) {
+                Some(ok) => return ok,
+                // A pivot of the condensed unknowns is too small for elimination without
+                // pivoting: from now on, the whole matrix with partial pivoting.
+                None => {
+                    self.cond = None;
+                    self.choose_layout(rows, cols);
+                }
+            }
+        }
         match self.layout {
             Layout::Dense => {
                 self.a.fill(0.0);
@@ -144,6 +196,10 @@ impl<'w> Factorization<'w> {
     /// Solves `(d I - s J) x = b` in place with the last successful [`Factorization::factor`].
     pub fn solve(&mut self, b: &mut [f64]) {
         let n = self.n;
+        if let Some(c) = &self.cond {
+            condensed::solve(c, self.perm, self.piv, self.lext, self.uext, self.a, b);
+            return;
+        }
         match self.layout {
             Layout::Dense => lu_solve(n, self.a, self.piv, b),
             Layout::Banded { kl, ku } => {

@@ -13,10 +13,12 @@
 //! when the band would not pay, the factorization stays dense in the System's own order.
 //!
 //! One file per operation: [`dense`] (LU, products, norms), [`sparse`] (the COO kernels),
-//! [`rcm`] (the band order), [`banded`] (band storage and LU) and [`factorization`] (the
+//! [`rcm`] (the band order), [`banded`] (band storage and LU), [`condensed`] (the elimination
+//! of an independent set of unknowns before a band LU of the rest) and [`factorization`] (the
 //! choice between them for a given pattern).
 
 mod banded;
+mod condensed;
 mod dense;
 mod factorization;
 mod rcm;

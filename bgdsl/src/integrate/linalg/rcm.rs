@@ -34,32 +34,7 @@ pub(crate) fn rcm(
     adj: &mut [f64],
 ) {
     let (perm, deg, lev, par) = (&mut perm[..n], &mut deg[..n], &mut lev[..n], &mut par[..n]);
-    deg.fill(0);
-    for (&r, &c) in rows.iter().zip(cols) {
-        if r != c {
-            deg[r] += 1;
-            deg[c] += 1;
-        }
-    }
-    // `adj[..=n]` are the offsets of the lists in `adj[n + 1..]`; `lev` is the fill cursor.
-    let adj = &mut adj[..rcm_adjacency_len(n, rows, cols)];
-    let (off, list) = adj.split_at_mut(n + 1);
-    let mut sum = 0;
-    for i in 0..n {
-        off[i] = f64::from_bits(sum as u64);
-        lev[i] = sum;
-        sum += deg[i];
-    }
-    off[n] = f64::from_bits(sum as u64);
-    for (&r, &c) in rows.iter().zip(cols) {
-        if r != c {
-            list[lev[r]] = f64::from_bits(c as u64);
-            lev[r] += 1;
-            list[lev[c]] = f64::from_bits(r as u64);
-            lev[c] += 1;
-        }
-    }
-    let adj = Adjacency { off, list };
+    let adj = adjacency(n, rows, cols, deg, lev, adj);
     // `lev` stays set for numbered nodes, so it also marks what is done; a search from a new
     // component never reaches them.
     lev.fill(UNSEEN);
@@ -102,15 +77,55 @@ pub(crate) fn rcm_adjacency_len(n: usize, rows: &[usize], cols: &[usize]) -> usi
     n + 1 + 2 * rows.iter().zip(cols).filter(|(r, c)| r != c).count()
 }
 
+/// The symmetrised off-diagonal pattern of `(rows, cols)` as adjacency lists in `adj`
+/// ([`rcm_adjacency_len`] entries, indices as `f64` bit patterns): `deg[i]` gets node `i`'s
+/// number of list entries; `cursor` (`n` entries) is scratch.
+pub(crate) fn adjacency<'a>(
+    n: usize,
+    rows: &[usize],
+    cols: &[usize],
+    deg: &mut [usize],
+    cursor: &mut [usize],
+    adj: &'a mut [f64],
+) -> Adjacency<'a> {
+    let (deg, cursor) = (&mut deg[..n], &mut cursor[..n]);
+    deg.fill(0);
+    for (&r, &c) in rows.iter().zip(cols) {
+        if r != c {
+            deg[r] += 1;
+            deg[c] += 1;
+        }
+    }
+    // `adj[..=n]` are the offsets of the lists in `adj[n + 1..]`.
+    let adj = &mut adj[..rcm_adjacency_len(n, rows, cols)];
+    let (off, list) = adj.split_at_mut(n + 1);
+    let mut sum = 0;
+    for i in 0..n {
+        off[i] = f64::from_bits(sum as u64);
+        cursor[i] = sum;
+        sum += deg[i];
+    }
+    off[n] = f64::from_bits(sum as u64);
+    for (&r, &c) in rows.iter().zip(cols) {
+        if r != c {
+            list[cursor[r]] = f64::from_bits(c as u64);
+            cursor[r] += 1;
+            list[cursor[c]] = f64::from_bits(r as u64);
+            cursor[c] += 1;
+        }
+    }
+    Adjacency { off, list }
+}
+
 /// The symmetrised pattern as adjacency lists: node `i`'s neighbours are
 /// `list[off[i] .. off[i + 1]]`.
-struct Adjacency<'a> {
+pub(crate) struct Adjacency<'a> {
     off: &'a [f64],
     list: &'a [f64],
 }
 
 impl Adjacency<'_> {
-    fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
+    pub(crate) fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
         let (a, b) = (
             self.off[i].to_bits() as usize,
             self.off[i + 1].to_bits() as usize,

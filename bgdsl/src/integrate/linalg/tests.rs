@@ -276,3 +276,87 @@ fn kron_factorization_is_banded_and_solves_in_block_major_order() {
         assert!((u - v).abs() <= 1e-12 * v.abs().max(1.0));
     }
 }
+
+/// The Jacobian of `k` masses on a scrambled grid of springs: `q_i' = w_i p_i`,
+/// `p_i' = -sum_j K_ij q_j - r_i p_i` (no damping entries when `damped` is false), with the
+/// states interleaved as a bond graph's are not: displacements first, then momenta.
+fn mechanical(k: usize, damped: bool, rng: &mut Lcg) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+    let sigma = scramble(k, rng);
+    let (kr, kc) = grid(k / 4, 4, &sigma);
+    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..k {
+        rows.push(i);
+        cols.push(k + i);
+        vals.push(1.0 + rng.next().abs());
+        if damped {
+            rows.push(k + i);
+            cols.push(k + i);
+            vals.push(-50.0 - 10.0 * rng.next());
+        }
+    }
+    for (&r, &c) in kr.iter().zip(&kc) {
+        rows.push(k + r);
+        cols.push(c);
+        vals.push(if r == c { -4.0 } else { 0.5 + 0.4 * rng.next() });
+    }
+    (rows, cols, vals)
+}
+
+/// Solves `(d I - s J) x = b` with `choice` and returns `x` and whether the factorization was
+/// (still) condensed after factoring.
+fn solve_with(
+    n: usize,
+    (rows, cols, vals): &(Vec<usize>, Vec<usize>, Vec<f64>),
+    choice: Choice,
+    (d, s): (f64, f64),
+    b: &[f64],
+) -> (Vec<f64>, bool, bool) {
+    let mut a = vec![0.0; Factorization::workspace_len(n)];
+    let mut iw = vec![0; Factorization::index_workspace_len(n)];
+    let mut f = Factorization::new(n, rows, cols, choice, &mut a, &mut iw);
+    let planned = f.condensed().is_some();
+    assert!(f.factor(d, s, rows, cols, vals));
+    let mut x = b.to_vec();
+    f.solve(&mut x);
+    // A second solve reuses the factors.
+    let mut y = b.to_vec();
+    f.solve(&mut y);
+    assert_eq!(x, y);
+    (x, planned, f.condensed().is_some())
+}
+
+#[test]
+fn condensed_factorization_eliminates_the_momenta_and_matches_dense() {
+    let mut rng = Lcg(5);
+    for damped in [true, false] {
+        let k = 24;
+        let n = 2 * k;
+        let jac = mechanical(k, damped, &mut rng);
+        let b: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+        // At d = 20 the condensed pivots dominate their columns; at d = 1e-3 the undamped
+        // ones (d itself) do not, and the factorization falls back to the pivoted band.
+        for d in [20.0, 1e-3] {
+            let (x, planned, kept) = solve_with(n, &jac, Choice::Auto, (d, 1.0), &b);
+            let (xd, _, _) = solve_with(n, &jac, Choice::Dense, (d, 1.0), &b);
+            assert!(planned, "damped {damped}: a mechanical pattern condenses");
+            assert_eq!(kept, damped || d > 1.0, "damped {damped}, d {d}");
+            let (rows, cols, vals) = &jac;
+            let mut r: Vec<f64> = x.iter().map(|x| d * x).collect();
+            for ((&i, &j), &v) in rows.iter().zip(cols).zip(vals) {
+                r[i] -= v * x[j];
+            }
+            let scale = xd.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                let tol = 1e-12 * 100.0 * scale.max(1.0);
+                assert!(
+                    (r[i] - b[i]).abs() < tol,
+                    "residual, damped {damped}, d {d}"
+                );
+                assert!(
+                    (x[i] - xd[i]).abs() <= 1e-11 * scale,
+                    "damped {damped}, d {d}"
+                );
+            }
+        }
+    }
+}
