@@ -21,10 +21,10 @@
 //! pivoted band factorization of the whole matrix.
 //!
 //! Storage, in the caller's `n^2` entries: the Schur complement's band, its reciprocal
-//! diagonal and the permuted right-hand side of [`band_solve`], then `P^-1`, a scratch vector
-//! and the values of the couplings between `S` and `D` at the front; the couplings' lists at
-//! the back (each entry's COO index, its unknown's position in `S`, then `2 nd + 1` offsets,
-//! all as `f64` bit patterns).
+//! diagonal and the permuted right-hand side of [`band_solve`], then `P^-1` and the values of
+//! the couplings between `S` and `D` at the front; the couplings' lists at the back (each
+//! entry's COO index, its unknown's position in `S`, then `2 nd + 1` offsets, all as `f64`
+//! bit patterns).
 
 use super::{adjacency, band_factor, band_index, band_rows, band_solve, band_solve_len};
 
@@ -49,7 +49,7 @@ impl Condensed {
 
     fn head_len(&self) -> usize {
         let (m, nd) = (self.m, self.nd());
-        band_rows(self.kl, self.ku) * m + m + band_solve_len(m) + 2 * nd + self.e
+        band_rows(self.kl, self.ku) * m + m + band_solve_len(m) + nd + self.e
     }
 
     fn tail_len(&self) -> usize {
@@ -241,14 +241,13 @@ pub(crate) fn plan(
     (c.head_len() + c.tail_len() <= a.len()).then_some(c)
 }
 
-/// The front of the storage: the band, `U`'s reciprocal diagonal, the right-hand side, `P^-1`,
-/// a vector of `D` and the coupling values.
+/// The front of the storage: the band, `U`'s reciprocal diagonal, the right-hand side, `P^-1`
+/// and the coupling values.
 struct Head<'a> {
     band: &'a mut [f64],
     dinv: &'a mut [f64],
     rhs: &'a mut [f64],
     pinv: &'a mut [f64],
-    z: &'a mut [f64],
     val: &'a mut [f64],
 }
 
@@ -260,7 +259,6 @@ fn split<'a>(c: &Condensed, a: &'a mut [f64]) -> (Head<'a>, Lists<'a>) {
     let (dinv, rest) = rest.split_at_mut(m);
     let (rhs, rest) = rest.split_at_mut(band_solve_len(m));
     let (pinv, rest) = rest.split_at_mut(nd);
-    let (z, rest) = rest.split_at_mut(nd);
     let val = &mut rest[..c.e];
     let (coo, rest) = tail.split_at(c.e);
     let (pos, off) = rest.split_at(c.e);
@@ -270,7 +268,6 @@ fn split<'a>(c: &Condensed, a: &'a mut [f64]) -> (Head<'a>, Lists<'a>) {
             dinv,
             rhs,
             pinv,
-            z,
             val,
         },
         Lists { off, coo, pos },
@@ -354,19 +351,23 @@ pub(crate) fn solve(
         *t = b[old];
     }
     h.rhs[m..].fill(0.0);
-    for (p, (z, &old)) in h.z.iter_mut().zip(&perm[m..c.n]).enumerate() {
-        *z = b[old] * h.pinv[p];
-        for ci in lists.col(p) {
-            h.rhs[bits(lists.pos[ci])] -= h.val[ci] * *z;
+    // `b_D` stays in `b` until the last loop overwrites it.
+    let dperm = &perm[m..c.n];
+    for (p, (&old, &pinv)) in dperm.iter().zip(h.pinv.iter()).enumerate() {
+        let z = b[old] * pinv;
+        let r = lists.col(p);
+        for (v, &at) in h.val[r.clone()].iter().zip(&lists.pos[r]) {
+            h.rhs[bits(at)] -= v * z;
         }
     }
     band_solve(m, c.kl, c.ku, h.band, piv, lext, uext, h.dinv, h.rhs);
-    for (p, (&z, &old)) in h.z.iter().zip(&perm[m..c.n]).enumerate() {
-        let mut acc = 0.0;
-        for rj in lists.row(p) {
-            acc += h.val[rj] * h.rhs[bits(lists.pos[rj])];
+    for (p, (&old, &pinv)) in dperm.iter().zip(h.pinv.iter()).enumerate() {
+        let r = lists.row(p);
+        let mut acc = b[old];
+        for (v, &at) in h.val[r.clone()].iter().zip(&lists.pos[r]) {
+            acc -= v * h.rhs[bits(at)];
         }
-        b[old] = z - h.pinv[p] * acc;
+        b[old] = pinv * acc;
     }
     for (&t, &old) in h.rhs.iter().zip(&perm[..m]) {
         b[old] = t;
