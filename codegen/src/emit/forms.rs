@@ -92,10 +92,10 @@ pub fn costs(s: &SceneEquations) -> Costs {
     let n = s.states.len();
     let nonzeros = (s.jacobian.len() + s.input_jacobian.len()) as f64;
     let dense = (s.linear && n <= DENSE_LIMIT)
-        .then(|| DENSE_NS_FIXED + DENSE_NS_PER_ENTRY * (n * n) as f64);
+        .then_some(DENSE_NS_FIXED + DENSE_NS_PER_ENTRY * (n * n) as f64);
     let tables = s
         .linear
-        .then(|| TABLES_NS_FIXED + TABLES_NS_PER_NONZERO * nonzeros);
+        .then_some(TABLES_NS_FIXED + TABLES_NS_PER_NONZERO * nonzeros);
     Costs {
         straight,
         dense,
