@@ -27,17 +27,27 @@ fn blocks(text: &str) -> Vec<(String, String)> {
     out
 }
 
+/// The `.bg` files of `from` and of its subfolders (models/contact/, ...) into `to`.
+fn copy_models(from: &Path, to: &Path) {
+    std::fs::create_dir(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap();
+        if p.is_dir() {
+            copy_models(&p, &to.join(name));
+        } else if p.extension().is_some_and(|x| x == "bg") {
+            std::fs::copy(&p, to.join(name)).unwrap();
+        }
+    }
+}
+
 #[test]
 fn the_console_examples_of_cli_md_run_as_shown() {
     let dir = tempfile::tempdir().unwrap();
-    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
-    std::fs::create_dir(dir.path().join("models")).unwrap();
-    for e in std::fs::read_dir(&models).unwrap() {
-        let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "bg") {
-            std::fs::copy(&p, dir.path().join("models").join(p.file_name().unwrap())).unwrap();
-        }
-    }
+    copy_models(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../models"),
+        &dir.path().join("models"),
+    );
     let all = blocks(&doc());
     for (info, body) in &all {
         if let Some(name) = info.strip_prefix("csv,file=") {
@@ -94,7 +104,7 @@ fn every_option_cli_md_names_exists() {
     };
     let mut all_help = help(&["--help"]);
     for c in [
-        "simulate", "methods", "check", "generate", "dot", "paper", "report", "static",
+        "simulate", "methods", "check", "generate", "dot", "paper", "report", "static", "contact",
     ] {
         all_help.push_str(&help(&[c, "--help"]));
     }
