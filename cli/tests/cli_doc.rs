@@ -66,7 +66,16 @@ fn the_console_examples_of_cli_md_run_as_shown() {
             }
         }
         for (cmd, expected) in runs {
-            let args: Vec<&str> = cmd.split_whitespace().collect();
+            // Words as a shell splits them here: a word in single quotes loses its quotes
+            // (the examples quote the words a shell would glob, like `touch[roller.y]=...`).
+            let args: Vec<&str> = cmd
+                .split_whitespace()
+                .map(|w| {
+                    w.strip_prefix('\'')
+                        .and_then(|w| w.strip_suffix('\''))
+                        .unwrap_or(w)
+                })
+                .collect();
             assert_eq!(args[0], "bgsim", "{cmd}");
             let o = Command::new(env!("CARGO_BIN_EXE_bgsim"))
                 .args(&args[1..])
