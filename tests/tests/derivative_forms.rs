@@ -25,14 +25,16 @@ mod tables {
 }
 
 type Lookup = fn(&str) -> Option<&'static dyn System>;
-
-/// `(model file, scenes, [(form, lookup)])` for every model and form under test; `auto` is the
-/// checked-in default emission where there is one.
-fn cases() -> Vec<(
+/// A model file, its scenes, and `(form, lookup)` for each form under test.
+type Case = (
     &'static str,
     &'static [&'static str],
     Vec<(&'static str, Lookup)>,
-)> {
+);
+
+/// Every model and form under test; `auto` is the checked-in default emission where there is
+/// one.
+fn cases() -> Vec<Case> {
     vec![
         (
             "fingertip.bg",
