@@ -16,10 +16,11 @@
 //! force. Without the venv it runs peers/scipy/setup.sh, and stops with an error when that fails.
 
 use bgdsl::System;
-use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
+use bgdsl::integrate::{Grid, Method, Options};
 use bgdsl_peers::{fmt_duration, time};
 use bgdsl_runtime::RuntimeModel;
 use bgdsl_studies::common::default_atol;
+use bgdsl_studies::run::integrate_grid;
 use bgdsl_studies::statics::{StaticOptions, input_path};
 use std::path::Path;
 use std::process::Command;
@@ -44,23 +45,12 @@ fn simulate(sys: &dyn System, method: Method, rtol: f64, atol: &[f64]) -> Run {
         max_steps: 1_000_000,
         ..Options::DEFAULT
     };
-    let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
-    let mut iwork = vec![0; method.index_workspace_len(n)];
     let mut y = vec![0.0; sys.n_outputs()];
     let mut rows = Vec::with_capacity(GRID.n + 1);
-    let s = integrate(
-        sys,
-        method,
-        &GRID,
-        &opts,
-        &[],
-        &mut x,
-        Workspace::new(&mut work, &mut iwork),
-        |t, xk| {
-            sys.outputs(t, xk, &[], &mut y);
-            rows.push(y.clone());
-        },
-    )
+    let s = integrate_grid(sys, method, &mut x, &GRID, &opts, |t, xk| {
+        sys.outputs(t, xk, &[], &mut y);
+        rows.push(y.clone());
+    })
     .map_err(|e| e.to_string())?;
     let work = format!(
         "{} steps, {} rejected, {} f-evals, {} Jacobians, {} LU",
@@ -87,25 +77,14 @@ fn final_state(sys: &dyn System, atol: &[f64]) -> Vec<f64> {
     let n = sys.n_states();
     let mut x = vec![0.0; n];
     sys.initial_state(&mut x);
-    let mut work = vec![0.0; Method::Rodas5.workspace_len(n, sys.jacobian_nnz(), 0)];
-    let mut iwork = vec![0; Method::Rodas5.index_workspace_len(n)];
     let opts = Options {
         rtol: 1e-9,
         atol_per_state: Some(atol),
         max_steps: 1_000_000,
         ..Options::DEFAULT
     };
-    integrate(
-        sys,
-        Method::Rodas5,
-        &GRID,
-        &opts,
-        &[],
-        &mut x,
-        Workspace::new(&mut work, &mut iwork),
-        |_, _| {},
-    )
-    .unwrap_or_else(|e| panic!("rodas5 at rtol 1e-9: {e}"));
+    integrate_grid(sys, Method::Rodas5, &mut x, &GRID, &opts, |_, _| {})
+        .unwrap_or_else(|e| panic!("rodas5 at rtol 1e-9: {e}"));
     x
 }
 
