@@ -129,6 +129,10 @@ def make_run(tw, t, method, jac, rtol, atol):
                             rtol=rtol, atol=atol)
         except Timeout:
             return None, f"stopped after {CAP_S:.0f} s"
+        except (RuntimeError, ValueError, np.linalg.LinAlgError) as e:
+            # SuperLU's "Factor is exactly singular" (BDF on the barrier's stiff start) and
+            # the like: a failed run of this setting, reported, not the end of the study.
+            return None, f"failed: {type(e).__name__}: {e}"
         if not sol.success or sol.y.shape[1] != len(t):
             return None, f"failed: {sol.message}"
         rows = np.array([tw.outputs(tk, sol.y[:, k]) for k, tk in enumerate(t)])

@@ -113,8 +113,11 @@ fn checks(root: &Path, generated: &dyn System, twin: &dyn System, atol: &[f64]) 
     let hertz = RuntimeModel::load(&root.join("models/contact/hertz_48x16.bg"))
         .and_then(|m| Ok(m.scene("press").expect("hertz_48x16 has scene press")))
         .unwrap_or_else(|e| panic!("{e}"));
+    // The same pad and body in the same order (press_48x16's node alias `mid` renames one
+    // node's states, so the names differ there): the same count and kind at every index.
     assert!(
-        (0..hertz.n_states()).all(|i| hertz.state_name(i) == twin.state_name(i)),
+        hertz.n_states() == twin.n_states()
+            && (0..hertz.n_states()).all(|i| hertz.state_kind(i) == twin.state_kind(i)),
         "press_48x16 and hertz_48x16 have the same states"
     );
     let mut xs = vec![0.0; hertz.n_states()];
