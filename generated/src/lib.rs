@@ -1,6 +1,6 @@
 //! Simulators generated from the model files in `models/` by `bgsim generate` and checked in,
 //! so a user (or an embedded target) can depend on them without running the compiler.
-//! `#![no_std]`, no `alloc`, no panics in the derivative. The test `tests/up_to_date.rs`
+//! `#![no_std]`, no `alloc`, no panics in the derivative. The test `tests/suite/up_to_date.rs`
 //! fails when a file here differs from what the generator writes today; `BGDSL_BLESS=1 cargo
 //! test -p bgdsl-generated` (or `bgsim generate ... -o ...`) rewrites them.
 #![no_std]

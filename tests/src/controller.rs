@@ -7,7 +7,7 @@
 //! sample. The stepper lives on a [`Storage`] array whose size is a constant, so the whole
 //! loop runs on the stack; `probe/` links this same file into a `no_std` staticlib with an
 //! undefined panic handler, which proves the loop has no panic path, and
-//! `tests/tests/controller.rs` proves it allocates nothing.
+//! `tests/tests/paper/controller.rs` proves it allocates nothing.
 //!
 //! This file uses `core` only: the probe includes it with `#[path]`.
 

@@ -209,7 +209,7 @@ impl Method {
     /// The factor by which an adaptive method tightens the tolerances it is given before it
     /// controls its local errors, so that its **global** error follows the rtol asked for
     /// (tolerance proportionality: within 10 rtol on the smooth, piecewise and oscillating
-    /// scenes of `bgdsl/tests/discontinuities.rs`, at every rtol). RADAU5 does the same
+    /// scenes of `bgdsl/tests/suite/discontinuities.rs`, at every rtol). RADAU5 does the same
     /// (Hairer's code works to `0.1 rtol^(2/3)`, here its estimate already follows rtol).
     ///
     /// * `trbdf2` is of order 2 and controls the local error of the solution it carries, so

@@ -568,7 +568,7 @@ mod tests {
     /// Gamma)_ij`; a Rosenbrock method applied to the autonomised system `t' = 1` needs
     /// `gamma_i = sum_j gamma_ij` and `alpha_i = sum_j alpha_ij`. This checks the tabulated
     /// time coefficients against the rest of the tableau (the rodas5 error after a
-    /// step input was not in them: see bgdsl/tests/discontinuities.rs).
+    /// step input was not in them: see bgdsl/tests/suite/discontinuities.rs).
     fn check<const S: usize>(tab: &Tableau<S>) {
         let mut gi = [[0.0; S]; S];
         for i in 0..S {

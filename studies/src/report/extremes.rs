@@ -396,7 +396,7 @@ pub fn run_cases(root: &Path) -> Result<Vec<Case>, String> {
     Ok(cases)
 }
 
-/// Cases only the command line can show, with the cli test (cli/tests/*.rs) that runs them.
+/// Cases only the command line can show, with the cli test (cli/tests/suite/*.rs) that runs them.
 const CLI_ONLY: &[(&str, &str, &str)] = &[
     (
         "2. non-finite output values at run time",
@@ -497,7 +497,7 @@ pub fn section(cases: &[Case]) -> String {
     let _ = writeln!(s, "| case | what the issue saw | covered by |");
     let _ = writeln!(s, "|---|---|---|");
     for (case, saw, test) in CLI_ONLY {
-        let _ = writeln!(s, "| {case} | {saw} | cli/tests/{test} |");
+        let _ = writeln!(s, "| {case} | {saw} | cli/tests/suite/{test} |");
     }
     s
 }

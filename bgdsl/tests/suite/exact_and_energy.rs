@@ -1,6 +1,6 @@
 //! `exact` against closed forms, and `verlet`'s bounded energy error on an undamped chain.
 
-mod common;
+use crate::common;
 
 use bgdsl::integrate::{Grid, Method, Options, discretize_system};
 use bgdsl::{StateKind, System};

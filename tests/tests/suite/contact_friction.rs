@@ -24,8 +24,8 @@ use rand_chacha::ChaCha8Rng;
 bgdsl::model!(file = "../models/contact_slide.bg");
 bgdsl::model!(file = "../models/contact_rolling.bg");
 
-const SLIDE: &str = include_str!("../../models/contact_slide.bg");
-const ROLLING: &str = include_str!("../../models/contact_rolling.bg");
+const SLIDE: &str = include_str!("../../../models/contact_slide.bg");
+const ROLLING: &str = include_str!("../../../models/contact_rolling.bg");
 
 const MU: f64 = 0.5;
 const EPS_V: f64 = 1e-5;
@@ -357,8 +357,8 @@ fn stiff_methods_run_the_friction_scenes() {
 
 // Polyline bodies: `body NAME = polyline { points: [[x, y], ...], at: [x, y] }`.
 
-const PUNCH: &str = include_str!("../../models/contact_punch.bg");
-const ROLLER: &str = include_str!("../../models/contact_roller.bg");
+const PUNCH: &str = include_str!("../../../models/contact_punch.bg");
+const ROLLER: &str = include_str!("../../../models/contact_roller.bg");
 
 /// A closed polygon, counter-clockwise, as the language writes it.
 fn points(p: &[[f64; 2]]) -> String {

@@ -9,7 +9,7 @@
 //! off (hundreds of periods); on a short run, or a damped one, it succeeds within a small
 //! multiple of the tolerance. Every figure is checked against the closed-form solution.
 
-mod common;
+use crate::common;
 
 use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};
 use common::{oscillator, oscillator_exact, relative_error, run};

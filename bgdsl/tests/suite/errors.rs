@@ -2,7 +2,7 @@
 //! step limits, singular iteration matrices, methods that do not apply, short workspaces,
 //! bad arguments. And the method names round-trip.
 
-mod common;
+use crate::common;
 
 use bgdsl::StateKind;
 use bgdsl::integrate::{Error, Grid, Method, Options, Workspace, integrate};

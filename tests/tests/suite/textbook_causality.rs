@@ -1,5 +1,5 @@
 //! The causal strokes of every textbook model, as a reviewed snapshot of the compiler's causal
-//! dump (`tests/tests/snapshots/textbook_causality__*.snap`), plus the facts a reviewer checks
+//! dump (`tests/tests/suite/snapshots/suite__textbook_causality__*.snap`), plus the facts a reviewer checks
 //! by eye, asserted: which storage is in derivative causality, which resistors are in
 //! conductance causality, and how many states remain.
 

@@ -1,7 +1,7 @@
 //! Orders of convergence of the fixed-step methods and tolerance proportionality of the
 //! adaptive ones, against closed-form solutions of a mass-spring-damper.
 
-mod common;
+use crate::common;
 
 use bgdsl::integrate::{Grid, Method, Options};
 use common::{oscillator, oscillator_exact, relative_error, run, slope};

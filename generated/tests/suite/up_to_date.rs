@@ -70,6 +70,6 @@ fn generated_sources_are_up_to_date() {
     }
     assert!(
         stale.is_empty(),
-        "stale generated files {stale:?}: run `BGDSL_BLESS=1 cargo test -p bgdsl-generated --test up_to_date` or `bgsim generate`"
+        "stale generated files {stale:?}: run `BGDSL_BLESS=1 cargo test -p bgdsl-generated --test suite -- up_to_date` or `bgsim generate`"
     );
 }

@@ -53,7 +53,7 @@ fn refused(o: &Output, needles: &[&str]) {
 /// overflows during the run: a unit mass pushed by `1e300 t` has `p = 5e299 t^2`, so the
 /// energy `p^2 / 2` is inf from the first sample after t = 0 while the state stays finite.
 /// (The issue's own examples, m = 1e-300 and the like, are now refused when the model is
-/// checked: codegen/tests/check_values.rs and cli/tests/check_input.rs.)
+/// checked: codegen/tests/suite/check_values.rs and cli/tests/suite/check_input.rs.)
 fn overflowing_model(dir: &Path) -> PathBuf {
     let p = dir.join("overflow.bg");
     std::fs::write(

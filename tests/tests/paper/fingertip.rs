@@ -9,7 +9,7 @@ use bgdsl_tests::{random_vec, rel_err, rng};
 use nalgebra::DVector;
 use std::path::Path;
 
-bgdsl::model!(file = "../models/fingertip.bg");
+use crate::models::fingertip;
 
 const SCENES: [&str; 5] = ["case1", "case3_undamped", "case3_damped", "case4", "case5"];
 

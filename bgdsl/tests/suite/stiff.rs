@@ -32,7 +32,7 @@
 //! Each reference is also checked against rodas4 and rodas5 at rtol = 1e-12, so a wrong
 //! transcription of a reference value would fail here rather than hide a wrong method.
 
-mod common;
+use crate::common;
 
 use bgdsl::integrate::{Error, Grid, Method, Options, Stats};
 use common::{robertson, run, van_der_pol};

@@ -14,7 +14,7 @@
 //! * `x' = -exp(ln x)` (`-x` inside, NaN outside): never a NaN sample;
 //! * a constraint that never binds changes nothing, bit for bit.
 
-mod common;
+use crate::common;
 
 use bgdsl::integrate::{Error, Grid, Integrator, Method, Options, Stats, Workspace, integrate};
 use bgdsl::{StateKind, System};

@@ -406,8 +406,8 @@ fn cycles(edges: &BTreeMap<PathBuf, BTreeSet<PathBuf>>) -> Vec<Vec<PathBuf>> {
     s.found
 }
 
-/// The crate roots: `src/lib.rs`, `src/main.rs`, `src/bin/*.rs`, `tests/*.rs`, `benches/*.rs`
-/// of every package in the tree.
+/// The crate roots: `src/lib.rs`, `src/main.rs`, `src/bin/*.rs`, `tests/*.rs`, `tests/*/main.rs`
+/// (the one-binary suites), `benches/*.rs` of every package in the tree.
 fn crate_roots(files: &[PathBuf]) -> Vec<PathBuf> {
     files
         .iter()
@@ -420,6 +420,7 @@ fn crate_roots(files: &[PathBuf]) -> Vec<PathBuf> {
             (parent == "src" && (name == "lib.rs" || name == "main.rs"))
                 || (parent == "bin" && grand == "src")
                 || ((parent == "tests" || parent == "benches") && n >= 2)
+                || (grand == "tests" && name == "main.rs")
         })
         .cloned()
         .collect()

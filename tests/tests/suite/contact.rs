@@ -21,8 +21,8 @@ use rand_chacha::ChaCha8Rng;
 bgdsl::model!(file = "../models/contact_punch.bg");
 bgdsl::model!(file = "../models/contact_roller.bg");
 
-const PUNCH: &str = include_str!("../../models/contact_punch.bg");
-const ROLLER: &str = include_str!("../../models/contact_roller.bg");
+const PUNCH: &str = include_str!("../../../models/contact_punch.bg");
+const ROLLER: &str = include_str!("../../../models/contact_roller.bg");
 
 /// The punch at rest on a pad of `nx x ny` cells: (contact force, the top nodes' common
 /// vertical displacement u, the spread of their displacements, the smallest gap).
@@ -367,7 +367,7 @@ fn every_candidate_gap_is_a_constraint() {
 /// within the barrier's reach).
 #[test]
 fn cylinder_under_case1_force() {
-    let text = include_str!("../../models/contact_cylinder.bg");
+    let text = include_str!("../../../models/contact_cylinder.bg");
     let s = twin(text, "paper");
     let gap = output_index(&s, "touch.min_gap");
     let x = rest(&s, gap);

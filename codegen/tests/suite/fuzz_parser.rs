@@ -18,8 +18,8 @@
 //! outcome counts and the slowest case, is
 //!
 //! ```text
-//! BGDSL_FUZZ_CASES=100000 nice -n 10 cargo test --release -p bgdsl-codegen --test fuzz_parser \
-//!     -- --ignored check_path_fuzz_long --nocapture
+//! BGDSL_FUZZ_CASES=100000 nice -n 10 cargo test --release -p bgdsl-codegen --test suite \
+//!     -- --ignored fuzz_parser::check_path_fuzz_long --nocapture
 //! ```
 
 use std::panic::{AssertUnwindSafe, catch_unwind};

@@ -11,7 +11,7 @@
 //!
 //! Speed is measured in benchmarks (`bench/`, `bgsim report`, the peers driver), not here.
 
-mod common;
+use crate::common;
 
 use bgdsl::StateKind;
 use bgdsl::integrate::{Grid, Method, Options};

@@ -16,7 +16,7 @@
 //! Errors are the CONVENTIONS §6 metric: per state, max |error| over the samples over max |reference|;
 //! the worst state.
 
-mod common;
+use crate::common;
 
 use bgdsl::integrate::{Grid, Method, Options};
 use bgdsl::{StateKind, System};

@@ -17,9 +17,9 @@ use rand_chacha::ChaCha8Rng;
 bgdsl::model!(file = "../models/contact_cylinder.bg");
 bgdsl::model!(file = "../models/contact_reach.bg");
 
-const CYLINDER: &str = include_str!("../../models/contact_cylinder.bg");
-const REACH: &str = include_str!("../../models/contact_reach.bg");
-const PUNCH: &str = include_str!("../../models/contact_punch.bg");
+const CYLINDER: &str = include_str!("../../../models/contact_cylinder.bg");
+const REACH: &str = include_str!("../../../models/contact_reach.bg");
+const PUNCH: &str = include_str!("../../../models/contact_punch.bg");
 
 /// The outputs of `s` at `x`.
 fn outputs(s: &dyn System<f64>, x: &[f64]) -> Vec<f64> {

@@ -59,7 +59,7 @@ fn assert_straight_line(scene: &str, body: &str) {
 
 #[test]
 fn fingertip_derivatives_are_straight_line() {
-    let src = include_str!("../src/fingertip.rs");
+    let src = include_str!("../../src/fingertip.rs");
     let bodies = derivative_bodies(src);
     assert_eq!(bodies.len(), 5, "one derivative per scene");
     for (scene, body) in &bodies {
@@ -88,7 +88,7 @@ fn fingertip_derivatives_are_straight_line() {
 /// reads no state (the loads are functions of `t` alone and the scene is linear).
 #[test]
 fn time_derivatives_are_straight_line() {
-    let src = include_str!("../src/two_mass_loads.rs");
+    let src = include_str!("../../src/two_mass_loads.rs");
     let derivatives = derivative_bodies(src);
     let times = bodies_of(src, "time_derivative");
     assert_eq!(derivatives.len(), 3, "one derivative per scene");

@@ -11,7 +11,7 @@
 //! CONVENTIONS §6 metric: per state, max |error| over the samples over max |reference|);
 //! fixed-step methods keep their order (slope within 0.2) on the step scenes; `exact`, which
 //! needs an autonomous linear scene, refuses the time functions with an error that says so.
-//! The hand-written systems of `bgdsl/tests/discontinuities.rs` test the same laws on the
+//! The hand-written systems of `bgdsl/tests/suite/discontinuities.rs` test the same laws on the
 //! library alone. The adaptive rows are docs/INTEGRATORS.md's table `discontinuities`
 //! (checked here; `BGDSL_UPDATE_DOCS=1` writes the measured rows in).
 
@@ -26,8 +26,8 @@ use bgdsl_tests::time_loads::{
 };
 use bgdsl_tests::{ColumnErr, convergence_slope as slope, doc_tables};
 
-bgdsl::model!(file = "../models/rc_loads.bg");
-bgdsl::model!(file = "../models/two_mass_loads.bg");
+use crate::models::rc_loads;
+use crate::models::two_mass_loads;
 
 /// The adaptive methods, in `Method::ALL`'s order.
 fn adaptive() -> Vec<Method> {

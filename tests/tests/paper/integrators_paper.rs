@@ -10,7 +10,7 @@
 //! ([`bgdsl_tests::doc_tables`]; `BGDSL_UPDATE_DOCS=1` writes the measured tables in).
 //!
 //! These are long integrations: run them with
-//! `cargo test -p bgdsl-tests --release --test integrators_paper -- --nocapture`.
+//! `cargo test -p bgdsl-tests --release --test paper -- integrators_paper:: --nocapture`.
 
 use bgdsl::System;
 use bgdsl::integrate::{Error, Grid, Method, Options, Stats, Workspace, integrate};
@@ -19,7 +19,7 @@ use bgdsl_tests::modal::{self, Fingertip, MASS, step_response};
 use bgdsl_tests::{ColumnErr, convergence_slope as slope, doc_tables, rel_err};
 use nalgebra::{DMatrix, DVector};
 
-bgdsl::model!(file = "../models/fingertip.bg");
+use crate::models::fingertip;
 
 fn generated(name: &str) -> &'static dyn System {
     fingertip::scene(name).unwrap_or_else(|| panic!("unknown scene {name}"))

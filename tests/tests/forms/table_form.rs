@@ -2,7 +2,7 @@
 //! fallback) against the run-time twin, on a mesh that defeats the stencil runs:
 //! `tests/models/shuffled_24x8.bg` (nodes numbered at random, interior nodes off the grid), so
 //! nearly every row goes through the compressed-sparse-row fallback. The regular meshes' runs
-//! are checked by `generated/tests/tables.rs` and the scaling benchmark.
+//! are checked by `generated/tests/suite/tables.rs` and the scaling benchmark.
 
 use bgdsl::System;
 use bgdsl_tests::compare_systems;

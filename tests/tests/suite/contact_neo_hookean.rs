@@ -8,8 +8,8 @@ use bgdsl::integrate::{Grid, Method, Options, Workspace, integrate};
 use bgdsl_studies::statics::{StaticOptions, equilibrium, load_path};
 use bgdsl_tests::scenes::{output_index, twin};
 
-const NEO: &str = include_str!("../../models/contact_cylinder_neo.bg");
-const LINEAR: &str = include_str!("../../models/contact_cylinder.bg");
+const NEO: &str = include_str!("../../../models/contact_cylinder_neo.bg");
+const LINEAR: &str = include_str!("../../../models/contact_cylinder.bg");
 
 /// The deep push, 5 times case1's 0.01 N (downwards: the input of scene `deep`).
 const DEEP: [f64; 1] = [-0.05];
