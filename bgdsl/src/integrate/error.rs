@@ -47,13 +47,17 @@ pub enum Error {
         /// Start of the step that failed.
         t: f64,
     },
-    /// A fixed-step explicit method was asked for a step beyond its stability interval on
-    /// this (linear) system: the result would grow without bound, not approximate it.
+    /// A fixed-step explicit method was asked for a step beyond its stability interval: the
+    /// result would grow without bound (or, where a law saturates, stay finite and wrong), not
+    /// approximate the solution. On a linear system this is known before the first step; on a
+    /// nonlinear one it is found from the Jacobian at the state reached (every 64 steps).
     UnstableStep {
         /// The step asked for.
         h: f64,
         /// The largest stable step, `stability_limit / rho(J)`.
         limit: f64,
+        /// The time of the state whose Jacobian gave `rho(J)` (the start on a linear system).
+        t: f64,
     },
     /// An adaptive method used up [`Options::max_steps`](super::Options::max_steps).
     MaxSteps {
@@ -145,10 +149,10 @@ impl fmt::Display for Error {
                     "Newton iteration did not converge in the step from t = {t}"
                 )
             }
-            Error::UnstableStep { h, limit } => write!(
+            Error::UnstableStep { h, limit, t } => write!(
                 f,
                 "the step {h} is beyond the stability limit of this explicit method for this system \
-                 (stable below about {limit:.4e}); take a smaller step or a stiff method"
+                 at t = {t} (stable below about {limit:.4e}); take a smaller step or a stiff method"
             ),
             Error::MaxSteps { t, steps } => {
                 write!(f, "maximum number of steps ({steps}) reached at t = {t}")

@@ -2,7 +2,13 @@
 //! stability interval makes the solution grow without bound while it may stay finite for a
 //! long time, which would be wrong output without an error. Before integrating, the spectral
 //! radius of the constant Jacobian is estimated by power iteration and a step with
-//! `h rho > limit` is refused.
+//! `h rho > limit` is refused. On a nonlinear system the same estimate is made at the state
+//! reached, at the start and again every [`NONLINEAR_EVERY`] steps: a saturating law (the
+//! regularized Coulomb friction of a sliding contact) keeps an unstable run finite, so without
+//! this it would end wrong with no error.
+
+/// How many fixed steps a nonlinear system's guard lasts before it is estimated again.
+pub(crate) const NONLINEAR_EVERY: usize = 64;
 
 use crate::{Real, System};
 
@@ -56,6 +62,15 @@ fn spectral_radius<T: Real>(
     libm::exp(log_sum / counted as f64)
 }
 
+/// `work` carved into the Jacobian's values and the two vectors of the power iteration, or
+/// `None` when it is too short.
+fn carve<T>(work: &mut [T], n: usize, nnz: usize) -> Option<(&mut [T], &mut [T], &mut [T])> {
+    let (vals, rest) = work.split_at_mut_checked(nnz)?;
+    let (v, rest) = rest.split_at_mut_checked(n)?;
+    let (w, _) = rest.split_at_mut_checked(n)?;
+    Some((vals, v, w))
+}
+
 /// The spectral radius of the constant Jacobian of a linear system with inputs `u`, by
 /// power iteration; `work` needs [`workspace_len`] entries (a shorter one gives infinity,
 /// which refuses every step: it is checked before). Any precision: the stepper's guard for
@@ -65,18 +80,29 @@ pub(crate) fn spectral_radius_of<T: Real, S: System<T> + ?Sized>(
     u: &[T],
     work: &mut [T],
 ) -> f64 {
-    let (n, nnz) = (sys.n_states(), sys.jacobian_nnz());
-    let Some((vals, rest)) = work.split_at_mut_checked(nnz) else {
-        return f64::INFINITY;
-    };
-    let Some((v, rest)) = rest.split_at_mut_checked(n) else {
-        return f64::INFINITY;
-    };
-    let Some((w, _)) = rest.split_at_mut_checked(n) else {
+    let Some((vals, v, w)) = carve(work, sys.n_states(), sys.jacobian_nnz()) else {
         return f64::INFINITY;
     };
     // The Jacobian of a linear system is the same everywhere: evaluate it at the origin.
     w.fill(T::ZERO);
     sys.jacobian(T::ZERO, w, u, vals);
+    spectral_radius(sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w)
+}
+
+/// The spectral radius of the Jacobian of a nonlinear system at `(t, x)` with inputs `u`:
+/// the same guard, re-evaluated along a run, because the stiffness of a contact barrier or of
+/// a regularized friction law appears only once the body touches or slides. `work` as for
+/// [`spectral_radius_of`].
+pub(crate) fn spectral_radius_at<T: Real, S: System<T> + ?Sized>(
+    sys: &S,
+    t: T,
+    x: &[T],
+    u: &[T],
+    work: &mut [T],
+) -> f64 {
+    let Some((vals, v, w)) = carve(work, sys.n_states(), sys.jacobian_nnz()) else {
+        return f64::INFINITY;
+    };
+    sys.jacobian(t, x, u, vals);
     spectral_radius(sys.jacobian_rows(), sys.jacobian_cols(), vals, v, w)
 }

@@ -438,6 +438,9 @@ pub struct Integrator<'a, S: System<T> + ?Sized, T: Real = f64> {
     steps: usize,
     /// The spectral radius of a linear system, for the stability guard of `rk4`, `verlet`.
     rho: Option<f64>,
+    /// Fixed steps left before the guard of a nonlinear system estimates the spectral radius
+    /// at the state reached again (0: at the next segment).
+    guard_in: usize,
     /// The step of `exact`.
     h_exact: f64,
     verlet_cached: bool,
@@ -606,7 +609,8 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
     /// [`Error::InvalidArgument`] for options out of range, [`Error::NotApplicable`] when
     /// the method cannot run the system (`verlet` on a damped scene, `exact` on a nonlinear
     /// one, an implicit or adaptive method in `f32`), [`Error::UnstableStep`] for an explicit
-    /// fixed step beyond the stability limit of a linear system.
+    /// fixed step beyond the stability limit of a linear system (a nonlinear one's is checked
+    /// along the run: [`Integrator::advance_to`] returns it).
     pub fn new(
         sys: &'a S,
         method: Method,
@@ -703,6 +707,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             stats: Stats::default(),
             steps: 0,
             rho: None,
+            guard_in: 0,
             h_exact,
             verlet_cached: false,
             ctl: Control {
@@ -1189,15 +1194,18 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                     .h
                     .unwrap_or(seg)
                     .min(self.opts.h_max.unwrap_or(f64::INFINITY));
-                if let (Some(rho), Some(limit)) = (self.rho, self.method.stability_limit())
+                if let Some(rho) = self.guard_rho()
+                    && let Some(limit) = self.method.stability_limit()
                     && h.min(seg) * rho > limit * 1.02
                 {
                     return Err(Error::UnstableStep {
                         h: h.min(seg),
                         limit: limit / rho,
+                        t: self.t,
                     });
                 }
                 let (m, h_last) = split_segment(t0, end, h);
+                self.guard_in = self.guard_in.saturating_sub(m);
                 for j in 0..m {
                     let hj = if j + 1 == m { h_last } else { h };
                     self.fixed_step(t0 + j as f64 * h, hj, ceil)?;
@@ -1209,6 +1217,26 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
             }
         }
         Ok(())
+    }
+
+    /// The spectral radius the stability guard holds the next fixed steps to: a linear
+    /// system's, estimated once; a nonlinear system's, estimated at the state reached when
+    /// [`stability::NONLINEAR_EVERY`] steps have passed since the last estimate (`None`
+    /// between, and for methods without a stability limit or on the `f64` engines).
+    fn guard_rho(&mut self) -> Option<f64> {
+        if self.rho.is_some() || self.method.stability_limit().is_none() {
+            return self.rho;
+        }
+        if !matches!(self.kind, Kind::Rk4 | Kind::Verlet) || self.guard_in > 0 {
+            return None;
+        }
+        let sys = self.sys;
+        let (u, x, _, scratch) = split_own(self.own, sys.n_states(), sys.n_inputs())?;
+        let rho = stability::spectral_radius_at(sys, T::from_f64(self.t), x, u, scratch);
+        // The scratch is verlet's cached acceleration too.
+        self.verlet_cached = false;
+        self.guard_in = stability::NONLINEAR_EVERY;
+        Some(rho)
     }
 
     /// One fixed step from `t` of `h`, with `f` held below `ceil` (a breakpoint).

@@ -181,7 +181,7 @@ fn f32_rk4_and_verlet_converge_to_single_precision() {
 fn f32_fixed_steppers_keep_their_guards() {
     // rk4 beyond its stability limit on the damped pad: refused, not garbage.
     match run_fixed("case1", Method::Rk4, Some(0.01)) {
-        Err(Error::UnstableStep { h, limit }) => {
+        Err(Error::UnstableStep { h, limit, .. }) => {
             assert!(
                 (h - 0.01).abs() < 1e-9 && limit > 2.5e-3 && limit < 2.8e-3,
                 "{h} {limit}"
