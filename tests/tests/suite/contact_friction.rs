@@ -355,6 +355,62 @@ fn stiff_methods_run_the_friction_scenes() {
     }
 }
 
+/// rk4 at 1 ms on the friction scenes used to end 3.4 and 150 off with no error (the
+/// regularized friction is far too stiff for it, but saturates, so the state stays finite):
+/// the stability guard now refuses the step, before the first one, with the limit that the
+/// spectral radius of the Jacobian at the start gives (computed here from nalgebra's
+/// eigenvalues of the dense Jacobian, independently of the guard's power iteration); half that
+/// step is refused later, when the contact has stiffened the scene.
+#[test]
+fn rk4_refuses_a_step_beyond_its_stability_limit_on_the_friction_scenes() {
+    let scenes: [(&str, &dyn System<f64>); 2] = [
+        ("slide", &contact_slide::slide::Scene),
+        ("roll", &contact_rolling::roll::Scene),
+    ];
+    for (name, s) in scenes {
+        let mut x0 = vec![0.0; s.n_states()];
+        s.initial_state(&mut x0);
+        let rho = dense_jacobian(s, 0.0, &x0)
+            .complex_eigenvalues()
+            .iter()
+            .fold(0.0f64, |m, l| m.max(l.norm()));
+        let expected = Method::Rk4.stability_limit().expect("rk4 has one") / rho;
+        let grid = Grid::new(0.0, 0.01, 400);
+        match run_with(s, Method::Rk4, &grid, 1e-8, Some(1e-3)) {
+            Err(Error::UnstableStep { h, limit, t }) => {
+                eprintln!(
+                    "{name}: rk4 at 1 ms refused: stable below {limit:.4e} s (eigenvalues: {expected:.4e} s)"
+                );
+                assert_eq!((h, t), (1e-3, 0.0));
+                assert!(
+                    rel_diff(&[limit], &[expected]) < 1e-3,
+                    "{name}: the guard's limit {limit:e} against the eigenvalues' {expected:e}"
+                );
+            }
+            Err(e) => panic!("rk4 on {name}: expected UnstableStep, got {e}"),
+            Ok(_) => panic!("rk4 on {name} at 1 ms: expected UnstableStep, it ran"),
+        }
+        // Half the start's limit passes the first check, but the contact stiffens the scene as
+        // the cylinder presses in: the guard, estimated again along the run, stops it later.
+        match run_with(s, Method::Rk4, &grid, 1e-8, Some(0.5 * expected)) {
+            Err(Error::UnstableStep { limit, t, .. }) => {
+                eprintln!(
+                    "{name}: rk4 at {:.3e} s refused at t = {t}: stable below {limit:.4e} s",
+                    0.5 * expected
+                );
+                assert!(
+                    t > 0.0 && limit < 0.5 * expected,
+                    "{name}: t = {t}, limit {limit:e}"
+                );
+            }
+            other => panic!(
+                "rk4 on {name} at half the start's limit: expected UnstableStep later, got {other:?}",
+                other = other.map(|s| s.len())
+            ),
+        }
+    }
+}
+
 // Polyline bodies: `body NAME = polyline { points: [[x, y], ...], at: [x, y] }`.
 
 const PUNCH: &str = include_str!("../../../models/contact_punch.bg");
