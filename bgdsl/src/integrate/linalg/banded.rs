@@ -34,8 +34,9 @@ pub(crate) const fn band_index(ldab: usize, kv: usize, i: usize, j: usize) -> us
 /// Banded LU factorization with partial pivoting in place (LAPACK's `gbtf2`): `ab` holds the
 /// matrix in band storage ([`band_index`], the top `kl` rows zero), and afterwards `U` (with
 /// `kl + ku` superdiagonals) and the multipliers of `L`; row `k` was swapped with `piv[k]`.
-/// Returns `false` when a pivot is zero or not finite. The reciprocals of the diagonal of `U`
-/// go to `dinv`, and zeros take their place in `ab`.
+/// Returns `None` when a pivot is zero or not finite, else how [`band_solve`] sweeps the
+/// factors. The reciprocals of the diagonal of `U` go to `dinv`, and zeros take their place in
+/// `ab`.
 ///
 /// The band is rarely full: RCM keeps the profile below the bandwidth and pivots are rare
 /// when `d I` dominates. So `lext[j]` gets the number of multipliers in column `j` of `L` up
@@ -50,7 +51,7 @@ pub(crate) fn band_factor(
     lext: &mut [usize],
     uext: &mut [usize],
     dinv: &mut [f64],
-) -> bool {
+) -> Option<Sweeps> {
     let ldab = band_rows(kl, ku);
     let kv = kl + ku;
     let ab = &mut ab[..ldab * n];
@@ -69,7 +70,7 @@ pub(crate) fn band_factor(
         }
         piv[j] = j + jp;
         if max == 0.0 || !max.is_finite() {
-            return false;
+            return None;
         }
         ju = ju.max((j + ku + jp).min(n - 1));
         if jp != 0 {
@@ -108,11 +109,39 @@ pub(crate) fn band_factor(
             .position(|&x| x != 0.0)
             .map_or(0, |p| kv - p);
         // The solve multiplies by the reciprocal: a division on its critical path would cost
-        // a third of its time.
+        // a third of its time. `U`'s column is scaled by it too, so that the back substitution
+        // updates with the unscaled right-hand side and the scaling stays off its chain.
         *di = 1.0 / col[kv];
         col[kv] = 0.0;
+        for x in &mut col[kv - *u..kv] {
+            *x *= *di;
+        }
     }
-    true
+    Some(Sweeps::choose(&piv[..n], &lext[..n], &uext[..n]))
+}
+
+/// How [`band_solve`] sweeps the factors of [`band_factor`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) enum Sweeps {
+    /// Row interchanges, or a column of `L` or `U` longer than [`WINDOW`]: [`sub_pairs`].
+    #[default]
+    Pairs,
+    /// No interchanges; `kf` and `kb` the longest columns of `L` and of `U` (at most
+    /// [`WINDOW`]): [`forward`] and [`backward`].
+    Windowed { kf: usize, kb: usize },
+}
+
+impl Sweeps {
+    fn choose(piv: &[usize], lext: &[usize], uext: &[usize]) -> Self {
+        let kf = lext.iter().copied().max().unwrap_or(0);
+        let kb = uext.iter().copied().max().unwrap_or(0);
+        let pivoted = piv.iter().enumerate().any(|(j, &p)| p != j);
+        if pivoted || kf > WINDOW || kb > WINDOW {
+            Sweeps::Pairs
+        } else {
+            Sweeps::Windowed { kf, kb }
+        }
+    }
 }
 
 /// `y -= a x` by aligned pairs: `y` starts at an even index of the right-hand side and has
@@ -128,17 +157,21 @@ fn sub_pairs(a: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// Solves `A x = b` in place with the factors of [`band_factor`] (LAPACK's `gbtrs`). `b`
-/// has [`band_solve_len`] entries: the right-hand side and two of padding.
+/// Solves `A x = b` in place with the factors of [`band_factor`] (LAPACK's `gbtrs`), swept as
+/// it chose. `b` has [`band_solve_len`] entries: the right-hand side and two of padding.
 ///
-/// Each column's update runs over aligned pairs of `b` ([`sub_pairs`]): it is widened to an
-/// even start and an even end with the zeros that the band holds there (the zeroed diagonal,
-/// the entries above `U`'s extent or the band's last row).
+/// Without row interchanges and with narrow factors (the common case: `d I` dominates and RCM
+/// keeps the band near 10), the sweeps run in [`forward`] and [`backward`], which keep the
+/// rows still being updated in registers. Otherwise each column's update runs over aligned
+/// pairs of `b` ([`sub_pairs`]): it is widened to an even start and an even end with the zeros
+/// that the band holds there (the zeroed diagonal, the entries above `U`'s extent or the
+/// band's last row).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn band_solve(
     n: usize,
     kl: usize,
     ku: usize,
+    sweeps: Sweeps,
     ab: &[f64],
     piv: &[usize],
     lext: &[usize],
@@ -150,6 +183,10 @@ pub(crate) fn band_solve(
     let kv = kl + ku;
     let b = &mut b[..band_solve_len(n)];
     let ab = &ab[..ldab * n];
+    if let Sweeps::Windowed { kf, kb } = sweeps {
+        windowed(kf, kb, ldab, kv, ab, &dinv[..n], &mut b[..n]);
+        return;
+    }
     if kl > 0 {
         for j in 0..n {
             let p = piv[j];
@@ -170,7 +207,7 @@ pub(crate) fn band_solve(
         }
     }
     for j in (0..n).rev() {
-        let bj = b[j] * dinv[j];
+        let bj = b[j];
         let um = uext[j];
         if um > 0 {
             // Rows `s .. e`: `U`'s column from an even row down to the zeroed diagonal when
@@ -180,7 +217,101 @@ pub(crate) fn band_solve(
             let base = j * ldab + kv + s - j;
             sub_pairs(bj, &ab[base..base + e - s], &mut b[s..e]);
         }
-        b[j] = bj;
+        b[j] = bj * dinv[j];
+    }
+}
+
+/// The longest factor columns that [`forward`] and [`backward`] take.
+const WINDOW: usize = 8;
+
+/// Both sweeps of [`band_solve`] without row interchanges, in the windowed kernels sized to the
+/// longest column of `L` (`kf`) and of `U` (`kb`), both at most [`WINDOW`].
+fn windowed(kf: usize, kb: usize, ldab: usize, kv: usize, ab: &[f64], dinv: &[f64], b: &mut [f64]) {
+    if b.is_empty() {
+        return;
+    }
+    match kf {
+        0 => {}
+        1 => forward::<1>(ab, ldab, kv, b),
+        2 => forward::<2>(ab, ldab, kv, b),
+        3 => forward::<3>(ab, ldab, kv, b),
+        4 => forward::<4>(ab, ldab, kv, b),
+        5 => forward::<5>(ab, ldab, kv, b),
+        6 => forward::<6>(ab, ldab, kv, b),
+        7 => forward::<7>(ab, ldab, kv, b),
+        _ => forward::<WINDOW>(ab, ldab, kv, b),
+    }
+    match kb {
+        0 => {
+            for (x, d) in b.iter_mut().zip(dinv) {
+                *x *= d;
+            }
+        }
+        1 => backward::<1>(ab, ldab, kv, dinv, b),
+        2 => backward::<2>(ab, ldab, kv, dinv, b),
+        3 => backward::<3>(ab, ldab, kv, dinv, b),
+        4 => backward::<4>(ab, ldab, kv, dinv, b),
+        5 => backward::<5>(ab, ldab, kv, dinv, b),
+        6 => backward::<6>(ab, ldab, kv, dinv, b),
+        7 => backward::<7>(ab, ldab, kv, dinv, b),
+        _ => backward::<WINDOW>(ab, ldab, kv, dinv, b),
+    }
+}
+
+/// The forward sweep with the unit lower factor, no interchanges, every column of `L` at most
+/// `K` long: the `K` rows below the current one live in `w`, so the chain from one column's
+/// result to the next is a single multiply and subtract. The band holds zeros below `L`'s
+/// extents (and below the last row), so every column updates all `K`.
+fn forward<const K: usize>(ab: &[f64], ldab: usize, kv: usize, b: &mut [f64]) {
+    let n = b.len();
+    let mut w = [0.0; K];
+    for (i, w) in w.iter_mut().enumerate() {
+        if let Some(&v) = b.get(1 + i) {
+            *w = v;
+        }
+    }
+    let mut x = b[0];
+    for j in 0..n {
+        b[j] = x;
+        let col: &[f64; K] = ab[j * ldab + kv + 1..][..K].try_into().unwrap();
+        let mut next = [0.0; K];
+        for i in 0..K {
+            next[i] = w[i] - col[i] * x;
+        }
+        x = next[0];
+        w[..K - 1].copy_from_slice(&next[1..]);
+        w[K - 1] = b.get(j + K + 1).copied().unwrap_or(0.0);
+    }
+}
+
+/// The back substitution, every column of `U` (scaled by the reciprocal diagonal, see
+/// [`band_factor`]) at most `K` long above the diagonal: the `K` rows above the current one
+/// live in `w`, and the chain runs through the unscaled values; each result is scaled by
+/// `dinv` as it is stored.
+fn backward<const K: usize>(ab: &[f64], ldab: usize, kv: usize, dinv: &[f64], b: &mut [f64]) {
+    let n = b.len();
+    let mut w = [0.0; K];
+    for (i, w) in w.iter_mut().enumerate() {
+        if let Some(r) = (n - 1).checked_sub(1 + i) {
+            *w = b[r];
+        }
+    }
+    let mut y = b[n - 1];
+    for j in (0..n).rev() {
+        b[j] = y * dinv[j];
+        // Rows `j - 1, j - 2, ...` of column `j`, read upwards from the diagonal; above row 0
+        // the band holds zeros.
+        let col: &[f64; K] = ab[j * ldab + kv - K..][..K].try_into().unwrap();
+        let mut next = [0.0; K];
+        for i in 0..K {
+            next[i] = w[i] - col[K - 1 - i] * y;
+        }
+        y = next[0];
+        w[..K - 1].copy_from_slice(&next[1..]);
+        w[K - 1] = match j.checked_sub(K + 1) {
+            Some(r) => b[r],
+            None => 0.0,
+        };
     }
 }
 

@@ -26,7 +26,7 @@
 //! entry's COO index, its unknown's position in `S`, then `2 nd + 1` offsets, all as `f64`
 //! bit patterns).
 
-use super::{adjacency, band_factor, band_index, band_rows, band_solve, band_solve_len};
+use super::{Sweeps, adjacency, band_factor, band_index, band_rows, band_solve, band_solve_len};
 
 /// The least ratio of a condensed pivot to the largest entry of its column.
 const TAU: f64 = 0.1;
@@ -275,8 +275,9 @@ fn split<'a>(c: &Condensed, a: &'a mut [f64]) -> (Head<'a>, Lists<'a>) {
 }
 
 /// Assembles and factors `d I - s J` in the condensed order `iperm` (old -> new). Returns
-/// `Some(false)` when the Schur complement is singular or not finite, `None` when a pivot of
-/// `D` fails the threshold (the caller then factors the whole matrix with pivoting).
+/// `Some(None)` when the Schur complement is singular or not finite, `None` when a pivot of
+/// `D` fails the threshold (the caller then factors the whole matrix with pivoting), and
+/// otherwise how [`band_solve`] sweeps the Schur complement's factors.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn factor(
     c: &Condensed,
@@ -290,7 +291,7 @@ pub(crate) fn factor(
     lext: &mut [usize],
     uext: &mut [usize],
     a: &mut [f64],
-) -> Option<bool> {
+) -> Option<Option<Sweeps>> {
     let (m, kl, ku) = (c.m, c.kl, c.ku);
     let (ldab, kv) = (band_rows(kl, ku), kl + ku);
     let (h, lists) = split(c, a);
@@ -338,6 +339,7 @@ pub(crate) fn factor(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve(
     c: &Condensed,
+    sweeps: Sweeps,
     perm: &[usize],
     piv: &[usize],
     lext: &[usize],
@@ -360,7 +362,9 @@ pub(crate) fn solve(
             h.rhs[bits(at)] -= v * z;
         }
     }
-    band_solve(m, c.kl, c.ku, h.band, piv, lext, uext, h.dinv, h.rhs);
+    band_solve(
+        m, c.kl, c.ku, sweeps, h.band, piv, lext, uext, h.dinv, h.rhs,
+    );
     for (p, (&old, &pinv)) in dperm.iter().zip(h.pinv.iter()).enumerate() {
         let r = lists.row(p);
         let mut acc = b[old];
@@ -373,3 +377,4 @@ pub(crate) fn solve(
         b[old] = t;
     }
 }
+

@@ -45,6 +45,8 @@ pub(crate) struct Factorization<'w> {
     /// Static condensation ([`super::condensed`]), when it pays; `perm` and `iperm` are then
     /// its order. Dropped for `layout` when a condensed pivot fails its threshold.
     cond: Option<Condensed>,
+    /// How the last band factorization is swept ([`band_factor`]).
+    sweeps: Sweeps,
 }
 
 impl<'w> Factorization<'w> {
@@ -84,6 +86,7 @@ impl<'w> Factorization<'w> {
             lext,
             uext,
             cond: None,
+            sweeps: Sweeps::Pairs,
         };
         if choice == Choice::Dense || n < 4 {
             return f;
@@ -147,7 +150,10 @@ impl<'w> Factorization<'w> {
             match condensed::factor(
                 &c, d, s, rows, cols, vals, self.iperm, piv, lext, uext, self.a,
             ) {
-                Some(ok) => return ok,
+                Some(sweeps) => {
+                    self.sweeps = sweeps.unwrap_or_default();
+                    return sweeps.is_some();
+                }
                 // A pivot of the condensed unknowns is too small for elimination without
                 // pivoting: from now on, the whole matrix with partial pivoting.
                 None => {
@@ -179,7 +185,7 @@ impl<'w> Factorization<'w> {
                 for j in 0..n {
                     ab[band_index(ldab, kv, j, j)] += d;
                 }
-                band_factor(
+                let sweeps = band_factor(
                     n,
                     kl,
                     ku,
@@ -188,7 +194,9 @@ impl<'w> Factorization<'w> {
                     self.lext,
                     self.uext,
                     &mut rest[..n],
-                )
+                );
+                self.sweeps = sweeps.unwrap_or_default();
+                sweeps.is_some()
             }
         }
     }
@@ -197,7 +205,8 @@ impl<'w> Factorization<'w> {
     pub fn solve(&mut self, b: &mut [f64]) {
         let n = self.n;
         if let Some(c) = &self.cond {
-            condensed::solve(c, self.perm, self.piv, self.lext, self.uext, self.a, b);
+            let sw = self.sweeps;
+            condensed::solve(c, sw, self.perm, self.piv, self.lext, self.uext, self.a, b);
             return;
         }
         match self.layout {
@@ -209,7 +218,8 @@ impl<'w> Factorization<'w> {
                 for (t, &old) in tmp.iter_mut().zip(self.perm.iter()) {
                     *t = b[old];
                 }
-                band_solve(n, kl, ku, ab, self.piv, self.lext, self.uext, dinv, tmp);
+                let sw = self.sweeps;
+                band_solve(n, kl, ku, sw, ab, self.piv, self.lext, self.uext, dinv, tmp);
                 for (&t, &old) in tmp.iter().zip(self.perm.iter()) {
                     b[old] = t;
                 }
@@ -243,6 +253,8 @@ pub(crate) struct KronFactorization<'w> {
     /// `b n` extents of `L`'s and `U`'s columns (banded only).
     lext: &'w mut [usize],
     uext: &'w mut [usize],
+    /// How the last band factorization is swept ([`band_factor`]).
+    sweeps: Sweeps,
 }
 
 impl<'w> KronFactorization<'w> {
@@ -283,6 +295,7 @@ impl<'w> KronFactorization<'w> {
             iperm,
             lext,
             uext,
+            sweeps: Sweeps::Pairs,
         };
         if choice == Choice::Dense || nb < 4 {
             return f;
@@ -356,7 +369,7 @@ impl<'w> KronFactorization<'w> {
                         }
                     }
                 }
-                band_factor(
+                let sweeps = band_factor(
                     nb,
                     kl,
                     ku,
@@ -365,7 +378,9 @@ impl<'w> KronFactorization<'w> {
                     self.lext,
                     self.uext,
                     &mut rest[..nb],
-                )
+                );
+                self.sweeps = sweeps.unwrap_or_default();
+                sweeps.is_some()
             }
         }
     }
@@ -386,7 +401,10 @@ impl<'w> KronFactorization<'w> {
                         tmp[b * new + i] = x[i * n + old];
                     }
                 }
-                band_solve(nb, kl, ku, ab, self.piv, self.lext, self.uext, dinv, tmp);
+                let sw = self.sweeps;
+                band_solve(
+                    nb, kl, ku, sw, ab, self.piv, self.lext, self.uext, dinv, tmp,
+                );
                 for (new, &old) in self.perm.iter().enumerate() {
                     for i in 0..b {
                         x[i * n + old] = tmp[b * new + i];

@@ -142,45 +142,84 @@ fn random_band(n: usize, kl: usize, ku: usize, rng: &mut Lcg) -> Vec<(usize, usi
     e
 }
 
+/// Factors the entries `e` of an `n x n` matrix of bandwidths `kl, ku` banded and dense,
+/// solves against a random solution with both, and returns whether the band LU pivoted.
+fn band_and_dense_agree(
+    n: usize,
+    kl: usize,
+    ku: usize,
+    e: &[(usize, usize, f64)],
+    rng: &mut Lcg,
+) -> bool {
+    let mut dense = vec![0.0; n * n];
+    let ldab = band_rows(kl, ku);
+    let mut ab = vec![0.0; ldab * n];
+    for &(i, j, v) in e {
+        dense[i * n + j] = v;
+        ab[band_index(ldab, kl + ku, i, j)] = v;
+    }
+    let x: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+    let mut b = vec![0.0; n];
+    matvec(n, &dense, &x, &mut b);
+    let mut bd = b.clone();
+    let mut piv = vec![0; n];
+    let (mut lext, mut uext) = (vec![0; n], vec![0; n]);
+    let mut dinv = vec![0.0; n];
+    let sweeps = band_factor(
+        n, kl, ku, &mut ab, &mut piv, &mut lext, &mut uext, &mut dinv,
+    )
+    .expect("not singular");
+    let mut bp = vec![0.0; band_solve_len(n)];
+    bp[..n].copy_from_slice(&b);
+    band_solve(n, kl, ku, sweeps, &ab, &piv, &lext, &uext, &dinv, &mut bp);
+    b.copy_from_slice(&bp[..n]);
+    let mut dpiv = vec![0; n];
+    assert!(lu_factor(n, &mut dense, &mut dpiv));
+    lu_solve(n, &dense, &dpiv, &mut bd);
+    let scale = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    for i in 0..n {
+        assert!(
+            (b[i] - bd[i]).abs() <= 1e-12 * scale,
+            "n {n} kl {kl} ku {ku}"
+        );
+        assert!((b[i] - x[i]).abs() <= 1e-9 * scale, "n {n} kl {kl} ku {ku}");
+    }
+    piv.iter().enumerate().any(|(k, &p)| p != k)
+}
+
 #[test]
 fn band_lu_matches_dense_lu_with_pivoting() {
     let mut rng = Lcg(42);
     for &(n, kl, ku) in &[(40, 3, 2), (40, 1, 5), (33, 0, 4), (25, 6, 1), (8, 7, 7)] {
         let e = random_band(n, kl, ku, &mut rng);
-        let mut dense = vec![0.0; n * n];
-        let ldab = band_rows(kl, ku);
-        let mut ab = vec![0.0; ldab * n];
-        for &(i, j, v) in &e {
-            dense[i * n + j] = v;
-            ab[band_index(ldab, kl + ku, i, j)] = v;
-        }
-        let x: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-        let mut b = vec![0.0; n];
-        matvec(n, &dense, &x, &mut b);
-        let mut bd = b.clone();
-        let mut piv = vec![0; n];
-        let (mut lext, mut uext) = (vec![0; n], vec![0; n]);
-        let mut dinv = vec![0.0; n];
-        assert!(band_factor(
-            n, kl, ku, &mut ab, &mut piv, &mut lext, &mut uext, &mut dinv
-        ));
-        if kl > 0 {
-            assert!(piv.iter().enumerate().any(|(k, &p)| p != k), "pivoted");
-        }
-        let mut bp = vec![0.0; band_solve_len(n)];
-        bp[..n].copy_from_slice(&b);
-        band_solve(n, kl, ku, &ab, &piv, &lext, &uext, &dinv, &mut bp);
-        b.copy_from_slice(&bp[..n]);
-        let mut dpiv = vec![0; n];
-        assert!(lu_factor(n, &mut dense, &mut dpiv));
-        lu_solve(n, &dense, &dpiv, &mut bd);
-        let scale = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        for i in 0..n {
-            assert!(
-                (b[i] - bd[i]).abs() <= 1e-12 * scale,
-                "n {n} kl {kl} ku {ku}"
-            );
-            assert!((b[i] - x[i]).abs() <= 1e-9 * scale, "n {n} kl {kl} ku {ku}");
+        let pivoted = band_and_dense_agree(n, kl, ku, &e, &mut rng);
+        assert!(pivoted || kl == 0, "pivoted");
+    }
+}
+
+/// The windowed sweeps (no interchanges, factor columns at most `WINDOW` long) and the
+/// fallback beyond it, on diagonally dominant bands of every width up to 10, including
+/// matrices smaller than the window and bands whose columns end early.
+#[test]
+fn band_lu_without_pivoting_matches_dense_lu() {
+    let mut rng = Lcg(7);
+    for kl in 0..=10 {
+        for ku in 0..=10 {
+            for n in [1usize, 2, 3, 5, 9, 17, 30] {
+                let mut e = Vec::new();
+                for i in 0..n {
+                    for j in i.saturating_sub(kl)..(i + ku + 1).min(n) {
+                        // Some entries off the diagonal are zero, so extents vary by column.
+                        let v = match (i == j, rng.index(5)) {
+                            (true, _) => 2.0 * (kl + ku + 1) as f64,
+                            (false, 0) => 0.0,
+                            _ => rng.next(),
+                        };
+                        e.push((i, j, v));
+                    }
+                }
+                assert!(!band_and_dense_agree(n, kl, ku, &e, &mut rng));
+            }
         }
     }
 }
