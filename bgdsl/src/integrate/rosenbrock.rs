@@ -338,6 +338,35 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// `out = base + sum_j coef_j terms_j` (`base` is `out` itself when `None`), each entry
+/// summed in the order of the terms, as consecutive [`axpy`]s would, but in blocks of entries
+/// whose sums stay in registers: `out` is written once instead of once per term.
+fn combine(out: &mut [f64], base: Option<&[f64]>, coef: &[f64], terms: &[&mut [f64]]) {
+    const B: usize = 8;
+    let n = out.len();
+    let full = n - n % B;
+    for i in (0..full).step_by(B) {
+        let mut acc: [f64; B] = match base {
+            Some(b) => b[i..i + B].try_into().unwrap(),
+            None => out[i..i + B].try_into().unwrap(),
+        };
+        for (k, &c) in terms.iter().zip(coef) {
+            let k: &[f64; B] = k[i..i + B].try_into().unwrap();
+            for l in 0..B {
+                acc[l] += c * k[l];
+            }
+        }
+        out[i..i + B].copy_from_slice(&acc);
+    }
+    for i in full..n {
+        let mut acc = base.map_or(out[i], |b| b[i]);
+        for (k, &c) in terms.iter().zip(coef) {
+            acc += c * k[i];
+        }
+        out[i] = acc;
+    }
+}
+
 /// A RODAS stepper with `S` stages and its workspace.
 pub(crate) struct Rosenbrock<'w, const S: usize> {
     tab: &'static Tableau<S>,
@@ -490,25 +519,21 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
             if s == 0 {
                 ks.copy_from_slice(self.f0);
             } else {
-                self.y.copy_from_slice(x);
-                for (kj, &a) in done.iter().zip(&tab.a[s]) {
-                    axpy(a, kj, self.y);
-                }
+                combine(self.y, Some(x), &tab.a[s][..s], done);
                 cx.f(t + tab.alpha[s] * h, self.y, ks);
             }
             // `c_ij / h` once per stage rather than once per state.
-            for (kj, &c) in done.iter().zip(&tab.c[s]) {
-                axpy(c / h, kj, ks);
+            let mut c = [0.0; S];
+            for (c, &cij) in c.iter_mut().zip(&tab.c[s][..s]) {
+                *c = cij / h;
             }
+            combine(ks, None, &c[..s], done);
             if !self.autonomous {
                 axpy(tab.gamma_t[s] * h, self.ft, ks);
             }
             self.lu.solve(ks);
         }
-        self.x1.copy_from_slice(x);
-        for (kj, &m) in self.k.iter().zip(&tab.m) {
-            axpy(m, kj, self.x1);
-        }
+        combine(self.x1, Some(x), &tab.m, &self.k);
         let err = cx.err_norm(self.k[S - 1], x, self.x1);
         Ok(cx.error_with_f_new(err, t + h, self.x1, self.f1))
     }
@@ -521,9 +546,7 @@ impl<Y: System + ?Sized, const S: usize> Adaptive<Y> for Rosenbrock<'_, S> {
         if let Some(rows) = &self.tab.dense {
             for (row, d) in rows.iter().zip(self.d.chunks_exact_mut(self.n)) {
                 d.fill(0.0);
-                for (c, k) in row.iter().zip(&self.k) {
-                    axpy(*c, k, d);
-                }
+                combine(d, None, row, &self.k);
             }
         }
     }

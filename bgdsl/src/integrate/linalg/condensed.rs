@@ -32,7 +32,8 @@ use super::{Sweeps, adjacency, band_factor, band_index, band_rows, band_solve, b
 const TAU: f64 = 0.1;
 
 /// The shape of a condensed factorization: `m` unknowns in the Schur complement, of band
-/// `kl, ku`, and `e` coupling entries between `S` and `D`.
+/// `kl, ku`, and `e` coupling entries between `S` and `D`. When `w > 0` the rows of `A_DS`
+/// are also kept as windows of `w` consecutive unknowns of `S` (see [`plan`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Condensed {
     pub n: usize,
@@ -40,7 +41,12 @@ pub(crate) struct Condensed {
     pub kl: usize,
     pub ku: usize,
     pub e: usize,
+    pub w: usize,
 }
+
+/// The windows of `A_DS`'s rows are a multiple of this wide, so that their products run in
+/// whole groups of independent partial sums.
+const LANES: usize = 4;
 
 impl Condensed {
     fn nd(&self) -> usize {
@@ -49,7 +55,7 @@ impl Condensed {
 
     fn head_len(&self) -> usize {
         let (m, nd) = (self.m, self.nd());
-        band_rows(self.kl, self.ku) * m + m + band_solve_len(m) + nd + self.e
+        band_rows(self.kl, self.ku) * m + m + band_solve_len(m) + nd + self.e + nd * self.w + nd
     }
 
     fn tail_len(&self) -> usize {
@@ -214,6 +220,7 @@ pub(crate) fn plan(
         kl: 0,
         ku: 0,
         e,
+        w: 0,
     };
     let (mut kl, mut ku) = (0, 0);
     let mut widen = |i: usize, j: usize| {
@@ -238,17 +245,60 @@ pub(crate) fn plan(
         }
     }
     (c.kl, c.ku) = (kl, ku);
-    (c.head_len() + c.tail_len() <= a.len()).then_some(c)
+    if c.head_len() + c.tail_len() > a.len() {
+        return None;
+    }
+    // The rows of `A_DS` as windows: a mechanical graph in band order couples a momentum to
+    // the displacements of a few neighbouring nodes, so each row's columns in `S` are close
+    // together. The product `A_DS x_S` of each solve then reads `x_S` contiguously, in loops
+    // of one length, instead of through the coupling lists. Kept when the padding at most
+    // doubles the work.
+    let (mut w, mut entries) = (0, 0);
+    for p in 0..nd {
+        let r = lists.row(p);
+        entries += r.len();
+        if let Some((lo, hi)) = span(&lists.pos[r]) {
+            w = w.max(hi - lo + 1);
+        }
+    }
+    let w = w.div_ceil(LANES) * LANES;
+    let windowed = Condensed { w, ..c };
+    if w > 0
+        && w <= m
+        && nd * w <= 2 * entries
+        && windowed.head_len() + windowed.tail_len() <= a.len()
+    {
+        let at = windowed.head_len() - nd;
+        let (head, tail) = a.split_at_mut(a.len() - c.tail_len());
+        let lists = Lists::new(&c, tail);
+        for (p, start) in head[at..at + nd].iter_mut().enumerate() {
+            let lo = span(&lists.pos[lists.row(p)]).map_or(0, |(lo, _)| lo.min(m - w));
+            *start = f64::from_bits(lo as u64);
+        }
+        c = windowed;
+    }
+    Some(c)
 }
 
-/// The front of the storage: the band, `U`'s reciprocal diagonal, the right-hand side, `P^-1`
-/// and the coupling values.
+/// The least and greatest positions in `pos` (as `f64` bit patterns), if any.
+fn span(pos: &[f64]) -> Option<(usize, usize)> {
+    pos.iter().map(|&v| bits(v)).fold(None, |acc, q| match acc {
+        None => Some((q, q)),
+        Some((lo, hi)) => Some((lo.min(q), hi.max(q))),
+    })
+}
+
+/// The front of the storage: the band, `U`'s reciprocal diagonal, the right-hand side, `P^-1`,
+/// the coupling values, and the windows of `A_DS`'s rows with their first unknowns in `S` (as
+/// `f64` bit patterns, written by [`plan`]).
 struct Head<'a> {
     band: &'a mut [f64],
     dinv: &'a mut [f64],
     rhs: &'a mut [f64],
     pinv: &'a mut [f64],
     val: &'a mut [f64],
+    win: &'a mut [f64],
+    start: &'a [f64],
 }
 
 fn split<'a>(c: &Condensed, a: &'a mut [f64]) -> (Head<'a>, Lists<'a>) {
@@ -259,7 +309,9 @@ fn split<'a>(c: &Condensed, a: &'a mut [f64]) -> (Head<'a>, Lists<'a>) {
     let (dinv, rest) = rest.split_at_mut(m);
     let (rhs, rest) = rest.split_at_mut(band_solve_len(m));
     let (pinv, rest) = rest.split_at_mut(nd);
-    let val = &mut rest[..c.e];
+    let (val, rest) = rest.split_at_mut(c.e);
+    let (win, rest) = rest.split_at_mut(nd * c.w);
+    let start = &rest[..nd];
     let (coo, rest) = tail.split_at(c.e);
     let (pos, off) = rest.split_at(c.e);
     (
@@ -269,6 +321,8 @@ fn split<'a>(c: &Condensed, a: &'a mut [f64]) -> (Head<'a>, Lists<'a>) {
             rhs,
             pinv,
             val,
+            win,
+            start,
         },
         Lists { off, coo, pos },
     )
@@ -310,6 +364,15 @@ pub(crate) fn factor(
     }
     for (val, &k) in h.val.iter_mut().zip(lists.coo) {
         *val = -s * vals[bits(k)];
+    }
+    if c.w > 0 {
+        h.win.fill(0.0);
+        for (p, (win, &start)) in h.win.chunks_exact_mut(c.w).zip(h.start).enumerate() {
+            let r = lists.row(p);
+            for (v, &at) in h.val[r.clone()].iter().zip(&lists.pos[r]) {
+                win[bits(at) - bits(start)] = *v;
+            }
+        }
     }
     for p in 0..c.nd() {
         let pivot = h.pinv[p];
@@ -365,16 +428,35 @@ pub(crate) fn solve(
     band_solve(
         m, c.kl, c.ku, sweeps, h.band, piv, lext, uext, h.dinv, h.rhs,
     );
-    for (p, (&old, &pinv)) in dperm.iter().zip(h.pinv.iter()).enumerate() {
-        let r = lists.row(p);
-        let mut acc = b[old];
-        for (v, &at) in h.val[r.clone()].iter().zip(&lists.pos[r]) {
-            acc -= v * h.rhs[bits(at)];
+    if c.w > 0 {
+        let rows = h.win.chunks_exact(c.w).zip(h.start);
+        for ((&old, &pinv), (win, &start)) in dperm.iter().zip(h.pinv.iter()).zip(rows) {
+            let at = bits(start);
+            b[old] = pinv * (b[old] - window_dot(win, &h.rhs[at..at + c.w]));
         }
-        b[old] = pinv * acc;
+    } else {
+        for (p, (&old, &pinv)) in dperm.iter().zip(h.pinv.iter()).enumerate() {
+            let r = lists.row(p);
+            let mut acc = b[old];
+            for (v, &at) in h.val[r.clone()].iter().zip(&lists.pos[r]) {
+                acc -= v * h.rhs[bits(at)];
+            }
+            b[old] = pinv * acc;
+        }
     }
     for (&t, &old) in h.rhs.iter().zip(&perm[..m]) {
         b[old] = t;
     }
 }
 
+/// `win . x` for windows a multiple of [`LANES`] long, in that many independent partial sums.
+#[inline]
+fn window_dot(win: &[f64], x: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    for (w, x) in win.chunks_exact(LANES).zip(x.chunks_exact(LANES)) {
+        for i in 0..LANES {
+            acc[i] += w[i] * x[i];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
