@@ -251,8 +251,9 @@ pub(crate) fn plan(
     // The rows of `A_DS` as windows: a mechanical graph in band order couples a momentum to
     // the displacements of a few neighbouring nodes, so each row's columns in `S` are close
     // together. The product `A_DS x_S` of each solve then reads `x_S` contiguously, in loops
-    // of one length, instead of through the coupling lists. Kept when the padding at most
-    // doubles the work.
+    // of one length, instead of through the coupling lists. Kept when the windows hold at most
+    // three times the entries: a window entry costs half a two-lane load of each operand, a
+    // listed one three scalar loads (value, position, operand).
     let (mut w, mut entries) = (0, 0);
     for p in 0..nd {
         let r = lists.row(p);

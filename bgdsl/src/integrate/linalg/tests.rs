@@ -1,3 +1,4 @@
+use super::condensed::Condensed;
 use super::*;
 
 #[test]
@@ -341,19 +342,19 @@ fn mechanical(k: usize, damped: bool, rng: &mut Lcg) -> (Vec<usize>, Vec<usize>,
     (rows, cols, vals)
 }
 
-/// Solves `(d I - s J) x = b` with `choice` and returns `x` and whether the factorization was
-/// (still) condensed after factoring.
+/// Solves `(d I - s J) x = b` with `choice` and returns `x`, the condensation planned and
+/// whether the factorization was still condensed after factoring.
 fn solve_with(
     n: usize,
     (rows, cols, vals): &(Vec<usize>, Vec<usize>, Vec<f64>),
     choice: Choice,
     (d, s): (f64, f64),
     b: &[f64],
-) -> (Vec<f64>, bool, bool) {
+) -> (Vec<f64>, Option<Condensed>, bool) {
     let mut a = vec![0.0; Factorization::workspace_len(n)];
     let mut iw = vec![0; Factorization::index_workspace_len(n)];
     let mut f = Factorization::new(n, rows, cols, choice, &mut a, &mut iw);
-    let planned = f.condensed().is_some();
+    let planned = f.condensed();
     assert!(f.factor(d, s, rows, cols, vals));
     let mut x = b.to_vec();
     f.solve(&mut x);
@@ -367,17 +368,32 @@ fn solve_with(
 #[test]
 fn condensed_factorization_eliminates_the_momenta_and_matches_dense() {
     let mut rng = Lcg(5);
-    for damped in [true, false] {
+    // The grid's momenta couple to a few neighbouring displacements: the rows of `A_DS` are
+    // kept as windows. One momentum coupled to every displacement makes its window the whole
+    // of `S`: the coupling lists serve instead.
+    for (damped, wide) in [(true, false), (false, false), (true, true)] {
         let k = 24;
         let n = 2 * k;
-        let jac = mechanical(k, damped, &mut rng);
+        let mut jac = mechanical(k, damped, &mut rng);
+        if wide {
+            for j in 0..k {
+                jac.0.push(k);
+                jac.1.push(j);
+                jac.2.push(0.01 * rng.next());
+            }
+        }
         let b: Vec<f64> = (0..n).map(|_| rng.next()).collect();
         // At d = 20 the condensed pivots dominate their columns; at d = 1e-3 the undamped
         // ones (d itself) do not, and the factorization falls back to the pivoted band.
         for d in [20.0, 1e-3] {
             let (x, planned, kept) = solve_with(n, &jac, Choice::Auto, (d, 1.0), &b);
             let (xd, _, _) = solve_with(n, &jac, Choice::Dense, (d, 1.0), &b);
-            assert!(planned, "damped {damped}: a mechanical pattern condenses");
+            let planned = planned.expect("a mechanical pattern condenses");
+            assert_eq!(
+                planned.w > 0,
+                !wide,
+                "damped {damped}, wide {wide}: {planned:?}"
+            );
             assert_eq!(kept, damped || d > 1.0, "damped {damped}, d {d}");
             let (rows, cols, vals) = &jac;
             let mut r: Vec<f64> = x.iter().map(|x| d * x).collect();
