@@ -266,7 +266,7 @@ pub(crate) fn plan(
     let windowed = Condensed { w, ..c };
     if w > 0
         && w <= m
-        && nd * w <= 2 * entries
+        && nd * w <= 3 * entries
         && windowed.head_len() + windowed.tail_len() <= a.len()
     {
         let at = windowed.head_len() - nd;
