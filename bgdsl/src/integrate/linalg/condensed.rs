@@ -21,10 +21,11 @@
 //! pivoted band factorization of the whole matrix.
 //!
 //! Storage, in the caller's `n^2` entries: the Schur complement's band, its reciprocal
-//! diagonal and the permuted right-hand side of [`band_solve`], then `P^-1` and the values of
-//! the couplings between `S` and `D` at the front; the couplings' lists at the back (each
-//! entry's COO index, its unknown's position in `S`, then `2 nd + 1` offsets, all as `f64`
-//! bit patterns).
+//! diagonal and the permuted right-hand side of [`band_solve`], then `P^-1`, the values of
+//! the couplings between `S` and `D`, and (see [`windows`]) the rows of `A_DS` as windows of
+//! `w` consecutive unknowns of `S` with their first unknowns at the front; the couplings'
+//! lists at the back (each entry's COO index, its unknown's position in `S`, then `2 nd + 1`
+//! offsets, all as `f64` bit patterns).
 
 use super::{Sweeps, adjacency, band_factor, band_index, band_rows, band_solve, band_solve_len};
 
@@ -248,12 +249,19 @@ pub(crate) fn plan(
     if c.head_len() + c.tail_len() > a.len() {
         return None;
     }
-    // The rows of `A_DS` as windows: a mechanical graph in band order couples a momentum to
-    // the displacements of a few neighbouring nodes, so each row's columns in `S` are close
-    // together. The product `A_DS x_S` of each solve then reads `x_S` contiguously, in loops
-    // of one length, instead of through the coupling lists. Kept when the windows hold at most
-    // three times the entries: a window entry costs half a two-lane load of each operand, a
-    // listed one three scalar loads (value, position, operand).
+    Some(windows(c, a))
+}
+
+/// The rows of `A_DS` as windows: a mechanical graph in band order couples a momentum to the
+/// displacements of a few neighbouring nodes, so each row's columns in `S` are close together.
+/// The product `A_DS x_S` of each solve then reads `x_S` contiguously, in loops of one length,
+/// instead of through the coupling lists. Kept when the windows hold at most three times the
+/// entries (a window entry costs half a two-lane load of each operand, a listed one three
+/// scalar loads: value, position, operand) and fit in `a`; writes the windows' first
+/// unknowns and returns the shape with `w` set, or `c` unchanged.
+fn windows(mut c: Condensed, a: &mut [f64]) -> Condensed {
+    let (m, nd) = (c.m, c.nd());
+    let lists = Lists::new(&c, a);
     let (mut w, mut entries) = (0, 0);
     for p in 0..nd {
         let r = lists.row(p);
@@ -278,7 +286,7 @@ pub(crate) fn plan(
         }
         c = windowed;
     }
-    Some(c)
+    c
 }
 
 /// The least and greatest positions in `pos` (as `f64` bit patterns), if any.
