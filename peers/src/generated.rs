@@ -1,7 +1,10 @@
 //! The generated engine: `bgdsl_generated::fingertip::case1::Scene` with the library's
 //! integrators. A run allocates its workspaces, (optionally) derives the default per-state
 //! absolute tolerances with `scaled_atol`, integrates and records r4 at every sample: all of it
-//! is what a user's simulation does, so all of it is timed.
+//! is what a user's simulation does, so all of it is timed. r4 is recorded as the diffsol peer
+//! records it, through the twin's two output rows ([`Problem::r4`]), so that both do the same
+//! work per sample and the comparison is of the integrators (the scene's `outputs` would
+//! compute all 45 outputs).
 
 use crate::{Candidate, Entry, Problem, RunResult, STEPS, tune};
 use bgdsl::System;
@@ -34,7 +37,13 @@ pub fn default_atol(rtol: f64) -> Vec<f64> {
 }
 
 /// One whole simulation; `None` when the integrator fails.
-pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> RunResult {
+pub fn simulate(
+    p: &Problem,
+    method: Method,
+    rtol: f64,
+    atol: Atol,
+    per_state: &[f64],
+) -> RunResult {
     let sys = Scene;
     let n = sys.n_states();
     let mut x = vec![0.0; n];
@@ -65,7 +74,6 @@ pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> Run
     }
     let mut work = vec![0.0; method.workspace_len(n, sys.jacobian_nnz(), 0)];
     let mut iwork = vec![0; method.index_workspace_len(n)];
-    let mut y = [0.0; bgdsl_generated::fingertip::case1::NY];
     let mut r4 = Vec::with_capacity(STEPS + 1);
     let s = integrate(
         &sys,
@@ -75,10 +83,7 @@ pub fn simulate(method: Method, rtol: f64, atol: Atol, per_state: &[f64]) -> Run
         &[],
         &mut x,
         Workspace::new(&mut work, &mut iwork),
-        |t, xk| {
-            sys.outputs(t, xk, &[], &mut y);
-            r4.push([y[0], y[1]]);
-        },
+        |_t, xk| r4.push(p.r4(xk)),
     )
     .ok()?;
     let work = format!(
@@ -129,7 +134,7 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
                 let ps = per_state.clone();
                 cands.push(Candidate {
                     tolerances: format!("rtol {rtol:.0e}, atol {label}"),
-                    run: Box::new(move || simulate(method, rtol, mode, &ps)),
+                    run: Box::new(move || simulate(p, method, rtol, mode, &ps)),
                 });
             }
         }
@@ -148,7 +153,7 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
     }
     let exact = vec![Candidate {
         tolerances: "-".into(),
-        run: Box::new(|| simulate(Method::Exact, 1e-6, Atol::Scalar(1e-9), &[])),
+        run: Box::new(|| simulate(p, Method::Exact, 1e-6, Atol::Scalar(1e-9), &[])),
     }];
     let mut miss = None;
     match tune(

@@ -3,6 +3,10 @@
 //! `solve_ivp` (Radau, BDF, LSODA over a tolerance grid) calling the twin's right-hand side and
 //! sparse Jacobian through the C ABI of `peers/ffi` (ctypes, `peers/scipy/contact_bench.py`).
 //!
+//! diffsol's BDF with its sparse LU (faer) runs the same scene on the generated right-hand side
+//! and Jacobian (the same code bgdsl's methods call), over a tolerance grid, one timed run each
+//! (a run takes seconds).
+//!
 //! ```sh
 //! sh peers/scipy/setup.sh
 //! cargo build --release -p bgdsl-peers-ffi
@@ -111,7 +115,7 @@ fn checks(root: &Path, generated: &dyn System, twin: &dyn System, atol: &[f64]) 
         fmt_duration(tt)
     );
     let hertz = RuntimeModel::load(&root.join("models/contact/hertz_48x16.bg"))
-        .and_then(|m| Ok(m.scene("press").expect("hertz_48x16 has scene press")))
+        .map(|m| m.scene("press").expect("hertz_48x16 has scene press"))
         .unwrap_or_else(|e| panic!("{e}"));
     // The same pad and body in the same order (press_48x16's node alias `mid` renames one
     // node's states, so the names differ there): the same count and kind at every index.
@@ -224,6 +228,14 @@ fn main() {
         eprintln!("contact_peers: no bgdsl method ran the press");
         std::process::exit(1);
     };
+    diffsol_rows(
+        &generated,
+        &reference,
+        &scale,
+        best_err.max(1e-6),
+        best_t,
+        best_m,
+    );
     if !python {
         return;
     }
@@ -326,5 +338,102 @@ fn scipy(
             med / best_t.as_secs_f64()
         ),
         None => println!("\nno SciPy method met error <= {target:.1e}"),
+    }
+}
+
+/// One whole press with diffsol's BDF and sparse LU on `sys`'s right-hand side; its
+/// Jacobian-vector products evaluate `sys`'s sparse Jacobian (diffsol finds the pattern by
+/// probing them and colours it). The outputs at the samples, from diffsol's dense output.
+fn diffsol_run(sys: &dyn System, rtol: f64, atol: &[f64]) -> Run {
+    use diffsol::{DenseMatrix, FaerSparseLU, FaerSparseMat, OdeBuilder, OdeSolverMethod};
+    use std::cell::RefCell;
+    let n = sys.n_states();
+    let (rows, cols) = (sys.jacobian_rows(), sys.jacobian_cols());
+    let vals = RefCell::new(vec![0.0; rows.len()]);
+    let problem = OdeBuilder::<FaerSparseMat<f64>>::new()
+        .rtol(rtol)
+        .atol(atol.iter().copied())
+        .rhs_implicit(
+            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| sys.derivative(t, x, &[], y),
+            |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
+                let mut vals = vals.borrow_mut();
+                sys.jacobian(t, x, &[], &mut vals);
+                y.fill(0.0);
+                for ((&r, &c), &a) in rows.iter().zip(cols).zip(vals.iter()) {
+                    y[r] += a * v[c];
+                }
+            },
+        )
+        .init(|_p: &[f64], _t: f64, y: &mut [f64]| sys.initial_state(y), n)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let mut solver = problem
+        .bdf::<FaerSparseLU<f64>>()
+        .map_err(|e| e.to_string())?;
+    let t: Vec<f64> = (0..=GRID.n).map(|k| GRID.time(k)).collect();
+    let ys = solver.solve_dense(&t).map_err(|e| e.to_string())?.0;
+    let st = solver.get_statistics();
+    let work = format!(
+        "{} steps, {} rejected, {} LU",
+        st.number_of_steps, st.number_of_error_test_failures, st.number_of_linear_solver_setups
+    );
+    let mut x = vec![0.0; n];
+    let mut y = vec![0.0; sys.n_outputs()];
+    let out = (0..t.len())
+        .map(|k| {
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi = ys.get_index(i, k);
+            }
+            sys.outputs(t[k], &x, &[], &mut y);
+            y.clone()
+        })
+        .collect();
+    Ok((out, work))
+}
+
+/// diffsol's sparse BDF over a tolerance grid until a setting meets `target`, one timed run
+/// each, and its ratio to bgdsl's best.
+fn diffsol_rows(
+    sys: &dyn System,
+    reference: &[Vec<f64>],
+    scale: &[f64],
+    target: f64,
+    best_t: Duration,
+    best_m: Method,
+) {
+    let mut met = None;
+    for rtol in [1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8] {
+        let atol: Vec<f64> = scale.iter().map(|s| s * rtol).collect();
+        let t0 = Instant::now();
+        let run = diffsol_run(sys, rtol, &atol);
+        let el = t0.elapsed();
+        match run {
+            Ok((rows, work)) => {
+                let err = error(&rows, reference);
+                println!(
+                    "| diffsol (faer sparse LU) | bdf | rtol {rtol:.0e}, atol per-state | {err:.2e} | {} | 1 | {work} |",
+                    fmt_duration(el)
+                );
+                if err <= target {
+                    met = Some((el, rtol));
+                    break;
+                }
+            }
+            Err(e) => {
+                println!("| diffsol (faer sparse LU) | bdf | rtol {rtol:.0e} | fails: {e} | | | |")
+            }
+        }
+    }
+    match met {
+        Some((el, rtol)) => println!(
+            "\ndiffsol's sparse BDF at error <= {target:.1e} (rtol {rtol:.0e}, {}) / bgdsl's best at rtol 1e-6 ({}, {}): {:.1}x\n",
+            fmt_duration(el),
+            best_m.name(),
+            fmt_duration(best_t),
+            el.as_secs_f64() / best_t.as_secs_f64()
+        ),
+        None => {
+            println!("\ndiffsol's sparse BDF met error <= {target:.1e} at no tolerance tried\n")
+        }
     }
 }
