@@ -11,6 +11,7 @@ void probe_case1_jacobian(const double *x, double *jac);
 double probe_tables_case1_energy(const double *x);
 void probe_case1_exact_step(double *x);
 double probe_case1_modal(double *x, double *z, unsigned long i);
+double probe_case3_undamped_modal_error(void);
 void probe_two_mass_time_derivative(double t, const double *x, double *dfdt);
 void probe_f32_case1_derivative(float t, const float *x, float *dx);
 void probe_f32_case1_exact_step(float *x);
@@ -40,6 +41,10 @@ int main(void) {
         if (d > diff) diff = d;
     }
     if (!(diff <= 1e-12 * scale) || s21 != xm[21] || probe_case1_modal(xm, zm, 56) != -1e300) return 1;
+    /* The undamped scene's rotation blocks follow its exact step. */
+    double eu = probe_case3_undamped_modal_error();
+    printf("no_std probe: case3_undamped modal vs exact step, 10 steps: %g\n", eu);
+    if (!(eu <= 1e-12)) return 1;
     /* At rest, case 1's only nonzero rate is r4's vertical momentum: the load, -0.01 N. */
     probe_case1_derivative(0.0, x, dx);
     double sum = 0.0;

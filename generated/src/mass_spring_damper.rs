@@ -102,6 +102,88 @@ pub mod mass_spring_damper {
             }
             *x = acc;
         }
+        /// The modal form of the step map: `Phi = V M V^-1`, `MODAL_D` the diagonal of `M`, with
+        /// 1 complex pairs as 2 x 2 blocks; `||V||_1 ||V^-1||_1 = 1.122e1`.
+        pub const MODAL_D: [Scalar; N] = [0.9913155565525497, 0.9913155565525497];
+        /// `V^-1 gamma`: the constant loads over one step in modal coordinates.
+        pub const MODAL_G: [Scalar; N] = [-0.0005268332095128364, -0.009986125462746853];
+        /// `V^-1 Gamma_u`, column-major.
+        pub const MODAL_GU_COLS: [[Scalar; N]; NU] = [];
+        /// The rows of `V`: state `i` is `MODAL_V[i] · z`.
+        pub const MODAL_V: [[Scalar; N]; N] = [
+            [0.12316403660238694, -1.0],
+            [-0.10071606021546173, 0.0028229441718575702],
+        ];
+        /// `V^-1`, column-major: `z = V^-1 x`.
+        pub const MODAL_W_COLS: [[Scalar; N]; N] = [
+            [-0.02812583317607031, -1.0034640911467703],
+            [-9.963297700486505, -1.2271199626631974],
+        ];
+        /// Modal coordinates of a state: `z = V^-1 x`.
+        #[inline]
+        pub fn to_modal(x: &[Scalar; N], z: &mut [Scalar; N]) {
+            *z = [0.0; N];
+            for (col, xj) in MODAL_W_COLS.iter().zip(x.iter()) {
+                for (a, w) in z.iter_mut().zip(col.iter()) {
+                    *a += *w * *xj;
+                }
+            }
+        }
+        /// The complex pairs of `A h`, as 2 x 2 blocks of `M` at `2k, 2k + 1` (the real modes
+        /// follow).
+        pub const MODAL_PAIRS: usize = 1usize;
+        /// The off-diagonal entries of the pairs' blocks, row by row: `M[2k][2k+1]`, then
+        /// `M[2k+1][2k]` (`e^a sin b` and `-e^a sin b` for the pair `a ± i b`).
+        pub const MODAL_E: [Scalar; 2 * MODAL_PAIRS] = [
+            0.04904494815953318, -0.04904494815953318,
+        ];
+        /// One exact step of `EXACT_STEP` in modal coordinates: `z <- M z + MODAL_G`
+        /// (+ `V^-1 Gamma_u u`), each pair's block a damped rotation, `N + 2 MODAL_PAIRS`
+        /// multiply-adds.
+        #[inline]
+        pub fn modal_step(z: &mut [Scalar; N], u: &[Scalar; NU]) {
+            let (zp, zr) = z.split_at_mut(2 * MODAL_PAIRS);
+            let (dp, dr) = MODAL_D.split_at(2 * MODAL_PAIRS);
+            let (gp, gr) = MODAL_G.split_at(2 * MODAL_PAIRS);
+            let blocks = zp.chunks_exact_mut(2).zip(dp.chunks_exact(2));
+            for ((zk, d), (e, g)) in blocks
+                .zip(MODAL_E.chunks_exact(2).zip(gp.chunks_exact(2)))
+            {
+                let (a, b) = (zk[0], zk[1]);
+                zk[0] = d[0] * a + e[0] * b + g[0];
+                zk[1] = e[1] * a + d[1] * b + g[1];
+            }
+            for ((zi, d), g) in zr.iter_mut().zip(dr.iter()).zip(gr.iter()) {
+                *zi = *d * *zi + *g;
+            }
+            for (col, uk) in MODAL_GU_COLS.iter().zip(u.iter()) {
+                for (a, g) in z.iter_mut().zip(col.iter()) {
+                    *a += *g * *uk;
+                }
+            }
+        }
+        /// State `i` from modal coordinates, one row of `V` (`None` past the last state): an
+        /// output that needs a few states pays for those rows only.
+        #[inline]
+        pub fn modal_state(i: usize, z: &[Scalar; N]) -> ::core::option::Option<Scalar> {
+            let row = MODAL_V.get(i)?;
+            let mut acc = 0.0;
+            for (v, zk) in row.iter().zip(z.iter()) {
+                acc += *v * *zk;
+            }
+            ::core::option::Option::Some(acc)
+        }
+        /// Every state from modal coordinates: `x = V z`.
+        #[inline]
+        pub fn from_modal(z: &[Scalar; N], x: &mut [Scalar; N]) {
+            for (xi, row) in x.iter_mut().zip(MODAL_V.iter()) {
+                let mut acc = 0.0;
+                for (v, zk) in row.iter().zip(z.iter()) {
+                    acc += *v * *zk;
+                }
+                *xi = acc;
+            }
+        }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(
@@ -277,6 +359,88 @@ pub mod mass_spring_damper {
                 }
             }
             *x = acc;
+        }
+        /// The modal form of the step map: `Phi = V M V^-1`, `MODAL_D` the diagonal of `M`, with
+        /// 1 complex pairs as 2 x 2 blocks; `||V||_1 ||V^-1||_1 = 1.120e1`.
+        pub const MODAL_D: [Scalar; N] = [0.9987502603949663, 0.9987502603949663];
+        /// `V^-1 gamma`: the constant loads over one step in modal coordinates.
+        pub const MODAL_G: [Scalar; N] = [0.0, 0.0];
+        /// `V^-1 Gamma_u`, column-major.
+        pub const MODAL_GU_COLS: [[Scalar; N]; NU] = [];
+        /// The rows of `V`: state `i` is `MODAL_V[i] · z`.
+        pub const MODAL_V: [[Scalar; N]; N] = [
+            [0.12360637571884092, -1.0],
+            [-0.09999999999999999, -0.012360637571884091],
+        ];
+        /// `V^-1`, column-major: `z = V^-1 x`.
+        pub const MODAL_W_COLS: [[Scalar; N]; N] = [
+            [0.12174627092129581, -0.9849513846941345],
+            [-9.849513846941345, -1.2174627092129582],
+        ];
+        /// Modal coordinates of a state: `z = V^-1 x`.
+        #[inline]
+        pub fn to_modal(x: &[Scalar; N], z: &mut [Scalar; N]) {
+            *z = [0.0; N];
+            for (col, xj) in MODAL_W_COLS.iter().zip(x.iter()) {
+                for (a, w) in z.iter_mut().zip(col.iter()) {
+                    *a += *w * *xj;
+                }
+            }
+        }
+        /// The complex pairs of `A h`, as 2 x 2 blocks of `M` at `2k, 2k + 1` (the real modes
+        /// follow).
+        pub const MODAL_PAIRS: usize = 1usize;
+        /// The off-diagonal entries of the pairs' blocks, row by row: `M[2k][2k+1]`, then
+        /// `M[2k+1][2k]` (`e^a sin b` and `-e^a sin b` for the pair `a ± i b`).
+        pub const MODAL_E: [Scalar; 2 * MODAL_PAIRS] = [
+            0.04997916927067833, -0.04997916927067833,
+        ];
+        /// One exact step of `EXACT_STEP` in modal coordinates: `z <- M z + MODAL_G`
+        /// (+ `V^-1 Gamma_u u`), each pair's block a damped rotation, `N + 2 MODAL_PAIRS`
+        /// multiply-adds.
+        #[inline]
+        pub fn modal_step(z: &mut [Scalar; N], u: &[Scalar; NU]) {
+            let (zp, zr) = z.split_at_mut(2 * MODAL_PAIRS);
+            let (dp, dr) = MODAL_D.split_at(2 * MODAL_PAIRS);
+            let (gp, gr) = MODAL_G.split_at(2 * MODAL_PAIRS);
+            let blocks = zp.chunks_exact_mut(2).zip(dp.chunks_exact(2));
+            for ((zk, d), (e, g)) in blocks
+                .zip(MODAL_E.chunks_exact(2).zip(gp.chunks_exact(2)))
+            {
+                let (a, b) = (zk[0], zk[1]);
+                zk[0] = d[0] * a + e[0] * b + g[0];
+                zk[1] = e[1] * a + d[1] * b + g[1];
+            }
+            for ((zi, d), g) in zr.iter_mut().zip(dr.iter()).zip(gr.iter()) {
+                *zi = *d * *zi + *g;
+            }
+            for (col, uk) in MODAL_GU_COLS.iter().zip(u.iter()) {
+                for (a, g) in z.iter_mut().zip(col.iter()) {
+                    *a += *g * *uk;
+                }
+            }
+        }
+        /// State `i` from modal coordinates, one row of `V` (`None` past the last state): an
+        /// output that needs a few states pays for those rows only.
+        #[inline]
+        pub fn modal_state(i: usize, z: &[Scalar; N]) -> ::core::option::Option<Scalar> {
+            let row = MODAL_V.get(i)?;
+            let mut acc = 0.0;
+            for (v, zk) in row.iter().zip(z.iter()) {
+                acc += *v * *zk;
+            }
+            ::core::option::Option::Some(acc)
+        }
+        /// Every state from modal coordinates: `x = V z`.
+        #[inline]
+        pub fn from_modal(z: &[Scalar; N], x: &mut [Scalar; N]) {
+            for (xi, row) in x.iter_mut().zip(MODAL_V.iter()) {
+                let mut acc = 0.0;
+                for (v, zk) in row.iter().zip(z.iter()) {
+                    acc += *v * *zk;
+                }
+                *xi = acc;
+            }
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
@@ -454,6 +618,90 @@ pub mod mass_spring_damper {
             }
             *x = acc;
         }
+        /// The modal form of the step map: `Phi = V M V^-1`, `MODAL_D` the diagonal of `M`, with
+        /// 1 complex pairs as 2 x 2 blocks; `||V||_1 ||V^-1||_1 = 1.122e1`.
+        pub const MODAL_D: [Scalar; N] = [0.9913155565525497, 0.9913155565525497];
+        /// `V^-1 gamma`: the constant loads over one step in modal coordinates.
+        pub const MODAL_G: [Scalar; N] = [0.0, 0.0];
+        /// `V^-1 Gamma_u`, column-major.
+        pub const MODAL_GU_COLS: [[Scalar; N]; NU] = [
+            [-0.0005268332095128364, -0.009986125462746853],
+        ];
+        /// The rows of `V`: state `i` is `MODAL_V[i] · z`.
+        pub const MODAL_V: [[Scalar; N]; N] = [
+            [0.12316403660238694, -1.0],
+            [-0.10071606021546173, 0.0028229441718575702],
+        ];
+        /// `V^-1`, column-major: `z = V^-1 x`.
+        pub const MODAL_W_COLS: [[Scalar; N]; N] = [
+            [-0.02812583317607031, -1.0034640911467703],
+            [-9.963297700486505, -1.2271199626631974],
+        ];
+        /// Modal coordinates of a state: `z = V^-1 x`.
+        #[inline]
+        pub fn to_modal(x: &[Scalar; N], z: &mut [Scalar; N]) {
+            *z = [0.0; N];
+            for (col, xj) in MODAL_W_COLS.iter().zip(x.iter()) {
+                for (a, w) in z.iter_mut().zip(col.iter()) {
+                    *a += *w * *xj;
+                }
+            }
+        }
+        /// The complex pairs of `A h`, as 2 x 2 blocks of `M` at `2k, 2k + 1` (the real modes
+        /// follow).
+        pub const MODAL_PAIRS: usize = 1usize;
+        /// The off-diagonal entries of the pairs' blocks, row by row: `M[2k][2k+1]`, then
+        /// `M[2k+1][2k]` (`e^a sin b` and `-e^a sin b` for the pair `a ± i b`).
+        pub const MODAL_E: [Scalar; 2 * MODAL_PAIRS] = [
+            0.04904494815953318, -0.04904494815953318,
+        ];
+        /// One exact step of `EXACT_STEP` in modal coordinates: `z <- M z + MODAL_G`
+        /// (+ `V^-1 Gamma_u u`), each pair's block a damped rotation, `N + 2 MODAL_PAIRS`
+        /// multiply-adds.
+        #[inline]
+        pub fn modal_step(z: &mut [Scalar; N], u: &[Scalar; NU]) {
+            let (zp, zr) = z.split_at_mut(2 * MODAL_PAIRS);
+            let (dp, dr) = MODAL_D.split_at(2 * MODAL_PAIRS);
+            let (gp, gr) = MODAL_G.split_at(2 * MODAL_PAIRS);
+            let blocks = zp.chunks_exact_mut(2).zip(dp.chunks_exact(2));
+            for ((zk, d), (e, g)) in blocks
+                .zip(MODAL_E.chunks_exact(2).zip(gp.chunks_exact(2)))
+            {
+                let (a, b) = (zk[0], zk[1]);
+                zk[0] = d[0] * a + e[0] * b + g[0];
+                zk[1] = e[1] * a + d[1] * b + g[1];
+            }
+            for ((zi, d), g) in zr.iter_mut().zip(dr.iter()).zip(gr.iter()) {
+                *zi = *d * *zi + *g;
+            }
+            for (col, uk) in MODAL_GU_COLS.iter().zip(u.iter()) {
+                for (a, g) in z.iter_mut().zip(col.iter()) {
+                    *a += *g * *uk;
+                }
+            }
+        }
+        /// State `i` from modal coordinates, one row of `V` (`None` past the last state): an
+        /// output that needs a few states pays for those rows only.
+        #[inline]
+        pub fn modal_state(i: usize, z: &[Scalar; N]) -> ::core::option::Option<Scalar> {
+            let row = MODAL_V.get(i)?;
+            let mut acc = 0.0;
+            for (v, zk) in row.iter().zip(z.iter()) {
+                acc += *v * *zk;
+            }
+            ::core::option::Option::Some(acc)
+        }
+        /// Every state from modal coordinates: `x = V z`.
+        #[inline]
+        pub fn from_modal(z: &[Scalar; N], x: &mut [Scalar; N]) {
+            for (xi, row) in x.iter_mut().zip(MODAL_V.iter()) {
+                let mut acc = 0.0;
+                for (v, zk) in row.iter().zip(z.iter()) {
+                    acc += *v * *zk;
+                }
+                *xi = acc;
+            }
+        }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]
         pub fn derivative(
@@ -625,6 +873,88 @@ pub mod mass_spring_damper {
                 }
             }
             *x = acc;
+        }
+        /// The modal form of the step map: `Phi = V M V^-1`, `MODAL_D` the diagonal of `M`, with
+        /// 1 complex pairs as 2 x 2 blocks; `||V||_1 ||V^-1||_1 = 2.027e1`.
+        pub const MODAL_D: [Scalar; N] = [0.9952679340841224, 0.9952679340841224];
+        /// `V^-1 gamma`: the constant loads over one step in modal coordinates.
+        pub const MODAL_G: [Scalar; N] = [0.000427777059669499, -0.009894872688395367];
+        /// `V^-1 Gamma_u`, column-major.
+        pub const MODAL_GU_COLS: [[Scalar; N]; NU] = [];
+        /// The rows of `V`: state `i` is `MODAL_V[i] · z`.
+        pub const MODAL_V: [[Scalar; N]; N] = [
+            [0.15054654121741093, -1.0],
+            [-0.056410510255631256, -0.0036986684835171105],
+        ];
+        /// `V^-1`, column-major: `z = V^-1 x`.
+        pub const MODAL_W_COLS: [[Scalar; N]; N] = [
+            [0.06492613140679605, -0.9902255954820797],
+            [-17.553920200238377, -2.6426819709523293],
+        ];
+        /// Modal coordinates of a state: `z = V^-1 x`.
+        #[inline]
+        pub fn to_modal(x: &[Scalar; N], z: &mut [Scalar; N]) {
+            *z = [0.0; N];
+            for (col, xj) in MODAL_W_COLS.iter().zip(x.iter()) {
+                for (a, w) in z.iter_mut().zip(col.iter()) {
+                    *a += *w * *xj;
+                }
+            }
+        }
+        /// The complex pairs of `A h`, as 2 x 2 blocks of `M` at `2k, 2k + 1` (the real modes
+        /// follow).
+        pub const MODAL_PAIRS: usize = 1usize;
+        /// The off-diagonal entries of the pairs' blocks, row by row: `M[2k][2k+1]`, then
+        /// `M[2k+1][2k]` (`e^a sin b` and `-e^a sin b` for the pair `a ± i b`).
+        pub const MODAL_E: [Scalar; 2 * MODAL_PAIRS] = [
+            0.04438236364887896, -0.04438236364887896,
+        ];
+        /// One exact step of `EXACT_STEP` in modal coordinates: `z <- M z + MODAL_G`
+        /// (+ `V^-1 Gamma_u u`), each pair's block a damped rotation, `N + 2 MODAL_PAIRS`
+        /// multiply-adds.
+        #[inline]
+        pub fn modal_step(z: &mut [Scalar; N], u: &[Scalar; NU]) {
+            let (zp, zr) = z.split_at_mut(2 * MODAL_PAIRS);
+            let (dp, dr) = MODAL_D.split_at(2 * MODAL_PAIRS);
+            let (gp, gr) = MODAL_G.split_at(2 * MODAL_PAIRS);
+            let blocks = zp.chunks_exact_mut(2).zip(dp.chunks_exact(2));
+            for ((zk, d), (e, g)) in blocks
+                .zip(MODAL_E.chunks_exact(2).zip(gp.chunks_exact(2)))
+            {
+                let (a, b) = (zk[0], zk[1]);
+                zk[0] = d[0] * a + e[0] * b + g[0];
+                zk[1] = e[1] * a + d[1] * b + g[1];
+            }
+            for ((zi, d), g) in zr.iter_mut().zip(dr.iter()).zip(gr.iter()) {
+                *zi = *d * *zi + *g;
+            }
+            for (col, uk) in MODAL_GU_COLS.iter().zip(u.iter()) {
+                for (a, g) in z.iter_mut().zip(col.iter()) {
+                    *a += *g * *uk;
+                }
+            }
+        }
+        /// State `i` from modal coordinates, one row of `V` (`None` past the last state): an
+        /// output that needs a few states pays for those rows only.
+        #[inline]
+        pub fn modal_state(i: usize, z: &[Scalar; N]) -> ::core::option::Option<Scalar> {
+            let row = MODAL_V.get(i)?;
+            let mut acc = 0.0;
+            for (v, zk) in row.iter().zip(z.iter()) {
+                acc += *v * *zk;
+            }
+            ::core::option::Option::Some(acc)
+        }
+        /// Every state from modal coordinates: `x = V z`.
+        #[inline]
+        pub fn from_modal(z: &[Scalar; N], x: &mut [Scalar; N]) {
+            for (xi, row) in x.iter_mut().zip(MODAL_V.iter()) {
+                let mut acc = 0.0;
+                for (v, zk) in row.iter().zip(z.iter()) {
+                    acc += *v * *zk;
+                }
+                *xi = acc;
+            }
         }
         /// The state derivative `dx = f(t, x, u)`.
         #[inline]

@@ -73,6 +73,28 @@ pub unsafe extern "C" fn probe_case1_modal(x: *mut [f64; 56], z: *mut [f64; 56],
     fingertip::case1::modal_state(i, z).unwrap_or(-1e300)
 }
 
+/// The undamped scene's modal form (its complex pairs as 2 x 2 rotation blocks) against its
+/// exact step: ten steps from rest each, the max-norm difference relative to the exact state's
+/// (infinite if the load left the pad at rest).
+#[unsafe(no_mangle)]
+pub extern "C" fn probe_case3_undamped_modal_error() -> f64 {
+    use fingertip::case3_undamped as s;
+    let (mut x, mut z, mut y) = ([0.0; s::N], [0.0; s::N], [0.0; s::N]);
+    s::to_modal(&x, &mut z);
+    for _ in 0..10 {
+        s::exact_step(&mut x, &[]);
+        s::modal_step(&mut z, &[]);
+    }
+    s::from_modal(&z, &mut y);
+    let abs = |v: f64| if v < 0.0 { -v } else { v };
+    let (mut scale, mut diff) = (0.0f64, 0.0f64);
+    for (a, b) in x.iter().zip(&y) {
+        scale = scale.max(abs(*a));
+        diff = diff.max(abs(b - a));
+    }
+    if scale == 0.0 { f64::INFINITY } else { diff / scale }
+}
+
 /// The table-form energy loop.
 ///
 /// # Safety

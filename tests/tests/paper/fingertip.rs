@@ -549,10 +549,20 @@ macro_rules! emitted_modal_run {
 }
 
 #[test]
-fn emitted_modal_forms_match_the_twin_on_every_damped_scene() {
+fn emitted_modal_forms_match_the_twin_on_every_scene() {
     // The damped scenes have real eigenvalues and a well-conditioned basis, so the compiler
-    // emits the modal form (the undamped one's complex pairs are left to the column form).
+    // emits the diagonal modal form; the undamped one's complex pairs become 2 x 2 rotation
+    // blocks (`MODAL_PAIRS`, `MODAL_E`).
+    assert_eq!(
+        bgdsl_generated::fingertip::case3_undamped::MODAL_PAIRS,
+        bgdsl_generated::fingertip::case3_undamped::N / 2
+    );
     let runs = [
+        (
+            "case3_undamped",
+            emitted_modal_run!(fingertip::case3_undamped),
+            emitted_modal_run!(bgdsl_generated::fingertip::case3_undamped),
+        ),
         (
             "case1",
             emitted_modal_run!(fingertip::case1),

@@ -223,3 +223,56 @@ fn the_tutorial_rust_code_runs() {
     assert!((energies[1000] - 0.01).abs() < 1e-4);
     assert!((energies[0] - 0.5 * 50.0 * 0.05 * 0.05).abs() < 1e-15);
 }
+
+/// The oscillator's complex pair as a 2 x 2 modal block: 1000 modal steps of 0.01 s follow the
+/// damped oscillator solved by hand, and the undamped one is a rotation that keeps the energy.
+#[test]
+fn modal_blocks_follow_the_oscillator_by_hand() {
+    use mass_spring_damper::{nominal, undamped};
+    assert_eq!((nominal::MODAL_PAIRS, undamped::MODAL_PAIRS), (1, 1));
+    // m q'' + c q' + k q = F, q(0) = 0.05, q'(0) = 0: w0 = 5, zeta = 0.15, q_ss = F / k.
+    let (w0, zeta, qss, q0) = (5.0_f64, 0.15_f64, 0.02, 0.05);
+    let wd = w0 * (1.0 - zeta * zeta).sqrt();
+    let damped = |t: f64| {
+        let a = q0 - qss;
+        qss + (-zeta * w0 * t).exp() * (a * (wd * t).cos() + zeta * w0 * a / wd * (wd * t).sin())
+    };
+    type Modal = (
+        fn(&[f64; 2], &mut [f64; 2]),
+        fn(&mut [f64; 2], &[f64; 0]),
+        fn(usize, &[f64; 2]) -> Option<f64>,
+    );
+    type Scene<'a> = (&'a str, [f64; 2], Modal, &'a dyn Fn(f64) -> f64);
+    let scenes: [Scene; 2] = [
+        (
+            "nominal",
+            nominal::X0,
+            (nominal::to_modal, nominal::modal_step, nominal::modal_state),
+            &damped,
+        ),
+        (
+            "undamped",
+            undamped::X0,
+            (
+                undamped::to_modal,
+                undamped::modal_step,
+                undamped::modal_state,
+            ),
+            &|t: f64| q0 * (w0 * t).cos(),
+        ),
+    ];
+    for (name, x0, (to_modal, step, state), q_by_hand) in scenes {
+        let mut z = [0.0; 2];
+        to_modal(&x0, &mut z);
+        let mut worst = 0.0_f64;
+        for k in 1..=1000 {
+            step(&mut z, &[]);
+            let q = state(1, &z).unwrap();
+            worst = worst.max((q - q_by_hand(0.01 * k as f64)).abs() / q0);
+        }
+        assert!(
+            worst <= 1e-12,
+            "{name}: spring.q off the hand solution by {worst:e}"
+        );
+    }
+}
