@@ -156,26 +156,42 @@ pub fn simulate(
 /// The relative tolerances tried.
 pub const RTOLS: [f64; 9] = [1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9];
 
+/// The settings tried for one solver on one back end: every relative tolerance of [`RTOLS`]
+/// with three rules for the absolute ones.
+pub fn candidates(p: &Problem, backend: Backend, solver: Solver) -> Vec<Candidate<'_>> {
+    let mut cands = Vec::new();
+    for rtol in RTOLS {
+        let per_state: Vec<f64> = p.atol_scale.iter().map(|s| s * rtol).collect();
+        let modes = [
+            ("per-state".to_string(), per_state),
+            (format!("{:.0e}", rtol * 1e-3), vec![rtol * 1e-3]),
+            (format!("{:.0e}", rtol * 1e-4), vec![rtol * 1e-4]),
+        ];
+        for (label, atol) in modes {
+            cands.push(Candidate {
+                tolerances: format!("rtol {rtol:.0e}, atol {label}"),
+                run: Box::new(move || simulate(p, backend, solver, rtol, &atol)),
+            });
+        }
+    }
+    cands
+}
+
+/// The back end and solver of a tuned diffsol entry, from its names.
+pub fn of_entry(e: &Entry) -> Option<(Backend, Solver)> {
+    let backend = Backend::ALL
+        .into_iter()
+        .find(|b| e.contender == format!("diffsol ({})", b.name()))?;
+    let solver = Solver::ALL.into_iter().find(|s| e.method == s.name())?;
+    Some((backend, solver))
+}
+
 /// Every solver on every back end, tuned (the fastest tolerances meeting the target each).
 pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<Entry> {
     let mut out = Vec::new();
     for backend in Backend::ALL {
         for solver in Solver::ALL {
-            let mut cands = Vec::new();
-            for rtol in RTOLS {
-                let per_state: Vec<f64> = p.atol_scale.iter().map(|s| s * rtol).collect();
-                let modes = [
-                    ("per-state".to_string(), per_state),
-                    (format!("{:.0e}", rtol * 1e-3), vec![rtol * 1e-3]),
-                    (format!("{:.0e}", rtol * 1e-4), vec![rtol * 1e-4]),
-                ];
-                for (label, atol) in modes {
-                    cands.push(Candidate {
-                        tolerances: format!("rtol {rtol:.0e}, atol {label}"),
-                        run: Box::new(move || simulate(p, backend, solver, rtol, &atol)),
-                    });
-                }
-            }
+            let cands = candidates(p, backend, solver);
             let contender = format!("diffsol ({})", backend.name());
             let mut miss = None;
             match tune(

@@ -107,6 +107,29 @@ pub const RTOLS: [f64; 11] = [
     1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9,
 ];
 
+/// The settings tried for one adaptive method: every relative tolerance of [`RTOLS`] with four
+/// rules for the absolute ones.
+pub fn candidates(p: &Problem, method: Method) -> Vec<Candidate<'_>> {
+    let mut cands = Vec::new();
+    for rtol in RTOLS {
+        let per_state: Vec<f64> = p.atol_scale.iter().map(|s| s * rtol).collect();
+        let modes = [
+            (Atol::Scaled, "default scaled_atol".to_string()),
+            (Atol::PerState, "per-state".to_string()),
+            (Atol::Scalar(rtol * 1e-3), format!("{:.0e}", rtol * 1e-3)),
+            (Atol::Scalar(rtol * 1e-4), format!("{:.0e}", rtol * 1e-4)),
+        ];
+        for (mode, label) in modes {
+            let ps = per_state.clone();
+            cands.push(Candidate {
+                tolerances: format!("rtol {rtol:.0e}, atol {label}"),
+                run: Box::new(move || simulate(p, method, rtol, mode, &ps)),
+            });
+        }
+    }
+    cands
+}
+
 /// Every adaptive stiff method tuned (the fastest setting meeting the target each), then
 /// `exact`. Methods that never meet the target come back in `misses`.
 pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<Entry> {
@@ -121,23 +144,7 @@ pub fn entries(p: &Problem, budget: Duration, misses: &mut Vec<Entry>) -> Vec<En
     );
     let mut out = Vec::new();
     for method in METHODS {
-        let mut cands = Vec::new();
-        for rtol in RTOLS {
-            let per_state: Vec<f64> = p.atol_scale.iter().map(|s| s * rtol).collect();
-            let modes = [
-                (Atol::Scaled, "default scaled_atol".to_string()),
-                (Atol::PerState, "per-state".to_string()),
-                (Atol::Scalar(rtol * 1e-3), format!("{:.0e}", rtol * 1e-3)),
-                (Atol::Scalar(rtol * 1e-4), format!("{:.0e}", rtol * 1e-4)),
-            ];
-            for (mode, label) in modes {
-                let ps = per_state.clone();
-                cands.push(Candidate {
-                    tolerances: format!("rtol {rtol:.0e}, atol {label}"),
-                    run: Box::new(move || simulate(p, method, rtol, mode, &ps)),
-                });
-            }
-        }
+        let cands = candidates(p, method);
         let mut miss = None;
         match tune(
             "bgdsl (generated)",

@@ -10,7 +10,8 @@
 //! ```sh
 //! sh peers/scipy/setup.sh
 //! cargo build --release -p bgdsl-peers-ffi
-//! cargo run --release -p bgdsl-peers --features contact-48x16 --bin contact_peers [-- --no-python]
+//! cargo run --release -p bgdsl-peers --features contact-48x16 --bin contact_peers \
+//!     [-- --no-python] [--methods rodas5,radau5,...]
 //! ```
 //!
 //! Every run is scored against a reference (rodas5 at rtol 1e-10 on the generated scene) with
@@ -150,11 +151,26 @@ fn checks(root: &Path, generated: &dyn System, twin: &dyn System, atol: &[f64]) 
 
 fn main() {
     let mut python = true;
-    for a in std::env::args().skip(1) {
+    let mut methods = vec![
+        Method::Rodas4,
+        Method::Rodas5,
+        Method::Radau5,
+        Method::Esdirk34,
+        Method::Trbdf2,
+    ];
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
         match a.as_str() {
             "--no-python" => python = false,
+            "--methods" => {
+                let list = args.next().unwrap_or_default();
+                methods = list
+                    .split(',')
+                    .map(|m| m.parse().unwrap_or_else(|e| panic!("--methods: {e}")))
+                    .collect();
+            }
             _ => {
-                eprintln!("usage: contact_peers [--no-python]");
+                eprintln!("usage: contact_peers [--no-python] [--methods rodas5,radau5,...]");
                 std::process::exit(2);
             }
         }
@@ -194,13 +210,7 @@ fn main() {
     );
     println!("| --- | --- | --- | --- | --- | --- | --- |");
     let mut best: Option<(Duration, f64, Method)> = None;
-    for method in [
-        Method::Rodas4,
-        Method::Rodas5,
-        Method::Radau5,
-        Method::Esdirk34,
-        Method::Trbdf2,
-    ] {
+    for method in methods {
         let atol = atol_at(1e-6);
         match simulate(&generated, method, 1e-6, &atol) {
             Ok((rows, work)) => {

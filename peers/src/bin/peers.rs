@@ -64,6 +64,7 @@ fn main() {
         ));
     }
     print_table(&entries, &misses);
+    interleaved(&p, &entries, budget);
     bgdsl_peers::per_call::print(&rows);
     if let Some(e) = entries.iter().find(|e| e.method == "exact") {
         let setup = bgdsl_peers::generated::exact_setup_time(budget);
@@ -195,4 +196,52 @@ fn print_table(entries: &[Entry], misses: &[Entry]) {
         }
         _ => println!("target bgdsl adaptive >= 4x faster than diffsol: not measured"),
     }
+}
+
+/// The candidate of `cands` with the tolerances `tol`.
+fn find<'a>(
+    cands: Vec<bgdsl_peers::Candidate<'a>>,
+    tol: &str,
+) -> Option<bgdsl_peers::Candidate<'a>> {
+    cands.into_iter().find(|c| c.tolerances == tol)
+}
+
+/// bgdsl's fastest adaptive setting against diffsol's fastest, re-timed in alternating rounds
+/// ([`bgdsl_peers::interleaved_ratio`]): the two medians of the table come from timing windows
+/// seconds apart, and on a shared machine a burst of load in one of them moves their ratio.
+fn interleaved(p: &Problem, entries: &[Entry], budget: Duration) {
+    let adaptive = fastest(entries, |e| {
+        e.contender.starts_with("bgdsl") && !e.method.starts_with("exact")
+    });
+    let diffsol = fastest(entries, |e| e.contender.starts_with("diffsol"));
+    let (Some(a), Some(d)) = (adaptive, diffsol) else {
+        return;
+    };
+    let ours = a
+        .method
+        .parse()
+        .ok()
+        .and_then(|m| find(bgdsl_peers::generated::candidates(p, m), &a.tolerances));
+    let theirs = bgdsl_peers::diffsol_peer::of_entry(d).and_then(|(b, s)| {
+        find(
+            bgdsl_peers::diffsol_peer::candidates(p, b, s),
+            &d.tolerances,
+        )
+    });
+    let (Some(ours), Some(theirs)) = (ours, theirs) else {
+        println!("interleaved: the finalists' settings were not found again");
+        return;
+    };
+    let rounds = 15;
+    let (r, lo, hi) = bgdsl_peers::interleaved_ratio(&ours, &theirs, 2 * budget, rounds);
+    println!(
+        "target bgdsl best adaptive ({} {}) >= 4x faster than diffsol's best ({} {} {}), \
+         interleaved ({rounds} alternating rounds, median ratio; {lo:.1}x to {hi:.1}x): {r:.1}x, {}\n",
+        a.method,
+        a.tolerances,
+        d.contender,
+        d.method,
+        d.tolerances,
+        if r >= 4.0 { "met" } else { "NOT met" }
+    );
 }
