@@ -240,25 +240,23 @@ pub struct Candidate<'a> {
     pub run: Box<dyn Fn() -> RunResult + 'a>,
 }
 
-/// The ratio of `b`'s time to `a`'s, timed in `rounds` alternating rounds within `budget`
-/// (each round times `a` then `b` for a share of it): load that drifts during a run then
-/// weighs on both alike. The median of the rounds' ratios, and the least and greatest.
-pub fn interleaved_ratio(
-    a: &Candidate<'_>,
-    b: &Candidate<'_>,
+/// Times every candidate of `cands` once a round, for `rounds` rounds within `budget`: per
+/// round, each candidate's median over its share. Contenders timed seconds apart can see
+/// different load on a shared machine; within a round they see nearly the same.
+pub fn interleaved_rounds(
+    cands: &[Candidate<'_>],
     budget: Duration,
     rounds: usize,
-) -> (f64, f64, f64) {
-    let share = budget / (2 * rounds as u32);
-    let mut ratios: Vec<f64> = (0..rounds)
+) -> Vec<Vec<Duration>> {
+    let share = budget / (rounds * cands.len().max(1)) as u32;
+    (0..rounds)
         .map(|_| {
-            let ta = time(share, 3, || (a.run)()).median;
-            let tb = time(share, 3, || (b.run)()).median;
-            tb.as_secs_f64() / ta.as_secs_f64()
+            cands
+                .iter()
+                .map(|c| time(share, 3, || (c.run)()).median)
+                .collect()
         })
-        .collect();
-    ratios.sort_by(f64::total_cmp);
-    (ratios[rounds / 2], ratios[0], ratios[rounds - 1])
+        .collect()
 }
 
 /// Tunes one method: every candidate runs once and is scored; those meeting [`TARGET`] are

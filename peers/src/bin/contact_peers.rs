@@ -377,6 +377,9 @@ fn diffsol_run(sys: &dyn System, rtol: f64, atol: &[f64]) -> Run {
         .init(|_p: &[f64], _t: f64, y: &mut [f64]| sys.initial_state(y), n)
         .build()
         .map_err(|e| e.to_string())?;
+    // diffsol stops at 5000 steps by default; bgdsl's runs allow a million.
+    let mut problem = problem;
+    problem.ode_options.max_number_timesteps = 1_000_000;
     let mut solver = problem
         .bdf::<FaerSparseLU<f64>>()
         .map_err(|e| e.to_string())?;

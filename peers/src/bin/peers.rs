@@ -206,42 +206,77 @@ fn find<'a>(
     cands.into_iter().find(|c| c.tolerances == tol)
 }
 
-/// bgdsl's fastest adaptive setting against diffsol's fastest, re-timed in alternating rounds
-/// ([`bgdsl_peers::interleaved_ratio`]): the two medians of the table come from timing windows
-/// seconds apart, and on a shared machine a burst of load in one of them moves their ratio.
+/// The tuned adaptive settings of bgdsl and of diffsol, re-timed in interleaved rounds
+/// ([`bgdsl_peers::interleaved_rounds`]): the medians of the table come from timing windows
+/// seconds apart, and on a shared machine a burst of load in one of them decides which method
+/// looks best and moves the ratio. Per round, diffsol's fastest over bgdsl's fastest; the
+/// median over the rounds.
 fn interleaved(p: &Problem, entries: &[Entry], budget: Duration) {
-    let adaptive = fastest(entries, |e| {
-        e.contender.starts_with("bgdsl") && !e.method.starts_with("exact")
-    });
-    let diffsol = fastest(entries, |e| e.contender.starts_with("diffsol"));
-    let (Some(a), Some(d)) = (adaptive, diffsol) else {
+    let ours: Vec<&Entry> = entries
+        .iter()
+        .filter(|e| e.contender.starts_with("bgdsl") && !e.method.starts_with("exact"))
+        .collect();
+    let theirs: Vec<&Entry> = entries
+        .iter()
+        .filter(|e| e.contender.starts_with("diffsol"))
+        .collect();
+    let mut cands = Vec::new();
+    for e in &ours {
+        let Some(c) = e
+            .method
+            .parse()
+            .ok()
+            .and_then(|m| find(bgdsl_peers::generated::candidates(p, m), &e.tolerances))
+        else {
+            println!("interleaved: {} {} not found again", e.method, e.tolerances);
+            return;
+        };
+        cands.push(c);
+    }
+    for e in &theirs {
+        let Some(c) = bgdsl_peers::diffsol_peer::of_entry(e).and_then(|(b, s)| {
+            find(
+                bgdsl_peers::diffsol_peer::candidates(p, b, s),
+                &e.tolerances,
+            )
+        }) else {
+            println!("interleaved: {} {} not found again", e.contender, e.method);
+            return;
+        };
+        cands.push(c);
+    }
+    if ours.is_empty() || theirs.is_empty() {
         return;
-    };
-    let ours = a
-        .method
-        .parse()
-        .ok()
-        .and_then(|m| find(bgdsl_peers::generated::candidates(p, m), &a.tolerances));
-    let theirs = bgdsl_peers::diffsol_peer::of_entry(d).and_then(|(b, s)| {
-        find(
-            bgdsl_peers::diffsol_peer::candidates(p, b, s),
-            &d.tolerances,
-        )
-    });
-    let (Some(ours), Some(theirs)) = (ours, theirs) else {
-        println!("interleaved: the finalists' settings were not found again");
-        return;
-    };
+    }
     let rounds = 15;
-    let (r, lo, hi) = bgdsl_peers::interleaved_ratio(&ours, &theirs, 2 * budget, rounds);
+    let times = bgdsl_peers::interleaved_rounds(&cands, 4 * budget, rounds);
+    let mut ratios = Vec::new();
+    let mut wins = vec![0; ours.len()];
+    for t in &times {
+        let (k, a) = t[..ours.len()]
+            .iter()
+            .enumerate()
+            .min_by_key(|(_, d)| **d)
+            .expect("bgdsl entries");
+        let d = t[ours.len()..].iter().min().expect("diffsol entries");
+        wins[k] += 1;
+        ratios.push(d.as_secs_f64() / a.as_secs_f64());
+    }
+    ratios.sort_by(f64::total_cmp);
+    let r = ratios[rounds / 2];
+    let (k, _) = wins
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, w)| **w)
+        .expect("wins");
     println!(
-        "target bgdsl best adaptive ({} {}) >= 4x faster than diffsol's best ({} {} {}), \
-         interleaved ({rounds} alternating rounds, median ratio; {lo:.1}x to {hi:.1}x): {r:.1}x, {}\n",
-        a.method,
-        a.tolerances,
-        d.contender,
-        d.method,
-        d.tolerances,
+        "target bgdsl best adaptive >= 4x faster than diffsol's best, interleaved ({rounds} rounds \
+         of every tuned adaptive setting, {} bgdsl's fastest in {} of them; diffsol's fastest / \
+         bgdsl's fastest per round, median; {:.1}x to {:.1}x): {r:.1}x, {}\n",
+        ours[k].method,
+        wins[k],
+        ratios[0],
+        ratios[rounds - 1],
         if r >= 4.0 { "met" } else { "NOT met" }
     );
 }
