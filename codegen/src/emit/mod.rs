@@ -15,6 +15,7 @@ mod dense;
 mod exact;
 mod expr;
 mod forms;
+mod modal;
 pub use forms::{Choice, Costs, Form, costs as derivative_costs};
 mod stencil;
 mod system;
