@@ -498,6 +498,16 @@ pub(crate) fn split_segment(t0: f64, end: f64, h: f64) -> (usize, f64) {
     }
 }
 
+/// `o += col * a`: a function of its own, so that the compiler knows `o` and `col` apart (the
+/// workspace and the step map, slices it could not tell from one another inside the step) and
+/// vectorizes the loop.
+#[inline]
+fn column_axpy<T: Real>(o: &mut [T], col: &[T], a: T) {
+    for (o, p) in o.iter_mut().zip(col) {
+        *o += *p * a;
+    }
+}
+
 /// `dst = src`, without the panic path of `copy_from_slice` (the lengths are equal).
 #[inline]
 fn copy<T: Copy>(dst: &mut [T], src: &[T]) {
@@ -1307,9 +1317,7 @@ impl<'a, S: System<T> + ?Sized, T: Real> Integrator<'a, S, T> {
                 copy(tmp, gamma);
                 if n > 0 {
                     for (col, xj) in map.phi_cols.chunks_exact(n).zip(x.iter()) {
-                        for (o, p) in tmp.iter_mut().zip(col.iter()) {
-                            *o += *p * *xj;
-                        }
+                        column_axpy(tmp, col, *xj);
                     }
                 }
                 copy(x, tmp);
