@@ -360,7 +360,7 @@ fn diffsol_run(sys: &dyn System, rtol: f64, atol: &[f64]) -> Run {
     let n = sys.n_states();
     let (rows, cols) = (sys.jacobian_rows(), sys.jacobian_cols());
     let vals = RefCell::new(vec![0.0; rows.len()]);
-    let problem = OdeBuilder::<FaerSparseMat<f64>>::new()
+    let mut problem = OdeBuilder::<FaerSparseMat<f64>>::new()
         .rtol(rtol)
         .atol(atol.iter().copied())
         .rhs_implicit(
@@ -378,7 +378,6 @@ fn diffsol_run(sys: &dyn System, rtol: f64, atol: &[f64]) -> Run {
         .build()
         .map_err(|e| e.to_string())?;
     // diffsol stops at 5000 steps by default; bgdsl's runs allow a million.
-    let mut problem = problem;
     problem.ode_options.max_number_timesteps = 1_000_000;
     let mut solver = problem
         .bdf::<FaerSparseLU<f64>>()

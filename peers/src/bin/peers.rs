@@ -160,8 +160,8 @@ fn print_table(entries: &[Entry], misses: &[Entry]) {
         );
     }
     println!();
-    let adaptive = fastest(entries, |e| is_bgdsl(e) && !e.method.starts_with("exact"));
-    let diffsol = fastest(entries, |e| e.contender.starts_with("diffsol"));
+    let adaptive = fastest(entries, is_bgdsl_adaptive);
+    let diffsol = fastest(entries, is_diffsol);
     let scipy = fastest(entries, |e| e.contender.starts_with("SciPy"));
     println!(
         "bgdsl best: {} {} ({})",
@@ -198,6 +198,15 @@ fn print_table(entries: &[Entry], misses: &[Entry]) {
     }
 }
 
+/// bgdsl's adaptive methods (not `exact`).
+fn is_bgdsl_adaptive(e: &Entry) -> bool {
+    e.contender.starts_with("bgdsl") && !e.method.starts_with("exact")
+}
+
+fn is_diffsol(e: &Entry) -> bool {
+    e.contender.starts_with("diffsol")
+}
+
 /// The candidate of `cands` with the tolerances `tol`.
 fn find<'a>(
     cands: Vec<bgdsl_peers::Candidate<'a>>,
@@ -212,14 +221,11 @@ fn find<'a>(
 /// looks best and moves the ratio. Per round, diffsol's fastest over bgdsl's fastest; the
 /// median over the rounds.
 fn interleaved(p: &Problem, entries: &[Entry], budget: Duration) {
-    let ours: Vec<&Entry> = entries
-        .iter()
-        .filter(|e| e.contender.starts_with("bgdsl") && !e.method.starts_with("exact"))
-        .collect();
-    let theirs: Vec<&Entry> = entries
-        .iter()
-        .filter(|e| e.contender.starts_with("diffsol"))
-        .collect();
+    let ours: Vec<&Entry> = entries.iter().filter(|e| is_bgdsl_adaptive(e)).collect();
+    let theirs: Vec<&Entry> = entries.iter().filter(|e| is_diffsol(e)).collect();
+    if ours.is_empty() || theirs.is_empty() {
+        return;
+    }
     let mut cands = Vec::new();
     for e in &ours {
         let Some(c) = e
@@ -244,9 +250,6 @@ fn interleaved(p: &Problem, entries: &[Entry], budget: Duration) {
             return;
         };
         cands.push(c);
-    }
-    if ours.is_empty() || theirs.is_empty() {
-        return;
     }
     let rounds = 15;
     let times = bgdsl_peers::interleaved_rounds(&cands, 4 * budget, rounds);

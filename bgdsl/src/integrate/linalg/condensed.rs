@@ -22,8 +22,8 @@
 //!
 //! Storage, in the caller's `n^2` entries: the Schur complement's band, its reciprocal
 //! diagonal and the permuted right-hand side of [`band_solve`], then `P^-1`, the values of
-//! the couplings between `S` and `D`, and (see [`windows`]) the rows of `A_DS` as windows of
-//! `w` consecutive unknowns of `S` with their first unknowns at the front; the couplings'
+//! the couplings between `S` and `D`, and (see [`windows`]) the first unknowns in `S` of
+//! `A_DS`'s rows and the rows as windows of `w` consecutive unknowns of `S` at the front; the couplings'
 //! lists at the back (each entry's COO index, its unknown's position in `S`, then `2 nd + 1`
 //! offsets, all as `f64` bit patterns).
 
@@ -34,7 +34,7 @@ const TAU: f64 = 0.1;
 
 /// The shape of a condensed factorization: `m` unknowns in the Schur complement, of band
 /// `kl, ku`, and `e` coupling entries between `S` and `D`. When `w > 0` the rows of `A_DS`
-/// are also kept as windows of `w` consecutive unknowns of `S` (see [`plan`]).
+/// are also kept as windows of `w` consecutive unknowns of `S` (see [`windows`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Condensed {
     pub n: usize,
@@ -56,7 +56,7 @@ impl Condensed {
 
     fn head_len(&self) -> usize {
         let (m, nd) = (self.m, self.nd());
-        band_rows(self.kl, self.ku) * m + m + band_solve_len(m) + nd + self.e + nd * self.w + nd
+        band_rows(self.kl, self.ku) * m + m + band_solve_len(m) + nd + self.e + nd + nd * self.w
     }
 
     fn tail_len(&self) -> usize {
@@ -259,34 +259,31 @@ pub(crate) fn plan(
 /// entries (a window entry costs half a two-lane load of each operand, a listed one three
 /// scalar loads: value, position, operand) and fit in `a`; writes the windows' first
 /// unknowns and returns the shape with `w` set, or `c` unchanged.
-fn windows(mut c: Condensed, a: &mut [f64]) -> Condensed {
+fn windows(c: Condensed, a: &mut [f64]) -> Condensed {
     let (m, nd) = (c.m, c.nd());
-    let lists = Lists::new(&c, a);
+    // The start slots come before the windows whatever `w` ([`Condensed::head_len`]): each
+    // row's first unknown goes there as the widths are measured, clamped once `w` is known.
+    let (len, at) = (a.len(), c.head_len() - nd);
+    let (head, tail) = a.split_at_mut(len - c.tail_len());
+    let lists = Lists::new(&c, tail);
+    let starts = &mut head[at..at + nd];
     let (mut w, mut entries) = (0, 0);
-    for p in 0..nd {
+    for (p, start) in starts.iter_mut().enumerate() {
         let r = lists.row(p);
         entries += r.len();
-        if let Some((lo, hi)) = span(&lists.pos[r]) {
-            w = w.max(hi - lo + 1);
-        }
+        let (lo, hi) = span(&lists.pos[r]).unwrap_or((0, 0));
+        w = w.max(hi - lo + 1);
+        *start = f64::from_bits(lo as u64);
     }
     let w = w.div_ceil(LANES) * LANES;
     let windowed = Condensed { w, ..c };
-    if w > 0
-        && w <= m
-        && nd * w <= 3 * entries
-        && windowed.head_len() + windowed.tail_len() <= a.len()
-    {
-        let at = windowed.head_len() - nd;
-        let (head, tail) = a.split_at_mut(a.len() - c.tail_len());
-        let lists = Lists::new(&c, tail);
-        for (p, start) in head[at..at + nd].iter_mut().enumerate() {
-            let lo = span(&lists.pos[lists.row(p)]).map_or(0, |(lo, _)| lo.min(m - w));
-            *start = f64::from_bits(lo as u64);
-        }
-        c = windowed;
+    if w > m || nd * w > 3 * entries || windowed.head_len() + windowed.tail_len() > len {
+        return c;
     }
-    c
+    for start in starts.iter_mut() {
+        *start = f64::from_bits(bits(*start).min(m - w) as u64);
+    }
+    windowed
 }
 
 /// The least and greatest positions in `pos` (as `f64` bit patterns), if any.
@@ -298,8 +295,8 @@ fn span(pos: &[f64]) -> Option<(usize, usize)> {
 }
 
 /// The front of the storage: the band, `U`'s reciprocal diagonal, the right-hand side, `P^-1`,
-/// the coupling values, and the windows of `A_DS`'s rows with their first unknowns in `S` (as
-/// `f64` bit patterns, written by [`plan`]).
+/// the coupling values, the first unknowns in `S` of `A_DS`'s rows (as `f64` bit patterns,
+/// written by [`windows`]) and their windows.
 struct Head<'a> {
     band: &'a mut [f64],
     dinv: &'a mut [f64],
@@ -319,8 +316,8 @@ fn split<'a>(c: &Condensed, a: &'a mut [f64]) -> (Head<'a>, Lists<'a>) {
     let (rhs, rest) = rest.split_at_mut(band_solve_len(m));
     let (pinv, rest) = rest.split_at_mut(nd);
     let (val, rest) = rest.split_at_mut(c.e);
-    let (win, rest) = rest.split_at_mut(nd * c.w);
-    let start = &rest[..nd];
+    let (start, rest) = rest.split_at_mut(nd);
+    let win = &mut rest[..nd * c.w];
     let (coo, rest) = tail.split_at(c.e);
     let (pos, off) = rest.split_at(c.e);
     (
