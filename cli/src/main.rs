@@ -205,7 +205,7 @@ pub struct GenerateArgs {
     /// The derivative's form: `auto` (chosen per scene by a cost model; `--stats` says which
     /// and why), or forced: `straight` (straight-line code), `dense` (a column-major product,
     /// linear scenes up to 64 states) or `tables` (stencil tables, linear scenes).
-    #[arg(long, value_name = "FORM", default_value = "auto", value_parser = ["auto", "straight", "dense", "tables"])]
+    #[arg(long, value_name = "FORM", default_value = "auto", value_parser = ["auto", "straight", "dense", "tables", "blocks"])]
     pub form: String,
     /// The floating-point type of the generated scenes: `f64`, or `f32` for small targets
     /// (the scenes then implement `System<f32>` for `bgdsl::fixed` and `System<f64>`).

@@ -148,7 +148,7 @@ fn option(
                 return Err((
                     v.span(),
                     format!(
-                        "unknown derivative form `{v}`: expected `auto`, `straight`, `dense` or `tables`"
+                        "unknown derivative form `{v}`: expected `auto`, `straight`, `dense`, `tables` or `blocks`"
                     ),
                 ));
             }

@@ -1,6 +1,6 @@
 //! The form of a scene's derivative, chosen at compile time by a cost model or forced by an
-//! option: straight-line code, a dense column-major product ([`super::dense`]) or stencil
-//! tables ([`super::tables`]). The model estimates nanoseconds per call from the work each form
+//! option: straight-line code, a dense column-major product ([`super::dense`]), 2 x 2 blocks
+//! of state pairs ([`super::blocks`]) or stencil tables ([`super::tables`]). The model estimates nanoseconds per call from the work each form
 //! does; its constants are calibrated by `bench/benches/derivative_forms.rs` (docs/PERFORMANCE.md,
 //! "Derivative forms chosen by cost").
 
@@ -20,11 +20,13 @@ pub enum Form {
     Dense,
     /// Stencil runs as loops over constant tables, the other rows straight-line or CSR.
     Tables,
+    /// `A` in 2 x 2 blocks between state pairs, straight-line 2-lane multiply-adds.
+    Blocks,
 }
 
 impl Form {
     /// The names the `form` option and `--form` take.
-    pub const NAMES: [&'static str; 4] = ["auto", "straight", "dense", "tables"];
+    pub const NAMES: [&'static str; 5] = ["auto", "straight", "dense", "tables", "blocks"];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -32,13 +34,20 @@ impl Form {
             Form::Straight => "straight",
             Form::Dense => "dense",
             Form::Tables => "tables",
+            Form::Blocks => "blocks",
         }
     }
 
     pub fn from_name(name: &str) -> Option<Form> {
-        [Form::Auto, Form::Straight, Form::Dense, Form::Tables]
-            .into_iter()
-            .find(|f| f.name() == name)
+        [
+            Form::Auto,
+            Form::Straight,
+            Form::Dense,
+            Form::Tables,
+            Form::Blocks,
+        ]
+        .into_iter()
+        .find(|f| f.name() == name)
     }
 }
 
@@ -63,6 +72,12 @@ mod calibration {
     /// Table form: ns per nonzero of `A` and `B`, and per call.
     pub const TABLES_NS_PER_NONZERO: f64 = 0.19;
     pub const TABLES_NS_FIXED: f64 = 8.0;
+    /// Block form: ns per 2-lane part (a constant pair times a state pair) and per call.
+    pub const BLOCKS_NS_PER_PART: f64 = 0.2;
+    pub const BLOCKS_NS_FIXED: f64 = 3.0;
+    /// Bytes of machine code per part (a packed multiply with its constant operand, a packed
+    /// add, the pair's load or shuffle).
+    pub const BLOCKS_BYTES_PER_PART: f64 = 14.0;
 }
 
 /// The model's estimate of each form's time per call (ns); `None` where the scene does not
@@ -72,6 +87,7 @@ pub struct Costs {
     pub straight: f64,
     pub dense: Option<f64>,
     pub tables: Option<f64>,
+    pub blocks: Option<f64>,
 }
 
 /// The form a scene's derivative is emitted in (never `Auto`), why, and the estimates.
@@ -89,6 +105,7 @@ pub fn costs(s: &SceneEquations) -> Costs {
     let code = ops * STRAIGHT_BYTES_PER_OP;
     let missed = ((code - ICACHE_BYTES) / 64.0).max(0.0);
     let straight = STRAIGHT_NS_PER_OP * ops + NS_PER_MISSED_LINE * missed;
+    let missed_lines = |bytes: f64| ((bytes - ICACHE_BYTES) / 64.0).max(0.0);
     let n = s.states.len();
     let nonzeros = (s.jacobian.len() + s.input_jacobian.len()) as f64;
     let dense = (s.linear && n <= DENSE_LIMIT)
@@ -96,10 +113,17 @@ pub fn costs(s: &SceneEquations) -> Costs {
     let tables = s
         .linear
         .then_some(TABLES_NS_FIXED + TABLES_NS_PER_NONZERO * nonzeros);
+    let blocks = s.linear.then(|| {
+        let parts = super::blocks::part_count(s) as f64;
+        BLOCKS_NS_FIXED
+            + BLOCKS_NS_PER_PART * parts
+            + NS_PER_MISSED_LINE * missed_lines(parts * BLOCKS_BYTES_PER_PART)
+    });
     Costs {
         straight,
         dense,
         tables,
+        blocks,
     }
 }
 
@@ -114,6 +138,7 @@ pub fn choose(s: &SceneEquations, opts: &EmitOptions) -> Choice {
         _ if !s.linear => (Form::Straight, "not linear: straight-line only".to_string()),
         Form::Straight => (Form::Straight, "forced".into()),
         Form::Tables => (Form::Tables, "forced".into()),
+        Form::Blocks => (Form::Blocks, "forced".into()),
         Form::Dense if costs.dense.is_some() => (Form::Dense, "forced".into()),
         Form::Dense => (
             Form::Tables,
@@ -128,7 +153,11 @@ pub fn choose(s: &SceneEquations, opts: &EmitOptions) -> Choice {
         ),
         Form::Auto => {
             let mut best = (Form::Straight, costs.straight);
-            for (f, c) in [(Form::Dense, costs.dense), (Form::Tables, costs.tables)] {
+            for (f, c) in [
+                (Form::Dense, costs.dense),
+                (Form::Tables, costs.tables),
+                (Form::Blocks, costs.blocks),
+            ] {
                 if let Some(c) = c.filter(|&c| c < best.1) {
                     best = (f, c);
                 }
@@ -149,6 +178,9 @@ impl Choice {
         }
         if let Some(t) = c.tables {
             est.push_str(&format!(", tables {t:.0}"));
+        }
+        if let Some(b) = c.blocks {
+            est.push_str(&format!(", blocks {b:.0}"));
         }
         format!("{} ({}; estimated ns: {est})", self.form.name(), self.why)
     }

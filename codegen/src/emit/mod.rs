@@ -11,6 +11,7 @@ use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::HashMap;
 
+mod blocks;
 mod dense;
 mod exact;
 mod expr;
@@ -262,10 +263,20 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
         .collect();
     let form = opts.derivative_form(s).form;
     let tables = (form == Form::Tables).then(|| tables::Tables::new(s, &dx_targets));
-    let dense = (form == Form::Dense).then(|| dense::Dense::new(s, &dx_targets));
+    let dense = match form {
+        Form::Dense => {
+            let d = dense::Dense::new(s, &dx_targets);
+            Some((d.items, d.derivative))
+        }
+        Form::Blocks => {
+            let b = blocks::Blocks::new(s, &dx_targets);
+            Some((b.items, b.derivative))
+        }
+        _ => None,
+    };
     let derivative = match (&tables, &dense) {
         (Some(t), _) => t.derivative.clone(),
-        (_, Some(d)) => d.derivative.clone(),
+        (_, Some((_, d))) => d.clone(),
         _ => body(&s.dag, &s.derivative, &dx_targets),
     };
     let out_roots: Vec<Id> = s.outputs.iter().map(|o| o.value).collect();
@@ -285,7 +296,7 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
     let time_items = system::time_items(s);
     let table_items = match (&tables, &dense) {
         (Some(t), _) => t.items.clone(),
-        (_, Some(d)) => d.items.clone(),
+        (_, Some((items, _))) => items.clone(),
         _ => TokenStream::new(),
     };
     let (exact_items, exact_map) = exact::items(s, shared).unwrap_or_default();
@@ -493,12 +504,14 @@ fn linear_items(s: &SceneEquations, shared: &mut Shared) -> TokenStream {
 }
 
 /// Operation counts of a scene's derivative as emitted with `opts`: the straight-line code's
-/// operations, or for the table and dense forms the loads' operations plus one multiplication
-/// and one addition per nonzero of `B` and per nonzero (tables) or entry (dense) of `A`.
+/// operations, or for the table, dense and block forms the loads' operations plus one
+/// multiplication and one addition per nonzero of `B` and per nonzero (tables), entry (dense)
+/// or lane of a block part (blocks: two per part) of `A`.
 pub fn derivative_ops(s: &SceneEquations, opts: &EmitOptions) -> OpCount {
     let entries = match opts.derivative_form(s).form {
         Form::Tables => s.jacobian.len(),
         Form::Dense => s.states.len() * s.states.len(),
+        Form::Blocks => 2 * blocks::part_count(s),
         _ => return count_ops(&s.dag, &s.derivative),
     } + s.input_jacobian.len();
     let (dag, c) = tables::constant_part(s);

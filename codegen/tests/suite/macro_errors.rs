@@ -33,21 +33,23 @@ fn a_bad_form_is_an_error_and_each_form_expands() {
     assert_eq!(out.matches("compile_error").count(), 1, "{out}");
     assert!(
         out.contains(
-            "unknown derivative form `sparse`: expected `auto`, `straight`, `dense` or `tables`"
+            "unknown derivative form `sparse`: expected `auto`, `straight`, `dense`, `tables` or `blocks`"
         ),
         "{out}"
     );
     // Each form of this linear model: dense holds `A_COLS`, tables the stencil helper `at`,
-    // straight-line neither; the Jacobian is one copy of `A_VALUES` in all three.
+    // blocks the 2-lane `madd`, straight-line none; the Jacobian is one copy of `A_VALUES` in
+    // all four.
     for (form, has) in [
         ("straight", None),
         ("dense", Some("A_COLS")),
         ("tables", Some("fn at")),
+        ("blocks", Some("fn madd")),
     ] {
         let out = expand(&format!("form = {form}, {MODEL}"));
         assert!(!out.contains("compile_error"), "{form}: {out}");
         assert!(out.contains("* jac = A_VALUES"), "{form}: {out}");
-        for other in ["A_COLS", "fn at"] {
+        for other in ["A_COLS", "fn at", "fn madd"] {
             assert_eq!(out.contains(other), has == Some(other), "{form}: {other}");
         }
     }

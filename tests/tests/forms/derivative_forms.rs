@@ -1,8 +1,9 @@
-//! Every derivative form (`form = straight | dense | tables`, and the default `auto` that the
+//! Every derivative form (`form = straight | dense | tables | blocks`, and the default `auto` that the
 //! cost model chooses) against the run-time twin, on every scene of the paper's fingertip, of
 //! the driven fingertip (inputs: `B u` terms) and of `two_mass_loads` (time functions: a `c(t)`
 //! computed per call); and the dense and table forms against each other and against `c + A x`
-//! rebuilt from the module's own `JAC_ROWS`, `JAC_COLS` and `A_VALUES`.
+//! rebuilt from the module's own `JAC_ROWS`, `JAC_COLS` and `A_VALUES`; the block form (summed
+//! in another order) against the same to rounding.
 
 use bgdsl::System;
 use bgdsl_runtime::RuntimeModel;
@@ -22,6 +23,12 @@ mod tables {
     bgdsl::model!(form = tables, file = "../models/fingertip.bg");
     bgdsl::model!(form = tables, file = "../models/fingertip_driven.bg");
     bgdsl::model!(form = tables, file = "../models/two_mass_loads.bg");
+}
+mod blocks {
+    bgdsl::model!(form = blocks, file = "../models/fingertip.bg");
+    bgdsl::model!(form = blocks, file = "../models/fingertip_driven.bg");
+    bgdsl::model!(form = blocks, file = "../models/two_mass_loads.bg");
+    bgdsl::model!(form = blocks, file = "../models/mass_spring_damper.bg");
 }
 
 type Lookup = fn(&str) -> Option<&'static dyn System>;
@@ -44,6 +51,7 @@ fn cases() -> Vec<Case> {
                 ("straight", straight::fingertip::scene),
                 ("dense", dense::fingertip::scene),
                 ("tables", tables::fingertip::scene),
+                ("blocks", blocks::fingertip::scene),
             ],
         ),
         (
@@ -53,6 +61,7 @@ fn cases() -> Vec<Case> {
                 ("straight", straight::fingertip_driven::scene as Lookup),
                 ("dense", dense::fingertip_driven::scene),
                 ("tables", tables::fingertip_driven::scene),
+                ("blocks", blocks::fingertip_driven::scene),
             ],
         ),
         (
@@ -63,6 +72,7 @@ fn cases() -> Vec<Case> {
                 ("straight", straight::two_mass_loads::scene),
                 ("dense", dense::two_mass_loads::scene),
                 ("tables", tables::two_mass_loads::scene),
+                ("blocks", blocks::two_mass_loads::scene),
             ],
         ),
     ]
@@ -155,6 +165,49 @@ fn dense_and_table_forms_are_the_same_product() {
                 "{name}: {}",
                 rel_err(&yd, &want)
             );
+        }
+    }
+}
+
+#[test]
+fn the_block_form_is_the_affine_product_to_rounding() {
+    // Every scene of four models: the fingertip (pairs of a node's x and y), the driven one
+    // (`B u`), the loads (a `c(t)` computed per call) and the mass-spring-damper (one pair,
+    // q and p, a block with both parts).
+    let models: [(&[&str], Lookup); 4] = [
+        (blocks::fingertip::SCENES, blocks::fingertip::scene),
+        (
+            blocks::fingertip_driven::SCENES,
+            blocks::fingertip_driven::scene,
+        ),
+        (
+            blocks::two_mass_loads::SCENES,
+            blocks::two_mass_loads::scene,
+        ),
+        (
+            blocks::mass_spring_damper::SCENES,
+            blocks::mass_spring_damper::scene,
+        ),
+    ];
+    let mut r = bgdsl_tests::rng(11);
+    for (scenes, lookup) in models {
+        for &name in scenes {
+            let g = lookup(name).unwrap();
+            let n = g.n_states();
+            let mut jac = vec![0.0; g.jacobian_nnz()];
+            g.jacobian(0.0, &vec![0.0; n], &vec![0.0; g.n_inputs()], &mut jac);
+            for k in 0..20 {
+                let t = 0.37 * k as f64;
+                let x = bgdsl_tests::random_vec(&mut r, n, 1e-3);
+                let u = bgdsl_tests::random_vec(&mut r, g.n_inputs(), 1e-2);
+                let mut y = vec![0.0; n];
+                g.derivative(t, &x, &u, &mut y);
+                // `c + B u` from the derivative at x = 0 (checked against the twin in
+                // `every_form_matches_the_twin_on_every_scene`), `A x` from `A_VALUES`.
+                let want = affine_reference(g, t, &x, &u, &jac);
+                let e = rel_err(&y, &want);
+                assert!(e <= 1e-14, "{name} at t = {t}: {e:e}");
+            }
         }
     }
 }
