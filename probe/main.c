@@ -7,6 +7,7 @@ void probe_case4_derivative(double t, const double *x, double *dx);
 void probe_case5_derivative(double t, const double *x, double *dx);
 void probe_tables_case1_derivative(double t, const double *x, double *dx);
 void probe_dense_case1_derivative(double t, const double *x, double *dx);
+void probe_straight_case1_derivative(double t, const double *x, double *dx);
 void probe_case1_jacobian(const double *x, double *jac);
 double probe_tables_case1_energy(const double *x);
 void probe_case1_exact_step(double *x);
@@ -51,14 +52,16 @@ int main(void) {
     for (int i = 0; i < 56; i++) sum += dx[i];
     printf("no_std probe: sum of case1 dx at rest = %g\n", sum);
     if (!(sum > -0.0100001 && sum < -0.0099999)) return 1;
-    /* The dense form gives the same rates at a state off rest as the straight-line code. */
-    double xs[56], d1[56], d2[56], jac[286];
+    /* The dense and straight-line forms give the same rates at a state off rest as the
+     * default form (blocks: summed in another order, so to rounding). */
+    double xs[56], d1[56], d2[56], d3[56], jac[286];
     for (int i = 0; i < 56; i++) xs[i] = 1e-3 * (double)((i * 7) % 11 - 5);
     probe_case1_derivative(0.0, xs, d1);
     probe_dense_case1_derivative(0.0, xs, d2);
+    probe_straight_case1_derivative(0.0, xs, d3);
     for (int i = 0; i < 56; i++) {
-        double d = d1[i] - d2[i];
-        if (d < -1e-15 || d > 1e-15) return 1;
+        double d = d1[i] - d2[i], e = d1[i] - d3[i];
+        if (d < -1e-15 || d > 1e-15 || e < -1e-15 || e > 1e-15) return 1;
     }
     /* The Jacobian's nonzeros: dq = M^-1 p, so 100 (1 / 0.01 kg) among them. */
     probe_case1_jacobian(xs, jac);

@@ -1,5 +1,5 @@
 //! Calibration of the derivative-form cost model (`codegen/src/emit/forms.rs`): each form
-//! (`form = straight | dense | tables`) of three linear scenes of different sizes, side by side
+//! (`form = straight | dense | tables | blocks`) of four linear scenes of different sizes, side by side
 //! in one run, and after the run a table of the fastest sample of each against the cost
 //! model's estimate for it (`bgdsl_codegen::emit::derivative_costs`), so a drift of the
 //! model from the machine shows as a ratio away from 1.
@@ -26,6 +26,9 @@ macro_rules! forms {
             pub mod tables {
                 bgdsl::model!(form = tables, scenes = [$scene], file = $file);
             }
+            pub mod blocks {
+                bgdsl::model!(form = blocks, scenes = [$scene], file = $file);
+            }
         }
     };
 }
@@ -33,9 +36,10 @@ macro_rules! forms {
 forms!(fingertip, case1, "../models/fingertip.bg");
 forms!(msd, nominal, "../models/mass_spring_damper.bg");
 forms!(mesh12x4, case1, "../models/scaling/fingertip_12x4.bg");
+forms!(mesh24x8, case1, "../models/scaling/fingertip_24x8.bg");
 
 /// The benchmarks: `(label, model file, scene)`; the forms are `FORMS`.
-const SCENES: [(&str, &str, &str); 3] = [
+const SCENES: [(&str, &str, &str); 4] = [
     ("fingertip_case1", "models/fingertip.bg", "case1"),
     ("msd_nominal", "models/mass_spring_damper.bg", "nominal"),
     (
@@ -43,8 +47,13 @@ const SCENES: [(&str, &str, &str); 3] = [
         "models/scaling/fingertip_12x4.bg",
         "case1",
     ),
+    (
+        "mesh24x8_case1",
+        "models/scaling/fingertip_24x8.bg",
+        "case1",
+    ),
 ];
-const FORMS: [Form; 3] = [Form::Straight, Form::Dense, Form::Tables];
+const FORMS: [Form; 4] = [Form::Straight, Form::Dense, Form::Tables, Form::Blocks];
 
 macro_rules! bench_derivative {
     ($c:expr, $label:expr, $variant:literal, $($m:ident)::+) => {{
@@ -139,6 +148,48 @@ fn benches(c: &mut Criterion) {
         "tables",
         mesh12x4::tables::fingertip_12x4::case1
     );
+    bench_derivative!(
+        c,
+        "fingertip_case1",
+        "blocks",
+        fingertip::blocks::fingertip::case1
+    );
+    bench_derivative!(
+        c,
+        "msd_nominal",
+        "blocks",
+        msd::blocks::mass_spring_damper::nominal
+    );
+    bench_derivative!(
+        c,
+        "mesh12x4_case1",
+        "blocks",
+        mesh12x4::blocks::fingertip_12x4::case1
+    );
+    bench_derivative!(
+        c,
+        "mesh24x8_case1",
+        "straight",
+        mesh24x8::straight::fingertip_24x8::case1
+    );
+    bench_derivative!(
+        c,
+        "mesh24x8_case1",
+        "dense",
+        mesh24x8::dense::fingertip_24x8::case1
+    );
+    bench_derivative!(
+        c,
+        "mesh24x8_case1",
+        "tables",
+        mesh24x8::tables::fingertip_24x8::case1
+    );
+    bench_derivative!(
+        c,
+        "mesh24x8_case1",
+        "blocks",
+        mesh24x8::blocks::fingertip_24x8::case1
+    );
     jacobian_copies(c);
 }
 
@@ -160,6 +211,7 @@ fn calibration_table() {
             let est = match form {
                 Form::Dense => costs.dense,
                 Form::Tables => costs.tables,
+                Form::Blocks => costs.blocks,
                 _ => Some(costs.straight),
             };
             let got = fastest_ns(&home, "forms_derivative", label, form.name());

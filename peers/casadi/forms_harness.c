@@ -1,6 +1,7 @@
 /* Per-call times of case1's derivative and Jacobian through the C ABI, in one run: the
- * generated code's forms (the no_std probe's exports: the default straight-line derivative,
- * the dense form, the Jacobian's copy of A_VALUES) against CasADi's generated C. Every function
+ * generated code's forms (the no_std probe's exports: the default derivative, the block form
+ * the cost model chooses, and the straight-line, dense and table forms; the Jacobian's copy of
+ * A_VALUES) against CasADi's generated C, and a bound for any Jacobian: storing its bytes. Every function
  * sits in a separate object (the probe's static library, CasADi's rhs.o), so nothing is inlined
  * into the timing loop on either side; an empty asm with a memory clobber after each call keeps
  * inputs and outputs live. Built and run by peers/casadi/forms.sh, once against the probe built
@@ -17,6 +18,7 @@
 void probe_case1_derivative(double t, const double *x, double *dx);
 void probe_dense_case1_derivative(double t, const double *x, double *dx);
 void probe_tables_case1_derivative(double t, const double *x, double *dx);
+void probe_straight_case1_derivative(double t, const double *x, double *dx);
 void probe_case1_jacobian(const double *x, double *jac);
 
 
@@ -28,10 +30,16 @@ static double dx[N], jac[JAC_NNZ];
 
 static void cas_rhs(void) { arg[0] = X; res[0] = dx; rhs(arg, res, iw, w, 0); }
 static void cas_jac(void) { arg[0] = X; res[0] = jac; jac_rhs(arg, res, iw, w, 0); }
-static void gen_straight(void) { probe_case1_derivative(0.0, X, dx); }
+static void gen_default(void) { probe_case1_derivative(0.0, X, dx); }
+static void gen_straight(void) { probe_straight_case1_derivative(0.0, X, dx); }
 static void gen_dense(void) { probe_dense_case1_derivative(0.0, X, dx); }
 static void gen_tables(void) { probe_tables_case1_derivative(0.0, X, dx); }
 static void gen_jac(void) { probe_case1_jacobian(X, jac); }
+/* The least any Jacobian function can do: store JAC_NNZ doubles (here one value, with the
+ * widest stores the compiler has for -march=native, no loads). Not a contender: the floor. */
+__attribute__((noinline)) static void store_floor(void) {
+    for (int i = 0; i < JAC_NNZ; i++) jac[i] = 1.0;
+}
 
 static void time_fn(const char *name, void (*f)(void), long samples, long calls) {
     double *t = malloc((size_t)samples * sizeof(double));
@@ -64,8 +72,8 @@ int main(int argc, char **argv) {
     double ref[N], scale = 0.0, diff = 0.0;
     cas_rhs();
     for (int i = 0; i < N; i++) ref[i] = dx[i];
-    void (*forms[3])(void) = {gen_straight, gen_dense, gen_tables};
-    for (int f = 0; f < 3; f++) {
+    void (*forms[4])(void) = {gen_default, gen_straight, gen_dense, gen_tables};
+    for (int f = 0; f < 4; f++) {
         forms[f]();
         for (int i = 0; i < N; i++) {
             double a = ref[i] < 0 ? -ref[i] : ref[i], d = dx[i] - ref[i];
@@ -77,10 +85,12 @@ int main(int argc, char **argv) {
     if (!(diff <= 1e-12 * scale)) { fprintf(stderr, "derivatives disagree: %g\n", diff); return 1; }
     printf("| function | min ns | median ns |\n| --- | ---: | ---: |\n");
     time_fn("derivative, CasADi", cas_rhs, samples, calls);
+    time_fn("derivative, bgdsl default (blocks)", gen_default, samples, calls);
     time_fn("derivative, bgdsl straight-line", gen_straight, samples, calls);
     time_fn("derivative, bgdsl dense", gen_dense, samples, calls);
     time_fn("derivative, bgdsl tables", gen_tables, samples, calls);
     time_fn("Jacobian, CasADi", cas_jac, samples, calls);
     time_fn("Jacobian, bgdsl (copy of A_VALUES)", gen_jac, samples, calls);
+    time_fn("floor: storing JAC_NNZ doubles", store_floor, samples, calls);
     return 0;
 }

@@ -68,6 +68,15 @@ mod dense {
     );
 }
 
+/// case1 with its derivative in straight-line code (the default before the block form).
+mod straight {
+    bgdsl::model!(
+        form = straight,
+        scenes = [case1],
+        file = "../models/fingertip.bg"
+    );
+}
+
 /// One row for a generated scene module: its `derivative` and `jacobian` on fixed arrays.
 macro_rules! generated_row {
     ($name:expr, $samples:expr, $calls:expr, $($m:ident)::+) => {{
@@ -91,14 +100,20 @@ macro_rules! generated_row {
     }};
 }
 
-/// The generated code (its default form, which the cost model makes straight-line for case1,
-/// and the forced dense and table forms) and the twin, timed here.
+/// The generated code (its default form, which the cost model makes the block form for case1,
+/// and the forced straight-line, dense and table forms) and the twin, timed here.
 pub fn rust_rows(samples: usize, calls: usize) -> Vec<Row> {
     let gen_row = generated_row!(
-        "bgdsl generated (default: straight-line)",
+        "bgdsl generated (default: blocks)",
         samples,
         calls,
         generated
+    );
+    let straight_row = generated_row!(
+        "bgdsl generated, form = straight",
+        samples,
+        calls,
+        straight::fingertip::case1
     );
     let dense_row = generated_row!(
         "bgdsl generated, form = dense",
@@ -130,7 +145,7 @@ pub fn rust_rows(samples: usize, calls: usize) -> Vec<Row> {
             black_box(&mut jv);
         }),
     };
-    vec![gen_row, dense_row, tables_row, twin_row]
+    vec![gen_row, straight_row, dense_row, tables_row, twin_row]
 }
 
 /// Runs the CasADi script with its virtual environment on the export; `None` (with a message)

@@ -164,6 +164,20 @@ pub unsafe extern "C" fn probe_dense_case1_derivative(t: f64, x: *const [f64; 56
     dense::fingertip::case1::derivative(t, x, &[], dx);
 }
 
+/// The straight-line form (`form = straight`), beside the default the cost model chooses
+/// (the block form for the fingertip's scenes).
+mod straight {
+    bgdsl::model!(form = straight, scenes = [case1], file = "../models/fingertip.bg");
+}
+
+/// # Safety
+/// `x` and `dx` point to 56 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn probe_straight_case1_derivative(t: f64, x: *const [f64; 56], dx: *mut [f64; 56]) {
+    let (x, dx) = unsafe { (&*x, &mut *dx) };
+    straight::fingertip::case1::derivative(t, x, &[], dx);
+}
+
 /// # Safety
 /// `x` points to 56 doubles, `jac` to `JAC_NNZ`.
 #[unsafe(no_mangle)]

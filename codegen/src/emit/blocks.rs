@@ -31,9 +31,23 @@ pub struct Part {
     pub swapped: bool,
 }
 
-/// The parts of every row pair of `A` (rows `2r`, `2r + 1`; a lone last row when `N` is odd),
-/// in column order, the straight part of a block before its swapped one.
-pub fn row_pair_parts(rows: &[Vec<(usize, f64)>]) -> Vec<Vec<Part>> {
+/// A row pair's work: its 2-lane parts, and per lane the scalar terms `(column, value)` of the
+/// blocks where only that lane is nonzero, or one lane is 1 or -1 (no structural zero is
+/// computed, no product by 1: those entries are plain terms of their row), in column order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RowPair {
+    pub parts: Vec<Part>,
+    pub lone: [Vec<(usize, f64)>; 2],
+}
+
+/// A value that takes a lane of a 2-lane product.
+fn in_lane(v: f64) -> bool {
+    v != 0.0 && v.abs() != 1.0
+}
+
+/// The row pairs of `A` (rows `2r`, `2r + 1`; a lone last row when `N` is odd), each block's
+/// straight part before its swapped one.
+pub fn row_pairs(rows: &[Vec<(usize, f64)>]) -> Vec<RowPair> {
     let n = rows.len();
     let pairs = n.div_ceil(2);
     let mut dense = vec![vec![0.0; 2 * pairs]; 2 * pairs];
@@ -45,35 +59,43 @@ pub fn row_pair_parts(rows: &[Vec<(usize, f64)>]) -> Vec<Vec<Part>> {
     (0..pairs)
         .map(|r| {
             let (i0, i1) = (2 * r, 2 * r + 1);
-            let mut parts = Vec::new();
+            let mut pair = RowPair::default();
             for j in 0..pairs {
                 let (j0, j1) = (2 * j, 2 * j + 1);
-                for (values, swapped) in [
-                    ([dense[i0][j0], dense[i1][j1]], false),
-                    ([dense[i0][j1], dense[i1][j0]], true),
-                ] {
-                    if values != [0.0, 0.0] {
-                        parts.push(Part {
+                for (cols, swapped) in [([j0, j1], false), ([j1, j0], true)] {
+                    let values = [dense[i0][cols[0]], dense[i1][cols[1]]];
+                    if values.iter().all(|&v| in_lane(v)) {
+                        pair.parts.push(Part {
                             values,
                             col_pair: j,
                             swapped,
                         });
+                    } else {
+                        for k in 0..2 {
+                            if values[k] != 0.0 {
+                                pair.lone[k].push((cols[k], values[k]));
+                            }
+                        }
                     }
                 }
             }
-            parts
+            for lone in &mut pair.lone {
+                lone.sort_by_key(|&(j, _)| j);
+            }
+            pair
         })
         .collect()
 }
 
-/// The number of lane-wise products the block form does for scene `s` (the cost model's
-/// measure of its work).
-pub fn part_count(s: &SceneEquations) -> usize {
+/// The work of the block form for scene `s`: its 2-lane products and its scalar terms (the
+/// cost model's measure).
+pub fn work(s: &SceneEquations) -> (usize, usize) {
     let (dag, _) = tables::constant_part(s);
-    row_pair_parts(&tables::matrix_rows(&dag, s))
+    row_pairs(&tables::matrix_rows(&dag, s))
         .iter()
-        .map(Vec::len)
-        .sum()
+        .fold((0, 0), |(p, l), r| {
+            (p + r.parts.len(), l + r.lone[0].len() + r.lone[1].len())
+        })
 }
 
 impl Blocks {
@@ -85,7 +107,7 @@ impl Blocks {
         // time-dependent one is computed into `dx` first and added to.
         let (_, c) = tables::constant_part(s);
         let constant: Option<Vec<f64>> = c.iter().map(|&id| dag.as_const(id)).collect();
-        let parts = row_pair_parts(&tables::matrix_rows(&dag, s));
+        let pairs_of_a = row_pairs(&tables::matrix_rows(&dag, s));
         let idx = Literal::usize_unsuffixed;
         let state = |i: usize| {
             if i < n {
@@ -102,33 +124,55 @@ impl Blocks {
             .map(|(a, b)| (quote!([#a, #b]), quote!([#b, #a])))
             .unzip();
         let np = idx(pairs);
-        let uses = |swapped: bool| parts.iter().flatten().any(|p| p.swapped == swapped);
-        let xp = uses(false).then(|| {
-            quote! {
-                let xp: [[Scalar; 2]; #np] = [#(#xp),*];
-            }
-        });
+        let uses = |swapped: bool| {
+            pairs_of_a
+                .iter()
+                .flat_map(|r| &r.parts)
+                .any(|p| p.swapped == swapped)
+        };
+        let xp = uses(false).then(|| quote!(let xp: [[Scalar; 2]; #np] = [#(#xp),*];));
         let xs = uses(true).then(|| quote!(let xs: [[Scalar; 2]; #np] = [#(#xs),*];));
-        let rows = parts.iter().enumerate().map(|(r, parts)| {
-            let sum = pair_sum(parts);
-            let has_sum = sum.is_some();
+        let rows = pairs_of_a.iter().enumerate().map(|(r, pair)| {
+            let sum = pair_sum(&pair.parts);
             let lanes: Vec<TokenStream> = (0..2)
                 .filter(|k| 2 * r + k < n)
                 .map(|k| {
                     let i = 2 * r + k;
                     let target = &dx_targets[i];
                     let lane = idx(k);
-                    let value = match (has_sum, &constant) {
-                        (true, Some(c)) if c[i] != 0.0 => {
-                            let c = lit(c[i]);
-                            quote!(a[#lane] + #c)
+                    let mut e = sum.is_some().then(|| quote!(a[#lane]));
+                    for &(j, v) in &pair.lone[k] {
+                        let x = state(j);
+                        let t = if v.abs() == 1.0 {
+                            x
+                        } else {
+                            let m = lit(v.abs());
+                            quote!(#m * #x)
+                        };
+                        e = Some(match (e, v < 0.0) {
+                            (None, false) => t,
+                            (None, true) => quote!(-#t),
+                            (Some(e), false) => quote!(#e + #t),
+                            (Some(e), true) => quote!(#e - #t),
+                        });
+                    }
+                    match (e, &constant) {
+                        (Some(e), Some(c)) if c[i] != 0.0 => {
+                            let m = lit(c[i].abs());
+                            if c[i] < 0.0 {
+                                quote!(#target = #e - #m;)
+                            } else {
+                                quote!(#target = #e + #m;)
+                            }
                         }
-                        (true, Some(_)) => quote!(a[#lane]),
-                        (true, None) => return quote!(#target += a[#lane];),
-                        (false, Some(c)) => lit(c[i]),
-                        (false, None) => return quote!(),
-                    };
-                    quote!(#target = #value;)
+                        (Some(e), Some(_)) => quote!(#target = #e;),
+                        (Some(e), None) => quote!(#target += #e;),
+                        (None, Some(c)) => {
+                            let c = lit(c[i]);
+                            quote!(#target = #c;)
+                        }
+                        (None, None) => quote!(),
+                    }
                 })
                 .collect();
             let sum = sum.unwrap_or_default();
@@ -138,7 +182,7 @@ impl Blocks {
         let c_item = if constant.is_some() { quote!() } else { c_item };
         let b_terms = tables::input_terms(&dag, s);
         // Only the helpers that the row pairs use (no dead code in the emission).
-        let longest = parts.iter().map(Vec::len).max().unwrap_or(0);
+        let longest = pairs_of_a.iter().map(|r| r.parts.len()).max().unwrap_or(0);
         let mul = (longest >= 1).then(|| {
             quote! {
                 #[inline(always)]
@@ -226,26 +270,26 @@ mod tests {
 
     #[test]
     fn blocks_split_into_straight_and_swapped_parts() {
-        // 3 x 3 (a lone last row): [[1, 2, 0], [3, 4, 5], [0, 0, 6]].
+        // 3 x 3 (a lone last row): [[2, 3, 0], [4, 5, 6], [1, 0, 7]].
         let rows = vec![
-            vec![(0, 1.0), (1, 2.0)],
-            vec![(0, 3.0), (1, 4.0), (2, 5.0)],
-            vec![(2, 6.0)],
+            vec![(0, 2.0), (1, 3.0)],
+            vec![(0, 4.0), (1, 5.0), (2, 6.0)],
+            vec![(0, 1.0), (2, 7.0)],
         ];
-        let parts = row_pair_parts(&rows);
+        let pairs = row_pairs(&rows);
         let p = |values, col_pair, swapped| Part {
             values,
             col_pair,
             swapped,
         };
+        // Rows 0 and 1: the block of columns 0, 1 in both parts; of column 2 only row 1.
         assert_eq!(
-            parts[0],
-            vec![
-                p([1.0, 4.0], 0, false),
-                p([2.0, 3.0], 0, true),
-                p([0.0, 5.0], 1, true),
-            ]
+            pairs[0].parts,
+            vec![p([2.0, 5.0], 0, false), p([3.0, 4.0], 0, true)]
         );
-        assert_eq!(parts[1], vec![p([6.0, 0.0], 1, false)]);
+        assert_eq!(pairs[0].lone, [vec![], vec![(2, 6.0)]]);
+        // Row 2 alone: its entry 1 is a plain term, 7 has no partner lane.
+        assert!(pairs[1].parts.is_empty());
+        assert_eq!(pairs[1].lone, [vec![(0, 1.0), (2, 7.0)], vec![]]);
     }
 }

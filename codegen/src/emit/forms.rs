@@ -72,7 +72,8 @@ mod calibration {
     /// Table form: ns per nonzero of `A` and `B`, and per call.
     pub const TABLES_NS_PER_NONZERO: f64 = 0.19;
     pub const TABLES_NS_FIXED: f64 = 8.0;
-    /// Block form: ns per 2-lane part (a constant pair times a state pair) and per call.
+    /// Block form: ns per 2-lane part (a constant pair times a state pair) or scalar term,
+    /// and per call.
     pub const BLOCKS_NS_PER_PART: f64 = 0.2;
     pub const BLOCKS_NS_FIXED: f64 = 3.0;
     /// Bytes of machine code per part (a packed multiply with its constant operand, a packed
@@ -114,10 +115,11 @@ pub fn costs(s: &SceneEquations) -> Costs {
         .linear
         .then_some(TABLES_NS_FIXED + TABLES_NS_PER_NONZERO * nonzeros);
     let blocks = s.linear.then(|| {
-        let parts = super::blocks::part_count(s) as f64;
+        let (parts, lone) = super::blocks::work(s);
+        let units = (parts + lone) as f64;
         BLOCKS_NS_FIXED
-            + BLOCKS_NS_PER_PART * parts
-            + NS_PER_MISSED_LINE * missed_lines(parts * BLOCKS_BYTES_PER_PART)
+            + BLOCKS_NS_PER_PART * units
+            + NS_PER_MISSED_LINE * missed_lines(units * BLOCKS_BYTES_PER_PART)
     });
     Costs {
         straight,

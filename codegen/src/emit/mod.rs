@@ -511,7 +511,10 @@ pub fn derivative_ops(s: &SceneEquations, opts: &EmitOptions) -> OpCount {
     let entries = match opts.derivative_form(s).form {
         Form::Tables => s.jacobian.len(),
         Form::Dense => s.states.len() * s.states.len(),
-        Form::Blocks => 2 * blocks::part_count(s),
+        Form::Blocks => {
+            let (parts, lone) = blocks::work(s);
+            2 * parts + lone
+        }
         _ => return count_ops(&s.dag, &s.derivative),
     } + s.input_jacobian.len();
     let (dag, c) = tables::constant_part(s);

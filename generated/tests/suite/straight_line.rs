@@ -1,5 +1,6 @@
 //! The checked-in derivatives are straight-line code that leaves out what a scene does not
-//! need (CONVENTIONS §4): no loops, no multiplication by 0 or 1, no constant arrays, and no
+//! need (CONVENTIONS §4): no loops, no multiplication by 0 or 1, no constant arrays (in the
+//! block form the fingertip gets, only the 2-lane constant pairs, none of them 0 or ±1), and no
 //! damping terms in the undamped scene.
 
 fn derivative_bodies(src: &str) -> Vec<(String, String)> {
@@ -42,7 +43,11 @@ fn assert_straight_line(scene: &str, body: &str) {
             "{scene}: straight-line code contains `{banned}`"
         );
     }
-    // Multiplication by 0, 1 or -1, checked token by token.
+    assert_no_trivial_products(scene, body);
+}
+
+/// Multiplication by 0, 1 or -1, checked token by token.
+fn assert_no_trivial_products(scene: &str, body: &str) {
     let toks: Vec<&str> = body
         .split_whitespace()
         .map(|t| t.trim_matches(|c| matches!(c, '(' | ')' | ';' | ',' | '-')))
@@ -57,13 +62,44 @@ fn assert_straight_line(scene: &str, body: &str) {
     }
 }
 
+/// The block form: no loops and no constant array beyond the lane pairs `[a, b]` of the
+/// 2-lane products, none of whose constants is 0, 1 or -1 (such entries are plain terms), and
+/// no scalar multiplication by a trivial constant either. Returns the number of lane pairs.
+fn assert_blocks(scene: &str, body: &str) -> usize {
+    for banned in ["for ", "while ", "loop ", "const "] {
+        assert!(
+            !body.contains(banned),
+            "{scene}: block code contains `{banned}`"
+        );
+    }
+    let mut pairs = 0;
+    for piece in body.split('[').skip(1) {
+        let Some((inside, _)) = piece.split_once(']') else {
+            continue;
+        };
+        let lanes: Vec<Result<f64, _>> = inside.split(", ").map(str::parse::<f64>).collect();
+        if lanes.len() == 2 && lanes.iter().all(Result::is_ok) {
+            pairs += 1;
+            for v in lanes.into_iter().flatten() {
+                assert!(
+                    v != 0.0 && v.abs() != 1.0,
+                    "{scene}: a lane of [{inside}] is a trivial constant"
+                );
+            }
+        }
+    }
+    assert_no_trivial_products(scene, body);
+    pairs
+}
+
 #[test]
 fn fingertip_derivatives_are_straight_line() {
     let src = include_str!("../../src/fingertip.rs");
     let bodies = derivative_bodies(src);
     assert_eq!(bodies.len(), 5, "one derivative per scene");
     for (scene, body) in &bodies {
-        assert_straight_line(scene, body);
+        // The cost model's choice for every scene of the fingertip (generate --stats).
+        assert!(assert_blocks(scene, body) > 100, "{scene}: the block form");
         assert!(
             body.contains("dx[55] ="),
             "{scene}: all 56 rates are written"
@@ -72,7 +108,7 @@ fn fingertip_derivatives_are_straight_line() {
     // The fingertip's scenes are autonomous: no time derivative is emitted.
     assert!(bodies_of(src, "time_derivative").is_empty());
     // The undamped scene's momentum rates have no velocity terms: its derivative reads each
-    // momentum exactly once (dq/dt = p/m), the damped one twice.
+    // momentum pair exactly once (dq/dt = p/m), the damped one twice (and damping).
     let count = |scene: &str, pat: &str| {
         bodies
             .iter()
@@ -80,8 +116,8 @@ fn fingertip_derivatives_are_straight_line() {
             .map(|(_, b)| b.matches(pat).count())
             .unwrap()
     };
-    assert_eq!(count("case3_undamped", "* x[55]"), 1);
-    assert_eq!(count("case3_damped", "* x[55]"), 2);
+    assert_eq!(count("case3_undamped", "p[27])"), 1);
+    assert_eq!(count("case3_damped", "p[27])"), 2);
 }
 
 /// A non-autonomous model: the derivative and `∂f/∂t` are straight-line too, and `∂f/∂t`
