@@ -54,7 +54,9 @@ impl Form {
 /// Calibration of the model on the fastest samples of the baseline x86-64 build (2 shared
 /// cores, AMD EPYC): straight-line and tables from the scaling runs of docs/PERFORMANCE.md
 /// (6x2 to 48x16), dense from `sh peers/casadi/forms.sh` on case1 (0.154 ns per entry under a
-/// load that made straight-line 1.19x its quiet 0.105 ns per operation).
+/// load that made straight-line 1.19x its quiet 0.105 ns per operation), blocks from
+/// `bench/benches/derivative_forms.rs` (its ratio to straight-line on case1 and 12x4, its tie
+/// with tables on 24x8, and 3 KB of machine code for case1's 143 parts).
 /// `cargo bench -p bgdsl-bench --bench derivative_forms` prints measured / estimated per form.
 mod calibration {
     /// Straight-line code: ns per arithmetic operation while the code fits the instruction
@@ -78,7 +80,7 @@ mod calibration {
     pub const BLOCKS_NS_FIXED: f64 = 3.0;
     /// Bytes of machine code per part (a packed multiply with its constant operand, a packed
     /// add, the pair's load or shuffle).
-    pub const BLOCKS_BYTES_PER_PART: f64 = 14.0;
+    pub const BLOCKS_BYTES_PER_PART: f64 = 20.0;
 }
 
 /// The model's estimate of each form's time per call (ns); `None` where the scene does not
@@ -201,15 +203,17 @@ mod tests {
 
     #[test]
     fn the_model_reproduces_the_measured_crossovers() {
-        // docs/PERFORMANCE.md, "Table form with stencil runs": straight-line is faster on
-        // 6x2 and 12x4, tables from 24x8 on; with no table threshold the model picks the same.
+        // docs/PERFORMANCE.md, "Table form with stencil runs": straight-line is faster than
+        // tables on 6x2 and 12x4, tables from 24x8 on; "The block form": blocks beat
+        // straight-line on 6x2 and 12x4 (0.65x, 0.57x) and tie with tables on 24x8 (1.02x).
+        // With no table threshold the model picks the same.
         let free = EmitOptions {
             table_threshold: usize::MAX,
             ..EmitOptions::default()
         };
         for (mesh, want) in [
-            ("6x2", Form::Straight),
-            ("12x4", Form::Straight),
+            ("6x2", Form::Blocks),
+            ("12x4", Form::Blocks),
             ("24x8", Form::Tables),
         ] {
             let s = scene(&format!("scaling/fingertip_{mesh}.bg"));
@@ -231,10 +235,10 @@ mod tests {
             ..EmitOptions::default()
         };
         let pad = scene("fingertip.bg");
-        for f in [Form::Straight, Form::Dense, Form::Tables] {
+        for f in [Form::Straight, Form::Dense, Form::Tables, Form::Blocks] {
             assert_eq!(choose(&pad, &force(f)).form, f);
         }
-        assert_eq!(choose(&pad, &force(Form::Auto)).form, Form::Straight);
+        assert_eq!(choose(&pad, &force(Form::Auto)).form, Form::Blocks);
         let big = scene("scaling/fingertip_12x4.bg");
         let c = choose(&big, &force(Form::Dense));
         assert_eq!(c.form, Form::Tables);
@@ -244,7 +248,9 @@ mod tests {
         for f in Form::NAMES.map(|n| Form::from_name(n).unwrap()) {
             let c = choose(&duffing, &force(f));
             assert_eq!(c.form, Form::Straight, "{}", f.name());
-            assert!(c.costs.dense.is_none() && c.costs.tables.is_none());
+            assert!(
+                c.costs.dense.is_none() && c.costs.tables.is_none() && c.costs.blocks.is_none()
+            );
         }
         assert_eq!(Form::from_name("sparse"), None);
     }
