@@ -1,6 +1,7 @@
 //! `bgsim generate --stats` counts the derivative's operations from the expression DAG
 //! (`bgdsl_codegen::emit::count_ops`); this test counts the `+ - * /` operators in the
-//! emitted `derivative` functions instead and requires the two to agree.
+//! emitted `derivative` functions instead (the block form's 2-lane helper calls lane by lane)
+//! and requires the two to agree.
 
 use std::collections::HashMap;
 use std::process::Command;
@@ -26,6 +27,27 @@ impl<'ast> Visit<'ast> for Ops {
             _ => {}
         }
     }
+
+    fn visit_expr_call(&mut self, call: &'ast syn::ExprCall) {
+        // The block form's 2-lane helpers: `mul` two multiplications, `madd` two of each,
+        // `add` two additions (their bodies, items inside `derivative`, are not visited).
+        if let syn::Expr::Path(p) = &*call.func
+            && let Some(name) = p.path.get_ident()
+        {
+            match name.to_string().as_str() {
+                "mul" => self.mul += 2,
+                "madd" => {
+                    self.mul += 2;
+                    self.add += 2;
+                }
+                "add" => self.add += 2,
+                _ => {}
+            }
+        }
+        syn::visit::visit_expr_call(self, call);
+    }
+
+    fn visit_item_fn(&mut self, _: &'ast syn::ItemFn) {}
 
     fn visit_expr_method_call(&mut self, call: &'ast syn::ExprMethodCall) {
         // A fused multiply-add counts as one multiplication and one addition.
@@ -94,9 +116,11 @@ fn stats_agree_with_the_emitted_derivative() {
         for line in lines.take_while(|l| l.split_whitespace().count() == 9) {
             let f: Vec<&str> = line.split_whitespace().collect();
             let n = |i: usize| f[i].parse::<usize>().unwrap();
-            assert_eq!(
-                f[4], "straight",
-                "these models are below the table threshold"
+            // Below the table threshold: straight-line, or the fingertip's block form.
+            assert!(
+                f[4] == "straight" || (f[4] == "blocks" && model.ends_with("fingertip.bg")),
+                "{model}: form {}",
+                f[4]
             );
             let stats = Ops {
                 add: n(5),

@@ -87,6 +87,52 @@ pub fn row_pairs(rows: &[Vec<(usize, f64)>]) -> Vec<RowPair> {
         .collect()
 }
 
+/// The operations of the block form's derivative of scene `s` as emitted (a 2-lane `mul` is
+/// two multiplications, `madd` two of each, `add` two additions), for `generate --stats`.
+pub fn ops(s: &SceneEquations) -> super::OpCount {
+    let (dag, c) = tables::constant_part(s);
+    let constant: Option<Vec<f64>> = c.iter().map(|&id| dag.as_const(id)).collect();
+    let mut ops = match constant {
+        Some(_) => super::OpCount::default(),
+        None => super::count_ops(&dag, &c),
+    };
+    let n = s.states.len();
+    for (r, pair) in row_pairs(&tables::matrix_rows(&dag, s)).iter().enumerate() {
+        let p = pair.parts.len();
+        if p > 0 {
+            let accumulators = if p >= TWO_ACCUMULATORS_FROM { 2 } else { 1 };
+            ops.mul += 2 * p;
+            ops.add += 2 * (p - accumulators) + if accumulators == 2 { 2 } else { 0 };
+        }
+        for (k, lone) in pair.lone.iter().enumerate() {
+            let i = 2 * r + k;
+            if i >= n {
+                continue;
+            }
+            let mut terms = usize::from(p > 0);
+            for (t, &(_, v)) in lone.iter().enumerate() {
+                ops.mul += usize::from(v.abs() != 1.0);
+                match (t == 0 && p == 0, v < 0.0) {
+                    (true, true) => ops.neg += 1,
+                    (true, false) => {}
+                    (false, true) => ops.sub += 1,
+                    (false, false) => ops.add += 1,
+                }
+                terms += 1;
+            }
+            match &constant {
+                Some(c) if terms > 0 && c[i] < 0.0 => ops.sub += 1,
+                Some(c) if terms > 0 && c[i] > 0.0 => ops.add += 1,
+                None if terms > 0 => ops.add += 1,
+                _ => {}
+            }
+        }
+    }
+    ops.mul += s.input_jacobian.len();
+    ops.add += s.input_jacobian.len();
+    ops
+}
+
 /// The work of the block form for scene `s`: its 2-lane products and its scalar terms (the
 /// cost model's measure).
 pub fn work(s: &SceneEquations) -> (usize, usize) {

@@ -504,17 +504,14 @@ fn linear_items(s: &SceneEquations, shared: &mut Shared) -> TokenStream {
 }
 
 /// Operation counts of a scene's derivative as emitted with `opts`: the straight-line code's
-/// operations, or for the table, dense and block forms the loads' operations plus one
-/// multiplication and one addition per nonzero of `B` and per nonzero (tables), entry (dense)
-/// or lane of a block part (blocks: two per part) of `A`.
+/// operations, the block form's as emitted (lane by lane), or for the table and dense forms the
+/// loads' operations plus one multiplication and one addition per nonzero of `B` and per
+/// nonzero (tables) or entry (dense) of `A`.
 pub fn derivative_ops(s: &SceneEquations, opts: &EmitOptions) -> OpCount {
     let entries = match opts.derivative_form(s).form {
         Form::Tables => s.jacobian.len(),
         Form::Dense => s.states.len() * s.states.len(),
-        Form::Blocks => {
-            let (parts, lone) = blocks::work(s);
-            2 * parts + lone
-        }
+        Form::Blocks => return blocks::ops(s),
         _ => return count_ops(&s.dag, &s.derivative),
     } + s.input_jacobian.len();
     let (dag, c) = tables::constant_part(s);

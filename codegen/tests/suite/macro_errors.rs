@@ -38,18 +38,19 @@ fn a_bad_form_is_an_error_and_each_form_expands() {
         "{out}"
     );
     // Each form of this linear model: dense holds `A_COLS`, tables the stencil helper `at`,
-    // blocks the 2-lane `madd`, straight-line none; the Jacobian is one copy of `A_VALUES` in
-    // all four.
+    // straight-line none, and blocks none either: this model's one block, [[0, 1/m], [-k, 0]],
+    // has a lane of 0 or ±1 in both parts, so its entries are plain terms (no 2-lane `mul`).
+    // The Jacobian is one copy of `A_VALUES` in all four.
     for (form, has) in [
         ("straight", None),
         ("dense", Some("A_COLS")),
         ("tables", Some("fn at")),
-        ("blocks", Some("fn madd")),
+        ("blocks", None),
     ] {
         let out = expand(&format!("form = {form}, {MODEL}"));
         assert!(!out.contains("compile_error"), "{form}: {out}");
         assert!(out.contains("* jac = A_VALUES"), "{form}: {out}");
-        for other in ["A_COLS", "fn at", "fn madd"] {
+        for other in ["A_COLS", "fn at", "fn mul"] {
             assert_eq!(out.contains(other), has == Some(other), "{form}: {other}");
         }
     }
