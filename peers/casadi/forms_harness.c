@@ -1,12 +1,13 @@
 /* Per-call times of case1's derivative and Jacobian through the C ABI, in one run: the
  * generated code's forms (the no_std probe's exports: the default derivative, the block form
  * the cost model chooses, and the straight-line, dense and table forms; the Jacobian's copy of
- * A_VALUES) against CasADi's generated C, and a bound for any Jacobian: storing its bytes. Every function
- * sits in a separate object (the probe's static library, CasADi's rhs.o), so nothing is inlined
+ * A_VALUES) against CasADi's generated C, and a floor for any Jacobian: storing its bytes.
+ * Every function sits in a separate object (the probe's static library, CasADi's rhs.o), so nothing is inlined
  * into the timing loop on either side; an empty asm with a memory clobber after each call keeps
  * inputs and outputs live. Built and run by peers/casadi/forms.sh, once against the probe built
  * for the baseline x86-64 target and once against it built with -C target-cpu=native.
- * Prints one line per function: minimum and median ns per call over the samples.
+ * Prints one line per function: minimum and median ns per call over the samples, which are
+ * taken in interleaved rounds (each round one batch of every function).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -41,22 +42,39 @@ __attribute__((noinline)) static void store_floor(void) {
     for (int i = 0; i < JAC_NNZ; i++) jac[i] = 1.0;
 }
 
-static void time_fn(const char *name, void (*f)(void), long samples, long calls) {
-    double *t = malloc((size_t)samples * sizeof(double));
+/* One batch of `calls` consecutive calls of f, in seconds per call. */
+static double batch(void (*f)(void), long calls) {
+    double t0 = now();
     for (long k = 0; k < calls; k++) {
         f();
         __asm__ volatile("" : : "r"(dx), "r"(jac), "r"(X) : "memory");
     }
-    for (long s = 0; s < samples; s++) {
-        double t0 = now();
-        for (long k = 0; k < calls; k++) {
-            f();
-            __asm__ volatile("" : : "r"(dx), "r"(jac), "r"(X) : "memory");
-        }
-        t[s] = (now() - t0) / (double)calls;
+    return (now() - t0) / (double)calls;
+}
+
+#define NFN 8
+static const char *names[NFN] = {
+    "derivative, CasADi", "derivative, bgdsl default (blocks)",
+    "derivative, bgdsl straight-line", "derivative, bgdsl dense", "derivative, bgdsl tables",
+    "Jacobian, CasADi", "Jacobian, bgdsl (copy of A_VALUES)", "floor: storing JAC_NNZ doubles",
+};
+static void (*fns[NFN])(void) = {
+    cas_rhs, gen_default, gen_straight, gen_dense, gen_tables, cas_jac, gen_jac, store_floor,
+};
+
+/* Interleaved: each round times one batch of every function in turn, so a burst of load from
+ * elsewhere on a shared machine falls on all of them alike, not on one function's window.
+ * Prints the minimum and the median over the rounds. */
+static void time_all(long samples, long calls) {
+    double *t = malloc((size_t)(samples * NFN) * sizeof(double));
+    for (int f = 0; f < NFN; f++) batch(fns[f], calls);
+    for (long s = 0; s < samples; s++)
+        for (int f = 0; f < NFN; f++) t[f * samples + s] = batch(fns[f], calls);
+    for (int f = 0; f < NFN; f++) {
+        double *tf = t + f * samples;
+        qsort(tf, (size_t)samples, sizeof(double), cmp);
+        printf("| %s | %.1f | %.1f |\n", names[f], tf[0] * 1e9, tf[samples / 2] * 1e9);
     }
-    qsort(t, (size_t)samples, sizeof(double), cmp);
-    printf("| %s | %.1f | %.1f |\n", name, t[0] * 1e9, t[samples / 2] * 1e9);
     free(t);
 }
 
@@ -84,13 +102,6 @@ int main(int argc, char **argv) {
     }
     if (!(diff <= 1e-12 * scale)) { fprintf(stderr, "derivatives disagree: %g\n", diff); return 1; }
     printf("| function | min ns | median ns |\n| --- | ---: | ---: |\n");
-    time_fn("derivative, CasADi", cas_rhs, samples, calls);
-    time_fn("derivative, bgdsl default (blocks)", gen_default, samples, calls);
-    time_fn("derivative, bgdsl straight-line", gen_straight, samples, calls);
-    time_fn("derivative, bgdsl dense", gen_dense, samples, calls);
-    time_fn("derivative, bgdsl tables", gen_tables, samples, calls);
-    time_fn("Jacobian, CasADi", cas_jac, samples, calls);
-    time_fn("Jacobian, bgdsl (copy of A_VALUES)", gen_jac, samples, calls);
-    time_fn("floor: storing JAC_NNZ doubles", store_floor, samples, calls);
+    time_all(samples, calls);
     return 0;
 }
