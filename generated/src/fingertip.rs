@@ -3871,7 +3871,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]
@@ -8327,7 +8327,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]
@@ -9341,7 +9341,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]
@@ -10368,7 +10368,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]
@@ -11393,7 +11393,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]

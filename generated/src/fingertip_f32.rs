@@ -3885,7 +3885,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]
@@ -8361,7 +8361,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]
@@ -9395,7 +9395,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]
@@ -10442,7 +10442,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]
@@ -11487,7 +11487,7 @@ pub mod fingertip {
             u: &[Scalar; NU],
             dx: &mut [Scalar; N],
         ) {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #[inline(always)]
             fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
                 [v[0] * x[0], v[1] * x[1]]

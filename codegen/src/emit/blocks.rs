@@ -254,7 +254,7 @@ impl Blocks {
             }
         });
         let derivative = quote! {
-            let _ = (t, &u);
+            let _ = (t, &x, &u);
             #mul
             #madd
             #add
