@@ -148,7 +148,7 @@ impl Blocks {
     pub fn new(s: &SceneEquations, dx_targets: &[TokenStream]) -> Blocks {
         let n = s.states.len();
         let pairs = n.div_ceil(2);
-        let (dag, c_item, c_body) = tables::constant_term(s, dx_targets);
+        let (dag, _, c_body) = tables::constant_term(s, dx_targets);
         // A constant `c` is folded into each row pair's sum (no copy of `C0` first); a
         // time-dependent one is computed into `dx` first and added to.
         let (_, c) = tables::constant_part(s);
@@ -225,7 +225,6 @@ impl Blocks {
             quote! { { #sum #(#lanes)* } }
         });
         let c_body = if constant.is_some() { quote!() } else { c_body };
-        let c_item = if constant.is_some() { quote!() } else { c_item };
         let b_terms = tables::input_terms(&dag, s);
         // Only the helpers that the row pairs use (no dead code in the emission).
         let longest = pairs_of_a.iter().map(|r| r.parts.len()).max().unwrap_or(0);
@@ -264,8 +263,9 @@ impl Blocks {
             #(#rows)*
             #b_terms
         };
+        // No item: the constants are inline pairs, and a constant `c` is folded in (no `C0`).
         Blocks {
-            items: c_item,
+            items: TokenStream::new(),
             derivative,
         }
     }
