@@ -20,33 +20,27 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     unsafe { bgdsl_probe_panic_path_reached() }
 }
 
+/// Exports the derivative of the scene module `$m` (a path) as `$name`.
 macro_rules! export {
-    ($name:ident, $scene:ident) => {
+    ($name:ident, $($m:ident)::+) => {
         /// # Safety
         /// `x` and `dx` point to `N` doubles.
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $name(t: f64, x: *const [f64; fingertip::$scene::N], dx: *mut [f64; fingertip::$scene::N]) {
+        pub unsafe extern "C" fn $name(t: f64, x: *const [f64; $($m)::+::N], dx: *mut [f64; $($m)::+::N]) {
             let (x, dx) = unsafe { (&*x, &mut *dx) };
-            fingertip::$scene::derivative(t, x, &[], dx);
+            $($m)::+::derivative(t, x, &[], dx);
         }
     };
 }
 
-export!(probe_case1_derivative, case1);
-export!(probe_case3_undamped_derivative, case3_undamped);
-export!(probe_case3_damped_derivative, case3_damped);
-export!(probe_case4_derivative, case4);
-export!(probe_case5_derivative, case5);
+export!(probe_case1_derivative, fingertip::case1);
+export!(probe_case3_undamped_derivative, fingertip::case3_undamped);
+export!(probe_case3_damped_derivative, fingertip::case3_damped);
+export!(probe_case4_derivative, fingertip::case4);
+export!(probe_case5_derivative, fingertip::case5);
 
-/// The table form (loops over constant sparse arrays) must be panic-free too.
-///
-/// # Safety
-/// `x` and `dx` point to 56 doubles.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn probe_tables_case1_derivative(t: f64, x: *const [f64; 56], dx: *mut [f64; 56]) {
-    let (x, dx) = unsafe { (&*x, &mut *dx) };
-    bgdsl_generated::tables::fingertip::case1::derivative(t, x, &[], dx);
-}
+// The table form (loops over constant sparse arrays) must be panic-free too.
+export!(probe_tables_case1_derivative, bgdsl_generated::tables::fingertip::case1);
 
 /// The compile-time exact step (`x <- Phi x + gamma`).
 ///
@@ -156,13 +150,7 @@ mod dense {
     bgdsl::model!(form = dense, scenes = [case1], file = "../models/fingertip.bg");
 }
 
-/// # Safety
-/// `x` and `dx` point to 56 doubles.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn probe_dense_case1_derivative(t: f64, x: *const [f64; 56], dx: *mut [f64; 56]) {
-    let (x, dx) = unsafe { (&*x, &mut *dx) };
-    dense::fingertip::case1::derivative(t, x, &[], dx);
-}
+export!(probe_dense_case1_derivative, dense::fingertip::case1);
 
 /// The straight-line form (`form = straight`), beside the default the cost model chooses
 /// (the block form for the fingertip's scenes).
@@ -170,13 +158,7 @@ mod straight {
     bgdsl::model!(form = straight, scenes = [case1], file = "../models/fingertip.bg");
 }
 
-/// # Safety
-/// `x` and `dx` point to 56 doubles.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn probe_straight_case1_derivative(t: f64, x: *const [f64; 56], dx: *mut [f64; 56]) {
-    let (x, dx) = unsafe { (&*x, &mut *dx) };
-    straight::fingertip::case1::derivative(t, x, &[], dx);
-}
+export!(probe_straight_case1_derivative, straight::fingertip::case1);
 
 /// # Safety
 /// `x` points to 56 doubles, `jac` to `JAC_NNZ`.

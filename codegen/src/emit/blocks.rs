@@ -17,9 +17,9 @@ use quote::{format_ident, quote};
 /// Row pairs with at least this many block parts sum them in two accumulators.
 const TWO_ACCUMULATORS_FROM: usize = 4;
 
-pub struct Blocks {
-    pub items: TokenStream,
-    pub derivative: TokenStream,
+/// The accumulators of a row pair of `parts` parts (at least one).
+fn accumulators(parts: usize) -> usize {
+    1 + usize::from(parts >= TWO_ACCUMULATORS_FROM)
 }
 
 /// One lane-wise product of a row pair: the values for the pair's two rows and the column
@@ -48,22 +48,21 @@ fn in_lane(v: f64) -> bool {
 /// The row pairs of `A` (rows `2r`, `2r + 1`; a lone last row when `N` is odd), each block's
 /// straight part before its swapped one.
 pub fn row_pairs(rows: &[Vec<(usize, f64)>]) -> Vec<RowPair> {
-    let n = rows.len();
-    let pairs = n.div_ceil(2);
-    let mut dense = vec![vec![0.0; 2 * pairs]; 2 * pairs];
-    for (i, row) in rows.iter().enumerate() {
-        for &(j, v) in row {
-            dense[i][j] = v;
-        }
-    }
-    (0..pairs)
-        .map(|r| {
-            let (i0, i1) = (2 * r, 2 * r + 1);
+    rows.chunks(2)
+        .map(|two| {
+            // The row pair's nonzero blocks by column pair: `block[k][b]` is the entry of row
+            // `2r + k` in column `2j + b` (linear in the nonzeros, whatever `N`).
+            let mut blocks: std::collections::BTreeMap<usize, [[f64; 2]; 2]> = Default::default();
+            for (k, row) in two.iter().enumerate() {
+                for &(col, v) in row {
+                    blocks.entry(col / 2).or_default()[k][col % 2] = v;
+                }
+            }
             let mut pair = RowPair::default();
-            for j in 0..pairs {
+            for (&j, block) in &blocks {
                 let (j0, j1) = (2 * j, 2 * j + 1);
                 for (cols, swapped) in [([j0, j1], false), ([j1, j0], true)] {
-                    let values = [dense[i0][cols[0]], dense[i1][cols[1]]];
+                    let values = [block[0][cols[0] % 2], block[1][cols[1] % 2]];
                     if values.iter().all(|&v| in_lane(v)) {
                         pair.parts.push(Part {
                             values,
@@ -100,7 +99,7 @@ pub fn ops(s: &SceneEquations) -> super::OpCount {
     for (r, pair) in row_pairs(&tables::matrix_rows(&dag, s)).iter().enumerate() {
         let p = pair.parts.len();
         if p > 0 {
-            let accumulators = if p >= TWO_ACCUMULATORS_FROM { 2 } else { 1 };
+            let accumulators = accumulators(p);
             ops.mul += 2 * p;
             ops.add += 2 * (p - accumulators) + if accumulators == 2 { 2 } else { 0 };
         }
@@ -144,130 +143,127 @@ pub fn work(s: &SceneEquations) -> (usize, usize) {
         })
 }
 
-impl Blocks {
-    pub fn new(s: &SceneEquations, dx_targets: &[TokenStream]) -> Blocks {
-        let n = s.states.len();
-        let pairs = n.div_ceil(2);
-        let (dag, _, c_body) = tables::constant_term(s, dx_targets);
-        // A constant `c` is folded into each row pair's sum (no copy of `C0` first); a
-        // time-dependent one is computed into `dx` first and added to.
-        let (_, c) = tables::constant_part(s);
-        let constant: Option<Vec<f64>> = c.iter().map(|&id| dag.as_const(id)).collect();
-        let pairs_of_a = row_pairs(&tables::matrix_rows(&dag, s));
-        let idx = Literal::usize_unsuffixed;
-        let state = |i: usize| {
-            if i < n {
-                let i = idx(i);
-                quote!(x[#i])
-            } else {
-                quote!(0.0)
-            }
-        };
-        let straight = (0..pairs)
-            .map(|j| state(2 * j))
-            .zip((0..pairs).map(|j| state(2 * j + 1)));
-        let (xp, xs): (Vec<TokenStream>, Vec<TokenStream>) = straight
-            .map(|(a, b)| (quote!([#a, #b]), quote!([#b, #a])))
-            .unzip();
-        let np = idx(pairs);
-        let uses = |swapped: bool| {
-            pairs_of_a
-                .iter()
-                .flat_map(|r| &r.parts)
-                .any(|p| p.swapped == swapped)
-        };
-        let xp = uses(false).then(|| quote!(let xp: [[Scalar; 2]; #np] = [#(#xp),*];));
-        let xs = uses(true).then(|| quote!(let xs: [[Scalar; 2]; #np] = [#(#xs),*];));
-        let rows = pairs_of_a.iter().enumerate().map(|(r, pair)| {
-            let sum = pair_sum(&pair.parts);
-            let lanes: Vec<TokenStream> = (0..2)
-                .filter(|k| 2 * r + k < n)
-                .map(|k| {
-                    let i = 2 * r + k;
-                    let target = &dx_targets[i];
-                    let lane = idx(k);
-                    let mut e = sum.is_some().then(|| quote!(a[#lane]));
-                    for &(j, v) in &pair.lone[k] {
-                        let x = state(j);
-                        let t = if v.abs() == 1.0 {
-                            x
-                        } else {
-                            let m = lit(v.abs());
-                            quote!(#m * #x)
-                        };
-                        e = Some(match (e, v < 0.0) {
-                            (None, false) => t,
-                            (None, true) => quote!(-#t),
-                            (Some(e), false) => quote!(#e + #t),
-                            (Some(e), true) => quote!(#e - #t),
-                        });
-                    }
-                    match (e, &constant) {
-                        (Some(e), Some(c)) if c[i] != 0.0 => {
-                            let m = lit(c[i].abs());
-                            if c[i] < 0.0 {
-                                quote!(#target = #e - #m;)
-                            } else {
-                                quote!(#target = #e + #m;)
-                            }
-                        }
-                        (Some(e), Some(_)) => quote!(#target = #e;),
-                        (Some(e), None) => quote!(#target += #e;),
-                        (None, Some(c)) => {
-                            let c = lit(c[i]);
-                            quote!(#target = #c;)
-                        }
-                        (None, None) => quote!(),
-                    }
-                })
-                .collect();
-            let sum = sum.unwrap_or_default();
-            quote! { { #sum #(#lanes)* } }
-        });
-        let c_body = if constant.is_some() { quote!() } else { c_body };
-        let b_terms = tables::input_terms(&dag, s);
-        // Only the helpers that the row pairs use (no dead code in the emission).
-        let longest = pairs_of_a.iter().map(|r| r.parts.len()).max().unwrap_or(0);
-        let mul = (longest >= 1).then(|| {
-            quote! {
-                #[inline(always)]
-                fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
-                    [v[0] * x[0], v[1] * x[1]]
-                }
-            }
-        });
-        let madd = (longest >= 2).then(|| {
-            quote! {
-                #[inline(always)]
-                fn madd(a: [Scalar; 2], v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
-                    [a[0] + v[0] * x[0], a[1] + v[1] * x[1]]
-                }
-            }
-        });
-        let add = (longest >= TWO_ACCUMULATORS_FROM).then(|| {
-            quote! {
-                #[inline(always)]
-                fn add(a: [Scalar; 2], b: [Scalar; 2]) -> [Scalar; 2] {
-                    [a[0] + b[0], a[1] + b[1]]
-                }
-            }
-        });
-        let derivative = quote! {
-            let _ = (t, &x, &u);
-            #mul
-            #madd
-            #add
-            #c_body
-            #xp
-            #xs
-            #(#rows)*
-            #b_terms
-        };
-        // No item: the constants are inline pairs, and a constant `c` is folded in (no `C0`).
-        Blocks {
-            items: TokenStream::new(),
-            derivative,
+/// The body of `derivative` in the block form. It needs no item: its constants are inline
+/// pairs, and a constant `c` is folded in (no `C0`).
+pub fn derivative(s: &SceneEquations, dx_targets: &[TokenStream]) -> TokenStream {
+    let n = s.states.len();
+    let pairs = n.div_ceil(2);
+    let (dag, c) = tables::constant_part(s);
+    // A constant `c` is folded into each row pair's sum; a time-dependent one is computed
+    // into `dx` first and added to.
+    let constant: Option<Vec<f64>> = c.iter().map(|&id| dag.as_const(id)).collect();
+    let c_body = match constant {
+        Some(_) => quote!(),
+        None => tables::constant_term(s, dx_targets).2,
+    };
+    let pairs_of_a = row_pairs(&tables::matrix_rows(&dag, s));
+    let idx = Literal::usize_unsuffixed;
+    let state = |i: usize| {
+        if i < n {
+            let i = idx(i);
+            quote!(x[#i])
+        } else {
+            quote!(0.0)
         }
+    };
+    let straight = (0..pairs)
+        .map(|j| state(2 * j))
+        .zip((0..pairs).map(|j| state(2 * j + 1)));
+    let (xp, xs): (Vec<TokenStream>, Vec<TokenStream>) = straight
+        .map(|(a, b)| (quote!([#a, #b]), quote!([#b, #a])))
+        .unzip();
+    let np = idx(pairs);
+    let uses = |swapped: bool| {
+        pairs_of_a
+            .iter()
+            .flat_map(|r| &r.parts)
+            .any(|p| p.swapped == swapped)
+    };
+    let xp = uses(false).then(|| quote!(let xp: [[Scalar; 2]; #np] = [#(#xp),*];));
+    let xs = uses(true).then(|| quote!(let xs: [[Scalar; 2]; #np] = [#(#xs),*];));
+    let rows = pairs_of_a.iter().enumerate().map(|(r, pair)| {
+        let sum = pair_sum(&pair.parts);
+        let lanes: Vec<TokenStream> = (0..2)
+            .filter(|k| 2 * r + k < n)
+            .map(|k| {
+                let i = 2 * r + k;
+                let target = &dx_targets[i];
+                let lane = idx(k);
+                let mut e = sum.is_some().then(|| quote!(a[#lane]));
+                for &(j, v) in &pair.lone[k] {
+                    let x = state(j);
+                    let t = if v.abs() == 1.0 {
+                        x
+                    } else {
+                        let m = lit(v.abs());
+                        quote!(#m * #x)
+                    };
+                    e = Some(match (e, v < 0.0) {
+                        (None, false) => t,
+                        (None, true) => quote!(-#t),
+                        (Some(e), false) => quote!(#e + #t),
+                        (Some(e), true) => quote!(#e - #t),
+                    });
+                }
+                match (e, &constant) {
+                    (Some(e), Some(c)) if c[i] != 0.0 => {
+                        let m = lit(c[i].abs());
+                        if c[i] < 0.0 {
+                            quote!(#target = #e - #m;)
+                        } else {
+                            quote!(#target = #e + #m;)
+                        }
+                    }
+                    (Some(e), Some(_)) => quote!(#target = #e;),
+                    (Some(e), None) => quote!(#target += #e;),
+                    (None, Some(c)) => {
+                        let c = lit(c[i]);
+                        quote!(#target = #c;)
+                    }
+                    (None, None) => quote!(),
+                }
+            })
+            .collect();
+        let sum = sum.unwrap_or_default();
+        quote! { { #sum #(#lanes)* } }
+    });
+    let b_terms = tables::input_terms(&dag, s);
+    // Only the helpers that the row pairs use (no dead code in the emission).
+    let longest = pairs_of_a.iter().map(|r| r.parts.len()).max().unwrap_or(0);
+    let mul = (longest >= 1).then(|| {
+        quote! {
+            #[inline(always)]
+            fn mul(v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
+                [v[0] * x[0], v[1] * x[1]]
+            }
+        }
+    });
+    let madd = (longest >= 2).then(|| {
+        quote! {
+            #[inline(always)]
+            fn madd(a: [Scalar; 2], v: [Scalar; 2], x: [Scalar; 2]) -> [Scalar; 2] {
+                [a[0] + v[0] * x[0], a[1] + v[1] * x[1]]
+            }
+        }
+    });
+    let add = (longest >= TWO_ACCUMULATORS_FROM).then(|| {
+        quote! {
+            #[inline(always)]
+            fn add(a: [Scalar; 2], b: [Scalar; 2]) -> [Scalar; 2] {
+                [a[0] + b[0], a[1] + b[1]]
+            }
+        }
+    });
+    quote! {
+        let _ = (t, &x, &u);
+        #mul
+        #madd
+        #add
+        #c_body
+        #xp
+        #xs
+        #(#rows)*
+        #b_terms
     }
 }
 
@@ -277,11 +273,7 @@ fn pair_sum(parts: &[Part]) -> Option<TokenStream> {
     if parts.is_empty() {
         return None;
     }
-    let accumulators = if parts.len() >= TWO_ACCUMULATORS_FROM {
-        2
-    } else {
-        1
-    };
+    let accumulators = accumulators(parts.len());
     let mut code = TokenStream::new();
     for k in 0..accumulators {
         let acc = if accumulators == 1 {

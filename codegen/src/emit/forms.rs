@@ -105,10 +105,10 @@ pub struct Choice {
 pub fn costs(s: &SceneEquations) -> Costs {
     use calibration::*;
     let ops = count_ops(&s.dag, &s.derivative).flops() as f64;
-    let code = ops * STRAIGHT_BYTES_PER_OP;
-    let missed = ((code - ICACHE_BYTES) / 64.0).max(0.0);
-    let straight = STRAIGHT_NS_PER_OP * ops + NS_PER_MISSED_LINE * missed;
+    // Instruction-cache lines beyond the cache for `bytes` of straight-line machine code.
     let missed_lines = |bytes: f64| ((bytes - ICACHE_BYTES) / 64.0).max(0.0);
+    let straight =
+        STRAIGHT_NS_PER_OP * ops + NS_PER_MISSED_LINE * missed_lines(ops * STRAIGHT_BYTES_PER_OP);
     let n = s.states.len();
     let nonzeros = (s.jacobian.len() + s.input_jacobian.len()) as f64;
     let dense = (s.linear && n <= DENSE_LIMIT)

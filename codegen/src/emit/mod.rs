@@ -263,21 +263,15 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
         .collect();
     let form = opts.derivative_form(s).form;
     let tables = (form == Form::Tables).then(|| tables::Tables::new(s, &dx_targets));
-    let dense = match form {
-        Form::Dense => {
+    // The derivative's body and the items its form needs (tables, `A_COLS`).
+    let (form_items, derivative) = match (&tables, form) {
+        (Some(t), _) => (t.items.clone(), t.derivative.clone()),
+        (None, Form::Dense) => {
             let d = dense::Dense::new(s, &dx_targets);
-            Some((d.items, d.derivative))
+            (d.items, d.derivative)
         }
-        Form::Blocks => {
-            let b = blocks::Blocks::new(s, &dx_targets);
-            Some((b.items, b.derivative))
-        }
-        _ => None,
-    };
-    let derivative = match (&tables, &dense) {
-        (Some(t), _) => t.derivative.clone(),
-        (_, Some((_, d))) => d.clone(),
-        _ => body(&s.dag, &s.derivative, &dx_targets),
+        (None, Form::Blocks) => (TokenStream::new(), blocks::derivative(s, &dx_targets)),
+        _ => (TokenStream::new(), body(&s.dag, &s.derivative, &dx_targets)),
     };
     let out_roots: Vec<Id> = s.outputs.iter().map(|o| o.value).collect();
     let outputs = body(&s.dag, &out_roots, &targets("y", s.outputs.len()));
@@ -294,11 +288,6 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
         body(&s.dag, &jac_roots, &targets("jac", s.jacobian.len()))
     };
     let time_items = system::time_items(s);
-    let table_items = match (&tables, &dense) {
-        (Some(t), _) => t.items.clone(),
-        (_, Some((items, _))) => items.clone(),
-        _ => TokenStream::new(),
-    };
     let (exact_items, exact_map) = exact::items(s, shared).unwrap_or_default();
     let doc = format!(
         " Scene `{}` of model `{}`: {} states, {} inputs, {} outputs.",
@@ -329,7 +318,7 @@ fn emit_scene_shared(s: &SceneEquations, opts: &EmitOptions, shared: &mut Shared
             #range_error
             #header
             #linear_items
-            #table_items
+            #form_items
             #exact_items
 
             /// The state derivative `dx = f(t, x, u)`.
